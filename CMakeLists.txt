@@ -1,0 +1,137 @@
+cmake_minimum_required(VERSION 3.18)
+project(clshade VERSION 0.1.0 LANGUAGES C CXX)
+
+option(CLSHADE_BUILD_TESTS "Build the Catch2 test suite" ON)
+option(CLSHADE_BUILD_BENCH "Build the benchmarks" ON)
+option(CLSHADE_BUILD_CLI "Build the clshade command-line tool" ON)
+option(CLSHADE_SANITIZE "Build host code with AddressSanitizer and UBSan" OFF)
+option(CLSHADE_FUZZ "Build libFuzzer targets (needs clang)" OFF)
+
+if(NOT CMAKE_BUILD_TYPE AND NOT CMAKE_CONFIGURATION_TYPES)
+  set(CMAKE_BUILD_TYPE Release CACHE STRING "Build type" FORCE)
+endif()
+
+set(CMAKE_CXX_STANDARD 17)
+set(CMAKE_CXX_STANDARD_REQUIRED ON)
+set(CMAKE_CXX_EXTENSIONS OFF)
+set(CMAKE_POSITION_INDEPENDENT_CODE ON)
+
+find_package(OpenCL REQUIRED)
+find_package(glm REQUIRED)
+find_package(OpenImageIO REQUIRED)
+# Debian 12's OpenImageIO config lists /usr/include/opencv4 even when OpenCV's headers
+# are not installed; drop include paths that do not exist.
+get_target_property(_oiio_inc OpenImageIO::OpenImageIO INTERFACE_INCLUDE_DIRECTORIES)
+if(_oiio_inc)
+  set(_oiio_keep "")
+  foreach(_d IN LISTS _oiio_inc)
+    if(EXISTS "${_d}" OR _d MATCHES "^\\$<")
+      list(APPEND _oiio_keep "${_d}")
+    endif()
+  endforeach()
+  set_target_properties(OpenImageIO::OpenImageIO PROPERTIES INTERFACE_INCLUDE_DIRECTORIES "${_oiio_keep}")
+endif()
+find_package(nlohmann_json 3 REQUIRED)
+find_package(Threads REQUIRED)
+find_package(tinyobjloader QUIET)
+
+include(GNUInstallDirs)
+
+# Warnings for our own targets only (never the global flags).
+add_library(clshade_warnings INTERFACE)
+target_compile_options(clshade_warnings INTERFACE
+  $<$<CXX_COMPILER_ID:GNU,Clang>:-Wall -Wextra -Wpedantic -Wshadow -Wno-missing-field-initializers>)
+
+# Sanitizers, for the host code.
+add_library(clshade_sanitize INTERFACE)
+if(CLSHADE_SANITIZE)
+  target_compile_options(clshade_sanitize INTERFACE -fsanitize=address,undefined -fno-omit-frame-pointer -fno-sanitize-recover=undefined)
+  target_link_options(clshade_sanitize INTERFACE -fsanitize=address,undefined)
+endif()
+
+# --- Kernel sources embedded at build time -----------------------------------------
+set(CLSHADE_KERNELS
+  kernels/types.h
+  kernels/common.cl
+  kernels/mathlib.cl
+  kernels/lights.cl
+  kernels/illumination.cl
+  kernels/deferred.cl
+  kernels/vertex.cl
+  kernels/cull.cl)
+set(CLSHADE_EMBEDDED ${CMAKE_CURRENT_BINARY_DIR}/generated/embedded_kernels.cpp)
+list(TRANSFORM CLSHADE_KERNELS PREPEND ${CMAKE_CURRENT_SOURCE_DIR}/ OUTPUT_VARIABLE CLSHADE_KERNEL_PATHS)
+add_custom_command(
+  OUTPUT ${CLSHADE_EMBEDDED}
+  COMMAND ${CMAKE_COMMAND} -DOUT=${CLSHADE_EMBEDDED} "-DFILES=${CLSHADE_KERNEL_PATHS}"
+          -P ${CMAKE_CURRENT_SOURCE_DIR}/cmake/embed_kernels.cmake
+  DEPENDS ${CLSHADE_KERNEL_PATHS} ${CMAKE_CURRENT_SOURCE_DIR}/cmake/embed_kernels.cmake
+  COMMENT "Embedding OpenCL kernel sources"
+  VERBATIM)
+
+# --- The library -------------------------------------------------------------------
+file(GLOB CLSHADE_HOST_SOURCES CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/host/*.cpp)
+add_library(clshade STATIC ${CLSHADE_HOST_SOURCES} ${CLSHADE_EMBEDDED})
+add_library(clshade::clshade ALIAS clshade)
+target_include_directories(clshade
+  PUBLIC $<BUILD_INTERFACE:${CMAKE_CURRENT_SOURCE_DIR}/include>
+         $<INSTALL_INTERFACE:${CMAKE_INSTALL_INCLUDEDIR}>
+  PRIVATE ${CMAKE_CURRENT_SOURCE_DIR}/host ${CMAKE_CURRENT_SOURCE_DIR}/kernels)
+target_compile_definitions(clshade PRIVATE CL_HPP_TARGET_OPENCL_VERSION=120
+  CL_HPP_MINIMUM_OPENCL_VERSION=120 CL_HPP_ENABLE_EXCEPTIONS CL_TARGET_OPENCL_VERSION=120)
+target_link_libraries(clshade
+  PUBLIC glm::glm
+  PRIVATE OpenCL::OpenCL OpenImageIO::OpenImageIO nlohmann_json::nlohmann_json Threads::Threads
+          $<BUILD_INTERFACE:clshade_warnings> $<BUILD_INTERFACE:clshade_sanitize>)
+if(tinyobjloader_FOUND)
+  target_link_libraries(clshade PRIVATE tinyobjloader::tinyobjloader)
+  target_compile_definitions(clshade PRIVATE CLSHADE_HAVE_TINYOBJLOADER=1)
+endif()
+
+# --- Command-line tool -------------------------------------------------------------
+if(CLSHADE_BUILD_CLI)
+  find_package(CLI11 CONFIG QUIET)
+  file(GLOB CLSHADE_CLI_SOURCES CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/host/cli/*.cpp)
+  if(CLSHADE_CLI_SOURCES)
+    add_executable(clshade_cli ${CLSHADE_CLI_SOURCES})
+    set_target_properties(clshade_cli PROPERTIES OUTPUT_NAME clshade)
+    target_include_directories(clshade_cli PRIVATE ${CMAKE_CURRENT_SOURCE_DIR}/host)
+    target_link_libraries(clshade_cli PRIVATE clshade OpenImageIO::OpenImageIO
+      nlohmann_json::nlohmann_json Threads::Threads clshade_warnings clshade_sanitize)
+    if(TARGET CLI11::CLI11)
+      target_link_libraries(clshade_cli PRIVATE CLI11::CLI11)
+    endif()
+    install(TARGETS clshade_cli RUNTIME DESTINATION ${CMAKE_INSTALL_BINDIR})
+  endif()
+endif()
+
+# --- The README's library example, compiled so it cannot rot -----------------------
+add_executable(clshade_example examples/hello.cpp)
+target_link_libraries(clshade_example PRIVATE clshade clshade_warnings)
+
+if(CLSHADE_BUILD_TESTS)
+  enable_testing()
+  add_subdirectory(tests)
+endif()
+if(CLSHADE_BUILD_BENCH)
+  add_subdirectory(bench)
+endif()
+if(CLSHADE_FUZZ)
+  add_subdirectory(tests/fuzz)
+endif()
+
+# --- Install and export ------------------------------------------------------------
+install(TARGETS clshade clshade_warnings clshade_sanitize EXPORT clshadeTargets
+  ARCHIVE DESTINATION ${CMAKE_INSTALL_LIBDIR}
+  LIBRARY DESTINATION ${CMAKE_INSTALL_LIBDIR})
+install(DIRECTORY include/clshade DESTINATION ${CMAKE_INSTALL_INCLUDEDIR})
+install(EXPORT clshadeTargets NAMESPACE clshade:: DESTINATION ${CMAKE_INSTALL_LIBDIR}/cmake/clshade)
+include(CMakePackageConfigHelpers)
+configure_package_config_file(cmake/clshadeConfig.cmake.in
+  ${CMAKE_CURRENT_BINARY_DIR}/clshadeConfig.cmake
+  INSTALL_DESTINATION ${CMAKE_INSTALL_LIBDIR}/cmake/clshade)
+write_basic_package_version_file(${CMAKE_CURRENT_BINARY_DIR}/clshadeConfigVersion.cmake
+  COMPATIBILITY SameMajorVersion)
+install(FILES ${CMAKE_CURRENT_BINARY_DIR}/clshadeConfig.cmake
+              ${CMAKE_CURRENT_BINARY_DIR}/clshadeConfigVersion.cmake
+        DESTINATION ${CMAKE_INSTALL_LIBDIR}/cmake/clshade)

@@ -1,0 +1,39 @@
+// The README's library example: shade an analytic sphere G-buffer with one point
+// light and compare a pixel against the double-precision reference.
+#include <clshade/clshade.hpp>
+
+#include <cmath>
+#include <cstdio>
+
+int main() {
+    using namespace clshade;
+    // A 64 x 64 G-buffer of the unit sphere seen from +z (orthographic).
+    GBuffer g(64, 64);
+    for (int y = 0; y < g.height; ++y)
+        for (int x = 0; x < g.width; ++x) {
+            const double u = (x + 0.5) / 32 - 1, v = 1 - (y + 0.5) / 32, r2 = u * u + v * v;
+            if (r2 >= 1) continue; // background: the normal stays zero
+            const std::size_t i = g.index(x, y);
+            const float z = float(std::sqrt(1 - r2));
+            g.px[i] = g.nx[i] = float(u);
+            g.py[i] = g.ny[i] = float(v);
+            g.pz[i] = g.nz[i] = z;
+        }
+
+    Scene scene;
+    scene.eye = {0, 0, 3};
+    scene.ambient = {0.1, 0.1, 0.1};
+    scene.materials = {Material::plastic({0.8, 0.3, 0.2}, 32)};
+    scene.lights = {Light::point({2, 2, 2}, {6, 6, 6})};
+
+    Engine engine; // PoCL's CPU device unless CLSHADE_DEVICE says otherwise
+    Image img = engine.shade(g, scene);
+
+    const Image ref = reference::shade_image<double>(g, scene);
+    const float* a = img.at(40, 20);
+    const float* b = ref.at(40, 20);
+    std::printf("%s: pixel (40,20) = %.6f %.6f %.6f (reference %.6f %.6f %.6f), kernel %.3f ms\n",
+                engine.device().name.c_str(), a[0], a[1], a[2], b[0], b[1], b[2],
+                engine.last_stats().kernel_ms);
+    return std::fabs(a[0] - b[0]) <= 1e-4f * std::fabs(b[0]) ? 0 : 1;
+}

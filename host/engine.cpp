@@ -1,0 +1,865 @@
+// The OpenCL engine: device choice, the program cache, record packing and dispatch.
+#include <clshade/engine.hpp>
+#include <clshade/error.hpp>
+
+#include <algorithm>
+#include <array>
+#include <chrono>
+#include <cmath>
+#include <cstddef>
+#include <cstdlib>
+#include <cstring>
+#include <fstream>
+#include <functional>
+#include <limits>
+#include <map>
+#include <sstream>
+
+#include <glm/geometric.hpp>
+
+#include "features.hpp"
+#include "kernel_source.hpp"
+#include "opencl.hpp"
+#include "types.h"
+
+namespace clshade {
+
+// The records crossing to the kernels: one definition (kernels/types.h), checked here.
+static_assert(sizeof(cls_dir_light) == 8 * 4);
+static_assert(sizeof(cls_pos_light) == 24 * 4);
+static_assert(offsetof(cls_pos_light, ax) == 14 * 4);
+static_assert(offsetof(cls_pos_light, cull_radius) == 20 * 4);
+static_assert(sizeof(cls_material) == 12 * 4);
+static_assert(offsetof(cls_material, shininess) == 9 * 4);
+static_assert(sizeof(cls_frame) == 24 * 4);
+static_assert(offsetof(cls_frame, width) == 14 * 4);
+static_assert(offsetof(cls_frame, cull_words) == 22 * 4);
+
+const char* to_string(Precision p) noexcept {
+    switch (p) {
+    case Precision::Precise: return "precise";
+    case Precision::Native: return "native";
+    case Precision::Fast: return "fast";
+    case Precision::Half: return "half";
+    case Precision::Oct16: return "oct16";
+    }
+    return "?";
+}
+
+std::vector<Precision> all_precisions() {
+    return {Precision::Precise, Precision::Native, Precision::Fast, Precision::Half, Precision::Oct16};
+}
+
+Precision parse_precision(const std::string& name) {
+    for (Precision p : all_precisions())
+        if (name == to_string(p)) return p;
+    throw ValidationError("precision", "unknown precision mode '" + name +
+                                           "' (expected precise, native, fast, half or oct16)");
+}
+
+namespace {
+
+using Clock = std::chrono::steady_clock;
+double ms_since(Clock::time_point t0) {
+    return std::chrono::duration<double, std::milli>(Clock::now() - t0).count();
+}
+
+std::string lower(std::string s) {
+    for (char& c : s) c = char(std::tolower(static_cast<unsigned char>(c)));
+    return s;
+}
+
+std::string env(const char* name) {
+    const char* v = std::getenv(name);
+    return v ? std::string(v) : std::string();
+}
+
+const char* kNoPlatform =
+    "no OpenCL platform found: install an OpenCL driver, e.g. PoCL's CPU device "
+    "(Debian: apt-get install pocl-opencl-icd)";
+
+/// A double as a float pair hi + lo (about 48 significant bits).
+void split(double x, float& hi, float& lo) {
+    hi = float(x);
+    lo = float(x - double(hi));
+}
+
+float to_float_sat(double x) {
+    const double big = std::numeric_limits<float>::max();
+    if (!(x < big)) return std::numeric_limits<float>::max();
+    return float(std::max(x, 0.0));
+}
+
+struct Selected {
+    cl::Platform platform;
+    cl::Device device;
+    DeviceInfo info;
+};
+
+DeviceInfo info_of(const cl::Platform& p, const cl::Device& d) {
+    DeviceInfo i;
+    i.platform = p.getInfo<CL_PLATFORM_NAME>();
+    i.name = d.getInfo<CL_DEVICE_NAME>();
+    i.version = d.getInfo<CL_DEVICE_VERSION>();
+    i.compute_units = int(d.getInfo<CL_DEVICE_MAX_COMPUTE_UNITS>());
+    i.is_cpu = (d.getInfo<CL_DEVICE_TYPE>() & CL_DEVICE_TYPE_CPU) != 0;
+    return i;
+}
+
+std::vector<std::pair<cl::Platform, cl::Device>> all_devices() {
+    std::vector<cl::Platform> platforms;
+    try {
+        cl::Platform::get(&platforms);
+    } catch (const cl::Error&) {
+        throw DeviceError(kNoPlatform);
+    }
+    if (platforms.empty()) throw DeviceError(kNoPlatform);
+    std::vector<std::pair<cl::Platform, cl::Device>> out;
+    for (const cl::Platform& p : platforms) {
+        std::vector<cl::Device> devs;
+        try {
+            p.getDevices(CL_DEVICE_TYPE_ALL, &devs);
+        } catch (const cl::Error&) {
+            continue; // a platform without devices
+        }
+        for (const cl::Device& d : devs) out.emplace_back(p, d);
+    }
+    if (out.empty()) throw DeviceError("OpenCL platforms found, but no device on any of them");
+    return out;
+}
+
+Selected select_device(const std::string& wanted_arg) {
+    const auto devices = all_devices();
+    std::string wanted = wanted_arg.empty() ? env("CLSHADE_DEVICE") : wanted_arg;
+    if (!wanted.empty()) {
+        std::string names;
+        for (const auto& [p, d] : devices) {
+            DeviceInfo i = info_of(p, d);
+            const std::string full = i.platform + " / " + i.name;
+            if (lower(full).find(lower(wanted)) != std::string::npos) return {p, d, i};
+            names += "\n  " + full;
+        }
+        throw DeviceError("no OpenCL device matches '" + wanted + "'; devices seen:" + names);
+    }
+    for (const auto& [p, d] : devices) {
+        DeviceInfo i = info_of(p, d);
+        if (lower(i.platform).find("portable computing language") != std::string::npos && i.is_cpu)
+            return {p, d, i};
+    }
+    return {devices.front().first, devices.front().second, info_of(devices.front().first, devices.front().second)};
+}
+
+/// A cl::Buffer over caller memory (CL_MEM_USE_HOST_PTR: no copy on a CPU device),
+/// re-created only when the pointer or size changes.
+struct HostBuffer {
+    const void* ptr = nullptr;
+    std::size_t bytes = 0;
+    cl_mem_flags flags = 0;
+    cl::Buffer buf;
+    const cl::Buffer& wrap(const cl::Context& ctx, cl_mem_flags f, const void* p, std::size_t n) {
+        if (p != ptr || n != bytes || f != flags || buf() == nullptr) {
+            buf = cl::Buffer(ctx, f | CL_MEM_USE_HOST_PTR, n, const_cast<void*>(p));
+            ptr = p;
+            bytes = n;
+            flags = f;
+        }
+        return buf;
+    }
+};
+
+/// A device buffer that grows, never shrinks: no per-frame allocation.
+struct GrowBuffer {
+    std::size_t bytes = 0;
+    cl::Buffer buf;
+    const cl::Buffer& ensure(const cl::Context& ctx, cl_mem_flags f, std::size_t n) {
+        n = std::max<std::size_t>(n, 64);
+        if (n > bytes) {
+            buf = cl::Buffer(ctx, f, n);
+            bytes = n;
+        }
+        return buf;
+    }
+};
+
+struct Program {
+    cl::Program program;
+    cl::Kernel shade, cull, facets;
+    std::string options;
+};
+
+/// Everything one dispatch needs, packed from the scene (host side, in double).
+struct Packed {
+    std::vector<cls_dir_light> dirs;
+    std::vector<cls_pos_light> points, spots, areas;
+    std::vector<cls_material> materials;
+    cls_frame frame{};
+    detail::Features features;
+};
+
+/// Radius beyond which a light's largest contribution colour * att(d) * 2 (kd + ks
+/// <= 2) is below `threshold`; 0 for "unbounded".
+double threshold_radius(const Light& l, double threshold) {
+    const double cmax = std::max({l.color.x, l.color.y, l.color.z});
+    if (cmax <= 0) return 1e-30; // contributes nothing anywhere
+    const double target = threshold / (2.0 * cmax); // att(d) <= target
+    const double kc = l.attenuation.kc, kl = l.attenuation.kl, kq = l.attenuation.kq;
+    const double need = 1.0 / target; // kc + kl d + kq d^2 >= need
+    if (kc >= need) return 1e-30;
+    double d;
+    if (kq > 0) d = (-kl + std::sqrt(kl * kl + 4 * kq * (need - kc))) / (2 * kq);
+    else d = (need - kc) / kl;
+    return std::max(d, l.radius); // inside the radius att is flat
+}
+
+cls_pos_light pack_positional(const Light& l, const glm::dvec3& S, const glm::dvec3& color,
+                              const glm::dvec3& origin, const ShadeOptions& o) {
+    cls_pos_light r{};
+    split(S.x - origin.x, r.sx, r.slx);
+    split(S.y - origin.y, r.sy, r.sly);
+    split(S.z - origin.z, r.sz, r.slz);
+    r.r = to_float_sat(color.x);
+    r.g = to_float_sat(color.y);
+    r.b = to_float_sat(color.z);
+    r.kc = float(l.attenuation.kc);
+    r.kl = float(l.attenuation.kl);
+    r.kq = float(l.attenuation.kq);
+    r.radius = float(l.radius);
+    r.inv_range2 = l.range ? float(1.0 / (*l.range * *l.range)) : 0.0f;
+    double cull = l.range ? *l.range : 0.0;
+    if (o.cull_threshold > 0 && l.type != LightType::Area) {
+        const double t = threshold_radius(l, o.cull_threshold);
+        cull = cull > 0 ? std::min(cull, t) : t;
+    }
+    r.cull_radius = float(cull);
+    r.exponent = 0;
+    return r;
+}
+
+Packed pack(const Scene& scene, const ShadeOptions& o, bool has_coverage, bool uniform_material,
+            std::uint32_t uniform_index, bool allow_cull) {
+    Packed pk;
+    detail::Features& ft = pk.features;
+    ft.math_mode = detail::math_code(o.precision);
+    ft.gb_format = detail::gb_code(o.precision);
+    // Half positions are camera-relative (half's range ends at 65504); the others are
+    // world space and the hi/lo pairs do the extended-precision subtraction.
+    const glm::dvec3 origin = ft.gb_format == 1 ? scene.eye : glm::dvec3(0.0);
+
+    for (const Light& l : scene.lights) {
+        switch (l.type) {
+        case LightType::Ambient: break;
+        case LightType::Directional: {
+            cls_dir_light d{};
+            const glm::dvec3 L = -glm::normalize(l.direction);
+            d.lx = float(L.x); d.ly = float(L.y); d.lz = float(L.z);
+            d.r = to_float_sat(l.color.x); d.g = to_float_sat(l.color.y); d.b = to_float_sat(l.color.z);
+            pk.dirs.push_back(d);
+            break;
+        }
+        case LightType::Point: pk.points.push_back(pack_positional(l, l.position, l.color, origin, o)); break;
+        case LightType::Spot: {
+            cls_pos_light r = pack_positional(l, l.position, l.color, origin, o);
+            const glm::dvec3 axis = glm::normalize(l.direction);
+            r.ax = float(axis.x); r.ay = float(axis.y); r.az = float(axis.z);
+            const double rad = 3.14159265358979323846 / 180.0;
+            const double co = std::cos(l.outer_angle * rad), ci = std::cos(l.inner_angle * rad);
+            r.cos_outer = float(co);
+            const float span = float(ci) - float(co);
+            r.inv_cos_span = (l.inner_angle < l.outer_angle && span > 0) ? float(1.0 / (ci - co)) : 0.0f;
+            r.exponent = float(l.exponent);
+            pk.spots.push_back(r);
+            break;
+        }
+        case LightType::Area: {
+            const glm::dvec3 m = glm::normalize(glm::cross(l.u, l.v));
+            const int k = l.samples;
+            const glm::dvec3 c = l.color / double(k * k);
+            for (int a = 0; a < k; ++a)
+                for (int b = 0; b < k; ++b) {
+                    const double fu = (a + 0.5) / k - 0.5, fw = (b + 0.5) / k - 0.5;
+                    const glm::dvec3 S = l.position + fu * l.u + fw * l.v;
+                    cls_pos_light r = pack_positional(l, S, c, origin, o);
+                    r.ax = float(m.x); r.ay = float(m.y); r.az = float(m.z);
+                    pk.areas.push_back(r);
+                }
+            break;
+        }
+        }
+    }
+
+    const glm::dvec3 Ia = scene.total_ambient();
+    auto pack_material = [&](const Material& m) {
+        cls_material r{};
+        r.ka_ia_r = to_float_sat(m.ka.x * Ia.x);
+        r.ka_ia_g = to_float_sat(m.ka.y * Ia.y);
+        r.ka_ia_b = to_float_sat(m.ka.z * Ia.z);
+        r.kd_r = float(m.kd.x); r.kd_g = float(m.kd.y); r.kd_b = float(m.kd.z);
+        r.ks_r = float(m.ks.x); r.ks_g = float(m.ks.y); r.ks_b = float(m.ks.z);
+        r.shininess = float(m.shininess);
+        return r;
+    };
+    if (uniform_material) pk.materials.push_back(pack_material(scene.materials.at(uniform_index)));
+    else
+        for (const Material& m : scene.materials) pk.materials.push_back(pack_material(m));
+
+    cls_frame& f = pk.frame;
+    split(scene.eye.x - origin.x, f.ex, f.elx);
+    split(scene.eye.y - origin.y, f.ey, f.ely);
+    split(scene.eye.z - origin.z, f.ez, f.elz);
+    f.bg_r = to_float_sat(scene.background.x);
+    f.bg_g = to_float_sat(scene.background.y);
+    f.bg_b = to_float_sat(scene.background.z);
+    f.fog_r = to_float_sat(scene.fog.color.x);
+    f.fog_g = to_float_sat(scene.fog.color.y);
+    f.fog_b = to_float_sat(scene.fog.color.z);
+    if (scene.fog.mode == FogMode::Linear) {
+        f.fog_a = float(scene.fog.end);
+        const double span = scene.fog.end - scene.fog.start;
+        f.fog_b2 = span > 0 ? float(1.0 / span) : 0.0f;
+        if (!(f.fog_b2 < std::numeric_limits<float>::infinity())) f.fog_b2 = 0.0f;
+    } else {
+        f.fog_a = float(scene.fog.density);
+    }
+    f.n_dir = cls_uint(pk.dirs.size());
+    f.n_point = cls_uint(pk.points.size());
+    f.n_spot = cls_uint(pk.spots.size());
+    f.n_area = cls_uint(pk.areas.size());
+    f.n_materials = cls_uint(pk.materials.size());
+
+    // The feature set: what this scene needs, nothing more.
+    if (o.kernel == KernelKind::Specialised) {
+        auto count = [](std::size_t n) { return n <= std::size_t(detail::kMaxCompiledCount) ? int(n) : -1; };
+        ft.n_dir = count(pk.dirs.size());
+        ft.n_point = count(pk.points.size());
+        ft.n_spot = count(pk.spots.size());
+        ft.n_area = count(pk.areas.size());
+        ft.specular = false;
+        for (const cls_material& m : pk.materials)
+            ft.specular = ft.specular || m.ks_r > 0 || m.ks_g > 0 || m.ks_b > 0;
+        ft.blinn = scene.specular == SpecularModel::BlinnPhong;
+        if (uniform_material && ft.specular) {
+            const double sh = scene.materials.at(uniform_index).shininess;
+            if (sh >= 1 && sh <= 64 && sh == std::floor(sh)) ft.spec_int = int(sh);
+        }
+        ft.att_general = false;
+        ft.range = false;
+        ft.spot_soft = false;
+        ft.spot_exponent = false;
+        for (const Light& l : scene.lights) {
+            if (l.type == LightType::Ambient || l.type == LightType::Directional) continue;
+            ft.att_general = ft.att_general || !(l.attenuation == Attenuation{}) || l.radius > 0;
+            ft.range = ft.range || l.range.has_value();
+            if (l.type == LightType::Spot) {
+                ft.spot_soft = ft.spot_soft || l.inner_angle < l.outer_angle;
+                ft.spot_exponent = ft.spot_exponent || l.exponent != 0;
+            }
+        }
+        ft.fog_mode = detail::fog_code(scene.fog.mode);
+        ft.uniform_material = uniform_material;
+        ft.coverage = has_coverage;
+    } else {
+        ft.blinn = scene.specular == SpecularModel::BlinnPhong; // a model, not a feature
+    }
+    if (allow_cull && o.cull) {
+        for (const auto* v : {&pk.points, &pk.spots})
+            for (const cls_pos_light& l : *v) ft.cull = ft.cull || l.cull_radius > 0;
+    }
+    if (ft.cull) {
+        // The culled loop walks a bit mask: counts come from the frame.
+        ft.n_point = -1;
+        ft.n_spot = -1;
+        f.cull_words = cls_uint((pk.points.size() + pk.spots.size() + 31) / 32);
+    }
+    return pk;
+}
+
+std::uint16_t float_to_half(float f) {
+    // Round-to-nearest-even float -> IEEE half, saturating to +-65504 (finite input
+    // stays finite), denormals kept.
+    std::uint32_t x;
+    std::memcpy(&x, &f, 4);
+    const std::uint32_t sign = (x >> 16) & 0x8000u;
+    x &= 0x7fffffffu;
+    if (x >= 0x477fe000u) return std::uint16_t(sign | 0x7bffu); // >= 65520 (rounds to inf) -> max
+    if (x < 0x38800000u) {                                     // below half's normal range
+        if (x < 0x33000000u) return std::uint16_t(sign);       // rounds to 0
+        const std::uint32_t e = x >> 23, m = (x & 0x7fffffu) | 0x800000u;
+        const std::uint32_t shift = 126 - e; // 14..24
+        std::uint32_t h = m >> shift;
+        const std::uint32_t rem = m & ((1u << shift) - 1u), half = 1u << (shift - 1);
+        if (rem > half || (rem == half && (h & 1u))) ++h;
+        return std::uint16_t(sign | h);
+    }
+    std::uint32_t h = ((x - 0x38000000u) >> 13);
+    const std::uint32_t rem = x & 0x1fffu;
+    if (rem > 0x1000u || (rem == 0x1000u && (h & 1u))) ++h;
+    return std::uint16_t(sign | h);
+}
+
+/// Octahedral encoding of a normal (any length, not zero) into 2 x 16 bits.
+std::uint32_t oct_encode(float x, float y, float z) {
+    const float s = std::fabs(x) + std::fabs(y) + std::fabs(z);
+    float u = x / s, v = y / s;
+    if (z < 0) {
+        const float ou = (1 - std::fabs(v)) * (u >= 0 ? 1.f : -1.f);
+        const float ov = (1 - std::fabs(u)) * (v >= 0 ? 1.f : -1.f);
+        u = ou;
+        v = ov;
+    }
+    auto q = [](float t) {
+        return std::uint32_t(std::lround(std::clamp((t + 1.0f) * 0.5f, 0.0f, 1.0f) * 65535.0f));
+    };
+    return q(u) | (q(v) << 16);
+}
+
+} // namespace
+
+struct Engine::Impl {
+    EngineOptions options;
+    Selected sel;
+    cl::Context context;
+    cl::CommandQueue queue;
+    std::map<std::string, std::shared_ptr<Program>> cache;
+    ProgramCacheStats cache_stats;
+    ShadeStats last;
+    std::array<HostBuffer, 8> inputs;
+    HostBuffer output;
+    GrowBuffer dirs, points, spots, areas, materials, masks, scratch_out;
+    std::array<GrowBuffer, 6> facet_pts;
+    GrowBuffer facet_idx;
+    // Compressed G-buffers are encoded into these (engine-owned, reused).
+    std::array<AlignedVector<std::uint16_t>, 6> half_planes;
+    AlignedVector<std::uint32_t> oct_plane;
+    AlignedVector<float> cov_plane;
+
+    explicit Impl(EngineOptions o) : options(std::move(o)) {
+        sel = select_device(options.device);
+        try {
+            context = cl::Context(sel.device);
+            queue = cl::CommandQueue(context, sel.device, CL_QUEUE_PROFILING_ENABLE);
+        } catch (const cl::Error& e) {
+            throw DeviceError("cannot open OpenCL device '" + sel.info.name + "': " + detail::describe(e));
+        }
+    }
+
+    int vector_width() const { return sel.info.is_cpu ? 16 : 1; }
+
+    void set_shape(detail::Features& ft) const {
+        ft.vw = vector_width();
+        ft.pixvec = ft.vw >= 16 ? 2 : 1;
+    }
+
+    std::shared_ptr<Program> program_for(detail::Features ft, double& build_ms, bool& hit) {
+        set_shape(ft);
+        std::string opts = "-cl-std=CL1.2 " + ft.math_options();
+        if (!options.build_options.empty()) opts += " " + options.build_options;
+        const std::string env_opts = env("CLSHADE_BUILD_OPTIONS");
+        if (!env_opts.empty()) opts += " " + env_opts;
+        const std::string prolog = "/* clshade specialised program */\n" + ft.defines();
+        const std::string key = prolog + "|" + opts;
+        if (auto it = cache.find(key); it != cache.end()) {
+            ++cache_stats.hits;
+            hit = true;
+            build_ms = 0;
+            return it->second;
+        }
+        hit = false;
+        const auto t0 = Clock::now();
+        const std::string source =
+            detail::assemble_source(prolog, {"deferred.cl", "cull.cl", "vertex.cl"});
+        auto prog = std::make_shared<Program>();
+        prog->options = opts;
+        std::string log;
+        try {
+            prog->program = cl::Program(context, source);
+            try {
+                prog->program.build({sel.device}, opts.c_str());
+            } catch (const cl::Error&) {
+                log = prog->program.getBuildInfo<CL_PROGRAM_BUILD_LOG>(sel.device);
+                dump(key, source, opts, log);
+                throw BuildError("clshade: kernel program failed to build on '" + sel.info.name + "'",
+                                 log, opts);
+            }
+            log = prog->program.getBuildInfo<CL_PROGRAM_BUILD_LOG>(sel.device);
+            prog->shade = cl::Kernel(prog->program, "shade_deferred");
+            prog->cull = cl::Kernel(prog->program, "cull_tiles");
+            prog->facets = cl::Kernel(prog->program, "facet_points");
+        } catch (const cl::Error& e) {
+            throw DeviceError("building the kernel program: " + detail::describe(e));
+        }
+        dump(key, source, opts, log);
+        build_ms = ms_since(t0);
+        ++cache_stats.builds;
+        cache_stats.build_ms_total += build_ms;
+        cache.emplace(key, prog);
+        return prog;
+    }
+
+    void dump(const std::string& key, const std::string& source, const std::string& opts,
+              const std::string& log) const {
+        const std::string dir = options.dump_dir.empty() ? env("CLSHADE_DUMP_DIR") : options.dump_dir;
+        if (dir.empty()) return;
+        std::ostringstream name;
+        name << dir << "/clshade_" << std::hex << std::hash<std::string>{}(key);
+        std::ofstream(name.str() + ".cl") << source;
+        std::ofstream(name.str() + ".options") << opts << '\n';
+        std::ofstream(name.str() + ".log") << log;
+    }
+
+    template <class T>
+    const cl::Buffer& upload(GrowBuffer& b, const std::vector<T>& v) {
+        const cl::Buffer& buf = b.ensure(context, CL_MEM_READ_ONLY, v.size() * sizeof(T));
+        if (!v.empty()) queue.enqueueWriteBuffer(buf, CL_FALSE, 0, v.size() * sizeof(T), v.data());
+        return buf;
+    }
+
+    /// One deferred dispatch over an SoA point set (a G-buffer, vertices or facets).
+    /// `out` receives 3 floats per point (padded).
+    void dispatch(const GBuffer& g, const Scene& scene, const ShadeOptions& o, float* out,
+                  std::size_t out_floats, bool allow_cull, double& kernel_ms) {
+        const std::size_t npix = g.pixel_count();
+        const std::size_t padded = padded_pixels(npix);
+        const bool coverage = !g.coverage.empty();
+
+        // Uniform material: no per-pixel gather. The scan also validates indices.
+        bool uniform = true;
+        std::uint32_t first_mat = 0;
+        if (!g.material.empty() && npix > 0) {
+            first_mat = g.material[0];
+            std::uint32_t hi = 0;
+            bool same = true;
+            for (std::size_t i = 0; i < npix; ++i) {
+                const std::uint32_t m = g.material[i];
+                hi = std::max(hi, m);
+                same &= m == first_mat;
+            }
+            uniform = same;
+            if (hi >= scene.materials.size()) {
+                for (std::size_t i = 0; i < npix; ++i)
+                    if (g.material[i] >= scene.materials.size() && !g.is_background(i))
+                        throw ValidationError(
+                            "material", "index " + std::to_string(g.material[i]) + " at pixel (" +
+                                            std::to_string(i % std::size_t(std::max(g.width, 1))) + ", " +
+                                            std::to_string(i / std::size_t(std::max(g.width, 1))) +
+                                            ") is out of range: the scene has " +
+                                            std::to_string(scene.materials.size()) + " materials");
+                // Out-of-range indices only at background pixels: harmless (clamped).
+            }
+        }
+        if (first_mat >= scene.materials.size()) first_mat = 0;
+
+        const int gbf = detail::gb_code(o.precision);
+        Packed pk = pack(scene, o, coverage || gbf == 2, uniform, first_mat, allow_cull && gbf != 1);
+        cls_frame& f = pk.frame;
+        f.width = cls_uint(g.width);
+        f.height = cls_uint(g.height);
+        set_shape(pk.features);
+        const int tile_w = pk.features.tile_w(), tile_h = detail::Features::tile_h;
+        f.tiles_x = cls_uint((g.width + tile_w - 1) / tile_w);
+        const cls_uint tiles_y = cls_uint((g.height + tile_h - 1) / tile_h);
+
+        double build_ms = 0;
+        bool hit = false;
+        auto prog = program_for(pk.features, build_ms, hit);
+        last.build_ms += build_ms;
+        last.cache_hit = hit;
+        last.build_options = prog->options + "\n" + pk.features.defines();
+
+        // Inputs: caller memory in place, or the engine's compressed copy.
+        const cl_mem_flags ro = CL_MEM_READ_ONLY;
+        auto in = [&](int slot, const void* p, std::size_t bytes) -> const cl::Buffer& {
+            return inputs[std::size_t(slot)].wrap(context, ro, p, bytes);
+        };
+        const std::size_t fb = padded * sizeof(float);
+        std::array<cl::Buffer, 6> planes;
+        const AlignedVector<float>* src[6] = {&g.px, &g.py, &g.pz, &g.nx, &g.ny, &g.nz};
+        if (gbf == 1) {
+            const double e[3] = {scene.eye.x, scene.eye.y, scene.eye.z};
+            for (int c = 0; c < 6; ++c) {
+                auto& h = half_planes[std::size_t(c)];
+                h.resize(padded);
+                const float* s = src[c]->data();
+                if (c < 3) {
+                    for (std::size_t i = 0; i < padded; ++i) h[i] = float_to_half(float(double(s[i]) - e[c]));
+                } else {
+                    for (std::size_t i = 0; i < padded; ++i) h[i] = float_to_half(s[i]);
+                }
+                planes[std::size_t(c)] = in(c, h.data(), padded * 2);
+            }
+            // A normal that is tiny but not zero must not become background in half.
+            for (std::size_t i = 0; i < npix; ++i) {
+                if ((half_planes[3][i] | half_planes[4][i] | half_planes[5][i]) & 0x7fffu) continue;
+                if (g.nx[i] != 0 || g.ny[i] != 0 || g.nz[i] != 0) {
+                    const float m = std::max({std::fabs(g.nx[i]), std::fabs(g.ny[i]), std::fabs(g.nz[i])});
+                    half_planes[3][i] = float_to_half(g.nx[i] / m);
+                    half_planes[4][i] = float_to_half(g.ny[i] / m);
+                    half_planes[5][i] = float_to_half(g.nz[i] / m);
+                }
+            }
+        } else {
+            for (int c = 0; c < 3; ++c) planes[std::size_t(c)] = in(c, src[c]->data(), fb);
+            if (gbf == 2) {
+                oct_plane.resize(padded);
+                cov_plane.resize(padded);
+                for (std::size_t i = 0; i < padded; ++i) {
+                    const bool bg = i >= npix || g.is_background(i);
+                    oct_plane[i] = bg ? 0u : oct_encode(g.nx[i], g.ny[i], g.nz[i]);
+                    cov_plane[i] = bg ? 0.0f : 1.0f;
+                }
+                planes[3] = in(3, oct_plane.data(), padded * 4);
+                planes[4] = planes[3];
+                planes[5] = planes[3];
+            } else {
+                for (int c = 3; c < 6; ++c) planes[std::size_t(c)] = in(c, src[c]->data(), fb);
+            }
+        }
+        const cl::Buffer& mat = g.material.empty()
+                                    ? upload(scratch_out, std::vector<std::uint32_t>(1, 0u))
+                                    : in(6, g.material.data(), padded * 4);
+        const cl::Buffer& cov = gbf == 2 ? in(7, cov_plane.data(), fb)
+                                : coverage ? in(7, g.coverage.data(), fb)
+                                           : planes[0];
+        const cl::Buffer& dirs_b = upload(dirs, pk.dirs);
+        const cl::Buffer& points_b = upload(points, pk.points);
+        const cl::Buffer& spots_b = upload(spots, pk.spots);
+        const cl::Buffer& areas_b = upload(areas, pk.areas);
+        const cl::Buffer& mats_b = upload(materials, pk.materials);
+        const std::size_t mask_words = std::size_t(f.tiles_x) * tiles_y * std::max<cls_uint>(f.cull_words, 1);
+        const cl::Buffer& masks_b = masks.ensure(context, CL_MEM_READ_WRITE, mask_words * 4);
+        const cl::Buffer& out_b = output.wrap(context, CL_MEM_WRITE_ONLY, out, out_floats * sizeof(float));
+
+        std::vector<cl::Event> events;
+        const std::size_t per_item = std::size_t(pk.features.vw * pk.features.pixvec);
+        if (pk.features.cull) {
+            cl::Kernel& k = prog->cull;
+            int a = 0;
+            for (int c = 0; c < 6; ++c) k.setArg(a++, planes[std::size_t(c)]);
+            k.setArg(a++, cov);
+            k.setArg(a++, sizeof(cls_frame), &f);
+            k.setArg(a++, points_b);
+            k.setArg(a++, spots_b);
+            k.setArg(a++, masks_b);
+            cl::Event ev;
+            queue.enqueueNDRangeKernel(k, cl::NullRange, cl::NDRange(f.tiles_x, tiles_y), cl::NullRange,
+                                       nullptr, &ev);
+            events.push_back(ev);
+        }
+        cl::Kernel& k = prog->shade;
+        int a = 0;
+        for (int c = 0; c < 6; ++c) k.setArg(a++, planes[std::size_t(c)]);
+        k.setArg(a++, mat);
+        k.setArg(a++, cov);
+        k.setArg(a++, out_b);
+        k.setArg(a++, sizeof(cls_frame), &f);
+        k.setArg(a++, dirs_b);
+        k.setArg(a++, points_b);
+        k.setArg(a++, spots_b);
+        k.setArg(a++, areas_b);
+        k.setArg(a++, mats_b);
+        k.setArg(a++, masks_b);
+        cl::Event ev;
+        if (pk.features.cull) {
+            const std::size_t lx = std::size_t(tile_w) / per_item, ly = std::size_t(tile_h);
+            const std::size_t gx = std::size_t(f.tiles_x) * lx, gy = std::size_t(tiles_y) * ly;
+            queue.enqueueNDRangeKernel(k, cl::NullRange, cl::NDRange(gx, gy), cl::NDRange(lx, ly), nullptr, &ev);
+        } else {
+            const std::size_t local = per_item == 1 ? 256 : 16;
+            std::size_t items = (npix + per_item - 1) / per_item;
+            items = (items + local - 1) / local * local;
+            if (items > 0)
+                queue.enqueueNDRangeKernel(k, cl::NullRange, cl::NDRange(items), cl::NDRange(local), nullptr, &ev);
+        }
+        if (ev() != nullptr) events.push_back(ev);
+        // Map/unmap: makes the results visible in the caller's memory (no copy on a CPU).
+        void* mapped = queue.enqueueMapBuffer(out_b, CL_TRUE, CL_MAP_READ, 0, out_floats * sizeof(float));
+        queue.enqueueUnmapMemObject(out_b, mapped);
+        queue.finish();
+        for (cl::Event& e : events) {
+            const auto t0 = e.getProfilingInfo<CL_PROFILING_COMMAND_START>();
+            const auto t1 = e.getProfilingInfo<CL_PROFILING_COMMAND_END>();
+            kernel_ms += double(t1 - t0) * 1e-6;
+        }
+        last.lights_per_pixel = double(pk.points.size() + pk.spots.size() + pk.areas.size() + pk.dirs.size());
+        if (pk.features.cull && mask_words > 0) {
+            std::vector<cls_uint> m(mask_words);
+            queue.enqueueReadBuffer(masks_b, CL_TRUE, 0, mask_words * 4, m.data());
+            std::size_t bits = 0, tiles = 0;
+            const std::size_t words = f.cull_words;
+            for (std::size_t t = 0; t < std::size_t(f.tiles_x) * tiles_y; ++t) {
+                std::size_t b = 0;
+                for (std::size_t w = 0; w < words; ++w) b += std::size_t(__builtin_popcount(m[t * words + w]));
+                bits += b;
+                tiles += 1;
+            }
+            last.lights_per_pixel = double(bits) / double(std::max<std::size_t>(tiles, 1)) +
+                                    double(pk.areas.size() + pk.dirs.size());
+        }
+    }
+};
+
+Engine::Engine(EngineOptions options) : impl_(std::make_unique<Impl>(std::move(options))) {}
+Engine::~Engine() = default;
+Engine::Engine(Engine&&) noexcept = default;
+Engine& Engine::operator=(Engine&&) noexcept = default;
+
+std::vector<DeviceInfo> Engine::list_devices() {
+    std::vector<DeviceInfo> out;
+    for (const auto& [p, d] : all_devices()) out.push_back(info_of(p, d));
+    return out;
+}
+
+const DeviceInfo& Engine::device() const { return impl_->sel.info; }
+const ShadeStats& Engine::last_stats() const { return impl_->last; }
+ProgramCacheStats Engine::cache_stats() const { return impl_->cache_stats; }
+
+Image Engine::shade(const GBuffer& gbuffer, const Scene& scene, const ShadeOptions& options) {
+    Image out(gbuffer.width, gbuffer.height);
+    shade(gbuffer, scene, out, options);
+    return out;
+}
+
+namespace {
+void check_gbuffer(const GBuffer& g) {
+    if (g.width < 0 || g.height < 0)
+        throw ValidationError("gbuffer", "negative size " + std::to_string(g.width) + " x " + std::to_string(g.height));
+    const std::size_t need = padded_pixels(g.pixel_count());
+    auto check = [&](const char* name, std::size_t have, bool optional) {
+        if (optional && have == 0) return;
+        if (have < need)
+            throw ValidationError(std::string("gbuffer.") + name,
+                                  "holds " + std::to_string(have) + " entries, needs padded_pixels(" +
+                                      std::to_string(g.width) + " * " + std::to_string(g.height) +
+                                      ") = " + std::to_string(need) + " (construct with GBuffer(w, h))");
+    };
+    check("px", g.px.size(), false); check("py", g.py.size(), false); check("pz", g.pz.size(), false);
+    check("nx", g.nx.size(), false); check("ny", g.ny.size(), false); check("nz", g.nz.size(), false);
+    check("material", g.material.size(), true);
+    check("coverage", g.coverage.size(), true);
+}
+} // namespace
+
+void Engine::shade(const GBuffer& gbuffer, const Scene& scene, Image& out, const ShadeOptions& options) {
+    const auto t0 = Clock::now();
+    validate(scene);
+    check_gbuffer(gbuffer);
+    if (out.width != gbuffer.width || out.height != gbuffer.height ||
+        out.rgb.size() < 3 * padded_pixels(gbuffer.pixel_count()))
+        out = Image(gbuffer.width, gbuffer.height);
+    impl_->last = ShadeStats{};
+    if (gbuffer.pixel_count() == 0) return;
+    double kernel_ms = 0;
+    try {
+        impl_->dispatch(gbuffer, scene, options, out.rgb.data(), out.rgb.size(), true, kernel_ms);
+    } catch (const cl::Error& e) {
+        throw DeviceError("shading on '" + impl_->sel.info.name + "': " + detail::describe(e));
+    }
+    impl_->last.kernel_ms = kernel_ms;
+    impl_->last.total_ms = ms_since(t0);
+}
+
+namespace {
+GBuffer points_gbuffer(std::size_t n) {
+    return GBuffer(int(n), n > 0 ? 1 : 0, true, false);
+}
+} // namespace
+
+std::vector<float> Engine::shade_vertices(const Mesh& mesh, const Scene& scene, const ShadeOptions& options) {
+    const auto t0 = Clock::now();
+    validate(scene);
+    const std::size_t n = mesh.positions.size();
+    if (mesh.normals.size() != n)
+        throw ValidationError("mesh.normals", std::to_string(mesh.normals.size()) + " normals for " +
+                                                  std::to_string(n) + " positions");
+    GBuffer g = points_gbuffer(n);
+    for (std::size_t i = 0; i < n; ++i) {
+        g.px[i] = mesh.positions[i].x; g.py[i] = mesh.positions[i].y; g.pz[i] = mesh.positions[i].z;
+        g.nx[i] = mesh.normals[i].x; g.ny[i] = mesh.normals[i].y; g.nz[i] = mesh.normals[i].z;
+        g.material[i] = mesh.material;
+    }
+    // With per-triangle materials, a vertex takes the material of its first triangle.
+    if (!mesh.triangle_material.empty()) {
+        std::vector<bool> set(n, false);
+        for (std::size_t t = 0; t < mesh.triangle_count(); ++t)
+            for (int c = 0; c < 3; ++c) {
+                const std::uint32_t v = mesh.indices[3 * t + std::size_t(c)];
+                if (v < n && !set[v]) { g.material[v] = mesh.triangle_material[t]; set[v] = true; }
+            }
+    }
+    impl_->last = ShadeStats{};
+    std::vector<float> out(3 * padded_pixels(n));
+    if (n == 0) return {};
+    double kernel_ms = 0;
+    ShadeOptions o = options;
+    o.precision = o.precision == Precision::Half || o.precision == Precision::Oct16 ? Precision::Precise : o.precision;
+    try {
+        impl_->dispatch(g, scene, o, out.data(), out.size(), false, kernel_ms);
+    } catch (const cl::Error& e) {
+        throw DeviceError("vertex shading: " + detail::describe(e));
+    }
+    out.resize(3 * n);
+    impl_->last.kernel_ms = kernel_ms;
+    impl_->last.total_ms = ms_since(t0);
+    return out;
+}
+
+std::vector<float> Engine::shade_facets(const Mesh& mesh, const Scene& scene, const ShadeOptions& options) {
+    const auto t0 = Clock::now();
+    validate(scene);
+    const std::size_t nv = mesh.positions.size(), nt = mesh.triangle_count();
+    for (std::uint32_t i : mesh.indices)
+        if (i >= nv)
+            throw ValidationError("mesh.indices", "vertex index " + std::to_string(i) + " out of range (" +
+                                                      std::to_string(nv) + " vertices)");
+    impl_->last = ShadeStats{};
+    if (nt == 0) return {};
+    Impl& im = *impl_;
+    GBuffer g = points_gbuffer(nt);
+    for (std::size_t t = 0; t < nt; ++t) g.material[t] = mesh.material_of(t);
+    double kernel_ms = 0;
+    ShadeOptions o = options;
+    o.precision = o.precision == Precision::Half || o.precision == Precision::Oct16 ? Precision::Precise : o.precision;
+    std::vector<float> out(3 * padded_pixels(nt));
+    try {
+        // Facet centroids and normals on the device, one work-item per triangle.
+        std::vector<float> soa[3];
+        for (int c = 0; c < 3; ++c) {
+            soa[c].resize(std::max<std::size_t>(nv, 1));
+            for (std::size_t i = 0; i < nv; ++i) soa[c][i] = mesh.positions[i][c];
+        }
+        double build_ms = 0;
+        bool hit = false;
+        Packed pk = pack(scene, o, false, false, 0, false);
+        auto prog = im.program_for(pk.features, build_ms, hit);
+        im.last.build_ms += build_ms;
+        cl::Kernel& k = prog->facets;
+        int a = 0;
+        for (int c = 0; c < 3; ++c) k.setArg(a++, im.upload(im.facet_pts[std::size_t(c)], soa[c]));
+        k.setArg(a++, im.upload(im.facet_idx, mesh.indices));
+        k.setArg(a++, cls_uint(nt));
+        AlignedVector<float>* dst[6] = {&g.px, &g.py, &g.pz, &g.nx, &g.ny, &g.nz};
+        std::array<cl::Buffer, 6> outs;
+        for (int c = 0; c < 6; ++c) {
+            outs[std::size_t(c)] = cl::Buffer(im.context, CL_MEM_WRITE_ONLY | CL_MEM_USE_HOST_PTR,
+                                              dst[c]->size() * 4, dst[c]->data());
+            k.setArg(a++, outs[std::size_t(c)]);
+        }
+        cl::Event ev;
+        im.queue.enqueueNDRangeKernel(k, cl::NullRange, cl::NDRange(nt), cl::NullRange, nullptr, &ev);
+        for (auto& b : outs) {
+            void* p = im.queue.enqueueMapBuffer(b, CL_TRUE, CL_MAP_READ, 0, g.px.size() * 4);
+            im.queue.enqueueUnmapMemObject(b, p);
+        }
+        im.queue.finish();
+        kernel_ms += double(ev.getProfilingInfo<CL_PROFILING_COMMAND_END>() -
+                            ev.getProfilingInfo<CL_PROFILING_COMMAND_START>()) * 1e-6;
+        im.dispatch(g, scene, o, out.data(), out.size(), false, kernel_ms);
+    } catch (const cl::Error& e) {
+        throw DeviceError("facet shading: " + detail::describe(e));
+    }
+    out.resize(3 * nt);
+    im.last.kernel_ms = kernel_ms;
+    im.last.total_ms = ms_since(t0);
+    return out;
+}
+
+} // namespace clshade

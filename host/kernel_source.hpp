@@ -1,0 +1,12 @@
+// Internal: assembling a program's source from the embedded kernel files.
+#pragma once
+#include <string>
+#include <vector>
+
+namespace clshade::detail {
+
+/// The text of embedded file `name` with every `#include "x"` replaced by the text of
+/// embedded file x (each file once, like an include guard), prefixed by `prolog`.
+std::string assemble_source(const std::string& prolog, const std::vector<std::string>& roots);
+
+} // namespace clshade::detail

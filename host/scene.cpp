@@ -1,0 +1,222 @@
+#include <clshade/error.hpp>
+#include <clshade/scene.hpp>
+
+#include <cmath>
+#include <sstream>
+
+#include <glm/geometric.hpp>
+
+namespace clshade {
+
+const char* to_string(LightType t) noexcept {
+    switch (t) {
+    case LightType::Ambient: return "ambient";
+    case LightType::Directional: return "directional";
+    case LightType::Point: return "point";
+    case LightType::Spot: return "spot";
+    case LightType::Area: return "area";
+    }
+    return "?";
+}
+
+const char* to_string(FogMode m) noexcept {
+    switch (m) {
+    case FogMode::None: return "none";
+    case FogMode::Linear: return "linear";
+    case FogMode::Exp: return "exp";
+    case FogMode::Exp2: return "exp2";
+    }
+    return "?";
+}
+
+const char* to_string(SpecularModel m) noexcept {
+    return m == SpecularModel::Phong ? "phong" : "blinn-phong";
+}
+
+Light Light::ambient(dvec3 color) {
+    Light l;
+    l.type = LightType::Ambient;
+    l.color = color;
+    return l;
+}
+
+Light Light::directional(dvec3 direction, dvec3 color) {
+    Light l;
+    l.type = LightType::Directional;
+    l.direction = direction;
+    l.color = color;
+    return l;
+}
+
+Light Light::point(dvec3 position, dvec3 color, Attenuation att) {
+    Light l;
+    l.type = LightType::Point;
+    l.position = position;
+    l.color = color;
+    l.attenuation = att;
+    return l;
+}
+
+Light Light::spot(dvec3 position, dvec3 direction, dvec3 color, double outer_deg,
+                  double inner_deg, double exponent, Attenuation att) {
+    Light l = point(position, color, att);
+    l.type = LightType::Spot;
+    l.direction = direction;
+    l.outer_angle = outer_deg;
+    l.inner_angle = inner_deg;
+    l.exponent = exponent;
+    return l;
+}
+
+Light Light::area(dvec3 center, dvec3 u, dvec3 v, dvec3 color, int samples, Attenuation att) {
+    Light l = point(center, color, att);
+    l.type = LightType::Area;
+    l.u = u;
+    l.v = v;
+    l.samples = samples;
+    return l;
+}
+
+Material Material::plastic(dvec3 color, double shininess) {
+    return Material{color, color, dvec3(1.0), shininess};
+}
+
+Material Material::metal(dvec3 color, double shininess) {
+    return Material{color, color, color, shininess};
+}
+
+dvec3 Scene::total_ambient() const {
+    dvec3 sum = ambient;
+    for (const Light& l : lights)
+        if (l.type == LightType::Ambient) sum += l.color;
+    return sum;
+}
+
+namespace {
+
+std::string fmt(double x) {
+    std::ostringstream os;
+    os.precision(9);
+    os << x;
+    return os.str();
+}
+
+std::string fmt(const dvec3& v) {
+    return "[" + fmt(v.x) + ", " + fmt(v.y) + ", " + fmt(v.z) + "]";
+}
+
+[[noreturn]] void fail(const std::string& path, const std::string& what) {
+    throw ValidationError(path, what);
+}
+
+void finite(const std::string& path, double x) {
+    if (!std::isfinite(x)) fail(path, "must be finite, got " + fmt(x));
+}
+
+void finite(const std::string& path, const dvec3& v) {
+    for (int i = 0; i < 3; ++i)
+        if (!std::isfinite(v[i])) fail(path, "must be finite, got " + fmt(v));
+}
+
+void nonneg_color(const std::string& path, const dvec3& c) {
+    finite(path, c);
+    if (c.x < 0 || c.y < 0 || c.z < 0) fail(path, "colour must be >= 0, got " + fmt(c));
+}
+
+void unit_color(const std::string& path, const dvec3& c) {
+    finite(path, c);
+    for (int i = 0; i < 3; ++i)
+        if (c[i] < 0 || c[i] > 1) fail(path, "must be in [0, 1] per channel, got " + fmt(c));
+}
+
+void nonzero_dir(const std::string& path, const dvec3& d) {
+    finite(path, d);
+    if (d.x == 0 && d.y == 0 && d.z == 0) fail(path, "direction must be non-zero, got " + fmt(d));
+}
+
+void validate_attenuation(const std::string& p, const Light& l) {
+    const Attenuation& a = l.attenuation;
+    finite(p + ".attenuation", dvec3(a.kc, a.kl, a.kq));
+    if (a.kc < 0 || a.kl < 0 || a.kq < 0)
+        fail(p + ".attenuation", "coefficients must be >= 0, got " + fmt(dvec3(a.kc, a.kl, a.kq)));
+    if (a.kc == 0 && a.kl == 0 && a.kq == 0)
+        fail(p + ".attenuation", "coefficients must not all be zero, got [0, 0, 0]");
+    finite(p + ".radius", l.radius);
+    if (l.radius < 0) fail(p + ".radius", "must be >= 0, got " + fmt(l.radius));
+    if (l.range) {
+        finite(p + ".range", *l.range);
+        if (!(*l.range > 0)) fail(p + ".range", "must be > 0, got " + fmt(*l.range));
+    }
+}
+
+} // namespace
+
+void validate(const Scene& s) {
+    finite("eye", s.eye);
+    nonneg_color("ambient", s.ambient);
+    nonneg_color("background", s.background);
+    for (std::size_t i = 0; i < s.lights.size(); ++i) {
+        const Light& l = s.lights[i];
+        const std::string p = "lights[" + std::to_string(i) + "]";
+        nonneg_color(p + ".color", l.color);
+        switch (l.type) {
+        case LightType::Ambient: break;
+        case LightType::Directional: nonzero_dir(p + ".direction", l.direction); break;
+        case LightType::Spot:
+            nonzero_dir(p + ".direction", l.direction);
+            finite(p + ".outer_angle", l.outer_angle);
+            finite(p + ".inner_angle", l.inner_angle);
+            finite(p + ".exponent", l.exponent);
+            if (!(l.outer_angle > 0 && l.outer_angle <= 180))
+                fail(p + ".outer_angle", "must be in (0, 180] degrees, got " + fmt(l.outer_angle));
+            if (l.inner_angle < 0)
+                fail(p + ".inner_angle", "must be >= 0 degrees, got " + fmt(l.inner_angle));
+            if (l.inner_angle > l.outer_angle)
+                fail(p + ".inner_angle", "must not exceed outer_angle " + fmt(l.outer_angle) +
+                                             ", got " + fmt(l.inner_angle));
+            if (l.exponent < 0) fail(p + ".exponent", "must be >= 0, got " + fmt(l.exponent));
+            [[fallthrough]];
+        case LightType::Point:
+            finite(p + ".position", l.position);
+            validate_attenuation(p, l);
+            break;
+        case LightType::Area: {
+            finite(p + ".center", l.position);
+            finite(p + ".u", l.u);
+            finite(p + ".v", l.v);
+            validate_attenuation(p, l);
+            if (l.samples < 1) fail(p + ".samples", "must be >= 1, got " + std::to_string(l.samples));
+            if (l.samples > 64) fail(p + ".samples", "must be <= 64, got " + std::to_string(l.samples));
+            const dvec3 m = glm::cross(l.u, l.v);
+            if (!(glm::length(m) > 0))
+                fail(p + ".u", "area light has zero area (u x v = 0): u = " + fmt(l.u) + ", v = " + fmt(l.v));
+            break;
+        }
+        }
+    }
+    if (s.materials.empty()) fail("materials", "at least one material is needed");
+    for (std::size_t i = 0; i < s.materials.size(); ++i) {
+        const Material& m = s.materials[i];
+        const std::string p = "materials[" + std::to_string(i) + "]";
+        unit_color(p + ".ka", m.ka);
+        unit_color(p + ".kd", m.kd);
+        unit_color(p + ".ks", m.ks);
+        finite(p + ".shininess", m.shininess);
+        if (m.shininess < 0) fail(p + ".shininess", "must be >= 0, got " + fmt(m.shininess));
+    }
+    const Fog& f = s.fog;
+    if (f.mode != FogMode::None) {
+        nonneg_color("fog.color", f.color);
+        if (f.mode == FogMode::Linear) {
+            finite("fog.start", f.start);
+            finite("fog.end", f.end);
+            if (f.start > f.end)
+                fail("fog.start", "must not exceed fog.end " + fmt(f.end) + ", got " + fmt(f.start));
+        } else {
+            finite("fog.density", f.density);
+            if (f.density < 0) fail("fog.density", "must be >= 0, got " + fmt(f.density));
+        }
+    }
+}
+
+} // namespace clshade

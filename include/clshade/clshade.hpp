@@ -1,0 +1,12 @@
+// clshade/clshade.hpp - the whole public API.
+#pragma once
+#include <clshade/aligned.hpp>
+#include <clshade/camera.hpp>
+#include <clshade/engine.hpp>
+#include <clshade/error.hpp>
+#include <clshade/gbuffer.hpp>
+#include <clshade/image.hpp>
+#include <clshade/mesh.hpp>
+#include <clshade/reference.hpp>
+#include <clshade/render.hpp>
+#include <clshade/scene.hpp>

@@ -1,0 +1,113 @@
+// clshade/engine.hpp - the OpenCL engine: device choice, specialised programs, shading.
+#pragma once
+#include <cstdint>
+#include <memory>
+#include <string>
+#include <vector>
+
+#include <clshade/gbuffer.hpp>
+#include <clshade/image.hpp>
+#include <clshade/mesh.hpp>
+#include <clshade/scene.hpp>
+
+namespace clshade {
+
+/// Named precision modes: each is a measured trade of error for run time (README).
+enum class Precision : std::uint8_t {
+    Precise, ///< accurate math, camera-relative extended-precision positions (default)
+    Native,  ///< OpenCL native_* builtins (rsqrt, divide, powr) where they apply
+    Fast,    ///< -cl-fast-relaxed-math and a low-order pow/rsqrt; error bound in README
+    Half,    ///< precise math on a half-precision G-buffer (positions and normals)
+    Oct16,   ///< precise math, float positions, octahedral 2x16-bit unit normals
+};
+const char* to_string(Precision p) noexcept;
+/// "precise", "native", "fast", "half", "oct16"; throws ValidationError otherwise.
+Precision parse_precision(const std::string& name);
+std::vector<Precision> all_precisions();
+
+enum class KernelKind : std::uint8_t {
+    Specialised, ///< compiled for the scene's features and light counts (default)
+    Generic,     ///< every feature compiled in, counts at run time
+};
+
+struct EngineOptions {
+    /// Case-insensitive substring of "platform name / device name". Empty: the
+    /// environment variable CLSHADE_DEVICE, else PoCL's CPU device, else the first device.
+    std::string device;
+    /// Appended to every program's build options; the environment variable
+    /// CLSHADE_BUILD_OPTIONS is appended too.
+    std::string build_options;
+    /// Directory to write each assembled kernel source, its options and build log
+    /// into; empty: the environment variable CLSHADE_DUMP_DIR, else none.
+    std::string dump_dir;
+};
+
+struct ShadeOptions {
+    Precision precision = Precision::Precise;
+    KernelKind kernel = KernelKind::Specialised;
+    /// Tiled culling of lights that have a finite range: exact (the window is 0 outside).
+    bool cull = true;
+    /// > 0: also cull unranged point/spot lights where max(colour)*att(d)*2 < this
+    /// radiance. A precision trade, reported as such; 0: off.
+    double cull_threshold = 0.0;
+};
+
+struct ShadeStats {
+    double kernel_ms = 0;     ///< device time of the shading (and culling) kernels
+    double total_ms = 0;      ///< wall time of the whole call
+    double build_ms = 0;      ///< program build time in this call (0 on a cache hit)
+    bool cache_hit = false;   ///< the specialised program came from the cache
+    double lights_per_pixel = 0; ///< average point/spot/area-sample evaluations per lit pixel (culling)
+    std::string build_options;   ///< full option string of the program used
+};
+
+struct ProgramCacheStats {
+    std::size_t builds = 0;
+    std::size_t hits = 0;
+    double build_ms_total = 0;
+};
+
+struct DeviceInfo {
+    std::string platform;
+    std::string name;
+    std::string version;
+    int compute_units = 0;
+    bool is_cpu = false;
+};
+
+class Engine {
+public:
+    explicit Engine(EngineOptions options = {});
+    ~Engine();
+    Engine(Engine&&) noexcept;
+    Engine& operator=(Engine&&) noexcept;
+    Engine(const Engine&) = delete;
+    Engine& operator=(const Engine&) = delete;
+
+    /// Every platform/device the OpenCL ICD loader sees.
+    static std::vector<DeviceInfo> list_devices();
+    const DeviceInfo& device() const;
+
+    /// Deferred (Phong) shading of every pixel. Validates the scene and the G-buffer's
+    /// material indices first. Buffers and programs are reused across calls.
+    Image shade(const GBuffer& gbuffer, const Scene& scene, const ShadeOptions& options = {});
+    void shade(const GBuffer& gbuffer, const Scene& scene, Image& out,
+               const ShadeOptions& options = {});
+
+    /// Gouraud: the equation at every vertex of `mesh`; 3 floats (linear RGB) per vertex.
+    std::vector<float> shade_vertices(const Mesh& mesh, const Scene& scene,
+                                      const ShadeOptions& options = {});
+    /// Flat: the equation at every triangle's centroid with its facet normal;
+    /// 3 floats per triangle.
+    std::vector<float> shade_facets(const Mesh& mesh, const Scene& scene,
+                                    const ShadeOptions& options = {});
+
+    const ShadeStats& last_stats() const;
+    ProgramCacheStats cache_stats() const;
+
+private:
+    struct Impl;
+    std::unique_ptr<Impl> impl_;
+};
+
+} // namespace clshade

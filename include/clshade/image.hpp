@@ -1,0 +1,30 @@
+// clshade/image.hpp - linear HDR float RGB image and its 8-bit sRGB display form.
+#pragma once
+#include <cstddef>
+#include <cstdint>
+#include <vector>
+
+#include <clshade/aligned.hpp>
+
+namespace clshade {
+
+/// Linear float RGB, interleaved, row-major, y down. `rgb` holds
+/// 3 * padded_pixels(width*height) floats.
+struct Image {
+    int width = 0;
+    int height = 0;
+    AlignedVector<float> rgb;
+
+    Image() = default;
+    Image(int width, int height);
+    std::size_t pixel_count() const { return std::size_t(width) * std::size_t(height); }
+    float* at(int x, int y) { return &rgb[3 * (std::size_t(y) * std::size_t(width) + std::size_t(x))]; }
+    const float* at(int x, int y) const { return &rgb[3 * (std::size_t(y) * std::size_t(width) + std::size_t(x))]; }
+};
+
+/// SPEC's display form: clamp to [0,1], sRGB encode, round to 8 bits.
+std::uint8_t srgb_encode8(float linear);
+/// Interleaved 8-bit sRGB, 3 * width * height bytes, no padding.
+std::vector<std::uint8_t> to_srgb8(const Image& image);
+
+} // namespace clshade

@@ -1,0 +1,221 @@
+/* deferred.cl - Phong shading of a G-buffer: the equation at every pixel.
+ *
+ * Each work-item shades PIXVEC groups of VW consecutive pixels of a row-major
+ * G-buffer whose arrays are padded to a multiple of 16 pixels (padding is background).
+ * Without culling the dispatch is 1-D over the flat pixel index; with CULL it is 2-D,
+ * one work-item per row of a TILE_W x TILE_H tile and a work-group per tile, and the
+ * tile's light mask (cull.cl) selects the point and spot lights. */
+#include "illumination.cl"
+
+#if GB_FORMAT == 1
+#define GB_POS_T half
+#define GB_NRM_T half
+#define LOAD_POS(p) VLOAD_HALF(0, p)
+#define LOAD_NRM(p) VLOAD_HALF(0, p)
+#define LANE_POS(p, i) vload_half((i), (p))
+#define LANE_NRM(p, i) vload_half((i), (p))
+#else
+#define GB_POS_T float
+#define LOAD_POS(p) VLOAD(0, p)
+#define LANE_POS(p, i) ((p)[(i)])
+#if GB_FORMAT == 2
+#define GB_NRM_T uint
+#else
+#define GB_NRM_T float
+#define LOAD_NRM(p) VLOAD(0, p)
+#define LANE_NRM(p, i) ((p)[(i)])
+#endif
+#endif
+
+#if GB_FORMAT == 2
+/* Octahedral unit-vector decoding (Cigolle et al., "A Survey of Efficient
+ * Representations for Independent Unit Vectors", JCGT 2014), 2 x 16 bits. */
+CLS_INLINE void cls_oct_decode(uintV packed, floatV* x, floatV* y, floatV* z) {
+    floatV u = convert_floatV(packed & 0xffffu) * (2.0f / 65535.0f) - 1.0f;
+    floatV v = convert_floatV(packed >> 16) * (2.0f / 65535.0f) - 1.0f;
+    floatV w = 1.0f - fabs(u) - fabs(v);
+    floatV t = max(-w, 0.0f);
+    u += select(t, -t, MASK(u >= 0.0f));
+    v += select(t, -t, MASK(v >= 0.0f));
+    *x = u; *y = v; *z = w;
+}
+#endif
+
+CLS_INLINE void cls_store_rgb(__global float* out, size_t first, floatV r, floatV g, floatV b, int count) {
+#if VW == 1
+    if (count > 0) vstore3((float3)(r, g, b), first, out);
+#else
+    floatV_lanes lr, lg, lb;
+    lr.v = r; lg.v = g; lb.v = b;
+    if (count == VW) {
+        float tmp[3 * VW];
+        for (int k = 0; k < VW; ++k) {
+            tmp[3 * k] = lr.s[k];
+            tmp[3 * k + 1] = lg.s[k];
+            tmp[3 * k + 2] = lb.s[k];
+        }
+        for (int k = 0; k < 3; ++k) VSTORE(VLOAD(k, tmp), 0, out + 3 * first + (size_t)(k * VW));
+    } else {
+        for (int k = 0; k < count; ++k) {
+            out[3 * (first + k)] = lr.s[k];
+            out[3 * (first + k) + 1] = lg.s[k];
+            out[3 * (first + k) + 2] = lb.s[k];
+        }
+    }
+#endif
+}
+
+/* One group of VW pixels: its G-buffer values and which lanes are lit. `count` lanes
+ * are real (fewer at the right edge of a tiled row, none past it). */
+typedef struct {
+    floatV px, py, pz, nx, ny, nz;
+    intV lit;
+    size_t first;
+    int count;
+} cls_group;
+
+CLS_INLINE cls_group cls_load_group(__global const GB_POS_T* gpx, __global const GB_POS_T* gpy,
+                                    __global const GB_POS_T* gpz, __global const GB_NRM_T* gnx,
+                                    __global const GB_NRM_T* gny, __global const GB_NRM_T* gnz,
+                                    __global const float* gcov, size_t first, int count) {
+    cls_group q;
+    q.first = first;
+    q.count = count;
+    if (count <= 0) {
+        q.px = q.py = q.pz = q.nx = q.ny = q.nz = (floatV)0.0f;
+        q.lit = (intV)0;
+        return q;
+    }
+#if VW > 1
+    if (count < VW) {
+        /* Partial group at a row's end: lane loads, clamped to the row. */
+        floatV_lanes a, b, c, d, e, h, cv;
+        for (int k = 0; k < VW; ++k) {
+            size_t i = first + (size_t)min(k, count - 1);
+            a.s[k] = LANE_POS(gpx, i); b.s[k] = LANE_POS(gpy, i); c.s[k] = LANE_POS(gpz, i);
+#if GB_FORMAT == 2
+            d.s[k] = as_float(gnx[i]); e.s[k] = 0.0f; h.s[k] = 0.0f;
+#else
+            d.s[k] = LANE_NRM(gnx, i); e.s[k] = LANE_NRM(gny, i); h.s[k] = LANE_NRM(gnz, i);
+#endif
+#if HAS_COVERAGE
+            cv.s[k] = gcov[i];
+#endif
+        }
+        q.px = a.v; q.py = b.v; q.pz = c.v;
+#if GB_FORMAT == 2
+        cls_oct_decode(as_uintV(d.v), &q.nx, &q.ny, &q.nz);
+#else
+        q.nx = d.v; q.ny = e.v; q.nz = h.v;
+#endif
+        intV_lanes lane;
+        for (int k = 0; k < VW; ++k) lane.s[k] = k < count ? -1 : 0;
+        q.lit = lane.v & MASK(q.nx != 0.0f || q.ny != 0.0f || q.nz != 0.0f);
+#if HAS_COVERAGE
+        q.lit &= MASK(cv.v > 0.0f);
+#endif
+        return q;
+    }
+#endif
+    q.px = LOAD_POS(gpx + first); q.py = LOAD_POS(gpy + first); q.pz = LOAD_POS(gpz + first);
+#if GB_FORMAT == 2
+    cls_oct_decode(VLOAD(0, gnx + first), &q.nx, &q.ny, &q.nz);
+    (void)gny; (void)gnz;
+#else
+    q.nx = LOAD_NRM(gnx + first); q.ny = LOAD_NRM(gny + first); q.nz = LOAD_NRM(gnz + first);
+#endif
+    /* Background: no coverage, or a normal that is exactly zero (oct16 carries
+     * background in the coverage plane the host writes). */
+    q.lit = MASK(q.nx != 0.0f || q.ny != 0.0f || q.nz != 0.0f);
+#if HAS_COVERAGE
+    q.lit &= MASK(VLOAD(0, gcov + first) > 0.0f);
+#else
+    (void)gcov;
+#endif
+    return q;
+}
+
+__kernel void shade_deferred(__global const GB_POS_T* restrict gpx, __global const GB_POS_T* restrict gpy,
+                             __global const GB_POS_T* restrict gpz, __global const GB_NRM_T* restrict gnx,
+                             __global const GB_NRM_T* restrict gny, __global const GB_NRM_T* restrict gnz,
+                             __global const uint* restrict gmat, __global const float* restrict gcov,
+                             __global float* restrict out, const cls_frame frame,
+                             __global const cls_dir_light* restrict dirs,
+                             __global const cls_pos_light* restrict points,
+                             __global const cls_pos_light* restrict spots,
+                             __global const cls_pos_light* restrict areas,
+                             __global const cls_material* restrict mats,
+                             __global const uint* restrict cull_masks) {
+    const cls_frame f = frame;
+    cls_group q[PIXVEC];
+#if CULL
+    const uint x0 = (uint)get_global_id(0) * (VW * PIXVEC);
+    const uint y = (uint)get_global_id(1);
+    if (y >= f.height || x0 >= f.width) return;
+    const size_t row = (size_t)y * f.width;
+    __global const uint* tile_mask =
+        cull_masks + ((size_t)get_group_id(1) * f.tiles_x + get_group_id(0)) * f.cull_words;
+    for (int h = 0; h < PIXVEC; ++h) {
+        int x = (int)x0 + h * VW;
+        q[h] = cls_load_group(gpx, gpy, gpz, gnx, gny, gnz, gcov, row + (size_t)x,
+                              min(VW, (int)f.width - x));
+    }
+#else
+    const size_t first = get_global_id(0) * (VW * PIXVEC);
+    const size_t npix = (size_t)f.width * f.height;
+    if (first >= npix) return;
+    __global const uint* tile_mask = cull_masks;
+    for (int h = 0; h < PIXVEC; ++h) {
+        size_t fh = first + (size_t)(h * VW);
+        /* Padding lanes of the last group are background (zero normals), so a whole
+         * group is loaded; a group wholly past the end is skipped. */
+        q[h] = cls_load_group(gpx, gpy, gpz, gnx, gny, gnz, gcov, fh, fh < npix ? VW : 0);
+    }
+#endif
+    intV any_lit = q[0].lit;
+    for (int h = 1; h < PIXVEC; ++h) any_lit |= q[h].lit;
+
+    floatV r[PIXVEC], g[PIXVEC], b[PIXVEC];
+    for (int h = 0; h < PIXVEC; ++h) {
+        r[h] = (floatV)f.bg_r; g[h] = (floatV)f.bg_g; b[h] = (floatV)f.bg_b;
+    }
+    if (ANY(any_lit)) {
+        floatV ka_r[PIXVEC], ka_g[PIXVEC], ka_b[PIXVEC], kd_r[PIXVEC], kd_g[PIXVEC], kd_b[PIXVEC];
+        floatV ks_r[PIXVEC], ks_g[PIXVEC], ks_b[PIXVEC];
+        cls_surface s[PIXVEC];
+        for (int h = 0; h < PIXVEC; ++h) {
+            s[h] = cls_make_surface(q[h].px, q[h].py, q[h].pz, q[h].nx, q[h].ny, q[h].nz, q[h].lit, &f);
+#if UNIFORM_MATERIAL
+            (void)gmat;
+            ka_r[h] = mats[0].ka_ia_r; ka_g[h] = mats[0].ka_ia_g; ka_b[h] = mats[0].ka_ia_b;
+            kd_r[h] = mats[0].kd_r; kd_g[h] = mats[0].kd_g; kd_b[h] = mats[0].kd_b;
+            ks_r[h] = mats[0].ks_r; ks_g[h] = mats[0].ks_g; ks_b[h] = mats[0].ks_b;
+            s[h].shininess = mats[0].shininess;
+#else
+            floatV_lanes a0, a1, a2, d0, d1, d2, s0, s1, s2, sh;
+            for (int k = 0; k < VW; ++k) {
+                uint m_index = 0u;
+                if (k < q[h].count) m_index = min(gmat[q[h].first + (size_t)k], f.n_materials - 1u);
+                __global const cls_material* m = mats + m_index;
+                a0.s[k] = m->ka_ia_r; a1.s[k] = m->ka_ia_g; a2.s[k] = m->ka_ia_b;
+                d0.s[k] = m->kd_r; d1.s[k] = m->kd_g; d2.s[k] = m->kd_b;
+                s0.s[k] = m->ks_r; s1.s[k] = m->ks_g; s2.s[k] = m->ks_b;
+                sh.s[k] = m->shininess;
+            }
+            ka_r[h] = a0.v; ka_g[h] = a1.v; ka_b[h] = a2.v; kd_r[h] = d0.v; kd_g[h] = d1.v; kd_b[h] = d2.v;
+            ks_r[h] = s0.v; ks_g[h] = s1.v; ks_b[h] = s2.v; s[h].shininess = sh.v;
+#endif
+        }
+        cls_sums acc[PIXVEC];
+        cls_light_sums(s, acc, &f, dirs, points, spots, areas, tile_mask);
+        for (int h = 0; h < PIXVEC; ++h) {
+            floatV cr, cg, cb;
+            cls_compose(acc + h, s + h, &f, ka_r[h], ka_g[h], ka_b[h], kd_r[h], kd_g[h], kd_b[h],
+                        ks_r[h], ks_g[h], ks_b[h], &cr, &cg, &cb);
+            r[h] = select(r[h], cr, q[h].lit);
+            g[h] = select(g[h], cg, q[h].lit);
+            b[h] = select(b[h], cb, q[h].lit);
+        }
+    }
+    for (int h = 0; h < PIXVEC; ++h) cls_store_rgb(out, q[h].first, r[h], g[h], b[h], q[h].count);
+}

@@ -1,0 +1,191 @@
+/* mathlib.cl - the few transcendental functions the model needs, written so that
+ * they vectorise (PoCL's implicit vectoriser does not vectorise pow/exp2/log2), with
+ * their accuracy stated. MATH_MODE picks the variant:
+ *   0 precise: Cephes-style logf/expf (about 2 ulp each), 1/sqrt correctly rounded.
+ *   1 native:  OpenCL native_* builtins.
+ *   2 fast:    shorter polynomials, estimate-based rsqrt (built with fast-relaxed-math).
+ * References: S. L. Moshier, Cephes Math Library (logf.c, expf.c), the polynomials
+ * of which are the classic single-precision minimax fits. */
+#ifndef CLSHADE_MATHLIB_CL
+#define CLSHADE_MATHLIB_CL
+
+#include "common.cl"
+
+#define LN2_HI 0.693359375f
+#define LN2_LO -2.12194440e-4f
+#define LOG2E 1.44269504088896341f
+#define SQRT_HALF 0.70710678118654752f
+
+/* Round to the nearest integer for |x| < 2^22, as a float and as an int: adding
+ * 1.5 * 2^23 leaves the integer in the low mantissa bits. PoCL 3.1's rint() on vectors
+ * is a dozen instructions; this is two. (Not under fast-relaxed-math, which may fold
+ * (x + M) - M into x: fast mode uses convert_int_rte.) */
+#define ROUND_MAGIC 12582912.0f
+CLS_INLINE floatV cls_round(floatV x, intV* n) {
+#if MATH_MODE == 2
+    *n = CAT(convert_int, CAT(VW_SUFFIX, _rte))(x);
+    return convert_floatV(*n);
+#else
+    floatV t = x + ROUND_MAGIC;
+    *n = as_intV(t) - 0x4b400000;
+    return t - ROUND_MAGIC;
+#endif
+}
+
+/* 2^k for integer k in [-126, 127], from the exponent bits. */
+CLS_INLINE floatV cls_pow2i(intV k) { return as_floatV((k + 127) << 23); }
+
+/* A power of two that brings max(|x|,|y|,|z|) = m (m > 0, denormal included) into
+ * [1, 4): used to normalise vectors of any length without overflow or underflow. */
+CLS_INLINE floatV cls_rescale_for(floatV m) {
+    intV e = (as_intV(m) >> 23) & 0xff;        /* biased exponent, 0 for denormals */
+    intV field = clamp(254 - e, (intV)1, (intV)254);
+    return as_floatV(field << 23);
+}
+
+#if MATH_MODE == 1
+CLS_INLINE floatV cls_rsqrt(floatV x) { return native_rsqrt(x); }
+CLS_INLINE floatV cls_recip(floatV x) { return native_recip(x); }
+CLS_INLINE floatV cls_div(floatV a, floatV b) { return native_divide(a, b); }
+#elif MATH_MODE == 2
+/* Under -cl-fast-relaxed-math LLVM turns this into an estimate and one Newton step. */
+CLS_INLINE floatV cls_rsqrt(floatV x) { return native_rsqrt(x); }
+CLS_INLINE floatV cls_recip(floatV x) { return native_recip(x); }
+CLS_INLINE floatV cls_div(floatV a, floatV b) { return native_divide(a, b); }
+#else
+/* Correctly rounded sqrt and divide (vsqrtps + vdivps): measured faster on this CPU
+ * than an estimate with three Newton steps. */
+CLS_INLINE floatV cls_rsqrt(floatV x) { return 1.0f / sqrt(x); }
+CLS_INLINE floatV cls_recip(floatV x) { return 1.0f / x; }
+CLS_INLINE floatV cls_div(floatV a, floatV b) { return a / b; }
+#endif
+
+/* ln(x) for x = 1 - t in (0, 1], given t exactly: for x >= sqrt(1/2) the reduced
+ * argument x - 1 is -t itself, so ln(1 - t) keeps full relative accuracy when t is
+ * tiny (a cosine near 1 at shininess 1e6: 1 - cos = |R - V|^2 / 2, no cancellation).
+ * x must be >= FLT_MIN. Cephes logf polynomial, |rel. error| < 2e-7 on the reduced range. */
+CLS_INLINE floatV cls_log1m(floatV t, floatV x) {
+    intV bits = as_intV(x);
+    intV e = ((bits >> 23) & 0xff) - 126;           /* x = 2^e * m, m in [0.5, 1) */
+    floatV m = as_floatV((bits & 0x007fffff) | 0x3f000000);
+    intV small = MASK(m < SQRT_HALF);                      /* m in [sqrt(1/2), sqrt(2)) after: */
+    e = select(e, e - 1, small);
+    m = select(m, m + m, small);
+    floatV f = m - 1.0f;                             /* exact (Sterbenz) */
+    intV near1 = MASK(x >= SQRT_HALF);                     /* then e == 0 and f = -t */
+    f = select(f, -t, near1);
+    e = select(e, (intV)0, near1);
+    floatV fe = convert_floatV(e);
+    floatV z = f * f;
+    floatV p = 7.0376836292e-2f;
+    p = fma(p, f, -1.1514610310e-1f);
+    p = fma(p, f, 1.1676998740e-1f);
+    p = fma(p, f, -1.2420140846e-1f);
+    p = fma(p, f, 1.4249322787e-1f);
+    p = fma(p, f, -1.6668057665e-1f);
+    p = fma(p, f, 2.0000714765e-1f);
+    p = fma(p, f, -2.4999993993e-1f);
+    p = fma(p, f, 3.3333331174e-1f);
+    floatV y = f * z * p;
+    y = fma(fe, LN2_LO, y);
+    y = fma(-0.5f, z, y);
+    return f + y + fe * LN2_HI;
+}
+
+/* e^y for y <= 0; 0 below -87.3 (results under FLT_MIN flush to zero).
+ * Cephes expf: |rel. error| < 2e-7. */
+CLS_INLINE floatV cls_exp_neg(floatV y) {
+    intV under = MASK(y < -87.33f);
+    y = max(y, -87.33f);
+    intV ni;
+    floatV n = cls_round(y * LOG2E, &ni);
+    floatV r = fma(n, -LN2_HI, y);
+    r = fma(n, -LN2_LO, r);
+    floatV p = 1.9875691500e-4f;
+    p = fma(p, r, 1.3981999507e-3f);
+    p = fma(p, r, 8.3334519073e-3f);
+    p = fma(p, r, 4.1665795894e-2f);
+    p = fma(p, r, 1.6666665459e-1f);
+    p = fma(p, r, 5.0000001201e-1f);
+    floatV er = fma(p, r * r, r) + 1.0f;
+    floatV res = er * cls_pow2i(ni);
+    return select(res, (floatV)0.0f, under);
+}
+
+/* Fast mode: ln(x) through atanh, |rel. error| < 3e-8 + the divide's. */
+CLS_INLINE floatV cls_log_fast(floatV x) {
+    intV bits = as_intV(x);
+    intV e = ((bits >> 23) & 0xff) - 127;
+    floatV m = as_floatV((bits & 0x007fffff) | 0x3f800000); /* [1, 2) */
+    intV big = MASK(m > 1.41421356f);
+    e = select(e, e + 1, big);
+    m = select(m, 0.5f * m, big);
+    floatV u = native_divide(m - 1.0f, m + 1.0f);           /* |u| <= 0.1716 */
+    floatV u2 = u * u;
+    floatV p = fma(u2, 0.142857143f, 0.2f);
+    p = fma(p, u2, 0.333333333f);
+    p = fma(p, u2, 1.0f);
+    return fma(convert_floatV(e), 0.693147181f, 2.0f * u * p);
+}
+
+/* Fast mode: e^y for y <= 0, degree-5 Taylor on |r| <= ln2/2: |rel. error| < 3e-6. */
+CLS_INLINE floatV cls_exp_fast(floatV y) {
+    intV under = MASK(y < -87.33f);
+    y = max(y, -87.33f);
+    intV ni;
+    floatV n = cls_round(y * LOG2E, &ni);
+    floatV r = fma(n, -0.693147181f, y);
+    floatV p = fma(r, 8.33333333e-3f, 4.16666667e-2f);
+    p = fma(p, r, 1.66666667e-1f);
+    p = fma(p, r, 0.5f);
+    p = fma(p, r, 1.0f);
+    p = fma(p, r, 1.0f);
+    return select(p * cls_pow2i(ni), (floatV)0.0f, under);
+}
+
+/* x^s for a cosine x = 1 - t (t = 1 - x known accurately), SPEC's rules:
+ * x <= 0 gives 0 for s > 0; x^0 = 1 for every x >= 0. */
+CLS_INLINE floatV cls_pow_cos(floatV x, floatV t, floatV s) {
+    intV zero_s = MASK(s == 0.0f);
+    intV lit = MASK(x > 0.0f);
+    floatV xs = max(x, 1.17549435e-38f);
+#if MATH_MODE == 1
+    floatV r = native_powr(xs, s);
+#elif MATH_MODE == 2
+    floatV r = cls_exp_fast(s * cls_log_fast(xs));
+    (void)t;
+#else
+    floatV r = cls_exp_neg(s * cls_log1m(t, xs));
+#endif
+    r = select((floatV)0.0f, r, lit);
+    return select(r, (floatV)1.0f, zero_s);
+}
+
+/* The specular lobe x^s. With one material whose shininess is a small integer
+ * (SPEC_INT = s, 1..64) the host compiles s in and x^s is a chain of at most 11
+ * multiplications (binary powering): relative error <= (2 log2(s)) ulp, about s times
+ * cheaper to tolerate than to compute exp(s ln x); otherwise cls_pow_cos. */
+#ifndef SPEC_INT
+#define SPEC_INT 0
+#endif
+CLS_INLINE floatV cls_spec_pow(floatV x, floatV t, floatV s) {
+#if SPEC_INT > 0
+    (void)t; (void)s;
+    floatV base = max(x, 0.0f), result = (floatV)1.0f;
+    for (int e = SPEC_INT; e > 0; e >>= 1) {      /* unrolled: SPEC_INT is a constant */
+        if (e & 1) result *= base;
+        if (e > 1) base *= base;
+    }
+    return result;
+#else
+    return cls_pow_cos(x, t, s);
+#endif
+}
+
+/* max(c, 0)^e for the spot fall-off (c a cosine, e >= 0; e = 0 gives 1). */
+CLS_INLINE floatV cls_pow_pos(floatV c, float e) {
+    floatV t = 1.0f - c;
+    return cls_pow_cos(c, t, (floatV)e);
+}
+
+#endif /* CLSHADE_MATHLIB_CL */

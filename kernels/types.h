@@ -1,0 +1,70 @@
+/* types.h - the records that cross from the host to the kernels.
+ *
+ * Included by OpenCL C and by C++ (host/engine.cpp), which static_asserts sizes and
+ * offsets against this one definition. Only 32-bit float/uint fields, so layouts
+ * agree without packing pragmas.
+ *
+ * Positions travel as hi/lo float pairs of a double: P - S_hi is exact when P and
+ * S_hi are close (Sterbenz), and adding S_lo then gives a difference accurate to
+ * about one float ulp even at 1e6 from the origin.
+ */
+#ifndef CLSHADE_TYPES_H
+#define CLSHADE_TYPES_H
+
+#ifdef __OPENCL_C_VERSION__
+typedef uint cls_uint;
+#else
+#include <cstdint>
+typedef std::uint32_t cls_uint;
+#endif
+
+/* A directional light: L = -normalize(D), colour. 8 floats. */
+typedef struct {
+    float lx, ly, lz; /* unit vector towards the light */
+    float r, g, b;    /* colour */
+    float pad0, pad1;
+} cls_dir_light;
+
+/* A positional light: point, spot, or one area-light sample. 24 floats.
+ * att(d) = window(d) / (kc + kl de + kq de^2), de = max(d, radius);
+ * window = clamp(1 - (d^2 inv_range2)^2, 0, 1)^2, inv_range2 = 0: no range. */
+typedef struct {
+    float sx, sy, sz;          /* position (hi part), relative to the frame origin */
+    float slx, sly, slz;       /* position (lo part) */
+    float r, g, b;             /* colour (area: per sample) */
+    float kc, kl, kq;          /* attenuation coefficients */
+    float radius;              /* de = max(d, radius) */
+    float inv_range2;          /* 1 / range^2, 0 without a range */
+    float ax, ay, az;          /* spot: unit axis (the way light travels); area: emitter normal m */
+    float cos_outer;           /* spot: cos theta_o */
+    float inv_cos_span;        /* spot: 1 / (cos theta_i - cos theta_o); 0: hard edge */
+    float exponent;            /* spot: fall-off exponent e */
+    float cull_radius;         /* range, or the threshold-culling radius; 0 = unbounded */
+    float pad0, pad1, pad2;
+} cls_pos_light;
+
+/* One material, ka premultiplied by the total ambient Ia (in double, on the host). */
+typedef struct {
+    float ka_ia_r, ka_ia_g, ka_ia_b;
+    float kd_r, kd_g, kd_b;
+    float ks_r, ks_g, ks_b;
+    float shininess;
+    float pad0, pad1;
+} cls_material;
+
+/* Per-frame constants. */
+typedef struct {
+    float ex, ey, ez;          /* eye (hi), relative to the frame origin */
+    float elx, ely, elz;       /* eye (lo) */
+    float bg_r, bg_g, bg_b;    /* background colour */
+    float fog_r, fog_g, fog_b; /* fog far colour */
+    float fog_a, fog_b2;       /* linear: end, 1/(end-start) (0: step); exp/exp2: density */
+    cls_uint width, height;    /* G-buffer size in pixels */
+    cls_uint n_dir, n_point, n_spot, n_area; /* record counts (area: samples) */
+    cls_uint n_materials;
+    cls_uint tiles_x;          /* culling: tiles per row */
+    cls_uint cull_words;       /* culling: 32-bit mask words per tile */
+    cls_uint pad0;
+} cls_frame;
+
+#endif /* CLSHADE_TYPES_H */
