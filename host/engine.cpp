@@ -32,6 +32,7 @@ static_assert(offsetof(cls_pos_light, cull_radius) == 20 * 4);
 static_assert(sizeof(cls_material) == 12 * 4);
 static_assert(offsetof(cls_material, shininess) == 9 * 4);
 static_assert(sizeof(cls_frame) == 24 * 4);
+static_assert(offsetof(cls_frame, fog_mode) == 23 * 4);
 static_assert(offsetof(cls_frame, width) == 14 * 4);
 static_assert(offsetof(cls_frame, cull_words) == 22 * 4);
 
@@ -239,6 +240,10 @@ Packed pack(const Scene& scene, const ShadeOptions& o, bool has_coverage, bool u
             std::uint32_t uniform_index, bool allow_cull) {
     Packed pk;
     detail::Features& ft = pk.features;
+    // The generic kernel gathers materials per pixel; a coverage plane is data, not a
+    // feature: both kernels must know whether it is there.
+    if (o.kernel == KernelKind::Generic) uniform_material = false;
+    ft.coverage = has_coverage;
     ft.math_mode = detail::math_code(o.precision);
     ft.gb_format = detail::gb_code(o.precision);
     // Half positions are camera-relative (half's range ends at 65504); the others are
@@ -325,6 +330,7 @@ Packed pack(const Scene& scene, const ShadeOptions& o, bool has_coverage, bool u
     f.n_spot = cls_uint(pk.spots.size());
     f.n_area = cls_uint(pk.areas.size());
     f.n_materials = cls_uint(pk.materials.size());
+    f.fog_mode = cls_uint(detail::fog_code(scene.fog.mode));
 
     // The feature set: what this scene needs, nothing more.
     if (o.kernel == KernelKind::Specialised) {

@@ -19,7 +19,7 @@ struct Features {
     int spec_int = 0;   ///< uniform integer shininess 1..64 compiled in (binary powering); 0 off
     bool specular = true, blinn = false, att_general = true, range = true;
     bool spot_soft = true, spot_exponent = true;
-    int fog_mode = 3;   ///< 0 none, 1 linear, 2 exp, 3 exp2
+    int fog_mode = -1;  ///< 0 none, 1 linear, 2 exp, 3 exp2; -1 chosen at run time
     bool uniform_material = false;
     bool coverage = true;
     bool cull = false;

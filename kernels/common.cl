@@ -54,9 +54,9 @@
 #ifndef SPOT_EXPONENT
 #define SPOT_EXPONENT 1
 #endif
-/* 0 none, 1 linear, 2 exp, 3 exp2 */
+/* 0 none, 1 linear, 2 exp, 3 exp2; -1: the frame's fog_mode at run time (generic) */
 #ifndef FOG_MODE
-#define FOG_MODE 3
+#define FOG_MODE -1
 #endif
 #ifndef UNIFORM_MATERIAL
 #define UNIFORM_MATERIAL 0

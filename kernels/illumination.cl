@@ -108,17 +108,31 @@ CLS_INLINE void cls_add_positional(const cls_surface* s, __global const cls_pos_
 }
 
 /* Fog blend factor f(z) (SPEC "Atmospheric attenuation"). */
-CLS_INLINE floatV cls_fog_factor(floatV z, const cls_frame* f) {
-#if FOG_MODE == 1
+CLS_INLINE floatV cls_fog_linear(floatV z, const cls_frame* f) {
     /* fog_b2 = 1/(end-start), 0 for start = end: a step at end. */
     floatV lin = clamp((f->fog_a - z) * f->fog_b2, 0.0f, 1.0f);
     floatV step = select((floatV)0.0f, (floatV)1.0f, MASK(z < f->fog_a));
     return f->fog_b2 > 0.0f ? lin : step;
-#elif FOG_MODE == 2
-    return cls_exp_neg(-f->fog_a * z);
-#elif FOG_MODE == 3
+}
+CLS_INLINE floatV cls_fog_exp(floatV z, const cls_frame* f) { return cls_exp_neg(-f->fog_a * z); }
+CLS_INLINE floatV cls_fog_exp2(floatV z, const cls_frame* f) {
     floatV x = f->fog_a * z;
     return cls_exp_neg(-(x * x));
+}
+CLS_INLINE floatV cls_fog_factor(floatV z, const cls_frame* f) {
+#if FOG_MODE == 1
+    return cls_fog_linear(z, f);
+#elif FOG_MODE == 2
+    return cls_fog_exp(z, f);
+#elif FOG_MODE == 3
+    return cls_fog_exp2(z, f);
+#elif FOG_MODE < 0
+    switch (f->fog_mode) {
+    case 1: return cls_fog_linear(z, f);
+    case 2: return cls_fog_exp(z, f);
+    case 3: return cls_fog_exp2(z, f);
+    default: return (floatV)1.0f;
+    }
 #else
     (void)z; (void)f;
     return (floatV)1.0f;

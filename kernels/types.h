@@ -64,7 +64,7 @@ typedef struct {
     cls_uint n_materials;
     cls_uint tiles_x;          /* culling: tiles per row */
     cls_uint cull_words;       /* culling: 32-bit mask words per tile */
-    cls_uint pad0;
+    cls_uint fog_mode;         /* 0 none, 1 linear, 2 exp, 3 exp2 (read when FOG_MODE = -1) */
 } cls_frame;
 
 #endif /* CLSHADE_TYPES_H */

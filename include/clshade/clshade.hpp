@@ -2,6 +2,7 @@
 #pragma once
 #include <clshade/aligned.hpp>
 #include <clshade/camera.hpp>
+#include <clshade/defaults.hpp>
 #include <clshade/engine.hpp>
 #include <clshade/error.hpp>
 #include <clshade/gbuffer.hpp>
@@ -9,4 +10,6 @@
 #include <clshade/mesh.hpp>
 #include <clshade/reference.hpp>
 #include <clshade/render.hpp>
+#include <clshade/raster.hpp>
 #include <clshade/scene.hpp>
+#include <clshade/shapes.hpp>

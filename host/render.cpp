@@ -1,0 +1,64 @@
+// Whole-scene rendering at the three shading frequencies (see clshade/render.hpp).
+#include <clshade/render.hpp>
+
+#include <algorithm>
+#include <cctype>
+#include <string>
+#include <utility>
+#include <vector>
+
+#include <clshade/error.hpp>
+#include <clshade/raster.hpp>
+
+namespace clshade {
+
+const char* to_string(ShadingFrequency f) noexcept {
+    switch (f) {
+    case ShadingFrequency::Flat: return "flat";
+    case ShadingFrequency::Gouraud: return "gouraud";
+    case ShadingFrequency::Phong: return "phong";
+    }
+    return "unknown";
+}
+
+ShadingFrequency parse_shading_frequency(const std::string& name) {
+    std::string lower(name);
+    std::transform(lower.begin(), lower.end(), lower.begin(),
+                   [](unsigned char c) { return char(std::tolower(c)); });
+    for (ShadingFrequency f : {ShadingFrequency::Flat, ShadingFrequency::Gouraud, ShadingFrequency::Phong})
+        if (lower == to_string(f)) return f;
+    throw ValidationError("shading", "unknown shading frequency '" + name +
+                                         "' (expected flat, gouraud or phong)");
+}
+
+Image render(Engine& engine, const RenderScene& scene, const RenderOptions& options, GBuffer* gbuffer_out) {
+    RasterOptions raster;
+    raster.cull_backfaces = options.cull_backfaces;
+    const RasterFrame frame(scene.meshes, scene.camera, scene.width, scene.height, raster);
+    // The G-buffer is built only where it is shaded or asked for.
+    if (options.frequency == ShadingFrequency::Phong) {
+        GBuffer gbuffer = frame.gbuffer();
+        Image image = engine.shade(gbuffer, scene.scene, options.shade);
+        if (gbuffer_out) *gbuffer_out = std::move(gbuffer);
+        return image;
+    }
+    if (gbuffer_out) *gbuffer_out = frame.gbuffer();
+
+    std::vector<std::vector<float>> colors;
+    colors.reserve(scene.meshes.size());
+    const bool gouraud = options.frequency == ShadingFrequency::Gouraud;
+    for (const Mesh& mesh : scene.meshes) {
+        if (mesh.triangle_count() == 0) { // nothing to shade; keep the per-mesh layout
+            colors.emplace_back(3 * (gouraud ? mesh.positions.size() : 0), 0.0f);
+            continue;
+        }
+        colors.push_back(gouraud ? engine.shade_vertices(mesh, scene.scene, options.shade)
+                                 : engine.shade_facets(mesh, scene.scene, options.shade));
+    }
+    if (!gouraud) return frame.facet_colors(colors, scene.scene.background);
+    const ColorInterpolation mode = options.perspective_correct_colors ? ColorInterpolation::PerspectiveCorrect
+                                                                       : ColorInterpolation::ScreenSpace;
+    return frame.vertex_colors(colors, mode, scene.scene.background);
+}
+
+} // namespace clshade
