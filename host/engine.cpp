@@ -79,10 +79,13 @@ const char* kNoPlatform =
     "no OpenCL platform found: install an OpenCL driver, e.g. PoCL's CPU device "
     "(Debian: apt-get install pocl-opencl-icd)";
 
-/// A double as a float pair hi + lo (about 48 significant bits).
+/// A double as a float pair hi + lo (about 48 significant bits). The volatile keeps
+/// the rounding to float: GCC 12 at -O2 was seen to vectorise three of these calls and
+/// fold (double)(float)x back to x, which made every lo part 0.
 void split(double x, float& hi, float& lo) {
-    hi = float(x);
-    lo = float(x - double(hi));
+    volatile float h = float(x);
+    hi = h;
+    lo = float(x - double(h));
 }
 
 float to_float_sat(double x) {
@@ -386,7 +389,9 @@ std::uint16_t float_to_half(float f) {
     std::memcpy(&x, &f, 4);
     const std::uint32_t sign = (x >> 16) & 0x8000u;
     x &= 0x7fffffffu;
-    if (x >= 0x477fe000u) return std::uint16_t(sign | 0x7bffu); // >= 65520 (rounds to inf) -> max
+    if (x > 0x7f800000u) return std::uint16_t(sign | 0x7e00u);  // NaN stays NaN (the kernel masks it)
+    if (x == 0x7f800000u) return std::uint16_t(sign | 0x7c00u); // Inf stays Inf
+    if (x >= 0x477fe000u) return std::uint16_t(sign | 0x7bffu); // finite beyond 65504 saturates
     if (x < 0x38800000u) {                                     // below half's normal range
         if (x < 0x33000000u) return std::uint16_t(sign);       // rounds to 0
         const std::uint32_t e = x >> 23, m = (x & 0x7fffffu) | 0x800000u;
@@ -433,6 +438,7 @@ struct Engine::Impl {
     GrowBuffer dirs, points, spots, areas, materials, masks, scratch_out;
     std::array<GrowBuffer, 6> facet_pts;
     GrowBuffer facet_idx;
+    GrowBuffer invalid_counter;
     // Compressed G-buffers are encoded into these (engine-owned, reused).
     std::array<AlignedVector<std::uint16_t>, 6> half_planes;
     AlignedVector<std::uint32_t> oct_plane;
@@ -519,6 +525,25 @@ struct Engine::Impl {
         return buf;
     }
 
+    /// The first lit pixel with a NaN/Inf input, as an error (only runs when the kernel
+    /// counted some: the common case pays nothing).
+    [[noreturn]] static void report_invalid(const GBuffer& g) {
+        const AlignedVector<float>* planes[6] = {&g.px, &g.py, &g.pz, &g.nx, &g.ny, &g.nz};
+        const char* names[6] = {"P.x", "P.y", "P.z", "N.x", "N.y", "N.z"};
+        for (std::size_t i = 0; i < g.pixel_count(); ++i) {
+            if (g.is_background(i)) continue;
+            for (int c = 0; c < 6; ++c) {
+                const float v = (*planes[c])[i];
+                if (std::isfinite(v)) continue;
+                std::ostringstream o;
+                o << v << " at pixel (" << i % std::size_t(g.width) << ", " << i / std::size_t(g.width)
+                  << ") (the first in scanline order; ShadeOptions::mask_invalid shades such pixels as background)";
+                throw ValidationError(std::string("gbuffer.") + names[c], o.str());
+            }
+        }
+        throw ValidationError("gbuffer", "non-finite values at lit pixels");
+    }
+
     /// One deferred dispatch over an SoA point set (a G-buffer, vertices or facets).
     /// `out` receives 3 floats per point (padded).
     void dispatch(const GBuffer& g, const Scene& scene, const ShadeOptions& o, float* out,
@@ -555,6 +580,7 @@ struct Engine::Impl {
         if (first_mat >= scene.materials.size()) first_mat = 0;
 
         const int gbf = detail::gb_code(o.precision);
+        std::size_t host_invalid = 0;
         Packed pk = pack(scene, o, coverage || gbf == 2, uniform, first_mat, allow_cull && gbf != 1);
         cls_frame& f = pk.frame;
         f.width = cls_uint(g.width);
@@ -587,31 +613,36 @@ struct Engine::Impl {
                 const float* s = src[c]->data();
                 if (c < 3) {
                     for (std::size_t i = 0; i < padded; ++i) h[i] = float_to_half(float(double(s[i]) - e[c]));
-                } else {
-                    for (std::size_t i = 0; i < padded; ++i) h[i] = float_to_half(s[i]);
                 }
                 planes[std::size_t(c)] = in(c, h.data(), padded * 2);
             }
-            // A normal that is tiny but not zero must not become background in half.
-            for (std::size_t i = 0; i < npix; ++i) {
-                if ((half_planes[3][i] | half_planes[4][i] | half_planes[5][i]) & 0x7fffu) continue;
-                if (g.nx[i] != 0 || g.ny[i] != 0 || g.nz[i] != 0) {
-                    const float m = std::max({std::fabs(g.nx[i]), std::fabs(g.ny[i]), std::fabs(g.nz[i])});
-                    half_planes[3][i] = float_to_half(g.nx[i] / m);
-                    half_planes[4][i] = float_to_half(g.ny[i] / m);
-                    half_planes[5][i] = float_to_half(g.nz[i] / m);
-                }
+            // Normals are unit-normalised (in double) before rounding to half, so that
+            // any length, 1e-30 or 1e30 or denormal, keeps its direction.
+            for (std::size_t i = 0; i < padded; ++i) {
+                const double x = g.nx[i], y = g.ny[i], z = g.nz[i];
+                const double m = std::max({std::fabs(x), std::fabs(y), std::fabs(z)});
+                double k = 1.0;
+                if (m > 0 && std::isfinite(m)) k = 1.0 / (m * std::sqrt((x / m) * (x / m) + (y / m) * (y / m) + (z / m) * (z / m)));
+                half_planes[3][i] = float_to_half(float(x * k));
+                half_planes[4][i] = float_to_half(float(y * k));
+                half_planes[5][i] = float_to_half(float(z * k));
             }
         } else {
             for (int c = 0; c < 3; ++c) planes[std::size_t(c)] = in(c, src[c]->data(), fb);
             if (gbf == 2) {
                 oct_plane.resize(padded);
                 cov_plane.resize(padded);
+                std::size_t bad = 0;
                 for (std::size_t i = 0; i < padded; ++i) {
-                    const bool bg = i >= npix || g.is_background(i);
+                    bool bg = i >= npix || g.is_background(i);
+                    if (!bg && !(std::isfinite(g.nx[i]) && std::isfinite(g.ny[i]) && std::isfinite(g.nz[i]))) {
+                        ++bad; // a NaN/Inf normal cannot be encoded: background, counted
+                        bg = true;
+                    }
                     oct_plane[i] = bg ? 0u : oct_encode(g.nx[i], g.ny[i], g.nz[i]);
                     cov_plane[i] = bg ? 0.0f : 1.0f;
                 }
+                host_invalid = bad;
                 planes[3] = in(3, oct_plane.data(), padded * 4);
                 planes[4] = planes[3];
                 planes[5] = planes[3];
@@ -663,6 +694,10 @@ struct Engine::Impl {
         k.setArg(a++, areas_b);
         k.setArg(a++, mats_b);
         k.setArg(a++, masks_b);
+        const cl::Buffer& counter = invalid_counter.ensure(context, CL_MEM_READ_WRITE, 4);
+        const cls_uint zero = 0;
+        queue.enqueueWriteBuffer(counter, CL_FALSE, 0, 4, &zero);
+        k.setArg(a++, counter);
         cl::Event ev;
         if (pk.features.cull) {
             const std::size_t lx = std::size_t(tile_w) / per_item, ly = std::size_t(tile_h);
@@ -679,7 +714,11 @@ struct Engine::Impl {
         // Map/unmap: makes the results visible in the caller's memory (no copy on a CPU).
         void* mapped = queue.enqueueMapBuffer(out_b, CL_TRUE, CL_MAP_READ, 0, out_floats * sizeof(float));
         queue.enqueueUnmapMemObject(out_b, mapped);
+        cls_uint invalid = 0;
+        queue.enqueueReadBuffer(counter, CL_TRUE, 0, 4, &invalid);
         queue.finish();
+        last.invalid_pixels += invalid + host_invalid;
+        if (invalid + host_invalid > 0 && !o.mask_invalid) report_invalid(g);
         for (cl::Event& e : events) {
             const auto t0 = e.getProfilingInfo<CL_PROFILING_COMMAND_START>();
             const auto t1 = e.getProfilingInfo<CL_PROFILING_COMMAND_END>();

@@ -139,7 +139,5 @@ typedef union { intV v; int s[VW]; } intV_lanes;
 #define CLS_INLINE inline __attribute__((always_inline))
 
 #define FLT_BIG 3.402823466e+38f
-/* Attenuation never exceeds 2^126 = 1 / FLT_MIN, so att * (weights <= 2) stays finite. */
-#define ATT_MAX 8.50705917e+37f
 
 #endif /* CLSHADE_COMMON_CL */

@@ -65,14 +65,25 @@ CLS_INLINE void cls_store_rgb(__global float* out, size_t first, floatV r, float
 #endif
 }
 
+/* Finite test on the bits, so that fast-relaxed-math cannot assume it away. */
+CLS_INLINE intV cls_finite(floatV x) { return MASK((as_intV(x) & 0x7f800000) != 0x7f800000); }
+
 /* One group of VW pixels: its G-buffer values and which lanes are lit. `count` lanes
  * are real (fewer at the right edge of a tiled row, none past it). */
 typedef struct {
     floatV px, py, pz, nx, ny, nz;
     intV lit;
+    intV invalid; /* lanes that would be lit but hold NaN or Inf: shaded as background */
     size_t first;
     int count;
 } cls_group;
+
+CLS_INLINE void cls_mask_invalid(cls_group* q) {
+    intV finite = cls_finite(q->px) & cls_finite(q->py) & cls_finite(q->pz) & cls_finite(q->nx) &
+                  cls_finite(q->ny) & cls_finite(q->nz);
+    q->invalid = q->lit & ~finite;
+    q->lit &= finite;
+}
 
 CLS_INLINE cls_group cls_load_group(__global const GB_POS_T* gpx, __global const GB_POS_T* gpy,
                                     __global const GB_POS_T* gpz, __global const GB_NRM_T* gnx,
@@ -84,6 +95,7 @@ CLS_INLINE cls_group cls_load_group(__global const GB_POS_T* gpx, __global const
     if (count <= 0) {
         q.px = q.py = q.pz = q.nx = q.ny = q.nz = (floatV)0.0f;
         q.lit = (intV)0;
+        q.invalid = (intV)0;
         return q;
     }
 #if VW > 1
@@ -114,6 +126,7 @@ CLS_INLINE cls_group cls_load_group(__global const GB_POS_T* gpx, __global const
 #if HAS_COVERAGE
         q.lit &= MASK(cv.v > 0.0f);
 #endif
+        cls_mask_invalid(&q);
         return q;
     }
 #endif
@@ -132,6 +145,7 @@ CLS_INLINE cls_group cls_load_group(__global const GB_POS_T* gpx, __global const
 #else
     (void)gcov;
 #endif
+    cls_mask_invalid(&q);
     return q;
 }
 
@@ -145,7 +159,8 @@ __kernel void shade_deferred(__global const GB_POS_T* restrict gpx, __global con
                              __global const cls_pos_light* restrict spots,
                              __global const cls_pos_light* restrict areas,
                              __global const cls_material* restrict mats,
-                             __global const uint* restrict cull_masks) {
+                             __global const uint* restrict cull_masks,
+                             volatile __global uint* restrict invalid_count) {
     const cls_frame f = frame;
     cls_group q[PIXVEC];
 #if CULL
@@ -172,8 +187,20 @@ __kernel void shade_deferred(__global const GB_POS_T* restrict gpx, __global con
         q[h] = cls_load_group(gpx, gpy, gpz, gnx, gny, gnz, gcov, fh, fh < npix ? VW : 0);
     }
 #endif
-    intV any_lit = q[0].lit;
-    for (int h = 1; h < PIXVEC; ++h) any_lit |= q[h].lit;
+    intV any_lit = q[0].lit, any_invalid = q[0].invalid;
+    for (int h = 1; h < PIXVEC; ++h) {
+        any_lit |= q[h].lit;
+        any_invalid |= q[h].invalid;
+    }
+    if (ANY(any_invalid)) { /* rare: count NaN/Inf pixels for the host to report */
+        uint n = 0;
+        for (int h = 0; h < PIXVEC; ++h) {
+            intV_lanes l;
+            l.v = q[h].invalid;
+            for (int k = 0; k < VW; ++k) n += l.s[k] != 0 ? 1u : 0u;
+        }
+        atomic_add(invalid_count, n);
+    }
 
     floatV r[PIXVEC], g[PIXVEC], b[PIXVEC];
     for (int h = 0; h < PIXVEC; ++h) {

@@ -55,7 +55,9 @@ CLS_INLINE cls_surface cls_make_surface(floatV px, floatV py, floatV pz, floatV 
 CLS_INLINE void cls_add_light(const cls_surface* s, floatV lx, floatV ly, floatV lz, floatV w,
                           float r, float g, float b, cls_sums* acc) {
     floatV ndl = fma(s->nx, lx, fma(s->ny, ly, s->nz * lz));
-    floatV a = w * max(ndl, 0.0f);
+    /* w may be +Inf (a light at 1e-20): multiply only where the factor is positive. */
+    intV front = MASK(ndl > 0.0f);
+    floatV a = select((floatV)0.0f, w * ndl, front);
     acc->dr = fma(a, r, acc->dr);
     acc->dg = fma(a, g, acc->dg);
     acc->db = fma(a, b, acc->db);
@@ -91,7 +93,7 @@ CLS_INLINE void cls_add_light(const cls_surface* s, floatV lx, floatV ly, floatV
 #endif
     floatV sp = cls_spec_pow(x, t, s->shininess);
 #endif
-    floatV bw = select((floatV)0.0f, w * sp, MASK(ndl > 0.0f)); /* back-facing: nothing */
+    floatV bw = select((floatV)0.0f, w * sp, front & MASK(sp > 0.0f)); /* back-facing: nothing */
     acc->sr = fma(bw, r, acc->sr);
     acc->sg = fma(bw, g, acc->sg);
     acc->sb = fma(bw, b, acc->sb);
@@ -102,8 +104,14 @@ CLS_INLINE void cls_add_positional(const cls_surface* s, __global const cls_pos_
                                int kind, cls_sums* acc) {
     floatV lx, ly, lz;
     floatV w = cls_positional(l, s, &lx, &ly, &lz);
-    if (kind == 1) w *= cls_spot_factor(l, lx, ly, lz);
-    if (kind == 2) w *= cls_emitter_factor(l, lx, ly, lz);
+    if (kind == 1) {
+        floatV c = cls_spot_factor(l, lx, ly, lz);
+        w = select((floatV)0.0f, w * c, MASK(c > 0.0f));
+    }
+    if (kind == 2) {
+        floatV c = cls_emitter_factor(l, lx, ly, lz);
+        w = select((floatV)0.0f, w * c, MASK(c > 0.0f));
+    }
     cls_add_light(s, lx, ly, lz, w, l->r, l->g, l->b, acc);
 }
 
@@ -197,19 +205,21 @@ CLS_INLINE void cls_light_sums(const cls_surface* s, cls_sums* acc, const cls_fr
 #endif
 }
 
-/* Material, saturation and fog: the final colour of lit lanes. Sums are clamped to
- * the float range first, so that kd = 0 times a saturated sum is 0, never NaN. */
+/* Material, saturation and fog: the final colour of lit lanes. A sum may be +Inf (a
+ * result beyond float range); k * sum then saturates, and k = 0 gives 0, never NaN. */
+CLS_INLINE floatV cls_scale(floatV k, floatV sum) { return select(k * sum, (floatV)0.0f, MASK(k == 0.0f)); }
+
 CLS_INLINE void cls_compose(const cls_sums* acc, const cls_surface* s, const cls_frame* f,
-                        floatV ka_r, floatV ka_g, floatV ka_b, floatV kd_r, floatV kd_g,
-                        floatV kd_b, floatV ks_r, floatV ks_g, floatV ks_b,
-                        floatV* r, floatV* g, floatV* b) {
-    floatV ir = fma(kd_r, min(acc->dr, FLT_BIG), ka_r);
-    floatV ig = fma(kd_g, min(acc->dg, FLT_BIG), ka_g);
-    floatV ib = fma(kd_b, min(acc->db, FLT_BIG), ka_b);
+                            floatV ka_r, floatV ka_g, floatV ka_b, floatV kd_r, floatV kd_g,
+                            floatV kd_b, floatV ks_r, floatV ks_g, floatV ks_b,
+                            floatV* r, floatV* g, floatV* b) {
+    floatV ir = ka_r + cls_scale(kd_r, acc->dr);
+    floatV ig = ka_g + cls_scale(kd_g, acc->dg);
+    floatV ib = ka_b + cls_scale(kd_b, acc->db);
 #if HAS_SPECULAR
-    ir = fma(ks_r, min(acc->sr, FLT_BIG), ir);
-    ig = fma(ks_g, min(acc->sg, FLT_BIG), ig);
-    ib = fma(ks_b, min(acc->sb, FLT_BIG), ib);
+    ir += cls_scale(ks_r, acc->sr);
+    ig += cls_scale(ks_g, acc->sg);
+    ib += cls_scale(ks_b, acc->sb);
 #else
     (void)ks_r; (void)ks_g; (void)ks_b;
 #endif

@@ -18,15 +18,17 @@ typedef struct {
     intV lit;           /* lanes that are shaded (not background) */
 } cls_surface;
 
-/* att(d) * window(d) from d^2 and 1/d (SPEC: de = max(d, r)). Never above ATT_MAX. */
+/* att(d) * window(d) from d^2 and 1/d (SPEC: de = max(d, r)). May be +Inf when the
+ * true value is beyond float range (it then saturates the result, as SPEC says);
+ * cls_add_light never multiplies it by a zero. */
 CLS_INLINE floatV cls_attenuation(__global const cls_pos_light* l, floatV d2, floatV inv_d) {
 #if ATT_GENERAL
     floatV d = d2 * inv_d;
     floatV de = max(d, l->radius);
     floatV denom = fma(de, fma(de, (floatV)l->kq, (floatV)l->kl), (floatV)l->kc);
-    floatV att = min(cls_recip(denom), ATT_MAX);
+    floatV att = cls_recip(denom);
 #else
-    floatV att = min(inv_d * inv_d, ATT_MAX);
+    floatV att = inv_d * inv_d;
 #endif
 #if HAS_RANGE
     floatV q = d2 * l->inv_range2;
@@ -73,14 +75,14 @@ CLS_INLINE floatV cls_positional(__global const cls_pos_light* l, const cls_surf
 #if ATT_GENERAL
     floatV de = max(d, l->radius);
     floatV denom = fma(de, fma(de, (floatV)l->kq, (floatV)l->kl), (floatV)l->kc);
-    att = min(cls_recip(denom), ATT_MAX);
+    att = cls_recip(denom);
 #else
-    att = min(cls_recip(dd), ATT_MAX);
+    att = cls_recip(dd);
 #endif
 #if HAS_RANGE
     floatV q = dd * l->inv_range2;
     floatV w = clamp(1.0f - q * q, 0.0f, 1.0f);
-    att = att * (w * w);
+    att = select((floatV)0.0f, att * (w * w), MASK(w > 0.0f));
 #endif
     intV zero = MASK(m == 0.0f);
     *lx = select(*lx, (floatV)0.0f, zero);

@@ -50,6 +50,12 @@ struct ShadeOptions {
     /// > 0: also cull unranged point/spot lights where max(colour)*att(d)*2 < this
     /// radiance. A precision trade, reported as such; 0: off.
     double cull_threshold = 0.0;
+    /// A lit pixel (coverage > 0, non-zero normal) with a NaN or Inf position or normal:
+    /// false (default) throws ValidationError naming the first such pixel (x, y) in
+    /// scanline order, after the kernel ran (the image is then unspecified); true shades
+    /// it as background and counts it in ShadeStats::invalid_pixels. Either way no NaN
+    /// reaches another pixel.
+    bool mask_invalid = false;
 };
 
 struct ShadeStats {
@@ -57,7 +63,8 @@ struct ShadeStats {
     double total_ms = 0;      ///< wall time of the whole call
     double build_ms = 0;      ///< program build time in this call (0 on a cache hit)
     bool cache_hit = false;   ///< the specialised program came from the cache
-    double lights_per_pixel = 0; ///< average point/spot/area-sample evaluations per lit pixel (culling)
+    double lights_per_pixel = 0; ///< light evaluations per pixel, averaged over tiles (culling)
+    std::size_t invalid_pixels = 0; ///< lit pixels with NaN/Inf input, shaded as background
     std::string build_options;   ///< full option string of the program used
 };
 

@@ -1,0 +1,244 @@
+// Stiff and extreme cases, every precision mode (issue "precision modes ... numerical
+// stability"). Every mode must give finite, non-negative output from finite input.
+// Accuracy is judged against the double reference with the mode's stated tolerance;
+// where a mode cannot meet a case, the table below says so with the reason (and the
+// README's table of modes lists it), and only the guarantees are asserted.
+#include <catch2/catch.hpp>
+
+#include <functional>
+#include <limits>
+#include <map>
+
+#include "fixtures.hpp"
+
+using namespace clshade;
+using namespace clshade::test;
+
+namespace {
+
+std::string num(double x) {
+    std::ostringstream o;
+    o << x;
+    return o.str();
+}
+
+struct Case {
+    std::string name;
+    GBuffer g;
+    Scene s;
+};
+
+/// A small G-buffer of points around `centre` (spacing `step`) with normals around `n`.
+GBuffer patch(glm::dvec3 centre, double step, glm::vec3 n, int w = 24, int h = 8) {
+    GBuffer g(w, h);
+    for (int y = 0; y < h; ++y)
+        for (int x = 0; x < w; ++x) {
+            const std::size_t i = g.index(x, y);
+            g.px[i] = float(centre.x + (x - w / 2) * step);
+            g.py[i] = float(centre.y + (y - h / 2) * step);
+            g.pz[i] = float(centre.z);
+            // Tilt the normals a little across the patch so highlights have a shape.
+            g.nx[i] = n.x + 0.02f * float(x - w / 2) / float(w);
+            g.ny[i] = n.y + 0.02f * float(y - h / 2) / float(h);
+            g.nz[i] = n.z;
+        }
+    return g;
+}
+
+Scene lit(std::vector<Light> lights, double shininess = 32, dvec3 eye = {0, 0, 3}) {
+    Scene s;
+    s.eye = eye;
+    s.ambient = {0.02, 0.02, 0.02};
+    s.materials = {Material{{0.2, 0.2, 0.2}, {0.6, 0.5, 0.4}, {0.5, 0.5, 0.5}, shininess}};
+    s.lights = std::move(lights);
+    return s;
+}
+
+std::vector<Case> cases() {
+    std::vector<Case> v;
+    const glm::vec3 up{0, 0, 1};
+    const GBuffer flat = patch({0, 0, 0}, 0.01, up);
+    for (double sh : {0.0, 1e-3, 1e3, 1e4, 1e6}) {
+        // Light and eye placed so the mirror direction sweeps through the eye: the
+        // highlight's peak lies inside the patch.
+        v.push_back({"shininess " + num(sh), flat,
+                     lit({Light::point({0.3, 0.1, 2}, {2, 2, 2})}, sh, {-0.3, -0.1, 2})});
+    }
+    v.push_back({"spot exponent 1e3", flat,
+                 lit({Light::spot({0.01, 0, 1}, {0, 0, -1}, {5, 5, 5}, 20, 10, 1e3)})});
+    {
+        // R.V rounds above 1: eye exactly on the mirror direction of a unit normal.
+        GBuffer g = patch({0, 0, 0}, 1e-7, up);
+        v.push_back({"cosine rounding above 1", g, lit({Light::point({0, 0, 1}, {1, 1, 1})}, 1e6, {0, 0, 1})});
+    }
+    for (double d : {0.0, 1e-20, 1e-10, 1e10, 1e20}) {
+        GBuffer g(4, 1);
+        for (int i = 0; i < 4; ++i) g.nz[std::size_t(i)] = 1;
+        Scene s = lit({Light::point({d, 0, 0}, {1, 1, 1})});
+        s.lights[0].position = {d * 0.6, 0, d * 0.8};
+        v.push_back({"light at distance " + num(d), g, s});
+    }
+    {
+        GBuffer g(4, 1);
+        for (int i = 0; i < 4; ++i) g.nz[std::size_t(i)] = 1;
+        Scene s = lit({Light::point({1e-3, 0, 1e-3}, {1, 1, 1})});
+        s.lights[0].radius = 0.5;
+        v.push_back({"radius larger than the distance", g, s});
+        s.lights[0].radius = 0;
+        s.lights[0].position = {1e-20, 0, 1e-20};
+        s.lights[0].radius = 1e-3;
+        v.push_back({"radius at distance 1e-20", g, s});
+    }
+    for (double c : {1e-30, 1e30}) {
+        v.push_back({"intensity " + num(c), flat,
+                     lit({Light::point({0.3, 0.1, 2}, {c, c, c}), Light::directional({0, 0, -1}, {c, c, c})})});
+    }
+    {
+        // Positions at 1e6 with features of 1e-2; eye and lights nearby.
+        const double o = 1e6;
+        GBuffer g = patch({o, o, 0}, 1.0 / 64, {0.1f, 0.2f, 1.0f}); // float-exact positions
+        Scene s = lit({Light::point({o + 0.02, o - 0.01, 0.03}, {0.01, 0.01, 0.01}),
+                       Light::spot({o, o + 0.05, 0.2}, {0, -0.2, -1}, {1, 1, 1}, 40, 30, 1)},
+                      64, {o + 0.01, o + 0.02, 0.5});
+        v.push_back({"positions at 1e6, features 1e-2", g, s});
+    }
+    for (double gz : {1e-7, -1e-7}) {
+        // Grazing: n.L = gz exactly (in double) for a directional light.
+        const double sz = std::sqrt(1 - gz * gz);
+        v.push_back({"grazing n.L = " + num(gz), flat,
+                     lit({Light::directional({-sz, 0, -gz}, {1, 1, 1})}, 10, {0, 0.5, 2})});
+    }
+    for (float len : {1e-30f, 1e30f}) {
+        GBuffer g = patch({0, 0, 0}, 0.01, {0.3f * len, 0.2f * len, 0.9f * len});
+        v.push_back({"normal length " + num(len), g, lit({Light::point({0.3, 0.1, 2}, {2, 2, 2})})});
+    }
+    {
+        GBuffer g = patch({0, 0, 0}, 0.01, up);
+        const float den = std::numeric_limits<float>::denorm_min() * 37;
+        for (std::size_t i = 0; i < g.pixel_count(); ++i) {
+            g.nx[i] = den * 2;
+            g.ny[i] = -den;
+            g.nz[i] = den * 5;
+        }
+        g.nx[3] = g.ny[3] = g.nz[3] = 0; // one zero normal: background
+        v.push_back({"denormal normals", g, lit({Light::point({0.3, 0.1, 2}, {2, 2, 2})})});
+    }
+    for (double dens : {0.0, 1e6}) {
+        Scene s = lit({Light::point({0.3, 0.1, 2}, {2, 2, 2})});
+        s.fog = Fog{FogMode::Exp2, 0, 1, dens, {0.3, 0.4, 0.5}};
+        v.push_back({"exp2 fog density " + num(dens), flat, s});
+        s.fog.mode = FogMode::Exp;
+        v.push_back({"exp fog density " + num(dens), flat, s});
+    }
+    {
+        Scene s = lit({Light::point({0.3, 0.1, 2}, {2, 2, 2})});
+        s.fog = Fog{FogMode::Linear, 3.0, 3.0, 0, {0.3, 0.4, 0.5}};
+        GBuffer g = patch({0, 0, 0.0}, 0.01, up); // z = 3 at the centre: the step's edge
+        v.push_back({"linear fog start = end", g, s});
+    }
+    return v;
+}
+
+/// |I(perturbed inputs) - I| / |I| of the double reference, perturbing every normal
+/// component, and every position below 1e3 in magnitude, by one float ulp: how much
+/// the rounding of the inputs alone can move the answer. (Positions at 1e6 are exact
+/// inputs whose ulp, 1/16, is larger than the features: perturbing them would measure
+/// the scene, not the arithmetic.)
+double input_sensitivity(const GBuffer& g, const Scene& s) {
+    const Image base = reference::shade_image<double>(g, s);
+    double worst = 0;
+    for (int trial = 0; trial < 4; ++trial) {
+        GBuffer p = g;
+        for (auto* a : {&p.px, &p.py, &p.pz, &p.nx, &p.ny, &p.nz})
+            for (std::size_t i = 0; i < p.pixel_count(); ++i) {
+                const float x = (*a)[i];
+                if (x == 0 || (a < &p.nx && std::fabs(x) >= 1e3f)) continue;
+                const bool upward = ((i * 7 + std::size_t(trial) * 3 + std::size_t(a - &p.px)) % 2) == 0;
+                (*a)[i] = std::nextafter(x, upward ? std::numeric_limits<float>::infinity()
+                                                   : -std::numeric_limits<float>::infinity());
+            }
+        worst = std::max(worst, compare(reference::shade_image<double>(p, s), base).max_rel);
+    }
+    return worst;
+}
+
+/// Where a mode cannot meet a case, and why. Only finiteness and non-negativity are
+/// asserted there.
+std::string known_limit(Precision p, const std::string& c) {
+    const bool stiff_lobe = c == "shininess 10000" || c == "shininess 1e+06" ||
+                            c == "cosine rounding above 1";
+    if (p == Precision::Native || p == Precision::Fast) {
+        if (stiff_lobe) return "pow of a rounded cosine loses ~s * 2^-24 (no 1 - cos = |R-V|^2/2 form)";
+        if (c == "spot exponent 1e3") return "pow of a rounded cosine at exponent 1e3";
+    }
+    if (p == Precision::Fast && c == "positions at 1e6, features 1e-2")
+        return "no hi/lo subtraction: float positions at 1e6 are off by up to 0.03";
+    if (p == Precision::Half) {
+        if (c == "positions at 1e6, features 1e-2") return "half positions: 11 bits, 1e-2 features vanish";
+        return "half positions and normals: ~1e-3 relative input error";
+    }
+    if (p == Precision::Oct16 && stiff_lobe) return "16-bit octahedral normals: ~3e-5 rad, too coarse for a 1e-3 rad lobe";
+    return "";
+}
+
+/// Ordinary-case tolerance of each mode (relative, floor 1e-3), from SPEC/README.
+double mode_tolerance(Precision p) {
+    switch (p) {
+    case Precision::Precise: return 1e-3;
+    case Precision::Native: return 2e-3;
+    case Precision::Fast: return 5e-3;
+    case Precision::Half: return 1e-1;
+    case Precision::Oct16: return 5e-3;
+    }
+    return 0;
+}
+
+} // namespace
+
+TEST_CASE("stiff and extreme cases: finite, non-negative, within tolerance in every mode", "[stability]") {
+    std::ostringstream table;
+    table << "case | mode | max rel error | tolerance | note\n";
+    for (const Case& c : cases()) {
+        const Image want = reference::shade_image<double>(c.g, c.s);
+        const double sens = input_sensitivity(c.g, c.s);
+        for (Precision p : all_precisions()) {
+            ShadeOptions o;
+            o.precision = p;
+            const Image got = engine().shade(c.g, c.s, o);
+            const ErrorStats e = compare(got, want);
+            INFO(c.name << " [" << to_string(p) << "]: " << e.describe() << "; input sensitivity " << sens);
+            CHECK(e.nonfinite == 0);
+            CHECK(e.negative == 0);
+            const std::string limit = known_limit(p, c.name);
+            const double tol = std::max(mode_tolerance(p), 4 * sens);
+            if (limit.empty()) CHECK(e.max_rel <= tol);
+            table << c.name << " | " << to_string(p) << " | " << e.max_rel << " | " << tol << " | "
+                  << (limit.empty() ? "" : "known limit: " + limit) << "\n";
+        }
+    }
+    WARN(table.str());
+}
+
+TEST_CASE("NaN and Inf in lit G-buffer pixels are rejected or masked, never spread", "[stability]") {
+    GBuffer g = patch({0, 0, 0}, 0.01, {0, 0, 1});
+    g.px[g.index(5, 2)] = std::numeric_limits<float>::quiet_NaN();
+    g.nz[g.index(7, 3)] = std::numeric_limits<float>::infinity();
+    g.coverage.clear();
+    const Scene s = lit({Light::point({0.3, 0.1, 2}, {2, 2, 2})});
+    for (Precision p : all_precisions()) {
+        ShadeOptions o;
+        o.precision = p;
+        INFO(to_string(p));
+        try {
+            engine().shade(g, s, o);
+            FAIL("accepted NaN input");
+        } catch (const ValidationError& e) {
+            CHECK_THAT(std::string(e.what()), Catch::Matchers::Contains("(5, 2)"));
+        }
+        o.mask_invalid = true;
+        const Image img = engine().shade(g, s, o);
+        CHECK(engine().last_stats().invalid_pixels == 2);
+        for (std::size_t i = 0; i < img.pixel_count() * 3; ++i) REQUIRE(std::isfinite(img.rgb[i]));
+        CHECK(img.rgb[3 * g.index(5, 2)] == float(s.background.x));
+    }
+}
