@@ -5,11 +5,14 @@
 #include <clshade/defaults.hpp>
 #include <clshade/engine.hpp>
 #include <clshade/error.hpp>
+#include <clshade/figures.hpp>
 #include <clshade/gbuffer.hpp>
+#include <clshade/io.hpp>
 #include <clshade/image.hpp>
 #include <clshade/mesh.hpp>
 #include <clshade/reference.hpp>
 #include <clshade/render.hpp>
 #include <clshade/raster.hpp>
 #include <clshade/scene.hpp>
+#include <clshade/scene_io.hpp>
 #include <clshade/shapes.hpp>

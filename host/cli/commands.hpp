@@ -1,0 +1,62 @@
+// clshade command-line tool: the subcommands, each parsed into its arguments struct
+// by main.cpp and run by its own source file.
+#pragma once
+#include <string>
+#include <vector>
+
+#include "common.hpp"
+
+namespace clshade::cli {
+
+/// `clshade shade --scene S.json IN.exr... -o OUT`
+struct ShadeArgs {
+    CommonOptions common;
+    std::string scene;
+    std::vector<std::string> inputs;
+    std::string output;         ///< a file (one input), a directory, or a %d pattern
+    std::string format;         ///< "png" or "exr" for directory outputs; empty: png
+    std::string shard = "0/1";  ///< "I/N": every N-th frame starting at I
+    bool lenient = false;
+    bool fail_fast = false;
+};
+int run_shade(const ShadeArgs& args);
+
+/// `clshade render [S.json] -o OUT --shading flat|gouraud|phong [--gbuffer G.exr]`
+struct RenderArgs {
+    CommonOptions common;
+    std::string scene;          ///< empty: the built-in default scene (defaults.hpp)
+    std::string output;
+    std::string shading = "phong";
+    std::string gbuffer;        ///< also write the rasterized G-buffer here
+    int width = 0, height = 0;  ///< > 0: override the scene's image size
+    bool cull_backfaces = false;
+    bool perspective_correct = false;
+};
+int run_render(const RenderArgs& args);
+
+/// `clshade figures -o DIR`
+struct FiguresArgs {
+    CommonOptions common;
+    std::string output;               ///< directory, created if needed
+    std::vector<std::string> only;    ///< figure files to render; empty: all
+    int width = 0, height = 0;        ///< > 0: panel size
+    bool quick = false;
+    bool no_labels = false;
+};
+int run_figures(const FiguresArgs& args);
+
+/// `clshade demo [-o DIR]`: the main job on the built-in default scene.
+struct DemoArgs {
+    CommonOptions common;
+    std::string output = "out";
+    int width = 960, height = 540;
+};
+int run_demo(const DemoArgs& args);
+
+/// `clshade info`
+struct InfoArgs {
+    CommonOptions common;
+};
+int run_info(const InfoArgs& args);
+
+} // namespace clshade::cli

@@ -1,0 +1,50 @@
+// clshade command-line tool: what the subcommands share.
+#pragma once
+#include <stdexcept>
+#include <string>
+
+#include <clshade/engine.hpp>
+
+namespace clshade::cli {
+
+/// Exit codes (documented in --help).
+enum ExitCode : int {
+    kExitOk = 0,
+    kExitFrameFailed = 1, ///< some frames (or the render) failed; the others were written
+    kExitUsage = 2,       ///< bad arguments or an invalid scene: nothing was shaded
+    kExitDevice = 3,      ///< no usable OpenCL device, or a kernel failed to build
+    kExitInterrupted = 130,
+};
+
+/// Flags every shading subcommand takes.
+struct CommonOptions {
+    std::string device;                   ///< --device: substring of "platform / device"
+    std::string precision = "precise";    ///< --precision
+    std::string kernel = "specialised";   ///< --kernel specialised|generic
+    bool no_cull = false;                 ///< --no-cull
+    bool quiet = false;                   ///< --quiet: errors only
+    bool json = false;                    ///< --json: machine-readable summary on stdout
+
+    /// The engine options these flags select (throws ValidationError for a bad mode).
+    ShadeOptions shade_options() const;
+    EngineOptions engine_options() const;
+};
+
+/// A usage error found after parsing (a bad combination, a bad --shard).
+struct UsageError : std::runtime_error {
+    using std::runtime_error::runtime_error;
+};
+
+/// Prints "clshade: error: <message>" (one line; newlines in the message folded).
+void print_error(const std::string& message);
+void print_warning(const std::string& message);
+
+/// A JSON string literal (quotes and escapes included).
+std::string json_string(const std::string& s);
+
+/// Set by SIGINT/SIGTERM: the batch stops after the frame in flight. A second signal
+/// kills the process the default way.
+bool interrupted();
+void install_interrupt_handler();
+
+} // namespace clshade::cli

@@ -1,0 +1,89 @@
+// `clshade demo`: the main job. Rasterizes the built-in default scene (every light type,
+// plastic and metal materials, fog), shades it, writes DIR/default.png and
+// DIR/default.exr, and checks the image against the double-precision reference.
+#include <algorithm>
+#include <chrono>
+#include <cmath>
+#include <cstdio>
+#include <filesystem>
+
+#include <nlohmann/json.hpp>
+
+#include <clshade/defaults.hpp>
+#include <clshade/engine.hpp>
+#include <clshade/io.hpp>
+#include <clshade/reference.hpp>
+#include <clshade/render.hpp>
+
+#include "commands.hpp"
+
+namespace clshade::cli {
+
+int run_demo(const DemoArgs& a) {
+    namespace fs = std::filesystem;
+    if (a.width < 16 || a.width > 8192 || a.height < 16 || a.height > 8192)
+        throw UsageError("--width/--height: must be in [16, 8192], got " + std::to_string(a.width) + " x " +
+                         std::to_string(a.height));
+    std::error_code ec;
+    fs::create_directories(a.output, ec);
+    if (ec) throw IoError(a.output + ": cannot create the output directory: " + ec.message());
+
+    const RenderScene rs = default_render_scene(a.width, a.height);
+    RenderOptions options;
+    options.shade = a.common.shade_options();
+    Engine engine(a.common.engine_options());
+    GBuffer gbuffer;
+    render(engine, rs, options, &gbuffer); // warm-up: builds (or loads) the program
+    const auto t0 = std::chrono::steady_clock::now();
+    const Image image = render(engine, rs, options, &gbuffer);
+    const double render_ms = std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t0).count();
+    const ShadeStats stats = engine.last_stats();
+
+    const std::string png = (fs::path(a.output) / "default.png").string();
+    const std::string exr = (fs::path(a.output) / "default.exr").string();
+    write_image(png, image);
+    write_image(exr, image);
+
+    // The double-precision reference on the same G-buffer: the kernel's error.
+    const Image want = reference::shade_image<double>(gbuffer, rs.scene);
+    double max_rel = 0, max_abs = 0;
+    int max_level = 0;
+    const double floor = 1e-3;
+    for (std::size_t i = 0; i < 3 * image.pixel_count(); ++i) {
+        const double g = image.rgb[i], w = want.rgb[i];
+        max_abs = std::max(max_abs, std::fabs(g - w));
+        max_rel = std::max(max_rel, std::fabs(g - w) / std::max(std::fabs(w), floor));
+        max_level = std::max(max_level, std::abs(int(srgb_encode8(image.rgb[i])) - int(srgb_encode8(want.rgb[i]))));
+    }
+    const DeviceInfo& dev = engine.device();
+    if (a.common.json) {
+        nlohmann::ordered_json j{{"command", "demo"},
+                                 {"device", dev.platform + " / " + dev.name},
+                                 {"precision", to_string(options.shade.precision)},
+                                 {"width", a.width},
+                                 {"height", a.height},
+                                 {"outputs", {png, exr}},
+                                 {"kernel_ms", stats.kernel_ms},
+                                 {"render_ms", render_ms},
+                                 {"max_rel_error", max_rel},
+                                 {"rel_error_floor", floor},
+                                 {"max_abs_error", max_abs},
+                                 {"max_srgb8_levels", max_level}};
+        std::printf("%s\n", j.dump(2).c_str());
+    } else if (!a.common.quiet) {
+        std::printf("clshade demo: the built-in scene (3 spheres on a plane; ambient, directional, point,\n"
+                    "  spot and 4x4 area lights; plastic and metal; exp2 fog), %d x %d, Phong shading\n"
+                    "device:        %s / %s\n"
+                    "precision:     %s\n"
+                    "kernel time:   %.3f ms (shading kernel, device time)\n"
+                    "render time:   %.1f ms (rasterize + shade, wall)\n"
+                    "worst error:   %.3g relative (floor %g), %.3g absolute, %d sRGB 8-bit levels,\n"
+                    "               against the double-precision reference on the same G-buffer\n"
+                    "wrote:         %s and %s\n",
+                    a.width, a.height, dev.platform.c_str(), dev.name.c_str(), to_string(options.shade.precision),
+                    stats.kernel_ms, render_ms, max_rel, floor, max_abs, max_level, png.c_str(), exr.c_str());
+    }
+    return kExitOk;
+}
+
+} // namespace clshade::cli

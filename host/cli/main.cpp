@@ -1,0 +1,143 @@
+// clshade: the command-line tool. Parses the arguments (CLI11), runs one subcommand,
+// and turns every exception into one line "clshade: error: ..." and an exit code.
+#include <cstdio>
+#include <exception>
+#include <string>
+
+#include <CLI/CLI.hpp>
+#include <nlohmann/json.hpp>
+
+#include <clshade/error.hpp>
+
+#include "commands.hpp"
+
+namespace {
+
+using namespace clshade;
+using namespace clshade::cli;
+
+const char* const kFooter = R"(
+Exit codes:
+  0    everything was shaded and written
+  1    some frames (or the render) failed; every other frame was written
+  2    bad arguments, or an invalid scene or input list: nothing was shaded
+  3    no usable OpenCL device, or a kernel failed to build
+  130  interrupted (SIGINT/SIGTERM): the frame in flight was finished, the rest skipped
+
+Errors are one line each: "clshade: error: <file>: <field or channel>: <what>".
+Outputs are written to a temporary file and renamed: a failed frame never replaces an
+existing output. Environment: CLSHADE_DEVICE (as --device), CLSHADE_BUILD_OPTIONS,
+CLSHADE_DUMP_DIR (kernel sources and build logs).)";
+
+void add_common(CLI::App* sub, CommonOptions& c, bool shading = true) {
+    sub->add_option("--device", c.device,
+                    "OpenCL device: a case-insensitive substring of \"platform / device\" (see `clshade info`)");
+    if (shading) {
+        sub->add_option("--precision", c.precision, "precise (default), native, fast, half or oct16");
+        sub->add_option("--kernel", c.kernel, "specialised (default: compiled for the scene) or generic");
+        sub->add_flag("--no-cull", c.no_cull, "no tiled culling of ranged lights");
+        sub->add_flag("-q,--quiet", c.quiet, "print errors only");
+    }
+    sub->add_flag("--json", c.json, "a machine-readable summary on stdout");
+}
+
+/// Runs a subcommand; every exception becomes one error line and an exit code.
+template <class Run>
+int guarded(bool json, Run&& run) {
+    auto fail = [&](const std::string& message, int code) {
+        print_error(message);
+        if (json) {
+            nlohmann::ordered_json j{{"error", message}, {"exit_code", code}};
+            std::printf("%s\n", j.dump(2).c_str());
+        }
+        return code;
+    };
+    try {
+        return run();
+    } catch (const UsageError& e) {
+        return fail(e.what(), kExitUsage);
+    } catch (const DeviceError& e) {
+        return fail(e.what(), kExitDevice);
+    } catch (const ValidationError& e) { // scene files, options, meshes
+        return fail(e.what(), kExitUsage);
+    } catch (const IoError& e) { // an unreadable scene or OBJ file
+        return fail(e.what(), kExitUsage);
+    } catch (const std::bad_alloc&) {
+        return fail("out of memory", kExitFrameFailed);
+    } catch (const std::exception& e) {
+        return fail(e.what(), kExitFrameFailed);
+    }
+}
+
+} // namespace
+
+int main(int argc, char** argv) {
+    CLI::App app{"clshade: Phong illumination with OpenCL kernels. Deferred shading of G-buffer\n"
+                 "files and rendering of scene files (see SCENE.md for both formats)."};
+    app.name("clshade");
+    app.footer(kFooter);
+    app.require_subcommand(1);
+
+    ShadeArgs shade;
+    CLI::App* s = app.add_subcommand("shade", "Deferred (Phong) shading of one or many G-buffer EXR files");
+    s->add_option("--scene", shade.scene, "scene JSON file (lights, materials, eye)")->required();
+    s->add_option("inputs", shade.inputs, "G-buffer OpenEXR files (P.X.. N.X.., optional material, mask)")->required();
+    s->add_option("-o,--output", shade.output,
+                  "output: a file (.exr linear float RGB, .png sRGB 8-bit) for one input; a directory "
+                  "(outputs named after the inputs) or a pattern such as out/%04d.png (%d: the input's "
+                  "index in the list) for many")
+        ->required();
+    s->add_option("--format", shade.format, "png (default) or exr, for a directory output");
+    s->add_option("--shard", shade.shard, "I/N: shade every N-th input starting at I (0-based)");
+    s->add_flag("--lenient", shade.lenient, "shade bad G-buffer pixels (NaN/Inf, bad material) as background and report them");
+    s->add_flag("--fail-fast", shade.fail_fast, "stop at the first failed frame");
+    add_common(s, shade.common);
+
+    RenderArgs render;
+    CLI::App* r = app.add_subcommand("render", "Rasterize a scene file's meshes and shade them");
+    r->add_option("scene", render.scene, "scene JSON file with meshes and a camera (default: the built-in scene)");
+    r->add_option("-o,--output", render.output, "output image (.exr or .png)")->required();
+    r->add_option("--shading", render.shading, "flat, gouraud or phong (default)");
+    r->add_option("--gbuffer", render.gbuffer, "also write the rasterized G-buffer (.exr; `clshade shade` reads it)");
+    r->add_option("--width", render.width, "image width (default: the scene's)");
+    r->add_option("--height", render.height, "image height (default: the scene's)");
+    r->add_flag("--cull-backfaces", render.cull_backfaces, "skip back-facing triangles");
+    r->add_flag("--perspective-correct", render.perspective_correct, "Gouraud: interpolate colours perspective-correct");
+    add_common(r, render.common);
+
+    FiguresArgs figures;
+    CLI::App* f = app.add_subcommand("figures", "Render the lecture's figures (one PNG each, and a README.md)");
+    f->add_option("-o,--output", figures.output, "output directory (created if needed)")->required();
+    f->add_option("--only", figures.only, "render just these figures (file names, e.g. fig1_light_directions.png)");
+    f->add_option("--width", figures.width, "panel width in pixels (default 256)");
+    f->add_option("--height", figures.height, "panel height in pixels (default 256)");
+    f->add_flag("--quick", figures.quick, "small panels and coarse meshes (previews, tests)");
+    f->add_flag("--no-labels", figures.no_labels, "no label band under the panels");
+    add_common(f, figures.common);
+
+    DemoArgs demo;
+    CLI::App* d = app.add_subcommand("demo", "The main job: render the built-in default scene to DIR/default.png and "
+                                             ".exr and check it against the double-precision reference");
+    d->add_option("-o,--output", demo.output, "output directory (default: out)");
+    d->add_option("--width", demo.width, "image width (default 960)");
+    d->add_option("--height", demo.height, "image height (default 540)");
+    add_common(d, demo.common);
+
+    InfoArgs info;
+    CLI::App* i = app.add_subcommand("info", "List the OpenCL platforms and devices and the one clshade would use");
+    add_common(i, info.common, /*shading=*/false);
+
+    try {
+        app.parse(argc, argv);
+    } catch (const CLI::ParseError& e) {
+        if (e.get_exit_code() == 0) return app.exit(e); // --help
+        print_error(e.what());
+        std::fprintf(stderr, "Run 'clshade --help' or 'clshade <command> --help' for usage.\n");
+        return kExitUsage;
+    }
+    if (s->parsed()) return guarded(shade.common.json, [&] { return run_shade(shade); });
+    if (r->parsed()) return guarded(render.common.json, [&] { return run_render(render); });
+    if (f->parsed()) return guarded(figures.common.json, [&] { return run_figures(figures); });
+    if (d->parsed()) return guarded(demo.common.json, [&] { return run_demo(demo); });
+    return guarded(info.common.json, [&] { return run_info(info); });
+}

@@ -1,0 +1,168 @@
+#include "outputs.hpp"
+
+#include <cctype>
+#include <filesystem>
+#include <map>
+#include <string>
+#include <system_error>
+
+#include "common.hpp"
+
+namespace clshade::cli {
+
+namespace fs = std::filesystem;
+
+namespace {
+
+struct Conversion {
+    std::size_t begin = std::string::npos, end = 0; ///< [begin, end) in the pattern
+    bool zero_pad = false;
+    int width = 0;
+};
+
+/// Finds the single integer conversion; throws for anything else after a '%'.
+Conversion find_conversion(const std::string& p) {
+    Conversion conv;
+    for (std::size_t i = 0; i < p.size(); ++i) {
+        if (p[i] != '%') continue;
+        if (i + 1 < p.size() && p[i + 1] == '%') {
+            ++i;
+            continue;
+        }
+        std::size_t j = i + 1;
+        bool zero = j < p.size() && p[j] == '0';
+        if (zero) ++j;
+        int width = 0;
+        while (j < p.size() && std::isdigit(static_cast<unsigned char>(p[j])) && width < 100)
+            width = width * 10 + (p[j++] - '0');
+        if (j >= p.size() || p[j] != 'd' || width > 32)
+            throw UsageError("-o " + p + ": unsupported '%' in an output pattern (use %d or %04d, and %% for a literal %)");
+        if (conv.begin != std::string::npos)
+            throw UsageError("-o " + p + ": an output pattern takes one %d, got more");
+        conv = Conversion{i, j + 1, zero, width};
+        i = j;
+    }
+    return conv;
+}
+
+std::string unescape_percent(const std::string& s) {
+    std::string out;
+    for (std::size_t i = 0; i < s.size(); ++i) {
+        out += s[i];
+        if (s[i] == '%' && i + 1 < s.size() && s[i + 1] == '%') ++i;
+    }
+    return out;
+}
+
+std::string lower_extension(const std::string& path) {
+    std::string ext = fs::path(path).extension().string();
+    for (char& c : ext) c = char(std::tolower(static_cast<unsigned char>(c)));
+    return ext;
+}
+
+void check_extension(const std::string& shown, const std::string& path) {
+    const std::string ext = lower_extension(path);
+    if (ext != ".exr" && ext != ".png")
+        throw UsageError("-o " + shown + ": unsupported output format \"" + ext +
+                         "\" (use .exr for linear float RGB or .png for sRGB 8-bit)");
+}
+
+void check_parent_exists(const std::string& shown, const std::string& path) {
+    const fs::path parent = fs::path(path).parent_path();
+    std::error_code ec;
+    if (!parent.empty() && !fs::is_directory(parent, ec))
+        throw UsageError("-o " + shown + ": output directory " + parent.string() + " does not exist");
+}
+
+/// A path's identity for "same file" checks (it need not exist yet).
+std::string identity(const std::string& path) {
+    std::error_code ec;
+    fs::path p = fs::weakly_canonical(fs::absolute(path, ec), ec);
+    return ec ? path : p.lexically_normal().string();
+}
+
+} // namespace
+
+bool is_output_pattern(const std::string& pattern) {
+    return find_conversion(pattern).begin != std::string::npos;
+}
+
+std::string format_output_pattern(const std::string& pattern, std::size_t index) {
+    const Conversion c = find_conversion(pattern);
+    if (c.begin == std::string::npos) return unescape_percent(pattern);
+    std::string number = std::to_string(index);
+    if (int(number.size()) < c.width) number.insert(0, std::size_t(c.width) - number.size(), c.zero_pad ? '0' : ' ');
+    return unescape_percent(pattern.substr(0, c.begin)) + number + unescape_percent(pattern.substr(c.end));
+}
+
+std::vector<Frame> plan_outputs(const std::vector<std::string>& inputs, const std::string& output,
+                                const std::string& format) {
+    if (inputs.empty()) throw UsageError("no input G-buffers given");
+    if (output.empty()) throw UsageError("-o: an output is required");
+    if (!format.empty() && format != "png" && format != "exr")
+        throw UsageError("--format: must be \"png\" or \"exr\", got \"" + format + "\"");
+
+    std::error_code ec;
+    const bool pattern = is_output_pattern(output);
+    const bool directory = !pattern && (fs::is_directory(output, ec) || output.back() == '/');
+    std::vector<Frame> frames;
+    for (std::size_t i = 0; i < inputs.size(); ++i) frames.push_back(Frame{i, inputs[i], ""});
+
+    if (pattern) {
+        const std::string first = format_output_pattern(output, 0);
+        check_extension(output, first);
+        if (!format.empty() && lower_extension(first) != "." + format)
+            throw UsageError("--format " + format + " contradicts the output pattern " + output);
+        check_parent_exists(output, first);
+        for (Frame& f : frames) f.output = format_output_pattern(output, f.index);
+    } else if (directory) {
+        if (!fs::is_directory(output, ec))
+            throw UsageError("-o " + output + ": output directory does not exist");
+        const std::string ext = "." + (format.empty() ? std::string("png") : format);
+        for (Frame& f : frames) f.output = (fs::path(output) / (fs::path(f.input).stem().string() + ext)).string();
+    } else {
+        if (inputs.size() > 1)
+            throw UsageError("-o " + output + ": " + std::to_string(inputs.size()) +
+                             " inputs need an output directory or a pattern such as out/%04d.png");
+        check_extension(output, output);
+        if (!format.empty() && lower_extension(output) != "." + format)
+            throw UsageError("--format " + format + " contradicts the output file " + output);
+        check_parent_exists(output, output);
+        frames[0].output = output;
+    }
+
+    // No two frames may write one file, and no frame may overwrite an input.
+    std::map<std::string, std::size_t> inputs_by_id, outputs_by_id;
+    for (const Frame& f : frames) inputs_by_id.emplace(identity(f.input), f.index);
+    for (const Frame& f : frames) {
+        const std::string id = identity(f.output);
+        auto [it, fresh] = outputs_by_id.emplace(id, f.index);
+        if (!fresh)
+            throw UsageError("inputs " + inputs[it->second] + " and " + f.input + " would both write " + f.output +
+                             (pattern ? "" : "; use a pattern such as out/%04d.png"));
+        if (inputs_by_id.count(id)) throw UsageError(f.input + ": its output " + f.output + " would overwrite an input");
+    }
+    return frames;
+}
+
+Shard parse_shard(const std::string& text) {
+    const std::size_t slash = text.find('/');
+    auto digits = [](const std::string& s) {
+        return !s.empty() && s.size() < 10 &&
+               s.find_first_not_of("0123456789") == std::string::npos;
+    };
+    if (slash == std::string::npos || !digits(text.substr(0, slash)) || !digits(text.substr(slash + 1)))
+        throw UsageError("--shard: must be I/N (0-based shard I of N), got \"" + text + "\"");
+    Shard s{std::stoul(text.substr(0, slash)), std::stoul(text.substr(slash + 1))};
+    if (s.count < 1 || s.index >= s.count)
+        throw UsageError("--shard: must be I/N with 0 <= I < N, got " + text);
+    return s;
+}
+
+std::vector<Frame> select_shard(const std::vector<Frame>& frames, const Shard& shard) {
+    std::vector<Frame> out;
+    for (std::size_t i = shard.index; i < frames.size(); i += shard.count) out.push_back(frames[i]);
+    return out;
+}
+
+} // namespace clshade::cli

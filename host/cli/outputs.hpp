@@ -1,0 +1,41 @@
+// Where `clshade shade` writes each frame: a file, a directory, or a %d pattern.
+#pragma once
+#include <cstddef>
+#include <string>
+#include <vector>
+
+namespace clshade::cli {
+
+/// One input G-buffer and its output image; `index` is its place in the whole input
+/// list (the pattern's %d), whatever the shard.
+struct Frame {
+    std::size_t index = 0;
+    std::string input;
+    std::string output;
+};
+
+/// True when `pattern` holds one printf-style integer conversion (%d, %4d, %04d);
+/// "%%" is a literal %. Throws UsageError for any other use of % or for more than one
+/// conversion.
+bool is_output_pattern(const std::string& pattern);
+/// The pattern with its conversion replaced by `index`.
+std::string format_output_pattern(const std::string& pattern, std::size_t index);
+
+/// Outputs for every input. OUT is a file for one input; for several it must be a
+/// directory (existing, or named with a trailing '/'; outputs are named after the
+/// inputs with `format`'s extension) or a pattern. Throws UsageError for: several
+/// inputs and a plain file name, a missing output directory, an unsupported
+/// extension, two inputs writing the same output, an output that is an input.
+std::vector<Frame> plan_outputs(const std::vector<std::string>& inputs, const std::string& output,
+                                const std::string& format);
+
+/// "I/N" with 0 <= I < N; throws UsageError otherwise.
+struct Shard {
+    std::size_t index = 0;
+    std::size_t count = 1;
+};
+Shard parse_shard(const std::string& text);
+/// Every count-th frame starting at index.
+std::vector<Frame> select_shard(const std::vector<Frame>& frames, const Shard& shard);
+
+} // namespace clshade::cli

@@ -1,0 +1,111 @@
+// `clshade render`: rasterize a scene file's meshes and shade them at a frequency.
+#include <chrono>
+#include <cstdio>
+#include <filesystem>
+#include <string>
+
+#include <nlohmann/json.hpp>
+
+#include <clshade/defaults.hpp>
+#include <clshade/engine.hpp>
+#include <clshade/error.hpp>
+#include <clshade/io.hpp>
+#include <clshade/render.hpp>
+#include <clshade/scene_io.hpp>
+
+#include "commands.hpp"
+
+namespace clshade::cli {
+
+namespace {
+
+namespace fs = std::filesystem;
+using Clock = std::chrono::steady_clock;
+
+std::string lower_extension(const std::string& path) {
+    std::string ext = fs::path(path).extension().string();
+    for (char& c : ext) c = char(std::tolower(static_cast<unsigned char>(c)));
+    return ext;
+}
+
+void check_output(const std::string& flag, const std::string& path, bool exr_only) {
+    const std::string ext = lower_extension(path);
+    if (exr_only ? ext != ".exr" : (ext != ".exr" && ext != ".png"))
+        throw UsageError(flag + " " + path + ": unsupported output format \"" + ext + "\" (use " +
+                         (exr_only ? ".exr" : ".exr for linear float RGB or .png for sRGB 8-bit") + ")");
+    const fs::path parent = fs::path(path).parent_path();
+    std::error_code ec;
+    if (!parent.empty() && !fs::is_directory(parent, ec))
+        throw UsageError(flag + " " + path + ": output directory " + parent.string() + " does not exist");
+}
+
+double ms_since(Clock::time_point t0) {
+    return std::chrono::duration<double, std::milli>(Clock::now() - t0).count();
+}
+
+} // namespace
+
+int run_render(const RenderArgs& a) {
+    const auto t_start = Clock::now();
+    RenderOptions options;
+    options.shade = a.common.shade_options();
+    options.frequency = parse_shading_frequency(a.shading);
+    options.cull_backfaces = a.cull_backfaces;
+    options.perspective_correct_colors = a.perspective_correct;
+    if (a.output.empty()) throw UsageError("-o: an output image is required");
+    check_output("-o", a.output, false);
+    if (!a.gbuffer.empty()) check_output("--gbuffer", a.gbuffer, true);
+    if (a.width < 0 || a.width > 16384) throw UsageError("--width: must be in [1, 16384], got " + std::to_string(a.width));
+    if (a.height < 0 || a.height > 16384) throw UsageError("--height: must be in [1, 16384], got " + std::to_string(a.height));
+    // Without a scene file: the built-in scene (defaults.hpp), at its default size.
+    RenderScene rs = a.scene.empty() ? default_render_scene() : load_render_scene(a.scene);
+    if (a.width) rs.width = a.width;
+    if (a.height) rs.height = a.height;
+
+    Engine engine(a.common.engine_options());
+    GBuffer gbuffer;
+    const auto t0 = Clock::now();
+    const Image image = render(engine, rs, options, a.gbuffer.empty() ? nullptr : &gbuffer);
+    const double render_ms = ms_since(t0);
+    const double kernel_ms = engine.last_stats().kernel_ms;
+
+    std::string error;
+    const auto t1 = Clock::now();
+    try {
+        write_image(a.output, image);
+        if (!a.gbuffer.empty()) write_gbuffer_exr(a.gbuffer, gbuffer);
+    } catch (const IoError& e) {
+        error = e.what();
+        print_error(error);
+    }
+    const double write_ms = ms_since(t1);
+
+    if (!a.common.quiet && error.empty())
+        std::fprintf(stderr, "clshade: rendered %s (%dx%d, %zu meshes, %s shading) in %.1f ms on %s\n",
+                     a.output.c_str(), rs.width, rs.height, rs.meshes.size(), to_string(options.frequency),
+                     render_ms, engine.device().name.c_str());
+    if (a.common.json) {
+        nlohmann::ordered_json j;
+        j["command"] = "render";
+        j["scene"] = a.scene.empty() ? nlohmann::ordered_json("(built-in)") : nlohmann::ordered_json(a.scene);
+        j["device"] = engine.device().platform + " / " + engine.device().name;
+        j["shading"] = to_string(options.frequency);
+        j["precision"] = to_string(options.shade.precision);
+        j["output"] = a.output;
+        j["gbuffer"] = a.gbuffer.empty() ? nlohmann::ordered_json() : nlohmann::ordered_json(a.gbuffer);
+        j["width"] = rs.width;
+        j["height"] = rs.height;
+        j["pixels"] = std::size_t(rs.width) * std::size_t(rs.height);
+        j["meshes"] = rs.meshes.size();
+        j["kernel_ms"] = kernel_ms;
+        j["render_ms"] = render_ms;
+        j["write_ms"] = write_ms;
+        j["total_ms"] = ms_since(t_start);
+        j["error"] = error.empty() ? nlohmann::ordered_json() : nlohmann::ordered_json(error);
+        std::printf("%s\n", j.dump(2).c_str());
+        std::fflush(stdout);
+    }
+    return error.empty() ? kExitOk : kExitFrameFailed;
+}
+
+} // namespace clshade::cli

@@ -1,0 +1,253 @@
+// Image files: write_image / read_image (io.hpp), and the atomic OIIO writer the
+// G-buffer writer shares.
+#include <clshade/error.hpp>
+#include <clshade/io.hpp>
+
+#include <algorithm>
+#include <atomic>
+#include <cctype>
+#include <cerrno>
+#include <cmath>
+#include <cstdio>
+#include <cstring>
+#include <filesystem>
+#include <random>
+#include <string>
+#include <system_error>
+#include <vector>
+
+#include <fcntl.h>
+#include <unistd.h>
+
+#include <OpenImageIO/filesystem.h>
+
+#include "oiio_util.hpp"
+
+namespace clshade {
+namespace detail {
+
+namespace fs = std::filesystem;
+
+namespace {
+
+std::string errno_text(int e) { return std::strerror(e); }
+
+/// Removes the file at `path` on destruction unless released.
+class TempFile {
+public:
+    explicit TempFile(std::string path) : path_(std::move(path)) {}
+    ~TempFile() {
+        if (!path_.empty()) std::remove(path_.c_str());
+    }
+    TempFile(const TempFile&) = delete;
+    TempFile& operator=(const TempFile&) = delete;
+    const std::string& path() const { return path_; }
+    void release() { path_.clear(); }
+
+private:
+    std::string path_;
+};
+
+/// Creates a new, empty file next to `target`, keeping its extension (OIIO picks the
+/// format by it): ".<name>.tmp-<pid>-<random><ext>". Exclusive creation, mode 0666
+/// less the umask, like the target would get.
+std::string create_temp_next_to(const std::string& target) {
+    const fs::path t(target);
+    const fs::path dir = t.parent_path();
+    std::error_code ec;
+    if (!dir.empty() && !fs::is_directory(dir, ec))
+        throw IoError(target + ": cannot write: directory " + dir.string() + " does not exist");
+    static std::atomic<unsigned> counter{0};
+    std::random_device rd;
+    // A name as long as the target's may be at the file system's limit (255 bytes):
+    // shorten the stem rather than fail where the target itself would not.
+    std::string stem = t.stem().string();
+    const std::string ext = t.extension().string().substr(0, 16);
+    if (stem.size() > 200) stem.resize(200);
+    for (int attempt = 0; attempt < 16; ++attempt) {
+        const std::string name = "." + stem + ".tmp-" + std::to_string(::getpid()) + "-" +
+                                 std::to_string(counter++) + "-" + std::to_string(rd() % 1000000) + ext;
+        const std::string tmp = (dir / name).string();
+        int fd = ::open(tmp.c_str(), O_WRONLY | O_CREAT | O_EXCL | O_CLOEXEC, 0666);
+        if (fd >= 0) {
+            ::close(fd);
+            return tmp;
+        }
+        if (errno != EEXIST) throw IoError(target + ": cannot write: " + errno_text(errno));
+    }
+    throw IoError(target + ": cannot write: no unique temporary file name in " + dir.string());
+}
+
+} // namespace
+
+std::string one_line(std::string s) {
+    while (!s.empty() && (s.back() == '\n' || s.back() == ' ')) s.pop_back();
+    std::replace(s.begin(), s.end(), '\n', ' ');
+    return s.empty() ? "unknown error" : s;
+}
+
+std::string lower_extension(const std::string& path) {
+    std::string ext = fs::path(path).extension().string();
+    for (char& c : ext) c = char(std::tolower(static_cast<unsigned char>(c)));
+    return ext;
+}
+
+std::unique_ptr<OIIO::ImageInput> open_image(const std::string& path, const char* expected_format) {
+    std::error_code ec;
+    const fs::file_status st = fs::status(path, ec);
+    if (!fs::exists(st)) throw IoError(path + ": no such file");
+    if (fs::is_directory(st)) throw IoError(path + ": is a directory, not an image file");
+    auto in = OIIO::ImageInput::open(path);
+    if (!in) {
+        std::string err = one_line(OIIO::geterror());
+        std::FILE* f = std::fopen(path.c_str(), "rb");
+        if (!f) throw IoError(path + ": cannot open for reading: " + errno_text(errno));
+        std::fclose(f);
+        throw IoError(path + ": not a readable image" +
+                      std::string(expected_format && std::strcmp(expected_format, "openexr") == 0
+                                      ? " (expected OpenEXR)" : "") + ": " + err);
+    }
+    if (expected_format && std::strcmp(in->format_name(), expected_format) != 0) {
+        const std::string actual = in->format_name();
+        in->close();
+        throw IoError(path + ": not an " + std::string(std::strcmp(expected_format, "openexr") == 0
+                                                          ? "OpenEXR" : expected_format) +
+                      " file (it reads as " + actual + ")");
+    }
+    return in;
+}
+
+namespace {
+
+/// All of `bytes` into `path` (already created, empty), checking every write and the
+/// close: a full disk or a file size limit is an error here, not a short file.
+void write_all(const std::string& target, const std::string& path, const std::vector<unsigned char>& bytes) {
+    int fd = ::open(path.c_str(), O_WRONLY | O_TRUNC | O_CLOEXEC);
+    if (fd < 0) throw IoError(target + ": cannot write: " + errno_text(errno));
+    std::size_t done = 0;
+    while (done < bytes.size()) {
+        ssize_t k = ::write(fd, bytes.data() + done, bytes.size() - done);
+        if (k < 0 && errno == EINTR) continue;
+        if (k <= 0) {
+            const int e = k < 0 ? errno : EIO;
+            ::close(fd);
+            throw IoError(target + ": cannot write: " + errno_text(e));
+        }
+        done += std::size_t(k);
+    }
+    if (::close(fd) != 0) throw IoError(target + ": cannot write: " + errno_text(errno));
+}
+
+} // namespace
+
+void write_image_atomic(const std::string& path, const OIIO::ImageSpec& spec, OIIO::TypeDesc format,
+                        const void* data) {
+    std::error_code ec;
+    if (fs::is_directory(path, ec)) throw IoError(path + ": cannot write: is a directory");
+    TempFile tmp(create_temp_next_to(path)); // first: an unwritable place fails before any work
+    auto out = OIIO::ImageOutput::create(path);
+    if (!out) throw IoError(path + ": cannot write: " + one_line(OIIO::geterror()));
+    // Encode into memory, then write the bytes ourselves: OIIO's writers do not all
+    // notice a failed write (PNG), and this way every failure is caught before the rename.
+    if (!out->supports("ioproxy"))
+        throw IoError(path + ": cannot write: the " + std::string(out->format_name()) +
+                      " writer cannot encode to memory");
+    std::vector<unsigned char> bytes;
+    OIIO::Filesystem::IOVecOutput proxy(bytes);
+    if (!out->set_ioproxy(&proxy) || !out->open(path, spec))
+        throw IoError(path + ": cannot write: " + one_line(out->geterror()));
+    bool ok = out->write_image(format, data);
+    std::string err = ok ? "" : one_line(out->geterror());
+    if (!out->close() && ok) {
+        ok = false;
+        err = one_line(out->geterror());
+    }
+    if (!ok) throw IoError(path + ": cannot write: " + err);
+
+    write_all(path, tmp.path(), bytes);
+    if (std::rename(tmp.path().c_str(), path.c_str()) != 0)
+        throw IoError(path + ": cannot write: " + errno_text(errno));
+    tmp.release();
+}
+
+} // namespace detail
+
+// --- Public -------------------------------------------------------------------------
+
+void write_image(const std::string& path, const Image& image) {
+    if (image.width <= 0 || image.height <= 0 ||
+        image.rgb.size() < 3 * image.pixel_count())
+        throw ValidationError("image", "cannot write an empty or inconsistent image (" +
+                                           std::to_string(image.width) + " x " +
+                                           std::to_string(image.height) + ") to " + path);
+    const std::string ext = detail::lower_extension(path);
+    if (ext == ".exr") {
+        OIIO::ImageSpec spec(image.width, image.height, 3, OIIO::TypeDesc::FLOAT);
+        spec.attribute("compression", "zip");
+        detail::write_image_atomic(path, spec, OIIO::TypeDesc::FLOAT, image.rgb.data());
+    } else if (ext == ".png") {
+        const std::vector<std::uint8_t> bytes = to_srgb8(image);
+        OIIO::ImageSpec spec(image.width, image.height, 3, OIIO::TypeDesc::UINT8);
+        spec.attribute("oiio:ColorSpace", "sRGB");
+        detail::write_image_atomic(path, spec, OIIO::TypeDesc::UINT8, bytes.data());
+    } else {
+        throw ValidationError("output", path + ": unsupported image format \"" + ext +
+                                            "\" (use .exr for linear float or .png for sRGB 8-bit)");
+    }
+}
+
+namespace {
+
+/// The indices of R, G, B (by name, else the first channels; grey replicated).
+void rgb_channels(const OIIO::ImageSpec& spec, int idx[3]) {
+    int r = spec.channelindex("R"), g = spec.channelindex("G"), b = spec.channelindex("B");
+    if (r >= 0 && g >= 0 && b >= 0) {
+        idx[0] = r, idx[1] = g, idx[2] = b;
+        return;
+    }
+    for (int c = 0; c < 3; ++c) idx[c] = spec.nchannels >= 3 ? c : 0;
+}
+
+double srgb_decode(double s) {
+    return s <= 0.04045 ? s / 12.92 : std::pow((s + 0.055) / 1.055, 2.4);
+}
+
+} // namespace
+
+Image read_image(const std::string& path) {
+    auto in = detail::open_image(path);
+    const OIIO::ImageSpec spec = in->spec();
+    std::vector<float> pixels(std::size_t(spec.width) * spec.height * spec.nchannels);
+    if (!in->read_image(0, 0, 0, spec.nchannels, OIIO::TypeDesc::FLOAT, pixels.data()))
+        throw IoError(path + ": truncated or corrupt image: " + detail::one_line(in->geterror()));
+    const bool encoded = !spec.format.is_floating_point();
+    Image img(spec.width, spec.height);
+    int idx[3];
+    rgb_channels(spec, idx);
+    for (std::size_t i = 0; i < img.pixel_count(); ++i)
+        for (int c = 0; c < 3; ++c) {
+            float v = pixels[i * spec.nchannels + idx[c]];
+            img.rgb[3 * i + c] = encoded ? float(srgb_decode(v)) : v;
+        }
+    return img;
+}
+
+std::vector<std::uint8_t> read_image8(const std::string& path, int& width, int& height) {
+    auto in = detail::open_image(path);
+    const OIIO::ImageSpec spec = in->spec();
+    if (spec.format != OIIO::TypeDesc::UINT8)
+        throw IoError(path + ": not an 8-bit image (" + std::string(spec.format.c_str()) + ")");
+    std::vector<std::uint8_t> pixels(std::size_t(spec.width) * spec.height * spec.nchannels);
+    if (!in->read_image(0, 0, 0, spec.nchannels, OIIO::TypeDesc::UINT8, pixels.data()))
+        throw IoError(path + ": truncated or corrupt image: " + detail::one_line(in->geterror()));
+    width = spec.width;
+    height = spec.height;
+    int idx[3];
+    rgb_channels(spec, idx);
+    std::vector<std::uint8_t> rgb(std::size_t(width) * height * 3);
+    for (std::size_t i = 0; i < std::size_t(width) * height; ++i)
+        for (int c = 0; c < 3; ++c) rgb[3 * i + c] = pixels[i * spec.nchannels + idx[c]];
+    return rgb;
+}
+
+} // namespace clshade

@@ -1,0 +1,30 @@
+// Private to the I/O sources: OpenImageIO at the boundary, its bool/geterror()
+// results turned into exceptions.
+#pragma once
+#include <memory>
+#include <string>
+
+#include <OpenImageIO/imageio.h>
+
+namespace clshade::detail {
+
+/// Opens `path` for reading; IoError "<path>: <what>" for a missing file, a directory,
+/// or a file no OIIO plugin reads. `expected_format` (OIIO's format name, "openexr"),
+/// when given, must match: a PNG named .exr is "not an OpenEXR file".
+std::unique_ptr<OIIO::ImageInput> open_image(const std::string& path,
+                                             const char* expected_format = nullptr);
+
+/// Writes one image with OIIO, atomically: a temporary file next to `path`
+/// (same extension), renamed over `path` once complete; removed on any failure, so an
+/// existing `path` is untouched. IoError names `path`. `format` as in
+/// ImageOutput::write_image (TypeUnknown: `data` in the spec's native per-channel layout).
+void write_image_atomic(const std::string& path, const OIIO::ImageSpec& spec,
+                        OIIO::TypeDesc format, const void* data);
+
+/// An OIIO error message on one line ("unknown error" when empty).
+std::string one_line(std::string message);
+
+/// The file name's extension, lower case, with its dot ("out.EXR" -> ".exr").
+std::string lower_extension(const std::string& path);
+
+} // namespace clshade::detail

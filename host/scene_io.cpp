@@ -1,0 +1,659 @@
+// Scene files: SCENE.md's JSON to clshade::Scene / RenderScene and back.
+//
+// Parsing is in two passes: the form (keys, types, required fields; every message
+// names the JSON path and the value) while building the Scene, then clshade::validate
+// for the value ranges, its messages prefixed with the file name.
+#include <clshade/error.hpp>
+#include <clshade/io.hpp>
+#include <clshade/scene_io.hpp>
+
+#include <algorithm>
+#include <cctype>
+#include <cmath>
+#include <filesystem>
+#include <fstream>
+#include <limits>
+#include <optional>
+#include <set>
+#include <sstream>
+#include <string>
+#include <utility>
+#include <vector>
+
+#include <nlohmann/json.hpp>
+
+#include "scene_io_detail.hpp"
+
+namespace clshade {
+
+namespace fs = std::filesystem;
+using json = nlohmann::json;
+
+FileValidationError::FileValidationError(std::string file, std::string path, std::string message)
+    : ValidationError(path, message), file_(std::move(file)), message_(std::move(message)) {
+    full_ = file_;
+    if (!path.empty()) full_ += (full_.empty() ? "" : ": ") + path;
+    full_ += (full_.empty() ? "" : ": ") + message_;
+}
+
+namespace detail {
+
+namespace {
+
+/// A JSON value as it would appear in the file, shortened for a message.
+std::string show(const json& j) {
+    std::string s = j.dump();
+    if (s.size() > 60) s = s.substr(0, 57) + "...";
+    return s;
+}
+
+const char* kind_of(const json& j) {
+    switch (j.type()) {
+    case json::value_t::null: return "null";
+    case json::value_t::object: return "an object";
+    case json::value_t::array: return "an array";
+    case json::value_t::string: return "a string";
+    case json::value_t::boolean: return "a boolean";
+    case json::value_t::binary: return "binary data";
+    case json::value_t::discarded: return "nothing";
+    default: return "a number";
+    }
+}
+
+std::size_t edit_distance(const std::string& a, const std::string& b) {
+    std::vector<std::size_t> row(b.size() + 1);
+    for (std::size_t j = 0; j <= b.size(); ++j) row[j] = j;
+    for (std::size_t i = 1; i <= a.size(); ++i) {
+        std::size_t diag = row[0];
+        row[0] = i;
+        for (std::size_t j = 1; j <= b.size(); ++j) {
+            std::size_t up = row[j];
+            row[j] = std::min({row[j] + 1, row[j - 1] + 1,
+                               diag + (std::tolower(a[i - 1]) == std::tolower(b[j - 1]) ? 0u : 1u)});
+            diag = up;
+        }
+    }
+    return row[b.size()];
+}
+
+std::string join(const std::vector<std::string>& names) {
+    std::string s;
+    for (const std::string& n : names) s += (s.empty() ? "" : ", ") + n;
+    return s;
+}
+
+} // namespace
+
+[[noreturn]] void Context::fail(const std::string& path, const std::string& message) const {
+    throw FileValidationError(file, path, message);
+}
+
+std::string Context::sub(const std::string& path, const std::string& key) {
+    return path.empty() ? key : path + "." + key;
+}
+
+std::string Context::index(const std::string& path, std::size_t i) {
+    return path + "[" + std::to_string(i) + "]";
+}
+
+// --- Typed access to one JSON object ---------------------------------------------
+
+Object::Object(const Context& ctx, const json& j, std::string path,
+               std::vector<std::string> allowed)
+    : ctx_(ctx), j_(j), path_(std::move(path)), allowed_(std::move(allowed)) {
+    if (!j_.is_object())
+        ctx_.fail(path_, std::string("must be an object {...}, got ") + kind_of(j_) + " " + show(j_));
+    for (const auto& item : j_.items()) {
+        const std::string& key = item.key();
+        if (std::find(allowed_.begin(), allowed_.end(), key) != allowed_.end()) continue;
+        std::string message = "unknown key";
+        std::size_t best = 3;
+        std::string suggestion;
+        for (const std::string& a : allowed_) {
+            std::size_t d = edit_distance(key, a);
+            if (d < best) best = d, suggestion = a;
+        }
+        if (!suggestion.empty()) message += "; did you mean \"" + suggestion + "\"?";
+        message += " (allowed here: " + join(allowed_) + ")";
+        ctx_.fail(Context::sub(path_, key), message);
+    }
+}
+
+const json* Object::find(const std::string& key) const {
+    auto it = j_.find(key);
+    return it == j_.end() ? nullptr : &*it;
+}
+
+const json& Object::required(const std::string& key) const {
+    const json* v = find(key);
+    if (!v) ctx_.fail(path_.empty() ? key : path_, path_.empty() ? "missing required key"
+                                                         : "missing required key \"" + key + "\"");
+    return *v;
+}
+
+double Object::number_of(const json& v, const std::string& path) const {
+    if (!v.is_number())
+        ctx_.fail(path, std::string("must be a number, got ") + kind_of(v) + " " + show(v));
+    return v.get<double>();
+}
+
+double Object::number(const std::string& key) const { return number_of(required(key), sub(key)); }
+
+double Object::number(const std::string& key, double fallback) const {
+    const json* v = find(key);
+    return v ? number_of(*v, sub(key)) : fallback;
+}
+
+std::optional<double> Object::optional_number(const std::string& key) const {
+    const json* v = find(key);
+    if (!v) return std::nullopt;
+    return number_of(*v, sub(key));
+}
+
+long long Object::integer_of(const json& v, const std::string& path) const {
+    double x = number_of(v, path);
+    if (!std::isfinite(x) || x != std::floor(x))
+        ctx_.fail(path, "must be an integer, got " + show(v));
+    if (std::fabs(x) > 2147483647.0) ctx_.fail(path, "integer out of range, got " + show(v));
+    return static_cast<long long>(x);
+}
+
+long long Object::integer(const std::string& key) const { return integer_of(required(key), sub(key)); }
+
+long long Object::integer(const std::string& key, long long fallback) const {
+    const json* v = find(key);
+    return v ? integer_of(*v, sub(key)) : fallback;
+}
+
+bool Object::boolean(const std::string& key, bool fallback) const {
+    const json* v = find(key);
+    if (!v) return fallback;
+    if (!v->is_boolean())
+        ctx_.fail(sub(key), std::string("must be true or false, got ") + kind_of(*v) + " " + show(*v));
+    return v->get<bool>();
+}
+
+dvec3 Object::vec3_of(const json& v, const std::string& path) const {
+    if (!v.is_array() || v.size() != 3 || !v[0].is_number() || !v[1].is_number() ||
+        !v[2].is_number())
+        ctx_.fail(path, "must be an array of 3 numbers [x, y, z], got " + show(v));
+    return dvec3(v[0].get<double>(), v[1].get<double>(), v[2].get<double>());
+}
+
+dvec3 Object::vec3(const std::string& key) const { return vec3_of(required(key), sub(key)); }
+
+dvec3 Object::vec3(const std::string& key, const dvec3& fallback) const {
+    const json* v = find(key);
+    return v ? vec3_of(*v, sub(key)) : fallback;
+}
+
+std::string Object::string(const std::string& key) const {
+    const json& v = required(key);
+    if (!v.is_string())
+        ctx_.fail(sub(key), std::string("must be a string, got ") + kind_of(v) + " " + show(v));
+    return v.get<std::string>();
+}
+
+std::string quoted_list(const std::vector<std::string>& names) {
+    std::string list;
+    for (const std::string& n : names) list += (list.empty() ? "\"" : ", \"") + n + "\"";
+    return list;
+}
+
+std::string checked_choice(const Context& ctx, const json& v, const std::string& path,
+                           const std::vector<std::string>& names) {
+    if (!v.is_string() ||
+        std::find(names.begin(), names.end(), v.get<std::string>()) == names.end())
+        ctx.fail(path, "must be one of " + quoted_list(names) + ", got " + show(v));
+    return v.get<std::string>();
+}
+
+std::string Object::choice(const std::string& key, const std::vector<std::string>& names) const {
+    return checked_choice(ctx_, required(key), sub(key), names);
+}
+
+std::string Object::choice(const std::string& key, const std::vector<std::string>& names,
+                           const std::string& fallback) const {
+    return has(key) ? choice(key, names) : fallback;
+}
+
+const json& Object::array(const std::string& key) const {
+    const json& v = required(key);
+    if (!v.is_array())
+        ctx_.fail(sub(key), std::string("must be an array [...], got ") + kind_of(v) + " " + show(v));
+    return v;
+}
+
+// --- JSON text --------------------------------------------------------------------
+
+namespace {
+
+/// Line and column (1-based; the column counts characters, not UTF-8 bytes) of the
+/// 0-based byte offset `at`.
+std::pair<std::size_t, std::size_t> line_column(const std::string& text, std::size_t at) {
+    at = std::min(at, text.size());
+    std::size_t line = 1, column = 1;
+    for (std::size_t i = 0; i < at; ++i) {
+        unsigned char c = static_cast<unsigned char>(text[i]);
+        if (c == '\n') ++line, column = 1;
+        else if ((c & 0xC0) != 0x80) ++column; // not a UTF-8 continuation byte
+    }
+    return {line, column};
+}
+
+/// The literal-like token starting at `at` (for "invalid literal 'NaN'").
+std::string token_at(const std::string& text, std::size_t at) {
+    std::size_t end = at;
+    while (end < text.size() && end - at < 24 &&
+           (std::isalnum(static_cast<unsigned char>(text[end])) || text[end] == '.' ||
+            text[end] == '+' || text[end] == '-' || text[end] == '_'))
+        ++end;
+    return text.substr(at, end - at);
+}
+
+/// nlohmann's description without its "[json.exception...] parse error at ...: " prefix
+/// and "; last read: ..." suffix (we print our own position and token).
+std::string describe(const std::string& what) {
+    std::string s = what;
+    std::size_t p = s.find("parse error");
+    if (p != std::string::npos) {
+        std::size_t colon = s.find(": ", p);
+        if (colon != std::string::npos) s = s.substr(colon + 2);
+    } else if ((p = s.find("] ")) != std::string::npos) {
+        s = s.substr(p + 2);
+    }
+    std::size_t last = s.find("; last read");
+    if (last != std::string::npos) s = s.substr(0, last);
+    return s;
+}
+
+/// Rejects a key given twice in one object (nlohmann would keep the last silently).
+class DuplicateKeyCheck {
+public:
+    DuplicateKeyCheck(const Context& ctx) : ctx_(ctx) {}
+    bool operator()(int, json::parse_event_t event, json& parsed) {
+        switch (event) {
+        case json::parse_event_t::object_start:
+            element_begins();
+            frames_.push_back(Frame{false, 0, {}, {}});
+            break;
+        case json::parse_event_t::array_start:
+            element_begins();
+            frames_.push_back(Frame{true, 0, {}, {}});
+            break;
+        case json::parse_event_t::key: {
+            Frame& f = frames_.back();
+            f.key = parsed.get<std::string>();
+            if (!f.keys.insert(f.key).second)
+                ctx_.fail(path(), "duplicate key (each key may appear once in an object)");
+            break;
+        }
+        case json::parse_event_t::value: element_begins(); break;
+        case json::parse_event_t::object_end:
+        case json::parse_event_t::array_end: frames_.pop_back(); break;
+        }
+        return true;
+    }
+
+private:
+    struct Frame {
+        bool is_array;
+        std::size_t count; ///< elements begun so far (arrays)
+        std::string key;   ///< the current key (objects)
+        std::set<std::string> keys;
+    };
+    void element_begins() {
+        if (!frames_.empty() && frames_.back().is_array) ++frames_.back().count;
+    }
+    std::string path() const {
+        std::string p;
+        for (const Frame& f : frames_)
+            p = f.is_array ? Context::index(p, f.count - 1) : Context::sub(p, f.key);
+        return p;
+    }
+    const Context& ctx_;
+    std::vector<Frame> frames_;
+};
+
+} // namespace
+
+json parse_json(const std::string& text, const Context& ctx) {
+    try {
+        return json::parse(text, DuplicateKeyCheck(ctx));
+    } catch (const json::parse_error& e) {
+        std::size_t at = e.byte > 0 ? e.byte - 1 : 0;
+        auto [line, column] = line_column(text, at);
+        std::string message = describe(e.what());
+        std::string token = at < text.size() ? token_at(text, at) : "";
+        if (!token.empty()) message += " '" + token + "'";
+        std::string lower = token;
+        for (char& c : lower) c = char(std::tolower(static_cast<unsigned char>(c)));
+        if (lower.find("nan") != std::string::npos || lower.find("inf") != std::string::npos)
+            message += " (JSON has no NaN or Infinity)";
+        throw FileValidationError(ctx.file + ":" + std::to_string(line) + ":" + std::to_string(column),
+                                  "", "invalid JSON: " + message);
+    } catch (const json::out_of_range& e) {
+        // A number beyond double range ("1e400"): nlohmann reports it without a
+        // position; find the literal it names.
+        std::string message = describe(e.what());
+        std::string where = ctx.file;
+        std::size_t q1 = message.find('\''), q2 = message.rfind('\'');
+        if (q1 != std::string::npos && q2 > q1) {
+            std::size_t at = text.find(message.substr(q1 + 1, q2 - q1 - 1));
+            if (at != std::string::npos) {
+                auto [line, column] = line_column(text, at);
+                where += ":" + std::to_string(line) + ":" + std::to_string(column);
+            }
+        }
+        throw FileValidationError(where, "", "invalid JSON: " + message);
+    }
+}
+
+std::string read_text_file(const std::string& path) {
+    std::error_code ec;
+    if (fs::is_directory(path, ec)) throw IoError(path + ": is a directory, not a file");
+    std::ifstream in(path, std::ios::binary);
+    if (!in) {
+        if (!fs::exists(path, ec)) throw IoError(path + ": no such file");
+        throw IoError(path + ": cannot open for reading");
+    }
+    std::ostringstream ss;
+    ss << in.rdbuf();
+    if (in.bad()) throw IoError(path + ": read error");
+    return ss.str();
+}
+
+// --- The lighting part ------------------------------------------------------------
+
+namespace {
+
+Attenuation parse_attenuation(const Object& o) {
+    Attenuation a;
+    if (o.has("attenuation")) {
+        dvec3 k = o.vec3("attenuation");
+        a.kc = k.x, a.kl = k.y, a.kq = k.z;
+    }
+    return a;
+}
+
+void parse_point_like(const Object& o, Light& l) {
+    l.attenuation = parse_attenuation(o);
+    l.radius = o.number("radius", 0.0);
+    l.range = o.optional_number("range");
+}
+
+Light parse_light(const Context& ctx, const json& j, const std::string& path) {
+    // The type decides which keys are allowed: read it before checking the keys.
+    if (!j.is_object())
+        ctx.fail(path, std::string("must be an object {\"type\": ...}, got ") + kind_of(j) + " " + show(j));
+    const std::vector<std::string> types{"ambient", "directional", "point", "spot", "area"};
+    auto it = j.find("type");
+    if (it == j.end())
+        ctx.fail(path, "missing required key \"type\" (" + quoted_list(types) + ")");
+    const std::string type = checked_choice(ctx, *it, Context::sub(path, "type"), types);
+    Light l;
+    if (type == "ambient") {
+        Object o(ctx, j, path, {"type", "color"});
+        l = Light::ambient(o.vec3("color"));
+    } else if (type == "directional") {
+        Object o(ctx, j, path, {"type", "color", "direction"});
+        l = Light::directional(o.vec3("direction"), o.vec3("color"));
+    } else if (type == "point") {
+        Object o(ctx, j, path, {"type", "color", "position", "attenuation", "radius", "range"});
+        l = Light::point(o.vec3("position"), o.vec3("color"));
+        parse_point_like(o, l);
+    } else if (type == "spot") {
+        Object o(ctx, j, path, {"type", "color", "position", "direction", "outer_angle",
+                                "inner_angle", "exponent", "attenuation", "radius", "range"});
+        double outer = o.number("outer_angle");
+        l = Light::spot(o.vec3("position"), o.vec3("direction"), o.vec3("color"), outer,
+                        o.number("inner_angle", outer), o.number("exponent", 0.0));
+        parse_point_like(o, l);
+    } else {
+        Object o(ctx, j, path, {"type", "color", "center", "u", "v", "samples", "attenuation",
+                                "radius", "range"});
+        l = Light::area(o.vec3("center"), o.vec3("u"), o.vec3("v"), o.vec3("color"),
+                        static_cast<int>(o.integer("samples", 4)));
+        parse_point_like(o, l);
+    }
+    return l;
+}
+
+Material parse_material(const Context& ctx, const json& j, const std::string& path) {
+    Object o(ctx, j, path, {"preset", "color", "shininess", "ka", "kd", "ks"});
+    if (o.has("preset")) {
+        std::string preset = o.choice("preset", {"plastic", "metal"});
+        for (const char* k : {"ka", "kd", "ks"})
+            if (o.has(k))
+                ctx.fail(o.sub(k), "not allowed with \"preset\" (a preset material takes "
+                                   "\"color\" and \"shininess\"), got " + show(*o.find(k)));
+        dvec3 color = o.vec3("color");
+        for (int c = 0; c < 3; ++c)
+            if (!(color[c] >= 0 && color[c] <= 1))
+                ctx.fail(o.sub("color"), "must be in [0, 1] per channel, got " + show(*o.find("color")));
+        double s = o.number("shininess");
+        return preset == "plastic" ? Material::plastic(color, s) : Material::metal(color, s);
+    }
+    if (o.has("color"))
+        ctx.fail(o.sub("color"), "needs \"preset\" (\"plastic\" or \"metal\"); without one give "
+                                 "\"ka\", \"kd\", \"ks\" and \"shininess\"");
+    Material m;
+    m.ka = o.vec3("ka");
+    m.kd = o.vec3("kd");
+    m.ks = o.vec3("ks");
+    m.shininess = o.number("shininess");
+    return m;
+}
+
+Fog parse_fog(const Context& ctx, const json& j) {
+    Object o(ctx, j, "fog", {"mode", "start", "end", "density", "color"});
+    std::string mode = o.choice("mode", {"none", "linear", "exp", "exp2"});
+    Fog f;
+    if (mode == "none") return f;
+    f.color = o.vec3("color");
+    if (mode == "linear") {
+        f.mode = FogMode::Linear;
+        f.start = o.number("start");
+        f.end = o.number("end");
+        f.density = o.number("density", f.density); // allowed, unused
+    } else {
+        f.mode = mode == "exp" ? FogMode::Exp : FogMode::Exp2;
+        f.density = o.number("density");
+        f.start = o.number("start", f.start); // allowed, unused
+        f.end = o.number("end", f.end);
+    }
+    return f;
+}
+
+} // namespace
+
+const std::vector<std::string>& top_level_keys() {
+    static const std::vector<std::string> keys{"eye", "specular", "ambient", "background",
+                                               "lights", "materials", "fog", "meshes",
+                                               "camera", "width", "height"};
+    return keys;
+}
+
+Scene parse_lighting(const Context& ctx, const Object& top) {
+    Scene s;
+    // `eye` may come from the camera (render scenes): checked in parse_document.
+    if (top.has("eye")) s.eye = top.vec3("eye");
+    std::string spec = top.choice("specular", {"phong", "blinn-phong"}, "phong");
+    s.specular = spec == "phong" ? SpecularModel::Phong : SpecularModel::BlinnPhong;
+    s.ambient = top.vec3("ambient", dvec3(0.0));
+    s.background = top.vec3("background", dvec3(0.0));
+
+    const json& lights = top.array("lights");
+    s.lights.clear();
+    for (std::size_t i = 0; i < lights.size(); ++i)
+        s.lights.push_back(parse_light(ctx, lights[i], Context::index("lights", i)));
+
+    const json& materials = top.array("materials");
+    if (materials.empty()) ctx.fail("materials", "at least one material is needed, got []");
+    s.materials.clear();
+    for (std::size_t i = 0; i < materials.size(); ++i)
+        s.materials.push_back(parse_material(ctx, materials[i], Context::index("materials", i)));
+
+    if (top.has("fog")) s.fog = parse_fog(ctx, top.required("fog"));
+    return s;
+}
+
+void validate_in_file(const Context& ctx, const Scene& scene) {
+    try {
+        validate(scene);
+    } catch (const FileValidationError&) {
+        throw;
+    } catch (const ValidationError& e) {
+        std::string what = e.what();
+        const std::string prefix = e.path() + ": ";
+        if (!e.path().empty() && what.compare(0, prefix.size(), prefix) == 0)
+            what = what.substr(prefix.size());
+        ctx.fail(e.path(), what);
+    }
+}
+
+} // namespace detail
+
+// --- Public entry points ----------------------------------------------------------
+
+Scene parse_scene(const std::string& text, const std::string& source_name) {
+    detail::Context ctx{source_name, "."};
+    return detail::parse_document(ctx, text, /*build_meshes=*/false).scene;
+}
+
+Scene load_scene(const std::string& path) {
+    return parse_scene(detail::read_text_file(path), path);
+}
+
+RenderScene parse_render_scene(const std::string& text, const std::string& source_name,
+                               const std::string& base_dir) {
+    detail::Context ctx{source_name, base_dir};
+    return detail::parse_document(ctx, text, /*build_meshes=*/true);
+}
+
+RenderScene load_render_scene(const std::string& path) {
+    std::string base = fs::path(path).parent_path().string();
+    return parse_render_scene(detail::read_text_file(path), path, base.empty() ? "." : base);
+}
+
+// --- Writing ----------------------------------------------------------------------
+
+namespace {
+
+using ojson = nlohmann::ordered_json;
+
+ojson to_j(const dvec3& v) { return ojson::array({v.x, v.y, v.z}); }
+
+ojson light_to_json(const Light& l) {
+    ojson j;
+    j["type"] = to_string(l.type);
+    auto positional = [&] {
+        const Attenuation& a = l.attenuation;
+        if (!(a == Attenuation{})) j["attenuation"] = ojson::array({a.kc, a.kl, a.kq});
+        if (l.radius != 0.0) j["radius"] = l.radius;
+        if (l.range) j["range"] = *l.range;
+    };
+    switch (l.type) {
+    case LightType::Ambient: break;
+    case LightType::Directional: j["direction"] = to_j(l.direction); break;
+    case LightType::Point:
+        j["position"] = to_j(l.position);
+        positional();
+        break;
+    case LightType::Spot:
+        j["position"] = to_j(l.position);
+        j["direction"] = to_j(l.direction);
+        j["outer_angle"] = l.outer_angle;
+        if (l.inner_angle != l.outer_angle) j["inner_angle"] = l.inner_angle;
+        if (l.exponent != 0.0) j["exponent"] = l.exponent;
+        positional();
+        break;
+    case LightType::Area:
+        j["center"] = to_j(l.position);
+        j["u"] = to_j(l.u);
+        j["v"] = to_j(l.v);
+        if (l.samples != 4) j["samples"] = l.samples;
+        positional();
+        break;
+    }
+    j["color"] = to_j(l.color);
+    return j;
+}
+
+} // namespace
+
+std::string scene_to_json(const Scene& s, int indent) {
+    ojson j;
+    j["eye"] = to_j(s.eye);
+    j["specular"] = to_string(s.specular);
+    if (s.ambient != dvec3(0.0)) j["ambient"] = to_j(s.ambient);
+    if (s.background != dvec3(0.0)) j["background"] = to_j(s.background);
+    j["lights"] = ojson::array();
+    for (const Light& l : s.lights) j["lights"].push_back(light_to_json(l));
+    j["materials"] = ojson::array();
+    for (const Material& m : s.materials)
+        j["materials"].push_back(ojson{{"ka", to_j(m.ka)}, {"kd", to_j(m.kd)},
+                                       {"ks", to_j(m.ks)}, {"shininess", m.shininess}});
+    if (s.fog.mode != FogMode::None) {
+        ojson f;
+        f["mode"] = to_string(s.fog.mode);
+        if (s.fog.mode == FogMode::Linear) {
+            f["start"] = s.fog.start;
+            f["end"] = s.fog.end;
+        } else {
+            f["density"] = s.fog.density;
+        }
+        f["color"] = to_j(s.fog.color);
+        j["fog"] = f;
+    }
+    return j.dump(indent);
+}
+
+namespace {
+
+bool same_light(const Light& a, const Light& b) {
+    if (a.type != b.type || a.color != b.color) return false;
+    auto positional = [&] {
+        return a.attenuation == b.attenuation && a.radius == b.radius && a.range == b.range;
+    };
+    switch (a.type) {
+    case LightType::Ambient: return true;
+    case LightType::Directional: return a.direction == b.direction;
+    case LightType::Point: return a.position == b.position && positional();
+    case LightType::Spot:
+        return a.position == b.position && a.direction == b.direction &&
+               a.outer_angle == b.outer_angle && a.inner_angle == b.inner_angle &&
+               a.exponent == b.exponent && positional();
+    case LightType::Area:
+        return a.position == b.position && a.u == b.u && a.v == b.v && a.samples == b.samples &&
+               positional();
+    }
+    return false;
+}
+
+bool same_fog(const Fog& a, const Fog& b) {
+    if (a.mode != b.mode) return false;
+    switch (a.mode) {
+    case FogMode::None: return true;
+    case FogMode::Linear: return a.start == b.start && a.end == b.end && a.color == b.color;
+    default: return a.density == b.density && a.color == b.color;
+    }
+}
+
+} // namespace
+
+bool scenes_equal(const Scene& a, const Scene& b) {
+    if (a.eye != b.eye || a.specular != b.specular || a.ambient != b.ambient ||
+        a.background != b.background || !same_fog(a.fog, b.fog) ||
+        a.lights.size() != b.lights.size() || a.materials.size() != b.materials.size())
+        return false;
+    for (std::size_t i = 0; i < a.lights.size(); ++i)
+        if (!same_light(a.lights[i], b.lights[i])) return false;
+    for (std::size_t i = 0; i < a.materials.size(); ++i) {
+        const Material &x = a.materials[i], &y = b.materials[i];
+        if (x.ka != y.ka || x.kd != y.kd || x.ks != y.ks || x.shininess != y.shininess) return false;
+    }
+    return true;
+}
+
+} // namespace clshade

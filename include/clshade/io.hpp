@@ -1,0 +1,97 @@
+// clshade/io.hpp - G-buffer and image files (OpenEXR, PNG), read and written with
+// OpenImageIO behind this interface (OIIO never appears in a public header).
+//
+// File names and channel names follow ../SCENE.md. Errors name the file, the channel
+// and, for bad pixel values, the first bad pixel (x, y) in scanline order.
+#pragma once
+#include <cstddef>
+#include <cstdint>
+#include <string>
+#include <vector>
+
+#include <clshade/error.hpp>
+#include <clshade/gbuffer.hpp>
+#include <clshade/image.hpp>
+
+namespace clshade {
+
+/// A value in a file is invalid. `path()` is the field or channel inside the file
+/// (`lights[2].inner_angle`, `N.X`; empty for a whole-file problem such as a JSON
+/// syntax error); `file()` the file as it was named; what() reads
+/// "<file>: <path>: <message>".
+class FileValidationError : public ValidationError {
+public:
+    FileValidationError(std::string file, std::string path, std::string message);
+    const std::string& file() const noexcept { return file_; }
+    /// The message without the file and path prefixes.
+    const std::string& message() const noexcept { return message_; }
+    const char* what() const noexcept override { return full_.c_str(); }
+
+private:
+    std::string file_, message_, full_;
+};
+
+// --- G-buffers ---------------------------------------------------------------------
+
+struct GBufferReadOptions {
+    /// Material indices must be below this (the scene's material count); 0: not checked.
+    std::size_t material_count = 0;
+    /// false: the first bad pixel (NaN/Inf, bad material index) throws. true: every bad
+    /// pixel becomes background and is listed in the report instead.
+    bool lenient = false;
+};
+
+/// One bad pixel: (x, y) from the top-left, the channel as named in the file.
+struct GBufferIssue {
+    int x = 0;
+    int y = 0;
+    std::string channel;
+    std::string what; ///< e.g. "NaN", "inf", "material index 7 out of range [0, 2)"
+};
+
+struct GBufferReadReport {
+    /// The file's channels that were used, in the order P.xyz, N.xyz, material, coverage
+    /// (the last two empty when absent).
+    std::vector<std::string> channels;
+    bool half = false;            ///< position or normal stored as half
+    std::size_t bad_pixels = 0;   ///< lenient mode: how many pixels were made background
+    std::vector<GBufferIssue> issues; ///< the first kMaxIssues of them, scanline order
+    static constexpr std::size_t kMaxIssues = 100;
+};
+
+/// Reads a G-buffer from an OpenEXR file (half or float channels; see SCENE.md for the
+/// accepted channel names; a Blender material index pass `*.IndexMA.X` is accepted as
+/// `material`). Throws IoError for a missing, unreadable, truncated or non-EXR file and
+/// FileValidationError for missing channels or bad pixel values. The data window is
+/// the image (its origin is ignored); of a multi-part file, the first part that has a
+/// position is read.
+GBuffer read_gbuffer_exr(const std::string& path, const GBufferReadOptions& options = {},
+                         GBufferReadReport* report = nullptr);
+
+struct GBufferWriteOptions {
+    bool half = false; ///< position and normal as half instead of float
+};
+
+/// Writes channels P.X P.Y P.Z N.X N.Y N.Z (float or half), `material` (32-bit
+/// unsigned) when the G-buffer has materials, `mask` (float) when it has coverage.
+/// Atomic, like write_image.
+void write_gbuffer_exr(const std::string& path, const GBuffer& gbuffer,
+                       const GBufferWriteOptions& options = {});
+
+// --- Images ------------------------------------------------------------------------
+
+/// Writes `.exr` (linear float RGB) or `.png` (clamped sRGB 8-bit, to_srgb8), chosen by
+/// the extension (case-insensitive); anything else is a ValidationError. The file is
+/// written whole or not at all: into a temporary file in the same directory, renamed
+/// over `path` at the end; on failure the temporary is removed and an existing `path`
+/// is left as it was. IoError names `path`.
+void write_image(const std::string& path, const Image& image);
+
+/// Reads an image as linear float RGB: float/half files as stored, 8-bit files decoded
+/// from sRGB. Grey is replicated, alpha dropped.
+Image read_image(const std::string& path);
+
+/// Reads an 8-bit image's RGB bytes as stored (no decoding): 3 * width * height bytes.
+std::vector<std::uint8_t> read_image8(const std::string& path, int& width, int& height);
+
+} // namespace clshade

@@ -1,0 +1,245 @@
+// The lecture's figures: write_figures in quick mode writes every PNG at the size its
+// layout says, and the panels show what the catalog claims (monotone ambient, shrinking
+// highlight, facets under flat shading, Gouraud's missed highlight).
+#include <catch2/catch.hpp>
+
+#include <algorithm>
+#include <cstdint>
+#include <cstdlib>
+#include <filesystem>
+#include <fstream>
+#include <map>
+#include <random>
+#include <set>
+#include <sstream>
+#include <string>
+#include <vector>
+
+#include <clshade/error.hpp>
+#include <clshade/figures.hpp>
+#include <clshade/io.hpp>
+
+#include "fixtures.hpp"
+
+using namespace clshade;
+namespace fs = std::filesystem;
+
+namespace {
+
+struct Png {
+    int width = 0, height = 0;
+    std::vector<std::uint8_t> rgb;
+    const std::uint8_t* at(int x, int y) const { return &rgb[3 * (std::size_t(y) * std::size_t(width) + std::size_t(x))]; }
+};
+
+/// One panel of a figure file, cut out by figure_panel().
+struct Panel {
+    int width = 0, height = 0;
+    std::vector<std::uint8_t> rgb;
+    const std::uint8_t* at(int x, int y) const { return &rgb[3 * (std::size_t(y) * std::size_t(width) + std::size_t(x))]; }
+    double mean() const {
+        double s = 0;
+        for (std::uint8_t v : rgb) s += v;
+        return s / double(rgb.size());
+    }
+    int max_channel(int c) const {
+        int m = 0;
+        for (std::size_t i = 0; i < rgb.size() / 3; ++i) m = std::max(m, int(rgb[3 * i + std::size_t(c)]));
+        return m;
+    }
+};
+
+Panel cut(const Png& png, const FigureInfo& info, const FigureOptions& o, int index) {
+    const PanelRect r = figure_panel(info, o, index);
+    Panel p;
+    p.width = r.width;
+    p.height = r.height;
+    for (int y = 0; y < r.height; ++y)
+        for (int x = 0; x < r.width; ++x) {
+            const std::uint8_t* s = png.at(r.x + x, r.y + y);
+            p.rgb.insert(p.rgb.end(), s, s + 3);
+        }
+    return p;
+}
+
+/// Written once for every test case in this file (rendering is the slow part).
+struct Written {
+    fs::path dir;
+    FigureOptions options;
+    std::vector<std::string> paths;
+    std::map<std::string, Png> png;
+};
+
+const Written& written() {
+    static const Written w = [] {
+        Written r;
+        r.options.quick = true;
+        r.dir = fs::temp_directory_path() /
+                ("clshade_figures_" + std::to_string(std::random_device{}()) + "_" +
+                 std::to_string(std::rand()));
+        fs::remove_all(r.dir);
+        r.paths = write_figures(test::engine(), r.dir.string(), r.options);
+        for (const FigureInfo& i : figure_catalog()) {
+            Png p;
+            p.rgb = read_image8((r.dir / i.file).string(), p.width, p.height);
+            r.png[i.file] = std::move(p);
+        }
+        return r;
+    }();
+    return w;
+}
+
+struct Cleanup {
+    ~Cleanup() {
+        std::error_code ec;
+        if (!written_dir.empty()) fs::remove_all(written_dir, ec);
+    }
+    fs::path written_dir;
+};
+Cleanup cleanup;
+
+std::vector<Panel> panels_of(const std::string& file) {
+    const Written& w = written();
+    cleanup.written_dir = w.dir;
+    const FigureInfo& info = figure_info(file);
+    std::vector<Panel> out;
+    for (int i = 0; i < info.columns * info.rows; ++i) out.push_back(cut(w.png.at(file), info, w.options, i));
+    return out;
+}
+
+/// Fraction of the panel's covered pixels (not the background colour of pixel (0,0))
+/// whose right and lower neighbours have exactly the same colour.
+double flat_fraction(const Panel& p) {
+    const std::uint8_t* bg = p.at(0, 0);
+    auto same = [](const std::uint8_t* a, const std::uint8_t* b) { return a[0] == b[0] && a[1] == b[1] && a[2] == b[2]; };
+    std::size_t covered = 0, equal = 0;
+    for (int y = 0; y + 1 < p.height; ++y)
+        for (int x = 0; x + 1 < p.width; ++x) {
+            const std::uint8_t* c = p.at(x, y);
+            const std::uint8_t* r = p.at(x + 1, y);
+            const std::uint8_t* d = p.at(x, y + 1);
+            if (same(c, bg) || same(r, bg) || same(d, bg)) continue;
+            ++covered;
+            if (same(c, r) && same(c, d)) ++equal;
+        }
+    return covered ? double(equal) / double(covered) : 0.0;
+}
+
+} // namespace
+
+TEST_CASE("write_figures writes every figure as a PNG of its layout's size", "[figures]") {
+    const Written& w = written();
+    cleanup.written_dir = w.dir;
+    const auto& catalog = figure_catalog();
+    REQUIRE(catalog.size() == 10);
+    REQUIRE(w.paths.size() == catalog.size() + 1); // + README.md
+    std::set<std::string> names;
+    for (const std::string& p : w.paths) names.insert(fs::path(p).filename().string());
+    for (const char* f : {"fig1_light_directions.png", "fig2_ambient.png", "fig3a_specular_light_motion.png",
+                          "fig3b_shininess.png", "fig4_frequencies.png", "fig4b_gouraud_artifacts.png",
+                          "fig5_light_types.png", "fig5b_attenuation.png", "fig5c_colored_lights.png",
+                          "fig5d_fog.png", "README.md"})
+        CHECK(names.count(f) == 1);
+
+    std::ifstream readme(w.dir / "README.md");
+    std::stringstream text;
+    text << readme.rdbuf();
+    for (const FigureInfo& info : catalog) {
+        INFO(info.file);
+        CHECK(int(info.panels.size()) == info.columns * info.rows);
+        CHECK(text.str().find(info.file) != std::string::npos);
+        const Png& png = w.png.at(info.file);
+        const PanelRect size = figure_image_size(info, w.options);
+        CHECK(png.width == size.width);
+        CHECK(png.height == size.height);
+        CHECK(png.rgb.size() == 3 * std::size_t(png.width) * std::size_t(png.height));
+        // Every panel has content: more than a handful of distinct colours.
+        for (int i = 0; i < info.columns * info.rows; ++i) {
+            const Panel p = cut(png, info, w.options, i);
+            CHECK(p.width == 96);
+            std::set<std::uint32_t> colors;
+            for (std::size_t k = 0; k < p.rgb.size(); k += 3)
+                colors.insert(std::uint32_t(p.rgb[k]) << 16 | std::uint32_t(p.rgb[k + 1]) << 8 | p.rgb[k + 2]);
+            INFO("panel " << i);
+            CHECK(colors.size() >= 3); // background and the surfaces at least
+        }
+    }
+}
+
+TEST_CASE("figures: growing ambient brightens every panel", "[figures]") {
+    const auto p = panels_of("fig2_ambient.png");
+    REQUIRE(p.size() == 6);
+    for (std::size_t i = 1; i < p.size(); ++i) {
+        INFO("panel " << i << ": " << p[i].mean() << " after " << p[i - 1].mean());
+        CHECK(p[i].mean() > p[i - 1].mean() + 1.0);
+    }
+}
+
+TEST_CASE("figures: the highlight shrinks as shininess grows", "[figures]") {
+    const auto p = panels_of("fig3b_shininess.png");
+    REQUIRE(p.size() == 6);
+    // Red is (almost) all specular on the blue sphere: count the bright red pixels.
+    std::vector<int> area;
+    for (const Panel& q : p) {
+        int n = 0;
+        for (std::size_t i = 0; i < q.rgb.size(); i += 3) n += q.rgb[i] > 150;
+        area.push_back(n);
+    }
+    INFO("areas " << area[0] << " " << area[1] << " " << area[2] << " " << area[3] << " " << area[4] << " "
+                  << area[5]);
+    for (std::size_t i = 1; i < area.size(); ++i) CHECK(area[i] <= area[i - 1]);
+    CHECK(area[0] > area[1]);
+    CHECK(area[1] > area[2]);
+    CHECK(area[2] > area[3]);
+    CHECK(area[3] > area[5]);
+    CHECK(area[0] > 20 * std::max(area[5], 1));
+}
+
+TEST_CASE("figures: flat shading shows facets, Phong shading does not", "[figures]") {
+    const auto p = panels_of("fig4_frequencies.png");
+    REQUIRE(p.size() == 3);
+    const double flat = flat_fraction(p[0]), gouraud = flat_fraction(p[1]), phong = flat_fraction(p[2]);
+    INFO("equal-neighbour fractions: flat " << flat << ", gouraud " << gouraud << ", phong " << phong);
+    CHECK(flat > 0.5);
+    CHECK(phong < flat / 2);
+    CHECK(gouraud < flat / 2);
+    // Flat: one colour per facet (168 triangles) besides the background; Phong: smooth.
+    auto distinct = [](const Panel& q) {
+        std::set<std::uint32_t> colors;
+        for (std::size_t k = 0; k < q.rgb.size(); k += 3)
+            colors.insert(std::uint32_t(q.rgb[k]) << 16 | std::uint32_t(q.rgb[k + 1]) << 8 | q.rgb[k + 2]);
+        return colors.size();
+    };
+    INFO("distinct colours: flat " << distinct(p[0]) << ", phong " << distinct(p[2]));
+    CHECK(distinct(p[0]) <= 168 + 1);
+    CHECK(distinct(p[2]) > 3 * distinct(p[0]));
+}
+
+TEST_CASE("figures: Gouraud misses a mid-facet highlight that Phong shows", "[figures]") {
+    const auto p = panels_of("fig4b_gouraud_artifacts.png");
+    REQUIRE(p.size() == 5);
+    // The sphere is dark red: a green channel near white is the (white) highlight.
+    INFO("max green: gouraud " << p[0].max_channel(1) << ", phong " << p[1].max_channel(1));
+    CHECK(p[1].max_channel(1) > 200);
+    CHECK(p[0].max_channel(1) < 140);
+    // Screen-space and perspective-correct Gouraud differ visibly on the near plane.
+    double diff = 0;
+    for (std::size_t i = 0; i < p[2].rgb.size(); ++i) diff += std::abs(int(p[2].rgb[i]) - int(p[3].rgb[i]));
+    diff /= double(p[2].rgb.size());
+    INFO("mean |screen - perspective| = " << diff);
+    CHECK(diff > 3.0);
+}
+
+TEST_CASE("figures: options are validated and the catalog is consistent", "[figures]") {
+    FigureOptions o;
+    o.width = 8;
+    CHECK_THROWS_AS(figure_panel_size(o), ValidationError);
+    CHECK_THROWS_AS(figure_info("fig9_nothing"), ValidationError);
+    CHECK(figure_info("fig2_ambient").file == "fig2_ambient.png");
+    FigureOptions full;
+    const PanelRect r = figure_panel(figure_info("fig4_frequencies.png"), full, 2);
+    CHECK(r.width == 256);
+    CHECK(r.height == 256);
+    CHECK(r.x == 4 + 2 * (256 + 4));
+    CHECK(figures_readme().find("fig5d_fog.png") != std::string::npos);
+}
