@@ -371,7 +371,7 @@ TEST_CASE("an unwritable output fails the frame and never clobbers the old file"
     CHECK(temporaries(dir).empty());
 }
 
-TEST_CASE("--shard I/N partitions the frames exactly", "[cli]") {
+TEST_CASE("sharding with --shard I/N partitions the frames exactly", "[cli]") {
     test::TempDir dir;
     const std::vector<std::string> in = make_frames(dir, 5, 8, 8);
     fs::create_directory(dir.file("out"));

@@ -5,6 +5,8 @@
 // README's table of modes lists it), and only the guarantees are asserted.
 #include <catch2/catch.hpp>
 
+#include <cstdlib>
+#include <fstream>
 #include <functional>
 #include <limits>
 #include <map>
@@ -175,7 +177,9 @@ std::string known_limit(Precision p, const std::string& c) {
         return "no hi/lo subtraction: float positions at 1e6 are off by up to 0.03";
     if (p == Precision::Half) {
         if (c == "positions at 1e6, features 1e-2") return "half positions: 11 bits, 1e-2 features vanish";
-        return "half positions and normals: ~1e-3 relative input error";
+        if (c == "light at distance 1e-20" || c == "radius at distance 1e-20")
+            return "camera-relative positions: S - E in double rounds a 1e-20 offset away";
+        if (stiff_lobe || c == "spot exponent 1e3") return "half normals: ~5e-4 rad, too coarse for the lobe";
     }
     if (p == Precision::Oct16 && stiff_lobe) return "16-bit octahedral normals: ~3e-5 rad, too coarse for a 1e-3 rad lobe";
     return "";
@@ -187,7 +191,7 @@ double mode_tolerance(Precision p) {
     case Precision::Precise: return 1e-3;
     case Precision::Native: return 2e-3;
     case Precision::Fast: return 5e-3;
-    case Precision::Half: return 1e-1;
+    case Precision::Half: return 2e-2;
     case Precision::Oct16: return 5e-3;
     }
     return 0;
@@ -198,6 +202,9 @@ double mode_tolerance(Precision p) {
 TEST_CASE("stiff and extreme cases: finite, non-negative, within tolerance in every mode", "[stability]") {
     std::ostringstream table;
     table << "case | mode | max rel error | tolerance | note\n";
+    // CLSHADE_STABILITY_TABLE=file.md: also write the README's table (modes as columns).
+    std::map<std::string, std::map<std::string, std::string>> grid;
+    std::vector<std::string> order;
     for (const Case& c : cases()) {
         const Image want = reference::shade_image<double>(c.g, c.s);
         const double sens = input_sensitivity(c.g, c.s);
@@ -214,9 +221,27 @@ TEST_CASE("stiff and extreme cases: finite, non-negative, within tolerance in ev
             if (limit.empty()) CHECK(e.max_rel <= tol);
             table << c.name << " | " << to_string(p) << " | " << e.max_rel << " | " << tol << " | "
                   << (limit.empty() ? "" : "known limit: " + limit) << "\n";
+            if (grid.find(c.name) == grid.end()) order.push_back(c.name);
+            std::ostringstream cell;
+            cell.precision(2);
+            cell << std::scientific << e.max_rel << (limit.empty() ? "" : " (limit)");
+            grid[c.name][to_string(p)] = cell.str();
         }
     }
     WARN(table.str());
+    if (const char* path = std::getenv("CLSHADE_STABILITY_TABLE")) {
+        std::ofstream md(path);
+        md << "| case |";
+        for (Precision p : all_precisions()) md << ' ' << to_string(p) << " |";
+        md << "\n|---|";
+        for (std::size_t k = 0; k < all_precisions().size(); ++k) md << "---|";
+        md << '\n';
+        for (const std::string& name : order) {
+            md << "| " << name << " |";
+            for (Precision p : all_precisions()) md << ' ' << grid[name][to_string(p)] << " |";
+            md << '\n';
+        }
+    }
 }
 
 TEST_CASE("NaN and Inf in lit G-buffer pixels are rejected or masked, never spread", "[stability]") {
