@@ -46,7 +46,7 @@ CLS_INLINE cls_surface cls_make_surface(floatV px, floatV py, floatV pz, floatV 
     s.vx = select(wx * inv_w, s.nx, at_eye);
     s.vy = select(wy * inv_w, s.ny, at_eye);
     s.vz = select(wz * inv_w, s.nz, at_eye);
-    s.z = select((w2 * inv_w) * cls_recip(vsc), (floatV)0.0f, at_eye);
+    s.z = select((w2 * inv_w) * cls_unscale(vsc), (floatV)0.0f, at_eye);
     s.ndv = fma(s.nx, s.vx, fma(s.ny, s.vy, s.nz * s.vz));
     return s;
 }

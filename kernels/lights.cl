@@ -69,15 +69,24 @@ CLS_INLINE floatV cls_positional(__global const cls_pos_light* l, const cls_surf
     *lx = sx * inv_s;
     *ly = sy * inv_s;
     *lz = sz * inv_s;
-    floatV d = (s2 * inv_s) * cls_recip(sc);        /* may flush to 0 or saturate */
+    floatV d = (s2 * inv_s) * cls_unscale(sc);      /* may be denormal */
+    floatV inv_d = inv_s * sc;                       /* 1/d, finite: sc <= 2^127 */
+#if MATH_MODE == 2
+    /* fast-relaxed-math assumes no Inf: keep every intermediate finite. */
+    d = min(d, 1e18f);
+    inv_d = min(inv_d, 1.8e19f);
+#endif
     floatV dd = d * d;
     floatV att;
 #if ATT_GENERAL
     floatV de = max(d, l->radius);
     floatV denom = fma(de, fma(de, (floatV)l->kq, (floatV)l->kl), (floatV)l->kc);
-    att = cls_recip(denom);
+#if MATH_MODE == 2
+    denom = max(denom, 3e-38f);
+#endif
+    att = cls_recip(denom);                          /* precise: +Inf beyond float range */
 #else
-    att = cls_recip(dd);
+    att = inv_d * inv_d;                             /* precise: +Inf beyond float range */
 #endif
 #if HAS_RANGE
     floatV q = dd * l->inv_range2;

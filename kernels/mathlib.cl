@@ -42,6 +42,13 @@ CLS_INLINE floatV cls_rescale_for(floatV m) {
     intV field = clamp(254 - e, (intV)1, (intV)254);
     return as_floatV(field << 23);
 }
+/* The exact reciprocal of a cls_rescale_for() result (a power of two in [2^-126, 2^127]):
+ * from the exponent bits, no division; 2^-127 is the denormal 0x00400000. */
+CLS_INLINE floatV cls_unscale(floatV sc) {
+    intV field = (as_intV(sc) >> 23) & 0xff;
+    intV inv = 254 - field;
+    return select(as_floatV(inv << 23), as_floatV((intV)0x00400000), MASK(inv == 0));
+}
 
 #if MATH_MODE == 1
 CLS_INLINE floatV cls_rsqrt(floatV x) { return native_rsqrt(x); }

@@ -175,6 +175,9 @@ std::string known_limit(Precision p, const std::string& c) {
     }
     if (p == Precision::Fast && c == "positions at 1e6, features 1e-2")
         return "no hi/lo subtraction: float positions at 1e6 are off by up to 0.03";
+    if (p == Precision::Fast && c == "light at distance 1e-20")
+        return "fast-relaxed-math assumes no Inf: attenuation is clamped finite, so a result "
+               "beyond float range comes out large but below FLT_MAX";
     if (p == Precision::Half) {
         if (c == "positions at 1e6, features 1e-2") return "half positions: 11 bits, 1e-2 features vanish";
         if (c == "light at distance 1e-20" || c == "radius at distance 1e-20")

@@ -1,0 +1,414 @@
+// bench_throughput.cpp - the "Throughput" issue: the 1920x1080 height field with N
+// LCG point lights (bench/workload.hpp), every precision mode, kernel and end-to-end
+// time, error against the double reference, an OpenMP + GLM C++ comparison, the
+// scalar reference, scaling with resolution and light count, the 1-light bandwidth
+// bound and whether PoCL's code uses zmm registers.
+//
+//   bench_throughput [--quick] [--out DIR] [--reps N]
+// writes DIR/throughput.csv, throughput.json, throughput.md.
+#include <cstring>
+
+#include "baseline/omp_glm.hpp"
+#include "bench_util.hpp"
+#include "workload.hpp"
+
+#ifndef CLSHADE_BENCH_NATIVE_FLAGS
+#define CLSHADE_BENCH_NATIVE_FLAGS "?"
+#endif
+
+using namespace clshade;
+using namespace clshade::bench;
+
+namespace {
+
+/// Flops per pixel-light: the issue's ~68. Counted on the precise kernel's light loop
+/// (FMA = 2): camera-relative D 6, d^2 5, 1/sqrt 2, L 3, att 2, n.L 5, diffuse 2+6,
+/// |R-V|^2/2 and 1-t 17, integer pow (s = 32) ~7, specular 1+6: ~62; the general pow
+/// (log + exp, s = 2000 when not an integer power) adds ~25.
+constexpr double kFlopsPerPL = 68.0;
+constexpr double kPeakGflops = 463.0;  ///< 2 cores x 2 x 512-bit FMA x ~3.6 GHz
+constexpr double kBandwidthGBs = 75.0; ///< the issue's memory bandwidth figure
+/// Bytes per pixel a 1-light frame must move: 6 float planes read (P, N) = 24 B,
+/// 12 B of RGB written. Not counted: write-allocate reads of the output (another
+/// 12 B/px when stores are not streaming), light/material records (cache-resident).
+constexpr double kBytesPerPixel = 36.0;
+
+const char* kModeNames[] = {"precise", "native", "fast", "half", "oct16"};
+
+int zmm_child(const std::string& mode) {
+    Engine engine;
+    GBuffer g = height_field(1920, 1080);
+    Scene scene = lcg_scene(64, 32);
+    ShadeOptions o;
+    o.precision = parse_precision(mode);
+    Image img(g.width, g.height);
+    engine.shade(g, scene, img, o);
+    return 0;
+}
+
+/// Runs one shade per mode in a child process whose PoCL cache is a fresh temporary
+/// directory with the compiler's temporary files kept, then disassembles the
+/// shade_deferred .so it leaves.
+json zmm_check(const std::vector<std::string>& modes, std::string& text) {
+    json out = json::array();
+    const std::string exe = self_exe();
+    for (const std::string& m : modes) {
+        const std::string dir = make_temp_dir("clshade_zmm_");
+        json j{{"mode", m}};
+        if (dir.empty() || exe.empty()) {
+            j["result"] = "skipped (no temp dir or /proc/self/exe)";
+            out.push_back(j);
+            continue;
+        }
+        int st = 0;
+        run_capture("POCL_CACHE_DIR='" + dir + "' POCL_LEAVE_KERNEL_COMPILER_TEMP_FILES=1 '" + exe +
+                        "' --zmm-child " + m + " 2>&1",
+                    &st);
+        ZmmCount z = count_zmm(dir);
+        j["result"] = z.summary();
+        j["zmm"] = z.zmm;
+        j["ymm"] = z.ymm;
+        j["xmm"] = z.xmm;
+        j["vector"] = z.vector;
+        j["total"] = z.total;
+        j["so_files"] = z.files;
+        text += "  " + m + ": " + z.summary() + "\n";
+        std::error_code ec;
+        std::filesystem::remove_all(dir, ec);
+        out.push_back(j);
+    }
+    return out;
+}
+
+double mpls(int W, int H, int N, double ms) { return double(W) * H * N / (ms * 1e-3) / 1e6; }
+double gflops(int W, int H, int N, double ms) { return double(W) * H * N * kFlopsPerPL / (ms * 1e-3) / 1e9; }
+
+/// Scalar single-thread float reference on every `step`-th row, scaled to a frame.
+struct ScalarRef {
+    double frame_ms = 0, sample_ms_min = 0;
+    int step = 1, rows = 0, reps = 0;
+};
+ScalarRef scalar_reference(const GBuffer& g, const Scene& scene, int step, int reps) {
+    ScalarRef r;
+    r.step = step;
+    std::vector<int> rows;
+    for (int y = 0; y < g.height; y += step) rows.push_back(y);
+    r.rows = int(rows.size());
+    GBuffer sub(g.width, r.rows, false, false);
+    for (int k = 0; k < r.rows; ++k)
+        for (int x = 0; x < g.width; ++x) {
+            const std::size_t s = g.index(x, rows[std::size_t(k)]), d = sub.index(x, k);
+            sub.px[d] = g.px[s]; sub.py[d] = g.py[s]; sub.pz[d] = g.pz[s];
+            sub.nx[d] = g.nx[s]; sub.ny[d] = g.ny[s]; sub.nz[d] = g.nz[s];
+        }
+    Stats st = time_fn([&] { volatile float sink = reference::shade_image<float>(sub, scene).rgb[0]; (void)sink; },
+                       0, reps);
+    r.reps = reps;
+    r.frame_ms = st.median * double(g.height) / double(r.rows);
+    r.sample_ms_min = st.min;
+    return r;
+}
+
+} // namespace
+
+int main(int argc, char** argv) {
+    early_environment();
+    Args args = parse_args(argc, argv);
+    for (std::size_t i = 0; i + 1 < args.rest.size(); ++i)
+        if (args.rest[i] == "--zmm-child") return zmm_child(args.rest[i + 1]);
+    ensure_dir(args.out);
+    const auto t_start = Clock::now();
+    const bool quick = args.quick;
+    const int reps = args.reps;
+    const int warmup = 2; // the first call builds the program and PoCL's work-group function
+
+    // zmm check first, in child processes (nothing else runs meanwhile).
+    std::string zmm_text;
+    std::vector<std::string> zmm_modes = quick ? std::vector<std::string>{"precise", "fast"}
+                                               : std::vector<std::string>(std::begin(kModeNames), std::end(kModeNames));
+    json zmm = zmm_check(zmm_modes, zmm_text);
+
+    Engine engine;
+    const int W = 1920, H = 1080;
+    GBuffer g = height_field(W, H);
+    Image img(W, H);
+    std::vector<float> cpu_out(3 * padded_pixels(g.pixel_count()));
+
+    // First shade: the build options for the header line.
+    engine.shade(g, lcg_scene(1), img, ShadeOptions{});
+    Environment env = environment_of(engine, engine.last_stats().build_options);
+    env.note = "OpenMP+GLM baseline: project flags, and project flags + " CLSHADE_BENCH_NATIVE_FLAGS
+               "; flop count " + fmt(kFlopsPerPL, 0) + "/pixel-light; peak " + fmt(kPeakGflops, 0) +
+               " GFLOP/s; rel-error floor " + sci(kRelFloor, 0);
+    std::printf("%s\n", env.line().c_str());
+    std::printf("%s", zmm_text.c_str());
+    std::fflush(stdout);
+
+    Table table;
+    std::ostringstream md;
+    md << "<!-- " << env.line() << " -->\n\n";
+
+    // ---------------------------------------------------------------- main table
+    const std::vector<double> shininesses = quick ? std::vector<double>{32} : std::vector<double>{32, 2000};
+    const std::vector<int> counts = quick ? std::vector<int>{1, 64} : std::vector<int>{1, 8, 64, 256};
+    md << "### Throughput, 1920x1080, all precision modes\n\n"
+       << "Kernel = `last_stats().kernel_ms`, e2e = wall time of `engine.shade(g, scene, img, opts)` "
+          "into a reused Image; median of " << reps << " after " << warmup << " warm-up (min in "
+          "brackets). Mpl/s and GFLOP/s (" << kFlopsPerPL << " flop/pixel-light) from the kernel median; "
+          "% of " << kPeakGflops << " GFLOP/s peak. Errors vs the double reference on the rows shown "
+          "(max rel = max |a-b|/max(|b|, 1e-3)); PSNR on linear values clamped to [0,1].\n\n"
+       << "| s | N | mode | kernel ms | e2e ms | e2e/kernel | Mpl/s | GFLOP/s | % peak | max rel | max abs | mean abs | PSNR dB | non-finite | max sRGB8 diff | ref rows | other load |\n"
+       << "|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|\n";
+    std::map<std::pair<int, std::string>, double> kernel_ms_at; // (N, mode) -> ms, s = 32
+    for (double s : shininesses) {
+        for (int N : counts) {
+            Scene scene = lcg_scene(N, s);
+            const int step = quick ? (N <= 8 ? 1 : 15) : ref_row_step(g, N);
+            RefSample ref = reference_rows(g, scene, step);
+            for (Precision p : all_precisions()) {
+                ShadeOptions o;
+                o.precision = p;
+                ShadeTiming t = time_shade(engine, g, scene, img, o, warmup, reps);
+                ErrorMetrics e = compare(img, ref);
+                const std::string mode = to_string(p);
+                if (s == 32) kernel_ms_at[{N, mode}] = t.kernel.median;
+                json row{{"section", "modes"}, {"width", W}, {"height", H}, {"shininess", s}, {"lights", N},
+                         {"mode", mode}, {"kernel_ms", to_json(t.kernel)}, {"e2e_ms", to_json(t.wall)},
+                         {"mpls", mpls(W, H, N, t.kernel.median)}, {"e2e_mpls", mpls(W, H, N, t.wall.median)},
+                         {"gflops", gflops(W, H, N, t.kernel.median)},
+                         {"peak_pct", 100 * gflops(W, H, N, t.kernel.median) / kPeakGflops},
+                         {"error", to_json(e)}, {"ref_row_step", step}, {"ref_ms", ref.ms}};
+                table.add(row);
+                md << "| " << s << " | " << N << " | " << mode << " | " << fmt(t.kernel.median, 2) << " ("
+                   << fmt(t.kernel.min, 2) << ") | " << fmt(t.wall.median, 2) << " (" << fmt(t.wall.min, 2)
+                   << ") | " << fmt(t.wall.median / t.kernel.median, 2) << " | "
+                   << fmt(mpls(W, H, N, t.kernel.median), 0) << " | " << fmt(gflops(W, H, N, t.kernel.median), 1)
+                   << " | " << fmt(100 * gflops(W, H, N, t.kernel.median) / kPeakGflops, 1) << " | "
+                   << sci(e.max_rel) << " | " << sci(e.max_abs) << " | " << sci(e.mean_abs) << " | "
+                   << fmt(e.psnr_db, 1) << " | " << e.nonfinite << " | " << e.max_srgb8 << " | "
+                   << (step == 1 ? std::string("all") : "1/" + std::to_string(step)) << " | "
+                   << load_pct(t.kernel.foreign) << " |\n";
+                std::printf("s=%g N=%d %-7s kernel %8.2f ms (min %.2f, max %.2f) e2e %8.2f ms  %7.0f Mpl/s  "
+                            "max rel %.1e  sRGB8 %d  nonfinite %zu  other load %s\n",
+                            s, N, mode.c_str(), t.kernel.median, t.kernel.min, t.kernel.max, t.wall.median,
+                            mpls(W, H, N, t.kernel.median), e.max_rel, e.max_srgb8, e.nonfinite,
+                            load_pct(t.kernel.foreign).c_str());
+                std::fflush(stdout);
+            }
+        }
+    }
+
+    // ---------------------------------------------------------------- C++ comparison
+    md << "\n### clshade vs C++ on the same workload (s = 32, 1920x1080)\n\n"
+       << "OpenMP + GLM: `#pragma omp parallel for` over rows, glm::vec3, std::pow, " << omp_threads()
+       << " threads; 'generic' = project flags (`" << CLSHADE_BENCH_CXX_FLAGS << "`), 'native' = plus `"
+       << CLSHADE_BENCH_NATIVE_FLAGS << "`. Scalar reference = `reference::shade_image<float>`, one thread, "
+          "on a row subsample, scaled to a frame. Ratio = C++ time / clshade time (how many times faster "
+          "clshade is), clshade = precise and fast kernel medians.\n\n"
+       << "| N | OpenMP+GLM generic ms (min) | OpenMP+GLM native ms (min) | scalar ref float ms/frame | clshade precise ms | clshade fast ms | generic/precise | native/precise | native/fast | scalar/precise | GLM max rel | GLM max sRGB8 | other load |\n"
+       << "|---|---|---|---|---|---|---|---|---|---|---|---|---|\n";
+    for (int N : counts) {
+        Scene scene = lcg_scene(N, 32);
+        // Estimate the frame time from one run, then 3..7 repetitions (min 3 past 1.5 s/frame).
+        auto bench_cpu = [&](auto fn) {
+            const auto t0 = Clock::now();
+            fn(g, scene, cpu_out.data());
+            const double est = ms_since(t0);
+            const int r = quick ? 3 : (est > 1500 ? std::max(3, std::min(reps, 5)) : reps);
+            return time_fn([&] { fn(g, scene, cpu_out.data()); }, 0, r);
+        };
+        Stats gen = bench_cpu(omp_glm_generic::shade);
+        Stats nat = bench_cpu(omp_glm_native::shade);
+        Image glm_img(W, H);
+        std::copy(cpu_out.begin(), cpu_out.end(), glm_img.rgb.begin());
+        const int step = quick ? 15 : ref_row_step(g, N);
+        ErrorMetrics ge = compare(glm_img, reference_rows(g, scene, step));
+        const int sstep = N <= 8 ? 8 : (N <= 64 ? 30 : 90);
+        ScalarRef sr = scalar_reference(g, scene, quick ? sstep * 2 : sstep, quick ? 3 : reps);
+        const double cp = kernel_ms_at.count({N, "precise"}) ? kernel_ms_at[{N, "precise"}] : 0;
+        const double cf = kernel_ms_at.count({N, "fast"}) ? kernel_ms_at[{N, "fast"}] : 0;
+        table.add(json{{"section", "cpp_compare"}, {"width", W}, {"height", H}, {"shininess", 32}, {"lights", N},
+                       {"omp_glm_generic_ms", to_json(gen)}, {"omp_glm_native_ms", to_json(nat)},
+                       {"scalar_ref_frame_ms", sr.frame_ms}, {"scalar_ref_row_step", sr.step},
+                       {"scalar_ref_reps", sr.reps}, {"clshade_precise_kernel_ms", cp},
+                       {"clshade_fast_kernel_ms", cf}, {"ratio_generic_over_precise", gen.median / cp},
+                       {"ratio_native_over_precise", nat.median / cp}, {"ratio_native_over_fast", nat.median / cf},
+                       {"ratio_scalar_over_precise", sr.frame_ms / cp}, {"omp_glm_error", to_json(ge)},
+                       {"omp_glm_native_mpls", mpls(W, H, N, nat.median)}});
+        md << "| " << N << " | " << fmt(gen.median, 1) << " (" << fmt(gen.min, 1) << ") | " << fmt(nat.median, 1)
+           << " (" << fmt(nat.min, 1) << ") | " << fmt(sr.frame_ms, 0) << " (rows 1/" << sr.step << ") | "
+           << fmt(cp, 2) << " | " << fmt(cf, 2) << " | " << fmt(gen.median / cp, 1) << "x | "
+           << fmt(nat.median / cp, 1) << "x | " << fmt(nat.median / cf, 1) << "x | " << fmt(sr.frame_ms / cp, 0)
+           << "x | " << sci(ge.max_rel) << " | " << ge.max_srgb8 << " | " << load_pct(std::max(gen.foreign, nat.foreign)) << " |\n";
+        std::printf("C++ N=%d: OpenMP+GLM generic %.1f ms, native %.1f ms, scalar ref %.0f ms/frame; "
+                    "clshade precise %.2f ms -> generic/clshade %.1fx native/clshade %.1fx\n",
+                    N, gen.median, nat.median, sr.frame_ms, cp, gen.median / cp, nat.median / cp);
+        std::fflush(stdout);
+    }
+
+    // ---------------------------------------------------------------- bandwidth (1 light)
+    {
+        Stats probe_g = time_fn([&] { omp_glm_generic::stream_probe(g, cpu_out.data()); }, 2, reps);
+        Stats probe_n = time_fn([&] { omp_glm_native::stream_probe(g, cpu_out.data()); }, 2, reps);
+        const double bytes = kBytesPerPixel * double(g.pixel_count());
+        const double bound_ms = bytes / (kBandwidthGBs * 1e9) * 1e3;
+        const double probe = std::min(probe_g.median, probe_n.median);
+        md << "\n### 1-light memory bound (1920x1080)\n\n"
+           << "Bytes per frame: 6 float planes read (24 B/px) + RGB float written (12 B/px) = "
+           << fmt(bytes / 1e6, 1) << " MB (write-allocate reads of the output and the light/material "
+              "records not counted). At " << kBandwidthGBs << " GB/s: " << fmt(bound_ms, 3) << " ms. "
+              "Probe = an OpenMP loop with the same traffic and no shading (min of generic/native median): "
+           << fmt(probe, 3) << " ms = " << fmt(bytes / (probe * 1e-3) / 1e9, 1) << " GB/s effective.\n\n"
+           << "| mode | kernel ms (min) | e2e ms | effective GB/s | kernel / bound | kernel / probe | other load |\n|---|---|---|---|---|---|---|\n";
+        for (Precision p : all_precisions()) {
+            ShadeOptions o;
+            o.precision = p;
+            ShadeTiming t = time_shade(engine, g, lcg_scene(1), img, o, warmup, std::max(reps, 11));
+            // Half and oct16 read less: 6 half planes = 12 B/px; oct16 = 3 float + 1 uint + coverage = 20 B/px.
+            const double in_b = p == Precision::Half ? 12 : (p == Precision::Oct16 ? 20 : 24);
+            const double mode_bytes = (in_b + 12) * double(g.pixel_count());
+            const double gbs = mode_bytes / (t.kernel.median * 1e-3) / 1e9;
+            table.add(json{{"section", "bandwidth"}, {"width", W}, {"height", H}, {"lights", 1},
+                           {"mode", to_string(p)}, {"kernel_ms", to_json(t.kernel)}, {"e2e_ms", to_json(t.wall)},
+                           {"bytes_per_frame", mode_bytes}, {"bound_ms_at_75GBs", bound_ms},
+                           {"effective_GBs", gbs}, {"kernel_over_bound", t.kernel.median / bound_ms},
+                           {"probe_ms", probe}, {"probe_generic_ms", to_json(probe_g)},
+                           {"probe_native_ms", to_json(probe_n)}});
+            md << "| " << to_string(p) << " | " << fmt(t.kernel.median, 3) << " (" << fmt(t.kernel.min, 3) << ") | "
+               << fmt(t.wall.median, 3) << " | " << fmt(gbs, 1) << " | " << fmt(t.kernel.median / bound_ms, 2)
+               << "x | " << fmt(t.kernel.median / probe, 2) << "x | " << load_pct(t.kernel.foreign) << " |\n";
+            std::printf("1 light %-7s kernel %.3f ms (min %.3f) e2e %.3f ms: %.2fx the %.3f ms bound, %.1f GB/s\n",
+                        to_string(p), t.kernel.median, t.kernel.min, t.wall.median, t.kernel.median / bound_ms,
+                        bound_ms, gbs);
+        }
+        std::printf("stream probe: generic %.3f ms, native %.3f ms (%.1f GB/s)\n", probe_g.median, probe_n.median,
+                    bytes / (probe * 1e-3) / 1e9);
+        std::fflush(stdout);
+    }
+
+    // ---------------------------------------------------------------- scaling: resolution
+    {
+        const std::vector<std::pair<int, int>> sizes = {{1280, 720}, {1920, 1080}, {3840, 2160}};
+        md << "\n### Scaling with resolution (64 lights, s = 32)\n\n"
+           << "| size | mode | kernel ms (min) | e2e ms | Mpl/s | ns per pixel | other load |\n|---|---|---|---|---|---|---|\n";
+        Scene scene = lcg_scene(64, 32);
+        for (auto [w, h] : sizes) {
+            GBuffer gs = height_field(w, h);
+            Image im(w, h);
+            for (Precision p : {Precision::Precise, Precision::Fast}) {
+                ShadeOptions o;
+                o.precision = p;
+                ShadeTiming t = time_shade(engine, gs, scene, im, o, warmup, quick ? 3 : reps);
+                table.add(json{{"section", "scale_resolution"}, {"width", w}, {"height", h}, {"lights", 64},
+                               {"mode", to_string(p)}, {"kernel_ms", to_json(t.kernel)}, {"e2e_ms", to_json(t.wall)},
+                               {"mpls", mpls(w, h, 64, t.kernel.median)}});
+                md << "| " << w << "x" << h << " | " << to_string(p) << " | " << fmt(t.kernel.median, 2) << " ("
+                   << fmt(t.kernel.min, 2) << ") | " << fmt(t.wall.median, 2) << " | "
+                   << fmt(mpls(w, h, 64, t.kernel.median), 0) << " | "
+                   << fmt(t.kernel.median * 1e6 / (double(w) * h), 2) << " | " << load_pct(t.kernel.foreign) << " |\n";
+                std::printf("%dx%d %-7s kernel %.2f ms e2e %.2f ms %.0f Mpl/s\n", w, h, to_string(p),
+                            t.kernel.median, t.wall.median, mpls(w, h, 64, t.kernel.median));
+                std::fflush(stdout);
+            }
+        }
+    }
+
+    // ---------------------------------------------------------------- scaling: light count
+    {
+        std::vector<int> ns;
+        for (int n = 1; n <= (quick ? 64 : 1024); n *= (quick ? 4 : 2)) ns.push_back(n);
+        md << "\n### Scaling with light count (1920x1080, s = 32)\n\n"
+           << "Marginal = (t(N) - t(previous N)) / (W H (N - previous N)): the cost of one more "
+              "pixel-light; fit = least squares t = a + b N over all N.\n\n"
+           << "| N | precise ms (min) | precise Mpl/s | precise marginal | fast ms (min) | fast Mpl/s | fast marginal | other load |\n"
+           << "|---|---|---|---|---|---|---|---|\n";
+        std::map<std::string, std::vector<double>> tms;
+        std::map<std::string, std::vector<double>> tmin, tload;
+        for (int n : ns) {
+            Scene scene = lcg_scene(n, 32);
+            for (Precision p : {Precision::Precise, Precision::Fast}) {
+                ShadeOptions o;
+                o.precision = p;
+                const double est = n * 1e-3 * 2.07; // ~ms at ~1000 Mpl/s
+                const int r = quick ? 3 : (est > 1000 ? 5 : reps);
+                ShadeTiming t = time_shade(engine, g, scene, img, o, n >= 256 ? 1 : warmup, r);
+                tms[to_string(p)].push_back(t.kernel.median);
+                tmin[to_string(p)].push_back(t.kernel.min);
+                tload[to_string(p)].push_back(t.kernel.foreign);
+                table.add(json{{"section", "scale_lights"}, {"width", W}, {"height", H}, {"lights", n},
+                               {"mode", to_string(p)}, {"kernel_ms", to_json(t.kernel)}, {"e2e_ms", to_json(t.wall)},
+                               {"mpls", mpls(W, H, n, t.kernel.median)}});
+                std::printf("N=%4d %-7s kernel %9.2f ms (min %.2f) %6.0f Mpl/s\n", n, to_string(p), t.kernel.median,
+                            t.kernel.min, mpls(W, H, n, t.kernel.median));
+                std::fflush(stdout);
+            }
+        }
+        auto marginal = [&](const std::string& m, std::size_t i) -> std::string {
+            if (i == 0) return "-";
+            const double dt = tms[m][i] - tms[m][i - 1];
+            const double dpl = double(W) * H * (ns[i] - ns[i - 1]);
+            return fmt(dt * 1e6 / dpl, 3) + " ns";
+        };
+        json fits = json::object();
+        for (auto& [m, v] : tms) {
+            double sx = 0, sy = 0, sxx = 0, sxy = 0;
+            const double k = double(v.size());
+            for (std::size_t i = 0; i < v.size(); ++i) {
+                sx += ns[i]; sy += v[i]; sxx += double(ns[i]) * ns[i]; sxy += ns[i] * v[i];
+            }
+            const double b = (k * sxy - sx * sy) / (k * sxx - sx * sx), a = (sy - b * sx) / k;
+            fits[m] = json{{"intercept_ms", a}, {"ms_per_light", b},
+                           {"asymptotic_mpls", double(W) * H / (b * 1e-3) / 1e6}};
+        }
+        for (std::size_t i = 0; i < ns.size(); ++i)
+            md << "| " << ns[i] << " | " << fmt(tms["precise"][i], 2) << " (" << fmt(tmin["precise"][i], 2) << ") | "
+               << fmt(mpls(W, H, ns[i], tms["precise"][i]), 0) << " | " << marginal("precise", i) << " | "
+               << fmt(tms["fast"][i], 2) << " (" << fmt(tmin["fast"][i], 2) << ") | "
+               << fmt(mpls(W, H, ns[i], tms["fast"][i]), 0) << " | " << marginal("fast", i) << " | "
+               << load_pct(std::max(tload["precise"][i], tload["fast"][i])) << " |\n";
+        {
+            std::ofstream dat(args.out + "/throughput_lights.dat");
+            dat << "# N precise_ms fast_ms precise_mpls fast_mpls (1920x1080, kernel medians)\n";
+            for (std::size_t i = 0; i < ns.size(); ++i)
+                dat << ns[i] << " " << tms["precise"][i] << " " << tms["fast"][i] << " "
+                    << mpls(W, H, ns[i], tms["precise"][i]) << " " << mpls(W, H, ns[i], tms["fast"][i]) << "\n";
+            std::ofstream gp(args.out + "/throughput.gp");
+            gp << "# gnuplot throughput.gp (run in the results directory): scaling with light count\n"
+               << "set terminal pngcairo size 1100,700 font 'Sans,10'\nset output 'throughput_scaling.png'\n"
+               << "set logscale x 2\nset logscale y\nset grid\nset key left top\n"
+               << "set xlabel 'point lights N (1920x1080, LCG workload, s = 32)'\n"
+               << "set ylabel 'kernel ms per frame (median)'\nset y2label 'Mpl/s'\nset y2tics\nset ytics nomirror\n"
+               << "set title 'clshade: time and throughput against light count' noenhanced\n"
+               << "plot 'throughput_lights.dat' using 1:2 with linespoints pt 7 title 'precise ms', "
+               << "'' using 1:3 with linespoints pt 5 title 'fast ms', "
+               << "'' using 1:4 axes x1y2 with lines dt 2 title 'precise Mpl/s', "
+               << "'' using 1:5 axes x1y2 with lines dt 3 title 'fast Mpl/s'\n";
+        }
+        if (!run_capture("command -v gnuplot").empty())
+            run_capture("cd '" + args.out + "' && gnuplot throughput.gp 2>&1");
+        md << "\nFit: ";
+        for (auto it = fits.begin(); it != fits.end(); ++it)
+            md << it.key() << " t = " << fmt((*it)["intercept_ms"].get<double>(), 2) << " ms + "
+               << fmt((*it)["ms_per_light"].get<double>(), 3) << " ms x N (asymptotic "
+               << fmt((*it)["asymptotic_mpls"].get<double>(), 0) << " Mpl/s); ";
+        md << "\n";
+        table.add(json{{"section", "scale_lights_fit"}, {"fit", fits}});
+    }
+
+    md << "\n### zmm registers in PoCL's shade_deferred (64 lights, 1080p)\n\n"
+       << "Vector instructions = instructions naming an xmm/ymm/zmm register (scalar SSE/AVX "
+          "included); objdump -d of the .so PoCL compiled with POCL_LEAVE_KERNEL_COMPILER_TEMP_FILES=1 "
+          "into a fresh POCL_CACHE_DIR.\n\n";
+    for (const json& z : zmm) md << "- " << z["mode"].get<std::string>() << ": " << z["result"].get<std::string>() << "\n";
+
+    const double total_s = ms_since(t_start) / 1e3;
+    md << "\nRun time " << fmt(total_s, 0) << " s" << (quick ? " (--quick)" : "") << ".\n";
+    json extra{{"quick", quick}, {"reps", reps}, {"warmup", warmup}, {"flops_per_pixel_light", kFlopsPerPL},
+               {"peak_gflops", kPeakGflops}, {"bandwidth_GBs", kBandwidthGBs}, {"bytes_per_pixel", kBytesPerPixel},
+               {"rel_floor", kRelFloor}, {"zmm", zmm}, {"run_s", total_s}};
+    table.write_csv(args.out + "/throughput.csv", env.line());
+    write_json(args.out + "/throughput.json", env, extra, table);
+    std::ofstream(args.out + "/throughput.md") << md.str();
+    std::printf("\n%s\nwrote %s/throughput.{csv,json,md} in %.0f s\n", md.str().c_str(), args.out.c_str(), total_s);
+    return 0;
+}
