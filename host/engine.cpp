@@ -4,6 +4,8 @@
 
 #include <algorithm>
 #include <array>
+#include <atomic>
+#include <thread>
 #include <chrono>
 #include <cmath>
 #include <cstddef>
@@ -92,6 +94,24 @@ float to_float_sat(double x) {
     const double big = std::numeric_limits<float>::max();
     if (!(x < big)) return std::numeric_limits<float>::max();
     return float(std::max(x, 0.0));
+}
+
+/// f(begin, end) over [0, n) in contiguous blocks on every hardware thread.
+template <class F>
+void parallel_for(std::size_t n, F&& f) {
+    const std::size_t threads = std::max(1u, std::thread::hardware_concurrency());
+    if (threads == 1 || n < 65536) {
+        f(std::size_t(0), n);
+        return;
+    }
+    std::vector<std::thread> pool;
+    const std::size_t block = (n + threads - 1) / threads;
+    for (std::size_t t = 1; t < threads; ++t) {
+        const std::size_t lo = std::min(n, t * block), hi = std::min(n, lo + block);
+        pool.emplace_back([&f, lo, hi] { f(lo, hi); });
+    }
+    f(std::size_t(0), std::min(n, block));
+    for (std::thread& t : pool) t.join();
 }
 
 struct Selected {
@@ -521,8 +541,51 @@ struct Engine::Impl {
     template <class T>
     const cl::Buffer& upload(GrowBuffer& b, const std::vector<T>& v) {
         const cl::Buffer& buf = b.ensure(context, CL_MEM_READ_ONLY, v.size() * sizeof(T));
-        if (!v.empty()) queue.enqueueWriteBuffer(buf, CL_FALSE, 0, v.size() * sizeof(T), v.data());
+        // Blocking: the source may be a temporary; these records are small.
+        if (!v.empty()) queue.enqueueWriteBuffer(buf, CL_TRUE, 0, v.size() * sizeof(T), v.data());
         return buf;
+    }
+
+    /// Half G-buffer: camera-relative positions (half's range ends at 65504) and unit
+    /// normals (normalised in double first, so any length keeps its direction), both
+    /// cores, one pass.
+    void encode_half(const GBuffer& g, const glm::dvec3& eye, std::size_t padded) {
+        parallel_for(padded, [&](std::size_t lo, std::size_t hi) {
+            for (std::size_t i = lo; i < hi; ++i) {
+                half_planes[0][i] = float_to_half(float(double(g.px[i]) - eye.x));
+                half_planes[1][i] = float_to_half(float(double(g.py[i]) - eye.y));
+                half_planes[2][i] = float_to_half(float(double(g.pz[i]) - eye.z));
+                const double x = g.nx[i], y = g.ny[i], z = g.nz[i];
+                const double m = std::max({std::fabs(x), std::fabs(y), std::fabs(z)});
+                double k = 1.0;
+                if (m > 0 && std::isfinite(m))
+                    k = 1.0 / (m * std::sqrt((x / m) * (x / m) + (y / m) * (y / m) + (z / m) * (z / m)));
+                half_planes[3][i] = float_to_half(float(x * k));
+                half_planes[4][i] = float_to_half(float(y * k));
+                half_planes[5][i] = float_to_half(float(z * k));
+            }
+        });
+    }
+
+    /// Octahedral normals and an explicit coverage plane; returns how many lit pixels
+    /// had a NaN/Inf normal (those become background, counted).
+    std::size_t encode_oct(const GBuffer& g, std::size_t padded) {
+        const std::size_t npix = g.pixel_count();
+        std::atomic<std::size_t> bad{0};
+        parallel_for(padded, [&](std::size_t lo, std::size_t hi) {
+            std::size_t local_bad = 0;
+            for (std::size_t i = lo; i < hi; ++i) {
+                bool bg = i >= npix || g.is_background(i);
+                if (!bg && !(std::isfinite(g.nx[i]) && std::isfinite(g.ny[i]) && std::isfinite(g.nz[i]))) {
+                    ++local_bad;
+                    bg = true;
+                }
+                oct_plane[i] = bg ? 0u : oct_encode(g.nx[i], g.ny[i], g.nz[i]);
+                cov_plane[i] = bg ? 0.0f : 1.0f;
+            }
+            bad += local_bad;
+        });
+        return bad;
     }
 
     /// The first lit pixel with a NaN/Inf input, as an error (only runs when the kernel
@@ -606,43 +669,15 @@ struct Engine::Impl {
         std::array<cl::Buffer, 6> planes;
         const AlignedVector<float>* src[6] = {&g.px, &g.py, &g.pz, &g.nx, &g.ny, &g.nz};
         if (gbf == 1) {
-            const double e[3] = {scene.eye.x, scene.eye.y, scene.eye.z};
-            for (int c = 0; c < 6; ++c) {
-                auto& h = half_planes[std::size_t(c)];
-                h.resize(padded);
-                const float* s = src[c]->data();
-                if (c < 3) {
-                    for (std::size_t i = 0; i < padded; ++i) h[i] = float_to_half(float(double(s[i]) - e[c]));
-                }
-                planes[std::size_t(c)] = in(c, h.data(), padded * 2);
-            }
-            // Normals are unit-normalised (in double) before rounding to half, so that
-            // any length, 1e-30 or 1e30 or denormal, keeps its direction.
-            for (std::size_t i = 0; i < padded; ++i) {
-                const double x = g.nx[i], y = g.ny[i], z = g.nz[i];
-                const double m = std::max({std::fabs(x), std::fabs(y), std::fabs(z)});
-                double k = 1.0;
-                if (m > 0 && std::isfinite(m)) k = 1.0 / (m * std::sqrt((x / m) * (x / m) + (y / m) * (y / m) + (z / m) * (z / m)));
-                half_planes[3][i] = float_to_half(float(x * k));
-                half_planes[4][i] = float_to_half(float(y * k));
-                half_planes[5][i] = float_to_half(float(z * k));
-            }
+            for (auto& h : half_planes) h.resize(padded);
+            encode_half(g, scene.eye, padded);
+            for (int c = 0; c < 6; ++c) planes[std::size_t(c)] = in(c, half_planes[std::size_t(c)].data(), padded * 2);
         } else {
             for (int c = 0; c < 3; ++c) planes[std::size_t(c)] = in(c, src[c]->data(), fb);
             if (gbf == 2) {
                 oct_plane.resize(padded);
                 cov_plane.resize(padded);
-                std::size_t bad = 0;
-                for (std::size_t i = 0; i < padded; ++i) {
-                    bool bg = i >= npix || g.is_background(i);
-                    if (!bg && !(std::isfinite(g.nx[i]) && std::isfinite(g.ny[i]) && std::isfinite(g.nz[i]))) {
-                        ++bad; // a NaN/Inf normal cannot be encoded: background, counted
-                        bg = true;
-                    }
-                    oct_plane[i] = bg ? 0u : oct_encode(g.nx[i], g.ny[i], g.nz[i]);
-                    cov_plane[i] = bg ? 0.0f : 1.0f;
-                }
-                host_invalid = bad;
+                host_invalid = encode_oct(g, padded);
                 planes[3] = in(3, oct_plane.data(), padded * 4);
                 planes[4] = planes[3];
                 planes[5] = planes[3];
