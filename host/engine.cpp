@@ -735,12 +735,18 @@ struct Engine::Impl {
         k.setArg(a++, counter);
         cl::Event ev;
         if (pk.features.cull) {
-            const std::size_t lx = std::size_t(tile_w) / per_item, ly = std::size_t(tile_h);
-            const std::size_t gx = std::size_t(f.tiles_x) * lx, gy = std::size_t(tiles_y) * ly;
-            queue.enqueueNDRangeKernel(k, cl::NullRange, cl::NDRange(gx, gy), cl::NDRange(lx, ly), nullptr, &ev);
+            if (per_item > 1) { // CPU: one work-item per tile, looping over its rows
+                queue.enqueueNDRangeKernel(k, cl::NullRange, cl::NDRange(f.tiles_x, tiles_y), cl::NDRange(1, 1),
+                                           nullptr, &ev);
+            } else { // GPU: a work-group per tile, a work-item per pixel
+                const std::size_t lx = std::size_t(tile_w), ly = std::size_t(tile_h);
+                queue.enqueueNDRangeKernel(k, cl::NullRange, cl::NDRange(std::size_t(f.tiles_x) * lx, tiles_y * ly),
+                                           cl::NDRange(lx, ly), nullptr, &ev);
+            }
         } else {
-            const std::size_t local = per_item == 1 ? 256 : 16;
-            std::size_t items = (npix + per_item - 1) / per_item;
+            const std::size_t local = per_item == 1 ? 256 : 1;
+            const std::size_t per_work_item = per_item * std::size_t(pk.features.chunks());
+            std::size_t items = (npix + per_work_item - 1) / per_work_item;
             items = (items + local - 1) / local * local;
             if (items > 0)
                 queue.enqueueNDRangeKernel(k, cl::NullRange, cl::NDRange(items), cl::NDRange(local), nullptr, &ev);

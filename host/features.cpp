@@ -11,6 +11,7 @@ std::string Features::defines() const {
     def("PIXVEC", pixvec);
     def("TILE_W", tile_w());
     def("TILE_H", tile_h);
+    def("CHUNKS", chunks());
     def("MATH_MODE", math_mode);
     def("GB_FORMAT", gb_format);
     def("N_DIR", n_dir);

@@ -29,6 +29,8 @@ struct Features {
     /// -cl-* options of the precision mode.
     std::string math_options() const;
     int tile_w() const { return std::max(16, vw * pixvec); }
+    /// Runs of vw * pixvec pixels per work-item without culling (deferred.cl CHUNKS).
+    int chunks() const { return vw > 1 ? 8 : 1; }
     static constexpr int tile_h = 16;
 };
 

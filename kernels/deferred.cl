@@ -149,44 +149,17 @@ CLS_INLINE cls_group cls_load_group(__global const GB_POS_T* gpx, __global const
     return q;
 }
 
-__kernel void shade_deferred(__global const GB_POS_T* restrict gpx, __global const GB_POS_T* restrict gpy,
-                             __global const GB_POS_T* restrict gpz, __global const GB_NRM_T* restrict gnx,
-                             __global const GB_NRM_T* restrict gny, __global const GB_NRM_T* restrict gnz,
-                             __global const uint* restrict gmat, __global const float* restrict gcov,
-                             __global float* restrict out, const cls_frame frame,
-                             __global const cls_dir_light* restrict dirs,
-                             __global const cls_pos_light* restrict points,
-                             __global const cls_pos_light* restrict spots,
-                             __global const cls_pos_light* restrict areas,
-                             __global const cls_material* restrict mats,
-                             __global const uint* restrict cull_masks,
-                             volatile __global uint* restrict invalid_count) {
-    const cls_frame f = frame;
-    cls_group q[PIXVEC];
-#if CULL
-    const uint x0 = (uint)get_global_id(0) * (VW * PIXVEC);
-    const uint y = (uint)get_global_id(1);
-    if (y >= f.height || x0 >= f.width) return;
-    const size_t row = (size_t)y * f.width;
-    __global const uint* tile_mask =
-        cull_masks + ((size_t)get_group_id(1) * f.tiles_x + get_group_id(0)) * f.cull_words;
-    for (int h = 0; h < PIXVEC; ++h) {
-        int x = (int)x0 + h * VW;
-        q[h] = cls_load_group(gpx, gpy, gpz, gnx, gny, gnz, gcov, row + (size_t)x,
-                              min(VW, (int)f.width - x));
-    }
-#else
-    const size_t first = get_global_id(0) * (VW * PIXVEC);
-    const size_t npix = (size_t)f.width * f.height;
-    if (first >= npix) return;
-    __global const uint* tile_mask = cull_masks;
-    for (int h = 0; h < PIXVEC; ++h) {
-        size_t fh = first + (size_t)(h * VW);
-        /* Padding lanes of the last group are background (zero normals), so a whole
-         * group is loaded; a group wholly past the end is skipped. */
-        q[h] = cls_load_group(gpx, gpy, gpz, gnx, gny, gnz, gcov, fh, fh < npix ? VW : 0);
-    }
-#endif
+/* Shades PIXVEC loaded groups and stores them. */
+CLS_INLINE void cls_shade_groups(cls_group* q, const cls_frame* fp, __global const uint* restrict gmat,
+                                 __global float* restrict out,
+                                 __global const cls_dir_light* restrict dirs,
+                                 __global const cls_pos_light* restrict points,
+                                 __global const cls_pos_light* restrict spots,
+                                 __global const cls_pos_light* restrict areas,
+                                 __global const cls_material* restrict mats,
+                                 __global const uint* restrict tile_mask,
+                                 volatile __global uint* restrict invalid_count) {
+    const cls_frame f = *fp;
     intV any_lit = q[0].lit, any_invalid = q[0].invalid;
     for (int h = 1; h < PIXVEC; ++h) {
         any_lit |= q[h].lit;
@@ -245,4 +218,74 @@ __kernel void shade_deferred(__global const GB_POS_T* restrict gpx, __global con
         }
     }
     for (int h = 0; h < PIXVEC; ++h) cls_store_rgb(out, q[h].first, r[h], g[h], b[h], q[h].count);
+}
+
+/* Work per work-item. On a CPU (VW > 1) a work-group is one work-item that loops over
+ * CHUNKS runs of PIXVEC x VW pixels (or over its whole tile with CULL): PoCL then has no
+ * work-item loop to split into regions, which would spill the vector state to per-item
+ * context arrays. On a GPU (VW = 1) every work-item shades one pixel. */
+#ifndef CHUNKS
+#define CHUNKS (VW > 1 ? 8 : 1)
+#endif
+
+__kernel void shade_deferred(__global const GB_POS_T* restrict gpx, __global const GB_POS_T* restrict gpy,
+                             __global const GB_POS_T* restrict gpz, __global const GB_NRM_T* restrict gnx,
+                             __global const GB_NRM_T* restrict gny, __global const GB_NRM_T* restrict gnz,
+                             __global const uint* restrict gmat, __global const float* restrict gcov,
+                             __global float* restrict out, const cls_frame frame,
+                             __global const cls_dir_light* restrict dirs,
+                             __global const cls_pos_light* restrict points,
+                             __global const cls_pos_light* restrict spots,
+                             __global const cls_pos_light* restrict areas,
+                             __global const cls_material* restrict mats,
+                             __global const uint* restrict cull_masks,
+                             volatile __global uint* restrict invalid_count) {
+    const cls_frame f = frame;
+    cls_group q[PIXVEC];
+#if CULL
+#if VW > 1
+    const uint tx = (uint)get_global_id(0), ty = (uint)get_global_id(1);
+    if (tx >= f.tiles_x || ty * TILE_H >= f.height) return;
+    __global const uint* tile_mask = cull_masks + ((size_t)ty * f.tiles_x + tx) * f.cull_words;
+    const uint y_end = min(f.height, (ty + 1) * TILE_H), x_end = min(f.width, (tx + 1) * TILE_W);
+    for (uint y = ty * TILE_H; y < y_end; ++y) {
+        const size_t row = (size_t)y * f.width;
+        for (uint x0 = tx * TILE_W; x0 < x_end; x0 += VW * PIXVEC) {
+            for (int h = 0; h < PIXVEC; ++h) {
+                int x = (int)x0 + h * VW;
+                q[h] = cls_load_group(gpx, gpy, gpz, gnx, gny, gnz, gcov, row + (size_t)x,
+                                      min(VW, (int)x_end - x));
+            }
+            cls_shade_groups(q, &f, gmat, out, dirs, points, spots, areas, mats, tile_mask, invalid_count);
+        }
+    }
+#else
+    const uint x0 = (uint)get_global_id(0) * (VW * PIXVEC);
+    const uint y = (uint)get_global_id(1);
+    if (y >= f.height || x0 >= f.width) return;
+    const size_t row = (size_t)y * f.width;
+    __global const uint* tile_mask =
+        cull_masks + ((size_t)get_group_id(1) * f.tiles_x + get_group_id(0)) * f.cull_words;
+    for (int h = 0; h < PIXVEC; ++h) {
+        int x = (int)x0 + h * VW;
+        q[h] = cls_load_group(gpx, gpy, gpz, gnx, gny, gnz, gcov, row + (size_t)x,
+                              min(VW, (int)f.width - x));
+    }
+    cls_shade_groups(q, &f, gmat, out, dirs, points, spots, areas, mats, tile_mask, invalid_count);
+#endif
+#else
+    const size_t npix = (size_t)f.width * f.height;
+    __global const uint* tile_mask = cull_masks;
+    for (int c = 0; c < CHUNKS; ++c) {
+        const size_t first = (get_global_id(0) * CHUNKS + (size_t)c) * (VW * PIXVEC);
+        if (first >= npix) return;
+        for (int h = 0; h < PIXVEC; ++h) {
+            size_t fh = first + (size_t)(h * VW);
+            /* Padding lanes of the last group are background (zero normals), so a whole
+             * group is loaded; a group wholly past the end is skipped. */
+            q[h] = cls_load_group(gpx, gpy, gpz, gnx, gny, gnz, gcov, fh, fh < npix ? VW : 0);
+        }
+        cls_shade_groups(q, &f, gmat, out, dirs, points, spots, areas, mats, tile_mask, invalid_count);
+    }
+#endif
 }
