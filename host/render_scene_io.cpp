@@ -15,6 +15,7 @@
 
 #include <glm/geometric.hpp>
 
+#include "format.hpp"
 #include "scene_io_detail.hpp"
 
 namespace clshade::detail {
@@ -24,14 +25,8 @@ using json = nlohmann::json;
 
 namespace {
 
-std::string fmt(double x) {
-    std::ostringstream os;
-    os.precision(9);
-    os << x;
-    return os.str();
-}
-
-std::string fmt(const dvec3& v) { return "[" + fmt(v.x) + ", " + fmt(v.y) + ", " + fmt(v.z) + "]"; }
+template <class T>
+std::string fmt(const T& x) { return detail::format_value(x); }
 
 void require_finite(const Context& ctx, const std::string& path, const dvec3& v) {
     if (!std::isfinite(v.x) || !std::isfinite(v.y) || !std::isfinite(v.z))

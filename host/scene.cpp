@@ -1,4 +1,6 @@
 #include <clshade/error.hpp>
+
+#include "format.hpp"
 #include <clshade/scene.hpp>
 
 #include <cmath>
@@ -94,16 +96,8 @@ dvec3 Scene::total_ambient() const {
 
 namespace {
 
-std::string fmt(double x) {
-    std::ostringstream os;
-    os.precision(9);
-    os << x;
-    return os.str();
-}
-
-std::string fmt(const dvec3& v) {
-    return "[" + fmt(v.x) + ", " + fmt(v.y) + ", " + fmt(v.z) + "]";
-}
+template <class T>
+std::string fmt(const T& x) { return detail::format_value(x); }
 
 [[noreturn]] void fail(const std::string& path, const std::string& what) {
     throw ValidationError(path, what);
