@@ -48,6 +48,18 @@ if(CLSHADE_SANITIZE)
   target_compile_options(clshade_sanitize INTERFACE -fsanitize=address,undefined -fno-omit-frame-pointer -fno-sanitize-recover=undefined)
   target_link_options(clshade_sanitize INTERFACE -fsanitize=address,undefined)
 endif()
+# Fuzzing (tests/fuzz, scripts/fuzz.sh): the whole build with clang, every target that
+# links clshade_sanitize (the library included) instrumented for libFuzzer's coverage
+# plus ASan/UBSan; the fuzz executables add -fsanitize=fuzzer themselves.
+if(CLSHADE_FUZZ)
+  if(NOT CMAKE_CXX_COMPILER_ID MATCHES "Clang")
+    message(FATAL_ERROR "CLSHADE_FUZZ=ON needs clang: configure with CC=clang CXX=clang++ "
+                        "in a separate build directory (scripts/fuzz.sh does)")
+  endif()
+  target_compile_options(clshade_sanitize INTERFACE -fsanitize=fuzzer-no-link,address,undefined
+    -fno-omit-frame-pointer -fno-sanitize-recover=undefined)
+  target_link_options(clshade_sanitize INTERFACE -fsanitize=address,undefined)
+endif()
 
 # --- Kernel sources embedded at build time -----------------------------------------
 set(CLSHADE_KERNELS

@@ -3,6 +3,7 @@
 
 #include <cmath>
 #include <cstdint>
+#include <filesystem>
 #include <fstream>
 #include <map>
 #include <utility>
@@ -19,6 +20,9 @@ namespace clshade {
 
 Mesh load_obj(const std::string& path) {
     {
+        // A regular file only: "/dev/zero" or a FIFO would be read forever (fuzzing).
+        std::error_code ec;
+        if (!std::filesystem::is_regular_file(path, ec)) throw IoError(path + ": not a regular file");
         std::ifstream probe(path, std::ios::binary);
         if (!probe) throw IoError(path + ": cannot open file");
     }

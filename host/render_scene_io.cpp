@@ -28,6 +28,12 @@ namespace {
 template <class T>
 std::string fmt(const T& x) { return detail::format_value(x); }
 
+/// A JSON value for a message, cut at 60 characters (nesting is bounded by the parser).
+std::string shortened(const json& j) {
+    std::string s = j.dump();
+    return s.size() > 60 ? s.substr(0, 57) + "..." : s;
+}
+
 void require_finite(const Context& ctx, const std::string& path, const dvec3& v) {
     if (!std::isfinite(v.x) || !std::isfinite(v.y) || !std::isfinite(v.z))
         ctx.fail(path, "must be finite, got " + fmt(v));
@@ -154,7 +160,7 @@ std::vector<Mesh> parse_meshes(const Context& ctx, const json& meshes, std::size
         const std::string path = Context::index("meshes", i);
         const json& j = meshes[i];
         if (!j.is_object())
-            ctx.fail(path, "must be an object {\"shape\": ...} or {\"obj\": ...}, got " + j.dump());
+            ctx.fail(path, "must be an object {\"shape\": ...} or {\"obj\": ...}, got " + shortened(j));
         const bool is_obj = j.contains("obj");
         if (is_obj && j.contains("shape"))
             ctx.fail(Context::sub(path, "obj"), "a mesh is either a \"shape\" or an \"obj\" file, not both");

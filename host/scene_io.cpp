@@ -275,10 +275,12 @@ public:
         switch (event) {
         case json::parse_event_t::object_start:
             element_begins();
+            check_depth();
             frames_.push_back(Frame{false, 0, {}, {}});
             break;
         case json::parse_event_t::array_start:
             element_begins();
+            check_depth();
             frames_.push_back(Frame{true, 0, {}, {}});
             break;
         case json::parse_event_t::key: {
@@ -296,6 +298,14 @@ public:
     }
 
 private:
+    /// No scene needs more than a handful of levels; a document nested thousands deep
+    /// would overflow the stack when printed in a message (found by fuzzing).
+    static constexpr std::size_t kMaxDepth = 64;
+    void check_depth() const {
+        if (frames_.size() >= kMaxDepth)
+            ctx_.fail(path(), "nested more than " + std::to_string(kMaxDepth) + " levels deep");
+    }
+
     struct Frame {
         bool is_array;
         std::size_t count; ///< elements begun so far (arrays)

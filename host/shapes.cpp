@@ -26,10 +26,15 @@ void require_positive(const char* field, double value) {
         throw ValidationError(field, "must be finite and > 0, got " + std::to_string(value));
 }
 
+/// Resolution parameters: at least `minimum`, at most kMaxResolution, so vertex counts
+/// and index arithmetic stay far inside int and uint32 (fuzzing found an overflow and
+/// an unbounded allocation).
+constexpr int kMaxResolution = 4096;
+
 void require_at_least(const char* field, int value, int minimum) {
-    if (value < minimum)
-        throw ValidationError(field, "must be >= " + std::to_string(minimum) + ", got " +
-                                         std::to_string(value));
+    if (value < minimum || value > kMaxResolution)
+        throw ValidationError(field, "must be in [" + std::to_string(minimum) + ", " +
+                                         std::to_string(kMaxResolution) + "], got " + std::to_string(value));
 }
 
 /// Appends a vertex; returns its index.

@@ -13,6 +13,7 @@
 #include <clshade/scene_io.hpp>
 
 #include <algorithm>
+#include <cctype>
 #include <filesystem>
 #include <fstream>
 #include <iterator>
@@ -108,10 +109,10 @@ TEST_CASE("fuzz seeds are valid inputs", "[fuzz]") {
         CHECK(fs::file_size(e.path()) < 20 * 1024);
 }
 
-TEST_CASE("fuzz finding: deeply nested JSON in an error message", "[.][fuzz-open]") {
-    // Hidden until fixed (run with [fuzz-open]): {"eye": [[[...]]]} nested 10^6 deep
-    // overflows the stack in show() -> json::dump() (recursive) while building the
-    // "must be an array of 3 numbers" message. 2 MB, so generated rather than stored.
+TEST_CASE("fuzz finding: deeply nested JSON in an error message", "[fuzz]") {
+    // {"eye": [[[...]]]} nested 10^6 deep overflowed the stack in show() -> json::dump()
+    // (recursive) while building the "must be an array of 3 numbers" message; the parser
+    // now rejects nesting beyond 64 levels. 2 MB, so generated rather than stored.
     const std::size_t depth = 1000000;
     const std::string text = "{\"eye\": " + std::string(depth, '[') + std::string(depth, ']') + "}";
     CHECK_THROWS_AS(clshade::parse_scene(text), clshade::FileValidationError);

@@ -412,7 +412,7 @@ TEST_CASE("render scene errors name the path and the value", "[scene_io]") {
     CHECK_THAT(render_error(R"("meshes": [{"shape": "sphere", "material": 1}])"),
                Equals("r.json: meshes[0].material: index 1 out of range, the scene has 1 materials"));
     CHECK_THAT(render_error(R"("meshes": [{"shape": "sphere", "segments": 2}])"),
-               Equals("r.json: meshes[0].segments: must be >= 3, got 2"));
+               Equals("r.json: meshes[0].segments: must be in [3, 4096], got 2"));
     CHECK_THAT(render_error(R"("meshes": [{"shape": "sphere", "size": 2}])"),
                StartsWith("r.json: meshes[0].size: unknown key (allowed here: material, transform, shape, radius, segments, rings)"));
     CHECK_THAT(render_error(R"("meshes": [{"shape": "cube", "transform": {"scale": [1, 0, 1]}}])"),
