@@ -68,6 +68,10 @@
 #ifndef CULL
 #define CULL 0
 #endif
+/* Streaming (non-temporal) stores of the output image in the flat dispatch. */
+#ifndef NT_STORE
+#define NT_STORE 1
+#endif
 /* Groups of VW pixels per work-item (independent chains for the out-of-order core). */
 #ifndef PIXVEC
 #define PIXVEC 2

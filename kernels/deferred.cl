@@ -54,7 +54,14 @@ CLS_INLINE void cls_store_rgb(__global float* out, size_t first, floatV r, float
             tmp[3 * k + 1] = lg.s[k];
             tmp[3 * k + 2] = lb.s[k];
         }
+#if !CULL && VW == 16 && NT_STORE
+        /* Flat dispatch: 3 * first is a multiple of 96 floats, so the stores are 64-byte
+         * aligned; streaming stores skip the read-for-ownership of the output lines. */
+        for (int k = 0; k < 3; ++k)
+            __builtin_nontemporal_store(VLOAD(k, tmp), (__global floatV*)(out + 3 * first + (size_t)(k * VW)));
+#else
         for (int k = 0; k < 3; ++k) VSTORE(VLOAD(k, tmp), 0, out + 3 * first + (size_t)(k * VW));
+#endif
     } else {
         for (int k = 0; k < count; ++k) {
             out[3 * (first + k)] = lr.s[k];
