@@ -56,12 +56,15 @@ CLS_INLINE void cls_store_rgb(__global float* out, size_t first, floatV r, float
         }
 #if !CULL && VW == 16 && NT_STORE
         /* Flat dispatch: 3 * first is a multiple of 96 floats, so the stores are 64-byte
-         * aligned; streaming stores skip the read-for-ownership of the output lines. */
-        for (int k = 0; k < 3; ++k)
-            __builtin_nontemporal_store(VLOAD(k, tmp), (__global floatV*)(out + 3 * first + (size_t)(k * VW)));
-#else
-        for (int k = 0; k < 3; ++k) VSTORE(VLOAD(k, tmp), 0, out + 3 * first + (size_t)(k * VW));
+         * aligned when the image is (the engine's are; a caller's vector may not be).
+         * Streaming stores skip the read-for-ownership of the output lines. */
+        if ((((size_t)out) & 63u) == 0u) {
+            for (int k = 0; k < 3; ++k)
+                __builtin_nontemporal_store(VLOAD(k, tmp), (__global floatV*)(out + 3 * first + (size_t)(k * VW)));
+            return;
+        }
 #endif
+        for (int k = 0; k < 3; ++k) VSTORE(VLOAD(k, tmp), 0, out + 3 * first + (size_t)(k * VW));
     } else {
         for (int k = 0; k < count; ++k) {
             out[3 * (first + k)] = lr.s[k];
