@@ -19,6 +19,10 @@
 
 #include <glm/geometric.hpp>
 
+#if defined(__x86_64__)
+#include <immintrin.h>
+#endif
+
 #include "features.hpp"
 #include "kernel_source.hpp"
 #include "opencl.hpp"
@@ -427,6 +431,34 @@ std::uint16_t float_to_half(float f) {
     return std::uint16_t(sign | h);
 }
 
+#if defined(__x86_64__) && defined(__GNUC__)
+__attribute__((target("avx,f16c"))) void floats_to_halves_f16c(const float* in, std::uint16_t* out, std::size_t n) {
+    std::size_t i = 0;
+    for (; i + 8 <= n; i += 8) {
+        const __m128i h = _mm256_cvtps_ph(_mm256_loadu_ps(in + i), _MM_FROUND_TO_NEAREST_INT);
+        _mm_storeu_si128(reinterpret_cast<__m128i*>(out + i), h);
+    }
+    for (; i < n; ++i) out[i] = float_to_half(in[i]);
+}
+#endif
+
+/// Round-to-nearest-even float -> half for n values: the F16C instruction where the CPU
+/// has it (it rounds finite values beyond 65504 to Inf: those are clamped first), else
+/// the portable bit manipulation.
+void floats_to_halves(float* in, std::uint16_t* out, std::size_t n) {
+#if defined(__x86_64__) && defined(__GNUC__)
+    static const bool f16c = __builtin_cpu_supports("f16c") && __builtin_cpu_supports("avx");
+    if (f16c) {
+        for (std::size_t i = 0; i < n; ++i) // finite input must stay finite (SPEC)
+            if (std::fabs(in[i]) > 65504.0f && std::fabs(in[i]) <= std::numeric_limits<float>::max())
+                in[i] = std::copysign(65504.0f, in[i]);
+        floats_to_halves_f16c(in, out, n);
+        return;
+    }
+#endif
+    for (std::size_t i = 0; i < n; ++i) out[i] = float_to_half(in[i]);
+}
+
 /// Octahedral encoding of a normal (any length, not zero) into 2 x 16 bits.
 std::uint32_t oct_encode(float x, float y, float z) {
     const float s = std::fabs(x) + std::fabs(y) + std::fabs(z);
@@ -551,18 +583,28 @@ struct Engine::Impl {
     /// cores, one pass.
     void encode_half(const GBuffer& g, const glm::dvec3& eye, std::size_t padded) {
         parallel_for(padded, [&](std::size_t lo, std::size_t hi) {
-            for (std::size_t i = lo; i < hi; ++i) {
-                half_planes[0][i] = float_to_half(float(double(g.px[i]) - eye.x));
-                half_planes[1][i] = float_to_half(float(double(g.py[i]) - eye.y));
-                half_planes[2][i] = float_to_half(float(double(g.pz[i]) - eye.z));
-                const double x = g.nx[i], y = g.ny[i], z = g.nz[i];
-                const double m = std::max({std::fabs(x), std::fabs(y), std::fabs(z)});
-                double k = 1.0;
-                if (m > 0 && std::isfinite(m))
-                    k = 1.0 / (m * std::sqrt((x / m) * (x / m) + (y / m) * (y / m) + (z / m) * (z / m)));
-                half_planes[3][i] = float_to_half(float(x * k));
-                half_planes[4][i] = float_to_half(float(y * k));
-                half_planes[5][i] = float_to_half(float(z * k));
+            constexpr std::size_t kBlock = 1024;
+            alignas(64) float tmp[6][kBlock];
+            for (std::size_t b = lo; b < hi; b += kBlock) {
+                const std::size_t n = std::min(kBlock, hi - b);
+                for (std::size_t i = 0; i < n; ++i) { // vectorised by the compiler
+                    const std::size_t j = b + i;
+                    tmp[0][i] = float(double(g.px[j]) - eye.x);
+                    tmp[1][i] = float(double(g.py[j]) - eye.y);
+                    tmp[2][i] = float(double(g.pz[j]) - eye.z);
+                    const double x = g.nx[j], y = g.ny[j], z = g.nz[j];
+                    const double m = std::max(std::fabs(x), std::max(std::fabs(y), std::fabs(z)));
+                    // In double, dividing by the largest component first: any length,
+                    // 1e-30 or 1e30 or denormal, keeps its direction; then normalise.
+                    const bool keep = m > 0 && m <= std::numeric_limits<double>::max();
+                    const double k = keep ? 1.0 / m : 1.0;
+                    const double ux = x * k, uy = y * k, uz = z * k;
+                    const double inv = 1.0 / std::sqrt(std::max(ux * ux + uy * uy + uz * uz, 1e-30));
+                    tmp[3][i] = keep ? float(ux * inv) : float(x); // zero and non-finite stay
+                    tmp[4][i] = keep ? float(uy * inv) : float(y);
+                    tmp[5][i] = keep ? float(uz * inv) : float(z);
+                }
+                for (int c = 0; c < 6; ++c) floats_to_halves(tmp[c], half_planes[std::size_t(c)].data() + b, n);
             }
         });
     }
@@ -712,7 +754,10 @@ struct Engine::Impl {
             k.setArg(a++, spots_b);
             k.setArg(a++, masks_b);
             cl::Event ev;
-            queue.enqueueNDRangeKernel(k, cl::NullRange, cl::NDRange(f.tiles_x, tiles_y), cl::NullRange,
+            // One work-item per tile; on a CPU also one per work-group (no work-item loop
+            // for PoCL to split into regions).
+            queue.enqueueNDRangeKernel(k, cl::NullRange, cl::NDRange(f.tiles_x, tiles_y),
+                                       per_item > 1 ? cl::NDRange(1, 1) : cl::NullRange,
                                        nullptr, &ev);
             events.push_back(ev);
         }
