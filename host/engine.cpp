@@ -497,6 +497,8 @@ struct Engine::Impl {
     AlignedVector<float> cov_plane;
 
     explicit Impl(EngineOptions o) : options(std::move(o)) {
+        if (options.vector_width != 0 && options.vector_width != 1 && options.vector_width != 16)
+            throw ValidationError("vector_width", "must be 0 (auto), 1 or 16, got " + std::to_string(options.vector_width));
         sel = select_device(options.device);
         try {
             context = cl::Context(sel.device);
@@ -506,7 +508,10 @@ struct Engine::Impl {
         }
     }
 
-    int vector_width() const { return sel.info.is_cpu ? 16 : 1; }
+    int vector_width() const {
+        if (options.vector_width == 1 || options.vector_width == 16) return options.vector_width;
+        return sel.info.is_cpu ? 16 : 1;
+    }
 
     void set_shape(detail::Features& ft) const {
         ft.vw = vector_width();

@@ -128,3 +128,29 @@ TEST_CASE("the caller's image is written in place and reused", "[kernel]") {
     const ErrorStats e = compare(out, reference::shade_image<double>(g, s));
     CHECK(e.max_rel <= kPreciseRel);
 }
+
+TEST_CASE("the one-pixel-per-work-item (GPU) kernels match the reference too", "[kernel][vw1]") {
+    // The kernels a GPU runs (VW = 1, a work-group per tile), forced on the CPU device.
+    EngineOptions eo;
+    eo.vector_width = 1;
+    Engine scalar(eo);
+    for (std::uint32_t seed = 1; seed <= 3; ++seed) {
+        const GBuffer g = random_gbuffer(200 + seed, 37, 21, 4, seed != 2);
+        Scene s = random_scene(seed + 10, 10, 4);
+        for (Light& l : s.lights)
+            if (l.type == LightType::Point) l.range = 2.5; // exercise the culled dispatch
+        for (Precision p : {Precision::Precise, Precision::Fast}) {
+            ShadeOptions o;
+            o.precision = p;
+            const Image got = scalar.shade(g, s, o);
+            CHECK_THAT(scalar.last_stats().build_options, Catch::Matchers::Contains("#define VW 1"));
+            const ErrorStats e = compare(got, reference::shade_image<double>(g, s));
+            INFO("seed " << seed << " " << to_string(p) << ": " << e.describe());
+            CHECK(e.nonfinite == 0);
+            CHECK(e.max_rel <= (p == Precision::Precise ? kPreciseRel : 5e-3));
+            // And the 16-wide kernels agree with the scalar ones.
+            const ErrorStats v = compare(engine().shade(g, s, o), got);
+            CHECK(v.max_rel <= (p == Precision::Precise ? kPreciseRel : 5e-3));
+        }
+    }
+}

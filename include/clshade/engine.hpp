@@ -40,6 +40,9 @@ struct EngineOptions {
     /// Directory to write each assembled kernel source, its options and build log
     /// into; empty: the environment variable CLSHADE_DUMP_DIR, else none.
     std::string dump_dir;
+    /// Pixels per work-item: 0 chooses (16 with float16 vectors on a CPU device, 1 on
+    /// others); 1 forces the one-pixel-per-work-item (GPU) kernels, e.g. to test them.
+    int vector_width = 0;
 };
 
 struct ShadeOptions {
