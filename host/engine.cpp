@@ -263,13 +263,15 @@ cls_pos_light pack_positional(const Light& l, const glm::dvec3& S, const glm::dv
     return r;
 }
 
-Packed pack(const Scene& scene, const ShadeOptions& o, bool has_coverage, bool uniform_material,
+Packed pack(const Scene& scene, const ShadeOptions& o, bool has_coverage, bool has_material_plane,
+            bool uniform_material,
             std::uint32_t uniform_index, bool allow_cull) {
     Packed pk;
     detail::Features& ft = pk.features;
-    // The generic kernel gathers materials per pixel; a coverage plane is data, not a
+    // The generic kernel gathers materials per pixel, unless there is no material plane
+    // to gather from (then every pixel has material 0). A coverage plane is data, not a
     // feature: both kernels must know whether it is there.
-    if (o.kernel == KernelKind::Generic) uniform_material = false;
+    if (o.kernel == KernelKind::Generic) uniform_material = !has_material_plane;
     ft.coverage = has_coverage;
     ft.math_mode = detail::math_code(o.precision);
     ft.gb_format = detail::gb_code(o.precision);
@@ -392,6 +394,7 @@ Packed pack(const Scene& scene, const ShadeOptions& o, bool has_coverage, bool u
         ft.coverage = has_coverage;
     } else {
         ft.blinn = scene.specular == SpecularModel::BlinnPhong; // a model, not a feature
+        ft.uniform_material = uniform_material;                 // only without a material plane
     }
     if (allow_cull && o.cull) {
         for (const auto* v : {&pk.points, &pk.spots})
@@ -691,7 +694,7 @@ struct Engine::Impl {
 
         const int gbf = detail::gb_code(o.precision);
         std::size_t host_invalid = 0;
-        Packed pk = pack(scene, o, coverage || gbf == 2, uniform, first_mat, allow_cull && gbf != 1);
+        Packed pk = pack(scene, o, coverage || gbf == 2, !g.material.empty(), uniform, first_mat, allow_cull && gbf != 1);
         cls_frame& f = pk.frame;
         f.width = cls_uint(g.width);
         f.height = cls_uint(g.height);
@@ -964,7 +967,7 @@ std::vector<float> Engine::shade_facets(const Mesh& mesh, const Scene& scene, co
         }
         double build_ms = 0;
         bool hit = false;
-        Packed pk = pack(scene, o, false, false, 0, false);
+        Packed pk = pack(scene, o, false, true, false, 0, false);
         auto prog = im.program_for(pk.features, build_ms, hit);
         im.last.build_ms += build_ms;
         cl::Kernel& k = prog->facets;

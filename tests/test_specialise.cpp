@@ -184,3 +184,18 @@ TEST_CASE("the program cache builds once per feature set and rebuilds on a chang
     e.shade(g, s);
     CHECK(e.last_stats().cache_hit);
 }
+
+TEST_CASE("the generic kernel shades a G-buffer without a material plane", "[specialise]") {
+    GBuffer g(300, 200, /*with_material=*/false, /*with_coverage=*/false);
+    for (std::size_t i = 0; i < g.pixel_count(); ++i) {
+        g.px[i] = float(i % 300) / 150.0f - 1.0f;
+        g.nz[i] = 1.0f;
+    }
+    Scene s = feature_scene(2047u, 3);
+    s.materials.resize(1);
+    ShadeOptions gen;
+    gen.kernel = KernelKind::Generic;
+    const ErrorStats e = compare(engine().shade(g, s, gen), reference::shade_image<double>(g, s));
+    INFO(e.describe());
+    CHECK(e.max_rel <= kPreciseRel);
+}
