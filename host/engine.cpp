@@ -195,17 +195,27 @@ struct HostBuffer {
     }
 };
 
-/// A device buffer that grows, never shrinks: no per-frame allocation.
+/// A device buffer that grows, never shrinks: no per-frame allocation. It remembers what
+/// it holds, so records that did not change since the last frame are not sent again.
 struct GrowBuffer {
     std::size_t bytes = 0;
     cl::Buffer buf;
+    std::vector<unsigned char> held; ///< the bytes last written
     const cl::Buffer& ensure(const cl::Context& ctx, cl_mem_flags f, std::size_t n) {
         n = std::max<std::size_t>(n, 64);
         if (n > bytes) {
             buf = cl::Buffer(ctx, f, n);
             bytes = n;
+            held.clear();
         }
         return buf;
+    }
+    /// Writes `n` bytes at offset 0 unless the buffer already holds exactly them.
+    void write(const cl::CommandQueue& q, const void* data, std::size_t n) {
+        const auto* p = static_cast<const unsigned char*>(data);
+        if (n == 0 || (held.size() == n && std::memcmp(held.data(), p, n) == 0)) return;
+        q.enqueueWriteBuffer(buf, CL_TRUE, 0, n, data); // blocking: `data` may be a temporary
+        held.assign(p, p + n);
     }
 };
 
@@ -581,8 +591,7 @@ struct Engine::Impl {
     template <class T>
     const cl::Buffer& upload(GrowBuffer& b, const std::vector<T>& v) {
         const cl::Buffer& buf = b.ensure(context, CL_MEM_READ_ONLY, v.size() * sizeof(T));
-        // Blocking: the source may be a temporary; these records are small.
-        if (!v.empty()) queue.enqueueWriteBuffer(buf, CL_TRUE, 0, v.size() * sizeof(T), v.data());
+        b.write(queue, v.data(), v.size() * sizeof(T));
         return buf;
     }
 
