@@ -67,7 +67,7 @@ CLS_INLINE void cls_add_light(const cls_surface* s, floatV lx, floatV ly, floatV
     floatV h2 = fma(hx, hx, fma(hy, hy, hz * hz));
     intV has_h = MASK(h2 > 1e-30f);                 /* L + V = 0: no specular */
     floatV inv_h = cls_rsqrt(max(h2, 1e-30f));
-#if MATH_MODE == 0
+#if MATH_MODE == 0 && SPEC_INT == 0
     /* 1 - n.H = |n - H|^2 / 2: no cancellation near the highlight's peak. */
     floatV ex = s->nx - hx * inv_h, ey = s->ny - hy * inv_h, ez = s->nz - hz * inv_h;
     floatV t = 0.5f * fma(ex, ex, fma(ey, ey, ez * ez));
@@ -78,7 +78,7 @@ CLS_INLINE void cls_add_light(const cls_surface* s, floatV lx, floatV ly, floatV
 #endif
     floatV sp = select((floatV)0.0f, cls_spec_pow(x, t, s->shininess), has_h);
 #else
-#if MATH_MODE == 0
+#if MATH_MODE == 0 && SPEC_INT == 0
     /* 1 - R.V = |R - V|^2 / 2, R = 2 (n.L) n - L: no cancellation at shininess 1e6. */
     floatV two_ndl = ndl + ndl;
     floatV ex = fma(two_ndl, s->nx, -lx) - s->vx;
@@ -88,6 +88,8 @@ CLS_INLINE void cls_add_light(const cls_surface* s, floatV lx, floatV ly, floatV
     floatV x = 1.0f - t;
 #else
     floatV ldv = fma(lx, s->vx, fma(ly, s->vy, lz * s->vz));
+    /* Also precise with an integer shininess <= 64: x^s of a rounded cosine is then off
+     * by at most ~s ulp (relative 4e-6), within the mode's 1e-5. */
     floatV x = fma(ndl + ndl, s->ndv, -ldv);
     floatV t = 1.0f - x;
 #endif
