@@ -62,18 +62,7 @@ CLS_INLINE floatV cls_div(floatV a, floatV b) { return native_divide(a, b); }
 #else
 /* Correctly rounded sqrt and divide (vsqrtps + vdivps): measured faster on this CPU
  * than an estimate with three Newton steps. */
-#ifdef RSQRT_NR
-CLS_INLINE floatV cls_rsqrt(floatV x) {
-    floatV y = as_floatV((intV)0x5f375a86 - (as_intV(x) >> 1));
-    floatV hx = 0.5f * x;
-    y = y * fma(-hx, y * y, 1.5f);
-    y = y * fma(-hx, y * y, 1.5f);
-    floatV e = fma(-hx, y * y, 0.5f);
-    return fma(y, e, y);
-}
-#else
 CLS_INLINE floatV cls_rsqrt(floatV x) { return 1.0f / sqrt(x); }
-#endif
 CLS_INLINE floatV cls_recip(floatV x) { return 1.0f / x; }
 CLS_INLINE floatV cls_div(floatV a, floatV b) { return a / b; }
 #endif
