@@ -55,7 +55,8 @@ CLS_INLINE floatV cls_rsqrt(floatV x) { return native_rsqrt(x); }
 CLS_INLINE floatV cls_recip(floatV x) { return native_recip(x); }
 CLS_INLINE floatV cls_div(floatV a, floatV b) { return native_divide(a, b); }
 #elif MATH_MODE == 2
-/* Under -cl-fast-relaxed-math LLVM turns this into an estimate and one Newton step. */
+/* Under -cl-fast-relaxed-math LLVM emits vrsqrt14ps + a Newton step for some of these
+ * calls (seen in the disassembly); PoCL's native_* are otherwise its precise builtins. */
 CLS_INLINE floatV cls_rsqrt(floatV x) { return native_rsqrt(x); }
 CLS_INLINE floatV cls_recip(floatV x) { return native_recip(x); }
 CLS_INLINE floatV cls_div(floatV a, floatV b) { return native_divide(a, b); }
