@@ -500,7 +500,7 @@ struct Engine::Impl {
     ShadeStats last;
     std::array<HostBuffer, 8> inputs;
     HostBuffer output;
-    GrowBuffer dirs, points, spots, areas, materials, masks, scratch_out;
+    GrowBuffer dirs, points, spots, areas, materials, masks, dummy_material;
     std::array<GrowBuffer, 6> facet_pts;
     GrowBuffer facet_idx;
     GrowBuffer invalid_counter;
@@ -745,7 +745,7 @@ struct Engine::Impl {
             }
         }
         const cl::Buffer& mat = g.material.empty()
-                                    ? upload(scratch_out, std::vector<std::uint32_t>(1, 0u))
+                                    ? upload(dummy_material, std::vector<std::uint32_t>(1, 0u))
                                     : in(6, g.material.data(), padded * 4);
         const cl::Buffer& cov = gbf == 2 ? in(7, cov_plane.data(), fb)
                                 : coverage ? in(7, g.coverage.data(), fb)

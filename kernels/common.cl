@@ -104,7 +104,6 @@ typedef uint uintV;
 #define as_intV as_int
 #define as_uintV as_uint
 #define VW_SUFFIX
-#define TRUE_V (-1)
 /* Comparison results as 0 / -1 masks in scalar code too, so ~, & and | work. */
 #define MASK(c) (-(int)(c))
 #else
@@ -130,7 +129,6 @@ typedef CAT(uint, VW) uintV;
 #define as_intV CAT(as_int, VW)
 #define as_uintV CAT(as_uint, VW)
 #define VW_SUFFIX VW
-#define TRUE_V (-1)
 #define MASK(c) (c)
 #endif
 

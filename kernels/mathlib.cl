@@ -53,19 +53,16 @@ CLS_INLINE floatV cls_unscale(floatV sc) {
 #if MATH_MODE == 1
 CLS_INLINE floatV cls_rsqrt(floatV x) { return native_rsqrt(x); }
 CLS_INLINE floatV cls_recip(floatV x) { return native_recip(x); }
-CLS_INLINE floatV cls_div(floatV a, floatV b) { return native_divide(a, b); }
 #elif MATH_MODE == 2
 /* Under -cl-fast-relaxed-math LLVM emits vrsqrt14ps + a Newton step for some of these
  * calls (seen in the disassembly); PoCL's native_* are otherwise its precise builtins. */
 CLS_INLINE floatV cls_rsqrt(floatV x) { return native_rsqrt(x); }
 CLS_INLINE floatV cls_recip(floatV x) { return native_recip(x); }
-CLS_INLINE floatV cls_div(floatV a, floatV b) { return native_divide(a, b); }
 #else
 /* Correctly rounded sqrt and divide (vsqrtps + vdivps): measured faster on this CPU
  * than an estimate with three Newton steps. */
 CLS_INLINE floatV cls_rsqrt(floatV x) { return 1.0f / sqrt(x); }
 CLS_INLINE floatV cls_recip(floatV x) { return 1.0f / x; }
-CLS_INLINE floatV cls_div(floatV a, floatV b) { return a / b; }
 #endif
 
 /* ln(x) for x = 1 - t in (0, 1], given t exactly: for x >= sqrt(1/2) the reduced
