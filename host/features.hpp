@@ -30,11 +30,11 @@ struct Features {
     std::string math_options() const;
     int tile_w() const { return std::max(16, vw * pixvec); }
     /// Runs of vw * pixvec pixels per work-item without culling (deferred.cl CHUNKS).
-    int chunks() const { return vw > 1 ? 8 : 1; }
+    int chunks() const { return vw > 1 ? 32 : 1; }
     static constexpr int tile_h = 16;
 };
 
-/// Counts up to this are compiled in (loops unrolled by the compiler).
+/// Counts up to this are compiled in (constant trip counts; larger ones are read from the frame).
 inline constexpr int kMaxCompiledCount = 16;
 
 int fog_code(FogMode m);

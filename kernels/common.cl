@@ -117,7 +117,7 @@ typedef CAT(uint, VW) uintV;
  * branches; the reduction builtins let LLVM use one mask test (kortest). */
 #if defined(__clang__) && __clang_major__ >= 14
 #define ANY(c) (__builtin_reduce_or((intV)(c)) != 0)
-#define ALL(c) (__builtin_reduce_and((intV)(c)) != 0)
+#define ALL(c) (__builtin_reduce_or(~(intV)(c)) == 0)
 #else
 #define ANY(c) any(c)
 #define ALL(c) all(c)
@@ -137,7 +137,10 @@ typedef union { floatV v; float s[VW]; } floatV_lanes;
 typedef union { uintV v; uint s[VW]; } uintV_lanes;
 typedef union { intV v; int s[VW]; } intV_lanes;
 
-/* Everything on the hot path is inlined: a call passes 16-wide vectors through memory. */
+/* Everything on the hot path is inlined: a call passes 16-wide vectors through memory.
+ * PoCL 3.1 runs no loop unrolling of its own, so every short constant loop on the hot
+ * path (over PIXVEC groups, lanes, powering steps) carries `#pragma unroll`: left rolled,
+ * its arrays stay in memory and the 1-light kernel ran 1.6x slower (measured). */
 #define CLS_INLINE inline __attribute__((always_inline))
 
 #define FLT_BIG 3.402823466e+38f

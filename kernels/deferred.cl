@@ -48,23 +48,36 @@ CLS_INLINE void cls_store_rgb(__global float* out, size_t first, floatV r, float
     floatV_lanes lr, lg, lb;
     lr.v = r; lg.v = g; lb.v = b;
     if (count == VW) {
+#if VW == 16 && defined(__clang__)
+        /* Interleave to RGB in registers: two two-source shuffles per output vector. */
+        floatV o0 = __builtin_shufflevector(r, g, 0, 16, -1, 1, 17, -1, 2, 18, -1, 3, 19, -1, 4, 20, -1, 5);
+        o0 = __builtin_shufflevector(o0, b, 0, 1, 16, 3, 4, 17, 6, 7, 18, 9, 10, 19, 12, 13, 20, 15);
+        floatV o1 = __builtin_shufflevector(r, g, 21, -1, 6, 22, -1, 7, 23, -1, 8, 24, -1, 9, 25, -1, 10, 26);
+        o1 = __builtin_shufflevector(o1, b, 0, 21, 2, 3, 22, 5, 6, 23, 8, 9, 24, 11, 12, 25, 14, 15);
+        floatV o2 = __builtin_shufflevector(r, g, -1, 11, 27, -1, 12, 28, -1, 13, 29, -1, 14, 30, -1, 15, 31, -1);
+        o2 = __builtin_shufflevector(o2, b, 26, 1, 2, 27, 4, 5, 28, 7, 8, 29, 10, 11, 30, 13, 14, 31);
+#else
         float tmp[3 * VW];
         for (int k = 0; k < VW; ++k) {
             tmp[3 * k] = lr.s[k];
             tmp[3 * k + 1] = lg.s[k];
             tmp[3 * k + 2] = lb.s[k];
         }
+        floatV o0 = VLOAD(0, tmp), o1 = VLOAD(1, tmp), o2 = VLOAD(2, tmp);
+#endif
+        __global float* dst = out + 3 * first;
 #if !CULL && VW == 16 && NT_STORE
         /* Flat dispatch: 3 * first is a multiple of 96 floats, so the stores are 64-byte
          * aligned when the image is (the engine's are; a caller's vector may not be).
          * Streaming stores skip the read-for-ownership of the output lines. */
         if ((((size_t)out) & 63u) == 0u) {
-            for (int k = 0; k < 3; ++k)
-                __builtin_nontemporal_store(VLOAD(k, tmp), (__global floatV*)(out + 3 * first + (size_t)(k * VW)));
+            __builtin_nontemporal_store(o0, (__global floatV*)dst);
+            __builtin_nontemporal_store(o1, (__global floatV*)(dst + VW));
+            __builtin_nontemporal_store(o2, (__global floatV*)(dst + 2 * VW));
             return;
         }
 #endif
-        for (int k = 0; k < 3; ++k) VSTORE(VLOAD(k, tmp), 0, out + 3 * first + (size_t)(k * VW));
+        VSTORE(o0, 0, dst); VSTORE(o1, 1, dst); VSTORE(o2, 2, dst);
     } else {
         for (int k = 0; k < count; ++k) {
             out[3 * (first + k)] = lr.s[k];
@@ -82,17 +95,41 @@ CLS_INLINE intV cls_finite(floatV x) { return MASK((as_intV(x) & 0x7f800000) != 
  * are real (fewer at the right edge of a tiled row, none past it). */
 typedef struct {
     floatV px, py, pz, nx, ny, nz;
+    floatV nm; /* max(|nx|, |ny|, |nz|) */
     intV lit;
     intV invalid; /* lanes that would be lit but hold NaN or Inf: shaded as background */
     size_t first;
     int count;
 } cls_group;
 
-CLS_INLINE void cls_mask_invalid(cls_group* q) {
-    intV finite = cls_finite(q->px) & cls_finite(q->py) & cls_finite(q->pz) & cls_finite(q->nx) &
-                  cls_finite(q->ny) & cls_finite(q->nz);
-    q->invalid = q->lit & ~finite;
-    q->lit &= finite;
+/* Whether any lane of the six planes holds NaN or Inf: on AVX-512 one vfpclassps per
+ * plane (immune to fast-relaxed-math, like the bit test); elsewhere the bit test. */
+#if VW == 16 && defined(__AVX512DQ__) && defined(__clang__)
+#define CLS_NONFINITE(x) __builtin_ia32_fpclassps512_mask((x), 0x99 /* NaN, +-Inf */, (ushort)0xffff)
+CLS_INLINE int cls_any_nonfinite(const cls_group* q) {
+    return (CLS_NONFINITE(q->px) | CLS_NONFINITE(q->py) | CLS_NONFINITE(q->pz) |
+            CLS_NONFINITE(q->nx) | CLS_NONFINITE(q->ny) | CLS_NONFINITE(q->nz)) != 0;
+}
+#else
+CLS_INLINE int cls_any_nonfinite(const cls_group* q) {
+    return ANY(~(cls_finite(q->px) & cls_finite(q->py) & cls_finite(q->pz) & cls_finite(q->nx) &
+                 cls_finite(q->ny) & cls_finite(q->nz)));
+}
+#endif
+
+/* Lit lanes: a normal that is not exactly zero (and coverage, which `cov` carries).
+ * Where a plane holds NaN or Inf, the lanes that would be lit are marked invalid. */
+CLS_INLINE void cls_mask_lit(cls_group* q, intV cov) {
+    q->nm = max(fabs(q->nx), max(fabs(q->ny), fabs(q->nz)));
+    q->lit = cov & MASK(q->nm != 0.0f);
+    q->invalid = (intV)0;
+    if (cls_any_nonfinite(q)) { /* rare: max() need not see a NaN */
+        intV finite = cls_finite(q->px) & cls_finite(q->py) & cls_finite(q->pz) & cls_finite(q->nx) &
+                      cls_finite(q->ny) & cls_finite(q->nz);
+        intV lit = cov & MASK(q->nx != 0.0f || q->ny != 0.0f || q->nz != 0.0f);
+        q->invalid = lit & ~finite;
+        q->lit = lit & finite;
+    }
 }
 
 CLS_INLINE cls_group cls_load_group(__global const GB_POS_T* gpx, __global const GB_POS_T* gpy,
@@ -103,7 +140,7 @@ CLS_INLINE cls_group cls_load_group(__global const GB_POS_T* gpx, __global const
     q.first = first;
     q.count = count;
     if (count <= 0) {
-        q.px = q.py = q.pz = q.nx = q.ny = q.nz = (floatV)0.0f;
+        q.px = q.py = q.pz = q.nx = q.ny = q.nz = q.nm = (floatV)0.0f;
         q.lit = (intV)0;
         q.invalid = (intV)0;
         return q;
@@ -112,6 +149,7 @@ CLS_INLINE cls_group cls_load_group(__global const GB_POS_T* gpx, __global const
     if (count < VW) {
         /* Partial group at a row's end: lane loads, clamped to the row. */
         floatV_lanes a, b, c, d, e, h, cv;
+        #pragma unroll
         for (int k = 0; k < VW; ++k) {
             size_t i = first + (size_t)min(k, count - 1);
             a.s[k] = LANE_POS(gpx, i); b.s[k] = LANE_POS(gpy, i); c.s[k] = LANE_POS(gpz, i);
@@ -131,12 +169,12 @@ CLS_INLINE cls_group cls_load_group(__global const GB_POS_T* gpx, __global const
         q.nx = d.v; q.ny = e.v; q.nz = h.v;
 #endif
         intV_lanes lane;
+        #pragma unroll
         for (int k = 0; k < VW; ++k) lane.s[k] = k < count ? -1 : 0;
-        q.lit = lane.v & MASK(q.nx != 0.0f || q.ny != 0.0f || q.nz != 0.0f);
 #if HAS_COVERAGE
-        q.lit &= MASK(cv.v > 0.0f);
+        lane.v &= MASK(cv.v > 0.0f);
 #endif
-        cls_mask_invalid(&q);
+        cls_mask_lit(&q, lane.v);
         return q;
     }
 #endif
@@ -149,13 +187,12 @@ CLS_INLINE cls_group cls_load_group(__global const GB_POS_T* gpx, __global const
 #endif
     /* Background: no coverage, or a normal that is exactly zero (oct16 carries
      * background in the coverage plane the host writes). */
-    q.lit = MASK(q.nx != 0.0f || q.ny != 0.0f || q.nz != 0.0f);
 #if HAS_COVERAGE
-    q.lit &= MASK(VLOAD(0, gcov + first) > 0.0f);
+    cls_mask_lit(&q, MASK(VLOAD(0, gcov + first) > 0.0f));
 #else
     (void)gcov;
+    cls_mask_lit(&q, (intV)(-1));
 #endif
-    cls_mask_invalid(&q);
     return q;
 }
 
@@ -171,21 +208,25 @@ CLS_INLINE void cls_shade_groups(cls_group* q, const cls_frame* fp, __global con
                                  volatile __global uint* restrict invalid_count) {
     const cls_frame f = *fp;
     intV any_lit = q[0].lit, any_invalid = q[0].invalid;
+    #pragma unroll
     for (int h = 1; h < PIXVEC; ++h) {
         any_lit |= q[h].lit;
         any_invalid |= q[h].invalid;
     }
     if (ANY(any_invalid)) { /* rare: count NaN/Inf pixels for the host to report */
         uint n = 0;
+        #pragma unroll
         for (int h = 0; h < PIXVEC; ++h) {
             intV_lanes l;
             l.v = q[h].invalid;
+            #pragma unroll
             for (int k = 0; k < VW; ++k) n += l.s[k] != 0 ? 1u : 0u;
         }
         atomic_add(invalid_count, n);
     }
 
     floatV r[PIXVEC], g[PIXVEC], b[PIXVEC];
+    #pragma unroll
     for (int h = 0; h < PIXVEC; ++h) {
         r[h] = (floatV)f.bg_r; g[h] = (floatV)f.bg_g; b[h] = (floatV)f.bg_b;
     }
@@ -193,8 +234,9 @@ CLS_INLINE void cls_shade_groups(cls_group* q, const cls_frame* fp, __global con
         floatV ka_r[PIXVEC], ka_g[PIXVEC], ka_b[PIXVEC], kd_r[PIXVEC], kd_g[PIXVEC], kd_b[PIXVEC];
         floatV ks_r[PIXVEC], ks_g[PIXVEC], ks_b[PIXVEC];
         cls_surface s[PIXVEC];
+        #pragma unroll
         for (int h = 0; h < PIXVEC; ++h) {
-            s[h] = cls_make_surface(q[h].px, q[h].py, q[h].pz, q[h].nx, q[h].ny, q[h].nz, q[h].lit, &f);
+            s[h] = cls_make_surface(q[h].px, q[h].py, q[h].pz, q[h].nx, q[h].ny, q[h].nz, q[h].nm, q[h].lit, &f);
 #if UNIFORM_MATERIAL
             (void)gmat;
             ka_r[h] = mats[0].ka_ia_r; ka_g[h] = mats[0].ka_ia_g; ka_b[h] = mats[0].ka_ia_b;
@@ -203,6 +245,7 @@ CLS_INLINE void cls_shade_groups(cls_group* q, const cls_frame* fp, __global con
             s[h].shininess = mats[0].shininess;
 #else
             floatV_lanes a0, a1, a2, d0, d1, d2, s0, s1, s2, sh;
+            #pragma unroll
             for (int k = 0; k < VW; ++k) {
                 uint m_index = 0u;
                 if (k < q[h].count) m_index = min(gmat[q[h].first + (size_t)k], f.n_materials - 1u);
@@ -218,6 +261,7 @@ CLS_INLINE void cls_shade_groups(cls_group* q, const cls_frame* fp, __global con
         }
         cls_sums acc[PIXVEC];
         cls_light_sums(s, acc, &f, dirs, points, spots, areas, tile_mask);
+        #pragma unroll
         for (int h = 0; h < PIXVEC; ++h) {
             floatV cr, cg, cb;
             cls_compose(acc + h, s + h, &f, ka_r[h], ka_g[h], ka_b[h], kd_r[h], kd_g[h], kd_b[h],
@@ -227,6 +271,7 @@ CLS_INLINE void cls_shade_groups(cls_group* q, const cls_frame* fp, __global con
             b[h] = select(b[h], cb, q[h].lit);
         }
     }
+    #pragma unroll
     for (int h = 0; h < PIXVEC; ++h) cls_store_rgb(out, q[h].first, r[h], g[h], b[h], q[h].count);
 }
 
@@ -235,7 +280,7 @@ CLS_INLINE void cls_shade_groups(cls_group* q, const cls_frame* fp, __global con
  * work-item loop to split into regions, which would spill the vector state to per-item
  * context arrays. On a GPU (VW = 1) every work-item shades one pixel. */
 #ifndef CHUNKS
-#define CHUNKS (VW > 1 ? 8 : 1)
+#define CHUNKS (VW > 1 ? 32 : 1)
 #endif
 
 __kernel void shade_deferred(__global const GB_POS_T* restrict gpx, __global const GB_POS_T* restrict gpy,
@@ -261,6 +306,7 @@ __kernel void shade_deferred(__global const GB_POS_T* restrict gpx, __global con
     for (uint y = ty * TILE_H; y < y_end; ++y) {
         const size_t row = (size_t)y * f.width;
         for (uint x0 = tx * TILE_W; x0 < x_end; x0 += VW * PIXVEC) {
+            #pragma unroll
             for (int h = 0; h < PIXVEC; ++h) {
                 int x = (int)x0 + h * VW;
                 q[h] = cls_load_group(gpx, gpy, gpz, gnx, gny, gnz, gcov, row + (size_t)x,
@@ -276,6 +322,7 @@ __kernel void shade_deferred(__global const GB_POS_T* restrict gpx, __global con
     const size_t row = (size_t)y * f.width;
     __global const uint* tile_mask =
         cull_masks + ((size_t)get_group_id(1) * f.tiles_x + get_group_id(0)) * f.cull_words;
+    #pragma unroll
     for (int h = 0; h < PIXVEC; ++h) {
         int x = (int)x0 + h * VW;
         q[h] = cls_load_group(gpx, gpy, gpz, gnx, gny, gnz, gcov, row + (size_t)x,
@@ -289,6 +336,7 @@ __kernel void shade_deferred(__global const GB_POS_T* restrict gpx, __global con
     for (int c = 0; c < CHUNKS; ++c) {
         const size_t first = (get_global_id(0) * CHUNKS + (size_t)c) * (VW * PIXVEC);
         if (first >= npix) return;
+        #pragma unroll
         for (int h = 0; h < PIXVEC; ++h) {
             size_t fh = first + (size_t)(h * VW);
             /* Padding lanes of the last group are background (zero normals), so a whole

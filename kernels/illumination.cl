@@ -12,41 +12,55 @@ typedef struct {
     floatV sr, sg, sb; /* sum of w I spec */
 } cls_sums;
 
-/* Surface set-up: robust unit normal (any length, denormals included, via a power-of-
- * two rescale), view vector and eye distance. Background lanes get harmless values. */
+/* Vectors whose largest |component| m lies in this range in every lit lane are
+ * normalised directly: their squared length is then a normal float and components too
+ * small to square exactly do not matter (below 2^-46 of the length). */
+#define CLS_DIRECT_MIN 0x1p-40f
+#define CLS_DIRECT_MAX 0x1p40f
+CLS_INLINE int cls_direct(floatV m, intV lit) {
+    return !ANY(lit & ~MASK(m >= CLS_DIRECT_MIN && m <= CLS_DIRECT_MAX));
+}
+
+/* Surface set-up: robust unit normal and view vector (any finite length, denormals
+ * included: outside the direct range a power-of-two rescale comes first), and the eye
+ * distance. nm = max(|nx|, |ny|, |nz|). Background lanes (lit = 0) carry whatever
+ * their inputs give, NaN included: every result is selected by lit in the end. */
 CLS_INLINE cls_surface cls_make_surface(floatV px, floatV py, floatV pz, floatV nx, floatV ny,
-                                    floatV nz, intV lit, const cls_frame* f) {
+                                        floatV nz, floatV nm, intV lit, const cls_frame* f) {
     cls_surface s;
     s.lit = lit;
-    s.px = select((floatV)f->ex, px, lit);
-    s.py = select((floatV)f->ey, py, lit);
-    s.pz = select((floatV)f->ez + 1.0f, pz, lit);
-    nx = select((floatV)0.0f, nx, lit);
-    ny = select((floatV)0.0f, ny, lit);
-    nz = select((floatV)1.0f, nz, lit);
-    floatV m = max(fabs(nx), max(fabs(ny), fabs(nz)));
-    floatV sc = cls_rescale_for(m);
-    nx *= sc; ny *= sc; nz *= sc;
+    s.px = px; s.py = py; s.pz = pz;
+    if (!cls_direct(nm, lit)) {
+        floatV sc = cls_rescale_for(nm);
+        nx *= sc; ny *= sc; nz *= sc;
+    }
     floatV inv_n = cls_rsqrt(fma(nx, nx, fma(ny, ny, nz * nz)));
     s.nx = nx * inv_n; s.ny = ny * inv_n; s.nz = nz * inv_n;
 
 #if MATH_MODE == 2
-    floatV vx = f->ex - s.px, vy = f->ey - s.py, vz = f->ez - s.pz;
+    floatV vx = f->ex - px, vy = f->ey - py, vz = f->ez - pz;
 #else
-    floatV vx = (f->ex - s.px) + f->elx;
-    floatV vy = (f->ey - s.py) + f->ely;
-    floatV vz = (f->ez - s.pz) + f->elz;
+    floatV vx = (f->ex - px) + f->elx;
+    floatV vy = (f->ey - py) + f->ely;
+    floatV vz = (f->ez - pz) + f->elz;
 #endif
     floatV m2 = max(fabs(vx), max(fabs(vy), fabs(vz)));
-    floatV vsc = cls_rescale_for(m2);
-    floatV wx = vx * vsc, wy = vy * vsc, wz = vz * vsc;
-    floatV w2 = fma(wx, wx, fma(wy, wy, wz * wz));
-    floatV inv_w = cls_rsqrt(w2);
-    intV at_eye = MASK(m2 == 0.0f);                 /* E = P: take V = n */
-    s.vx = select(wx * inv_w, s.nx, at_eye);
-    s.vy = select(wy * inv_w, s.ny, at_eye);
-    s.vz = select(wz * inv_w, s.nz, at_eye);
-    s.z = select((w2 * inv_w) * cls_unscale(vsc), (floatV)0.0f, at_eye);
+    if (cls_direct(m2, lit)) {
+        floatV w2 = fma(vx, vx, fma(vy, vy, vz * vz));
+        floatV inv_w = cls_rsqrt(w2);
+        s.vx = vx * inv_w; s.vy = vy * inv_w; s.vz = vz * inv_w;
+        s.z = w2 * inv_w;
+    } else {
+        floatV vsc = cls_rescale_for(m2);
+        floatV wx = vx * vsc, wy = vy * vsc, wz = vz * vsc;
+        floatV w2 = fma(wx, wx, fma(wy, wy, wz * wz));
+        floatV inv_w = cls_rsqrt(w2);
+        intV at_eye = MASK(m2 == 0.0f);                 /* E = P: take V = n */
+        s.vx = select(wx * inv_w, s.nx, at_eye);
+        s.vy = select(wy * inv_w, s.ny, at_eye);
+        s.vz = select(wz * inv_w, s.nz, at_eye);
+        s.z = select((w2 * inv_w) * cls_unscale(vsc), (floatV)0.0f, at_eye);
+    }
     s.ndv = fma(s.nx, s.vx, fma(s.ny, s.vy, s.nz * s.vz));
     return s;
 }
@@ -162,6 +176,7 @@ CLS_INLINE void cls_light_sums(const cls_surface* s, cls_sums* acc, const cls_fr
                                __global const cls_pos_light* spots,
                                __global const cls_pos_light* areas,
                                __global const uint* tile_mask) {
+    #pragma unroll
     for (int h = 0; h < PIXVEC; ++h) {
         acc[h].dr = acc[h].dg = acc[h].db = (floatV)0.0f;
         acc[h].sr = acc[h].sg = acc[h].sb = (floatV)0.0f;
@@ -169,6 +184,7 @@ CLS_INLINE void cls_light_sums(const cls_surface* s, cls_sums* acc, const cls_fr
 #if N_DIR != 0
     for (int j = 0; j < COUNT_OF(N_DIR, f->n_dir); ++j) {
         __global const cls_dir_light* l = dirs + j;
+        #pragma unroll
         for (int h = 0; h < PIXVEC; ++h)
             cls_add_light(s + h, (floatV)l->lx, (floatV)l->ly, (floatV)l->lz, (floatV)1.0f,
                           l->r, l->g, l->b, acc + h);
@@ -184,8 +200,10 @@ CLS_INLINE void cls_light_sums(const cls_surface* s, cls_sums* acc, const cls_fr
             word &= word - 1u;
             int j = (int)(wi * 32u) + bit;
             if (j < np) {
+                #pragma unroll
                 for (int h = 0; h < PIXVEC; ++h) cls_add_positional(s + h, points + j, 0, acc + h);
             } else {
+                #pragma unroll
                 for (int h = 0; h < PIXVEC; ++h) cls_add_positional(s + h, spots + (j - np), 1, acc + h);
             }
         }
@@ -194,15 +212,18 @@ CLS_INLINE void cls_light_sums(const cls_surface* s, cls_sums* acc, const cls_fr
     (void)tile_mask;
 #if N_POINT != 0
     for (int j = 0; j < COUNT_OF(N_POINT, f->n_point); ++j)
+        #pragma unroll
         for (int h = 0; h < PIXVEC; ++h) cls_add_positional(s + h, points + j, 0, acc + h);
 #endif
 #if N_SPOT != 0
     for (int j = 0; j < COUNT_OF(N_SPOT, f->n_spot); ++j)
+        #pragma unroll
         for (int h = 0; h < PIXVEC; ++h) cls_add_positional(s + h, spots + j, 1, acc + h);
 #endif
 #endif
 #if N_AREA != 0
     for (int j = 0; j < COUNT_OF(N_AREA, f->n_area); ++j)
+        #pragma unroll
         for (int h = 0; h < PIXVEC; ++h) cls_add_positional(s + h, areas + j, 2, acc + h);
 #endif
 }

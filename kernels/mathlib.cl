@@ -58,9 +58,19 @@ CLS_INLINE floatV cls_recip(floatV x) { return native_recip(x); }
  * calls (seen in the disassembly); PoCL's native_* are otherwise its precise builtins. */
 CLS_INLINE floatV cls_rsqrt(floatV x) { return native_rsqrt(x); }
 CLS_INLINE floatV cls_recip(floatV x) { return native_recip(x); }
+#elif VW == 16 && defined(__AVX512F__) && defined(__clang__) && !defined(CLS_NO_RSQRT14)
+/* AVX-512's 14-bit estimate (vrsqrt14ps) and one Newton step, e = 1 - x y^2 with one
+ * rounding: |rel. error| < 1.5 * 2^-28 + rounding, measured <= 1.5 ulp (tests), and
+ * about 3x the throughput of vsqrtps + vdivps. x must be a positive normal float (every
+ * caller's is: normals and vectors are rescaled first, or the lane is masked). */
+CLS_INLINE floatV cls_rsqrt(floatV x) {
+    floatV y = __builtin_ia32_rsqrt14ps512_mask(x, (floatV)0.0f, (ushort)0xffff);
+    floatV e = fma(-x * y, y, 1.0f);
+    return fma(0.5f * y, e, y);
+}
+CLS_INLINE floatV cls_recip(floatV x) { return 1.0f / x; }
 #else
-/* Correctly rounded sqrt and divide (vsqrtps + vdivps): measured faster on this CPU
- * than an estimate with three Newton steps. */
+/* Correctly rounded sqrt and divide (vsqrtps + vdivps). */
 CLS_INLINE floatV cls_rsqrt(floatV x) { return 1.0f / sqrt(x); }
 CLS_INLINE floatV cls_recip(floatV x) { return 1.0f / x; }
 #endif
@@ -177,7 +187,8 @@ CLS_INLINE floatV cls_spec_pow(floatV x, floatV t, floatV s) {
 #if SPEC_INT > 0
     (void)t; (void)s;
     floatV base = max(x, 0.0f), result = (floatV)1.0f;
-    for (int e = SPEC_INT; e > 0; e >>= 1) {      /* unrolled: SPEC_INT is a constant */
+#pragma unroll
+    for (int e = SPEC_INT; e > 0; e >>= 1) {      /* SPEC_INT is a constant */
         if (e & 1) result *= base;
         if (e > 1) base *= base;
     }

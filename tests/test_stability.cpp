@@ -115,6 +115,25 @@ std::vector<Case> cases() {
         v.push_back({"normal length " + num(len), g, lit({Light::point({0.3, 0.1, 2}, {2, 2, 2})})});
     }
     {
+        // Normal lengths from 2^-50 to 2^50 side by side, so one 16-pixel group mixes
+        // lengths inside and outside the range the kernel normalises without a rescale.
+        GBuffer g = patch({0, 0, 0}, 0.01, up);
+        for (std::size_t i = 0; i < g.pixel_count(); ++i) {
+            const float len = std::ldexp(1.0f, int(i % 21) * 5 - 50);
+            g.nx[i] *= len;
+            g.ny[i] *= len;
+            g.nz[i] *= len;
+        }
+        v.push_back({"normal lengths 2^-50 to 2^50 mixed", g, lit({Light::point({0.3, 0.1, 2}, {2, 2, 2})})});
+    }
+    for (double e : {1e13, 1e-13}) {
+        // The view vector beyond, and below, the direct range (eye far away; eye almost
+        // on the surface).
+        GBuffer g = patch({0, 0, 0}, e < 1 ? 1e-16 : 0.01, up);
+        v.push_back({"eye at distance " + num(e), g,
+                     lit({Light::point({0.3, 0.1, 2}, {2, 2, 2})}, 32, {0.6 * e, 0, 0.8 * e})});
+    }
+    {
         GBuffer g = patch({0, 0, 0}, 0.01, up);
         const float den = std::numeric_limits<float>::denorm_min() * 37;
         for (std::size_t i = 0; i < g.pixel_count(); ++i) {
@@ -183,6 +202,8 @@ std::string known_limit(Precision p, const std::string& c) {
         if (c == "light at distance 1e-20" || c == "radius at distance 1e-20")
             return "camera-relative positions: S - E in double rounds a 1e-20 offset away";
         if (stiff_lobe || c == "spot exponent 1e3") return "half normals: ~5e-4 rad, too coarse for the lobe";
+        if (c == "eye at distance 1e+13") return "camera-relative half positions: 1e13 is beyond half's 65504";
+        if (c == "eye at distance 1e-13") return "camera-relative half positions: a 1e-16 patch is below half's 6e-8";
     }
     if (p == Precision::Oct16 && stiff_lobe) return "16-bit octahedral normals: ~3e-5 rad, too coarse for a 1e-3 rad lobe";
     return "";
