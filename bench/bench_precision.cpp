@@ -235,7 +235,7 @@ int main(int argc, char** argv) {
     std::ostringstream doc;
     doc << "<!-- " << env.line() << " -->\n\n"
         << "### Precision modes: error against run time (1920x1080" << (quick ? ", --quick" : "") << ")\n\n"
-        << "ms/frame = kernel median of " << reps << " after " << warmup << " warm-up, min in brackets "
+        << "ms/frame = kernel median of " << reps << " after " << warmup << " warm-up calls and at least " << kMinWarmupMs << " ms of them, min in brackets "
            "(machine shared: noisy). Mpl/s counts every directional, point, spot and area-sample evaluation, "
            "culling ignored. Other load = CPU time other processes took during the timed runs, as a share of the machine. Errors against `reference::shade_point<double>` on every row, or every 7th row "
            "(all columns) where the scene is heavy; max rel = max |a-b|/max(|b|, 1e-3). Targets: precise "

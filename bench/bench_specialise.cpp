@@ -156,7 +156,7 @@ int main(int argc, char** argv) {
 
     // ------------------------------------------------------------ specialised vs generic
     md << "### Specialised vs generic kernel (1920x1080)\n\n"
-       << "Kernel median of " << reps << " after " << warmup << " warm-up (min in brackets); speedup = "
+       << "Kernel median of " << reps << " after " << warmup << " warm-up calls and at least " << kMinWarmupMs << " ms of them (min in brackets); speedup = "
           "generic / specialised; diff = max |specialised - generic| over the image.\n\n"
        << "| scene | specialised ms | generic ms | speedup | e2e spec / gen ms | max diff | other load |\n|---|---|---|---|---|---|---|\n";
     for (const Case& c : cases) {

@@ -153,7 +153,7 @@ int main(int argc, char** argv) {
     const std::vector<int> counts = quick ? std::vector<int>{1, 64} : std::vector<int>{1, 8, 64, 256};
     md << "### Throughput, 1920x1080, all precision modes\n\n"
        << "Kernel = `last_stats().kernel_ms`, e2e = wall time of `engine.shade(g, scene, img, opts)` "
-          "into a reused Image; median of " << reps << " after " << warmup << " warm-up (min in "
+          "into a reused Image; median of " << reps << " after " << warmup << " warm-up calls and at least " << kMinWarmupMs << " ms of them (min in "
           "brackets). Mpl/s and GFLOP/s (" << kFlopsPerPL << " flop/pixel-light) from the kernel median; "
           "% of " << kPeakGflops << " GFLOP/s peak. Errors vs the double reference on the rows shown "
           "(max rel = max |a-b|/max(|b|, 1e-3)); PSNR on linear values clamped to [0,1].\n\n"

@@ -204,9 +204,16 @@ struct ShadeTiming {
     ShadeStats last;
 };
 
+/// Warm-up is `warmup` calls and then more, up to 200, until `kMinWarmupMs` of shading has
+/// passed: on this 2-vCPU machine the first few dozen 1-light frames after a pause often
+/// run on one PoCL worker while the other's vCPU wakes (about twice as long, measured).
+/// Batch shading sees the settled rate; the cold one is in the first warm-up calls.
+inline constexpr double kMinWarmupMs = 400;
+
 inline ShadeTiming time_shade(Engine& engine, const GBuffer& g, const Scene& scene, Image& img,
                               const ShadeOptions& opts, int warmup, int reps) {
-    for (int i = 0; i < warmup; ++i) engine.shade(g, scene, img, opts);
+    const auto w0 = Clock::now();
+    for (int i = 0; i < 200 && (i < warmup || ms_since(w0) < kMinWarmupMs); ++i) engine.shade(g, scene, img, opts);
     std::vector<double> k, w;
     ForeignLoad load;
     for (int i = 0; i < reps; ++i) {

@@ -504,6 +504,7 @@ struct Engine::Impl {
     std::array<GrowBuffer, 6> facet_pts;
     GrowBuffer facet_idx;
     GrowBuffer invalid_counter;
+    cls_uint invalid_total = 0; ///< the counter's value after the last dispatch
     // Compressed G-buffers are encoded into these (engine-owned, reused).
     std::array<AlignedVector<std::uint16_t>, 6> half_planes;
     AlignedVector<std::uint32_t> oct_plane;
@@ -791,9 +792,15 @@ struct Engine::Impl {
         k.setArg(a++, areas_b);
         k.setArg(a++, mats_b);
         k.setArg(a++, masks_b);
+        // The counter only ever grows: a frame's count is the difference (mod 2^32), so no
+        // command resets it per frame.
+        const bool fresh = invalid_counter.bytes == 0;
         const cl::Buffer& counter = invalid_counter.ensure(context, CL_MEM_READ_WRITE, 4);
-        const cls_uint zero = 0;
-        queue.enqueueWriteBuffer(counter, CL_FALSE, 0, 4, &zero);
+        if (fresh) {
+            const cls_uint zero = 0;
+            queue.enqueueWriteBuffer(counter, CL_TRUE, 0, 4, &zero);
+            invalid_total = 0;
+        }
         k.setArg(a++, counter);
         cl::Event ev;
         if (pk.features.cull) {
@@ -815,11 +822,14 @@ struct Engine::Impl {
         }
         if (ev() != nullptr) events.push_back(ev);
         // Map/unmap: makes the results visible in the caller's memory (no copy on a CPU).
-        void* mapped = queue.enqueueMapBuffer(out_b, CL_TRUE, CL_MAP_READ, 0, out_floats * sizeof(float));
+        // One blocking call waits for all three (an in-order queue): each blocking call
+        // is a round trip through PoCL's worker threads.
+        void* mapped = queue.enqueueMapBuffer(out_b, CL_FALSE, CL_MAP_READ, 0, out_floats * sizeof(float));
         queue.enqueueUnmapMemObject(out_b, mapped);
-        cls_uint invalid = 0;
-        queue.enqueueReadBuffer(counter, CL_TRUE, 0, 4, &invalid);
-        queue.finish();
+        cls_uint total = 0;
+        queue.enqueueReadBuffer(counter, CL_TRUE, 0, 4, &total);
+        const cls_uint invalid = total - invalid_total;
+        invalid_total = total;
         last.invalid_pixels += invalid + host_invalid;
         if (invalid + host_invalid > 0 && !o.mask_invalid) report_invalid(g);
         for (cl::Event& e : events) {

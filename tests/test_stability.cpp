@@ -289,5 +289,8 @@ TEST_CASE("NaN and Inf in lit G-buffer pixels are rejected or masked, never spre
         CHECK(engine().last_stats().invalid_pixels == 2);
         for (std::size_t i = 0; i < img.pixel_count() * 3; ++i) REQUIRE(std::isfinite(img.rgb[i]));
         CHECK(img.rgb[3 * g.index(5, 2)] == float(s.background.x));
+        // The count is per call: a clean G-buffer next reports none.
+        engine().shade(patch({0, 0, 0}, 0.01, {0, 0, 1}), s, o);
+        CHECK(engine().last_stats().invalid_pixels == 0);
     }
 }
