@@ -159,7 +159,7 @@ int main(int argc, char** argv) {
           "(max rel = max |a-b|/max(|b|, 1e-3)); PSNR on linear values clamped to [0,1].\n\n"
        << "| s | N | mode | kernel ms | e2e ms | e2e/kernel | Mpl/s | GFLOP/s | % peak | max rel | max abs | mean abs | PSNR dB | non-finite | max sRGB8 diff | ref rows | other load |\n"
        << "|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|\n";
-    std::map<std::pair<int, std::string>, double> kernel_ms_at; // (N, mode) -> ms, s = 32
+    std::map<std::pair<int, std::string>, double> kernel_ms_at, e2e_ms_at; // (N, mode) -> ms, s = 32
     for (double s : shininesses) {
         for (int N : counts) {
             Scene scene = lcg_scene(N, s);
@@ -171,7 +171,10 @@ int main(int argc, char** argv) {
                 ShadeTiming t = time_shade(engine, g, scene, img, o, warmup, reps);
                 ErrorMetrics e = compare(img, ref);
                 const std::string mode = to_string(p);
-                if (s == 32) kernel_ms_at[{N, mode}] = t.kernel.median;
+                if (s == 32) {
+                    kernel_ms_at[{N, mode}] = t.kernel.median;
+                    e2e_ms_at[{N, mode}] = t.wall.median;
+                }
                 json row{{"section", "modes"}, {"width", W}, {"height", H}, {"shininess", s}, {"lights", N},
                          {"mode", mode}, {"kernel_ms", to_json(t.kernel)}, {"e2e_ms", to_json(t.wall)},
                          {"mpls", mpls(W, H, N, t.kernel.median)}, {"e2e_mpls", mpls(W, H, N, t.wall.median)},
@@ -193,6 +196,46 @@ int main(int argc, char** argv) {
                             s, N, mode.c_str(), t.kernel.median, t.kernel.min, t.kernel.max, t.wall.median,
                             mpls(W, H, N, t.kernel.median), e.max_rel, e.max_srgb8, e.nonfinite,
                             load_pct(t.kernel.foreign).c_str());
+                std::fflush(stdout);
+            }
+        }
+    }
+
+    // ---------------------------------------------------------------- encoded G-buffer (relighting)
+    {
+        md << "\n### End-to-end from an EncodedGBuffer (1920x1080, s = 32)\n\n"
+           << "Relighting shades one G-buffer many times: `EncodedGBuffer enc(g, mode, eye)` converts it once "
+              "(half planes, octahedral normals, or a float copy) and checks its materials and NaN/Inf pixels; "
+              "`engine.shade(enc, scene, img, opts)` then only packs the scene and runs the kernel. Encode = "
+              "median of 3 constructions; e2e medians as in the main table.\n\n"
+           << "| N | mode | encode ms | kernel ms | e2e shade(GBuffer) ms | e2e shade(EncodedGBuffer) ms | "
+              "encoded e2e/kernel | other load |\n|---|---|---|---|---|---|---|---|\n";
+        for (int N : {1, 64}) {
+            if (!kernel_ms_at.count({N, "precise"})) continue;
+            Scene scene = lcg_scene(N);
+            for (Precision p : all_precisions()) {
+                ShadeOptions o;
+                o.precision = p;
+                std::vector<double> enc_ms;
+                for (int i = 0; i < 3; ++i) {
+                    const auto t0 = Clock::now();
+                    EncodedGBuffer enc(g, p, scene.eye);
+                    enc_ms.push_back(ms_since(t0));
+                }
+                const double encode_ms = stats_of(enc_ms).median;
+                const EncodedGBuffer enc(g, p, scene.eye);
+                ShadeTiming t = time_shade(engine, enc, scene, img, o, warmup, std::max(reps, 11));
+                const std::string mode = to_string(p);
+                const double k = t.kernel.median;
+                table.add(json{{"section", "encoded"}, {"width", W}, {"height", H}, {"lights", N}, {"mode", mode},
+                               {"encode_ms", encode_ms}, {"kernel_ms", to_json(t.kernel)},
+                               {"e2e_ms", to_json(t.wall)}, {"e2e_gbuffer_ms", e2e_ms_at[{N, mode}]},
+                               {"e2e_over_kernel", t.wall.median / k}});
+                md << "| " << N << " | " << mode << " | " << fmt(encode_ms, 1) << " | " << fmt(k, 2) << " | "
+                   << fmt(e2e_ms_at[{N, mode}], 2) << " | " << fmt(t.wall.median, 2) << " | "
+                   << fmt(t.wall.median / k, 2) << " | " << load_pct(t.kernel.foreign) << " |\n";
+                std::printf("encoded N=%d %-7s encode %.1f ms kernel %.2f ms e2e %.2f ms (%.2fx; from GBuffer %.2f ms)\n",
+                            N, mode.c_str(), encode_ms, k, t.wall.median, t.wall.median / k, e2e_ms_at[{N, mode}]);
                 std::fflush(stdout);
             }
         }
@@ -257,13 +300,19 @@ int main(int argc, char** argv) {
            << "Bytes per frame: 6 float planes read (24 B/px) + RGB float written (12 B/px) = "
            << fmt(bytes / 1e6, 1) << " MB (write-allocate reads of the output and the light/material "
               "records not counted). At " << kBandwidthGBs << " GB/s: " << fmt(bound_ms, 3) << " ms. "
+              "Kernels shade an EncodedGBuffer (the mode's own storage, no per-frame host work). "
               "Probe = an OpenMP loop with the same traffic and no shading (min of generic/native median): "
            << fmt(probe, 3) << " ms = " << fmt(bytes / (probe * 1e-3) / 1e9, 1) << " GB/s effective.\n\n"
            << "| mode | kernel ms (min) | e2e ms | effective GB/s | kernel / bound | kernel / probe | other load |\n|---|---|---|---|---|---|---|\n";
         for (Precision p : all_precisions()) {
             ShadeOptions o;
             o.precision = p;
-            ShadeTiming t = time_shade(engine, g, lcg_scene(1), img, o, warmup, std::max(reps, 11));
+            // From an EncodedGBuffer: the same kernel, without half/oct16's per-frame host
+            // encoding, during which PoCL's idle workers fall asleep (the next kernel then
+            // often starts on one of them).
+            const Scene one = lcg_scene(1);
+            const EncodedGBuffer enc(g, p, one.eye);
+            ShadeTiming t = time_shade(engine, enc, one, img, o, warmup, std::max(reps, 11));
             // Half and oct16 read less: 6 half planes = 12 B/px; oct16 = 3 float + 1 uint + coverage = 20 B/px.
             const double in_b = p == Precision::Half ? 12 : (p == Precision::Oct16 ? 20 : 24);
             const double mode_bytes = (in_b + 12) * double(g.pixel_count());

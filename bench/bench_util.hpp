@@ -210,8 +210,10 @@ struct ShadeTiming {
 /// Batch shading sees the settled rate; the cold one is in the first warm-up calls.
 inline constexpr double kMinWarmupMs = 400;
 
-inline ShadeTiming time_shade(Engine& engine, const GBuffer& g, const Scene& scene, Image& img,
-                              const ShadeOptions& opts, int warmup, int reps) {
+/// `G`: a GBuffer or an EncodedGBuffer.
+template <class G>
+ShadeTiming time_shade(Engine& engine, const G& g, const Scene& scene, Image& img, const ShadeOptions& opts,
+                       int warmup, int reps) {
     const auto w0 = Clock::now();
     for (int i = 0; i < 200 && (i < warmup || ms_since(w0) < kMinWarmupMs); ++i) engine.shade(g, scene, img, opts);
     std::vector<double> k, w;

@@ -273,9 +273,11 @@ cls_pos_light pack_positional(const Light& l, const glm::dvec3& S, const glm::dv
     return r;
 }
 
+/// `origin`: what the G-buffer's positions are relative to (half: the eye it was encoded
+/// for; otherwise world space, 0).
 Packed pack(const Scene& scene, const ShadeOptions& o, bool has_coverage, bool has_material_plane,
-            bool uniform_material,
-            std::uint32_t uniform_index, bool allow_cull) {
+            bool uniform_material, std::uint32_t uniform_index, bool allow_cull,
+            const glm::dvec3& origin = glm::dvec3(0.0)) {
     Packed pk;
     detail::Features& ft = pk.features;
     // The generic kernel gathers materials per pixel, unless there is no material plane
@@ -287,7 +289,6 @@ Packed pack(const Scene& scene, const ShadeOptions& o, bool has_coverage, bool h
     ft.gb_format = detail::gb_code(o.precision);
     // Half positions are camera-relative (half's range ends at 65504); the others are
     // world space and the hi/lo pairs do the extended-precision subtraction.
-    const glm::dvec3 origin = ft.gb_format == 1 ? scene.eye : glm::dvec3(0.0);
 
     for (const Light& l : scene.lights) {
         switch (l.type) {
@@ -488,7 +489,134 @@ std::uint32_t oct_encode(float x, float y, float z) {
     return q(u) | (q(v) << 16);
 }
 
+/// Half G-buffer: positions relative to `eye` (half's range ends at 65504) and unit
+/// normals (normalised in double first, so any length keeps its direction), both
+/// cores, one pass.
+void encode_half(const GBuffer& g, const glm::dvec3& eye, std::size_t padded,
+                 std::array<AlignedVector<std::uint16_t>, 6>& half_planes) {
+    for (auto& h : half_planes) h.resize(padded);
+    parallel_for(padded, [&](std::size_t lo, std::size_t hi) {
+        constexpr std::size_t kBlock = 1024;
+        alignas(64) float tmp[6][kBlock];
+        for (std::size_t b = lo; b < hi; b += kBlock) {
+            const std::size_t n = std::min(kBlock, hi - b);
+            for (std::size_t i = 0; i < n; ++i) { // vectorised by the compiler
+                const std::size_t j = b + i;
+                tmp[0][i] = float(double(g.px[j]) - eye.x);
+                tmp[1][i] = float(double(g.py[j]) - eye.y);
+                tmp[2][i] = float(double(g.pz[j]) - eye.z);
+                const double x = g.nx[j], y = g.ny[j], z = g.nz[j];
+                const double m = std::max(std::fabs(x), std::max(std::fabs(y), std::fabs(z)));
+                // In double, dividing by the largest component first: any length,
+                // 1e-30 or 1e30 or denormal, keeps its direction; then normalise.
+                const bool keep = m > 0 && m <= std::numeric_limits<double>::max();
+                const double k = keep ? 1.0 / m : 1.0;
+                const double ux = x * k, uy = y * k, uz = z * k;
+                const double inv = 1.0 / std::sqrt(std::max(ux * ux + uy * uy + uz * uz, 1e-30));
+                tmp[3][i] = keep ? float(ux * inv) : float(x); // zero and non-finite stay
+                tmp[4][i] = keep ? float(uy * inv) : float(y);
+                tmp[5][i] = keep ? float(uz * inv) : float(z);
+            }
+            for (int c = 0; c < 6; ++c) floats_to_halves(tmp[c], half_planes[std::size_t(c)].data() + b, n);
+        }
+    });
+}
+
+/// Octahedral normals and an explicit coverage plane; returns how many lit pixels
+/// had a NaN/Inf normal (those become background, counted).
+std::size_t encode_oct(const GBuffer& g, std::size_t padded, AlignedVector<std::uint32_t>& oct_plane,
+                       AlignedVector<float>& cov_plane) {
+    oct_plane.resize(padded);
+    cov_plane.resize(padded);
+    const std::size_t npix = g.pixel_count();
+    std::atomic<std::size_t> bad{0};
+    parallel_for(padded, [&](std::size_t lo, std::size_t hi) {
+        std::size_t local_bad = 0;
+        for (std::size_t i = lo; i < hi; ++i) {
+            bool bg = i >= npix || g.is_background(i);
+            if (!bg && !(std::isfinite(g.nx[i]) && std::isfinite(g.ny[i]) && std::isfinite(g.nz[i]))) {
+                ++local_bad;
+                bg = true;
+            }
+            oct_plane[i] = bg ? 0u : oct_encode(g.nx[i], g.ny[i], g.nz[i]);
+            cov_plane[i] = bg ? 0.0f : 1.0f;
+        }
+        bad += local_bad;
+    });
+    return bad;
+}
+
+/// Lit pixels with a NaN/Inf input; the first (scanline order) as an error's field and
+/// message. With `first_only`, stops there (and returns 1).
+std::size_t find_invalid(const GBuffer& g, std::string& field, std::string& message, bool first_only) {
+    const AlignedVector<float>* planes[6] = {&g.px, &g.py, &g.pz, &g.nx, &g.ny, &g.nz};
+    const char* names[6] = {"P.x", "P.y", "P.z", "N.x", "N.y", "N.z"};
+    std::size_t count = 0;
+    for (std::size_t i = 0; i < g.pixel_count(); ++i) {
+        if (g.is_background(i)) continue;
+        for (int c = 0; c < 6; ++c) {
+            const float v = (*planes[c])[i];
+            if (std::isfinite(v)) continue;
+            if (count++ == 0) {
+                std::ostringstream o;
+                o << v << " at pixel (" << i % std::size_t(g.width) << ", " << i / std::size_t(g.width)
+                  << ") (the first in scanline order; ShadeOptions::mask_invalid shades such pixels as background)";
+                field = std::string("gbuffer.") + names[c];
+                message = o.str();
+                if (first_only) return 1;
+            }
+            break;
+        }
+    }
+    if (count == 0) {
+        field = "gbuffer";
+        message = "non-finite values at lit pixels";
+    }
+    return count;
+}
+
+/// What one deferred dispatch reads, in the kernel's storage format: host memory that
+/// a CPU device uses in place.
+struct DispatchInputs {
+    int width = 0, height = 0;
+    int gb_format = 0;                 ///< 0 float, 1 half, 2 float positions + oct16 normals
+    const void* planes[6] = {};        ///< px py pz nx ny nz (oct16: nx is the packed plane)
+    std::size_t plane_bytes = 0;       ///< bytes of each plane, padded
+    const std::uint32_t* material = nullptr; ///< null: every pixel has material 0
+    bool uniform_material = true;
+    std::uint32_t first_material = 0;
+    const float* coverage = nullptr;   ///< null: none
+    glm::dvec3 origin{0.0};            ///< positions are relative to it (half)
+    std::size_t host_invalid = 0;      ///< lit pixels the encoding made background (oct16)
+};
+
+ValidationError material_error(std::uint32_t index, std::size_t pixel, int width, std::size_t count) {
+    const std::size_t w = std::size_t(std::max(width, 1));
+    return ValidationError("material", "index " + std::to_string(index) + " at pixel (" + std::to_string(pixel % w) +
+                                           ", " + std::to_string(pixel / w) + ") is out of range: the scene has " +
+                                           std::to_string(count) + " materials");
+}
+
 } // namespace
+
+struct EncodedGBuffer::Data {
+    int width = 0, height = 0;
+    Precision precision = Precision::Precise;
+    dvec3 origin{0.0};
+    std::array<AlignedVector<float>, 6> float_planes;          ///< float formats (oct16: positions)
+    std::array<AlignedVector<std::uint16_t>, 6> half_planes;   ///< half
+    AlignedVector<std::uint32_t> oct_plane;                    ///< oct16 normals
+    AlignedVector<float> coverage;                             ///< oct16: always; else as given
+    AlignedVector<std::uint32_t> material;                     ///< empty: all 0
+    bool uniform_material = true;
+    std::uint32_t first_material = 0;
+    bool has_lit_material = false;       ///< some lit pixel has a material index
+    std::uint32_t max_lit_material = 0;  ///< the largest index at a lit pixel
+    std::size_t max_lit_material_pixel = 0;
+    std::size_t host_invalid = 0;        ///< oct16: NaN/Inf normals made background
+    std::size_t invalid_pixels = 0;      ///< lit pixels with NaN/Inf input
+    std::string invalid_field, invalid_message; ///< the first of them, as an error
+};
 
 struct Engine::Impl {
     EngineOptions options;
@@ -596,75 +724,12 @@ struct Engine::Impl {
         return buf;
     }
 
-    /// Half G-buffer: camera-relative positions (half's range ends at 65504) and unit
-    /// normals (normalised in double first, so any length keeps its direction), both
-    /// cores, one pass.
-    void encode_half(const GBuffer& g, const glm::dvec3& eye, std::size_t padded) {
-        parallel_for(padded, [&](std::size_t lo, std::size_t hi) {
-            constexpr std::size_t kBlock = 1024;
-            alignas(64) float tmp[6][kBlock];
-            for (std::size_t b = lo; b < hi; b += kBlock) {
-                const std::size_t n = std::min(kBlock, hi - b);
-                for (std::size_t i = 0; i < n; ++i) { // vectorised by the compiler
-                    const std::size_t j = b + i;
-                    tmp[0][i] = float(double(g.px[j]) - eye.x);
-                    tmp[1][i] = float(double(g.py[j]) - eye.y);
-                    tmp[2][i] = float(double(g.pz[j]) - eye.z);
-                    const double x = g.nx[j], y = g.ny[j], z = g.nz[j];
-                    const double m = std::max(std::fabs(x), std::max(std::fabs(y), std::fabs(z)));
-                    // In double, dividing by the largest component first: any length,
-                    // 1e-30 or 1e30 or denormal, keeps its direction; then normalise.
-                    const bool keep = m > 0 && m <= std::numeric_limits<double>::max();
-                    const double k = keep ? 1.0 / m : 1.0;
-                    const double ux = x * k, uy = y * k, uz = z * k;
-                    const double inv = 1.0 / std::sqrt(std::max(ux * ux + uy * uy + uz * uz, 1e-30));
-                    tmp[3][i] = keep ? float(ux * inv) : float(x); // zero and non-finite stay
-                    tmp[4][i] = keep ? float(uy * inv) : float(y);
-                    tmp[5][i] = keep ? float(uz * inv) : float(z);
-                }
-                for (int c = 0; c < 6; ++c) floats_to_halves(tmp[c], half_planes[std::size_t(c)].data() + b, n);
-            }
-        });
-    }
-
-    /// Octahedral normals and an explicit coverage plane; returns how many lit pixels
-    /// had a NaN/Inf normal (those become background, counted).
-    std::size_t encode_oct(const GBuffer& g, std::size_t padded) {
-        const std::size_t npix = g.pixel_count();
-        std::atomic<std::size_t> bad{0};
-        parallel_for(padded, [&](std::size_t lo, std::size_t hi) {
-            std::size_t local_bad = 0;
-            for (std::size_t i = lo; i < hi; ++i) {
-                bool bg = i >= npix || g.is_background(i);
-                if (!bg && !(std::isfinite(g.nx[i]) && std::isfinite(g.ny[i]) && std::isfinite(g.nz[i]))) {
-                    ++local_bad;
-                    bg = true;
-                }
-                oct_plane[i] = bg ? 0u : oct_encode(g.nx[i], g.ny[i], g.nz[i]);
-                cov_plane[i] = bg ? 0.0f : 1.0f;
-            }
-            bad += local_bad;
-        });
-        return bad;
-    }
-
     /// The first lit pixel with a NaN/Inf input, as an error (only runs when the kernel
     /// counted some: the common case pays nothing).
     [[noreturn]] static void report_invalid(const GBuffer& g) {
-        const AlignedVector<float>* planes[6] = {&g.px, &g.py, &g.pz, &g.nx, &g.ny, &g.nz};
-        const char* names[6] = {"P.x", "P.y", "P.z", "N.x", "N.y", "N.z"};
-        for (std::size_t i = 0; i < g.pixel_count(); ++i) {
-            if (g.is_background(i)) continue;
-            for (int c = 0; c < 6; ++c) {
-                const float v = (*planes[c])[i];
-                if (std::isfinite(v)) continue;
-                std::ostringstream o;
-                o << v << " at pixel (" << i % std::size_t(g.width) << ", " << i / std::size_t(g.width)
-                  << ") (the first in scanline order; ShadeOptions::mask_invalid shades such pixels as background)";
-                throw ValidationError(std::string("gbuffer.") + names[c], o.str());
-            }
-        }
-        throw ValidationError("gbuffer", "non-finite values at lit pixels");
+        std::string field, message;
+        find_invalid(g, field, message, true);
+        throw ValidationError(field, message);
     }
 
     /// One deferred dispatch over an SoA point set (a G-buffer, vertices or facets).
@@ -673,13 +738,14 @@ struct Engine::Impl {
                   std::size_t out_floats, bool allow_cull, double& kernel_ms) {
         const std::size_t npix = g.pixel_count();
         const std::size_t padded = padded_pixels(npix);
-        const bool coverage = !g.coverage.empty();
+        DispatchInputs in;
+        in.width = g.width;
+        in.height = g.height;
+        in.gb_format = detail::gb_code(o.precision);
 
         // Uniform material: no per-pixel gather. The scan also validates indices.
-        bool uniform = true;
-        std::uint32_t first_mat = 0;
         if (!g.material.empty() && npix > 0) {
-            first_mat = g.material[0];
+            const std::uint32_t first_mat = g.material[0];
             std::uint32_t hi = 0;
             bool same = true;
             for (std::size_t i = 0; i < npix; ++i) {
@@ -687,31 +753,82 @@ struct Engine::Impl {
                 hi = std::max(hi, m);
                 same &= m == first_mat;
             }
-            uniform = same;
+            in.uniform_material = same;
+            in.first_material = first_mat;
             if (hi >= scene.materials.size()) {
                 for (std::size_t i = 0; i < npix; ++i)
                     if (g.material[i] >= scene.materials.size() && !g.is_background(i))
-                        throw ValidationError(
-                            "material", "index " + std::to_string(g.material[i]) + " at pixel (" +
-                                            std::to_string(i % std::size_t(std::max(g.width, 1))) + ", " +
-                                            std::to_string(i / std::size_t(std::max(g.width, 1))) +
-                                            ") is out of range: the scene has " +
-                                            std::to_string(scene.materials.size()) + " materials");
+                        throw material_error(g.material[i], i, g.width, scene.materials.size());
                 // Out-of-range indices only at background pixels: harmless (clamped).
             }
+            in.material = g.material.data();
         }
-        if (first_mat >= scene.materials.size()) first_mat = 0;
 
-        const int gbf = detail::gb_code(o.precision);
-        std::size_t host_invalid = 0;
-        Packed pk = pack(scene, o, coverage || gbf == 2, !g.material.empty(), uniform, first_mat, allow_cull && gbf != 1);
+        // Inputs: caller memory in place, or the engine's compressed copy.
+        const AlignedVector<float>* src[6] = {&g.px, &g.py, &g.pz, &g.nx, &g.ny, &g.nz};
+        for (int c = 0; c < 6; ++c) in.planes[c] = src[c]->data();
+        in.plane_bytes = padded * sizeof(float);
+        if (!g.coverage.empty()) in.coverage = g.coverage.data();
+        if (in.gb_format == 1) {
+            in.origin = scene.eye;
+            encode_half(g, scene.eye, padded, half_planes);
+            for (int c = 0; c < 6; ++c) in.planes[c] = half_planes[std::size_t(c)].data();
+            in.plane_bytes = padded * 2;
+        } else if (in.gb_format == 2) {
+            in.host_invalid = encode_oct(g, padded, oct_plane, cov_plane);
+            in.planes[3] = in.planes[4] = in.planes[5] = oct_plane.data();
+            in.coverage = cov_plane.data();
+        }
+        run(in, scene, o, out, out_floats, allow_cull, kernel_ms, [&] { report_invalid(g); });
+    }
+
+    /// The same from an EncodedGBuffer: nothing is scanned or converted per frame.
+    void dispatch(const EncodedGBuffer::Data& e, const Scene& scene, const ShadeOptions& o, float* out,
+                  std::size_t out_floats, double& kernel_ms) {
+        if (e.has_lit_material && e.max_lit_material >= scene.materials.size())
+            throw material_error(e.max_lit_material, e.max_lit_material_pixel, e.width, scene.materials.size());
+        if (e.invalid_pixels > 0 && !o.mask_invalid) throw ValidationError(e.invalid_field, e.invalid_message);
+        DispatchInputs in;
+        in.width = e.width;
+        in.height = e.height;
+        in.gb_format = detail::gb_code(e.precision);
+        in.origin = e.origin;
+        const std::size_t padded = padded_pixels(std::size_t(e.width) * std::size_t(e.height));
+        if (in.gb_format == 1) {
+            for (int c = 0; c < 6; ++c) in.planes[c] = e.half_planes[std::size_t(c)].data();
+            in.plane_bytes = padded * 2;
+        } else {
+            for (int c = 0; c < 6; ++c) in.planes[c] = e.float_planes[std::size_t(c)].data();
+            in.plane_bytes = padded * sizeof(float);
+            if (in.gb_format == 2) in.planes[3] = in.planes[4] = in.planes[5] = e.oct_plane.data();
+        }
+        if (!e.coverage.empty()) in.coverage = e.coverage.data();
+        if (!e.material.empty()) {
+            in.material = e.material.data();
+            in.uniform_material = e.uniform_material;
+            in.first_material = e.first_material;
+        }
+        in.host_invalid = e.host_invalid;
+        run(in, scene, o, out, out_floats, true, kernel_ms,
+            [&] { throw ValidationError(e.invalid_field, e.invalid_message); });
+    }
+
+    void run(const DispatchInputs& in, const Scene& scene, const ShadeOptions& o, float* out,
+             std::size_t out_floats, bool allow_cull, double& kernel_ms, const std::function<void()>& report) {
+        const std::size_t npix = std::size_t(in.width) * std::size_t(in.height);
+        const std::size_t padded = padded_pixels(npix);
+        const int gbf = in.gb_format;
+        const std::uint32_t first_mat = in.first_material < scene.materials.size() ? in.first_material : 0;
+        const bool has_material = in.material != nullptr;
+        Packed pk = pack(scene, o, in.coverage != nullptr, has_material, has_material ? in.uniform_material : true,
+                         first_mat, allow_cull && gbf != 1, in.origin);
         cls_frame& f = pk.frame;
-        f.width = cls_uint(g.width);
-        f.height = cls_uint(g.height);
+        f.width = cls_uint(in.width);
+        f.height = cls_uint(in.height);
         set_shape(pk.features);
         const int tile_w = pk.features.tile_w(), tile_h = detail::Features::tile_h;
-        f.tiles_x = cls_uint((g.width + tile_w - 1) / tile_w);
-        const cls_uint tiles_y = cls_uint((g.height + tile_h - 1) / tile_h);
+        f.tiles_x = cls_uint((in.width + tile_w - 1) / tile_w);
+        const cls_uint tiles_y = cls_uint((in.height + tile_h - 1) / tile_h);
 
         double build_ms = 0;
         bool hit = false;
@@ -720,37 +837,20 @@ struct Engine::Impl {
         last.cache_hit = hit;
         last.build_options = prog->options + "\n" + pk.features.defines();
 
-        // Inputs: caller memory in place, or the engine's compressed copy.
         const cl_mem_flags ro = CL_MEM_READ_ONLY;
-        auto in = [&](int slot, const void* p, std::size_t bytes) -> const cl::Buffer& {
+        auto wrap = [&](int slot, const void* p, std::size_t bytes) -> const cl::Buffer& {
             return inputs[std::size_t(slot)].wrap(context, ro, p, bytes);
         };
-        const std::size_t fb = padded * sizeof(float);
         std::array<cl::Buffer, 6> planes;
-        const AlignedVector<float>* src[6] = {&g.px, &g.py, &g.pz, &g.nx, &g.ny, &g.nz};
-        if (gbf == 1) {
-            for (auto& h : half_planes) h.resize(padded);
-            encode_half(g, scene.eye, padded);
-            for (int c = 0; c < 6; ++c) planes[std::size_t(c)] = in(c, half_planes[std::size_t(c)].data(), padded * 2);
-        } else {
-            for (int c = 0; c < 3; ++c) planes[std::size_t(c)] = in(c, src[c]->data(), fb);
-            if (gbf == 2) {
-                oct_plane.resize(padded);
-                cov_plane.resize(padded);
-                host_invalid = encode_oct(g, padded);
-                planes[3] = in(3, oct_plane.data(), padded * 4);
-                planes[4] = planes[3];
-                planes[5] = planes[3];
-            } else {
-                for (int c = 3; c < 6; ++c) planes[std::size_t(c)] = in(c, src[c]->data(), fb);
-            }
+        for (int c = 0; c < 6; ++c) {
+            const bool shared = gbf == 2 && c > 3; // oct16: one packed normal plane
+            planes[std::size_t(c)] = shared ? planes[3] : wrap(c, in.planes[c], in.plane_bytes);
         }
-        const cl::Buffer& mat = g.material.empty()
-                                    ? upload(dummy_material, std::vector<std::uint32_t>(1, 0u))
-                                    : in(6, g.material.data(), padded * 4);
-        const cl::Buffer& cov = gbf == 2 ? in(7, cov_plane.data(), fb)
-                                : coverage ? in(7, g.coverage.data(), fb)
-                                           : planes[0];
+        const std::size_t fb = padded * sizeof(float);
+        const std::size_t host_invalid = in.host_invalid;
+        const cl::Buffer& mat = !has_material ? upload(dummy_material, std::vector<std::uint32_t>(1, 0u))
+                                              : wrap(6, in.material, padded * 4);
+        const cl::Buffer& cov = in.coverage != nullptr ? wrap(7, in.coverage, fb) : planes[0];
         const cl::Buffer& dirs_b = upload(dirs, pk.dirs);
         const cl::Buffer& points_b = upload(points, pk.points);
         const cl::Buffer& spots_b = upload(spots, pk.spots);
@@ -831,7 +931,7 @@ struct Engine::Impl {
         const cls_uint invalid = total - invalid_total;
         invalid_total = total;
         last.invalid_pixels += invalid + host_invalid;
-        if (invalid + host_invalid > 0 && !o.mask_invalid) report_invalid(g);
+        if (invalid + host_invalid > 0 && !o.mask_invalid) report();
         for (cl::Event& e : events) {
             const auto t0 = e.getProfilingInfo<CL_PROFILING_COMMAND_START>();
             const auto t1 = e.getProfilingInfo<CL_PROFILING_COMMAND_END>();
@@ -910,6 +1010,79 @@ void Engine::shade(const GBuffer& gbuffer, const Scene& scene, Image& out, const
         impl_->dispatch(gbuffer, scene, options, out.rgb.data(), out.rgb.size(), true, kernel_ms);
     } catch (const cl::Error& e) {
         throw DeviceError("shading on '" + impl_->sel.info.name + "': " + detail::describe(e));
+    }
+    impl_->last.kernel_ms = kernel_ms;
+    impl_->last.total_ms = ms_since(t0);
+}
+
+EncodedGBuffer::EncodedGBuffer(const GBuffer& g, Precision precision, const dvec3& origin) {
+    check_gbuffer(g);
+    if (!(std::isfinite(origin.x) && std::isfinite(origin.y) && std::isfinite(origin.z)))
+        throw ValidationError("origin", "must be finite");
+    auto d = std::make_shared<Data>();
+    d->width = g.width;
+    d->height = g.height;
+    d->precision = precision;
+    const int gbf = detail::gb_code(precision);
+    d->origin = gbf == 1 ? origin : dvec3(0.0);
+    const std::size_t npix = g.pixel_count(), padded = padded_pixels(npix);
+    auto copy = [padded](const auto& v, auto& dst) { dst.assign(v.begin(), v.begin() + std::ptrdiff_t(padded)); };
+    if (!g.material.empty() && npix > 0) {
+        copy(g.material, d->material);
+        d->first_material = g.material[0];
+        for (std::size_t i = 0; i < npix; ++i) {
+            const std::uint32_t m = g.material[i];
+            d->uniform_material &= m == d->first_material;
+            if (g.is_background(i)) continue;
+            if (!d->has_lit_material || m > d->max_lit_material) {
+                d->max_lit_material = m;
+                d->max_lit_material_pixel = i;
+            }
+            d->has_lit_material = true;
+        }
+    }
+    if (!g.coverage.empty()) copy(g.coverage, d->coverage);
+    d->invalid_pixels = find_invalid(g, d->invalid_field, d->invalid_message, false);
+    const AlignedVector<float>* src[6] = {&g.px, &g.py, &g.pz, &g.nx, &g.ny, &g.nz};
+    if (gbf == 1) {
+        encode_half(g, d->origin, padded, d->half_planes);
+    } else {
+        for (int c = 0; c < (gbf == 2 ? 3 : 6); ++c) copy(*src[c], d->float_planes[std::size_t(c)]);
+        if (gbf == 2) d->host_invalid = encode_oct(g, padded, d->oct_plane, d->coverage);
+    }
+    d_ = std::move(d);
+}
+
+int EncodedGBuffer::width() const { return d_->width; }
+int EncodedGBuffer::height() const { return d_->height; }
+Precision EncodedGBuffer::precision() const { return d_->precision; }
+const dvec3& EncodedGBuffer::origin() const { return d_->origin; }
+std::size_t EncodedGBuffer::invalid_pixels() const { return d_->invalid_pixels; }
+
+Image Engine::shade(const EncodedGBuffer& gbuffer, const Scene& scene, const ShadeOptions& options) {
+    Image out(gbuffer.width(), gbuffer.height());
+    shade(gbuffer, scene, out, options);
+    return out;
+}
+
+void Engine::shade(const EncodedGBuffer& gbuffer, const Scene& scene, Image& out, const ShadeOptions& options) {
+    const auto t0 = Clock::now();
+    const EncodedGBuffer::Data& e = *gbuffer.d_;
+    if (options.precision != e.precision)
+        throw ValidationError("options.precision", std::string("is '") + to_string(options.precision) +
+                                                       "' but the G-buffer was encoded for '" +
+                                                       to_string(e.precision) + "'");
+    validate(scene);
+    const std::size_t npix = std::size_t(e.width) * std::size_t(e.height);
+    if (out.width != e.width || out.height != e.height || out.rgb.size() < 3 * padded_pixels(npix))
+        out = Image(e.width, e.height);
+    impl_->last = ShadeStats{};
+    if (npix == 0) return;
+    double kernel_ms = 0;
+    try {
+        impl_->dispatch(e, scene, options, out.rgb.data(), out.rgb.size(), kernel_ms);
+    } catch (const cl::Error& err) {
+        throw DeviceError("shading on '" + impl_->sel.info.name + "': " + detail::describe(err));
     }
     impl_->last.kernel_ms = kernel_ms;
     impl_->last.total_ms = ms_since(t0);

@@ -85,6 +85,31 @@ struct DeviceInfo {
     bool is_cpu = false;
 };
 
+/// A G-buffer converted once into a precision mode's storage format (half planes,
+/// octahedral normals, or a float copy), with its material indices and NaN/Inf pixels
+/// found. For shading one G-buffer many times (relighting), Engine::shade then
+/// converts, scans and copies nothing per frame. Immutable; copies share the data.
+class EncodedGBuffer {
+public:
+    /// Encodes `g` (validated as Engine::shade does) for `precision`. Half positions are
+    /// stored relative to `origin`: pass the eye of the scenes it will be shaded with
+    /// (half holds 11 bits and magnitudes up to 65504). The other formats ignore it.
+    EncodedGBuffer(const GBuffer& g, Precision precision, const dvec3& origin = dvec3(0.0));
+
+    int width() const;
+    int height() const;
+    Precision precision() const;
+    const dvec3& origin() const;
+    /// Lit pixels with NaN/Inf input: shading rejects them unless ShadeOptions::mask_invalid.
+    std::size_t invalid_pixels() const;
+
+    struct Data;
+
+private:
+    std::shared_ptr<const Data> d_;
+    friend class Engine;
+};
+
 class Engine {
 public:
     explicit Engine(EngineOptions options = {});
@@ -102,6 +127,11 @@ public:
     /// material indices first. Buffers and programs are reused across calls.
     Image shade(const GBuffer& gbuffer, const Scene& scene, const ShadeOptions& options = {});
     void shade(const GBuffer& gbuffer, const Scene& scene, Image& out,
+               const ShadeOptions& options = {});
+    /// The same from an encoded G-buffer (`options.precision` must be the one it was
+    /// encoded for): per frame only the scene is packed and the kernel runs.
+    Image shade(const EncodedGBuffer& gbuffer, const Scene& scene, const ShadeOptions& options = {});
+    void shade(const EncodedGBuffer& gbuffer, const Scene& scene, Image& out,
                const ShadeOptions& options = {});
 
     /// Gouraud: the equation at every vertex of `mesh`; 3 floats (linear RGB) per vertex.
