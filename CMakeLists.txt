@@ -124,6 +124,7 @@ target_link_libraries(clshade_example PRIVATE clshade clshade_warnings)
 if(CLSHADE_BUILD_TESTS)
   enable_testing()
   add_subdirectory(tests)
+  add_test(NAME readme_library_example COMMAND clshade_example) # examples/hello.cpp runs
 endif()
 if(CLSHADE_BUILD_BENCH)
   add_subdirectory(bench)

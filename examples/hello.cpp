@@ -1,5 +1,6 @@
 // The README's library example: shade an analytic sphere G-buffer with one point
-// light and compare a pixel against the double-precision reference.
+// light and compare a pixel against the double-precision reference; then relight it
+// from an encoded (half) G-buffer.
 #include <clshade/clshade.hpp>
 
 #include <cmath>
@@ -35,5 +36,16 @@ int main() {
     std::printf("%s: pixel (40,20) = %.6f %.6f %.6f (reference %.6f %.6f %.6f), kernel %.3f ms\n",
                 engine.device().name.c_str(), a[0], a[1], a[2], b[0], b[1], b[2],
                 engine.last_stats().kernel_ms);
-    return std::fabs(a[0] - b[0]) <= 1e-4f * std::fabs(b[0]) ? 0 : 1;
+    if (!(std::fabs(a[0] - b[0]) <= 1e-4f * std::fabs(b[0]))) return 1;
+
+    // Relighting: encode the G-buffer once, then shade it under other lights.
+    const EncodedGBuffer enc(g, Precision::Half, scene.eye);
+    ShadeOptions opts;
+    opts.precision = Precision::Half; // must match the encoding
+    for (double x : {-2.0, 0.0, 2.0}) {
+        scene.lights = {Light::point({x, 2, 2}, {6, 6, 6})};
+        engine.shade(enc, scene, img, opts);
+        std::printf("light at x = %+.0f: pixel (40,20) red %.4f\n", x, img.at(40, 20)[0]);
+    }
+    return 0;
 }
