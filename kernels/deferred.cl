@@ -102,6 +102,12 @@ typedef struct {
     int count;
 } cls_group;
 
+/* Lanes whose six planes are all finite. */
+CLS_INLINE intV cls_finite_group(const cls_group* q) {
+    return cls_finite(q->px) & cls_finite(q->py) & cls_finite(q->pz) & cls_finite(q->nx) &
+           cls_finite(q->ny) & cls_finite(q->nz);
+}
+
 /* Whether any lane of the six planes holds NaN or Inf: on AVX-512 one vfpclassps per
  * plane (immune to fast-relaxed-math, like the bit test); elsewhere the bit test. */
 #if VW == 16 && defined(__AVX512DQ__) && defined(__clang__)
@@ -111,10 +117,7 @@ CLS_INLINE int cls_any_nonfinite(const cls_group* q) {
             CLS_NONFINITE(q->nx) | CLS_NONFINITE(q->ny) | CLS_NONFINITE(q->nz)) != 0;
 }
 #else
-CLS_INLINE int cls_any_nonfinite(const cls_group* q) {
-    return ANY(~(cls_finite(q->px) & cls_finite(q->py) & cls_finite(q->pz) & cls_finite(q->nx) &
-                 cls_finite(q->ny) & cls_finite(q->nz)));
-}
+CLS_INLINE int cls_any_nonfinite(const cls_group* q) { return ANY(~cls_finite_group(q)); }
 #endif
 
 /* Lit lanes: a normal that is not exactly zero (and coverage, which `cov` carries).
@@ -124,8 +127,7 @@ CLS_INLINE void cls_mask_lit(cls_group* q, intV cov) {
     q->lit = cov & MASK(q->nm != 0.0f);
     q->invalid = (intV)0;
     if (cls_any_nonfinite(q)) { /* rare: max() need not see a NaN */
-        intV finite = cls_finite(q->px) & cls_finite(q->py) & cls_finite(q->pz) & cls_finite(q->nx) &
-                      cls_finite(q->ny) & cls_finite(q->nz);
+        intV finite = cls_finite_group(q);
         intV lit = cov & MASK(q->nx != 0.0f || q->ny != 0.0f || q->nz != 0.0f);
         q->invalid = lit & ~finite;
         q->lit = lit & finite;

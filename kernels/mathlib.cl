@@ -58,7 +58,7 @@ CLS_INLINE floatV cls_recip(floatV x) { return native_recip(x); }
  * calls (seen in the disassembly); PoCL's native_* are otherwise its precise builtins. */
 CLS_INLINE floatV cls_rsqrt(floatV x) { return native_rsqrt(x); }
 CLS_INLINE floatV cls_recip(floatV x) { return native_recip(x); }
-#elif VW == 16 && defined(__AVX512F__) && defined(__clang__) && !defined(CLS_NO_RSQRT14)
+#elif VW == 16 && defined(__AVX512F__) && defined(__clang__)
 /* AVX-512's 14-bit estimate (vrsqrt14ps) and one Newton step, e = 1 - x y^2 with one
  * rounding: |rel. error| < 1.5 * 2^-28 + rounding, measured <= 1.5 ulp (tests), and
  * about 3x the throughput of vsqrtps + vdivps. x must be a positive normal float (every
