@@ -82,13 +82,13 @@ add_custom_command(
   VERBATIM)
 
 # --- The library -------------------------------------------------------------------
-file(GLOB CLSHADE_HOST_SOURCES CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/host/*.cpp)
+file(GLOB CLSHADE_HOST_SOURCES CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/src/*/*.cpp)
 add_library(clshade STATIC ${CLSHADE_HOST_SOURCES} ${CLSHADE_EMBEDDED})
 add_library(clshade::clshade ALIAS clshade)
 target_include_directories(clshade
   PUBLIC $<BUILD_INTERFACE:${CMAKE_CURRENT_SOURCE_DIR}/include>
          $<INSTALL_INTERFACE:${CMAKE_INSTALL_INCLUDEDIR}>
-  PRIVATE ${CMAKE_CURRENT_SOURCE_DIR}/host ${CMAKE_CURRENT_SOURCE_DIR}/kernels)
+  PRIVATE ${CMAKE_CURRENT_SOURCE_DIR}/src ${CMAKE_CURRENT_SOURCE_DIR}/kernels)
 target_compile_definitions(clshade PRIVATE CL_HPP_TARGET_OPENCL_VERSION=120
   CL_HPP_MINIMUM_OPENCL_VERSION=120 CL_HPP_ENABLE_EXCEPTIONS CL_TARGET_OPENCL_VERSION=120)
 target_link_libraries(clshade
@@ -103,11 +103,11 @@ endif()
 # --- Command-line tool -------------------------------------------------------------
 if(CLSHADE_BUILD_CLI)
   find_package(CLI11 CONFIG QUIET)
-  file(GLOB CLSHADE_CLI_SOURCES CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/host/cli/*.cpp)
+  file(GLOB CLSHADE_CLI_SOURCES CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/apps/cli/*.cpp)
   if(CLSHADE_CLI_SOURCES)
     add_executable(clshade_cli ${CLSHADE_CLI_SOURCES})
     set_target_properties(clshade_cli PROPERTIES OUTPUT_NAME clshade)
-    target_include_directories(clshade_cli PRIVATE ${CMAKE_CURRENT_SOURCE_DIR}/host)
+    target_include_directories(clshade_cli PRIVATE ${CMAKE_CURRENT_SOURCE_DIR}/src)
     target_link_libraries(clshade_cli PRIVATE clshade OpenImageIO::OpenImageIO
       nlohmann_json::nlohmann_json Threads::Threads clshade_warnings clshade_sanitize)
     if(TARGET CLI11::CLI11)

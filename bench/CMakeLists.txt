@@ -6,7 +6,7 @@ string(STRIP "${CMAKE_CXX_FLAGS} ${CMAKE_CXX_FLAGS_${_bench_bt}}" CLSHADE_BENCH_
 foreach(src IN LISTS CLSHADE_BENCH_SOURCES)
   get_filename_component(name ${src} NAME_WE)
   add_executable(${name} ${src})
-  target_include_directories(${name} PRIVATE ${PROJECT_SOURCE_DIR}/host ${CMAKE_CURRENT_SOURCE_DIR})
+  target_include_directories(${name} PRIVATE ${PROJECT_SOURCE_DIR}/src ${CMAKE_CURRENT_SOURCE_DIR})
   target_link_libraries(${name} PRIVATE clshade clshade_warnings nlohmann_json::nlohmann_json)
   target_compile_definitions(${name} PRIVATE "CLSHADE_BENCH_CXX_FLAGS=\"${CLSHADE_BENCH_CXX_FLAGS}\"")
   if(OpenMP_CXX_FOUND)

@@ -15,8 +15,8 @@
 
 #include <glm/geometric.hpp>
 
-#include "format.hpp"
-#include "scene_io_detail.hpp"
+#include "model/format.hpp"
+#include "io/scene_io_detail.hpp"
 
 namespace clshade::detail {
 

@@ -23,9 +23,9 @@
 #include <immintrin.h>
 #endif
 
-#include "features.hpp"
-#include "kernel_source.hpp"
-#include "opencl.hpp"
+#include "engine/features.hpp"
+#include "engine/kernel_source.hpp"
+#include "engine/opencl.hpp"
 #include "types.h"
 
 namespace clshade {

@@ -22,7 +22,7 @@
 
 #include <nlohmann/json.hpp>
 
-#include "scene_io_detail.hpp"
+#include "io/scene_io_detail.hpp"
 
 namespace clshade {
 

@@ -21,7 +21,7 @@
 
 #include <OpenImageIO/filesystem.h>
 
-#include "oiio_util.hpp"
+#include "io/oiio_util.hpp"
 
 namespace clshade {
 namespace detail {

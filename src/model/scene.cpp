@@ -1,6 +1,6 @@
 #include <clshade/error.hpp>
 
-#include "format.hpp"
+#include "model/format.hpp"
 #include <clshade/scene.hpp>
 
 #include <cmath>

@@ -1,4 +1,4 @@
-#include "opencl.hpp"
+#include "engine/opencl.hpp"
 
 namespace clshade::detail {
 

@@ -14,7 +14,7 @@
 
 #include <Imath/half.h>
 
-#include "oiio_util.hpp"
+#include "io/oiio_util.hpp"
 
 namespace clshade {
 

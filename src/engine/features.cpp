@@ -1,4 +1,4 @@
-#include "features.hpp"
+#include "engine/features.hpp"
 
 #include <sstream>
 

@@ -1,11 +1,11 @@
-#include "kernel_source.hpp"
+#include "engine/kernel_source.hpp"
 
 #include <set>
 #include <sstream>
 
 #include <clshade/error.hpp>
 
-#include "embedded_kernels.hpp"
+#include "engine/embedded_kernels.hpp"
 
 namespace clshade::detail {
 namespace {
