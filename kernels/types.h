@@ -18,6 +18,29 @@ typedef uint cls_uint;
 typedef std::uint32_t cls_uint;
 #endif
 
+/* Constants and option codes shared by the host and the kernels: the host emits the
+ * option macros of common.cl (MATH_MODE, GB_FORMAT, FOG_MODE, TILE_H, CHUNKS, ...) with
+ * these values, and the kernels compare against these names, never bare numbers. */
+#define CLS_PIXEL_PADDING 16 /* planes hold a multiple of this many pixels; padding is background */
+#define CLS_TILE_H 16        /* culling tile height in pixels */
+#define CLS_TILE_W_MIN 16    /* culling tile width: max(this, VW * PIXVEC) */
+#define CLS_CHUNKS_CPU 32    /* runs of VW * PIXVEC pixels per work-item without culling, VW > 1 */
+
+/* MATH_MODE */
+#define CLS_MATH_PRECISE 0
+#define CLS_MATH_NATIVE 1
+#define CLS_MATH_FAST 2
+/* GB_FORMAT */
+#define CLS_GB_FLOAT 0 /* float SoA positions and normals */
+#define CLS_GB_HALF 1  /* half positions (relative to the frame origin) and unit normals */
+#define CLS_GB_OCT16 2 /* float positions, octahedral 2 x 16-bit unit normals */
+/* FOG_MODE (and cls_frame.fog_mode) */
+#define CLS_FOG_RUNTIME (-1) /* the frame's fog_mode, read at run time (generic kernel) */
+#define CLS_FOG_NONE 0
+#define CLS_FOG_LINEAR 1
+#define CLS_FOG_EXP 2
+#define CLS_FOG_EXP2 3
+
 /* A directional light: L = -normalize(D), colour. 8 floats. */
 typedef struct {
     float lx, ly, lz; /* unit vector towards the light */
