@@ -82,7 +82,12 @@ add_custom_command(
   VERBATIM)
 
 # --- The library -------------------------------------------------------------------
-file(GLOB CLSHADE_HOST_SOURCES CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/src/*/*.cpp)
+# One folder a layer: model (scene, G-buffer, image, camera), engine (OpenCL), geometry
+# (rasterizer, shapes, OBJ, render), io (scene JSON, EXR, images). src/content (the
+# built-in scene and the lecture's figures) is a library of its own, clshade::content.
+file(GLOB CLSHADE_HOST_SOURCES CONFIGURE_DEPENDS
+  ${CMAKE_CURRENT_SOURCE_DIR}/src/model/*.cpp ${CMAKE_CURRENT_SOURCE_DIR}/src/engine/*.cpp
+  ${CMAKE_CURRENT_SOURCE_DIR}/src/geometry/*.cpp ${CMAKE_CURRENT_SOURCE_DIR}/src/io/*.cpp)
 add_library(clshade STATIC ${CLSHADE_HOST_SOURCES} ${CLSHADE_EMBEDDED})
 add_library(clshade::clshade ALIAS clshade)
 target_include_directories(clshade
@@ -100,6 +105,16 @@ if(tinyobjloader_FOUND)
   target_compile_definitions(clshade PRIVATE CLSHADE_HAVE_TINYOBJLOADER=1)
 endif()
 
+# --- Content: the built-in scene and the lecture's figures --------------------------
+# Not part of the umbrella header clshade.hpp; include <clshade/defaults.hpp> or
+# <clshade/figures.hpp> and link clshade::content.
+file(GLOB CLSHADE_CONTENT_SOURCES CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/src/content/*.cpp)
+add_library(clshade_content STATIC ${CLSHADE_CONTENT_SOURCES})
+add_library(clshade::content ALIAS clshade_content)
+set_target_properties(clshade_content PROPERTIES EXPORT_NAME content)
+target_link_libraries(clshade_content PUBLIC clshade
+  PRIVATE $<BUILD_INTERFACE:clshade_warnings> $<BUILD_INTERFACE:clshade_sanitize>)
+
 # --- Command-line tool -------------------------------------------------------------
 if(CLSHADE_BUILD_CLI)
   find_package(CLI11 CONFIG QUIET)
@@ -108,7 +123,7 @@ if(CLSHADE_BUILD_CLI)
     add_executable(clshade_cli ${CLSHADE_CLI_SOURCES})
     set_target_properties(clshade_cli PROPERTIES OUTPUT_NAME clshade)
     target_include_directories(clshade_cli PRIVATE ${CMAKE_CURRENT_SOURCE_DIR}/src)
-    target_link_libraries(clshade_cli PRIVATE clshade OpenImageIO::OpenImageIO
+    target_link_libraries(clshade_cli PRIVATE clshade clshade_content OpenImageIO::OpenImageIO
       nlohmann_json::nlohmann_json Threads::Threads clshade_warnings clshade_sanitize)
     if(TARGET CLI11::CLI11)
       target_link_libraries(clshade_cli PRIVATE CLI11::CLI11)
@@ -134,7 +149,7 @@ if(CLSHADE_FUZZ)
 endif()
 
 # --- Install and export ------------------------------------------------------------
-install(TARGETS clshade clshade_warnings clshade_sanitize EXPORT clshadeTargets
+install(TARGETS clshade clshade_content clshade_warnings clshade_sanitize EXPORT clshadeTargets
   ARCHIVE DESTINATION ${CMAKE_INSTALL_LIBDIR}
   LIBRARY DESTINATION ${CMAKE_INSTALL_LIBDIR})
 install(DIRECTORY include/clshade DESTINATION ${CMAKE_INSTALL_INCLUDEDIR})

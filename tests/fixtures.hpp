@@ -10,6 +10,7 @@
 #include <string>
 
 #include <clshade/clshade.hpp>
+#include <clshade/defaults.hpp>
 
 namespace clshade::test {
 

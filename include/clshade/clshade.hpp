@@ -1,11 +1,10 @@
-// clshade/clshade.hpp - the whole public API.
+// clshade/clshade.hpp - the library's public API (the content library clshade::content,
+// <clshade/defaults.hpp> and <clshade/figures.hpp>, is not included).
 #pragma once
 #include <clshade/aligned.hpp>
 #include <clshade/camera.hpp>
-#include <clshade/defaults.hpp>
 #include <clshade/engine.hpp>
 #include <clshade/error.hpp>
-#include <clshade/figures.hpp>
 #include <clshade/gbuffer.hpp>
 #include <clshade/io.hpp>
 #include <clshade/image.hpp>
