@@ -136,6 +136,10 @@ endif()
 add_executable(clshade_example examples/hello.cpp)
 target_link_libraries(clshade_example PRIVATE clshade clshade_warnings)
 
+# The reference image and error metrics that tests and benchmarks share.
+if(CLSHADE_BUILD_TESTS OR CLSHADE_BUILD_BENCH)
+  add_subdirectory(tests/support)
+endif()
 if(CLSHADE_BUILD_TESTS)
   enable_testing()
   add_subdirectory(tests)
