@@ -5,7 +5,7 @@ file(GLOB CLSHADE_TEST_SOURCES CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/tes
 add_executable(clshade_tests main.cpp ${CLSHADE_TEST_SOURCES})
 target_include_directories(clshade_tests PRIVATE ${CMAKE_CURRENT_SOURCE_DIR}
   ${PROJECT_SOURCE_DIR}/src ${PROJECT_SOURCE_DIR}/kernels)
-target_link_libraries(clshade_tests PRIVATE clshade clshade_content Catch2::Catch2 OpenImageIO::OpenImageIO
+target_link_libraries(clshade_tests PRIVATE clshade clshade_content clshade_testsupport Catch2::Catch2 OpenImageIO::OpenImageIO
   nlohmann_json::nlohmann_json clshade_warnings clshade_sanitize)
 target_compile_definitions(clshade_tests PRIVATE
   CLSHADE_TEST_DATA_DIR="${CMAKE_CURRENT_SOURCE_DIR}/data"

@@ -1,6 +1,6 @@
-// Shared test fixtures: one engine per test process, G-buffer builders, and a
-// floating-point comparison that respects zero, NaN and Inf (CLBlast's
-// TestSimilarityNear in spirit).
+// Shared test fixtures: one engine per test process, G-buffer builders, and the
+// floating-point comparison of support/image_compare.hpp (respects zero, NaN and Inf;
+// shared with the benchmarks).
 #pragma once
 #include <algorithm>
 #include <cmath>
@@ -12,6 +12,8 @@
 #include <clshade/clshade.hpp>
 #include <clshade/defaults.hpp>
 
+#include "support/image_compare.hpp"
+
 namespace clshade::test {
 
 /// The engine every test in this process shares (so programs are built once).
@@ -20,48 +22,11 @@ inline Engine& engine() {
     return e;
 }
 
-/// Worst error of `got` against `want` (usually the double reference rounded to
-/// float): relative error |a - b| / max(|b|, floor); non-finite values counted apart.
-struct ErrorStats {
-    double max_rel = 0, max_abs = 0;
-    std::size_t nonfinite = 0, negative = 0, compared = 0;
-    int worst_x = -1, worst_y = -1, worst_c = -1;
-    float worst_got = 0, worst_want = 0;
-    std::string describe() const {
-        std::ostringstream o;
-        o.precision(3);
-        o << "max rel " << max_rel << ", max abs " << max_abs << " over " << compared
-          << " values; worst at (" << worst_x << ", " << worst_y << ") channel " << worst_c
-          << ": got " << worst_got << ", want " << worst_want << "; non-finite " << nonfinite
-          << ", negative " << negative;
-        return o.str();
-    }
-};
-
-inline ErrorStats compare(const Image& got, const Image& want, double floor = 1e-3) {
-    ErrorStats s;
-    const std::size_t n = want.pixel_count();
-    for (std::size_t i = 0; i < n; ++i)
-        for (int c = 0; c < 3; ++c) {
-            const float a = got.rgb[3 * i + std::size_t(c)], b = want.rgb[3 * i + std::size_t(c)];
-            ++s.compared;
-            if (!std::isfinite(a)) { ++s.nonfinite; continue; }
-            if (a < 0) ++s.negative;
-            if (a == b) continue;
-            const double abs_err = std::fabs(double(a) - double(b));
-            const double rel = abs_err / std::max(std::fabs(double(b)), floor);
-            s.max_abs = std::max(s.max_abs, abs_err);
-            if (rel > s.max_rel) {
-                s.max_rel = rel;
-                s.worst_x = int(i % std::size_t(want.width));
-                s.worst_y = int(i / std::size_t(want.width));
-                s.worst_c = c;
-                s.worst_got = a;
-                s.worst_want = b;
-            }
-        }
-    return s;
-}
+/// Errors of an image against the reference (support/image_compare.hpp):
+/// compare(got, want, floor = 1e-3) with `want` usually reference::shade_image<double>,
+/// the double reference rounded to float.
+using testsupport::compare;
+using testsupport::ErrorMetrics;
 
 /// A G-buffer of the unit sphere at the origin seen from +z, orthographic over
 /// [-1.25, 1.25]^2: positions and unit normals on the sphere, the rest background.

@@ -20,10 +20,10 @@ Scene base_scene() {
     return s;
 }
 
-ErrorStats check_against_reference(const GBuffer& g, const Scene& s, ShadeOptions o = {}) {
+ErrorMetrics check_against_reference(const GBuffer& g, const Scene& s, ShadeOptions o = {}) {
     const Image got = engine().shade(g, s, o);
     const Image want = reference::shade_image<double>(g, s);
-    ErrorStats e = compare(got, want);
+    ErrorMetrics e = compare(got, want);
     return e;
 }
 
@@ -50,7 +50,7 @@ TEST_CASE("each light type alone matches the double reference", "[kernel]") {
             Scene s = base_scene();
             s.specular = model;
             s.lights = {c.light};
-            const ErrorStats e = check_against_reference(g, s);
+            const ErrorMetrics e = check_against_reference(g, s);
             INFO(c.name << " / " << to_string(model) << ": " << e.describe());
             CHECK(e.nonfinite == 0);
             CHECK(e.negative == 0);
@@ -71,7 +71,7 @@ TEST_CASE("each fog mode matches the double reference", "[kernel]") {
         Scene s = base_scene();
         s.lights = {Light::point({1, 1, 2}, {5, 5, 5}), Light::directional({0, -1, -1}, {0.5, 0.5, 0.5})};
         s.fog = f;
-        const ErrorStats e = check_against_reference(g, s);
+        const ErrorMetrics e = check_against_reference(g, s);
         INFO(to_string(f.mode) << " start " << f.start << " end " << f.end << ": " << e.describe());
         CHECK(e.nonfinite == 0);
         CHECK(e.max_rel <= kPreciseRel);
@@ -86,7 +86,7 @@ TEST_CASE("randomised scenes of mixed lights match the double reference", "[kern
         for (KernelKind kind : {KernelKind::Specialised, KernelKind::Generic}) {
             ShadeOptions o;
             o.kernel = kind;
-            const ErrorStats e = check_against_reference(g, s, o);
+            const ErrorMetrics e = check_against_reference(g, s, o);
             INFO("seed " << seed << (kind == KernelKind::Generic ? " generic" : " specialised") << ": "
                          << e.describe());
             CHECK(e.nonfinite == 0);
@@ -108,7 +108,7 @@ TEST_CASE("widths that are not a multiple of the vector width shade every pixel"
         for (bool cull : {true, false}) {
             ShadeOptions o;
             o.cull = cull;
-            const ErrorStats e = check_against_reference(g, s, o);
+            const ErrorMetrics e = check_against_reference(g, s, o);
             INFO("width " << w << (cull ? " culled" : "") << ": " << e.describe());
             CHECK(e.max_rel <= kPreciseRel);
         }
@@ -125,7 +125,7 @@ TEST_CASE("the caller's image is written in place and reused", "[kernel]") {
     engine().shade(g, s, out);
     CHECK(out.rgb.data() == data);
     CHECK(engine().last_stats().cache_hit);
-    const ErrorStats e = compare(out, reference::shade_image<double>(g, s));
+    const ErrorMetrics e = compare(out, reference::shade_image<double>(g, s));
     CHECK(e.max_rel <= kPreciseRel);
 }
 
@@ -144,12 +144,12 @@ TEST_CASE("the one-pixel-per-work-item (GPU) kernels match the reference too", "
             o.precision = p;
             const Image got = scalar.shade(g, s, o);
             CHECK_THAT(scalar.last_stats().build_options, Catch::Matchers::Contains("#define VW 1"));
-            const ErrorStats e = compare(got, reference::shade_image<double>(g, s));
+            const ErrorMetrics e = compare(got, reference::shade_image<double>(g, s));
             INFO("seed " << seed << " " << to_string(p) << ": " << e.describe());
             CHECK(e.nonfinite == 0);
             CHECK(e.max_rel <= (p == Precision::Precise ? kPreciseRel : 5e-3));
             // And the 16-wide kernels agree with the scalar ones.
-            const ErrorStats v = compare(engine().shade(g, s, o), got);
+            const ErrorMetrics v = compare(engine().shade(g, s, o), got);
             CHECK(v.max_rel <= (p == Precision::Precise ? kPreciseRel : 5e-3));
         }
     }

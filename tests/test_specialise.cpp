@@ -59,7 +59,7 @@ TEST_CASE("specialised kernels equal the generic kernel and the reference", "[sp
         const std::string spec_opts = engine().last_stats().build_options;
         const Image b = engine().shade(g, s, gen);
         const Image want = reference::shade_image<double>(g, s);
-        const ErrorStats ab = compare(a, b), aw = compare(a, want), bw = compare(b, want);
+        const ErrorMetrics ab = compare(a, b), aw = compare(a, want), bw = compare(b, want);
         INFO("feature mask " << mask << "\n" << spec_opts << "specialised vs generic: " << ab.describe()
                              << "\nspecialised vs reference: " << aw.describe() << "\ngeneric vs reference: " << bw.describe());
         CHECK(ab.max_rel <= kPreciseRel);
@@ -151,7 +151,7 @@ TEST_CASE("threshold culling of unranged lights is a bounded precision trade", "
     CHECK(engine().last_stats().lights_per_pixel < 30);
     // Each culled light contributes below the threshold: the error is bounded by
     // n_lights * threshold in absolute terms.
-    const ErrorStats e = compare(got, want, 1.0);
+    const ErrorMetrics e = compare(got, want, 1.0);
     INFO(e.describe());
     CHECK(e.max_abs <= 40 * 1e-2);
     CHECK(e.max_abs > 0); // it is a trade, not exact
@@ -195,7 +195,7 @@ TEST_CASE("the generic kernel shades a G-buffer without a material plane", "[spe
     s.materials.resize(1);
     ShadeOptions gen;
     gen.kernel = KernelKind::Generic;
-    const ErrorStats e = compare(engine().shade(g, s, gen), reference::shade_image<double>(g, s));
+    const ErrorMetrics e = compare(engine().shade(g, s, gen), reference::shade_image<double>(g, s));
     INFO(e.describe());
     CHECK(e.max_rel <= kPreciseRel);
 }

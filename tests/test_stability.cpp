@@ -236,7 +236,7 @@ TEST_CASE("stiff and extreme cases: finite, non-negative, within tolerance in ev
             ShadeOptions o;
             o.precision = p;
             const Image got = engine().shade(c.g, c.s, o);
-            const ErrorStats e = compare(got, want);
+            const ErrorMetrics e = compare(got, want);
             INFO(c.name << " [" << to_string(p) << "]: " << e.describe() << "; input sensitivity " << sens);
             CHECK(e.nonfinite == 0);
             CHECK(e.negative == 0);
