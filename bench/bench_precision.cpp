@@ -153,7 +153,7 @@ int main(int argc, char** argv) {
     for (const Case& c : cases) {
         const int n_eval = evaluations(c.scene);
         const int step = quick ? (n_eval <= 8 ? 1 : 15) : ref_row_step(*c.g, n_eval);
-        RefSample ref = reference_rows(*c.g, c.scene, step);
+        ReferenceImage ref = reference_rows(*c.g, c.scene, step);
         std::printf("%s: %s (reference %.0f ms on rows 1/%d)\n", c.name.c_str(), c.description.c_str(), ref.ms, step);
         for (Precision p : all_precisions()) {
             ShadeOptions o;

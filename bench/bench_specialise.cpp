@@ -223,7 +223,7 @@ int main(int argc, char** argv) {
         // radius sqrt(2 c / t) is ~2 world units at t = 1e-3 and ~0.37 at 3e-2.
         Scene s = scattered(n, false, 0.3);
         const int step = quick ? 30 : 7;
-        RefSample ref = reference_rows(g, s, step);
+        ReferenceImage ref = reference_rows(g, s, step);
         ShadeOptions off;
         off.cull_threshold = 0;
         ShadeTiming t0 = time_shade(engine, g, s, img2, off, warmup, quick ? 3 : reps);

@@ -164,7 +164,7 @@ int main(int argc, char** argv) {
         for (int N : counts) {
             Scene scene = lcg_scene(N, s);
             const int step = quick ? (N <= 8 ? 1 : 15) : ref_row_step(g, N);
-            RefSample ref = reference_rows(g, scene, step);
+            ReferenceImage ref = reference_rows(g, scene, step);
             for (Precision p : all_precisions()) {
                 ShadeOptions o;
                 o.precision = p;

@@ -34,6 +34,8 @@
 #include <clshade/reference.hpp>
 #include <clshade/scene.hpp>
 
+#include "support/image_compare.hpp"
+
 #ifndef CLSHADE_BENCH_CXX_FLAGS
 #define CLSHADE_BENCH_CXX_FLAGS "?"
 #endif
@@ -255,54 +257,14 @@ inline int reps_for(double frame_ms, double budget_ms, int lo, int hi) {
 }
 
 // ---------------------------------------------------------------------------------
-// The double reference on a row subsample.
-constexpr double kRelFloor = 1e-3; ///< max rel error = max |a-b| / max(|b|, kRelFloor)
-
-struct RefSample {
-    int width = 0, height = 0, row_step = 1;
-    std::vector<int> rows;         ///< the rows evaluated
-    std::vector<double> rgb;       ///< 3 per sampled pixel, rows in order, all columns
-    double ms = 0;                 ///< wall time of the evaluation
-    std::size_t pixels() const { return rgb.size() / 3; }
-};
-
-/// Rows 0, step, 2 step, ... (all columns) of the double reference, OpenMP over rows.
-/// The result is rounded as the float output contract says (saturate to float range)
-/// but kept in double.
-template <class T = double>
-RefSample reference_rows(const GBuffer& g, const Scene& scene, int row_step) {
-    RefSample r;
-    r.width = g.width;
-    r.height = g.height;
-    r.row_step = std::max(row_step, 1);
-    for (int y = 0; y < g.height; y += r.row_step) r.rows.push_back(y);
-    r.rgb.assign(r.rows.size() * std::size_t(g.width) * 3, 0.0);
-    const auto t0 = Clock::now();
-    const int nrows = int(r.rows.size());
-#pragma omp parallel for schedule(dynamic, 1)
-    for (int k = 0; k < nrows; ++k) {
-        const int y = r.rows[std::size_t(k)];
-        for (int x = 0; x < g.width; ++x) {
-            const std::size_t i = g.index(x, y);
-            double* o = &r.rgb[(std::size_t(k) * std::size_t(g.width) + std::size_t(x)) * 3];
-            if (g.is_background(i)) {
-                for (int c = 0; c < 3; ++c) o[c] = scene.background[c];
-                continue;
-            }
-            reference::vec3<T> P(T(g.px[i]), T(g.py[i]), T(g.pz[i]));
-            reference::vec3<T> N(T(g.nx[i]), T(g.ny[i]), T(g.nz[i]));
-            reference::vec3<T> I = reference::shade_point<T>(scene, P, N, g.material_at(i));
-            for (int c = 0; c < 3; ++c) {
-                const double v = double(I[c]);
-                o[c] = (v < double(std::numeric_limits<float>::max()))
-                           ? std::max(v, 0.0)
-                           : double(std::numeric_limits<float>::max());
-            }
-        }
-    }
-    r.ms = ms_since(t0);
-    return r;
-}
+// The double reference (every n-th row) and the error metrics against it, shared with
+// the tests: support/image_compare.hpp. kRelFloor: max rel error = max |a-b| /
+// max(|b|, kRelFloor).
+using testsupport::compare;
+using testsupport::ErrorMetrics;
+using testsupport::kRelFloor;
+using testsupport::reference_rows;
+using testsupport::ReferenceImage;
 
 /// Row step for the reference: every row when the image's pixel-light count is small
 /// (W*H*work <= budget), else every `step`-th row.
@@ -310,17 +272,7 @@ inline int ref_row_step(const GBuffer& g, double work_per_pixel, double budget =
     return double(g.pixel_count()) * work_per_pixel <= budget ? 1 : step;
 }
 
-struct ErrorMetrics {
-    double max_rel = 0;   ///< max |a-b| / max(|b|, kRelFloor)
-    double max_abs = 0;
-    double mean_abs = 0;
-    double psnr_db = 0;   ///< on linear values clamped to [0,1], peak 1; inf when equal
-    std::size_t nonfinite = 0;
-    int max_srgb8 = 0;    ///< max |srgb8(a) - srgb8(b)| in levels
-    std::size_t srgb8_diff_count = 0; ///< channel values whose 8-bit level differs
-    std::size_t samples = 0; ///< channel values compared
-};
-
+/// The JSON form of the metrics in every result file (keys read by readme_tables.py).
 inline json to_json(const ErrorMetrics& e) {
     json j;
     j["max_rel"] = e.max_rel;
@@ -331,59 +283,8 @@ inline json to_json(const ErrorMetrics& e) {
     j["nonfinite"] = e.nonfinite;
     j["max_srgb8"] = e.max_srgb8;
     j["srgb8_diff_count"] = e.srgb8_diff_count;
-    j["samples"] = e.samples;
+    j["samples"] = e.compared;
     return j;
-}
-
-struct ErrorAccumulator {
-    ErrorMetrics e;
-    double sum_abs = 0, sum_sq = 0;
-    void add(float a, double b) {
-        ++e.samples;
-        if (!std::isfinite(a)) {
-            ++e.nonfinite;
-            return;
-        }
-        const double d = std::fabs(double(a) - b);
-        e.max_abs = std::max(e.max_abs, d);
-        e.max_rel = std::max(e.max_rel, d / std::max(std::fabs(b), kRelFloor));
-        sum_abs += d;
-        const double ca = std::clamp(double(a), 0.0, 1.0), cb = std::clamp(b, 0.0, 1.0);
-        sum_sq += (ca - cb) * (ca - cb);
-        const int la = srgb_encode8(a), lb = srgb_encode8(float(b));
-        const int dl = std::abs(la - lb);
-        e.max_srgb8 = std::max(e.max_srgb8, dl);
-        if (dl) ++e.srgb8_diff_count;
-    }
-    ErrorMetrics finish() {
-        const std::size_t finite = e.samples - e.nonfinite;
-        e.mean_abs = finite ? sum_abs / double(finite) : 0;
-        const double mse = finite ? sum_sq / double(finite) : 0;
-        e.psnr_db = mse > 0 ? 10 * std::log10(1.0 / mse) : std::numeric_limits<double>::infinity();
-        return e;
-    }
-};
-
-/// Errors of a float image against the sampled reference.
-inline ErrorMetrics compare(const Image& img, const RefSample& ref) {
-    ErrorAccumulator acc;
-    for (std::size_t k = 0; k < ref.rows.size(); ++k) {
-        const int y = ref.rows[k];
-        for (int x = 0; x < ref.width; ++x) {
-            const float* a = img.at(x, y);
-            const double* b = &ref.rgb[(k * std::size_t(ref.width) + std::size_t(x)) * 3];
-            for (int c = 0; c < 3; ++c) acc.add(a[c], b[c]);
-        }
-    }
-    return acc.finish();
-}
-
-/// Errors of a float image against another float image (all pixels).
-inline ErrorMetrics compare(const Image& img, const Image& ref) {
-    ErrorAccumulator acc;
-    const std::size_t n = 3 * std::min(img.pixel_count(), ref.pixel_count());
-    for (std::size_t i = 0; i < n; ++i) acc.add(img.rgb[i], double(ref.rgb[i]));
-    return acc.finish();
 }
 
 // ---------------------------------------------------------------------------------
