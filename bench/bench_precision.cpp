@@ -139,8 +139,8 @@ int main(int argc, char** argv) {
         cases.push_back({"stiff_s1e6_0", "stiff", "as stiff_s1e6_1e6 at the origin (no offset)",
                          stiff_scene(1e6, dvec3(0.0)), &g});
 
-    engine.shade(g, cases.front().scene, img, ShadeOptions{});
-    Environment env = environment_of(engine, engine.last_stats().build_options);
+    const ShadeStats first = engine.shade(g, cases.front().scene, img, ShadeOptions{});
+    Environment env = environment_of(engine, first.build_options);
     env.note = "rel-error floor " + sci(kRelFloor, 0) + "; PSNR on linear clamped to [0,1]";
     std::printf("%s\n", env.line().c_str());
     std::fflush(stdout);

@@ -99,16 +99,12 @@ int build_child(const std::string& which) {
     ShadeOptions o;
     o.kernel = which == "generic" ? KernelKind::Generic : KernelKind::Specialised;
     const Scene& scene = cs[2].scene; // point8_spot2_fog
-    a.shade(g, scene, img, o);
-    const ShadeStats first = a.last_stats();
-    a.shade(g, scene, img, o);
-    const ShadeStats second = a.last_stats();
-    a.shade(g, scene, img, o);
-    const ShadeStats third = a.last_stats();
+    const ShadeStats first = a.shade(g, scene, img, o);
+    const ShadeStats second = a.shade(g, scene, img, o);
+    const ShadeStats third = a.shade(g, scene, img, o);
     const ProgramCacheStats cs_a = a.cache_stats();
     Engine b;
-    b.shade(g, scene, img, o);
-    const ShadeStats pocl_cached = b.last_stats();
+    const ShadeStats pocl_cached = b.shade(g, scene, img, o);
     json j{{"engine_ctor_ms", ctor_ms},
            {"cold_build_ms", first.build_ms},
            {"cold_total_ms", first.total_ms},
@@ -144,8 +140,8 @@ int main(int argc, char** argv) {
     GBuffer g = height_field(W, H);
     Image img(W, H), img2(W, H);
     std::vector<Case> cases = feature_cases();
-    engine.shade(g, cases[0].scene, img, ShadeOptions{});
-    Environment env = environment_of(engine, engine.last_stats().build_options);
+    const ShadeStats first = engine.shade(g, cases[0].scene, img, ShadeOptions{});
+    Environment env = environment_of(engine, first.build_options);
     env.note = "specialised vs generic (ShadeOptions.kernel); culling; build time";
     std::printf("%s\n", env.line().c_str());
     std::fflush(stdout);
@@ -183,7 +179,7 @@ int main(int argc, char** argv) {
     md << "\n### Tiled culling of ranged point lights (1920x1080)\n\n"
        << "Lights scattered over the G-buffer 0.02-0.1 above the surface, range 0.15-0.3 "
           "(world units; the image spans 3.56 x 2), radius 0.05. Lights/pixel = "
-          "`last_stats().lights_per_pixel` (culled) or N (unculled). Culling is exact: diff = "
+          "`ShadeStats::lights_per_pixel` with `cull_stats` (culled) or N (unculled). Culling is exact: diff = "
           "max |culled - unculled|.\n\n"
        << "| N | cull ms (min) | no-cull ms (min) | speedup | lights/pixel culled | ns per pixel culled | cull e2e ms | max diff | other load |\n"
        << "|---|---|---|---|---|---|---|---|---|\n";

@@ -135,8 +135,8 @@ int main(int argc, char** argv) {
     std::vector<float> cpu_out(3 * padded_pixels(g.pixel_count()));
 
     // First shade: the build options for the header line.
-    engine.shade(g, lcg_scene(1), img, ShadeOptions{});
-    Environment env = environment_of(engine, engine.last_stats().build_options);
+    const ShadeStats first = engine.shade(g, lcg_scene(1), img, ShadeOptions{});
+    Environment env = environment_of(engine, first.build_options);
     env.note = "OpenMP+GLM baseline: project flags, and project flags + " CLSHADE_BENCH_NATIVE_FLAGS
                "; flop count " + fmt(kFlopsPerPL, 0) + "/pixel-light; peak " + fmt(kPeakGflops, 0) +
                " GFLOP/s; rel-error floor " + sci(kRelFloor, 0);
@@ -152,7 +152,7 @@ int main(int argc, char** argv) {
     const std::vector<double> shininesses = quick ? std::vector<double>{32} : std::vector<double>{32, 2000};
     const std::vector<int> counts = quick ? std::vector<int>{1, 64} : std::vector<int>{1, 8, 64, 256};
     md << "### Throughput, 1920x1080, all precision modes\n\n"
-       << "Kernel = `last_stats().kernel_ms`, e2e = wall time of `engine.shade(g, scene, img, opts)` "
+       << "Kernel = `ShadeStats::kernel_ms`, e2e = wall time of `engine.shade(g, scene, img, opts)` "
           "into a reused Image; median of " << reps << " after " << warmup << " warm-up calls and at least " << kMinWarmupMs << " ms of them (min in "
           "brackets). Mpl/s and GFLOP/s (" << kFlopsPerPL << " flop/pixel-light) from the kernel median; "
           "% of " << kPeakGflops << " GFLOP/s peak. Errors vs the double reference on the rows shown "

@@ -198,7 +198,8 @@ inline json to_json(const Stats& s) {
 }
 
 /// Kernel time (ShadeStats::kernel_ms) and end-to-end wall time of Engine::shade into
-/// a reused Image, from the same runs.
+/// a reused Image, from the same runs; `last`: one more call's statistics, with
+/// ShadeOptions::cull_stats.
 struct ShadeTiming {
     Stats kernel, wall;
     ShadeStats last;
@@ -220,15 +221,18 @@ ShadeTiming time_shade(Engine& engine, const G& g, const Scene& scene, Image& im
     ForeignLoad load;
     for (int i = 0; i < reps; ++i) {
         const auto t0 = Clock::now();
-        engine.shade(g, scene, img, opts);
+        const ShadeStats st = engine.shade(g, scene, img, opts);
         w.push_back(ms_since(t0));
-        k.push_back(engine.last_stats().kernel_ms);
+        k.push_back(st.kernel_ms);
     }
     ShadeTiming t;
     t.kernel = stats_of(k);
     t.wall = stats_of(w);
     t.kernel.foreign = t.wall.foreign = load.fraction();
-    t.last = engine.last_stats();
+    // One more, untimed, that also measures the culled lights per pixel (a read-back).
+    ShadeOptions measured = opts;
+    measured.cull_stats = true;
+    t.last = engine.shade(g, scene, img, measured);
     return t;
 }
 

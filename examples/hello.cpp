@@ -28,14 +28,15 @@ int main() {
     scene.lights = {Light::point({2, 2, 2}, {6, 6, 6})};
 
     Engine engine; // PoCL's CPU device unless CLSHADE_DEVICE says otherwise
-    Image img = engine.shade(g, scene);
+    ShadeStats stats;
+    Image img = engine.shade(g, scene, ShadeOptions{}, &stats);
 
     const Image ref = reference::shade_image<double>(g, scene);
     const float* a = img.at(40, 20);
     const float* b = ref.at(40, 20);
     std::printf("%s: pixel (40,20) = %.6f %.6f %.6f (reference %.6f %.6f %.6f), kernel %.3f ms\n",
                 engine.device().name.c_str(), a[0], a[1], a[2], b[0], b[1], b[2],
-                engine.last_stats().kernel_ms);
+                stats.kernel_ms);
     if (!(std::fabs(a[0] - b[0]) <= 1e-4f * std::fabs(b[0]))) return 1;
 
     // Relighting: encode the G-buffer once, then shade it under other lights.

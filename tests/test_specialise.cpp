@@ -117,6 +117,7 @@ TEST_CASE("culled and unculled shading agree exactly where lights have a range",
     for (Precision p : {Precision::Precise, Precision::Fast, Precision::Oct16}) {
         ShadeOptions culled, plain;
         culled.precision = plain.precision = p;
+        culled.cull_stats = true; // measure lights_per_pixel
         plain.cull = false;
         const Image a = engine().shade(g, s, culled);
         const double per_pixel = engine().last_stats().lights_per_pixel;
@@ -147,6 +148,7 @@ TEST_CASE("threshold culling of unranged lights is a bounded precision trade", "
     const Image want = reference::shade_image<double>(g, s);
     ShadeOptions o;
     o.cull_threshold = 1e-2;
+    o.cull_stats = true;
     const Image got = engine().shade(g, s, o);
     CHECK(engine().last_stats().lights_per_pixel < 30);
     // Each culled light contributes below the threshold: the error is bounded by

@@ -184,9 +184,10 @@ int run_shade(const ShadeArgs& a) {
                                  describe_issue(d->report.issues.front()) + ")");
             try {
                 const auto t0 = Clock::now();
-                Image image = engine.shade(g, scene, shade_options);
+                ShadeStats stats;
+                Image image = engine.shade(g, scene, shade_options, &stats);
                 r.shade_ms = ms_since(t0);
-                r.kernel_ms = engine.last_stats().kernel_ms;
+                r.kernel_ms = stats.kernel_ms;
                 d->gbuffer.reset(); // free it before writing
                 const auto t1 = Clock::now();
                 write_image(r.frame.output, image);

@@ -35,9 +35,9 @@ int run_demo(const DemoArgs& a) {
     GBuffer gbuffer;
     render(engine, rs, options, &gbuffer); // warm-up: builds (or loads) the program
     const auto t0 = std::chrono::steady_clock::now();
-    const Image image = render(engine, rs, options, &gbuffer);
+    ShadeStats stats;
+    const Image image = render(engine, rs, options, &gbuffer, &stats);
     const double render_ms = std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t0).count();
-    const ShadeStats stats = engine.last_stats();
 
     const std::string png = (fs::path(a.output) / "default.png").string();
     const std::string exr = (fs::path(a.output) / "default.exr").string();

@@ -65,9 +65,10 @@ int run_render(const RenderArgs& a) {
     Engine engine(a.common.engine_options());
     GBuffer gbuffer;
     const auto t0 = Clock::now();
-    const Image image = render(engine, rs, options, a.gbuffer.empty() ? nullptr : &gbuffer);
+    ShadeStats stats;
+    const Image image = render(engine, rs, options, a.gbuffer.empty() ? nullptr : &gbuffer, &stats);
     const double render_ms = ms_since(t0);
-    const double kernel_ms = engine.last_stats().kernel_ms;
+    const double kernel_ms = stats.kernel_ms;
 
     std::string error;
     const auto t1 = Clock::now();

@@ -24,6 +24,10 @@ const char* to_string(Precision p) noexcept;
 /// "precise", "native", "fast", "half", "oct16"; throws ValidationError otherwise.
 Precision parse_precision(const std::string& name);
 std::vector<Precision> all_precisions();
+/// The precision Engine::shade_vertices and Engine::shade_facets use for `p`: Half and
+/// Oct16 are G-buffer storage formats, so points are shaded Precise there (reported in
+/// ShadeStats::precision); the other modes are kept.
+Precision point_precision(Precision p) noexcept;
 
 enum class KernelKind : std::uint8_t {
     Specialised, ///< compiled for the scene's features and light counts (default)
@@ -43,6 +47,8 @@ struct EngineOptions {
     /// Pixels per work-item: 0 chooses (16 with float16 vectors on a CPU device, 1 on
     /// others); 1 forces the one-pixel-per-work-item (GPU) kernels, e.g. to test them.
     int vector_width = 0;
+    /// Programs kept by the program cache (least recently used out first); >= 1.
+    std::size_t program_cache_capacity = 32;
 };
 
 struct ShadeOptions {
@@ -59,22 +65,36 @@ struct ShadeOptions {
     /// it as background and counts it in ShadeStats::invalid_pixels. Either way no NaN
     /// reaches another pixel.
     bool mask_invalid = false;
+    /// With culling, measure ShadeStats::lights_per_pixel from the tiles' masks: one
+    /// blocking read-back per call, so off by default.
+    bool cull_stats = false;
 };
 
+/// What one call did. Returned by the call (safe with several threads); last_stats()
+/// keeps a copy of the latest.
 struct ShadeStats {
-    double kernel_ms = 0;     ///< device time of the shading (and culling) kernels
-    double total_ms = 0;      ///< wall time of the whole call
+    double kernel_ms = 0;     ///< device time of the shading (and culling, facet) kernels
+    double total_ms = 0;      ///< wall time of the call, waiting for the engine's lock included
     double build_ms = 0;      ///< program build time in this call (0 on a cache hit)
     bool cache_hit = false;   ///< the specialised program came from the cache
-    double lights_per_pixel = 0; ///< light evaluations per pixel, averaged over tiles (culling)
+    /// Light evaluations per pixel: the light count (area lights: their samples); with
+    /// culling and ShadeOptions::cull_stats, the lights each tile kept, averaged over
+    /// tiles (without cull_stats the light count, an upper bound).
+    double lights_per_pixel = 0;
     std::size_t invalid_pixels = 0; ///< lit pixels with NaN/Inf input, shaded as background
     std::string build_options;   ///< full option string of the program used
+    /// The precision mode used: options.precision, except point_precision() for
+    /// shade_vertices and shade_facets.
+    Precision precision = Precision::Precise;
 };
 
 struct ProgramCacheStats {
-    std::size_t builds = 0;
-    std::size_t hits = 0;
-    double build_ms_total = 0;
+    std::size_t builds = 0;        ///< programs built (misses)
+    std::size_t hits = 0;          ///< lookups served from the cache
+    double build_ms_total = 0;     ///< wall time of all builds
+    std::size_t evictions = 0;     ///< programs dropped, least recently used first
+    std::size_t entries = 0;       ///< programs held now
+    std::size_t capacity = 0;      ///< EngineOptions::program_cache_capacity
 };
 
 struct DeviceInfo {
@@ -110,6 +130,10 @@ private:
     friend class Engine;
 };
 
+/// Thread safety: one Engine may be used from several threads; its calls are
+/// serialised by a lock (they share one device queue, kernels and buffers), so they do
+/// not run in parallel. For parallel shading use one Engine per thread. A moved-from
+/// Engine throws clshade::Error from every call but destruction and assignment.
 class Engine {
 public:
     explicit Engine(EngineOptions options = {});
@@ -123,30 +147,43 @@ public:
     static std::vector<DeviceInfo> list_devices();
     const DeviceInfo& device() const;
 
-    /// Deferred (Phong) shading of every pixel. Validates the scene and the G-buffer's
-    /// material indices first. Buffers and programs are reused across calls.
-    Image shade(const GBuffer& gbuffer, const Scene& scene, const ShadeOptions& options = {});
-    void shade(const GBuffer& gbuffer, const Scene& scene, Image& out,
-               const ShadeOptions& options = {});
+    /// Deferred (Phong) shading of every pixel. Validates the scene and the G-buffer
+    /// (sizes, before anything is allocated; material indices) first. Buffers and
+    /// programs are reused across calls. `stats`, if given, receives the call's statistics.
+    Image shade(const GBuffer& gbuffer, const Scene& scene, const ShadeOptions& options = {},
+                ShadeStats* stats = nullptr);
+    ShadeStats shade(const GBuffer& gbuffer, const Scene& scene, Image& out,
+                     const ShadeOptions& options = {});
     /// The same from an encoded G-buffer (`options.precision` must be the one it was
     /// encoded for): per frame only the scene is packed and the kernel runs.
-    Image shade(const EncodedGBuffer& gbuffer, const Scene& scene, const ShadeOptions& options = {});
-    void shade(const EncodedGBuffer& gbuffer, const Scene& scene, Image& out,
-               const ShadeOptions& options = {});
+    Image shade(const EncodedGBuffer& gbuffer, const Scene& scene, const ShadeOptions& options = {},
+                ShadeStats* stats = nullptr);
+    ShadeStats shade(const EncodedGBuffer& gbuffer, const Scene& scene, Image& out,
+                     const ShadeOptions& options = {});
+
+    /// Builds (or finds in the cache) the program that shade(gbuffer, scene, options)
+    /// would use, without shading: warm-up ahead of a batch. The statistics carry
+    /// build_ms, cache_hit and build_options.
+    ShadeStats prepare(const GBuffer& gbuffer, const Scene& scene, const ShadeOptions& options = {});
+    ShadeStats prepare(const EncodedGBuffer& gbuffer, const Scene& scene, const ShadeOptions& options = {});
 
     /// Gouraud: the equation at every vertex of `mesh`; 3 floats (linear RGB) per vertex.
+    /// Half and Oct16 shade as Precise (point_precision).
     std::vector<float> shade_vertices(const Mesh& mesh, const Scene& scene,
-                                      const ShadeOptions& options = {});
+                                      const ShadeOptions& options = {}, ShadeStats* stats = nullptr);
     /// Flat: the equation at every triangle's centroid with its facet normal;
-    /// 3 floats per triangle.
+    /// 3 floats per triangle. Half and Oct16 shade as Precise (point_precision).
     std::vector<float> shade_facets(const Mesh& mesh, const Scene& scene,
-                                    const ShadeOptions& options = {});
+                                    const ShadeOptions& options = {}, ShadeStats* stats = nullptr);
 
-    const ShadeStats& last_stats() const;
+    /// A copy of the statistics of the latest completed call on this engine, from any
+    /// thread (a convenience for single-threaded callers; prefer the returned ones).
+    ShadeStats last_stats() const;
     ProgramCacheStats cache_stats() const;
 
 private:
     struct Impl;
+    Impl& impl() const; ///< throws Error on a moved-from engine
     std::unique_ptr<Impl> impl_;
 };
 

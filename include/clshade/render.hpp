@@ -33,8 +33,10 @@ struct RenderOptions {
 
 /// Rasterizes and shades. Phong: G-buffer then the deferred kernel; Gouraud: per-vertex
 /// kernel, colours interpolated; Flat: per-facet kernel at centroids. When `gbuffer_out`
-/// is given it receives the G-buffer the rasterizer built (all frequencies).
+/// is given it receives the G-buffer the rasterizer built (all frequencies). `stats`, if
+/// given, receives the shading statistics (Gouraud and flat: kernel_ms, build_ms and
+/// invalid_pixels summed over the meshes, cache_hit if every mesh hit, the rest from the last).
 Image render(Engine& engine, const RenderScene& scene, const RenderOptions& options = {},
-             GBuffer* gbuffer_out = nullptr);
+             GBuffer* gbuffer_out = nullptr, ShadeStats* stats = nullptr);
 
 } // namespace clshade

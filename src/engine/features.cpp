@@ -1,5 +1,6 @@
 #include "engine/features.hpp"
 
+#include <cmath>
 #include <sstream>
 
 namespace clshade::detail {
@@ -18,16 +19,16 @@ std::string Features::defines() const {
     def("N_POINT", n_point);
     def("N_SPOT", n_spot);
     def("N_AREA", n_area);
-    def("HAS_SPECULAR", specular);
+    def("HAS_SPECULAR", has_specular);
     def("SPEC_INT", spec_int);
-    def("SPEC_BLINN", blinn);
+    def("SPEC_BLINN", spec_blinn);
     def("ATT_GENERAL", att_general);
-    def("HAS_RANGE", range);
+    def("HAS_RANGE", has_range);
     def("SPOT_SOFT", spot_soft);
     def("SPOT_EXPONENT", spot_exponent);
     def("FOG_MODE", fog_mode);
     def("UNIFORM_MATERIAL", uniform_material);
-    def("HAS_COVERAGE", coverage);
+    def("HAS_COVERAGE", has_coverage);
     def("CULL", cull);
     return o.str();
 }
@@ -35,34 +36,97 @@ std::string Features::defines() const {
 std::string Features::math_options() const {
     // precise and native keep IEEE semantics (denormals too: they are valid normals);
     // fast trades them away.
-    if (math_mode == 2) return "-cl-fast-relaxed-math -cl-mad-enable";
+    if (math_mode == CLS_MATH_FAST) return "-cl-fast-relaxed-math -cl-mad-enable";
     return "";
 }
 
 int fog_code(FogMode m) {
     switch (m) {
-    case FogMode::None: return 0;
-    case FogMode::Linear: return 1;
-    case FogMode::Exp: return 2;
-    case FogMode::Exp2: return 3;
+    case FogMode::None: return CLS_FOG_NONE;
+    case FogMode::Linear: return CLS_FOG_LINEAR;
+    case FogMode::Exp: return CLS_FOG_EXP;
+    case FogMode::Exp2: return CLS_FOG_EXP2;
     }
-    return 0;
+    return CLS_FOG_NONE;
 }
 
 int math_code(Precision p) {
     switch (p) {
-    case Precision::Native: return 1;
-    case Precision::Fast: return 2;
-    default: return 0;
+    case Precision::Native: return CLS_MATH_NATIVE;
+    case Precision::Fast: return CLS_MATH_FAST;
+    default: return CLS_MATH_PRECISE;
     }
 }
 
 int gb_code(Precision p) {
     switch (p) {
-    case Precision::Half: return 1;
-    case Precision::Oct16: return 2;
-    default: return 0;
+    case Precision::Half: return CLS_GB_HALF;
+    case Precision::Oct16: return CLS_GB_OCT16;
+    default: return CLS_GB_FLOAT;
     }
+}
+
+bool uniform_material(const ShadeOptions& o, const SurfaceTraits& s) {
+    // A coverage plane is data, not a feature: both kernels must know whether it is there.
+    if (o.kernel == KernelKind::Generic) return !s.has_material_plane;
+    return s.uniform_material;
+}
+
+Features derive_features(const Scene& scene, const SceneRecords& r, const ShadeOptions& o,
+                         const SurfaceTraits& s) {
+    Features ft;
+    const bool uniform = uniform_material(o, s);
+    ft.has_coverage = s.has_coverage;
+    ft.math_mode = math_code(o.precision);
+    ft.gb_format = gb_code(o.precision);
+    ft.spec_blinn = scene.specular == SpecularModel::BlinnPhong; // a model, not a feature
+    ft.uniform_material = uniform;
+    if (o.kernel == KernelKind::Specialised) {
+        auto count = [](std::size_t n) { return n <= std::size_t(kMaxCompiledCount) ? int(n) : -1; };
+        ft.n_dir = count(r.dirs.size());
+        ft.n_point = count(r.points.size());
+        ft.n_spot = count(r.spots.size());
+        ft.n_area = count(r.areas.size());
+        ft.has_specular = false;
+        for (const cls_material& m : r.materials)
+            ft.has_specular = ft.has_specular || m.ks_r > 0 || m.ks_g > 0 || m.ks_b > 0;
+        if (uniform && ft.has_specular) {
+            const double sh = scene.materials.at(s.uniform_index).shininess;
+            if (sh >= 1 && sh <= 64 && sh == std::floor(sh)) ft.spec_int = int(sh);
+        }
+        ft.att_general = false;
+        ft.has_range = false;
+        ft.spot_soft = false;
+        ft.spot_exponent = false;
+        for (const Light& l : scene.lights) {
+            if (l.type == LightType::Ambient || l.type == LightType::Directional) continue;
+            ft.att_general = ft.att_general || !(l.attenuation == Attenuation{}) || l.radius > 0;
+            ft.has_range = ft.has_range || l.range.has_value();
+            if (l.type == LightType::Spot) {
+                ft.spot_soft = ft.spot_soft || l.inner_angle < l.outer_angle;
+                ft.spot_exponent = ft.spot_exponent || l.exponent != 0;
+            }
+        }
+        ft.fog_mode = fog_code(scene.fog.mode);
+    }
+    if (s.allow_cull && o.cull) {
+        for (const auto* v : {&r.points, &r.spots})
+            for (const cls_pos_light& l : *v) ft.cull = ft.cull || l.cull_radius > 0;
+    }
+    if (ft.cull) { // the culled loop walks a bit mask: counts come from the frame
+        ft.n_point = -1;
+        ft.n_spot = -1;
+    }
+    return ft;
+}
+
+Packed pack(const Scene& scene, const ShadeOptions& o, const SurfaceTraits& s, const glm::dvec3& origin) {
+    Packed pk;
+    pk.records = pack_records(scene, o, uniform_material(o, s), s.uniform_index, origin);
+    pk.features = derive_features(scene, pk.records, o, s);
+    if (pk.features.cull)
+        pk.records.frame.cull_words = cls_uint((pk.records.points.size() + pk.records.spots.size() + 31) / 32);
+    return pk;
 }
 
 } // namespace clshade::detail

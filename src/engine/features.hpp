@@ -1,44 +1,77 @@
-// Internal: the scene feature set that a specialised program is compiled for.
+// Internal: the scene feature set that a specialised program is compiled for, and its
+// derivation from a scene and the G-buffer it shades. No OpenCL here.
 #pragma once
 #include <algorithm>
+#include <cstdint>
 #include <string>
 
 #include <clshade/engine.hpp>
 #include <clshade/scene.hpp>
 
+#include "engine/records.hpp"
+#include "types.h"
+
 namespace clshade::detail {
 
-/// What one program is compiled for. Every field becomes a #define of common.cl; the
-/// generic kernel has every feature on and counts at run time (-1).
+/// What one program is compiled for. Every field is the #define of common.cl with the
+/// same name in upper case (n_dir: N_DIR, has_specular: HAS_SPECULAR, ...); the generic
+/// kernel has every feature on and counts at run time (-1).
 struct Features {
     int vw = 16;
-    int pixvec = 2;     ///< groups of vw pixels per work-item
-    int math_mode = 0;  ///< 0 precise, 1 native, 2 fast
-    int gb_format = 0;  ///< 0 float, 1 half, 2 oct16
+    int pixvec = 2;                 ///< groups of vw pixels per work-item
+    int math_mode = CLS_MATH_PRECISE;
+    int gb_format = CLS_GB_FLOAT;
     int n_dir = -1, n_point = -1, n_spot = -1, n_area = -1;
-    int spec_int = 0;   ///< uniform integer shininess 1..64 compiled in (binary powering); 0 off
-    bool specular = true, blinn = false, att_general = true, range = true;
+    bool has_specular = true;
+    int spec_int = 0;               ///< uniform integer shininess 1..64 compiled in (binary powering); 0 off
+    bool spec_blinn = false, att_general = true, has_range = true;
     bool spot_soft = true, spot_exponent = true;
-    int fog_mode = -1;  ///< 0 none, 1 linear, 2 exp, 3 exp2; -1 chosen at run time
+    int fog_mode = CLS_FOG_RUNTIME; ///< CLS_FOG_*; CLS_FOG_RUNTIME: the frame's, read at run time
     bool uniform_material = false;
-    bool coverage = true;
+    bool has_coverage = true;
     bool cull = false;
 
     /// The #define prolog, one per line, in a fixed order (part of the cache key).
     std::string defines() const;
     /// -cl-* options of the precision mode.
     std::string math_options() const;
-    int tile_w() const { return std::max(16, vw * pixvec); }
+    int tile_w() const { return std::max(CLS_TILE_W_MIN, vw * pixvec); }
     /// Runs of vw * pixvec pixels per work-item without culling (deferred.cl CHUNKS).
-    int chunks() const { return vw > 1 ? 32 : 1; }
-    static constexpr int tile_h = 16;
+    int chunks() const { return vw > 1 ? CLS_CHUNKS_CPU : 1; }
+    static constexpr int tile_h = CLS_TILE_H;
 };
 
 /// Counts up to this are compiled in (constant trip counts; larger ones are read from the frame).
 inline constexpr int kMaxCompiledCount = 16;
 
-int fog_code(FogMode m);
-int math_code(Precision p);
-int gb_code(Precision p);
+int fog_code(FogMode m);   ///< CLS_FOG_*
+int math_code(Precision p); ///< CLS_MATH_*
+int gb_code(Precision p);   ///< CLS_GB_*
+
+/// What the G-buffer being shaded contributes to the feature set.
+struct SurfaceTraits {
+    bool has_coverage = false;
+    bool has_material_plane = false;
+    bool uniform_material = true;     ///< every pixel has material `uniform_index`
+    std::uint32_t uniform_index = 0;  ///< in range of the scene's materials
+    bool allow_cull = false;          ///< tiles are meaningful (a 2-D image, float positions)
+};
+
+/// Whether the program reads one material rather than gathering per pixel: the
+/// generic kernel gathers unless there is no material plane to gather from.
+bool uniform_material(const ShadeOptions& o, const SurfaceTraits& s);
+
+/// The feature set a scene needs, nothing more (specialised), or every feature
+/// (generic); `r` are its packed records (packed with uniform_material(o, s)).
+Features derive_features(const Scene& scene, const SceneRecords& r, const ShadeOptions& o,
+                         const SurfaceTraits& s);
+
+/// Records and features of one dispatch; the frame's cull_words are set for culling.
+struct Packed {
+    SceneRecords records;
+    Features features;
+};
+Packed pack(const Scene& scene, const ShadeOptions& o, const SurfaceTraits& s,
+            const glm::dvec3& origin = glm::dvec3(0.0));
 
 } // namespace clshade::detail

@@ -8,17 +8,18 @@
 #include "engine/embedded_kernels.hpp"
 
 namespace clshade::detail {
-namespace {
 
-const std::string& find_file(const std::string& name) {
+const std::string& embedded_file(const std::string& name) {
     for (const EmbeddedFile& f : embedded_kernels())
         if (name == f.name) return f.text;
     throw Error("internal: kernel source '" + name + "' is not embedded in the library");
 }
 
+namespace {
+
 void expand(const std::string& name, std::set<std::string>& seen, std::ostringstream& out) {
     if (!seen.insert(name).second) return;
-    std::istringstream in(find_file(name));
+    std::istringstream in(embedded_file(name));
     std::string line;
     out << "#line 1 \"" << name << "\"\n";
     int lineno = 0;
@@ -46,6 +47,10 @@ std::string assemble_source(const std::string& prolog, const std::vector<std::st
     std::set<std::string> seen;
     for (const std::string& r : roots) expand(r, seen, out);
     return out.str();
+}
+
+std::string kernel_source(const std::string& prolog) {
+    return assemble_source(prolog, {"deferred.cl", "cull.cl", "vertex.cl"});
 }
 
 } // namespace clshade::detail

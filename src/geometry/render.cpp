@@ -31,14 +31,15 @@ ShadingFrequency parse_shading_frequency(const std::string& name) {
                                          "' (expected flat, gouraud or phong)");
 }
 
-Image render(Engine& engine, const RenderScene& scene, const RenderOptions& options, GBuffer* gbuffer_out) {
+Image render(Engine& engine, const RenderScene& scene, const RenderOptions& options, GBuffer* gbuffer_out,
+             ShadeStats* stats) {
     RasterOptions raster;
     raster.cull_backfaces = options.cull_backfaces;
     const RasterFrame frame(scene.meshes, scene.camera, scene.width, scene.height, raster);
     // The G-buffer is built only where it is shaded or asked for.
     if (options.frequency == ShadingFrequency::Phong) {
         GBuffer gbuffer = frame.gbuffer();
-        Image image = engine.shade(gbuffer, scene.scene, options.shade);
+        Image image = engine.shade(gbuffer, scene.scene, options.shade, stats);
         if (gbuffer_out) *gbuffer_out = std::move(gbuffer);
         return image;
     }
@@ -47,14 +48,26 @@ Image render(Engine& engine, const RenderScene& scene, const RenderOptions& opti
     std::vector<std::vector<float>> colors;
     colors.reserve(scene.meshes.size());
     const bool gouraud = options.frequency == ShadingFrequency::Gouraud;
+    ShadeStats sum, one;
+    sum.cache_hit = true;
+    sum.precision = point_precision(options.shade.precision);
     for (const Mesh& mesh : scene.meshes) {
         if (mesh.triangle_count() == 0) { // nothing to shade; keep the per-mesh layout
             colors.emplace_back(3 * (gouraud ? mesh.positions.size() : 0), 0.0f);
             continue;
         }
-        colors.push_back(gouraud ? engine.shade_vertices(mesh, scene.scene, options.shade)
-                                 : engine.shade_facets(mesh, scene.scene, options.shade));
+        colors.push_back(gouraud ? engine.shade_vertices(mesh, scene.scene, options.shade, &one)
+                                 : engine.shade_facets(mesh, scene.scene, options.shade, &one));
+        const double kernel_ms = sum.kernel_ms + one.kernel_ms, build_ms = sum.build_ms + one.build_ms;
+        const std::size_t invalid = sum.invalid_pixels + one.invalid_pixels;
+        const bool hit = sum.cache_hit && one.cache_hit;
+        sum = one;
+        sum.kernel_ms = kernel_ms;
+        sum.build_ms = build_ms;
+        sum.invalid_pixels = invalid;
+        sum.cache_hit = hit;
     }
+    if (stats) *stats = sum;
     if (!gouraud) return frame.facet_colors(colors, scene.scene.background);
     const ColorInterpolation mode = options.perspective_correct_colors ? ColorInterpolation::PerspectiveCorrect
                                                                        : ColorInterpolation::ScreenSpace;

@@ -1,0 +1,314 @@
+#include "engine/dispatch.hpp"
+
+#include <algorithm>
+#include <memory>
+
+#include <clshade/error.hpp>
+
+namespace clshade::detail {
+
+namespace {
+
+ValidationError material_error(std::uint32_t index, std::size_t pixel, int width, std::size_t count) {
+    const std::size_t w = std::size_t(std::max(width, 1));
+    return ValidationError("material", "index " + std::to_string(index) + " at pixel (" + std::to_string(pixel % w) +
+                                           ", " + std::to_string(pixel / w) + ") is out of range: the scene has " +
+                                           std::to_string(count) + " materials");
+}
+
+/// Uniform material (no per-pixel gather) and index validation: an out-of-range index
+/// at a lit pixel throws; at background pixels it is harmless (clamped).
+/// `is_background(i)` is asked only when some index is out of range.
+template <class IsBackground>
+void scan_materials(const std::uint32_t* mat, std::size_t npix, int width, std::size_t n_materials,
+                    IsBackground&& is_background, FrameInputs& in) {
+    const std::uint32_t first_mat = mat[0];
+    std::uint32_t hi = 0;
+    bool same = true;
+    for (std::size_t i = 0; i < npix; ++i) {
+        const std::uint32_t m = mat[i];
+        hi = std::max(hi, m);
+        same &= m == first_mat;
+    }
+    in.uniform_material = same;
+    in.first_material = first_mat;
+    if (hi >= n_materials)
+        for (std::size_t i = 0; i < npix; ++i)
+            if (mat[i] >= n_materials && !is_background(i))
+                throw material_error(mat[i], i, width, n_materials);
+    in.material = mat;
+}
+
+} // namespace
+
+Dispatcher::Dispatcher(SelectedDevice device, const EngineOptions& options)
+    : sel_(std::move(device)),
+      vector_width_(options.vector_width == 1 || options.vector_width == 16 ? options.vector_width
+                                                                            : (sel_.info.is_cpu ? 16 : 1)),
+      context_(sel_.device), queue_(context_, sel_.device, CL_QUEUE_PROFILING_ENABLE),
+      cache_(context_, sel_.device, sel_.info.name, options.build_options, options.dump_dir,
+             options.program_cache_capacity) {}
+
+FrameInputs Dispatcher::inputs_of(const GBuffer& g, const Scene& scene, Precision p) {
+    const std::size_t npix = g.pixel_count();
+    const std::size_t padded = padded_pixels(npix);
+    FrameInputs in;
+    in.width = g.width;
+    in.height = g.height;
+    in.gb_format = gb_code(p);
+    if (!g.material.empty() && npix > 0)
+        scan_materials(g.material.data(), npix, g.width, scene.materials.size(),
+                       [&g](std::size_t i) { return g.is_background(i); }, in);
+
+    // Caller memory in place, or the engine's compressed copy.
+    const AlignedVector<float>* src[6] = {&g.px, &g.py, &g.pz, &g.nx, &g.ny, &g.nz};
+    for (int c = 0; c < 6; ++c) in.planes[c] = src[c]->data();
+    in.plane_bytes = padded * sizeof(float);
+    if (!g.coverage.empty()) in.coverage = g.coverage.data();
+    if (in.gb_format == CLS_GB_HALF) {
+        in.origin = scene.eye;
+        encode_half(g, scene.eye, padded, half_planes_);
+        for (int c = 0; c < 6; ++c) in.planes[c] = half_planes_[std::size_t(c)].data();
+        in.plane_bytes = padded * 2;
+    } else if (in.gb_format == CLS_GB_OCT16) {
+        in.host_invalid = encode_oct(g, padded, oct_plane_, cov_plane_);
+        in.planes[3] = in.planes[4] = in.planes[5] = oct_plane_.data();
+        in.coverage = cov_plane_.data();
+    }
+    return in;
+}
+
+FrameInputs Dispatcher::inputs_of(const EncodedGBuffer::Data& e, const Scene& scene, const ShadeOptions& o) {
+    if (e.has_lit_material && e.max_lit_material >= scene.materials.size())
+        throw material_error(e.max_lit_material, e.max_lit_material_pixel, e.width, scene.materials.size());
+    if (e.invalid_pixels > 0 && !o.mask_invalid) throw ValidationError(e.invalid_field, e.invalid_message);
+    FrameInputs in;
+    in.width = e.width;
+    in.height = e.height;
+    in.gb_format = gb_code(e.precision);
+    in.origin = e.origin;
+    const std::size_t padded = padded_pixels(std::size_t(e.width) * std::size_t(e.height));
+    if (in.gb_format == CLS_GB_HALF) {
+        for (int c = 0; c < 6; ++c) in.planes[c] = e.half_planes[std::size_t(c)].data();
+        in.plane_bytes = padded * 2;
+    } else {
+        for (int c = 0; c < 6; ++c) in.planes[c] = e.float_planes[std::size_t(c)].data();
+        in.plane_bytes = padded * sizeof(float);
+        if (in.gb_format == CLS_GB_OCT16) in.planes[3] = in.planes[4] = in.planes[5] = e.oct_plane.data();
+    }
+    if (!e.coverage.empty()) in.coverage = e.coverage.data();
+    if (!e.material.empty()) {
+        in.material = e.material.data();
+        in.uniform_material = e.uniform_material;
+        in.first_material = e.first_material;
+    }
+    in.host_invalid = e.host_invalid;
+    return in;
+}
+
+template <class T>
+const cl::Buffer& Dispatcher::upload(GrowBuffer& b, const T* data, std::size_t n) {
+    const cl::Buffer& buf = b.ensure(context_, CL_MEM_READ_ONLY, n * sizeof(T));
+    b.write(queue_, data, n * sizeof(T));
+    return buf;
+}
+
+FrameInputs Dispatcher::facet_inputs(const Mesh& mesh, const Scene& scene, const ShadeOptions& o, ShadeStats& st) {
+    const std::size_t nv = mesh.positions.size(), nt = mesh.triangle_count(), padded = padded_pixels(nt);
+    // The facet program: compiled as the vertex program would be, without a uniform material.
+    Packed pk = pack(scene, o, SurfaceTraits{false, true, false, 0, false});
+    pk.features.vw = vector_width_;
+    pk.features.pixvec = vector_width_ >= 16 ? 2 : 1;
+    const ProgramCache::Lookup look = cache_.get(pk.features);
+    st.build_ms += look.build_ms;
+
+    for (int c = 0; c < 3; ++c) {
+        std::vector<float>& soa = facet_soa_[std::size_t(c)];
+        soa.resize(std::max<std::size_t>(nv, 1));
+        for (std::size_t i = 0; i < nv; ++i) soa[i] = mesh.positions[i][c];
+    }
+    std::array<cl::Buffer, 3> vertices;
+    for (std::size_t c = 0; c < 3; ++c) vertices[c] = upload(facet_pts_[c], facet_soa_[c].data(), facet_soa_[c].size());
+    const cl::Buffer& idx = upload(facet_idx_, mesh.indices.data(), mesh.indices.size());
+    for (std::size_t c = 0; c < 6; ++c) {
+        facet_planes_[c] = facet_out_[c].ensure(context_, CL_MEM_READ_WRITE, padded * sizeof(float));
+        if (padded > nt) // the padding is background: a zero normal
+            queue_.enqueueFillBuffer(facet_planes_[c], 0.0f, nt * sizeof(float), (padded - nt) * sizeof(float));
+    }
+    cl::Kernel& k = look.program->facets;
+    bind(k, FacetArgs{&vertices, &idx, cls_uint(nt), &facet_planes_});
+    cl::Event ev;
+    queue_.enqueueNDRangeKernel(k, cl::NullRange, cl::NDRange(nt), cl::NullRange, nullptr, &ev);
+
+    FrameInputs in;
+    in.width = int(nt);
+    in.height = 1;
+    in.gb_format = gb_code(o.precision);
+    in.device_planes = &facet_planes_;
+    in.plane_bytes = padded * sizeof(float);
+    in.allow_cull = false;
+    facet_material_.assign(padded, 0u);
+    for (std::size_t t = 0; t < nt; ++t) facet_material_[t] = mesh.material_of(t);
+    std::unique_ptr<GBuffer> normals; // read back only if some index is out of range
+    scan_materials(facet_material_.data(), nt, int(nt), scene.materials.size(),
+                   [&](std::size_t i) {
+                       if (!normals) normals = std::make_unique<GBuffer>(read_facets(in));
+                       return normals->is_background(i);
+                   },
+                   in);
+    in.device_event = ev; // timed with the shading, which waits for it (in-order queue)
+    return in;
+}
+
+GBuffer Dispatcher::read_facets(const FrameInputs& in) {
+    GBuffer g(in.width, in.height, false, false);
+    AlignedVector<float>* dst[6] = {&g.px, &g.py, &g.pz, &g.nx, &g.ny, &g.nz};
+    for (std::size_t c = 0; c < 6; ++c)
+        queue_.enqueueReadBuffer((*in.device_planes)[c], CL_TRUE, 0, dst[c]->size() * sizeof(float), dst[c]->data());
+    return g;
+}
+
+Packed Dispatcher::plan(const FrameInputs& in, const Scene& scene, const ShadeOptions& o) const {
+    const bool has_material = in.material != nullptr;
+    SurfaceTraits s;
+    s.has_coverage = in.coverage != nullptr;
+    s.has_material_plane = has_material;
+    s.uniform_material = has_material ? in.uniform_material : true;
+    s.uniform_index = in.first_material < scene.materials.size() ? in.first_material : 0;
+    // Half positions are camera-relative (half's range ends at 65504): no culling.
+    s.allow_cull = in.allow_cull && in.gb_format != CLS_GB_HALF;
+    Packed pk = pack(scene, o, s, in.origin);
+    pk.features.vw = vector_width_;
+    pk.features.pixvec = vector_width_ >= 16 ? 2 : 1;
+    cls_frame& f = pk.records.frame;
+    f.width = cls_uint(in.width);
+    f.height = cls_uint(in.height);
+    const int tile_w = pk.features.tile_w();
+    f.tiles_x = cls_uint((in.width + tile_w - 1) / tile_w);
+    return pk;
+}
+
+void Dispatcher::prepare(const FrameInputs& in, const Scene& scene, const ShadeOptions& o, ShadeStats& st) {
+    const Packed pk = plan(in, scene, o);
+    const ProgramCache::Lookup look = cache_.get(pk.features);
+    st.build_ms += look.build_ms;
+    st.cache_hit = look.hit;
+    st.build_options = look.program->options + "\n" + pk.features.defines();
+}
+
+std::size_t Dispatcher::run(const FrameInputs& in, const Scene& scene, const ShadeOptions& o, float* out,
+                            std::size_t out_floats, ShadeStats& st) {
+    const std::size_t npix = std::size_t(in.width) * std::size_t(in.height);
+    const std::size_t padded = padded_pixels(npix);
+    Packed pk = plan(in, scene, o);
+    const Features& ft = pk.features;
+    const SceneRecords& rec = pk.records;
+    const cls_frame& f = rec.frame;
+    const int tile_w = ft.tile_w(), tile_h = Features::tile_h;
+    const cls_uint tiles_y = cls_uint((in.height + tile_h - 1) / tile_h);
+
+    const ProgramCache::Lookup look = cache_.get(ft);
+    st.build_ms += look.build_ms;
+    st.cache_hit = look.hit;
+    st.build_options = look.program->options + "\n" + ft.defines();
+
+    const cl_mem_flags ro = CL_MEM_READ_ONLY;
+    auto wrap = [&](int slot, const void* p, std::size_t bytes) -> const cl::Buffer& {
+        return inputs_[std::size_t(slot)].wrap(context_, ro, p, bytes);
+    };
+    Planes wrapped;
+    if (in.device_planes == nullptr)
+        for (std::size_t c = 0; c < 6; ++c) {
+            const bool shared = in.gb_format == CLS_GB_OCT16 && c > 3; // oct16: one packed normal plane
+            wrapped[c] = shared ? wrapped[3] : wrap(int(c), in.planes[c], in.plane_bytes);
+        }
+    const Planes& planes = in.device_planes != nullptr ? *in.device_planes : wrapped;
+    static const std::uint32_t kMaterialZero[1] = {0u};
+    const cl::Buffer& mat = in.material == nullptr ? upload(dummy_material_, kMaterialZero, 1)
+                                                   : wrap(6, in.material, padded * 4);
+    const cl::Buffer& cov = in.coverage != nullptr ? wrap(7, in.coverage, padded * sizeof(float)) : planes[0];
+    const cl::Buffer& dirs_b = upload(dirs_, rec.dirs.data(), rec.dirs.size());
+    const cl::Buffer& points_b = upload(points_, rec.points.data(), rec.points.size());
+    const cl::Buffer& spots_b = upload(spots_, rec.spots.data(), rec.spots.size());
+    const cl::Buffer& areas_b = upload(areas_, rec.areas.data(), rec.areas.size());
+    const cl::Buffer& mats_b = upload(materials_, rec.materials.data(), rec.materials.size());
+    const std::size_t tiles = std::size_t(f.tiles_x) * tiles_y;
+    const std::size_t mask_words = tiles * std::max<cls_uint>(f.cull_words, 1);
+    const cl::Buffer& masks_b = masks_.ensure(context_, CL_MEM_READ_WRITE, mask_words * 4);
+    const cl::Buffer& out_b = output_.wrap(context_, CL_MEM_WRITE_ONLY, out, out_floats * sizeof(float));
+    // The counter only ever grows: a frame's count is the difference (mod 2^32), so no
+    // command resets it per frame.
+    const bool fresh = invalid_counter_.bytes == 0;
+    const cl::Buffer& counter = invalid_counter_.ensure(context_, CL_MEM_READ_WRITE, 4);
+    if (fresh) {
+        const cls_uint zero = 0;
+        queue_.enqueueWriteBuffer(counter, CL_TRUE, 0, 4, &zero);
+        invalid_total_ = 0;
+    }
+
+    cl::Event events[3];
+    if (in.device_event() != nullptr) events[0] = in.device_event;
+    const std::size_t per_item = std::size_t(ft.vw * ft.pixvec);
+    if (ft.cull) {
+        cl::Kernel& k = look.program->cull;
+        bind(k, CullArgs{&planes, &cov, &f, &points_b, &spots_b, &masks_b});
+        // One work-item per tile; on a CPU also one per work-group (no work-item loop
+        // for PoCL to split into regions).
+        queue_.enqueueNDRangeKernel(k, cl::NullRange, cl::NDRange(f.tiles_x, tiles_y),
+                                    per_item > 1 ? cl::NDRange(1, 1) : cl::NullRange, nullptr, &events[1]);
+    }
+    cl::Kernel& k = look.program->shade;
+    bind(k, ShadeArgs{&planes, &mat, &cov, &out_b, &f, &dirs_b, &points_b, &spots_b, &areas_b, &mats_b,
+                      &masks_b, &counter});
+    if (ft.cull) {
+        if (per_item > 1) { // CPU: one work-item per tile, looping over its rows
+            queue_.enqueueNDRangeKernel(k, cl::NullRange, cl::NDRange(f.tiles_x, tiles_y), cl::NDRange(1, 1),
+                                        nullptr, &events[2]);
+        } else { // GPU: a work-group per tile, a work-item per pixel
+            const std::size_t lx = std::size_t(tile_w), ly = std::size_t(tile_h);
+            queue_.enqueueNDRangeKernel(k, cl::NullRange, cl::NDRange(std::size_t(f.tiles_x) * lx, tiles_y * ly),
+                                        cl::NDRange(lx, ly), nullptr, &events[2]);
+        }
+    } else {
+        const std::size_t local = per_item == 1 ? 256 : 1;
+        const std::size_t per_work_item = per_item * std::size_t(ft.chunks());
+        std::size_t items = (npix + per_work_item - 1) / per_work_item;
+        items = (items + local - 1) / local * local;
+        if (items > 0)
+            queue_.enqueueNDRangeKernel(k, cl::NullRange, cl::NDRange(items), cl::NDRange(local), nullptr, &events[2]);
+    }
+    // Map/unmap: makes the results visible in the caller's memory (no copy on a CPU).
+    // One blocking call waits for all three (an in-order queue): each blocking call
+    // is a round trip through PoCL's worker threads.
+    void* mapped = queue_.enqueueMapBuffer(out_b, CL_FALSE, CL_MAP_READ, 0, out_floats * sizeof(float));
+    queue_.enqueueUnmapMemObject(out_b, mapped);
+    cls_uint total = 0;
+    queue_.enqueueReadBuffer(counter, CL_TRUE, 0, 4, &total);
+    const std::size_t invalid = std::size_t(cls_uint(total - invalid_total_)) + in.host_invalid;
+    invalid_total_ = total;
+    st.invalid_pixels += invalid;
+    for (const cl::Event& e : events) {
+        if (e() == nullptr) continue;
+        const auto t0 = e.getProfilingInfo<CL_PROFILING_COMMAND_START>();
+        const auto t1 = e.getProfilingInfo<CL_PROFILING_COMMAND_END>();
+        st.kernel_ms += double(t1 - t0) * 1e-6;
+    }
+    st.lights_per_pixel = double(rec.points.size() + rec.spots.size() + rec.areas.size() + rec.dirs.size());
+    if (ft.cull && o.cull_stats) st.lights_per_pixel = cull_lights_per_pixel(pk, tiles, mask_words);
+    return invalid;
+}
+
+/// The lights each tile kept, averaged over tiles, plus the unculled area and
+/// directional lights: one blocking read of the masks (ShadeOptions::cull_stats).
+double Dispatcher::cull_lights_per_pixel(const Packed& pk, std::size_t tiles, std::size_t mask_words) {
+    mask_copy_.resize(mask_words);
+    queue_.enqueueReadBuffer(masks_.buf, CL_TRUE, 0, mask_words * 4, mask_copy_.data());
+    const std::size_t words = pk.records.frame.cull_words;
+    std::size_t bits = 0;
+    for (std::size_t t = 0; t < tiles; ++t)
+        for (std::size_t w = 0; w < words; ++w) bits += std::size_t(__builtin_popcount(mask_copy_[t * words + w]));
+    return double(bits) / double(std::max<std::size_t>(tiles, 1)) +
+           double(pk.records.areas.size() + pk.records.dirs.size());
+}
+
+} // namespace clshade::detail

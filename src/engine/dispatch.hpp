@@ -1,0 +1,94 @@
+// Internal: one deferred dispatch (buffers, culling, shading, statistics) on one
+// device queue, and the inputs it reads.
+#pragma once
+#include <array>
+#include <cstdint>
+#include <vector>
+
+#include <clshade/engine.hpp>
+#include <clshade/mesh.hpp>
+
+#include "engine/buffers.hpp"
+#include "engine/device.hpp"
+#include "engine/gbuffer_encoding.hpp"
+#include "engine/kernel_args.hpp"
+#include "engine/program_cache.hpp"
+
+namespace clshade::detail {
+
+/// What one deferred dispatch reads, in the kernel's storage format: host memory that
+/// a CPU device uses in place, or planes already on the device.
+struct FrameInputs {
+    int width = 0, height = 0;
+    int gb_format = CLS_GB_FLOAT;
+    const void* planes[6] = {};        ///< px py pz nx ny nz (oct16: nx is the packed plane)
+    const Planes* device_planes = nullptr; ///< instead of `planes` (float, facets)
+    std::size_t plane_bytes = 0;       ///< bytes of each plane, padded
+    const std::uint32_t* material = nullptr; ///< null: every pixel has material 0
+    bool uniform_material = true;
+    std::uint32_t first_material = 0;
+    const float* coverage = nullptr;   ///< null: none
+    glm::dvec3 origin{0.0};            ///< positions are relative to it (half)
+    std::size_t host_invalid = 0;      ///< lit pixels the encoding made background (oct16)
+    bool allow_cull = true;            ///< a 2-D image (not vertices or facets)
+    cl::Event device_event;            ///< the kernel that wrote device_planes (timed with the frame)
+};
+
+class Dispatcher {
+public:
+    Dispatcher(SelectedDevice device, const EngineOptions& options);
+
+    const DeviceInfo& info() const { return sel_.info; }
+    ProgramCacheStats cache_stats() const { return cache_.stats(); }
+
+    /// The inputs of a G-buffer (validated by check_gbuffer) in `p`'s storage format;
+    /// scans material indices (throws ValidationError for one out of range at a lit
+    /// pixel). Half and oct16 are converted into the dispatcher's planes.
+    FrameInputs inputs_of(const GBuffer& g, const Scene& scene, Precision p);
+    /// The same from an encoded G-buffer: nothing is scanned or converted.
+    FrameInputs inputs_of(const EncodedGBuffer::Data& e, const Scene& scene, const ShadeOptions& o);
+    /// Facet centroids and normals computed on the device into the dispatcher's planes
+    /// (one work-item per triangle), as the inputs of a one-row dispatch.
+    FrameInputs facet_inputs(const Mesh& mesh, const Scene& scene, const ShadeOptions& o, ShadeStats& st);
+    /// The facet planes read back into a G-buffer (error reports only).
+    GBuffer read_facets(const FrameInputs& in);
+
+    /// The program `in` would use, built now unless cached (build_ms, cache_hit, build_options).
+    void prepare(const FrameInputs& in, const Scene& scene, const ShadeOptions& o, ShadeStats& st);
+    /// Shades `in` into `out` (3 floats per pixel, padded). Adds to st's kernel_ms,
+    /// build_ms and invalid_pixels; returns the invalid pixels of this dispatch (the
+    /// caller reports them unless o.mask_invalid).
+    std::size_t run(const FrameInputs& in, const Scene& scene, const ShadeOptions& o, float* out,
+                    std::size_t out_floats, ShadeStats& st);
+
+private:
+    Packed plan(const FrameInputs& in, const Scene& scene, const ShadeOptions& o) const;
+    template <class T>
+    const cl::Buffer& upload(GrowBuffer& b, const T* data, std::size_t n);
+    double cull_lights_per_pixel(const Packed& pk, std::size_t tiles, std::size_t mask_words);
+
+    SelectedDevice sel_;
+    int vector_width_;
+    cl::Context context_;
+    cl::CommandQueue queue_;
+    ProgramCache cache_;
+    std::array<HostBuffer, 8> inputs_;
+    HostBuffer output_;
+    GrowBuffer dirs_, points_, spots_, areas_, materials_, masks_, dummy_material_;
+    GrowBuffer invalid_counter_;
+    cls_uint invalid_total_ = 0; ///< the counter's value after the last dispatch
+    std::vector<cls_uint> mask_copy_; ///< cull masks read back (ShadeOptions::cull_stats)
+    // Compressed G-buffers are encoded into these (engine-owned, reused).
+    std::array<AlignedVector<std::uint16_t>, 6> half_planes_;
+    AlignedVector<std::uint32_t> oct_plane_;
+    AlignedVector<float> cov_plane_;
+    // Facets: vertex planes and indices in, centroid/normal planes out (device-owned).
+    std::array<std::vector<float>, 3> facet_soa_;
+    std::array<GrowBuffer, 3> facet_pts_;
+    GrowBuffer facet_idx_;
+    std::array<GrowBuffer, 6> facet_out_;
+    Planes facet_planes_;
+    AlignedVector<std::uint32_t> facet_material_;
+};
+
+} // namespace clshade::detail

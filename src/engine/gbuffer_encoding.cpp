@@ -1,0 +1,208 @@
+#include "engine/gbuffer_encoding.hpp"
+
+#include <algorithm>
+#include <atomic>
+#include <cmath>
+#include <cstring>
+#include <limits>
+#include <sstream>
+#include <thread>
+#include <vector>
+
+#if defined(__x86_64__)
+#include <immintrin.h>
+#endif
+
+#include <clshade/error.hpp>
+
+#include "engine/features.hpp"
+
+namespace clshade::detail {
+namespace {
+
+/// f(begin, end) over [0, n) in contiguous blocks on every hardware thread.
+template <class F>
+void parallel_for(std::size_t n, F&& f) {
+    const std::size_t threads = std::max(1u, std::thread::hardware_concurrency());
+    if (threads == 1 || n < 65536) {
+        f(std::size_t(0), n);
+        return;
+    }
+    std::vector<std::thread> pool;
+    const std::size_t block = (n + threads - 1) / threads;
+    for (std::size_t t = 1; t < threads; ++t) {
+        const std::size_t lo = std::min(n, t * block), hi = std::min(n, lo + block);
+        pool.emplace_back([&f, lo, hi] { f(lo, hi); });
+    }
+    f(std::size_t(0), std::min(n, block));
+    for (std::thread& t : pool) t.join();
+}
+
+#if defined(__x86_64__) && defined(__GNUC__)
+__attribute__((target("avx,f16c"))) void floats_to_halves_f16c(const float* in, std::uint16_t* out, std::size_t n) {
+    std::size_t i = 0;
+    for (; i + 8 <= n; i += 8) {
+        const __m128i h = _mm256_cvtps_ph(_mm256_loadu_ps(in + i), _MM_FROUND_TO_NEAREST_INT);
+        _mm_storeu_si128(reinterpret_cast<__m128i*>(out + i), h);
+    }
+    for (; i < n; ++i) out[i] = float_to_half(in[i]);
+}
+#endif
+
+} // namespace
+
+void check_gbuffer(const GBuffer& g) {
+    if (g.width < 0) throw ValidationError("gbuffer.width", "is negative (" + std::to_string(g.width) + ")");
+    if (g.height < 0) throw ValidationError("gbuffer.height", "is negative (" + std::to_string(g.height) + ")");
+    const std::size_t need = padded_pixels(g.pixel_count());
+    auto check = [&](const char* name, std::size_t have, bool optional) {
+        if (optional && have == 0) return;
+        if (have < need)
+            throw ValidationError(std::string("gbuffer.") + name,
+                                  "holds " + std::to_string(have) + " entries, needs padded_pixels(" +
+                                      std::to_string(g.width) + " * " + std::to_string(g.height) +
+                                      ") = " + std::to_string(need) + " (construct with GBuffer(w, h))");
+    };
+    check("px", g.px.size(), false); check("py", g.py.size(), false); check("pz", g.pz.size(), false);
+    check("nx", g.nx.size(), false); check("ny", g.ny.size(), false); check("nz", g.nz.size(), false);
+    check("material", g.material.size(), true);
+    check("coverage", g.coverage.size(), true);
+}
+
+std::uint16_t float_to_half(float f) {
+    // Round-to-nearest-even float -> IEEE half, saturating to +-65504 (finite input
+    // stays finite), denormals kept.
+    std::uint32_t x;
+    std::memcpy(&x, &f, 4);
+    const std::uint32_t sign = (x >> 16) & 0x8000u;
+    x &= 0x7fffffffu;
+    if (x > 0x7f800000u) return std::uint16_t(sign | 0x7e00u);  // NaN stays NaN (the kernel masks it)
+    if (x == 0x7f800000u) return std::uint16_t(sign | 0x7c00u); // Inf stays Inf
+    if (x >= 0x477fe000u) return std::uint16_t(sign | 0x7bffu); // finite beyond 65504 saturates
+    if (x < 0x38800000u) {                                     // below half's normal range
+        if (x < 0x33000000u) return std::uint16_t(sign);       // rounds to 0
+        const std::uint32_t e = x >> 23, m = (x & 0x7fffffu) | 0x800000u;
+        const std::uint32_t shift = 126 - e; // 14..24
+        std::uint32_t h = m >> shift;
+        const std::uint32_t rem = m & ((1u << shift) - 1u), half = 1u << (shift - 1);
+        if (rem > half || (rem == half && (h & 1u))) ++h;
+        return std::uint16_t(sign | h);
+    }
+    std::uint32_t h = ((x - 0x38000000u) >> 13);
+    const std::uint32_t rem = x & 0x1fffu;
+    if (rem > 0x1000u || (rem == 0x1000u && (h & 1u))) ++h;
+    return std::uint16_t(sign | h);
+}
+
+/// The F16C instruction where the CPU has it (it rounds finite values beyond 65504 to
+/// Inf: those are clamped first), else the portable bit manipulation.
+void floats_to_halves(float* in, std::uint16_t* out, std::size_t n) {
+#if defined(__x86_64__) && defined(__GNUC__)
+    static const bool f16c = __builtin_cpu_supports("f16c") && __builtin_cpu_supports("avx");
+    if (f16c) {
+        for (std::size_t i = 0; i < n; ++i) // finite input must stay finite (SPEC)
+            if (std::fabs(in[i]) > 65504.0f && std::fabs(in[i]) <= std::numeric_limits<float>::max())
+                in[i] = std::copysign(65504.0f, in[i]);
+        floats_to_halves_f16c(in, out, n);
+        return;
+    }
+#endif
+    for (std::size_t i = 0; i < n; ++i) out[i] = float_to_half(in[i]);
+}
+
+std::uint32_t oct_encode(float x, float y, float z) {
+    const float s = std::fabs(x) + std::fabs(y) + std::fabs(z);
+    if (!(s > 0 && s <= std::numeric_limits<float>::max())) return 0u; // no direction
+    float u = x / s, v = y / s;
+    if (z < 0) {
+        const float ou = (1 - std::fabs(v)) * (u >= 0 ? 1.f : -1.f);
+        const float ov = (1 - std::fabs(u)) * (v >= 0 ? 1.f : -1.f);
+        u = ou;
+        v = ov;
+    }
+    auto q = [](float t) {
+        return std::uint32_t(std::lround(std::clamp((t + 1.0f) * 0.5f, 0.0f, 1.0f) * 65535.0f));
+    };
+    return q(u) | (q(v) << 16);
+}
+
+void encode_half(const GBuffer& g, const glm::dvec3& eye, std::size_t padded,
+                 std::array<AlignedVector<std::uint16_t>, 6>& half_planes) {
+    for (auto& h : half_planes) h.resize(padded);
+    parallel_for(padded, [&](std::size_t lo, std::size_t hi) {
+        constexpr std::size_t kBlock = 1024;
+        alignas(64) float tmp[6][kBlock];
+        for (std::size_t b = lo; b < hi; b += kBlock) {
+            const std::size_t n = std::min(kBlock, hi - b);
+            for (std::size_t i = 0; i < n; ++i) { // vectorised by the compiler
+                const std::size_t j = b + i;
+                tmp[0][i] = float(double(g.px[j]) - eye.x);
+                tmp[1][i] = float(double(g.py[j]) - eye.y);
+                tmp[2][i] = float(double(g.pz[j]) - eye.z);
+                const double x = g.nx[j], y = g.ny[j], z = g.nz[j];
+                const double m = std::max(std::fabs(x), std::max(std::fabs(y), std::fabs(z)));
+                // In double, dividing by the largest component first: any length,
+                // 1e-30 or 1e30 or denormal, keeps its direction; then normalise.
+                const bool keep = m > 0 && m <= std::numeric_limits<double>::max();
+                const double k = keep ? 1.0 / m : 1.0;
+                const double ux = x * k, uy = y * k, uz = z * k;
+                const double inv = 1.0 / std::sqrt(std::max(ux * ux + uy * uy + uz * uz, 1e-30));
+                tmp[3][i] = keep ? float(ux * inv) : float(x); // zero and non-finite stay
+                tmp[4][i] = keep ? float(uy * inv) : float(y);
+                tmp[5][i] = keep ? float(uz * inv) : float(z);
+            }
+            for (int c = 0; c < 6; ++c) floats_to_halves(tmp[c], half_planes[std::size_t(c)].data() + b, n);
+        }
+    });
+}
+
+std::size_t encode_oct(const GBuffer& g, std::size_t padded, AlignedVector<std::uint32_t>& oct_plane,
+                       AlignedVector<float>& cov_plane) {
+    oct_plane.resize(padded);
+    cov_plane.resize(padded);
+    const std::size_t npix = g.pixel_count();
+    std::atomic<std::size_t> bad{0};
+    parallel_for(padded, [&](std::size_t lo, std::size_t hi) {
+        std::size_t local_bad = 0;
+        for (std::size_t i = lo; i < hi; ++i) {
+            bool bg = i >= npix || g.is_background(i);
+            if (!bg && !(std::isfinite(g.nx[i]) && std::isfinite(g.ny[i]) && std::isfinite(g.nz[i]))) {
+                ++local_bad;
+                bg = true;
+            }
+            oct_plane[i] = bg ? 0u : oct_encode(g.nx[i], g.ny[i], g.nz[i]);
+            cov_plane[i] = bg ? 0.0f : 1.0f;
+        }
+        bad += local_bad;
+    });
+    return bad;
+}
+
+std::size_t find_invalid(const GBuffer& g, std::string& field, std::string& message, bool first_only) {
+    const AlignedVector<float>* planes[6] = {&g.px, &g.py, &g.pz, &g.nx, &g.ny, &g.nz};
+    const char* names[6] = {"P.x", "P.y", "P.z", "N.x", "N.y", "N.z"};
+    std::size_t count = 0;
+    for (std::size_t i = 0; i < g.pixel_count(); ++i) {
+        if (g.is_background(i)) continue;
+        for (int c = 0; c < 6; ++c) {
+            const float v = (*planes[c])[i];
+            if (std::isfinite(v)) continue;
+            if (count++ == 0) {
+                std::ostringstream o;
+                o << v << " at pixel (" << i % std::size_t(g.width) << ", " << i / std::size_t(g.width)
+                  << ") (the first in scanline order; ShadeOptions::mask_invalid shades such pixels as background)";
+                field = std::string("gbuffer.") + names[c];
+                message = o.str();
+                if (first_only) return 1;
+            }
+            break;
+        }
+    }
+    if (count == 0) {
+        field = "gbuffer";
+        message = "non-finite values at lit pixels";
+    }
+    return count;
+}
+
+} // namespace clshade::detail

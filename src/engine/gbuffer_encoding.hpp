@@ -1,0 +1,62 @@
+// Internal: G-buffer validation and the storage formats of the precision modes (half
+// planes, octahedral normals), and EncodedGBuffer's data. No OpenCL here.
+#pragma once
+#include <array>
+#include <cstdint>
+#include <string>
+
+#include <clshade/engine.hpp>
+#include <clshade/gbuffer.hpp>
+
+namespace clshade::detail {
+
+/// Throws ValidationError naming the field (gbuffer.width, gbuffer.px, ...) unless the
+/// size is non-negative and every array holds padded_pixels(width * height) entries
+/// (material and coverage may be empty). Allocates nothing.
+void check_gbuffer(const GBuffer& g);
+
+/// Round-to-nearest-even float -> IEEE half, saturating finite values to +-65504.
+std::uint16_t float_to_half(float f);
+/// The same for n values (F16C where the CPU has it); clamps `in` beyond 65504 first.
+void floats_to_halves(float* in, std::uint16_t* out, std::size_t n);
+
+/// Octahedral encoding of a normal (any non-zero finite length) into 2 x 16 bits: u in
+/// the low half, v in the high half, each round((t + 1) / 2 * 65535). A vector without a
+/// direction (zero, or a component NaN/Inf) encodes as 0, what background pixels hold.
+std::uint32_t oct_encode(float x, float y, float z);
+
+/// Half G-buffer: positions relative to `eye` and unit normals, `padded` pixels.
+void encode_half(const GBuffer& g, const glm::dvec3& eye, std::size_t padded,
+                 std::array<AlignedVector<std::uint16_t>, 6>& half_planes);
+/// Octahedral normals and an explicit coverage plane; returns how many lit pixels had
+/// a NaN/Inf normal (those become background, counted).
+std::size_t encode_oct(const GBuffer& g, std::size_t padded, AlignedVector<std::uint32_t>& oct_plane,
+                       AlignedVector<float>& cov_plane);
+/// Lit pixels with a NaN/Inf input; the first (scanline order) as an error's field and
+/// message. With `first_only`, stops there (and returns 1).
+std::size_t find_invalid(const GBuffer& g, std::string& field, std::string& message, bool first_only);
+
+} // namespace clshade::detail
+
+namespace clshade {
+
+struct EncodedGBuffer::Data {
+    int width = 0, height = 0;
+    Precision precision = Precision::Precise;
+    dvec3 origin{0.0};
+    std::array<AlignedVector<float>, 6> float_planes;          ///< float formats (oct16: positions)
+    std::array<AlignedVector<std::uint16_t>, 6> half_planes;   ///< half
+    AlignedVector<std::uint32_t> oct_plane;                    ///< oct16 normals
+    AlignedVector<float> coverage;                             ///< oct16: always; else as given
+    AlignedVector<std::uint32_t> material;                     ///< empty: all 0
+    bool uniform_material = true;
+    std::uint32_t first_material = 0;
+    bool has_lit_material = false;       ///< some lit pixel has a material index
+    std::uint32_t max_lit_material = 0;  ///< the largest index at a lit pixel
+    std::size_t max_lit_material_pixel = 0;
+    std::size_t host_invalid = 0;        ///< oct16: NaN/Inf normals made background
+    std::size_t invalid_pixels = 0;      ///< lit pixels with NaN/Inf input
+    std::string invalid_field, invalid_message; ///< the first of them, as an error
+};
+
+} // namespace clshade

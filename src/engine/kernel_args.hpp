@@ -1,0 +1,49 @@
+// Internal: each kernel's arguments, bound in one place beside the kernel's signature.
+#pragma once
+#include <array>
+
+#include "engine/opencl.hpp"
+#include "types.h"
+
+namespace clshade::detail {
+
+/// G-buffer planes px py pz nx ny nz in the program's GB_FORMAT (oct16: nx ny nz are
+/// the same packed plane).
+using Planes = std::array<cl::Buffer, 6>;
+
+/// deferred.cl:
+///   shade_deferred(gpx, gpy, gpz, gnx, gny, gnz, const uint* gmat, const float* gcov,
+///                  float* out, const cls_frame frame, const cls_dir_light* dirs,
+///                  const cls_pos_light* points, spots, areas, const cls_material* mats,
+///                  const uint* cull_masks, volatile uint* invalid_count)
+struct ShadeArgs {
+    const Planes* planes;
+    const cl::Buffer *material, *coverage, *out;
+    const cls_frame* frame;
+    const cl::Buffer *dirs, *points, *spots, *areas, *materials, *cull_masks, *invalid_count;
+};
+void bind(cl::Kernel& shade_deferred, const ShadeArgs& a);
+
+/// cull.cl:
+///   cull_tiles(gpx, gpy, gpz, gnx, gny, gnz (float), const float* gcov, const cls_frame frame,
+///              const cls_pos_light* points, spots, uint* masks)
+struct CullArgs {
+    const Planes* planes;
+    const cl::Buffer* coverage;
+    const cls_frame* frame;
+    const cl::Buffer *points, *spots, *masks;
+};
+void bind(cl::Kernel& cull_tiles, const CullArgs& a);
+
+/// vertex.cl:
+///   facet_points(const float* vx, vy, vz, const uint* idx, const uint n_tri,
+///                float* px, py, pz, nx, ny, nz)
+struct FacetArgs {
+    const std::array<cl::Buffer, 3>* vertices;
+    const cl::Buffer* indices;
+    cls_uint n_tri;
+    const Planes* out;
+};
+void bind(cl::Kernel& facet_points, const FacetArgs& a);
+
+} // namespace clshade::detail

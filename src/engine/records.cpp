@@ -1,0 +1,170 @@
+#include "engine/records.hpp"
+
+#include <algorithm>
+#include <cmath>
+#include <limits>
+
+#include <glm/geometric.hpp>
+
+#include "engine/features.hpp"
+
+namespace clshade::detail {
+
+// The records crossing to the kernels: one definition (kernels/types.h), checked here.
+static_assert(sizeof(cls_dir_light) == 8 * 4);
+static_assert(sizeof(cls_pos_light) == 24 * 4);
+static_assert(offsetof(cls_pos_light, ax) == 14 * 4);
+static_assert(offsetof(cls_pos_light, cull_radius) == 20 * 4);
+static_assert(sizeof(cls_material) == 12 * 4);
+static_assert(offsetof(cls_material, shininess) == 9 * 4);
+static_assert(sizeof(cls_frame) == 24 * 4);
+static_assert(offsetof(cls_frame, fog_mode) == 23 * 4);
+static_assert(offsetof(cls_frame, width) == 14 * 4);
+static_assert(offsetof(cls_frame, cull_words) == 22 * 4);
+
+/// The volatile keeps the rounding to float: GCC 12 at -O2 was seen to vectorise three
+/// of these calls and fold (double)(float)x back to x, which made every lo part 0.
+void split(double x, float& hi, float& lo) {
+    volatile float h = float(x);
+    hi = h;
+    lo = float(x - double(h));
+}
+
+float to_float_sat(double x) {
+    const double big = std::numeric_limits<float>::max();
+    if (!(x < big)) return std::numeric_limits<float>::max();
+    return float(std::max(x, 0.0));
+}
+
+double threshold_radius(const Light& l, double threshold) {
+    const double cmax = std::max({l.color.x, l.color.y, l.color.z});
+    if (cmax <= 0) return 1e-30; // contributes nothing anywhere
+    const double target = threshold / (2.0 * cmax); // att(d) <= target
+    const double kc = l.attenuation.kc, kl = l.attenuation.kl, kq = l.attenuation.kq;
+    const double need = 1.0 / target; // kc + kl d + kq d^2 >= need
+    if (kc >= need) return 1e-30;
+    double d;
+    if (kq > 0) d = (-kl + std::sqrt(kl * kl + 4 * kq * (need - kc))) / (2 * kq);
+    else d = (need - kc) / kl;
+    return std::max(d, l.radius); // inside the radius att is flat
+}
+
+namespace {
+
+cls_pos_light pack_positional(const Light& l, const glm::dvec3& S, const glm::dvec3& color,
+                              const glm::dvec3& origin, const ShadeOptions& o) {
+    cls_pos_light r{};
+    split(S.x - origin.x, r.sx, r.slx);
+    split(S.y - origin.y, r.sy, r.sly);
+    split(S.z - origin.z, r.sz, r.slz);
+    r.r = to_float_sat(color.x);
+    r.g = to_float_sat(color.y);
+    r.b = to_float_sat(color.z);
+    r.kc = float(l.attenuation.kc);
+    r.kl = float(l.attenuation.kl);
+    r.kq = float(l.attenuation.kq);
+    r.radius = float(l.radius);
+    r.inv_range2 = l.range ? float(1.0 / (*l.range * *l.range)) : 0.0f;
+    double cull = l.range ? *l.range : 0.0;
+    if (o.cull_threshold > 0 && l.type != LightType::Area) {
+        const double t = threshold_radius(l, o.cull_threshold);
+        cull = cull > 0 ? std::min(cull, t) : t;
+    }
+    r.cull_radius = float(cull);
+    r.exponent = 0;
+    return r;
+}
+
+void pack_light(const Light& l, const glm::dvec3& origin, const ShadeOptions& o, SceneRecords& pk) {
+    switch (l.type) {
+    case LightType::Ambient: break;
+    case LightType::Directional: {
+        cls_dir_light d{};
+        const glm::dvec3 L = -glm::normalize(l.direction);
+        d.lx = float(L.x); d.ly = float(L.y); d.lz = float(L.z);
+        d.r = to_float_sat(l.color.x); d.g = to_float_sat(l.color.y); d.b = to_float_sat(l.color.z);
+        pk.dirs.push_back(d);
+        break;
+    }
+    case LightType::Point: pk.points.push_back(pack_positional(l, l.position, l.color, origin, o)); break;
+    case LightType::Spot: {
+        cls_pos_light r = pack_positional(l, l.position, l.color, origin, o);
+        const glm::dvec3 axis = glm::normalize(l.direction);
+        r.ax = float(axis.x); r.ay = float(axis.y); r.az = float(axis.z);
+        const double rad = 3.14159265358979323846 / 180.0;
+        const double co = std::cos(l.outer_angle * rad), ci = std::cos(l.inner_angle * rad);
+        r.cos_outer = float(co);
+        const float span = float(ci) - float(co);
+        r.inv_cos_span = (l.inner_angle < l.outer_angle && span > 0) ? float(1.0 / (ci - co)) : 0.0f;
+        r.exponent = float(l.exponent);
+        pk.spots.push_back(r);
+        break;
+    }
+    case LightType::Area: { // k x k samples at the centres of a grid over the emitter
+        const glm::dvec3 m = glm::normalize(glm::cross(l.u, l.v));
+        const int k = l.samples;
+        const glm::dvec3 c = l.color / double(k * k);
+        for (int a = 0; a < k; ++a)
+            for (int b = 0; b < k; ++b) {
+                const double fu = (a + 0.5) / k - 0.5, fw = (b + 0.5) / k - 0.5;
+                const glm::dvec3 S = l.position + fu * l.u + fw * l.v;
+                cls_pos_light r = pack_positional(l, S, c, origin, o);
+                r.ax = float(m.x); r.ay = float(m.y); r.az = float(m.z);
+                pk.areas.push_back(r);
+            }
+        break;
+    }
+    }
+}
+
+cls_material pack_material(const Material& m, const glm::dvec3& Ia) {
+    cls_material r{};
+    r.ka_ia_r = to_float_sat(m.ka.x * Ia.x);
+    r.ka_ia_g = to_float_sat(m.ka.y * Ia.y);
+    r.ka_ia_b = to_float_sat(m.ka.z * Ia.z);
+    r.kd_r = float(m.kd.x); r.kd_g = float(m.kd.y); r.kd_b = float(m.kd.z);
+    r.ks_r = float(m.ks.x); r.ks_g = float(m.ks.y); r.ks_b = float(m.ks.z);
+    r.shininess = float(m.shininess);
+    return r;
+}
+
+} // namespace
+
+SceneRecords pack_records(const Scene& scene, const ShadeOptions& o, bool uniform_material,
+                          std::uint32_t uniform_index, const glm::dvec3& origin) {
+    SceneRecords pk;
+    for (const Light& l : scene.lights) pack_light(l, origin, o, pk);
+
+    const glm::dvec3 Ia = scene.total_ambient();
+    if (uniform_material) pk.materials.push_back(pack_material(scene.materials.at(uniform_index), Ia));
+    else
+        for (const Material& m : scene.materials) pk.materials.push_back(pack_material(m, Ia));
+
+    cls_frame& f = pk.frame;
+    split(scene.eye.x - origin.x, f.ex, f.elx);
+    split(scene.eye.y - origin.y, f.ey, f.ely);
+    split(scene.eye.z - origin.z, f.ez, f.elz);
+    f.bg_r = to_float_sat(scene.background.x);
+    f.bg_g = to_float_sat(scene.background.y);
+    f.bg_b = to_float_sat(scene.background.z);
+    f.fog_r = to_float_sat(scene.fog.color.x);
+    f.fog_g = to_float_sat(scene.fog.color.y);
+    f.fog_b = to_float_sat(scene.fog.color.z);
+    if (scene.fog.mode == FogMode::Linear) {
+        f.fog_a = float(scene.fog.end);
+        const double span = scene.fog.end - scene.fog.start;
+        f.fog_b2 = span > 0 ? float(1.0 / span) : 0.0f;
+        if (!(f.fog_b2 < std::numeric_limits<float>::infinity())) f.fog_b2 = 0.0f;
+    } else {
+        f.fog_a = float(scene.fog.density);
+    }
+    f.n_dir = cls_uint(pk.dirs.size());
+    f.n_point = cls_uint(pk.points.size());
+    f.n_spot = cls_uint(pk.spots.size());
+    f.n_area = cls_uint(pk.areas.size());
+    f.n_materials = cls_uint(pk.materials.size());
+    f.fog_mode = cls_uint(fog_code(scene.fog.mode));
+    return pk;
+}
+
+} // namespace clshade::detail

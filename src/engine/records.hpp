@@ -1,0 +1,38 @@
+// Internal: packing a scene into the records that cross to the kernels (kernels/types.h),
+// in double on the host. No OpenCL here.
+#pragma once
+#include <cstdint>
+#include <vector>
+
+#include <clshade/engine.hpp>
+#include <clshade/scene.hpp>
+
+#include "types.h"
+
+namespace clshade::detail {
+
+/// The light, material and frame records of one dispatch. The frame's size, tile and
+/// cull-word fields are the dispatcher's to fill.
+struct SceneRecords {
+    std::vector<cls_dir_light> dirs;
+    std::vector<cls_pos_light> points, spots, areas; ///< areas: one record per sample
+    std::vector<cls_material> materials;
+    cls_frame frame{};
+};
+
+/// A double as a float pair hi + lo (about 48 significant bits).
+void split(double x, float& hi, float& lo);
+/// x as a float in [0, FLT_MAX]: negatives are 0, beyond FLT_MAX (and NaN) FLT_MAX.
+float to_float_sat(double x);
+
+/// Radius beyond which a light's largest contribution colour * att(d) * 2 (kd + ks
+/// <= 2) is below `threshold`.
+double threshold_radius(const Light& l, double threshold);
+
+/// The scene's records. Positions are relative to `origin` (what the G-buffer's are
+/// relative to: the eye for half, else 0). `uniform_material`: only material
+/// `uniform_index` is packed; else every material. Materials carry ka * Ia.
+SceneRecords pack_records(const Scene& scene, const ShadeOptions& o, bool uniform_material,
+                          std::uint32_t uniform_index, const glm::dvec3& origin = glm::dvec3(0.0));
+
+} // namespace clshade::detail
