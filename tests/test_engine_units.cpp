@@ -306,6 +306,15 @@ TEST_CASE("the define prolog: every feature, in order, with the shared constants
     CHECK(f.chunks() == 1);
 }
 
+TEST_CASE("every macro of the define prolog has an #ifndef default in common.cl", "[units][kernel_source]") {
+    // Each kernel file compiles on its own (STYLE.md): the host's macros are overrides.
+    const std::string& common = embedded_file("common.cl");
+    for (const std::string& name : defined_names(Features{}.defines())) {
+        INFO(name);
+        CHECK(std::regex_search(common, std::regex("#ifndef " + name + "\\b")));
+    }
+}
+
 TEST_CASE("kernel source assembly resolves every include once", "[units][kernel_source]") {
     const std::string prolog = "/* test */\n#define VW 16\n";
     const std::string src = kernel_source(prolog);
