@@ -33,6 +33,7 @@
 // number or [x, y, z]. `eye` is required unless the camera gives it: `eye` and
 // `camera.position` default to each other and must agree when both are given.
 #pragma once
+#include <cstdint>
 #include <string>
 
 #include <clshade/io.hpp>
@@ -41,16 +42,25 @@
 
 namespace clshade {
 
+/// Limits on reading a scene file.
+struct SceneReadOptions {
+    /// Default of max_file_bytes: 256 MiB (about two million lights).
+    static constexpr std::uint64_t kDefaultMaxFileBytes = std::uint64_t(256) << 20;
+    /// A larger file is an IoError before it is read.
+    std::uint64_t max_file_bytes = kDefaultMaxFileBytes;
+};
+
 /// Reads and parses a scene file (lighting only; `meshes`/`camera` are checked for
-/// form but not built). The result has passed clshade::validate.
-Scene load_scene(const std::string& path);
+/// form but not built). The result has passed clshade::validate. Only a regular file
+/// is read (a FIFO or a device such as /dev/zero is an IoError), up to the size limit.
+Scene load_scene(const std::string& path, const SceneReadOptions& options = {});
 
 /// Parses scene JSON text; `source_name` is the file name used in messages.
 Scene parse_scene(const std::string& text, const std::string& source_name = "<scene>");
 
 /// Reads a scene file with its meshes (built and transformed to world space, OBJ paths
 /// relative to the file's directory), camera and image size.
-RenderScene load_render_scene(const std::string& path);
+RenderScene load_render_scene(const std::string& path, const SceneReadOptions& options = {});
 
 /// As load_render_scene, from text; relative OBJ paths are resolved against `base_dir`.
 RenderScene parse_render_scene(const std::string& text, const std::string& source_name,

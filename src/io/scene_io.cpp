@@ -9,6 +9,8 @@
 
 #include <algorithm>
 #include <cctype>
+#include <cerrno>
+#include <cstring>
 #include <cmath>
 #include <filesystem>
 #include <fstream>
@@ -19,6 +21,10 @@
 #include <string>
 #include <utility>
 #include <vector>
+
+#include <fcntl.h>
+#include <sys/stat.h>
+#include <unistd.h>
 
 #include <nlohmann/json.hpp>
 
@@ -89,7 +95,15 @@ std::string join(const std::vector<std::string>& names) {
 }
 
 std::string Context::sub(const std::string& path, const std::string& key) {
-    return path.empty() ? key : path + "." + key;
+    const std::string k = shorten(key);
+    return path.empty() ? k : path + "." + k;
+}
+
+std::string shorten(const std::string& text, std::size_t max_chars) {
+    if (text.size() <= max_chars) return text;
+    std::size_t cut = max_chars > 24 ? max_chars - 24 : max_chars;
+    while (cut > 0 && (static_cast<unsigned char>(text[cut]) & 0xC0) == 0x80) --cut; // whole UTF-8 characters
+    return text.substr(0, cut) + "...(" + std::to_string(text.size()) + " bytes)";
 }
 
 std::string Context::index(const std::string& path, std::size_t i) {
@@ -110,6 +124,7 @@ Object::Object(const Context& ctx, const json& j, std::string path,
         std::size_t best = 3;
         std::string suggestion;
         for (const std::string& a : allowed_) {
+            if (key.size() > a.size() + best) continue; // too far apart (and a huge key costs nothing)
             std::size_t d = edit_distance(key, a);
             if (d < best) best = d, suggestion = a;
         }
@@ -267,53 +282,81 @@ std::string describe(const std::string& what) {
     return s;
 }
 
-/// Rejects a key given twice in one object (nlohmann would keep the last silently).
-class DuplicateKeyCheck {
+/// Builds the DOM through nlohmann's SAX interface and rejects a key given twice in
+/// one object (nlohmann would keep the last silently). Not a parse callback: the
+/// callback parser scans the enclosing container at every object's end (quadratic in
+/// a list of a million lights); here each event costs O(log keys).
+class SceneSax {
 public:
-    DuplicateKeyCheck(const Context& ctx) : ctx_(ctx) {}
-    bool operator()(int, json::parse_event_t event, json& parsed) {
-        switch (event) {
-        case json::parse_event_t::object_start:
-            element_begins();
-            check_depth();
-            frames_.push_back(Frame{false, 0, {}, {}});
-            break;
-        case json::parse_event_t::array_start:
-            element_begins();
-            check_depth();
-            frames_.push_back(Frame{true, 0, {}, {}});
-            break;
-        case json::parse_event_t::key: {
-            Frame& f = frames_.back();
-            f.key = parsed.get<std::string>();
-            if (!f.keys.insert(f.key).second)
-                ctx_.fail(path(), "duplicate key (each key may appear once in an object)");
-            break;
-        }
-        case json::parse_event_t::value: element_begins(); break;
-        case json::parse_event_t::object_end:
-        case json::parse_event_t::array_end: frames_.pop_back(); break;
-        }
+    explicit SceneSax(const Context& ctx) : ctx_(ctx) {}
+    json result;
+
+    bool null() { return value(nullptr); }
+    bool boolean(bool v) { return value(v); }
+    bool number_integer(json::number_integer_t v) { return value(v); }
+    bool number_unsigned(json::number_unsigned_t v) { return value(v); }
+    bool number_float(json::number_float_t v, const json::string_t&) { return value(v); }
+    bool string(json::string_t& v) { return value(std::move(v)); }
+    bool binary(json::binary_t& v) { return value(json::binary(std::move(v))); }
+    bool start_object(std::size_t) { return open(json::value_t::object, false); }
+    bool start_array(std::size_t) { return open(json::value_t::array, true); }
+    bool key(json::string_t& k) {
+        Frame& f = frames_.back();
+        f.key = k;
+        if (stack_.back()->contains(k)) ctx_.fail(path(), "duplicate key (each key may appear once in an object)");
+        slot_ = &(*stack_.back())[k];
         return true;
+    }
+    bool end_object() { return close(); }
+    bool end_array() { return close(); }
+    [[noreturn]] bool parse_error(std::size_t, const std::string&, const nlohmann::detail::exception& ex) {
+        if (ex.id / 100 == 1) throw static_cast<const json::parse_error&>(ex);
+        if (ex.id / 100 == 4) throw static_cast<const json::out_of_range&>(ex);
+        throw std::runtime_error(ex.what());
     }
 
 private:
     /// No scene needs more than a handful of levels; a document nested thousands deep
     /// would overflow the stack when printed in a message (found by fuzzing).
     static constexpr std::size_t kMaxDepth = 64;
-    void check_depth() const {
-        if (frames_.size() >= kMaxDepth)
-            ctx_.fail(path(), "nested more than " + std::to_string(kMaxDepth) + " levels deep");
-    }
 
     struct Frame {
         bool is_array;
         std::size_t count; ///< elements begun so far (arrays)
         std::string key;   ///< the current key (objects)
-        std::set<std::string> keys;
     };
-    void element_begins() {
-        if (!frames_.empty() && frames_.back().is_array) ++frames_.back().count;
+
+    /// Where the next value goes: the root, the end of an array, an object's slot.
+    json* place(json&& v) {
+        if (stack_.empty()) {
+            result = std::move(v);
+            return &result;
+        }
+        if (frames_.back().is_array) {
+            ++frames_.back().count;
+            stack_.back()->push_back(std::move(v));
+            return &stack_.back()->back();
+        }
+        *slot_ = std::move(v);
+        return slot_;
+    }
+    template <class V>
+    bool value(V&& v) {
+        place(json(std::forward<V>(v)));
+        return true;
+    }
+    bool open(json::value_t type, bool is_array) {
+        json* j = place(json(type));
+        if (frames_.size() >= kMaxDepth)
+            ctx_.fail(path(), "nested more than " + std::to_string(kMaxDepth) + " levels deep");
+        stack_.push_back(j);
+        frames_.push_back(Frame{is_array, 0, {}});
+        return true;
+    }
+    bool close() {
+        stack_.pop_back();
+        frames_.pop_back();
+        return true;
     }
     std::string path() const {
         std::string p;
@@ -321,15 +364,27 @@ private:
             p = f.is_array ? Context::index(p, f.count - 1) : Context::sub(p, f.key);
         return p;
     }
+
     const Context& ctx_;
+    std::vector<json*> stack_;
     std::vector<Frame> frames_;
+    json* slot_ = nullptr;
 };
 
 } // namespace
 
 json parse_json(const std::string& text, const Context& ctx) {
+    // nlohmann's lexer takes a NUL byte for the end of the input: whatever follows
+    // would be ignored. JSON text has no raw NUL, so any is an error.
+    if (const std::size_t nul = text.find('\0'); nul != std::string::npos) {
+        auto [line, column] = line_column(text, nul);
+        throw FileValidationError(ctx.file + ":" + std::to_string(line) + ":" + std::to_string(column), "",
+                                  "invalid JSON: a NUL byte (JSON text cannot contain one)");
+    }
     try {
-        return json::parse(text, DuplicateKeyCheck(ctx));
+        SceneSax sax(ctx);
+        json::sax_parse(text, &sax, json::input_format_t::json, /*strict=*/true);
+        return std::move(sax.result);
     } catch (const json::parse_error& e) {
         std::size_t at = e.byte > 0 ? e.byte - 1 : 0;
         auto [line, column] = line_column(text, at);
@@ -359,18 +414,40 @@ json parse_json(const std::string& text, const Context& ctx) {
     }
 }
 
-std::string read_text_file(const std::string& path) {
-    std::error_code ec;
-    if (fs::is_directory(path, ec)) throw IoError(path + ": is a directory, not a file");
-    std::ifstream in(path, std::ios::binary);
-    if (!in) {
-        if (!fs::exists(path, ec)) throw IoError(path + ": no such file");
-        throw IoError(path + ": cannot open for reading");
+std::string read_text_file(const std::string& path, std::uint64_t max_bytes) {
+    // A regular file only: "/dev/zero" would be read forever and a FIFO would block
+    // (O_NONBLOCK: opening a FIFO without a writer returns at once, then fails below).
+    const int fd = ::open(path.c_str(), O_RDONLY | O_NONBLOCK | O_CLOEXEC);
+    if (fd < 0) {
+        const int e = errno;
+        if (e == ENOENT) throw IoError(path + ": no such file");
+        throw IoError(path + ": cannot open for reading: " + std::strerror(e));
     }
-    std::ostringstream ss;
-    ss << in.rdbuf();
-    if (in.bad()) throw IoError(path + ": read error");
-    return ss.str();
+    struct Closer {
+        int fd;
+        ~Closer() { ::close(fd); }
+    } closer{fd};
+    struct stat st {};
+    if (::fstat(fd, &st) != 0) throw IoError(path + ": cannot open for reading: " + std::strerror(errno));
+    if (S_ISDIR(st.st_mode)) throw IoError(path + ": is a directory, not a file");
+    if (!S_ISREG(st.st_mode)) throw IoError(path + ": not a regular file (a device, FIFO or socket)");
+    auto too_big = [&](std::uint64_t size, bool at_least) {
+        return IoError(path + ": " + (at_least ? "more than " : "") + std::to_string(size) +
+                       " bytes, above the scene file size limit of " + std::to_string(max_bytes) + " bytes");
+    };
+    if (std::uint64_t(st.st_size) > max_bytes) throw too_big(std::uint64_t(st.st_size), false);
+    std::string text;
+    text.reserve(std::size_t(st.st_size));
+    char buf[1 << 16];
+    for (;;) {
+        const ssize_t k = ::read(fd, buf, sizeof buf);
+        if (k < 0 && (errno == EINTR || errno == EAGAIN)) continue;
+        if (k < 0) throw IoError(path + ": read error: " + std::strerror(errno));
+        if (k == 0) break;
+        text.append(buf, std::size_t(k));
+        if (text.size() > max_bytes) throw too_big(max_bytes, true); // it grew while read
+    }
+    return text;
 }
 
 // --- The lighting part ------------------------------------------------------------
@@ -495,6 +572,7 @@ Scene parse_lighting(const Context& ctx, const Object& top) {
 
     const json& lights = top.array("lights");
     s.lights.clear();
+    s.lights.reserve(lights.size());
     for (std::size_t i = 0; i < lights.size(); ++i)
         s.lights.push_back(parse_light(ctx, lights[i], Context::index("lights", i)));
 
@@ -531,8 +609,8 @@ Scene parse_scene(const std::string& text, const std::string& source_name) {
     return detail::parse_document(ctx, text, /*build_meshes=*/false).scene;
 }
 
-Scene load_scene(const std::string& path) {
-    return parse_scene(detail::read_text_file(path), path);
+Scene load_scene(const std::string& path, const SceneReadOptions& options) {
+    return parse_scene(detail::read_text_file(path, options.max_file_bytes), path);
 }
 
 RenderScene parse_render_scene(const std::string& text, const std::string& source_name,
@@ -541,9 +619,9 @@ RenderScene parse_render_scene(const std::string& text, const std::string& sourc
     return detail::parse_document(ctx, text, /*build_meshes=*/true);
 }
 
-RenderScene load_render_scene(const std::string& path) {
+RenderScene load_render_scene(const std::string& path, const SceneReadOptions& options) {
     std::string base = fs::path(path).parent_path().string();
-    return parse_render_scene(detail::read_text_file(path), path, base.empty() ? "." : base);
+    return parse_render_scene(detail::read_text_file(path, options.max_file_bytes), path, base.empty() ? "." : base);
 }
 
 // --- Writing ----------------------------------------------------------------------

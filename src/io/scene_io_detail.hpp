@@ -1,6 +1,7 @@
 // Private to host/scene_io.cpp and host/render_scene_io.cpp: typed, path-naming
 // access to the scene JSON.
 #pragma once
+#include <cstdint>
 #include <optional>
 #include <string>
 #include <vector>
@@ -70,7 +71,11 @@ std::string checked_choice(const Context& ctx, const nlohmann::json& v, const st
 /// Parses JSON text; syntax errors (a NaN token included), duplicate keys and
 /// out-of-range numbers become FileValidationError with line and column.
 nlohmann::json parse_json(const std::string& text, const Context& ctx);
-std::string read_text_file(const std::string& path);
+/// A regular file's whole text; IoError for anything else (a device, a FIFO) and for
+/// a file above `max_bytes`.
+std::string read_text_file(const std::string& path, std::uint64_t max_bytes);
+/// `text` cut to about `max_chars` bytes for a message, saying how long it was.
+std::string shorten(const std::string& text, std::size_t max_chars = 64);
 
 /// The keys a scene file's top level may have.
 const std::vector<std::string>& top_level_keys();
