@@ -87,6 +87,12 @@ void write_gbuffer_exr(const std::string& path, const GBuffer& gbuffer,
 /// is left as it was. IoError names `path`.
 void write_image(const std::string& path, const Image& image);
 
+/// Removes the temporaries that the atomic writers left next to these outputs when
+/// their process died mid-write (".<name>.tmp-<pid>-<n>-<random><ext>" of a pid that
+/// no longer runs on this machine); returns how many. One directory scan per
+/// directory. A batch calls it with every output it will write.
+std::size_t remove_stale_temporaries(const std::vector<std::string>& outputs);
+
 /// Reads an image as linear float RGB: float/half files as stored, 8-bit files decoded
 /// from sRGB. Grey is replicated, alpha dropped.
 Image read_image(const std::string& path);

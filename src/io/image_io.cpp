@@ -11,12 +11,17 @@
 #include <cstdio>
 #include <cstring>
 #include <filesystem>
+#include <map>
+#include <set>
 #include <random>
 #include <string>
 #include <system_error>
+#include <utility>
 #include <vector>
 
 #include <fcntl.h>
+#include <signal.h>
+#include <sys/stat.h>
 #include <unistd.h>
 
 #include <OpenImageIO/filesystem.h>
@@ -48,31 +53,42 @@ private:
     std::string path_;
 };
 
-/// Creates a new, empty file next to `target`, keeping its extension (OIIO picks the
-/// format by it): ".<name>.tmp-<pid>-<random><ext>". Exclusive creation, mode 0666
-/// less the umask, like the target would get.
-std::string create_temp_next_to(const std::string& target) {
-    const fs::path t(target);
-    const fs::path dir = t.parent_path();
+/// The temporary-file name prefix and extension for `target`:
+/// ".<stem>.tmp-" ... "<ext>" (OIIO picks the format by the extension). A name as
+/// long as the target's may be at the file system's limit (255 bytes): the stem is
+/// shortened rather than fail where the target itself would not.
+std::pair<std::string, std::string> temp_name_parts(const fs::path& t) {
+    std::string stem = t.stem().string();
+    if (stem.size() > 200) stem.resize(200);
+    return {"." + stem + ".tmp-", t.extension().string().substr(0, 16)};
+}
+
+/// The directory `target` goes into must exist and be writable: checked before any
+/// encoding, so an unwritable place fails before the work.
+void check_writable_directory(const std::string& target) {
+    const fs::path dir = fs::path(target).parent_path();
     std::error_code ec;
     if (!dir.empty() && !fs::is_directory(dir, ec))
         throw IoError(target + ": cannot write: directory " + dir.string() + " does not exist");
+    if (::access(dir.empty() ? "." : dir.c_str(), W_OK | X_OK) != 0)
+        throw IoError(target + ": cannot write: " + errno_text(errno));
+}
+
+/// Creates a new file next to `target` ".<name>.tmp-<pid>-<n>-<random><ext>"
+/// (exclusive creation, mode 0666 less the umask, like a new target would get) and
+/// returns its path and an open descriptor.
+std::pair<std::string, int> create_temp_next_to(const std::string& target) {
+    const fs::path t(target);
+    const fs::path dir = t.parent_path();
     static std::atomic<unsigned> counter{0};
     std::random_device rd;
-    // A name as long as the target's may be at the file system's limit (255 bytes):
-    // shorten the stem rather than fail where the target itself would not.
-    std::string stem = t.stem().string();
-    const std::string ext = t.extension().string().substr(0, 16);
-    if (stem.size() > 200) stem.resize(200);
+    const auto [prefix, ext] = temp_name_parts(t);
     for (int attempt = 0; attempt < 16; ++attempt) {
-        const std::string name = "." + stem + ".tmp-" + std::to_string(::getpid()) + "-" +
-                                 std::to_string(counter++) + "-" + std::to_string(rd() % 1000000) + ext;
+        const std::string name = prefix + std::to_string(::getpid()) + "-" + std::to_string(counter++) + "-" +
+                                 std::to_string(rd() % 1000000) + ext;
         const std::string tmp = (dir / name).string();
-        int fd = ::open(tmp.c_str(), O_WRONLY | O_CREAT | O_EXCL | O_CLOEXEC, 0666);
-        if (fd >= 0) {
-            ::close(fd);
-            return tmp;
-        }
+        const int fd = ::open(tmp.c_str(), O_WRONLY | O_CREAT | O_EXCL | O_CLOEXEC, 0666);
+        if (fd >= 0) return {tmp, fd};
         if (errno != EEXIST) throw IoError(target + ": cannot write: " + errno_text(errno));
     }
     throw IoError(target + ": cannot write: no unique temporary file name in " + dir.string());
@@ -97,6 +113,9 @@ std::unique_ptr<OIIO::ImageInput> open_image(const std::string& path, const char
     const fs::file_status st = fs::status(path, ec);
     if (!fs::exists(st)) throw IoError(path + ": no such file");
     if (fs::is_directory(st)) throw IoError(path + ": is a directory, not an image file");
+    // A regular file only: OIIO would block for good opening a FIFO (while holding a
+    // lock that every other open waits on) and read a device such as /dev/zero forever.
+    if (!fs::is_regular_file(st)) throw IoError(path + ": not a regular file (a device, FIFO or socket)");
     auto in = OIIO::ImageInput::open(path);
     if (!in) {
         std::string err = one_line(OIIO::geterror());
@@ -119,11 +138,11 @@ std::unique_ptr<OIIO::ImageInput> open_image(const std::string& path, const char
 
 namespace {
 
-/// All of `bytes` into `path` (already created, empty), checking every write and the
-/// close: a full disk or a file size limit is an error here, not a short file.
-void write_all(const std::string& target, const std::string& path, const std::vector<unsigned char>& bytes) {
-    int fd = ::open(path.c_str(), O_WRONLY | O_TRUNC | O_CLOEXEC);
-    if (fd < 0) throw IoError(target + ": cannot write: " + errno_text(errno));
+/// All of `bytes` into the open temporary `fd`, checking every write and the close:
+/// a full disk or a file size limit is an error here, not a short file. The file
+/// takes the mode and (where permitted) owner and group of an existing `target`,
+/// which it is about to replace.
+void write_all(const std::string& target, int fd, const std::vector<unsigned char>& bytes) {
     std::size_t done = 0;
     while (done < bytes.size()) {
         ssize_t k = ::write(fd, bytes.data() + done, bytes.size() - done);
@@ -135,6 +154,18 @@ void write_all(const std::string& target, const std::string& path, const std::ve
         }
         done += std::size_t(k);
     }
+    struct stat old {};
+    if (::stat(target.c_str(), &old) == 0 && S_ISREG(old.st_mode)) {
+        // Owner first: chown may clear set-id bits that fchmod then restores. Only root
+        // (or the owner, for the group) may give a file away: failing that is no error.
+        if (old.st_uid != ::geteuid() || old.st_gid != ::getegid())
+            if (::fchown(fd, old.st_uid, old.st_gid) != 0) (void)::fchown(fd, (uid_t)-1, old.st_gid);
+        if (::fchmod(fd, old.st_mode & 07777) != 0) {
+            const int e = errno;
+            ::close(fd);
+            throw IoError(target + ": cannot write: cannot keep the file's mode: " + errno_text(e));
+        }
+    }
     if (::close(fd) != 0) throw IoError(target + ": cannot write: " + errno_text(errno));
 }
 
@@ -144,7 +175,7 @@ void write_image_atomic(const std::string& path, const OIIO::ImageSpec& spec, OI
                         const void* data) {
     std::error_code ec;
     if (fs::is_directory(path, ec)) throw IoError(path + ": cannot write: is a directory");
-    TempFile tmp(create_temp_next_to(path)); // first: an unwritable place fails before any work
+    check_writable_directory(path); // first: an unwritable place fails before any work
     auto out = OIIO::ImageOutput::create(path);
     if (!out) throw IoError(path + ": cannot write: " + one_line(OIIO::geterror()));
     // Encode into memory, then write the bytes ourselves: OIIO's writers do not all
@@ -164,12 +195,61 @@ void write_image_atomic(const std::string& path, const OIIO::ImageSpec& spec, OI
     }
     if (!ok) throw IoError(path + ": cannot write: " + err);
 
-    write_all(path, tmp.path(), bytes);
+    // Only now, with the bytes ready, does the temporary exist: an interruption
+    // during the encoding (the long part) leaves nothing behind.
+    auto [tmp_path, fd] = create_temp_next_to(path);
+    TempFile tmp(tmp_path);
+    write_all(path, fd, bytes);
     if (std::rename(tmp.path().c_str(), path.c_str()) != 0)
         throw IoError(path + ": cannot write: " + errno_text(errno));
     tmp.release();
 }
 
+} // namespace detail
+
+std::size_t remove_stale_temporaries(const std::vector<std::string>& targets) {
+    namespace fs = std::filesystem;
+    // One scan per directory, whatever the number of outputs in it.
+    std::map<std::string, std::set<std::pair<std::string, std::string>>> wanted; // dir -> (prefix, ext)
+    for (const std::string& target : targets) {
+        const fs::path t(target);
+        wanted[t.parent_path().empty() ? std::string(".") : t.parent_path().string()].insert(
+            detail::temp_name_parts(t));
+    }
+    std::size_t removed = 0;
+    for (const auto& [dir, names] : wanted) {
+        std::error_code ec;
+        for (fs::directory_iterator it(dir, ec), end; !ec && it != end; it.increment(ec)) {
+            // ".<stem>.tmp-<pid>-<n>-<random><ext>" of a process that no longer runs.
+            const std::string name = it->path().filename().string();
+            const std::size_t at = name.rfind(".tmp-");
+            if (name.empty() || name[0] != '.' || at == std::string::npos || at == 0) continue;
+            const std::string prefix = name.substr(0, at + 5);
+            std::size_t p = at + 5, fields = 0;
+            std::string pid_text;
+            while (fields < 3) {
+                const std::size_t q = name.find_first_not_of("0123456789", p);
+                if (q == p || q - p > 12) break;
+                if (fields == 0) pid_text = name.substr(p, q - p);
+                ++fields;
+                p = q;
+                if (fields < 3) {
+                    if (p >= name.size() || name[p] != '-') break;
+                    ++p;
+                }
+            }
+            if (fields != 3 || !names.count({prefix, name.substr(p)})) continue;
+            const long pid = std::stol(pid_text);
+            if (pid <= 0 || pid == long(::getpid())) continue;
+            if (::kill(pid_t(pid), 0) == 0 || errno != ESRCH) continue; // alive, or not ours to ask
+            std::error_code rm;
+            if (it->is_regular_file(rm) && fs::remove(it->path(), rm)) ++removed;
+        }
+    }
+    return removed;
+}
+
+namespace detail {
 } // namespace detail
 
 // --- Public -------------------------------------------------------------------------
