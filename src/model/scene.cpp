@@ -1,3 +1,4 @@
+#include <clshade/direction.hpp>
 #include <clshade/error.hpp>
 
 #include "model/format.hpp"
@@ -181,8 +182,9 @@ void validate(const Scene& s) {
             validate_attenuation(p, l);
             if (l.samples < 1) fail(p + ".samples", "must be >= 1, got " + std::to_string(l.samples));
             if (l.samples > 64) fail(p + ".samples", "must be <= 64, got " + std::to_string(l.samples));
-            const dvec3 m = glm::cross(l.u, l.v);
-            if (!(glm::length(m) > 0))
+            // u x v of the edges each scaled to unit size: tiny edges (1e-200) are
+            // still an emitter with a normal; only parallel or zero edges are not.
+            if (unit_normal(l.u, l.v) == dvec3(0.0))
                 fail(p + ".u", "area light has zero area (u x v = 0): u = " + fmt(l.u) + ", v = " + fmt(l.v));
             break;
         }
