@@ -6,6 +6,7 @@
 #pragma once
 #include <cstddef>
 #include <cstdint>
+#include <functional>
 #include <string>
 #include <vector>
 
@@ -39,7 +40,25 @@ struct GBufferReadOptions {
     /// false: the first bad pixel (NaN/Inf, bad material index) throws. true: every bad
     /// pixel becomes background and is listed in the report instead.
     bool lenient = false;
+
+    /// Defaults of the size limits: 16384 pixels a side (as `clshade render`), 2^26
+    /// pixels in all (8192 x 8192, about 2.3 GB while read).
+    static constexpr int kDefaultMaxSide = 16384;
+    static constexpr std::uint64_t kDefaultMaxPixels = std::uint64_t(1) << 26;
+    /// A file whose header claims more is an IoError before anything is allocated.
+    int max_side = kDefaultMaxSide;
+    std::uint64_t max_pixels = kDefaultMaxPixels;
+
+    /// Called once the header has passed the limits and the file's last chunk has been
+    /// decoded (a truncated file fails before), just before the frame's buffers are
+    /// allocated, with their size in bytes (gbuffer_bytes). A batch reader may wait
+    /// here for memory, or throw to refuse the frame.
+    std::function<void(int width, int height, std::size_t bytes)> before_allocate;
 };
+
+/// The bytes a width x height GBuffer holds (a read takes up to twice as much while
+/// it decodes).
+std::size_t gbuffer_bytes(int width, int height, bool with_material = true, bool with_coverage = false);
 
 /// One bad pixel: (x, y) from the top-left, the channel as named in the file.
 struct GBufferIssue {
@@ -63,8 +82,12 @@ struct GBufferReadReport {
 /// accepted channel names; a Blender material index pass `*.IndexMA.X` is accepted as
 /// `material`). Throws IoError for a missing, unreadable, truncated or non-EXR file and
 /// FileValidationError for missing channels or bad pixel values. The data window is
-/// the image (its origin is ignored); of a multi-part file, the first part that has a
-/// position is read.
+/// the image (its origin is ignored). Only a regular file is opened (a FIFO or a
+/// device is an IoError, not a wait). The passes are looked for across all parts of a
+/// multi-part file (a part's name standing for the layer of its channels); when more
+/// than one layer holds a position (or, with none in the position's layer, a normal),
+/// the error lists the layers. An image above options' size limits, or whose last
+/// chunk is missing (truncated), fails before its buffers are allocated.
 GBuffer read_gbuffer_exr(const std::string& path, const GBufferReadOptions& options = {},
                          GBufferReadReport* report = nullptr);
 

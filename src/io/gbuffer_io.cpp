@@ -22,8 +22,11 @@ namespace {
 
 using OIIO::TypeDesc;
 
-/// A channel of the file: its index and name.
+/// A channel of the file: its part (subimage), index in that part, and name. In a
+/// multi-part file the name is qualified by the part's name ("gbuffer.P.X" for P.X in
+/// part "gbuffer") unless it already starts with it: the part stands for the layer.
 struct Channel {
+    int part = -1;
     int index = -1;
     std::string name;
     explicit operator bool() const { return index >= 0; }
@@ -33,94 +36,131 @@ bool ends_with(const std::string& s, const std::string& suffix) {
     return s.size() >= suffix.size() && s.compare(s.size() - suffix.size(), suffix.size(), suffix) == 0;
 }
 
-std::string list_channels(const std::vector<std::string>& names) {
+std::string list_channels(const std::vector<Channel>& channels) {
     std::string s;
-    for (std::size_t i = 0; i < names.size() && i < 24; ++i) s += (i ? ", " : "") + names[i];
-    if (names.size() > 24) s += ", ... (" + std::to_string(names.size()) + " in all)";
+    for (std::size_t i = 0; i < channels.size() && i < 24; ++i) s += (i ? ", " : "") + channels[i].name;
+    if (channels.size() > 24) s += ", ... (" + std::to_string(channels.size()) + " in all)";
     return s.empty() ? "none" : s;
 }
 
-/// Finds a vector's three channels: `<layer>.X/Y/Z` (or x/y/z, R/G/B, r/g/b), else a
-/// Blender pass `<view layer>.<pass>.X/Y/Z`. Throws (FileValidationError naming the
-/// missing channel) when a vector is partly present or absent.
+/// `prefix` as a layer name for messages: "ViewLayer." -> "ViewLayer", "" -> "(none)".
+std::string layer_name(const std::string& prefix) {
+    return prefix.empty() ? "(no layer)" : prefix.substr(0, prefix.size() - 1);
+}
+
+/// Finds a G-buffer's passes among the channels of every part. A pass is a vector
+/// `<layer>P.X/Y/Z` (or x/y/z, R/G/B, r/g/b) or Blender's `<layer>Position.X/Y/Z`,
+/// where the layer prefix is empty or ends with '.'. Throws FileValidationError naming
+/// the missing channel when a vector is only partly present (and no complete one is),
+/// and listing the layers when more than one holds a complete vector.
 class ChannelFinder {
 public:
-    ChannelFinder(std::string file, const std::vector<std::string>& names)
-        : file_(std::move(file)), names_(names) {}
+    ChannelFinder(std::string file, std::vector<Channel> channels)
+        : file_(std::move(file)), channels_(std::move(channels)) {}
 
-    int index(const std::string& name) const {
-        for (std::size_t i = 0; i < names_.size(); ++i)
-            if (names_[i] == name) return int(i);
-        return -1;
+    const std::vector<Channel>& channels() const { return channels_; }
+
+    Channel named(const std::string& name) const {
+        for (const Channel& c : channels_)
+            if (c.name == name) return c;
+        return {};
     }
 
-    /// std::nullopt when nothing of the vector is present (the caller decides);
-    /// throws when some but not all components are.
-    std::optional<std::array<Channel, 3>> vector(const std::string& layer, const std::string& pass,
-                                                 const char* what) const {
-        static const char* const kSets[][3] = {{"X", "Y", "Z"}, {"x", "y", "z"}, {"R", "G", "B"}, {"r", "g", "b"}};
-        for (const auto& set : kSets) {
-            std::array<Channel, 3> ch;
-            int found = 0;
-            for (int c = 0; c < 3; ++c) {
-                ch[c].name = layer + "." + set[c];
-                ch[c].index = index(ch[c].name);
-                found += ch[c].index >= 0;
-            }
-            if (found == 3) return ch;
-            if (found > 0)
-                for (int c = 0; c < 3; ++c)
-                    if (ch[c].index < 0)
-                        throw FileValidationError(file_, ch[c].name,
-                                                  std::string("missing ") + what + " channel (the file has " +
-                                                      list_channels(names_) + ")");
-        }
-        // Blender: "<ViewLayer>.<pass>.X" (any prefix), or "<pass>.X" alone.
-        std::vector<std::string> prefixes;
-        for (const std::string& n : names_) {
-            const std::string tail = pass + ".X";
-            if (n == tail || ends_with(n, "." + tail)) prefixes.push_back(n.substr(0, n.size() - 1));
-        }
-        if (prefixes.empty()) return std::nullopt;
-        if (prefixes.size() > 1)
-            throw FileValidationError(file_, prefixes[1] + "X",
-                                      std::string("ambiguous ") + what + ": both " + prefixes[0] + "X and " +
-                                          prefixes[1] + "X are present");
+    /// A vector pass with its layer prefix.
+    struct Vector {
+        std::string layer;
         std::array<Channel, 3> ch;
-        const char* xyz[] = {"X", "Y", "Z"};
-        for (int c = 0; c < 3; ++c) {
-            ch[c].name = prefixes[0] + xyz[c];
-            ch[c].index = index(ch[c].name);
-            if (ch[c].index < 0)
-                throw FileValidationError(file_, ch[c].name,
-                                          std::string("missing ") + what + " channel (the file has " +
-                                              list_channels(names_) + ")");
+    };
+
+    /// Every complete `pass` vector (short name "P", Blender name "Position"), one per
+    /// layer; throws for a partial one when there is no complete one.
+    std::vector<Vector> vectors(const std::string& short_name, const std::string& blender_name,
+                                const char* what) const {
+        static const char* const kSets[][3] = {{"X", "Y", "Z"}, {"x", "y", "z"}, {"R", "G", "B"}, {"r", "g", "b"}};
+        struct Form {
+            std::string pass;
+            const char* const* comp;
+        };
+        std::vector<Form> forms;
+        for (const auto& set : kSets) forms.push_back({short_name, set});
+        forms.push_back({blender_name, kSets[0]});
+
+        std::vector<Vector> complete;
+        std::optional<std::string> first_missing;
+        for (const Form& form : forms)
+            for (const Channel& c : channels_)
+                for (int k = 0; k < 3; ++k) {
+                    const std::string tail = form.pass + "." + form.comp[k];
+                    if (!(c.name == tail || ends_with(c.name, "." + tail))) continue;
+                    const std::string layer = c.name.substr(0, c.name.size() - tail.size());
+                    if (std::any_of(complete.begin(), complete.end(), [&](const Vector& v) { return v.layer == layer; }))
+                        continue;
+                    Vector v{layer, {}};
+                    for (int j = 0; j < 3; ++j) v.ch[j] = named(layer + form.pass + "." + form.comp[j]);
+                    if (v.ch[0] && v.ch[1] && v.ch[2]) complete.push_back(v);
+                    else if (!first_missing)
+                        for (int j = 0; j < 3 && !first_missing; ++j)
+                            if (!v.ch[j]) first_missing = layer + form.pass + "." + form.comp[j];
+                }
+        if (complete.empty() && first_missing)
+            throw FileValidationError(file_, *first_missing,
+                                      std::string("missing ") + what + " channel (the file has " +
+                                          list_channels(channels_) + ")");
+        return complete;
+    }
+
+    /// The one vector to use: in `prefer_layer` if there is one there, else the only one;
+    /// std::nullopt when there is none.
+    std::optional<Vector> choose(const std::vector<Vector>& found, const std::optional<std::string>& prefer_layer,
+                                 const char* what) const {
+        if (found.empty()) return std::nullopt;
+        if (prefer_layer)
+            for (const Vector& v : found)
+                if (v.layer == *prefer_layer) return v;
+        if (found.size() == 1) return found[0];
+        std::string list;
+        for (const Vector& v : found)
+            list += (list.empty() ? "" : "; ") + layer_name(v.layer) + " (" + v.ch[0].name + ", " + v.ch[1].name +
+                    ", " + v.ch[2].name + ")";
+        throw FileValidationError(file_, found[1].ch[0].name,
+                                  "ambiguous " + std::string(what) + ": " + std::to_string(found.size()) +
+                                      " layers hold one: " + list +
+                                      " (choosing a layer is not supported yet: keep one of them in the file)");
+    }
+
+    std::array<Channel, 3> required(const std::string& short_name, const std::string& blender_name,
+                                    const char* what, const std::optional<std::string>& prefer_layer,
+                                    std::string* layer = nullptr) const {
+        if (auto v = choose(vectors(short_name, blender_name, what), prefer_layer, what)) {
+            if (layer) *layer = v->layer;
+            return v->ch;
         }
-        return ch;
+        const std::string& p = short_name;
+        throw FileValidationError(file_, p + ".X",
+                                  std::string("missing ") + what + " channels (looked for " + p + ".X/Y/Z, " + p +
+                                      ".x/y/z, " + p + ".R/G/B and Blender's *." + blender_name +
+                                      ".X/Y/Z; the file has " + list_channels(channels_) + ")");
     }
 
-    std::array<Channel, 3> required_vector(const std::string& layer, const std::string& pass,
-                                           const char* what) const {
-        if (auto v = vector(layer, pass, what)) return *v;
-        throw FileValidationError(file_, layer + ".X",
-                                  std::string("missing ") + what + " channels (looked for " + layer + ".X/Y/Z, " +
-                                      layer + ".x/y/z, " + layer + ".R/G/B and Blender's *." + pass +
-                                      ".X/Y/Z; the file has " + list_channels(names_) + ")");
-    }
-
-    Channel first_of(std::initializer_list<const char*> candidates, const char* blender_pass) const {
-        for (const char* c : candidates)
-            if (int i = index(c); i >= 0) return Channel{i, c};
-        if (blender_pass)
-            for (std::size_t i = 0; i < names_.size(); ++i)
-                if (ends_with(names_[i], std::string(".") + blender_pass + ".X"))
-                    return Channel{int(i), names_[i]};
+    /// The first of `names` in `layer`, else without a layer, else (`blender_pass`,
+    /// "IndexMA") the first `*.<pass>.X`.
+    Channel first_of(std::initializer_list<const char*> names, const char* blender_pass,
+                     const std::string& layer) const {
+        for (const std::string& prefix : {layer, std::string()})
+            for (const char* n : names)
+                if (Channel c = named(prefix + n)) return c;
+        if (blender_pass) {
+            const std::string tail = std::string(blender_pass) + ".X";
+            if (Channel c = named(layer + tail)) return c;
+            for (const Channel& c : channels_)
+                if (c.name == tail || ends_with(c.name, "." + tail)) return c;
+        }
         return {};
     }
 
 private:
     std::string file_;
-    const std::vector<std::string>& names_;
+    std::vector<Channel> channels_;
 };
 
 std::string describe_nonfinite(float v) {
@@ -133,11 +173,33 @@ std::string format_value(double v) {
     return buf;
 }
 
-/// Reads channels [begin, end) as `type` into `dst` (interleaved).
-void read_channels(OIIO::ImageInput& in, const std::string& path, int subimage, int begin, int end,
-                   TypeDesc type, void* dst) {
-    if (!in.read_image(subimage, 0, begin, end, type, dst))
-        throw IoError(path + ": truncated or corrupt OpenEXR file: " + detail::one_line(in.geterror()));
+/// Reads rows [y0, y1) of the data window (y0 a multiple of the tile height in a
+/// tiled file), channels [begin, end) of part `subimage`, as `type` into `dst`
+/// (interleaved).
+void read_rows(OIIO::ImageInput& in, const std::string& path, const OIIO::ImageSpec& spec, int subimage, int y0,
+               int y1, int begin, int end, TypeDesc type, void* dst) {
+    const bool ok = spec.tile_width > 0
+                        ? in.read_tiles(subimage, 0, spec.x, spec.x + spec.width, spec.y + y0, spec.y + y1, spec.z,
+                                        spec.z + 1, begin, end, type, dst)
+                        : in.read_scanlines(subimage, 0, spec.y + y0, spec.y + y1, spec.z, begin, end, type, dst);
+    if (!ok) throw IoError(path + ": truncated or corrupt OpenEXR file: " + detail::one_line(in.geterror()));
+}
+
+/// Decodes the part's first and last rows (their chunks; a truncated file loses the
+/// last written first, the last rows or, in decreasing line order, the first) of one
+/// channel into a small buffer: a file cut short fails here, before the frame's
+/// buffers are allocated.
+void probe_end_chunks(OIIO::ImageInput& in, const std::string& path, int subimage, const OIIO::ImageSpec& spec,
+                      int channel) {
+    std::vector<float> buf;
+    auto rows = [&](int y0, int y1) { // [y0, y1) of the data window, chunk-aligned for tiles
+        buf.resize(std::size_t(spec.width) * std::size_t(y1 - y0));
+        read_rows(in, path, spec, subimage, y0, y1, channel, channel + 1, TypeDesc::FLOAT, buf.data());
+    };
+    const int h = spec.height;
+    const int th = spec.tile_width > 0 ? std::max(spec.tile_height, 1) : 1;
+    rows(((h - 1) / th) * th, h);
+    rows(0, std::min(th, h));
 }
 
 } // namespace
@@ -146,32 +208,63 @@ GBuffer read_gbuffer_exr(const std::string& path, const GBufferReadOptions& opti
                          GBufferReadReport* report) {
     auto in = detail::open_image(path, "openexr");
 
-    // The first part (subimage) that has a position; Blender multilayer files are one part.
-    int subimage = 0;
-    OIIO::ImageSpec spec = in->spec();
-    for (int s = 0; in->seek_subimage(s, 0); ++s) {
-        const OIIO::ImageSpec& si = in->spec();
-        bool has_position = true; // partly present counts: reported below
-        try {
-            has_position = ChannelFinder(path, si.channelnames).vector("P", "Position", "position").has_value();
-        } catch (const FileValidationError&) {
-        }
-        if (has_position) {
-            subimage = s, spec = si;
-            break;
+    // The channels of every part; in a multi-part file each name is qualified by its
+    // part's name (the part stands for the layer) unless it already starts with it.
+    std::vector<OIIO::ImageSpec> parts;
+    for (int s = 0; in->seek_subimage(s, 0); ++s) parts.push_back(in->spec());
+    if (parts.empty()) throw IoError(path + ": no image in the file");
+    std::vector<Channel> all;
+    for (int s = 0; s < int(parts.size()); ++s) {
+        const OIIO::ImageSpec& si = parts[std::size_t(s)];
+        const std::string part = parts.size() > 1 ? si.get_string_attribute("oiio:subimagename") : "";
+        for (int c = 0; c < si.nchannels; ++c) {
+            std::string name = si.channelnames[std::size_t(c)];
+            if (!part.empty() && name.rfind(part + ".", 0) != 0) name = part + "." + name;
+            all.push_back(Channel{s, c, name});
         }
     }
-    if (!in->seek_subimage(subimage, 0)) throw IoError(path + ": cannot seek to part " + std::to_string(subimage));
-    if (spec.deep) throw IoError(path + ": deep OpenEXR files are not G-buffers");
-    if (spec.width <= 0 || spec.height <= 0 || spec.depth > 1)
-        throw IoError(path + ": unsupported image size " + std::to_string(spec.width) + " x " +
-                      std::to_string(spec.height));
 
-    const ChannelFinder finder(path, spec.channelnames);
-    const std::array<Channel, 3> P = finder.required_vector("P", "Position", "position");
-    const std::array<Channel, 3> N = finder.required_vector("N", "Normal", "normal");
-    const Channel material = finder.first_of({"material"}, "IndexMA");
-    const Channel coverage = finder.first_of({"mask", "A"}, nullptr);
+    const ChannelFinder finder(path, all);
+    std::string layer;
+    const std::array<Channel, 3> P = finder.required("P", "Position", "position", std::nullopt, &layer);
+    const std::array<Channel, 3> N = finder.required("N", "Normal", "normal", layer);
+    const Channel material = finder.first_of({"material"}, "IndexMA", layer);
+    const Channel coverage = finder.first_of({"mask", "A"}, nullptr, layer);
+
+    // Every part the passes come from: one size, no deep data, within the limits.
+    std::vector<int> used;
+    for (const Channel* c : {&P[0], &P[1], &P[2], &N[0], &N[1], &N[2], &material, &coverage})
+        if (*c && std::find(used.begin(), used.end(), c->part) == used.end()) used.push_back(c->part);
+    const OIIO::ImageSpec& spec = parts[std::size_t(P[0].part)];
+    for (int part : used) {
+        const OIIO::ImageSpec& si = parts[std::size_t(part)];
+        if (si.deep) throw IoError(path + ": deep OpenEXR files are not G-buffers");
+        if (si.width <= 0 || si.height <= 0 || si.depth > 1)
+            throw IoError(path + ": unsupported image size " + std::to_string(si.width) + " x " +
+                          std::to_string(si.height));
+        if (si.width != spec.width || si.height != spec.height || si.x != spec.x || si.y != spec.y)
+            throw IoError(path + ": the parts holding the G-buffer differ in their data windows (" +
+                          std::to_string(spec.width) + " x " + std::to_string(spec.height) + " and " +
+                          std::to_string(si.width) + " x " + std::to_string(si.height) + ")");
+    }
+    {
+        const std::uint64_t pixels = std::uint64_t(spec.width) * std::uint64_t(spec.height);
+        if (spec.width > options.max_side || spec.height > options.max_side || pixels > options.max_pixels)
+            throw IoError(path + ": image size " + std::to_string(spec.width) + " x " +
+                          std::to_string(spec.height) + " (" + std::to_string(pixels) +
+                          " pixels) is above the limit of " + std::to_string(options.max_side) +
+                          " pixels a side and " + std::to_string(options.max_pixels) + " pixels in all");
+    }
+    for (int part : used) {
+        for (const Channel* c : {&P[0], &P[1], &P[2], &N[0], &N[1], &N[2], &material, &coverage})
+            if (*c && c->part == part) {
+                probe_end_chunks(*in, path, part, parts[std::size_t(part)], c->index);
+                break;
+            }
+    }
+    if (options.before_allocate)
+        options.before_allocate(spec.width, spec.height,
+                                gbuffer_bytes(spec.width, spec.height, bool(material), bool(coverage)));
 
     const int w = spec.width, h = spec.height;
     const std::size_t n = std::size_t(w) * std::size_t(h);
@@ -180,14 +273,16 @@ GBuffer read_gbuffer_exr(const std::string& path, const GBufferReadOptions& opti
 
     // The float channels, read in runs of adjacent channels (one decompression pass each).
     struct Target {
+        int part;
         int channel;
         float* dst;
     };
     std::vector<Target> targets;
-    for (int c = 0; c < 3; ++c) targets.push_back({P[c].index, soa[c]});
-    for (int c = 0; c < 3; ++c) targets.push_back({N[c].index, soa[3 + c]});
-    if (coverage) targets.push_back({coverage.index, g.coverage.data()});
-    const TypeDesc material_type = material ? spec.channelformat(material.index) : TypeDesc();
+    for (int c = 0; c < 3; ++c) targets.push_back({P[c].part, P[c].index, soa[c]});
+    for (int c = 0; c < 3; ++c) targets.push_back({N[c].part, N[c].index, soa[3 + c]});
+    if (coverage) targets.push_back({coverage.part, coverage.index, g.coverage.data()});
+    auto format_of = [&](const Channel& c) { return parts[std::size_t(c.part)].channelformat(c.index); };
+    const TypeDesc material_type = material ? format_of(material) : TypeDesc();
     const bool material_is_uint = material && (material_type.basetype == TypeDesc::UINT32 ||
                                                material_type.basetype == TypeDesc::INT32 ||
                                                material_type.basetype == TypeDesc::UINT16 ||
@@ -195,26 +290,40 @@ GBuffer read_gbuffer_exr(const std::string& path, const GBufferReadOptions& opti
     std::vector<float> material_float;
     if (material && !material_is_uint) {
         material_float.resize(padded_pixels(n), 0.0f);
-        targets.push_back({material.index, material_float.data()});
+        targets.push_back({material.part, material.index, material_float.data()});
     }
-    std::sort(targets.begin(), targets.end(), [](const Target& a, const Target& b) { return a.channel < b.channel; });
+    std::sort(targets.begin(), targets.end(), [](const Target& a, const Target& b) {
+        return a.part != b.part ? a.part < b.part : a.channel < b.channel;
+    });
+    // In strips of rows: the decoding buffers stay a few MB whatever the image size
+    // (whole-image reads took another G-buffer's worth, twice, while reading).
+    const int strip = spec.tile_width > 0 ? std::max(spec.tile_height, 1) * std::max(1, 64 / std::max(spec.tile_height, 1))
+                                          : 64;
     std::vector<float> run;
-    for (std::size_t t = 0; t < targets.size();) {
-        std::size_t u = t + 1;
-        while (u < targets.size() && targets[u].channel - targets[u - 1].channel <= 2) ++u;
-        const int begin = targets[t].channel, end = targets[u - 1].channel + 1, k = end - begin;
-        run.resize(n * std::size_t(k));
-        read_channels(*in, path, subimage, begin, end, TypeDesc::FLOAT, run.data());
-        for (std::size_t q = t; q < u; ++q) {
-            float* dst = targets[q].dst;
-            const float* src = run.data() + (targets[q].channel - begin);
-            for (std::size_t i = 0; i < n; ++i) dst[i] = src[i * std::size_t(k)];
+    for (int y0 = 0; y0 < h; y0 += strip) {
+        const int y1 = std::min(h, y0 + strip);
+        const std::size_t rows_n = std::size_t(w) * std::size_t(y1 - y0), offset = std::size_t(w) * std::size_t(y0);
+        for (std::size_t t = 0; t < targets.size();) {
+            std::size_t u = t + 1;
+            while (u < targets.size() && targets[u].part == targets[t].part &&
+                   targets[u].channel - targets[u - 1].channel <= 2)
+                ++u;
+            const int begin = targets[t].channel, end = targets[u - 1].channel + 1, k = end - begin;
+            run.resize(rows_n * std::size_t(k));
+            read_rows(*in, path, parts[std::size_t(targets[t].part)], targets[t].part, y0, y1, begin, end,
+                      TypeDesc::FLOAT, run.data());
+            for (std::size_t q = t; q < u; ++q) {
+                float* dst = targets[q].dst + offset;
+                const float* src = run.data() + (targets[q].channel - begin);
+                for (std::size_t i = 0; i < rows_n; ++i) dst[i] = src[i * std::size_t(k)];
+            }
+            t = u;
         }
-        t = u;
+        if (material_is_uint)
+            read_rows(*in, path, parts[std::size_t(material.part)], material.part, y0, y1, material.index,
+                      material.index + 1, TypeDesc::UINT32, g.material.data() + offset);
     }
-    if (material_is_uint)
-        read_channels(*in, path, subimage, material.index, material.index + 1, TypeDesc::UINT32,
-                      g.material.data());
+    run = std::vector<float>();
     in->close();
 
     // Check every pixel that is not background, in scanline order.
@@ -226,8 +335,8 @@ GBuffer read_gbuffer_exr(const std::string& path, const GBufferReadOptions& opti
     rep.channels.push_back(material.name);
     rep.channels.push_back(coverage.name);
     for (int c = 0; c < 3; ++c)
-        rep.half = rep.half || spec.channelformat(P[c].index).basetype == TypeDesc::HALF ||
-                   spec.channelformat(N[c].index).basetype == TypeDesc::HALF;
+        rep.half = rep.half || format_of(P[c]).basetype == TypeDesc::HALF ||
+                   format_of(N[c]).basetype == TypeDesc::HALF;
 
     const std::size_t material_count = options.material_count;
     std::optional<GBufferIssue> first;
@@ -258,7 +367,9 @@ GBuffer read_gbuffer_exr(const std::string& path, const GBufferReadOptions& opti
                 } else {
                     const float m = material_float[i];
                     if (!std::isfinite(m)) flag(material.name, describe_nonfinite(m));
-                    else if (m != std::floor(m) || m < 0.0f || m > 4294967295.0f)
+                    // 4294967296.0f, not 4294967295.0f: that literal rounds up to 2^32,
+                    // which would pass and then not fit a uint32 (undefined).
+                    else if (m != std::floor(m) || m < 0.0f || m >= 4294967296.0f)
                         flag(material.name, format_value(m) + " is not a material index (a non-negative integer)");
                     else if (material_count && double(m) >= double(material_count))
                         flag(material.name, "index " + format_value(m) + " out of range [0, " +
@@ -285,6 +396,12 @@ GBuffer read_gbuffer_exr(const std::string& path, const GBufferReadOptions& opti
         throw FileValidationError(path, first->channel, what);
     }
     return g;
+}
+
+std::size_t gbuffer_bytes(int width, int height, bool with_material, bool with_coverage) {
+    if (width <= 0 || height <= 0) return 0;
+    const std::size_t arrays = 6 + (with_material ? 1 : 0) + (with_coverage ? 1 : 0);
+    return padded_pixels(std::size_t(width) * std::size_t(height)) * arrays * sizeof(float);
 }
 
 void write_gbuffer_exr(const std::string& path, const GBuffer& g, const GBufferWriteOptions& options) {
