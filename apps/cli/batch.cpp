@@ -1,11 +1,18 @@
 // `clshade shade`: deferred shading of a batch of G-buffer files.
 //
-// A reader thread decodes the next frames (a queue of two) while this thread shades
-// and writes the current one. A bad frame is reported and the batch goes on (or stops,
+// A reader thread decodes the next frames while this thread shades and writes the
+// current one: up to --read-ahead frames ahead (default 2), and fewer when their
+// buffers would pass --read-ahead-mb together with the frame in flight (a header gives
+// a frame's size before its buffers exist; one frame larger than that still runs,
+// alone). The reader opens regular files only, and an interrupt stops the batch
+// after the frame in flight even when the reader is stuck in a read. A bad frame is reported and the batch goes on (or stops,
 // with --fail-fast); outputs are written atomically, so a failed frame never replaces
 // an existing file.
 #include <atomic>
 #include <chrono>
+#include <condition_variable>
+#include <cstdlib>
+#include <mutex>
 #include <cstdio>
 #include <memory>
 #include <optional>
@@ -42,6 +49,7 @@ struct Decoded {
     GBufferReadReport report;
     std::string error; ///< empty: read fine
     double read_ms = 0;
+    std::size_t reserved = 0; ///< bytes of the reader's memory budget this frame holds
 };
 
 enum class Status { Pending, Ok, Failed, Skipped };
@@ -66,42 +74,96 @@ const char* to_string(Status s) {
     return "pending";
 }
 
-/// Runs the reader; on destruction (any exit path) stops it and joins.
+/// Thrown from before_allocate when the batch stops while the reader waits for memory.
+struct StopReading {};
+
+/// Runs the reader thread. Its state is shared with the thread, so that a thread stuck
+/// in a read that never returns (a hung network file system) can be left behind.
 class Reader {
 public:
-    Reader(const std::vector<Frame>& frames, GBufferReadOptions options)
-        : queue_(2), thread_([this, &frames, options] { run(frames, options); }) {}
-    ~Reader() { stop(); }
+    Reader(std::vector<Frame> frames, GBufferReadOptions options, std::size_t depth, std::size_t budget_bytes)
+        : state_(std::make_shared<State>(std::move(frames), depth, depth == 0 ? 0 : budget_bytes)) {
+        thread_ = std::thread([st = state_, options] { run(*st, options); });
+    }
+    ~Reader() { stop(std::chrono::seconds(2)); }
     Reader(const Reader&) = delete;
     Reader& operator=(const Reader&) = delete;
 
-    std::optional<Decoded> next() { return queue_.pop(); }
-    void stop() {
-        stop_ = true;
-        queue_.close();
-        if (thread_.joinable()) thread_.join();
+    /// The next frame; std::nullopt at the end, or as soon as the batch is interrupted.
+    std::optional<Decoded> next() {
+        bool gave_up = false;
+        return state_->queue.pop_unless([] { return interrupted(); }, std::chrono::milliseconds(50), &gave_up);
+    }
+    /// The frame's memory may go to the frames after it.
+    void done_with(Decoded& d) {
+        state_->budget.release(d.reserved);
+        d.reserved = 0;
+    }
+    /// Stops the reader and joins it, waiting at most `grace`. False: the thread is
+    /// stuck in a read and was left behind (detached); the process must then end
+    /// with std::_Exit, not by unwinding what the thread may still touch.
+    bool stop(std::chrono::milliseconds grace) {
+        if (!thread_.joinable()) return true;
+        state_->stopping = true;
+        state_->queue.close();
+        state_->budget.stop();
+        bool finished;
+        {
+            std::unique_lock<std::mutex> lock(state_->mutex);
+            finished = state_->finished_cv.wait_for(lock, grace, [&] { return state_->finished; });
+        }
+        if (finished) thread_.join();
+        else thread_.detach();
+        return finished;
     }
 
 private:
-    void run(const std::vector<Frame>& frames, GBufferReadOptions options) {
-        for (std::size_t k = 0; k < frames.size() && !stop_; ++k) {
+    struct State {
+        State(std::vector<Frame> f, std::size_t depth, std::size_t budget_bytes)
+            : frames(std::move(f)), queue(depth), budget(budget_bytes) {}
+        const std::vector<Frame> frames;
+        BoundedQueue<Decoded> queue;
+        MemoryBudget budget;
+        std::atomic<bool> stopping{false};
+        std::mutex mutex;
+        std::condition_variable finished_cv;
+        bool finished = false;
+    };
+
+    static void run(State& st, GBufferReadOptions options) {
+        for (std::size_t k = 0; k < st.frames.size() && !st.stopping; ++k) {
             Decoded d;
             d.slot = k;
+            std::size_t reserved = 0;
+            options.before_allocate = [&](int, int, std::size_t bytes) {
+                if (!st.budget.acquire(bytes)) throw StopReading{};
+                reserved = bytes;
+            };
             const auto t0 = Clock::now();
             try {
-                d.gbuffer = read_gbuffer_exr(frames[k].input, options, &d.report);
+                d.gbuffer = read_gbuffer_exr(st.frames[k].input, options, &d.report);
+            } catch (const StopReading&) {
+                break;
+            } catch (const std::bad_alloc&) {
+                d.error = st.frames[k].input + ": out of memory";
             } catch (const std::exception& e) {
                 d.error = e.what();
-                if (dynamic_cast<const std::bad_alloc*>(&e)) d.error = frames[k].input + ": out of memory";
             }
+            if (!d.gbuffer && reserved) st.budget.release(reserved), reserved = 0;
+            d.reserved = reserved;
             d.read_ms = ms_since(t0);
-            if (!queue_.push(std::move(d))) break;
+            if (!st.queue.push(std::move(d))) {
+                st.budget.release(reserved);
+                break;
+            }
         }
-        queue_.close();
+        st.queue.close();
+        std::lock_guard<std::mutex> lock(st.mutex);
+        st.finished = true;
+        st.finished_cv.notify_all();
     }
 
-    BoundedQueue<Decoded> queue_;
-    std::atomic<bool> stop_{false};
+    std::shared_ptr<State> state_;
     std::thread thread_;
 };
 
@@ -148,26 +210,39 @@ int run_shade(const ShadeArgs& a) {
     const ShadeOptions shade_options = a.common.shade_options();
     const Shard shard = parse_shard(a.shard);
     const std::vector<Frame> all = plan_outputs(a.inputs, a.output, a.format);
-    const Scene scene = load_scene(a.scene);
+    SceneReadOptions scene_options;
+    scene_options.max_file_bytes = a.max_scene_mb << 20;
+    const Scene scene = load_scene(a.scene, scene_options);
     const std::vector<Frame> frames = select_shard(all, shard);
 
     std::vector<Record> records(frames.size());
     for (std::size_t k = 0; k < frames.size(); ++k) records[k].frame = frames[k];
 
+    // Temporaries that an earlier run killed mid-write left next to these outputs.
+    std::vector<std::string> outputs;
+    for (const Frame& f : frames) outputs.push_back(f.output);
+    const std::size_t stale = remove_stale_temporaries(outputs);
+
     install_interrupt_handler();
     GBufferReadOptions read_options;
     read_options.material_count = scene.materials.size();
     read_options.lenient = a.lenient;
-    Reader reader(frames, read_options); // starts reading while the device initialises
+    read_options.max_pixels = a.max_pixels;
+    read_options.max_side = a.max_side;
+    // Starts reading while the device initialises.
+    Reader reader(frames, read_options, a.read_ahead, std::size_t(a.read_ahead_mb) << 20);
 
     Engine engine(a.common.engine_options()); // DeviceError: exit 3 (main)
     Progress progress(frames.size(), Progress::choose(a.common.quiet));
+    if (stale && !a.common.quiet)
+        progress.warning("removed " + std::to_string(stale) + " stale temporary file(s) of an interrupted run");
 
     bool stopped = false, device_failed = false;
-    while (!stopped) {
+    while (!stopped && !interrupted()) {
         std::optional<Decoded> d = reader.next();
         if (!d) break;
         Record& r = records[d->slot];
+        set_frame_in_flight(long(r.frame.index));
         r.read_ms = d->read_ms;
         if (!d->error.empty()) {
             r.status = Status::Failed;
@@ -204,11 +279,15 @@ int run_shade(const ShadeArgs& a) {
                 r.error = r.frame.input + ": " + e.what();
             }
         }
+        d->gbuffer.reset();
+        reader.done_with(*d);
+        set_frame_in_flight(-1);
         if (r.status == Status::Failed) progress.error(r.error);
         progress.frame_done(frame_line(r), r.status == Status::Failed);
         if ((r.status == Status::Failed && a.fail_fast) || device_failed || interrupted()) stopped = true;
     }
-    reader.stop();
+    // A reader stuck in a read is left behind after a grace period: the batch ends now.
+    const bool reader_stuck = !reader.stop(std::chrono::seconds(2));
     progress.finish();
 
     std::size_t ok = 0, failed = 0, skipped = 0, pixels = 0;
@@ -249,12 +328,19 @@ int run_shade(const ShadeArgs& a) {
         j["totals"] = {{"frames", frames.size()}, {"ok", ok},           {"failed", failed},
                        {"skipped", skipped},      {"pixels", pixels},   {"kernel_ms", kernel_ms},
                        {"total_ms", wall_s * 1e3}, {"frames_per_second", wall_s > 0 ? double(ok) / wall_s : 0.0}};
-        std::printf("%s\n", j.dump(2).c_str());
+        // File names need not be UTF-8: invalid bytes become U+FFFD, the summary comes out.
+        std::printf("%s\n", j.dump(2, ' ', false, nlohmann::ordered_json::error_handler_t::replace).c_str());
         std::fflush(stdout);
     }
-    if (device_failed) return kExitDevice;
-    if (interrupted()) return kExitInterrupted;
-    return failed || skipped ? kExitFrameFailed : kExitOk;
+    const int code = device_failed ? kExitDevice
+                     : interrupted() ? kExitInterrupted
+                     : failed || skipped ? kExitFrameFailed
+                                         : kExitOk;
+    if (reader_stuck) {
+        std::fflush(nullptr);
+        std::_Exit(code);
+    }
+    return code;
 }
 
 } // namespace clshade::cli

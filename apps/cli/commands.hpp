@@ -1,8 +1,13 @@
 // clshade command-line tool: the subcommands, each parsed into its arguments struct
 // by main.cpp and run by its own source file.
 #pragma once
+#include <cstddef>
+#include <cstdint>
 #include <string>
 #include <vector>
+
+#include <clshade/io.hpp>
+#include <clshade/scene_io.hpp>
 
 #include "common.hpp"
 
@@ -18,6 +23,12 @@ struct ShadeArgs {
     std::string shard = "0/1";  ///< "I/N": every N-th frame starting at I
     bool lenient = false;
     bool fail_fast = false;
+    // Limits (README "Reliability"; flags and CLSHADE_* environment variables).
+    std::uint64_t max_pixels = GBufferReadOptions::kDefaultMaxPixels; ///< --max-pixels
+    int max_side = GBufferReadOptions::kDefaultMaxSide;                ///< --max-side
+    std::uint64_t max_scene_mb = SceneReadOptions::kDefaultMaxFileBytes >> 20; ///< --max-scene-mb
+    std::size_t read_ahead = 2;       ///< --read-ahead: frames decoded ahead at most
+    std::size_t read_ahead_mb = 1024; ///< --read-ahead-mb: G-buffers in memory together
 };
 int run_shade(const ShadeArgs& args);
 
@@ -31,6 +42,7 @@ struct RenderArgs {
     int width = 0, height = 0;  ///< > 0: override the scene's image size
     bool cull_backfaces = false;
     bool perspective_correct = false;
+    std::uint64_t max_scene_mb = SceneReadOptions::kDefaultMaxFileBytes >> 20; ///< --max-scene-mb
 };
 int run_render(const RenderArgs& args);
 

@@ -1,11 +1,14 @@
 #include "common.hpp"
 
 #include <atomic>
+#include <cerrno>
 #include <csignal>
 #include <cstdio>
 #include <string>
 
 #include <clshade/error.hpp>
+
+#include <unistd.h>
 
 namespace clshade::cli {
 
@@ -36,15 +39,27 @@ std::string one_line(const std::string& message) {
     return s;
 }
 
+/// One line, and not a megabyte of it: a message quoting a huge value is cut.
+std::string bounded_line(const std::string& message) {
+    constexpr std::size_t kMax = 2000;
+    std::string s = one_line(message);
+    if (s.size() > kMax) {
+        std::size_t cut = kMax;
+        while (cut > 0 && (static_cast<unsigned char>(s[cut]) & 0xC0) == 0x80) --cut;
+        s = s.substr(0, cut) + "...(" + std::to_string(s.size()) + " bytes)";
+    }
+    return s;
+}
+
 } // namespace
 
 void print_error(const std::string& message) {
-    std::fprintf(stderr, "clshade: error: %s\n", one_line(message).c_str());
+    std::fprintf(stderr, "clshade: error: %s\n", bounded_line(message).c_str());
     std::fflush(stderr);
 }
 
 void print_warning(const std::string& message) {
-    std::fprintf(stderr, "clshade: warning: %s\n", one_line(message).c_str());
+    std::fprintf(stderr, "clshade: warning: %s\n", bounded_line(message).c_str());
     std::fflush(stderr);
 }
 
@@ -73,15 +88,48 @@ std::string json_string(const std::string& s) {
 namespace {
 
 std::atomic<bool> g_interrupted{false};
+std::atomic<long> g_frame_in_flight{-1};
+static_assert(std::atomic<long>::is_always_lock_free, "read in a signal handler");
+
+/// Appends the decimal digits of v (async-signal-safe: no allocation, no stdio).
+char* append_number(char* p, long v) {
+    char digits[24];
+    int n = 0;
+    do digits[n++] = char('0' + v % 10), v /= 10;
+    while (v > 0 && n < 24);
+    while (n > 0) *p++ = digits[--n];
+    return p;
+}
+
+char* append(char* p, const char* s) {
+    while (*s) *p++ = *s++;
+    return p;
+}
 
 extern "C" void on_interrupt(int sig) {
-    g_interrupted.store(true);
+    const int saved = errno;
     std::signal(sig, SIG_DFL); // a second ^C ends the process at once
+    g_interrupted.store(true);
+    char buf[160];
+    char* p = append(buf, "clshade: interrupted; ");
+    const long frame = g_frame_in_flight.load();
+    if (frame >= 0) {
+        p = append(p, "finishing frame ");
+        p = append_number(p, frame);
+    } else {
+        p = append(p, "stopping");
+    }
+    p = append(p, " (Ctrl-C again to stop now)\n");
+    ssize_t ignored = ::write(2, buf, std::size_t(p - buf));
+    (void)ignored;
+    errno = saved;
 }
 
 } // namespace
 
 bool interrupted() { return g_interrupted.load(); }
+
+void set_frame_in_flight(long index) { g_frame_in_flight.store(index); }
 
 void install_interrupt_handler() {
     std::signal(SIGINT, on_interrupt);

@@ -42,9 +42,12 @@ void print_warning(const std::string& message);
 /// A JSON string literal (quotes and escapes included).
 std::string json_string(const std::string& s);
 
-/// Set by SIGINT/SIGTERM: the batch stops after the frame in flight. A second signal
-/// kills the process the default way.
+/// Set by SIGINT/SIGTERM: the batch stops after the frame in flight, and the handler
+/// says so on stderr ("interrupted; finishing frame N (Ctrl-C again to stop now)").
+/// A second signal kills the process the default way.
 bool interrupted();
 void install_interrupt_handler();
+/// The frame (its index in the input list) the handler names; -1: none in flight.
+void set_frame_in_flight(long index);
 
 } // namespace clshade::cli

@@ -1,5 +1,6 @@
 // clshade: the command-line tool. Parses the arguments (CLI11), runs one subcommand,
 // and turns every exception into one line "clshade: error: ..." and an exit code.
+#include <cstdint>
 #include <cstdio>
 #include <exception>
 #include <string>
@@ -48,7 +49,7 @@ int guarded(bool json, Run&& run) {
         print_error(message);
         if (json) {
             nlohmann::ordered_json j{{"error", message}, {"exit_code", code}};
-            std::printf("%s\n", j.dump(2).c_str());
+            std::printf("%s\n", j.dump(2, ' ', false, nlohmann::ordered_json::error_handler_t::replace).c_str());
         }
         return code;
     };
@@ -91,6 +92,18 @@ int main(int argc, char** argv) {
     s->add_option("--shard", shade.shard, "I/N: shade every N-th input starting at I (0-based)");
     s->add_flag("--lenient", shade.lenient, "shade bad G-buffer pixels (NaN/Inf, bad material) as background and report them");
     s->add_flag("--fail-fast", shade.fail_fast, "stop at the first failed frame");
+    // Limits (each also settable by its environment variable; the flag wins).
+    s->add_option("--max-pixels", shade.max_pixels, "refuse a G-buffer above this many pixels (default 67108864 = 8192 x 8192)")
+        ->envname("CLSHADE_MAX_PIXELS")->check(CLI::PositiveNumber);
+    s->add_option("--max-side", shade.max_side, "refuse a G-buffer wider or taller than this (default 16384)")
+        ->envname("CLSHADE_MAX_SIDE")->check(CLI::PositiveNumber);
+    s->add_option("--max-scene-mb", shade.max_scene_mb, "refuse a scene file above this many MiB (default 256)")
+        ->envname("CLSHADE_MAX_SCENE_MB")->check(CLI::Range(std::uint64_t(1), std::uint64_t(1) << 20));
+    s->add_option("--read-ahead", shade.read_ahead, "decode at most this many frames ahead (default 2; 0: none)")
+        ->envname("CLSHADE_READ_AHEAD")->check(CLI::Range(0, 64));
+    s->add_option("--read-ahead-mb", shade.read_ahead_mb,
+                  "frames ahead and the frame in flight share this many MiB of G-buffers (default 1024)")
+        ->envname("CLSHADE_READ_AHEAD_MB")->check(CLI::Range(std::size_t(0), std::size_t(1) << 24));
     add_common(s, shade.common);
 
     RenderArgs render;
@@ -103,6 +116,8 @@ int main(int argc, char** argv) {
     r->add_option("--height", render.height, "image height (default: the scene's)");
     r->add_flag("--cull-backfaces", render.cull_backfaces, "skip back-facing triangles");
     r->add_flag("--perspective-correct", render.perspective_correct, "Gouraud: interpolate colours perspective-correct");
+    r->add_option("--max-scene-mb", render.max_scene_mb, "refuse a scene file above this many MiB (default 256)")
+        ->envname("CLSHADE_MAX_SCENE_MB")->check(CLI::Range(std::uint64_t(1), std::uint64_t(1) << 20));
     add_common(r, render.common);
 
     FiguresArgs figures;

@@ -58,7 +58,7 @@ int run_render(const RenderArgs& a) {
     if (a.width < 0 || a.width > 16384) throw UsageError("--width: must be in [1, 16384], got " + std::to_string(a.width));
     if (a.height < 0 || a.height > 16384) throw UsageError("--height: must be in [1, 16384], got " + std::to_string(a.height));
     // Without a scene file: the built-in scene (defaults.hpp), at its default size.
-    RenderScene rs = a.scene.empty() ? default_render_scene() : load_render_scene(a.scene);
+    RenderScene rs = a.scene.empty() ? default_render_scene() : load_render_scene(a.scene, SceneReadOptions{a.max_scene_mb << 20});
     if (a.width) rs.width = a.width;
     if (a.height) rs.height = a.height;
 
@@ -102,7 +102,7 @@ int run_render(const RenderArgs& a) {
         j["write_ms"] = write_ms;
         j["total_ms"] = ms_since(t_start);
         j["error"] = error.empty() ? nlohmann::ordered_json() : nlohmann::ordered_json(error);
-        std::printf("%s\n", j.dump(2).c_str());
+        std::printf("%s\n", j.dump(2, ' ', false, nlohmann::ordered_json::error_handler_t::replace).c_str());
         std::fflush(stdout);
     }
     return error.empty() ? kExitOk : kExitFrameFailed;
