@@ -1,0 +1,335 @@
+// The clshade binary against hostile and careless inputs (the hardening issue's cases,
+// end to end): FIFOs and devices as inputs and scenes, signals during a batch, size
+// limits and their flags, non-UTF-8 file names in --json, kept output modes, stale
+// temporaries. Every run is bounded by `timeout` and every wait by a deadline, so a
+// regression fails instead of hanging CI.
+#include <catch2/catch.hpp>
+
+#ifdef CLSHADE_CLI_PATH
+
+#include <clshade/io.hpp>
+
+#include <chrono>
+#include <cstdint>
+#include <cstring>
+#include <filesystem>
+#include <sstream>
+#include <string>
+#include <thread>
+#include <vector>
+
+#include <signal.h>
+#include <spawn.h>
+#include <sys/stat.h>
+#include <sys/wait.h>
+#include <unistd.h>
+
+#include <nlohmann/json.hpp>
+
+#include "io_test_util.hpp"
+
+extern char** environ;
+
+using namespace clshade;
+using Catch::Matchers::Contains;
+using Catch::Matchers::StartsWith;
+namespace fs = std::filesystem;
+
+namespace {
+
+std::string q(const std::string& s) {
+    std::string out = "'";
+    for (char c : s) out += c == '\'' ? std::string("'\\''") : std::string(1, c);
+    return out + "'";
+}
+
+struct Result {
+    int code = -1;
+    std::string out, err;
+};
+
+/// `clshade <args>` under `timeout` (exit 124 if it runs past `seconds`).
+Result run(const test::TempDir& dir, const std::string& args, int seconds = 120, const std::string& env = "") {
+    static int counter = 0;
+    const std::string tag = std::to_string(counter++);
+    const std::string out = dir.file(".stdout" + tag), err = dir.file(".stderr" + tag);
+    const std::string cmd = env + " timeout -k 5 " + std::to_string(seconds) + " " + q(CLSHADE_CLI_PATH) + " " +
+                            args + " > " + q(out) + " 2> " + q(err);
+    const int status = std::system(("sh -c " + q(cmd)).c_str());
+    Result r;
+    r.code = WIFEXITED(status) ? WEXITSTATUS(status) : 128 + (WIFSIGNALED(status) ? WTERMSIG(status) : 0);
+    r.out = test::read_file(out);
+    r.err = test::read_file(err);
+    fs::remove(out);
+    fs::remove(err);
+    return r;
+}
+
+const char* const kScene = R"({
+  "eye": [0, 0, 4],
+  "lights": [{"type": "directional", "direction": [0, -1, -1], "color": [1, 1, 1]},
+             {"type": "point", "position": [1, 2, 2], "color": [5, 5, 5]}],
+  "materials": [{"ka": [0.1, 0.1, 0.1], "kd": [0.7, 0.5, 0.3], "ks": [0.3, 0.3, 0.3], "shininess": 16}]
+})";
+
+GBuffer sphere(int w, int h) {
+    GBuffer g(w, h, true, false);
+    for (int y = 0; y < h; ++y)
+        for (int x = 0; x < w; ++x) {
+            const std::size_t i = g.index(x, y);
+            const float u = (float(x) + 0.5f) / float(w) * 2 - 1, v = 1 - (float(y) + 0.5f) / float(h) * 2;
+            if (u * u + v * v > 1) continue;
+            const float z = std::sqrt(1 - u * u - v * v);
+            g.px[i] = u, g.py[i] = v, g.pz[i] = z;
+            g.nx[i] = u, g.ny[i] = v, g.nz[i] = z;
+        }
+    return g;
+}
+
+/// scene.json and ok.exr (w x h) in `dir`.
+void make_inputs(const test::TempDir& dir, int w = 24, int h = 16) {
+    test::write_file(dir.file("scene.json"), kScene);
+    write_gbuffer_exr(dir.file("ok.exr"), sphere(w, h));
+}
+
+std::string shade_args(const test::TempDir& dir) { return "shade --scene " + q(dir.file("scene.json")); }
+
+/// A process started with posix_spawn: its pid, for signals; its stdout and stderr in files.
+struct Child {
+    pid_t pid = -1;
+    std::string out, err;
+    /// Waits at most `limit`; -1 when it did not end (it is then killed).
+    int wait(std::chrono::seconds limit) {
+        const auto deadline = std::chrono::steady_clock::now() + limit;
+        int status = 0;
+        while (std::chrono::steady_clock::now() < deadline) {
+            const pid_t r = ::waitpid(pid, &status, WNOHANG);
+            if (r == pid) return WIFEXITED(status) ? WEXITSTATUS(status) : 128 + WTERMSIG(status);
+            std::this_thread::sleep_for(std::chrono::milliseconds(20));
+        }
+        ::kill(pid, SIGKILL);
+        ::waitpid(pid, &status, 0);
+        return -1;
+    }
+};
+
+Child spawn(const test::TempDir& dir, const std::string& args) {
+    Child c;
+    c.out = dir.file(".child.out");
+    c.err = dir.file(".child.err");
+    const std::string cmd = "exec " + q(CLSHADE_CLI_PATH) + " " + args + " > " + q(c.out) + " 2> " + q(c.err);
+    const char* argv[] = {"sh", "-c", cmd.c_str(), nullptr};
+    REQUIRE(::posix_spawn(&c.pid, "/bin/sh", nullptr, nullptr, const_cast<char**>(argv), environ) == 0);
+    return c;
+}
+
+/// Waits (at most `limit`) for `path` to exist.
+bool wait_for_file(const std::string& path, std::chrono::seconds limit) {
+    const auto deadline = std::chrono::steady_clock::now() + limit;
+    while (std::chrono::steady_clock::now() < deadline) {
+        if (fs::exists(path)) return true;
+        std::this_thread::sleep_for(std::chrono::milliseconds(20));
+    }
+    return false;
+}
+
+std::vector<std::string> temporaries(const std::string& dir) {
+    std::vector<std::string> t;
+    for (const auto& e : fs::directory_iterator(dir))
+        if (e.path().filename().string().find(".tmp-") != std::string::npos) t.push_back(e.path().string());
+    return t;
+}
+
+} // namespace
+
+TEST_CASE("cli hardening: a FIFO or device among the inputs fails that frame, the batch goes on", "[cli][hardening]") {
+    test::TempDir dir;
+    make_inputs(dir);
+    REQUIRE(::mkfifo(dir.file("f.exr").c_str(), 0600) == 0);
+    fs::create_directory(dir.file("o"));
+    const Result r = run(dir, shade_args(dir) + " " + q(dir.file("ok.exr")) + " " + q(dir.file("f.exr")) +
+                                  " /dev/zero " + q(dir.file("ok.exr")) + " -o " + q(dir.file("o/%d.png")), 60);
+    INFO(r.err);
+    REQUIRE(r.code == 1); // not 124: it did not hang
+    CHECK(fs::exists(dir.file("o/0.png")));
+    CHECK(fs::exists(dir.file("o/3.png")));
+    CHECK_THAT(r.err, Contains(dir.file("f.exr") + ": not a regular file"));
+    CHECK_THAT(r.err, Contains("/dev/zero: not a regular file"));
+    CHECK(temporaries(dir.file("o")).empty());
+}
+
+TEST_CASE("cli hardening: the first SIGINT or SIGTERM stops a batch promptly", "[cli][hardening]") {
+    for (int sig : {SIGINT, SIGTERM}) {
+        test::TempDir dir;
+        make_inputs(dir, 256, 256);
+        fs::create_directory(dir.file("o"));
+        std::string inputs;
+        for (int k = 0; k < 400; ++k) inputs += " " + q(dir.file("ok.exr"));
+        Child c = spawn(dir, shade_args(dir) + " --json" + inputs + " -o " + q(dir.file("o/%d.png")));
+        INFO("signal " << sig);
+        const bool started = wait_for_file(dir.file("o/0.png"), std::chrono::seconds(120));
+        if (!started) c.wait(std::chrono::seconds(0));
+        REQUIRE(started);
+        REQUIRE(::kill(c.pid, sig) == 0);
+        const auto t0 = std::chrono::steady_clock::now();
+        const int code = c.wait(std::chrono::seconds(30));
+        const double seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+        const std::string err = test::read_file(c.err), out = test::read_file(c.out);
+        INFO(err);
+        REQUIRE(code == 130);
+        CHECK(seconds < 30);
+        CHECK_THAT(err, Contains("clshade: interrupted; ") && Contains("(Ctrl-C again to stop now)"));
+        const nlohmann::json j = nlohmann::json::parse(out);
+        CHECK(j["totals"]["skipped"].get<int>() > 0);
+        CHECK(j["totals"]["ok"].get<int>() >= 1);
+        CHECK(temporaries(dir.file("o")).empty());
+    }
+}
+
+TEST_CASE("cli hardening: G-buffer size limits: flags, environment, a lying header", "[cli][hardening]") {
+    test::TempDir dir;
+    make_inputs(dir); // 24 x 16 = 384 pixels
+    const std::string in = q(dir.file("ok.exr")), out = " -o " + q(dir.file("o.png"));
+    Result r = run(dir, shade_args(dir) + " --max-pixels 100 " + in + out);
+    CHECK(r.code == 1);
+    CHECK_THAT(r.err, Contains("image size 24 x 16 (384 pixels) is above the limit of 16384 pixels a side and 100 pixels in all"));
+    r = run(dir, shade_args(dir) + " " + in + out, 120, "CLSHADE_MAX_PIXELS=100");
+    CHECK(r.code == 1);
+    CHECK_THAT(r.err, Contains("100 pixels in all"));
+    r = run(dir, shade_args(dir) + " --max-side 20 " + in + out);
+    CHECK(r.code == 1);
+    CHECK_THAT(r.err, Contains("limit of 20 pixels a side"));
+    r = run(dir, shade_args(dir) + " --max-pixels 384 --max-side 24 " + in + out);
+    CHECK(r.code == 0);
+    r = run(dir, shade_args(dir) + " --max-pixels 0 " + in + out);
+    CHECK(r.code == 2);
+
+    // A small file whose header claims 16384 x 16384: refused at once.
+    GBuffer g = sphere(128, 128);
+    for (std::size_t i = 0; i < g.pixel_count(); ++i) g.px[i] = float(std::sin(double(i)));
+    write_gbuffer_exr(dir.file("liar.exr"), g);
+    std::string bytes = test::read_file(dir.file("liar.exr"));
+    for (const char* attr : {"dataWindow", "displayWindow"}) {
+        const std::string key = std::string(attr) + '\0' + "box2i" + '\0';
+        const std::size_t at = bytes.find(key);
+        REQUIRE(at != std::string::npos);
+        const std::int32_t v[4] = {0, 0, 16383, 16383};
+        std::memcpy(&bytes[at + key.size() + 4], v, sizeof v);
+    }
+    test::write_file(dir.file("liar.exr"), bytes);
+    const auto t0 = std::chrono::steady_clock::now();
+    r = run(dir, shade_args(dir) + " " + q(dir.file("liar.exr")) + out, 60);
+    CHECK(r.code == 1);
+    CHECK_THAT(r.err, Contains("image size 16384 x 16384 (268435456 pixels) is above the limit"));
+    CHECK(std::chrono::steady_clock::now() - t0 < std::chrono::seconds(50));
+    // Raised limit: the missing data fails the frame, still without a 12 GB allocation
+    // (an address-space limit of 4 GB would turn one into "out of memory").
+    r = run(dir, shade_args(dir) + " --max-pixels 300000000 " + q(dir.file("liar.exr")) + out, 60);
+    CHECK(r.code == 1);
+    CHECK_THAT(r.err, Contains(dir.file("liar.exr") + ": "));
+    CHECK_THAT(r.err, !Contains("out of memory"));
+}
+
+TEST_CASE("cli hardening: read-ahead flags", "[cli][hardening]") {
+    test::TempDir dir;
+    make_inputs(dir);
+    fs::create_directory(dir.file("o"));
+    const std::string three = " " + q(dir.file("ok.exr")) + " " + q(dir.file("ok.exr")) + " " + q(dir.file("ok.exr"));
+    for (const std::string flags : {"--read-ahead 0", "--read-ahead 1 --read-ahead-mb 0", "--read-ahead 8"}) {
+        INFO(flags);
+        const Result r = run(dir, shade_args(dir) + " " + flags + three + " -o " + q(dir.file("o/%d.png")));
+        CHECK(r.code == 0);
+        CHECK(fs::exists(dir.file("o/2.png")));
+    }
+    CHECK(run(dir, shade_args(dir) + " --read-ahead 65" + three + " -o " + q(dir.file("o/%d.png"))).code == 2);
+    const Result r = run(dir, shade_args(dir) + three + " -o " + q(dir.file("o/%d.png")), 120, "CLSHADE_READ_AHEAD=0");
+    CHECK(r.code == 0);
+}
+
+TEST_CASE("cli hardening: scene files: devices, FIFOs, size cap, NUL, huge keys", "[cli][hardening]") {
+    test::TempDir dir;
+    make_inputs(dir);
+    const std::string rest = " " + q(dir.file("ok.exr")) + " -o " + q(dir.file("o.png"));
+    Result r = run(dir, "shade --scene /dev/zero" + rest, 60);
+    CHECK(r.code == 2);
+    CHECK_THAT(r.err, Contains("/dev/zero: not a regular file"));
+    REQUIRE(::mkfifo(dir.file("fifo.json").c_str(), 0600) == 0);
+    r = run(dir, "shade --scene " + q(dir.file("fifo.json")) + rest, 60);
+    CHECK(r.code == 2);
+    CHECK_THAT(r.err, Contains("not a regular file"));
+
+    // Over 1 MiB with --max-scene-mb 1 (and by the environment variable).
+    std::string big = kScene;
+    big.insert(big.size() - 2, std::string(",\n  \"background\": [0, 0, 0]") + std::string(1200000, ' '));
+    test::write_file(dir.file("big.json"), big);
+    r = run(dir, "shade --scene " + q(dir.file("big.json")) + " --max-scene-mb 1" + rest);
+    CHECK(r.code == 2);
+    CHECK_THAT(r.err, Contains("above the scene file size limit of 1048576 bytes"));
+    r = run(dir, "shade --scene " + q(dir.file("big.json")) + rest, 120, "CLSHADE_MAX_SCENE_MB=1");
+    CHECK(r.code == 2);
+    CHECK(run(dir, "shade --scene " + q(dir.file("big.json")) + rest).code == 0);
+
+    test::write_file(dir.file("nul.json"), std::string(kScene) + std::string(1, '\0') + "garbage");
+    r = run(dir, "shade --scene " + q(dir.file("nul.json")) + rest);
+    CHECK(r.code == 2);
+    CHECK_THAT(r.err, Contains("NUL byte"));
+
+    std::string huge = kScene;
+    huge.insert(1, "\"" + std::string(1 << 20, 'k') + "\": 1,");
+    test::write_file(dir.file("key.json"), huge);
+    r = run(dir, "shade --scene " + q(dir.file("key.json")) + rest);
+    CHECK(r.code == 2);
+    CHECK_THAT(r.err, Contains("unknown key"));
+    CHECK(r.err.size() < 2000);
+}
+
+TEST_CASE("cli hardening: --json with a non-UTF-8 file name still prints the summary", "[cli][hardening]") {
+    test::TempDir dir;
+    make_inputs(dir);
+    const std::string odd = dir.file("fr\xff\xfe" "ame.exr");
+    fs::copy_file(dir.file("ok.exr"), odd);
+    fs::create_directory(dir.file("o"));
+    const Result r = run(dir, shade_args(dir) + " --json " + q(odd) + " " + q(dir.file("ok.exr")) + " -o " +
+                                  q(dir.file("o/%d.png")));
+    INFO(r.err);
+    CHECK(r.code == 0);
+    CHECK(fs::exists(dir.file("o/0.png")));
+    const nlohmann::json j = nlohmann::json::parse(r.out);
+    CHECK(j["totals"]["ok"] == 2);
+    CHECK_THAT(j["frames"][0]["input"].get<std::string>(), Contains("fr\xef\xbf\xbd")); // U+FFFD
+    // And the error summary of a failing run with such a name.
+    const Result e = run(dir, "shade --json --scene " + q(dir.file("sc\xff.json")) + " " + q(odd) + " -o " +
+                                  q(dir.file("o.png")));
+    CHECK(e.code == 2);
+    CHECK(nlohmann::json::parse(e.out)["exit_code"] == 2);
+}
+
+TEST_CASE("cli hardening: outputs keep their mode; stale temporaries are cleaned", "[cli][hardening]") {
+    test::TempDir dir;
+    make_inputs(dir);
+    fs::create_directory(dir.file("o"));
+    const std::string args = shade_args(dir) + " " + q(dir.file("ok.exr")) + " -o " + q(dir.file("o/out.png"));
+    REQUIRE(run(dir, args).code == 0);
+    REQUIRE(::chmod(dir.file("o/out.png").c_str(), 0604) == 0);
+
+    const pid_t child = ::fork();
+    REQUIRE(child >= 0);
+    if (child == 0) ::_exit(0);
+    REQUIRE(::waitpid(child, nullptr, 0) == child);
+    const std::string dead = dir.file("o/.out.tmp-" + std::to_string(child) + "-3-777.png");
+    const std::string alive = dir.file("o/.out.tmp-" + std::to_string(::getpid()) + "-3-777.png");
+    test::write_file(dead, "");
+    test::write_file(alive, "");
+
+    const Result r = run(dir, args);
+    INFO(r.err);
+    REQUIRE(r.code == 0);
+    CHECK_THAT(r.err, Contains("removed 1 stale temporary file(s)"));
+    CHECK(!fs::exists(dead));
+    CHECK(fs::exists(alive));
+    struct stat st {};
+    REQUIRE(::stat(dir.file("o/out.png").c_str(), &st) == 0);
+    CHECK((st.st_mode & 07777) == 0604);
+}
+
+#endif // CLSHADE_CLI_PATH
