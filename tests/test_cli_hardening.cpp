@@ -304,7 +304,7 @@ TEST_CASE("cli hardening: --json with a non-UTF-8 file name still prints the sum
     CHECK(nlohmann::json::parse(e.out)["exit_code"] == 2);
 }
 
-TEST_CASE("cli hardening: outputs keep their mode; stale temporaries are cleaned", "[cli][hardening]") {
+TEST_CASE("cli hardening: outputs keep their mode, stale temporaries are cleaned", "[cli][hardening]") {
     test::TempDir dir;
     make_inputs(dir);
     fs::create_directory(dir.file("o"));

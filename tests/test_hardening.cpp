@@ -284,7 +284,7 @@ TEST_CASE("hardening: size limits are checked on the header, before allocating",
     }
 }
 
-TEST_CASE("hardening: passes are found across parts; two layers are an error listing them", "[hardening]") {
+TEST_CASE("hardening: passes are found across parts, two layers are an error listing them", "[hardening]") {
     test::TempDir dir;
     SECTION("part 0 has only P.X, part 1 the whole G-buffer") {
         write_parts(dir.file("mp.exr"), {{"beauty", {"R", "G", "B", "P.X"}},
