@@ -283,7 +283,7 @@ TEST_CASE("a duplicate key is an error, not a silent overwrite", "[scene_io]") {
               .lights.size() == 2);
 }
 
-TEST_CASE("JSON syntax errors give the line and column; NaN is one", "[scene_io]") {
+TEST_CASE("JSON syntax errors give the line and column, NaN is one", "[scene_io]") {
     // Line 3 is `  "ambient": [0, NaN, 0],`: the N is its 18th character.
     const std::string nan_text = "{\n  \"eye\": [0, 0, 3],\n  \"ambient\": [0, NaN, 0],\n  \"lights\": [], \"materials\": []\n}";
     CHECK_THAT(error_of(nan_text),
