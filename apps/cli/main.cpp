@@ -97,7 +97,7 @@ int main(int argc, char** argv) {
         ->envname("CLSHADE_MAX_PIXELS")->check(CLI::PositiveNumber);
     s->add_option("--max-side", shade.max_side, "refuse a G-buffer wider or taller than this (default 16384)")
         ->envname("CLSHADE_MAX_SIDE")->check(CLI::PositiveNumber);
-    s->add_option("--max-scene-mb", shade.max_scene_mb, "refuse a scene file above this many MiB (default 256)")
+    s->add_option("--max-scene-mb", shade.max_scene_mb, "refuse a scene file above this many MiB (default 64)")
         ->envname("CLSHADE_MAX_SCENE_MB")->check(CLI::Range(std::uint64_t(1), std::uint64_t(1) << 20));
     s->add_option("--read-ahead", shade.read_ahead, "decode at most this many frames ahead (default 2; 0: none)")
         ->envname("CLSHADE_READ_AHEAD")->check(CLI::Range(0, 64));
@@ -116,7 +116,7 @@ int main(int argc, char** argv) {
     r->add_option("--height", render.height, "image height (default: the scene's)");
     r->add_flag("--cull-backfaces", render.cull_backfaces, "skip back-facing triangles");
     r->add_flag("--perspective-correct", render.perspective_correct, "Gouraud: interpolate colours perspective-correct");
-    r->add_option("--max-scene-mb", render.max_scene_mb, "refuse a scene file above this many MiB (default 256)")
+    r->add_option("--max-scene-mb", render.max_scene_mb, "refuse a scene file above this many MiB (default 64)")
         ->envname("CLSHADE_MAX_SCENE_MB")->check(CLI::Range(std::uint64_t(1), std::uint64_t(1) << 20));
     add_common(r, render.common);
 

@@ -44,8 +44,9 @@ namespace clshade {
 
 /// Limits on reading a scene file.
 struct SceneReadOptions {
-    /// Default of max_file_bytes: 256 MiB (about two million lights).
-    static constexpr std::uint64_t kDefaultMaxFileBytes = std::uint64_t(256) << 20;
+    /// Default of max_file_bytes: 64 MiB, about 1.2 million point lights. Parsing
+    /// takes about 17 times the file's size in memory (the JSON tree), ~1.1 GB here.
+    static constexpr std::uint64_t kDefaultMaxFileBytes = std::uint64_t(64) << 20;
     /// A larger file is an IoError before it is read.
     std::uint64_t max_file_bytes = kDefaultMaxFileBytes;
 };
