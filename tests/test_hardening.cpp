@@ -390,12 +390,11 @@ TEST_CASE("hardening: replacing an output keeps its mode (and owner where permit
     CHECK((st.st_mode & 0777) == (0666 & ~mask));
 }
 
-// Hidden until the engine packs light directions with unit_direction (and area
-// normals with unit_normal) instead of glm::normalize: run with
-// `clshade_tests "[engine-normalise]"`.
+// The engine packs light directions with unit_direction and area normals with
+// unit_normal, so any non-zero direction lights as its unit vector does.
 #include "fixtures.hpp"
 
-TEST_CASE("hardening: the engine lights with a directional light of 1e-320", "[.][engine-normalise]") {
+TEST_CASE("hardening: the engine lights with a directional light of 1e-320", "[hardening][engine-normalise]") {
     GBuffer g(1, 1, true, false);
     g.nz[0] = 1.0f;
     Scene s;

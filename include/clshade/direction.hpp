@@ -25,6 +25,9 @@ inline glm::dvec3 scaled_to_unit_max(const glm::dvec3& v) {
 /// The unit vector along `v`, for any finite v != 0 however small or large;
 /// (0,0,0) for a zero or non-finite v (validate() rejects those first).
 inline glm::dvec3 unit_direction(const glm::dvec3& v) {
+    // Ordinary magnitudes: exactly glm::normalize (so results do not move by an ulp).
+    const double len2 = glm::dot(v, v);
+    if (len2 > 1e-290 && len2 < 1e290) return glm::normalize(v);
     const glm::dvec3 s = scaled_to_unit_max(v);
     if (s == glm::dvec3(0.0)) return s;
     return s / std::sqrt(glm::dot(s, s));
@@ -35,6 +38,9 @@ inline glm::dvec3 unit_direction(const glm::dvec3& v) {
 /// not underflow or overflow the cross product. (0,0,0) when u and w are parallel or
 /// either is zero.
 inline glm::dvec3 unit_normal(const glm::dvec3& u, const glm::dvec3& w) {
+    const glm::dvec3 c = glm::cross(u, w);
+    const double len2 = glm::dot(c, c);
+    if (len2 > 1e-290 && len2 < 1e290) return glm::normalize(c);
     return unit_direction(glm::cross(scaled_to_unit_max(u), scaled_to_unit_max(w)));
 }
 

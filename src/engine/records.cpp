@@ -6,6 +6,8 @@
 
 #include <glm/geometric.hpp>
 
+#include <clshade/direction.hpp>
+
 #include "engine/features.hpp"
 
 namespace clshade::detail {
@@ -80,7 +82,7 @@ void pack_light(const Light& l, const glm::dvec3& origin, const ShadeOptions& o,
     case LightType::Ambient: break;
     case LightType::Directional: {
         cls_dir_light d{};
-        const glm::dvec3 L = -glm::normalize(l.direction);
+        const glm::dvec3 L = -unit_direction(l.direction);
         d.lx = float(L.x); d.ly = float(L.y); d.lz = float(L.z);
         d.r = to_float_sat(l.color.x); d.g = to_float_sat(l.color.y); d.b = to_float_sat(l.color.z);
         pk.dirs.push_back(d);
@@ -89,7 +91,7 @@ void pack_light(const Light& l, const glm::dvec3& origin, const ShadeOptions& o,
     case LightType::Point: pk.points.push_back(pack_positional(l, l.position, l.color, origin, o)); break;
     case LightType::Spot: {
         cls_pos_light r = pack_positional(l, l.position, l.color, origin, o);
-        const glm::dvec3 axis = glm::normalize(l.direction);
+        const glm::dvec3 axis = unit_direction(l.direction);
         r.ax = float(axis.x); r.ay = float(axis.y); r.az = float(axis.z);
         const double rad = 3.14159265358979323846 / 180.0;
         const double co = std::cos(l.outer_angle * rad), ci = std::cos(l.inner_angle * rad);
@@ -101,7 +103,7 @@ void pack_light(const Light& l, const glm::dvec3& origin, const ShadeOptions& o,
         break;
     }
     case LightType::Area: { // k x k samples at the centres of a grid over the emitter
-        const glm::dvec3 m = glm::normalize(glm::cross(l.u, l.v));
+        const glm::dvec3 m = unit_normal(l.u, l.v);
         const int k = l.samples;
         const glm::dvec3 c = l.color / double(k * k);
         for (int a = 0; a < k; ++a)
