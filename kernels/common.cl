@@ -1,24 +1,34 @@
 /* common.cl - compile-time options, vector types and small helpers.
  *
- * Every option has a default here, so each .cl file compiles on its own
- * (clang -x cl -I kernels kernels/deferred.cl). The host writes a prolog of
- * #defines chosen from the scene's features (host/program_cache.cpp). */
+ * Every option has its default here, so each .cl file compiles on its own
+ * (clang -x cl -cl-std=CL1.2 -I kernels kernels/deferred.cl). The host writes a prolog
+ * of #defines chosen from the scene's features (src/engine/features.cpp) and builds
+ * the program in src/engine/engine.cpp (Engine::Impl::program_for). */
 #ifndef CLSHADE_COMMON_CL
 #define CLSHADE_COMMON_CL
 
 #include "types.h"
 
+/* Every option's default, together (CLBlast's level1.opencl keeps them so). The host's
+ * prolog (src/engine/features.cpp, Features::defines) sets each of them; the codes and
+ * constants come from types.h, which the host compiles too. */
+
 /* Pixels per work-item: 16 fills an AVX-512 register; 1 suits GPUs. */
 #ifndef VW
 #define VW 16
 #endif
-/* Math: 0 precise (own accurate exp/log/rsqrt), 1 native_* builtins, 2 fast. */
-#ifndef MATH_MODE
-#define MATH_MODE 0
+/* Groups of VW pixels per work-item (independent chains for the out-of-order core). */
+#ifndef PIXVEC
+#define PIXVEC 2
 #endif
-/* G-buffer: 0 float SoA, 1 half positions + normals, 2 float positions + oct16 normals. */
+/* Math: CLS_MATH_PRECISE (own accurate exp/log/rsqrt), CLS_MATH_NATIVE (native_*
+ * builtins), CLS_MATH_FAST (mathlib.cl). */
+#ifndef MATH_MODE
+#define MATH_MODE CLS_MATH_PRECISE
+#endif
+/* G-buffer: CLS_GB_FLOAT, CLS_GB_HALF or CLS_GB_OCT16 (gbuffer.cl). */
 #ifndef GB_FORMAT
-#define GB_FORMAT 0
+#define GB_FORMAT CLS_GB_FLOAT
 #endif
 /* Light counts: -1 = given at run time (generic); >= 0 compiled in. */
 #ifndef N_DIR
@@ -40,6 +50,11 @@
 #ifndef SPEC_BLINN
 #define SPEC_BLINN 0
 #endif
+/* One material whose shininess is an integer 1..64, compiled in (mathlib.cl
+ * cls_spec_pow); 0: any shininess, read per pixel. */
+#ifndef SPEC_INT
+#define SPEC_INT 0
+#endif
 /* General attenuation (kc, kl, radius); 0: every light is 1/d^2 with r = 0. */
 #ifndef ATT_GENERAL
 #define ATT_GENERAL 1
@@ -54,9 +69,9 @@
 #ifndef SPOT_EXPONENT
 #define SPOT_EXPONENT 1
 #endif
-/* 0 none, 1 linear, 2 exp, 3 exp2; -1: the frame's fog_mode at run time (generic) */
+/* CLS_FOG_NONE, _LINEAR, _EXP, _EXP2; CLS_FOG_RUNTIME: the frame's fog_mode (generic). */
 #ifndef FOG_MODE
-#define FOG_MODE -1
+#define FOG_MODE CLS_FOG_RUNTIME
 #endif
 #ifndef UNIFORM_MATERIAL
 #define UNIFORM_MATERIAL 0
@@ -64,7 +79,7 @@
 #ifndef HAS_COVERAGE
 #define HAS_COVERAGE 1
 #endif
-/* Tiled light culling of point/spot lights with a cull radius. */
+/* Tiled light culling of point/spot lights with a cull radius (cull.cl). */
 #ifndef CULL
 #define CULL 0
 #endif
@@ -72,17 +87,20 @@
 #ifndef NT_STORE
 #define NT_STORE 1
 #endif
-/* Groups of VW pixels per work-item (independent chains for the out-of-order core). */
-#ifndef PIXVEC
-#define PIXVEC 2
-#endif
 /* Culling tiles of TILE_W x TILE_H pixels, one work-group each: a work-group is
  * TILE_W / (VW * PIXVEC) x TILE_H work-items. */
 #ifndef TILE_H
-#define TILE_H 16
+#define TILE_H CLS_TILE_H
 #endif
 #ifndef TILE_W
-#define TILE_W (VW * PIXVEC > 16 ? VW * PIXVEC : 16)
+#define TILE_W (VW * PIXVEC > CLS_TILE_W_MIN ? VW * PIXVEC : CLS_TILE_W_MIN)
+#endif
+/* Work per work-item without culling (deferred.cl). On a CPU (VW > 1) a work-group is
+ * one work-item that loops over CHUNKS runs of PIXVEC x VW pixels: PoCL then has no
+ * work-item loop to split into regions, which would spill the vector state to
+ * per-item context arrays. On a GPU (VW = 1) every work-item shades one pixel. */
+#ifndef CHUNKS
+#define CHUNKS (VW > 1 ? CLS_CHUNKS_CPU : 1)
 #endif
 
 #define CAT_(a, b) a##b
@@ -144,5 +162,46 @@ typedef union { intV v; int s[VW]; } intV_lanes;
 #define CLS_INLINE inline __attribute__((always_inline))
 
 #define FLT_BIG 3.402823466e+38f
+
+/* Small vector types: a 3-vector and an RGB triple of VW lanes each. Their helpers keep
+ * the order of operations that the kernels had written out by hand (the dot product is
+ * fma(x, x', fma(y, y', z * z'))), so the images stay bit-identical. */
+typedef struct { floatV x, y, z; } cls_vec3V;
+typedef struct { floatV r, g, b; } cls_rgbV;
+
+CLS_INLINE cls_vec3V cls_vec3(floatV x, floatV y, floatV z) {
+    cls_vec3V v;
+    v.x = x; v.y = y; v.z = z;
+    return v;
+}
+CLS_INLINE cls_vec3V cls_add3(cls_vec3V a, cls_vec3V b) { return cls_vec3(a.x + b.x, a.y + b.y, a.z + b.z); }
+CLS_INLINE cls_vec3V cls_sub3(cls_vec3V a, cls_vec3V b) { return cls_vec3(a.x - b.x, a.y - b.y, a.z - b.z); }
+CLS_INLINE cls_vec3V cls_scale3(cls_vec3V a, floatV k) { return cls_vec3(a.x * k, a.y * k, a.z * k); }
+CLS_INLINE floatV cls_dot3(cls_vec3V a, cls_vec3V b) { return fma(a.x, b.x, fma(a.y, b.y, a.z * b.z)); }
+/* max(|x|, |y|, |z|) */
+CLS_INLINE floatV cls_max_abs3(cls_vec3V a) { return max(fabs(a.x), max(fabs(a.y), fabs(a.z))); }
+CLS_INLINE cls_vec3V cls_select3(cls_vec3V a, cls_vec3V b, intV c) {
+    return cls_vec3(select(a.x, b.x, c), select(a.y, b.y, c), select(a.z, b.z, c));
+}
+
+CLS_INLINE cls_rgbV cls_rgb(floatV r, floatV g, floatV b) {
+    cls_rgbV c;
+    c.r = r; c.g = g; c.b = b;
+    return c;
+}
+/* acc + k * (r, g, b), one fma per channel, for a light's colour (the same at every
+ * lane; three floats, not a struct: the x86-64 ABI would pack a small struct into a
+ * <2 x float> and a float, and the code would no longer be the same). */
+CLS_INLINE cls_rgbV cls_rgb_fma(floatV k, float r, float g, float b, cls_rgbV acc) {
+    return cls_rgb(fma(k, r, acc.r), fma(k, g, acc.g), fma(k, b, acc.b));
+}
+CLS_INLINE cls_rgbV cls_rgb_add(cls_rgbV a, cls_rgbV b) { return cls_rgb(a.r + b.r, a.g + b.g, a.b + b.b); }
+CLS_INLINE cls_rgbV cls_rgb_min(cls_rgbV a, float m) { return cls_rgb(min(a.r, m), min(a.g, m), min(a.b, m)); }
+CLS_INLINE cls_rgbV cls_rgb_select(cls_rgbV a, cls_rgbV b, intV c) {
+    return cls_rgb(select(a.r, b.r, c), select(a.g, b.g, c), select(a.b, b.b, c));
+}
+
+/* A material at VW pixels (ka premultiplied by the total ambient, as in cls_material). */
+typedef struct { cls_rgbV ka, kd, ks; } cls_materialV;
 
 #endif /* CLSHADE_COMMON_CL */

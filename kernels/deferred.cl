@@ -1,47 +1,17 @@
 /* deferred.cl - Phong shading of a G-buffer: the equation at every pixel.
  *
  * Each work-item shades PIXVEC groups of VW consecutive pixels of a row-major
- * G-buffer whose arrays are padded to a multiple of 16 pixels (padding is background).
- * Without culling the dispatch is 1-D over the flat pixel index; with CULL it is 2-D,
- * one work-item per row of a TILE_W x TILE_H tile and a work-group per tile, and the
- * tile's light mask (cull.cl) selects the point and spot lights. */
+ * G-buffer (gbuffer.cl reads it) whose planes are padded to a multiple of
+ * CLS_PIXEL_PADDING pixels (padding is background).
+ * Without culling the dispatch is 1-D over the flat pixel index; with CULL it is 2-D
+ * over TILE_W x TILE_H tiles (on a CPU one work-item per tile, looping over its rows;
+ * on a GPU a work-group per tile, a work-item per pixel), and the tile's light mask
+ * (cull.cl) selects the point and spot lights. */
+#include "gbuffer.cl"
 #include "illumination.cl"
 
-#if GB_FORMAT == 1
-#define GB_POS_T half
-#define GB_NRM_T half
-#define LOAD_POS(p) VLOAD_HALF(0, p)
-#define LOAD_NRM(p) VLOAD_HALF(0, p)
-#define LANE_POS(p, i) vload_half((i), (p))
-#define LANE_NRM(p, i) vload_half((i), (p))
-#else
-#define GB_POS_T float
-#define LOAD_POS(p) VLOAD(0, p)
-#define LANE_POS(p, i) ((p)[(i)])
-#if GB_FORMAT == 2
-#define GB_NRM_T uint
-#else
-#define GB_NRM_T float
-#define LOAD_NRM(p) VLOAD(0, p)
-#define LANE_NRM(p, i) ((p)[(i)])
-#endif
-#endif
-
-#if GB_FORMAT == 2
-/* Octahedral unit-vector decoding (Cigolle et al., "A Survey of Efficient
- * Representations for Independent Unit Vectors", JCGT 2014), 2 x 16 bits. */
-CLS_INLINE void cls_oct_decode(uintV packed, floatV* x, floatV* y, floatV* z) {
-    floatV u = convert_floatV(packed & 0xffffu) * (2.0f / 65535.0f) - 1.0f;
-    floatV v = convert_floatV(packed >> 16) * (2.0f / 65535.0f) - 1.0f;
-    floatV w = 1.0f - fabs(u) - fabs(v);
-    floatV t = max(-w, 0.0f);
-    u += select(t, -t, MASK(u >= 0.0f));
-    v += select(t, -t, MASK(v >= 0.0f));
-    *x = u; *y = v; *z = w;
-}
-#endif
-
-CLS_INLINE void cls_store_rgb(__global float* out, size_t first, floatV r, floatV g, floatV b, int count) {
+CLS_INLINE void cls_store_rgb(__global float* out, size_t first, cls_rgbV c, int count) {
+    floatV r = c.r, g = c.g, b = c.b;
 #if VW == 1
     if (count > 0) vstore3((float3)(r, g, b), first, out);
 #else
@@ -88,116 +58,6 @@ CLS_INLINE void cls_store_rgb(__global float* out, size_t first, floatV r, float
 #endif
 }
 
-/* Finite test on the bits, so that fast-relaxed-math cannot assume it away. */
-CLS_INLINE intV cls_finite(floatV x) { return MASK((as_intV(x) & 0x7f800000) != 0x7f800000); }
-
-/* One group of VW pixels: its G-buffer values and which lanes are lit. `count` lanes
- * are real (fewer at the right edge of a tiled row, none past it). */
-typedef struct {
-    floatV px, py, pz, nx, ny, nz;
-    floatV nm; /* max(|nx|, |ny|, |nz|) */
-    intV lit;
-    intV invalid; /* lanes that would be lit but hold NaN or Inf: shaded as background */
-    size_t first;
-    int count;
-} cls_group;
-
-/* Lanes whose six planes are all finite. */
-CLS_INLINE intV cls_finite_group(const cls_group* q) {
-    return cls_finite(q->px) & cls_finite(q->py) & cls_finite(q->pz) & cls_finite(q->nx) &
-           cls_finite(q->ny) & cls_finite(q->nz);
-}
-
-/* Whether any lane of the six planes holds NaN or Inf: on AVX-512 one vfpclassps per
- * plane (immune to fast-relaxed-math, like the bit test); elsewhere the bit test. */
-#if VW == 16 && defined(__AVX512DQ__) && defined(__clang__)
-#define CLS_NONFINITE(x) __builtin_ia32_fpclassps512_mask((x), 0x99 /* NaN, +-Inf */, (ushort)0xffff)
-CLS_INLINE int cls_any_nonfinite(const cls_group* q) {
-    return (CLS_NONFINITE(q->px) | CLS_NONFINITE(q->py) | CLS_NONFINITE(q->pz) |
-            CLS_NONFINITE(q->nx) | CLS_NONFINITE(q->ny) | CLS_NONFINITE(q->nz)) != 0;
-}
-#else
-CLS_INLINE int cls_any_nonfinite(const cls_group* q) { return ANY(~cls_finite_group(q)); }
-#endif
-
-/* Lit lanes: a normal that is not exactly zero (and coverage, which `cov` carries).
- * Where a plane holds NaN or Inf, the lanes that would be lit are marked invalid. */
-CLS_INLINE void cls_mask_lit(cls_group* q, intV cov) {
-    q->nm = max(fabs(q->nx), max(fabs(q->ny), fabs(q->nz)));
-    q->lit = cov & MASK(q->nm != 0.0f);
-    q->invalid = (intV)0;
-    if (cls_any_nonfinite(q)) { /* rare: max() need not see a NaN */
-        intV finite = cls_finite_group(q);
-        intV lit = cov & MASK(q->nx != 0.0f || q->ny != 0.0f || q->nz != 0.0f);
-        q->invalid = lit & ~finite;
-        q->lit = lit & finite;
-    }
-}
-
-CLS_INLINE cls_group cls_load_group(__global const GB_POS_T* gpx, __global const GB_POS_T* gpy,
-                                    __global const GB_POS_T* gpz, __global const GB_NRM_T* gnx,
-                                    __global const GB_NRM_T* gny, __global const GB_NRM_T* gnz,
-                                    __global const float* gcov, size_t first, int count) {
-    cls_group q;
-    q.first = first;
-    q.count = count;
-    if (count <= 0) {
-        q.px = q.py = q.pz = q.nx = q.ny = q.nz = q.nm = (floatV)0.0f;
-        q.lit = (intV)0;
-        q.invalid = (intV)0;
-        return q;
-    }
-#if VW > 1
-    if (count < VW) {
-        /* Partial group at a row's end: lane loads, clamped to the row. */
-        floatV_lanes a, b, c, d, e, h, cv;
-        #pragma unroll
-        for (int k = 0; k < VW; ++k) {
-            size_t i = first + (size_t)min(k, count - 1);
-            a.s[k] = LANE_POS(gpx, i); b.s[k] = LANE_POS(gpy, i); c.s[k] = LANE_POS(gpz, i);
-#if GB_FORMAT == 2
-            d.s[k] = as_float(gnx[i]); e.s[k] = 0.0f; h.s[k] = 0.0f;
-#else
-            d.s[k] = LANE_NRM(gnx, i); e.s[k] = LANE_NRM(gny, i); h.s[k] = LANE_NRM(gnz, i);
-#endif
-#if HAS_COVERAGE
-            cv.s[k] = gcov[i];
-#endif
-        }
-        q.px = a.v; q.py = b.v; q.pz = c.v;
-#if GB_FORMAT == 2
-        cls_oct_decode(as_uintV(d.v), &q.nx, &q.ny, &q.nz);
-#else
-        q.nx = d.v; q.ny = e.v; q.nz = h.v;
-#endif
-        intV_lanes lane;
-        #pragma unroll
-        for (int k = 0; k < VW; ++k) lane.s[k] = k < count ? -1 : 0;
-#if HAS_COVERAGE
-        lane.v &= MASK(cv.v > 0.0f);
-#endif
-        cls_mask_lit(&q, lane.v);
-        return q;
-    }
-#endif
-    q.px = LOAD_POS(gpx + first); q.py = LOAD_POS(gpy + first); q.pz = LOAD_POS(gpz + first);
-#if GB_FORMAT == 2
-    cls_oct_decode(VLOAD(0, gnx + first), &q.nx, &q.ny, &q.nz);
-    (void)gny; (void)gnz;
-#else
-    q.nx = LOAD_NRM(gnx + first); q.ny = LOAD_NRM(gny + first); q.nz = LOAD_NRM(gnz + first);
-#endif
-    /* Background: no coverage, or a normal that is exactly zero (oct16 carries
-     * background in the coverage plane the host writes). */
-#if HAS_COVERAGE
-    cls_mask_lit(&q, MASK(VLOAD(0, gcov + first) > 0.0f));
-#else
-    (void)gcov;
-    cls_mask_lit(&q, (intV)(-1));
-#endif
-    return q;
-}
-
 /* Shades PIXVEC loaded groups and stores them. */
 CLS_INLINE void cls_shade_groups(cls_group* q, const cls_frame* fp, __global const uint* restrict gmat,
                                  __global float* restrict out,
@@ -227,23 +87,22 @@ CLS_INLINE void cls_shade_groups(cls_group* q, const cls_frame* fp, __global con
         atomic_add(invalid_count, n);
     }
 
-    floatV r[PIXVEC], g[PIXVEC], b[PIXVEC];
+    cls_rgbV c[PIXVEC];
     #pragma unroll
-    for (int h = 0; h < PIXVEC; ++h) {
-        r[h] = (floatV)f.bg_r; g[h] = (floatV)f.bg_g; b[h] = (floatV)f.bg_b;
-    }
+    for (int h = 0; h < PIXVEC; ++h) c[h] = cls_rgb((floatV)f.bg_r, (floatV)f.bg_g, (floatV)f.bg_b);
     if (ANY(any_lit)) {
-        floatV ka_r[PIXVEC], ka_g[PIXVEC], ka_b[PIXVEC], kd_r[PIXVEC], kd_g[PIXVEC], kd_b[PIXVEC];
-        floatV ks_r[PIXVEC], ks_g[PIXVEC], ks_b[PIXVEC];
+        cls_materialV m[PIXVEC];
         cls_surface s[PIXVEC];
         #pragma unroll
         for (int h = 0; h < PIXVEC; ++h) {
-            s[h] = cls_make_surface(q[h].px, q[h].py, q[h].pz, q[h].nx, q[h].ny, q[h].nz, q[h].nm, q[h].lit, &f);
+            s[h] = cls_make_surface(q[h].p, q[h].n, q[h].nm, q[h].lit, &f);
+            /* The material: one record for all, or gathered per lane through the
+             * material plane (indices clamped; lanes past `count` take material 0). */
 #if UNIFORM_MATERIAL
             (void)gmat;
-            ka_r[h] = mats[0].ka_ia_r; ka_g[h] = mats[0].ka_ia_g; ka_b[h] = mats[0].ka_ia_b;
-            kd_r[h] = mats[0].kd_r; kd_g[h] = mats[0].kd_g; kd_b[h] = mats[0].kd_b;
-            ks_r[h] = mats[0].ks_r; ks_g[h] = mats[0].ks_g; ks_b[h] = mats[0].ks_b;
+            m[h].ka = cls_rgb((floatV)mats[0].ka_ia_r, (floatV)mats[0].ka_ia_g, (floatV)mats[0].ka_ia_b);
+            m[h].kd = cls_rgb((floatV)mats[0].kd_r, (floatV)mats[0].kd_g, (floatV)mats[0].kd_b);
+            m[h].ks = cls_rgb((floatV)mats[0].ks_r, (floatV)mats[0].ks_g, (floatV)mats[0].ks_b);
             s[h].shininess = mats[0].shininess;
 #else
             floatV_lanes a0, a1, a2, d0, d1, d2, s0, s1, s2, sh;
@@ -251,40 +110,29 @@ CLS_INLINE void cls_shade_groups(cls_group* q, const cls_frame* fp, __global con
             for (int k = 0; k < VW; ++k) {
                 uint m_index = 0u;
                 if (k < q[h].count) m_index = min(gmat[q[h].first + (size_t)k], f.n_materials - 1u);
-                __global const cls_material* m = mats + m_index;
-                a0.s[k] = m->ka_ia_r; a1.s[k] = m->ka_ia_g; a2.s[k] = m->ka_ia_b;
-                d0.s[k] = m->kd_r; d1.s[k] = m->kd_g; d2.s[k] = m->kd_b;
-                s0.s[k] = m->ks_r; s1.s[k] = m->ks_g; s2.s[k] = m->ks_b;
-                sh.s[k] = m->shininess;
+                __global const cls_material* r = mats + m_index;
+                a0.s[k] = r->ka_ia_r; a1.s[k] = r->ka_ia_g; a2.s[k] = r->ka_ia_b;
+                d0.s[k] = r->kd_r; d1.s[k] = r->kd_g; d2.s[k] = r->kd_b;
+                s0.s[k] = r->ks_r; s1.s[k] = r->ks_g; s2.s[k] = r->ks_b;
+                sh.s[k] = r->shininess;
             }
-            ka_r[h] = a0.v; ka_g[h] = a1.v; ka_b[h] = a2.v; kd_r[h] = d0.v; kd_g[h] = d1.v; kd_b[h] = d2.v;
-            ks_r[h] = s0.v; ks_g[h] = s1.v; ks_b[h] = s2.v; s[h].shininess = sh.v;
+            m[h].ka.r = a0.v; m[h].ka.g = a1.v; m[h].ka.b = a2.v;
+            m[h].kd.r = d0.v; m[h].kd.g = d1.v; m[h].kd.b = d2.v;
+            m[h].ks.r = s0.v; m[h].ks.g = s1.v; m[h].ks.b = s2.v;
+            s[h].shininess = sh.v;
 #endif
         }
         cls_sums acc[PIXVEC];
         cls_light_sums(s, acc, &f, dirs, points, spots, areas, tile_mask);
         #pragma unroll
-        for (int h = 0; h < PIXVEC; ++h) {
-            floatV cr, cg, cb;
-            cls_compose(acc + h, s + h, &f, ka_r[h], ka_g[h], ka_b[h], kd_r[h], kd_g[h], kd_b[h],
-                        ks_r[h], ks_g[h], ks_b[h], &cr, &cg, &cb);
-            r[h] = select(r[h], cr, q[h].lit);
-            g[h] = select(g[h], cg, q[h].lit);
-            b[h] = select(b[h], cb, q[h].lit);
-        }
+        for (int h = 0; h < PIXVEC; ++h) c[h] = cls_rgb_select(c[h], cls_compose(acc + h, s + h, &f, m + h), q[h].lit);
     }
     #pragma unroll
-    for (int h = 0; h < PIXVEC; ++h) cls_store_rgb(out, q[h].first, r[h], g[h], b[h], q[h].count);
+    for (int h = 0; h < PIXVEC; ++h) cls_store_rgb(out, q[h].first, c[h], q[h].count);
 }
 
-/* Work per work-item. On a CPU (VW > 1) a work-group is one work-item that loops over
- * CHUNKS runs of PIXVEC x VW pixels (or over its whole tile with CULL): PoCL then has no
- * work-item loop to split into regions, which would spill the vector state to per-item
- * context arrays. On a GPU (VW = 1) every work-item shades one pixel. */
-#ifndef CHUNKS
-#define CHUNKS (VW > 1 ? 32 : 1)
-#endif
-
+/* Work per work-item: CHUNKS runs of PIXVEC x VW pixels (common.cl) without culling;
+ * with CULL, on a CPU (VW > 1) one work-item per tile, looping over its rows. */
 __kernel void shade_deferred(__global const GB_POS_T* restrict gpx, __global const GB_POS_T* restrict gpy,
                              __global const GB_POS_T* restrict gpz, __global const GB_NRM_T* restrict gnx,
                              __global const GB_NRM_T* restrict gny, __global const GB_NRM_T* restrict gnz,

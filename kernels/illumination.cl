@@ -8,83 +8,63 @@
 #include "lights.cl"
 
 typedef struct {
-    floatV dr, dg, db; /* sum of w I max(n.L, 0) */
-    floatV sr, sg, sb; /* sum of w I spec */
+    cls_rgbV diffuse;  /* sum of w I max(n.L, 0) */
+    cls_rgbV specular; /* sum of w I spec */
 } cls_sums;
 
-/* Vectors whose largest |component| m lies in this range in every lit lane are
- * normalised directly: their squared length is then a normal float and components too
- * small to square exactly do not matter (below 2^-46 of the length). */
-#define CLS_DIRECT_MIN 0x1p-40f
-#define CLS_DIRECT_MAX 0x1p40f
-CLS_INLINE int cls_direct(floatV m, intV lit) {
-    return !ANY(lit & ~MASK(m >= CLS_DIRECT_MIN && m <= CLS_DIRECT_MAX));
-}
-
-/* Surface set-up: robust unit normal and view vector (any finite length, denormals
- * included: outside the direct range a power-of-two rescale comes first), and the eye
- * distance. nm = max(|nx|, |ny|, |nz|). Background lanes (lit = 0) carry whatever
- * their inputs give, NaN included: every result is selected by lit in the end. */
-CLS_INLINE cls_surface cls_make_surface(floatV px, floatV py, floatV pz, floatV nx, floatV ny,
-                                        floatV nz, floatV nm, intV lit, const cls_frame* f) {
+/* Surface set-up: unit normal and view vector by the robust normalisation (mathlib.cl:
+ * any finite length, denormals included), and the eye distance. nm = max |N_i|.
+ * Background lanes (lit = 0) carry whatever their inputs give, NaN included: every
+ * result is selected by lit in the end. */
+CLS_INLINE cls_surface cls_make_surface(cls_vec3V P, cls_vec3V N, floatV nm, intV lit, const cls_frame* f) {
     cls_surface s;
     s.lit = lit;
-    s.px = px; s.py = py; s.pz = pz;
-    if (!cls_direct(nm, lit)) {
-        floatV sc = cls_rescale_for(nm);
-        nx *= sc; ny *= sc; nz *= sc;
-    }
-    floatV inv_n = cls_rsqrt(fma(nx, nx, fma(ny, ny, nz * nz)));
-    s.nx = nx * inv_n; s.ny = ny * inv_n; s.nz = nz * inv_n;
+    s.p = P;
+    if (!cls_direct(nm, lit)) N = cls_scale3(N, cls_rescale_for(nm));
+    floatV n2, inv_n;
+    s.n = cls_unit(N, &n2, &inv_n);
 
-#if MATH_MODE == 2
-    floatV vx = f->ex - px, vy = f->ey - py, vz = f->ez - pz;
-#else
-    floatV vx = (f->ex - px) + f->elx;
-    floatV vy = (f->ey - py) + f->ely;
-    floatV vz = (f->ez - pz) + f->elz;
-#endif
-    floatV m2 = max(fabs(vx), max(fabs(vy), fabs(vz)));
-    if (cls_direct(m2, lit)) {
-        floatV w2 = fma(vx, vx, fma(vy, vy, vz * vz));
-        floatV inv_w = cls_rsqrt(w2);
-        s.vx = vx * inv_w; s.vy = vy * inv_w; s.vz = vz * inv_w;
+    cls_vec3V V = CLS_HILO_MINUS(f->ex, f->ey, f->ez, f->elx, f->ely, f->elz, P);
+    floatV m = cls_max_abs3(V);
+    floatV w2, inv_w;
+    if (cls_direct(m, lit)) {
+        s.v = cls_unit(V, &w2, &inv_w);
         s.z = w2 * inv_w;
     } else {
-        floatV vsc = cls_rescale_for(m2);
-        floatV wx = vx * vsc, wy = vy * vsc, wz = vz * vsc;
-        floatV w2 = fma(wx, wx, fma(wy, wy, wz * wz));
-        floatV inv_w = cls_rsqrt(w2);
-        intV at_eye = MASK(m2 == 0.0f);                 /* E = P: take V = n */
-        s.vx = select(wx * inv_w, s.nx, at_eye);
-        s.vy = select(wy * inv_w, s.ny, at_eye);
-        s.vz = select(wz * inv_w, s.nz, at_eye);
-        s.z = select((w2 * inv_w) * cls_unscale(vsc), (floatV)0.0f, at_eye);
+        floatV sc;
+        cls_vec3V w = cls_rescaled(V, m, &sc);
+        w2 = cls_dot3(w, w);
+        inv_w = cls_rsqrt(w2);
+        intV at_eye = MASK(m == 0.0f);                  /* E = P: take V = n */
+        s.v = cls_vec3(select(w.x * inv_w, s.n.x, at_eye), select(w.y * inv_w, s.n.y, at_eye),
+                       select(w.z * inv_w, s.n.z, at_eye));
+        s.z = select(cls_length_rescaled(w2, inv_w, sc), (floatV)0.0f, at_eye);
     }
-    s.ndv = fma(s.nx, s.vx, fma(s.ny, s.vy, s.nz * s.vz));
+    s.ndv = cls_dot3(s.n, s.v);
     return s;
 }
 
-/* Adds one light of unit direction L and weight w (att * spot) to the sums. */
-CLS_INLINE void cls_add_light(const cls_surface* s, floatV lx, floatV ly, floatV lz, floatV w,
-                          float r, float g, float b, cls_sums* acc) {
-    floatV ndl = fma(s->nx, lx, fma(s->ny, ly, s->nz * lz));
+/* One light's terms (SPEC "The sum"): adds w I max(n.L, 0) and w I spec to the sums,
+ * for a unit direction L, weight w = att * spot and colour I = (r, g, b). */
+CLS_INLINE void cls_add_light(const cls_surface* s, cls_vec3V L, floatV w, float r, float g, float b,
+                              cls_sums* acc) {
+    floatV ndl = cls_dot3(s->n, L);
     /* w may be +Inf (a light at 1e-20): multiply only where the factor is positive. */
     intV front = MASK(ndl > 0.0f);
     floatV a = select((floatV)0.0f, w * ndl, front);
-    acc->dr = fma(a, r, acc->dr);
-    acc->dg = fma(a, g, acc->dg);
-    acc->db = fma(a, b, acc->db);
+    acc->diffuse = cls_rgb_fma(a, r, g, b, acc->diffuse);
 #if HAS_SPECULAR
 #if SPEC_BLINN
-    floatV hx = lx + s->vx, hy = ly + s->vy, hz = lz + s->vz;
-    floatV h2 = fma(hx, hx, fma(hy, hy, hz * hz));
+    cls_vec3V h = cls_add3(L, s->v);
+    floatV h2 = cls_dot3(h, h);
     intV has_h = MASK(h2 > 1e-30f);                 /* L + V = 0: no specular */
     floatV inv_h = cls_rsqrt(max(h2, 1e-30f));
-#if MATH_MODE == 0 && SPEC_INT == 0
+#if MATH_MODE == CLS_MATH_PRECISE && SPEC_INT == 0
     /* 1 - n.H = |n - H|^2 / 2: no cancellation near the highlight's peak. */
-    floatV ex = s->nx - hx * inv_h, ey = s->ny - hy * inv_h, ez = s->nz - hz * inv_h;
-    floatV t = 0.5f * fma(ex, ex, fma(ey, ey, ez * ez));
+    /* n - H component by component, in one expression each (the compiler contracts
+     * n - h * inv_h into one fma, as it always has). */
+    cls_vec3V e = cls_vec3(s->n.x - h.x * inv_h, s->n.y - h.y * inv_h, s->n.z - h.z * inv_h);
+    floatV t = 0.5f * cls_dot3(e, e);
     floatV x = 1.0f - t;
 #else
     floatV x = (ndl + s->ndv) * inv_h;
@@ -92,16 +72,15 @@ CLS_INLINE void cls_add_light(const cls_surface* s, floatV lx, floatV ly, floatV
 #endif
     floatV sp = select((floatV)0.0f, cls_spec_pow(x, t, s->shininess), has_h);
 #else
-#if MATH_MODE == 0 && SPEC_INT == 0
+#if MATH_MODE == CLS_MATH_PRECISE && SPEC_INT == 0
     /* 1 - R.V = |R - V|^2 / 2, R = 2 (n.L) n - L: no cancellation at shininess 1e6. */
     floatV two_ndl = ndl + ndl;
-    floatV ex = fma(two_ndl, s->nx, -lx) - s->vx;
-    floatV ey = fma(two_ndl, s->ny, -ly) - s->vy;
-    floatV ez = fma(two_ndl, s->nz, -lz) - s->vz;
-    floatV t = 0.5f * fma(ex, ex, fma(ey, ey, ez * ez));
+    cls_vec3V e = cls_vec3(fma(two_ndl, s->n.x, -L.x) - s->v.x, fma(two_ndl, s->n.y, -L.y) - s->v.y,
+                           fma(two_ndl, s->n.z, -L.z) - s->v.z); /* R - V, component by component */
+    floatV t = 0.5f * cls_dot3(e, e);
     floatV x = 1.0f - t;
 #else
-    floatV ldv = fma(lx, s->vx, fma(ly, s->vy, lz * s->vz));
+    floatV ldv = cls_dot3(L, s->v);
     /* Also precise with an integer shininess <= 64: x^s of a rounded cosine is then off
      * by at most ~s ulp (relative 4e-6), within the mode's 1e-5. */
     floatV x = fma(ndl + ndl, s->ndv, -ldv);
@@ -110,25 +89,30 @@ CLS_INLINE void cls_add_light(const cls_surface* s, floatV lx, floatV ly, floatV
     floatV sp = cls_spec_pow(x, t, s->shininess);
 #endif
     floatV bw = select((floatV)0.0f, w * sp, front & MASK(sp > 0.0f)); /* back-facing: nothing */
-    acc->sr = fma(bw, r, acc->sr);
-    acc->sg = fma(bw, g, acc->sg);
-    acc->sb = fma(bw, b, acc->sb);
+    acc->specular = cls_rgb_fma(bw, r, g, b, acc->specular);
 #endif
 }
 
+/* The kinds of positional light records (cls_add_positional). */
+#define CLS_KIND_POINT 0
+#define CLS_KIND_SPOT 1
+#define CLS_KIND_AREA 2
+
+/* A point light, spot or area sample: its direction, attenuation and (spot, area) its
+ * factor, then its terms. `kind` is a constant. */
 CLS_INLINE void cls_add_positional(const cls_surface* s, __global const cls_pos_light* l,
-                               int kind, cls_sums* acc) {
-    floatV lx, ly, lz;
-    floatV w = cls_positional(l, s, &lx, &ly, &lz);
-    if (kind == 1) {
-        floatV c = cls_spot_factor(l, lx, ly, lz);
+                                   const int kind, cls_sums* acc) {
+    cls_vec3V L;
+    floatV w = cls_positional(l, s, &L);
+    if (kind == CLS_KIND_SPOT) {
+        floatV c = cls_spot_factor(l, L);
         w = select((floatV)0.0f, w * c, MASK(c > 0.0f));
     }
-    if (kind == 2) {
-        floatV c = cls_emitter_factor(l, lx, ly, lz);
+    if (kind == CLS_KIND_AREA) {
+        floatV c = cls_emitter_factor(l, L);
         w = select((floatV)0.0f, w * c, MASK(c > 0.0f));
     }
-    cls_add_light(s, lx, ly, lz, w, l->r, l->g, l->b, acc);
+    cls_add_light(s, L, w, l->r, l->g, l->b, acc);
 }
 
 /* Fog blend factor f(z) (SPEC "Atmospheric attenuation"). */
@@ -144,17 +128,17 @@ CLS_INLINE floatV cls_fog_exp2(floatV z, const cls_frame* f) {
     return cls_exp_neg(-(x * x));
 }
 CLS_INLINE floatV cls_fog_factor(floatV z, const cls_frame* f) {
-#if FOG_MODE == 1
+#if FOG_MODE == CLS_FOG_LINEAR
     return cls_fog_linear(z, f);
-#elif FOG_MODE == 2
+#elif FOG_MODE == CLS_FOG_EXP
     return cls_fog_exp(z, f);
-#elif FOG_MODE == 3
+#elif FOG_MODE == CLS_FOG_EXP2
     return cls_fog_exp2(z, f);
-#elif FOG_MODE < 0
+#elif FOG_MODE == CLS_FOG_RUNTIME
     switch (f->fog_mode) {
-    case 1: return cls_fog_linear(z, f);
-    case 2: return cls_fog_exp(z, f);
-    case 3: return cls_fog_exp2(z, f);
+    case CLS_FOG_LINEAR: return cls_fog_linear(z, f);
+    case CLS_FOG_EXP: return cls_fog_exp(z, f);
+    case CLS_FOG_EXP2: return cls_fog_exp2(z, f);
     default: return (floatV)1.0f;
     }
 #else
@@ -178,15 +162,14 @@ CLS_INLINE void cls_light_sums(const cls_surface* s, cls_sums* acc, const cls_fr
                                __global const uint* tile_mask) {
     #pragma unroll
     for (int h = 0; h < PIXVEC; ++h) {
-        acc[h].dr = acc[h].dg = acc[h].db = (floatV)0.0f;
-        acc[h].sr = acc[h].sg = acc[h].sb = (floatV)0.0f;
+        acc[h].diffuse = acc[h].specular = cls_rgb((floatV)0.0f, (floatV)0.0f, (floatV)0.0f);
     }
 #if N_DIR != 0
     for (int j = 0; j < COUNT_OF(N_DIR, f->n_dir); ++j) {
         __global const cls_dir_light* l = dirs + j;
         #pragma unroll
         for (int h = 0; h < PIXVEC; ++h)
-            cls_add_light(s + h, (floatV)l->lx, (floatV)l->ly, (floatV)l->lz, (floatV)1.0f,
+            cls_add_light(s + h, cls_vec3((floatV)l->lx, (floatV)l->ly, (floatV)l->lz), (floatV)1.0f,
                           l->r, l->g, l->b, acc + h);
     }
 #endif
@@ -201,10 +184,10 @@ CLS_INLINE void cls_light_sums(const cls_surface* s, cls_sums* acc, const cls_fr
             int j = (int)(wi * 32u) + bit;
             if (j < np) {
                 #pragma unroll
-                for (int h = 0; h < PIXVEC; ++h) cls_add_positional(s + h, points + j, 0, acc + h);
+                for (int h = 0; h < PIXVEC; ++h) cls_add_positional(s + h, points + j, CLS_KIND_POINT, acc + h);
             } else {
                 #pragma unroll
-                for (int h = 0; h < PIXVEC; ++h) cls_add_positional(s + h, spots + (j - np), 1, acc + h);
+                for (int h = 0; h < PIXVEC; ++h) cls_add_positional(s + h, spots + (j - np), CLS_KIND_SPOT, acc + h);
             }
         }
     }
@@ -213,18 +196,18 @@ CLS_INLINE void cls_light_sums(const cls_surface* s, cls_sums* acc, const cls_fr
 #if N_POINT != 0
     for (int j = 0; j < COUNT_OF(N_POINT, f->n_point); ++j)
         #pragma unroll
-        for (int h = 0; h < PIXVEC; ++h) cls_add_positional(s + h, points + j, 0, acc + h);
+        for (int h = 0; h < PIXVEC; ++h) cls_add_positional(s + h, points + j, CLS_KIND_POINT, acc + h);
 #endif
 #if N_SPOT != 0
     for (int j = 0; j < COUNT_OF(N_SPOT, f->n_spot); ++j)
         #pragma unroll
-        for (int h = 0; h < PIXVEC; ++h) cls_add_positional(s + h, spots + j, 1, acc + h);
+        for (int h = 0; h < PIXVEC; ++h) cls_add_positional(s + h, spots + j, CLS_KIND_SPOT, acc + h);
 #endif
 #endif
 #if N_AREA != 0
     for (int j = 0; j < COUNT_OF(N_AREA, f->n_area); ++j)
         #pragma unroll
-        for (int h = 0; h < PIXVEC; ++h) cls_add_positional(s + h, areas + j, 2, acc + h);
+        for (int h = 0; h < PIXVEC; ++h) cls_add_positional(s + h, areas + j, CLS_KIND_AREA, acc + h);
 #endif
 }
 
@@ -232,31 +215,31 @@ CLS_INLINE void cls_light_sums(const cls_surface* s, cls_sums* acc, const cls_fr
  * result beyond float range); k * sum then saturates, and k = 0 gives 0, never NaN. */
 CLS_INLINE floatV cls_scale(floatV k, floatV sum) { return select(k * sum, (floatV)0.0f, MASK(k == 0.0f)); }
 
-CLS_INLINE void cls_compose(const cls_sums* acc, const cls_surface* s, const cls_frame* f,
-                            floatV ka_r, floatV ka_g, floatV ka_b, floatV kd_r, floatV kd_g,
-                            floatV kd_b, floatV ks_r, floatV ks_g, floatV ks_b,
-                            floatV* r, floatV* g, floatV* b) {
-    floatV ir = ka_r + cls_scale(kd_r, acc->dr);
-    floatV ig = ka_g + cls_scale(kd_g, acc->dg);
-    floatV ib = ka_b + cls_scale(kd_b, acc->db);
+/* a + k * sum and the fog blend min(f I + (1 - f) far, FLT_BIG), channel after channel
+ * (each channel's operations together, in the order the compiler has always seen: under
+ * fast-relaxed-math a different order can round differently). */
+CLS_INLINE cls_rgbV cls_add_scaled(cls_rgbV a, cls_rgbV k, cls_rgbV sum) {
+    return cls_rgb(a.r + cls_scale(k.r, sum.r), a.g + cls_scale(k.g, sum.g), a.b + cls_scale(k.b, sum.b));
+}
+CLS_INLINE floatV cls_blend(floatV fo, floatV go, floatV i, float far) { return min(fma(fo, i, go * far), FLT_BIG); }
+
+/* compose: I = ka Ia + kd * diffuse + ks * specular, saturated, then fogged
+ * (f I + (1 - f) far_colour, saturated). */
+CLS_INLINE cls_rgbV cls_compose(const cls_sums* acc, const cls_surface* s, const cls_frame* f,
+                                const cls_materialV* m) {
+    cls_rgbV I = cls_add_scaled(m->ka, m->kd, acc->diffuse);
 #if HAS_SPECULAR
-    ir += cls_scale(ks_r, acc->sr);
-    ig += cls_scale(ks_g, acc->sg);
-    ib += cls_scale(ks_b, acc->sb);
-#else
-    (void)ks_r; (void)ks_g; (void)ks_b;
+    I = cls_add_scaled(I, m->ks, acc->specular);
 #endif
-    ir = min(ir, FLT_BIG); ig = min(ig, FLT_BIG); ib = min(ib, FLT_BIG);
-#if FOG_MODE != 0
+    I = cls_rgb_min(I, FLT_BIG);
+#if FOG_MODE != CLS_FOG_NONE
     floatV fo = cls_fog_factor(s->z, f);
     floatV go = 1.0f - fo;
-    ir = min(fma(fo, ir, go * f->fog_r), FLT_BIG);
-    ig = min(fma(fo, ig, go * f->fog_g), FLT_BIG);
-    ib = min(fma(fo, ib, go * f->fog_b), FLT_BIG);
+    I = cls_rgb(cls_blend(fo, go, I.r, f->fog_r), cls_blend(fo, go, I.g, f->fog_g), cls_blend(fo, go, I.b, f->fog_b));
 #else
     (void)s;
 #endif
-    *r = ir; *g = ig; *b = ib;
+    return I;
 }
 
 #endif /* CLSHADE_ILLUMINATION_CL */

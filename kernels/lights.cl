@@ -1,5 +1,6 @@
 /* lights.cl - what one light delivers to a surface point: its direction L and the
- * scalar weight att * spot (SPEC.md "Light types" and "Attenuation"). */
+ * scalar weight att * spot (SPEC.md "Light types" and "Attenuation"). The scalar
+ * reference (include/clshade/reference.hpp) has a function of the same name for each. */
 #ifndef CLSHADE_LIGHTS_CL
 #define CLSHADE_LIGHTS_CL
 
@@ -9,101 +10,97 @@
 
 /* The surface point, set up once per pixel (illumination.cl). */
 typedef struct {
-    floatV px, py, pz;  /* position, relative to the frame origin */
-    floatV nx, ny, nz;  /* unit normal */
-    floatV vx, vy, vz;  /* unit vector to the eye */
+    cls_vec3V p;        /* position, relative to the frame origin */
+    cls_vec3V n;        /* unit normal */
+    cls_vec3V v;        /* unit vector to the eye */
     floatV ndv;         /* n . V */
     floatV z;           /* distance to the eye (fog) */
     floatV shininess;
     intV lit;           /* lanes that are shaded (not background) */
 } cls_surface;
 
-/* att(d) * window(d) from d^2 and 1/d (SPEC: de = max(d, r)). May be +Inf when the
+/* A point given as hi/lo float pairs (types.h), minus P: (hi - P) + lo, accurate to
+ * about a float ulp of the difference; fast mode drops lo. A macro, not a function:
+ * the fields are then loaded where they are used, as the compiler always saw them
+ * (loaded up front as arguments, PoCL schedules the code differently). */
+#if MATH_MODE == CLS_MATH_FAST
+#define CLS_HILO_MINUS(hx, hy, hz, lx, ly, lz, P) cls_vec3((hx) - (P).x, (hy) - (P).y, (hz) - (P).z)
+#else
+#define CLS_HILO_MINUS(hx, hy, hz, lx, ly, lz, P) \
+    cls_vec3(((hx) - (P).x) + (lx), ((hy) - (P).y) + (ly), ((hz) - (P).z) + (lz))
+#endif
+
+/* att(d) = window(d) / (kc + kl de + kq de^2), de = max(d, r) (SPEC "Attenuation"),
+ * from d, d^2 and 1/d; window = clamp(1 - (d^2 / R^2)^2, 0, 1)^2. May be +Inf when the
  * true value is beyond float range (it then saturates the result, as SPEC says);
- * cls_add_light never multiplies it by a zero. */
-CLS_INLINE floatV cls_attenuation(__global const cls_pos_light* l, floatV d2, floatV inv_d) {
+ * cls_add_light never multiplies it by a zero. `rare` (a constant): the rescaled path
+ * of cls_positional, where d may be denormal or huge: the window's zero is selected
+ * (not multiplied into an Inf), and fast mode keeps the denominator a normal float. */
+CLS_INLINE floatV cls_attenuation(__global const cls_pos_light* l, floatV d, floatV d2, floatV inv_d,
+                                  const int rare) {
+    floatV att;
 #if ATT_GENERAL
-    floatV d = d2 * inv_d;
+    (void)inv_d;
     floatV de = max(d, l->radius);
     floatV denom = fma(de, fma(de, (floatV)l->kq, (floatV)l->kl), (floatV)l->kc);
-    floatV att = cls_recip(denom);
+#if MATH_MODE == CLS_MATH_FAST
+    if (rare) denom = max(denom, 3e-38f);
+#endif
+    att = cls_recip(denom);                          /* precise: +Inf beyond float range */
 #else
-    floatV att = inv_d * inv_d;
+    (void)d;
+    att = inv_d * inv_d;                             /* precise: +Inf beyond float range */
 #endif
 #if HAS_RANGE
     floatV q = d2 * l->inv_range2;
     floatV w = clamp(1.0f - q * q, 0.0f, 1.0f);
-    att = att * (w * w);
+    if (rare) att = select((floatV)0.0f, att * (w * w), MASK(w > 0.0f));
+    else att = att * (w * w);
+#else
+    (void)d2; (void)rare;
 #endif
     return att;
 }
 
-/* Direction and attenuation of a positional light. Fast path for the ordinary case;
+/* Direction L and attenuation of a positional light. Fast path for the ordinary case;
  * when any lit lane has |S-P|^2 outside the normal float range (a light at 1e-20 or
- * 1e20), the difference is rescaled by a power of two first. D = 0 exactly (the light
- * on the point) gives weight 0. */
-CLS_INLINE floatV cls_positional(__global const cls_pos_light* l, const cls_surface* s,
-                             floatV* lx, floatV* ly, floatV* lz) {
-#if MATH_MODE == 2
-    floatV dx = l->sx - s->px, dy = l->sy - s->py, dz = l->sz - s->pz;
-#else
-    floatV dx = (l->sx - s->px) + l->slx;
-    floatV dy = (l->sy - s->py) + l->sly;
-    floatV dz = (l->sz - s->pz) + l->slz;
-#endif
-    floatV d2 = fma(dx, dx, fma(dy, dy, dz * dz));
+ * 1e20), the robust normalisation (mathlib.cl) rescales S - P first. S = P exactly
+ * (the light on the point) gives weight 0. */
+CLS_INLINE floatV cls_positional(__global const cls_pos_light* l, const cls_surface* s, cls_vec3V* L) {
+    cls_vec3V D = CLS_HILO_MINUS(l->sx, l->sy, l->sz, l->slx, l->sly, l->slz, s->p);
+    floatV d2 = cls_dot3(D, D);
     intV ordinary = MASK(d2 >= FLT_MIN_NORMAL && d2 <= FLT_BIG);
     if (ALL(ordinary | ~s->lit)) {
         floatV inv_d = cls_rsqrt(d2);
-        *lx = dx * inv_d;
-        *ly = dy * inv_d;
-        *lz = dz * inv_d;
-        return cls_attenuation(l, d2, inv_d);
+        *L = cls_scale3(D, inv_d);
+        return cls_attenuation(l, d2 * inv_d, d2, inv_d, 0);
     }
     /* Rare: rescale D so that its largest component is in [1, 4). */
-    floatV m = max(fabs(dx), max(fabs(dy), fabs(dz)));
-    floatV sc = cls_rescale_for(m);
-    floatV sx = dx * sc, sy = dy * sc, sz = dz * sc;
-    floatV s2 = fma(sx, sx, fma(sy, sy, sz * sz));
-    floatV inv_s = cls_rsqrt(s2);
-    *lx = sx * inv_s;
-    *ly = sy * inv_s;
-    *lz = sz * inv_s;
-    floatV d = (s2 * inv_s) * cls_unscale(sc);      /* may be denormal */
+    floatV m = cls_max_abs3(D);
+    floatV sc, s2, inv_s;
+    cls_vec3V u = cls_unit(cls_rescaled(D, m, &sc), &s2, &inv_s);
+    floatV d = cls_length_rescaled(s2, inv_s, sc);  /* may be denormal */
     floatV inv_d = inv_s * sc;                       /* 1/d, finite: sc <= 2^127 */
-#if MATH_MODE == 2
+#if MATH_MODE == CLS_MATH_FAST
     /* fast-relaxed-math assumes no Inf: keep every intermediate finite. */
     d = min(d, 1e18f);
     inv_d = min(inv_d, 1.8e19f);
 #endif
-    floatV dd = d * d;
-    floatV att;
-#if ATT_GENERAL
-    floatV de = max(d, l->radius);
-    floatV denom = fma(de, fma(de, (floatV)l->kq, (floatV)l->kl), (floatV)l->kc);
-#if MATH_MODE == 2
-    denom = max(denom, 3e-38f);
-#endif
-    att = cls_recip(denom);                          /* precise: +Inf beyond float range */
-#else
-    att = inv_d * inv_d;                             /* precise: +Inf beyond float range */
-#endif
-#if HAS_RANGE
-    floatV q = dd * l->inv_range2;
-    floatV w = clamp(1.0f - q * q, 0.0f, 1.0f);
-    att = select((floatV)0.0f, att * (w * w), MASK(w > 0.0f));
-#endif
+    floatV att = cls_attenuation(l, d, d * d, inv_d, 1);
     intV zero = MASK(m == 0.0f);
-    *lx = select(*lx, (floatV)0.0f, zero);
-    *ly = select(*ly, (floatV)0.0f, zero);
-    *lz = select(*lz, (floatV)0.0f, zero);
+    *L = cls_select3(u, cls_vec3((floatV)0.0f, (floatV)0.0f, (floatV)0.0f), zero);
     return select(att, (floatV)0.0f, zero | ~s->lit);
+}
+
+/* The light's axis (spot) or emitter normal (area), broadcast. */
+CLS_INLINE cls_vec3V cls_light_axis(__global const cls_pos_light* l) {
+    return cls_vec3((floatV)l->ax, (floatV)l->ay, (floatV)l->az);
 }
 
 /* The spot factor max(c,0)^e * smoothstep(cos_o, cos_i, c), c = -L . axis; a hard
  * edge (inv_cos_span = 0) is 1 where c > cos_o, the boundary itself outside. */
-CLS_INLINE floatV cls_spot_factor(__global const cls_pos_light* l, floatV lx, floatV ly, floatV lz) {
-    floatV c = -fma(lx, l->ax, fma(ly, l->ay, lz * l->az));
+CLS_INLINE floatV cls_spot_factor(__global const cls_pos_light* l, cls_vec3V L) {
+    floatV c = -cls_dot3(L, cls_light_axis(l));
     floatV f;
 #if SPOT_SOFT
     if (l->inv_cos_span > 0.0f) {
@@ -121,8 +118,8 @@ CLS_INLINE floatV cls_spot_factor(__global const cls_pos_light* l, floatV lx, fl
 }
 
 /* The Lambertian emitter factor of an area-light sample: max(m . (-L), 0). */
-CLS_INLINE floatV cls_emitter_factor(__global const cls_pos_light* l, floatV lx, floatV ly, floatV lz) {
-    return max(-fma(lx, l->ax, fma(ly, l->ay, lz * l->az)), 0.0f);
+CLS_INLINE floatV cls_emitter_factor(__global const cls_pos_light* l, cls_vec3V L) {
+    return max(-cls_dot3(L, cls_light_axis(l)), 0.0f);
 }
 
 #endif /* CLSHADE_LIGHTS_CL */

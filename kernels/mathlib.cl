@@ -1,9 +1,10 @@
 /* mathlib.cl - the few transcendental functions the model needs, written so that
  * they vectorise (PoCL's implicit vectoriser does not vectorise pow/exp2/log2), with
  * their accuracy stated. MATH_MODE picks the variant:
- *   0 precise: Cephes-style logf/expf (about 2 ulp each), 1/sqrt correctly rounded.
- *   1 native:  OpenCL native_* builtins.
- *   2 fast:    shorter polynomials, estimate-based rsqrt (built with fast-relaxed-math).
+ *   CLS_MATH_PRECISE: Cephes-style logf/expf (about 2 ulp each), an accurate 1/sqrt.
+ *   CLS_MATH_NATIVE:  OpenCL native_* builtins.
+ *   CLS_MATH_FAST:    shorter polynomials, estimate-based rsqrt (built with
+ *                     fast-relaxed-math).
  * References: S. L. Moshier, Cephes Math Library (logf.c, expf.c), the polynomials
  * of which are the classic single-precision minimax fits. */
 #ifndef CLSHADE_MATHLIB_CL
@@ -22,7 +23,7 @@
  * (x + M) - M into x: fast mode uses convert_int_rte.) */
 #define ROUND_MAGIC 12582912.0f
 CLS_INLINE floatV cls_round(floatV x, intV* n) {
-#if MATH_MODE == 2
+#if MATH_MODE == CLS_MATH_FAST
     *n = CAT(convert_int, CAT(VW_SUFFIX, _rte))(x);
     return convert_floatV(*n);
 #else
@@ -50,10 +51,10 @@ CLS_INLINE floatV cls_unscale(floatV sc) {
     return select(as_floatV(inv << 23), as_floatV((intV)0x00400000), MASK(inv == 0));
 }
 
-#if MATH_MODE == 1
+#if MATH_MODE == CLS_MATH_NATIVE
 CLS_INLINE floatV cls_rsqrt(floatV x) { return native_rsqrt(x); }
 CLS_INLINE floatV cls_recip(floatV x) { return native_recip(x); }
-#elif MATH_MODE == 2
+#elif MATH_MODE == CLS_MATH_FAST
 /* Under -cl-fast-relaxed-math LLVM emits vrsqrt14ps + a Newton step for some of these
  * calls (seen in the disassembly); PoCL's native_* are otherwise its precise builtins. */
 CLS_INLINE floatV cls_rsqrt(floatV x) { return native_rsqrt(x); }
@@ -74,6 +75,34 @@ CLS_INLINE floatV cls_recip(floatV x) { return 1.0f / x; }
 CLS_INLINE floatV cls_rsqrt(floatV x) { return 1.0f / sqrt(x); }
 CLS_INLINE floatV cls_recip(floatV x) { return 1.0f / x; }
 #endif
+
+/* Robust normalisation, the one way every direction is made unit (normal, view, light).
+ * Vectors whose largest |component| m lies in [CLS_DIRECT_MIN, CLS_DIRECT_MAX] in every
+ * lit lane are normalised directly: their squared length is then a normal float, and
+ * components too small to square exactly do not matter (below 2^-46 of the length).
+ * Any other finite vector, denormal components included, is first scaled by the power
+ * of two cls_rescale_for(m), which brings m into [1, 4). */
+#define CLS_DIRECT_MIN 0x1p-40f
+#define CLS_DIRECT_MAX 0x1p40f
+CLS_INLINE int cls_direct(floatV m, intV lit) {
+    return !ANY(lit & ~MASK(m >= CLS_DIRECT_MIN && m <= CLS_DIRECT_MAX));
+}
+/* v / |v| for a v whose squared length *v2 is a normal float; *inv = 1 / |v|. */
+CLS_INLINE cls_vec3V cls_unit(cls_vec3V v, floatV* v2, floatV* inv) {
+    *v2 = cls_dot3(v, v);
+    *inv = cls_rsqrt(*v2);
+    return cls_scale3(v, *inv);
+}
+/* Any finite v with m = max |v_i| > 0: v * *sc, *sc = cls_rescale_for(m), has its
+ * largest component in [1, 4) and so a normal squared length; cls_unit of it is the
+ * direction of v, and |v| is cls_length_rescaled (m = 0 gives garbage: callers select
+ * it away). */
+CLS_INLINE cls_vec3V cls_rescaled(cls_vec3V v, floatV m, floatV* sc) {
+    *sc = cls_rescale_for(m);
+    return cls_scale3(v, *sc);
+}
+/* |v| from w = v * sc: w2 = |w|^2, inv = 1 / |w| (may be denormal). */
+CLS_INLINE floatV cls_length_rescaled(floatV w2, floatV inv, floatV sc) { return (w2 * inv) * cls_unscale(sc); }
 
 /* ln(x) for x = 1 - t in (0, 1], given t exactly: for x >= sqrt(1/2) the reduced
  * argument x - 1 is -t itself, so ln(1 - t) keeps full relative accuracy when t is
@@ -164,9 +193,9 @@ CLS_INLINE floatV cls_pow_cos(floatV x, floatV t, floatV s) {
     intV zero_s = MASK(s == 0.0f);
     intV lit = MASK(x > 0.0f);
     floatV xs = max(x, 1.17549435e-38f);
-#if MATH_MODE == 1
+#if MATH_MODE == CLS_MATH_NATIVE
     floatV r = native_powr(xs, s);
-#elif MATH_MODE == 2
+#elif MATH_MODE == CLS_MATH_FAST
     floatV r = cls_exp_fast(s * cls_log_fast(xs));
     (void)t;
 #else
@@ -180,9 +209,6 @@ CLS_INLINE floatV cls_pow_cos(floatV x, floatV t, floatV s) {
  * (SPEC_INT = s, 1..64) the host compiles s in and x^s is a chain of at most 11
  * multiplications (binary powering): relative error <= (2 log2(s)) ulp, about s times
  * cheaper to tolerate than to compute exp(s ln x); otherwise cls_pow_cos. */
-#ifndef SPEC_INT
-#define SPEC_INT 0
-#endif
 CLS_INLINE floatV cls_spec_pow(floatV x, floatV t, floatV s) {
 #if SPEC_INT > 0
     (void)t; (void)s;

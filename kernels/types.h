@@ -1,6 +1,6 @@
 /* types.h - the records that cross from the host to the kernels.
  *
- * Included by OpenCL C and by C++ (host/engine.cpp), which static_asserts sizes and
+ * Included by OpenCL C and by C++ (src/engine/engine.cpp), which static_asserts sizes and
  * offsets against this one definition. Only 32-bit float/uint fields, so layouts
  * agree without packing pragmas.
  *
@@ -87,7 +87,7 @@ typedef struct {
     cls_uint n_materials;
     cls_uint tiles_x;          /* culling: tiles per row */
     cls_uint cull_words;       /* culling: 32-bit mask words per tile */
-    cls_uint fog_mode;         /* 0 none, 1 linear, 2 exp, 3 exp2 (read when FOG_MODE = -1) */
+    cls_uint fog_mode;         /* a CLS_FOG_* code (read when FOG_MODE = CLS_FOG_RUNTIME) */
 } cls_frame;
 
 #endif /* CLSHADE_TYPES_H */

@@ -17,7 +17,7 @@ __kernel void facet_points(__global const float* restrict vx, __global const flo
     const float3 p0 = (float3)(vx[a], vy[a], vz[a]);
     const float3 p1 = (float3)(vx[b], vy[b], vz[b]);
     const float3 p2 = (float3)(vx[c], vy[c], vz[c]);
-    /* Centroid (1/3) sum p_i, summed from the smallest-magnitude pair first. */
+    /* Centroid (1/3) sum p_i, summed in vertex order: (p0 + p1) + p2, then scaled. */
     const float3 centre = (p0 + p1 + p2) * (1.0f / 3.0f);
     /* Facet normal; its length does not matter (the shader normalises robustly). A
      * degenerate triangle gets a zero normal and so shades as background. */
