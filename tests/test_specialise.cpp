@@ -131,6 +131,63 @@ TEST_CASE("culled and unculled shading agree exactly where lights have a range",
     }
 }
 
+TEST_CASE("culling reads half and oct16 G-buffers as the shading does", "[specialise][cull]") {
+    // The cull kernel bounds the lit positions with the shading kernel's G-buffer
+    // loader: in half mode it reads half planes, in oct16 mode it decodes the packed
+    // normals (a normal near (0, 0, -1) packs to the word 0, which read as a float is a
+    // zero normal, i.e. background: its tiles lost the lights below the surface).
+    std::mt19937 rng(7);
+    std::uniform_real_distribution<double> u(0, 1);
+    Scene s;
+    s.eye = {0, 0, 3};
+    s.materials = {Material{{0.1, 0.1, 0.1}, {0.6, 0.5, 0.4}, {0.3, 0.3, 0.3}, 16}};
+    for (int j = 0; j < 120; ++j) {
+        const double z = j % 2 == 0 ? 0.3 : -0.3; // above and below the surface
+        Light l = j % 6 == 0 ? Light::spot({4 * u(rng) - 2, 4 * u(rng) - 2, 2 * z}, {0, 0, z > 0 ? -1 : 1}, {2, 2, 2}, 50, 30)
+                             : Light::point({4 * u(rng) - 2, 4 * u(rng) - 2, z}, {1, 0.8, 0.6});
+        l.range = 0.3 + 0.4 * u(rng);
+        s.lights.push_back(l);
+    }
+    GBuffer g(150, 90, true, true);
+    for (int y = 0; y < g.height; ++y)
+        for (int x = 0; x < g.width; ++x) {
+            const std::size_t i = g.index(x, y);
+            g.px[i] = float(4.0 * (x + 0.5) / g.width - 2);
+            g.py[i] = float(4.0 * (y + 0.5) / g.height - 2);
+            g.pz[i] = float(0.05 * std::sin(x * 0.3));
+            const bool down = x >= g.width / 2; // faces the lights below
+            g.nx[i] = down ? -1e-7f : 0.1f;
+            g.ny[i] = down ? -1e-7f : 0.0f;
+            g.nz[i] = down ? -1.0f : 1.0f;
+            g.coverage[i] = (x * 7 + y * 3) % 11 == 0 ? 0.0f : 1.0f;
+        }
+    for (Precision p : {Precision::Half, Precision::Oct16}) {
+        for (KernelKind kind : {KernelKind::Specialised, KernelKind::Generic}) {
+            ShadeOptions culled, plain;
+            culled.precision = plain.precision = p;
+            culled.kernel = plain.kernel = kind;
+            plain.cull = false;
+            const Image a = engine().shade(g, s, culled);
+            const double culled_lights = engine().last_stats().lights_per_pixel;
+            CHECK_THAT(engine().last_stats().build_options, Catch::Matchers::Contains("#define CULL 1"));
+            const Image b = engine().shade(g, s, plain);
+            const double plain_lights = engine().last_stats().lights_per_pixel;
+            CHECK_THAT(engine().last_stats().build_options, Catch::Matchers::Contains("#define CULL 0"));
+            INFO(to_string(p) << (kind == KernelKind::Generic ? " generic" : " specialised") << ": culled evaluates "
+                              << culled_lights << " lights per tile, unculled " << plain_lights);
+            CHECK(plain_lights == 120);
+            CHECK(culled_lights < 0.5 * plain_lights);
+            std::size_t differ = 0, lit_below = 0;
+            for (std::size_t i = 0; i < 3 * g.pixel_count(); ++i) differ += a.rgb[i] != b.rgb[i];
+            for (int y = 0; y < g.height; ++y)
+                for (int x = g.width / 2; x < g.width; ++x)
+                    lit_below += b.rgb[3 * g.index(x, y)] > 0.1f; // the lights below do reach
+            CHECK(differ == 0);
+            CHECK(lit_below > 100);
+        }
+    }
+}
+
 TEST_CASE("threshold culling of unranged lights is a bounded precision trade", "[specialise][cull]") {
     Scene s;
     s.eye = {0, 0, 3};

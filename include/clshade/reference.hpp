@@ -2,6 +2,10 @@
 //
 // This is the definition the kernels are held to. It favours clarity over speed;
 // instantiate it with double to judge a device, with float to see float's own error.
+// Its functions mirror the kernel's one for one (kernels/lights.cl, illumination.cl):
+// attenuation, spot_factor, emitter_factor, add_light (one light's terms),
+// add_positional, light_sums, fog_factor, compose. The area-light sample grid is
+// area_samples.hpp, which the record packer uses too.
 #pragma once
 #include <algorithm>
 #include <cmath>
@@ -11,6 +15,7 @@
 #include <glm/geometric.hpp>
 #include <glm/vec3.hpp>
 
+#include <clshade/area_samples.hpp>
 #include <clshade/gbuffer.hpp>
 #include <clshade/image.hpp>
 #include <clshade/scene.hpp>
@@ -35,7 +40,7 @@ T pow_clamped(T x, T s) {
     return std::pow(std::max(x, T(0)), s);
 }
 
-/// att(d) = window(d) / (kc + kl de + kq de^2), de = max(d, r).
+/// att(d) = window(d) / (kc + kl de + kq de^2), de = max(d, r) (kernel: cls_attenuation).
 template <class T>
 T attenuation(const Light& light, T d) {
     T de = std::max(d, T(light.radius));
@@ -50,23 +55,143 @@ T attenuation(const Light& light, T d) {
     return window / denom;
 }
 
-/// Diffuse and specular weights of one light direction L (unit, towards the light).
+/// The spot factor (kernel: cls_spot_factor): max(c,0)^e * smoothstep(cos theta_o,
+/// cos theta_i, c), c = -L . normalize(D); theta_i = theta_o is a hard edge, 1 where
+/// c > cos theta_o (the boundary itself outside).
 template <class T>
-void brdf_weights(const Scene& scene, const vec3<T>& n, const vec3<T>& V, const vec3<T>& L,
-                  T shininess, T& diffuse, T& specular) {
-    T ndotl = glm::dot(n, L);
-    diffuse = std::max(ndotl, T(0));
-    specular = T(0);
+T spot_factor(const Light& light, const vec3<T>& L) {
+    const vec3<T> axis = glm::normalize(vec3<T>(light.direction));
+    const T pi = T(3.14159265358979323846);
+    const T cos_o = std::cos(T(light.outer_angle) * pi / T(180));
+    const T cos_i = std::cos(T(light.inner_angle) * pi / T(180));
+    const T c = -glm::dot(L, axis);
+    const T cone = light.inner_angle >= light.outer_angle ? (c > cos_o ? T(1) : T(0))
+                                                          : smoothstep(cos_o, cos_i, c);
+    return pow_clamped(c, T(light.exponent)) * cone;
+}
+
+/// The Lambertian emitter factor of an area-light sample (kernel: cls_emitter_factor):
+/// max(m . (-L), 0), m the emitter normal (area_emitter_normal).
+template <class T>
+T emitter_factor(const vec3<T>& m, const vec3<T>& L) {
+    return std::max(glm::dot(m, -L), T(0));
+}
+
+/// The surface point (kernel: cls_surface, cls_make_surface): unit normal n, unit view
+/// vector V (V = n where E = P), eye distance z, shininess s.
+template <class T>
+struct Surface {
+    vec3<T> P, n, V;
+    T z, shininess;
+};
+
+template <class T>
+Surface<T> make_surface(const Scene& scene, const vec3<T>& P, const vec3<T>& N, T shininess) {
+    Surface<T> s;
+    s.P = P;
+    s.n = glm::normalize(N);
+    const vec3<T> toEye = vec3<T>(scene.eye) - P;
+    s.z = glm::length(toEye);
+    s.V = s.z > T(0) ? toEye / s.z : s.n; // E = P: take V = n
+    s.shininess = shininess;
+    return s;
+}
+
+/// The light sums (kernel: cls_sums): sum_j w_j I_j max(n.L_j, 0) and sum_j w_j I_j spec_j.
+template <class T>
+struct Sums {
+    vec3<T> diffuse{T(0)}, specular{T(0)};
+};
+
+/// One light's terms (kernel: cls_add_light): adds w I max(n.L, 0) and w I spec for a
+/// unit direction L (towards the light), weight w = att * spot * emitter and colour I.
+template <class T>
+void add_light(const Scene& scene, const Surface<T>& s, const vec3<T>& L, T w, const vec3<T>& color,
+               Sums<T>& acc) {
+    const T ndotl = glm::dot(s.n, L);
     if (ndotl <= T(0)) return; // a back-facing light adds nothing, whatever s is
+    T specular = T(0);
     if (scene.specular == SpecularModel::Phong) {
-        vec3<T> R = T(2) * ndotl * n - L;
-        specular = pow_clamped(glm::dot(R, V), shininess);
+        const vec3<T> R = T(2) * ndotl * s.n - L;
+        specular = pow_clamped(glm::dot(R, s.V), s.shininess);
     } else {
-        vec3<T> h = L + V;
-        T len = glm::length(h);
-        if (len == T(0)) return; // L + V = 0: no specular
-        specular = pow_clamped(glm::dot(n, h / len), shininess);
+        const vec3<T> h = L + s.V;
+        const T len = glm::length(h);
+        if (len > T(0)) specular = pow_clamped(glm::dot(s.n, h / len), s.shininess); // L + V = 0: none
     }
+    acc.diffuse += w * color * ndotl;
+    acc.specular += w * color * specular;
+}
+
+/// A point light, spot or area sample at S (kernel: cls_add_positional): its direction,
+/// attenuation and factor (spot, emitter; 1 for a point light), then its terms. The
+/// light on the point (d = 0) adds nothing.
+template <class T, class Factor>
+void add_positional(const Scene& scene, const Surface<T>& s, const Light& light, const vec3<T>& S,
+                    const vec3<T>& color, Factor&& factor, Sums<T>& acc) {
+    const vec3<T> D = S - s.P;
+    const T d = glm::length(D);
+    if (d == T(0)) return;
+    const vec3<T> L = D / d;
+    const T w = attenuation(light, d) * factor(L);
+    if (w > T(0)) add_light(scene, s, L, w, color, acc);
+}
+
+/// Every light's terms (kernel: cls_light_sums); ambient light is in compose.
+template <class T>
+Sums<T> light_sums(const Scene& scene, const Surface<T>& s) {
+    Sums<T> acc;
+    auto one = [](const vec3<T>&) { return T(1); };
+    for (const Light& light : scene.lights) {
+        const vec3<T> color(light.color);
+        switch (light.type) {
+        case LightType::Ambient: break; // counted once, in compose
+        case LightType::Directional:
+            add_light(scene, s, -glm::normalize(vec3<T>(light.direction)), T(1), color, acc);
+            break;
+        case LightType::Point: add_positional(scene, s, light, vec3<T>(light.position), color, one, acc); break;
+        case LightType::Spot:
+            add_positional(scene, s, light, vec3<T>(light.position), color,
+                           [&](const vec3<T>& L) { return spot_factor(light, L); }, acc);
+            break;
+        case LightType::Area: {
+            const vec3<T> m = area_emitter_normal<T>(light);
+            const vec3<T> sample_color = area_sample_color<T>(light);
+            for_each_area_sample<T>(light, [&](const vec3<T>& S) {
+                add_positional(scene, s, light, S, sample_color,
+                               [&](const vec3<T>& L) { return emitter_factor(m, L); }, acc);
+            });
+            break;
+        }
+        }
+    }
+    return acc;
+}
+
+/// The fog blend factor f(z) in [0, 1] (kernel: cls_fog_factor); 1 without fog.
+template <class T>
+T fog_factor(const Fog& fog, T z) {
+    switch (fog.mode) {
+    case FogMode::Linear:
+        if (fog.end <= fog.start) return z < T(fog.end) ? T(1) : T(0); // start = end: a step
+        return std::clamp((T(fog.end) - z) / (T(fog.end) - T(fog.start)), T(0), T(1));
+    case FogMode::Exp: return std::exp(-T(fog.density) * z);
+    case FogMode::Exp2: { const T x = T(fog.density) * z; return std::exp(-x * x); }
+    case FogMode::None: break;
+    }
+    return T(1);
+}
+
+/// compose (kernel: cls_compose): I = ka Ia + kd * diffuse + ks * specular, then fog:
+/// f I + (1 - f) far_colour. No saturation (saturate_to_float does it at the end).
+template <class T>
+vec3<T> compose(const Scene& scene, const Material& m, const Sums<T>& acc, const Surface<T>& s) {
+    const vec3<T> I = vec3<T>(m.ka) * vec3<T>(scene.total_ambient()) + vec3<T>(m.kd) * acc.diffuse +
+                      vec3<T>(m.ks) * acc.specular;
+    const Fog& fog = scene.fog;
+    if (fog.mode == FogMode::None) return I;
+    const T f = fog_factor(fog, s.z);
+    return f * I + (T(1) - f) * vec3<T>(fog.color);
 }
 
 /// The lit colour I at one surface point, with fog; no saturation.
@@ -74,88 +199,8 @@ template <class T>
 vec3<T> shade_point(const Scene& scene, const vec3<T>& P, const vec3<T>& N,
                     std::uint32_t material_index) {
     const Material& m = scene.materials.at(material_index);
-    const vec3<T> ka(m.ka), kd(m.kd), ks(m.ks);
-    const T s = T(m.shininess);
-    const vec3<T> E(scene.eye);
-    const vec3<T> n = glm::normalize(N);
-    const vec3<T> toEye = E - P;
-    const T z = glm::length(toEye);
-    const vec3<T> V = z > T(0) ? toEye / z : n; // E = P: take V = n
-
-    vec3<T> I = ka * vec3<T>(scene.total_ambient());
-    auto add = [&](const vec3<T>& L, T weight, const vec3<T>& color) {
-        T diffuse, specular;
-        brdf_weights(scene, n, V, L, s, diffuse, specular);
-        I += weight * color * (kd * diffuse + ks * specular);
-    };
-    auto add_positional = [&](const Light& light, const vec3<T>& S, const vec3<T>& color,
-                              auto&& extra_factor) {
-        vec3<T> D = S - P;
-        T d = glm::length(D);
-        if (d == T(0)) return; // the light sits on the point: adds nothing
-        vec3<T> L = D / d;
-        T w = attenuation(light, d) * extra_factor(L);
-        if (w > T(0)) add(L, w, color);
-    };
-
-    for (const Light& light : scene.lights) {
-        const vec3<T> color(light.color);
-        switch (light.type) {
-        case LightType::Ambient: break; // counted once, in total_ambient()
-        case LightType::Directional:
-            add(-glm::normalize(vec3<T>(light.direction)), T(1), color);
-            break;
-        case LightType::Point:
-            add_positional(light, vec3<T>(light.position), color, [](const vec3<T>&) { return T(1); });
-            break;
-        case LightType::Spot: {
-            const vec3<T> axis = glm::normalize(vec3<T>(light.direction));
-            const T pi = T(3.14159265358979323846);
-            const T cos_o = std::cos(T(light.outer_angle) * pi / T(180));
-            const T cos_i = std::cos(T(light.inner_angle) * pi / T(180));
-            const T e = T(light.exponent);
-            add_positional(light, vec3<T>(light.position), color, [&](const vec3<T>& L) {
-                T c = -glm::dot(L, axis);
-                T cone = light.inner_angle >= light.outer_angle ? (c > cos_o ? T(1) : T(0))
-                                                               : smoothstep(cos_o, cos_i, c);
-                return pow_clamped(c, e) * cone;
-            });
-            break;
-        }
-        case LightType::Area: {
-            const vec3<T> U(light.u), W(light.v), C(light.position);
-            const vec3<T> mnorm = glm::normalize(glm::cross(U, W));
-            const int k = light.samples;
-            const vec3<T> sample_color = color / T(k * k);
-            for (int a = 0; a < k; ++a)
-                for (int b = 0; b < k; ++b) {
-                    T fu = (T(a) + T(0.5)) / T(k) - T(0.5);
-                    T fw = (T(b) + T(0.5)) / T(k) - T(0.5);
-                    vec3<T> S = C + fu * U + fw * W;
-                    add_positional(light, S, sample_color, [&](const vec3<T>& L) {
-                        return std::max(glm::dot(mnorm, -L), T(0)); // Lambertian emitter
-                    });
-                }
-            break;
-        }
-        }
-    }
-
-    const Fog& fog = scene.fog;
-    if (fog.mode != FogMode::None) {
-        T f = T(1);
-        switch (fog.mode) {
-        case FogMode::Linear:
-            if (fog.end <= fog.start) f = z < T(fog.end) ? T(1) : T(0);
-            else f = std::clamp((T(fog.end) - z) / (T(fog.end) - T(fog.start)), T(0), T(1));
-            break;
-        case FogMode::Exp: f = std::exp(-T(fog.density) * z); break;
-        case FogMode::Exp2: { T x = T(fog.density) * z; f = std::exp(-x * x); break; }
-        case FogMode::None: break;
-        }
-        I = f * I + (T(1) - f) * vec3<T>(fog.color);
-    }
-    return I;
+    const Surface<T> s = make_surface(scene, P, N, T(m.shininess));
+    return compose(scene, m, light_sums(scene, s), s);
 }
 
 /// SPEC's float output: a result beyond float range saturates to the largest float.

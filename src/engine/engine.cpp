@@ -1,5 +1,6 @@
 // The OpenCL engine: device choice, the program cache, record packing and dispatch.
 #include <clshade/engine.hpp>
+#include <clshade/area_samples.hpp>
 #include <clshade/error.hpp>
 
 #include <algorithm>
@@ -316,17 +317,13 @@ Packed pack(const Scene& scene, const ShadeOptions& o, bool has_coverage, bool h
             break;
         }
         case LightType::Area: {
-            const glm::dvec3 m = glm::normalize(glm::cross(l.u, l.v));
-            const int k = l.samples;
-            const glm::dvec3 c = l.color / double(k * k);
-            for (int a = 0; a < k; ++a)
-                for (int b = 0; b < k; ++b) {
-                    const double fu = (a + 0.5) / k - 0.5, fw = (b + 0.5) / k - 0.5;
-                    const glm::dvec3 S = l.position + fu * l.u + fw * l.v;
-                    cls_pos_light r = pack_positional(l, S, c, origin, o);
-                    r.ax = float(m.x); r.ay = float(m.y); r.az = float(m.z);
-                    pk.areas.push_back(r);
-                }
+            const glm::dvec3 m = area_emitter_normal<double>(l);
+            const glm::dvec3 c = area_sample_color<double>(l);
+            for_each_area_sample<double>(l, [&](const glm::dvec3& S) {
+                cls_pos_light r = pack_positional(l, S, c, origin, o);
+                r.ax = float(m.x); r.ay = float(m.y); r.az = float(m.z);
+                pk.areas.push_back(r);
+            });
             break;
         }
         }
@@ -821,7 +818,7 @@ struct Engine::Impl {
         const std::uint32_t first_mat = in.first_material < scene.materials.size() ? in.first_material : 0;
         const bool has_material = in.material != nullptr;
         Packed pk = pack(scene, o, in.coverage != nullptr, has_material, has_material ? in.uniform_material : true,
-                         first_mat, allow_cull && gbf != 1, in.origin);
+                         first_mat, allow_cull, in.origin);
         cls_frame& f = pk.frame;
         f.width = cls_uint(in.width);
         f.height = cls_uint(in.height);
