@@ -406,6 +406,7 @@ TEST_CASE("hardening: the engine lights with a directional light of 1e-320", "[h
         const Image got = test::engine().shade(g, s);
         INFO(tiny);
         CHECK(got.rgb[0] == Approx(want.rgb[0]));
+        CHECK(reference::shade_image<double>(g, s).rgb[0] == Approx(want.rgb[0])); // the reference too
     }
     s.lights = {Light::area({0, 0, 1}, {1, 0, 0}, {0, 1, 0}, glm::dvec3(1.0), 1)};
     const Image area_want = test::engine().shade(g, s);

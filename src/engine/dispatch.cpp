@@ -176,7 +176,7 @@ Packed Dispatcher::plan(const FrameInputs& in, const Scene& scene, const ShadeOp
     s.uniform_material = has_material ? in.uniform_material : true;
     s.uniform_index = in.first_material < scene.materials.size() ? in.first_material : 0;
     // Half positions are camera-relative (half's range ends at 65504): no culling.
-    s.allow_cull = in.allow_cull && in.gb_format != CLS_GB_HALF;
+    s.allow_cull = in.allow_cull;
     Packed pk = pack(scene, o, s, in.origin);
     pk.features.vw = vector_width_;
     pk.features.pixvec = vector_width_ >= 16 ? 2 : 1;

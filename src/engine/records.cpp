@@ -6,6 +6,7 @@
 
 #include <glm/geometric.hpp>
 
+#include <clshade/area_samples.hpp>
 #include <clshade/direction.hpp>
 
 #include "engine/features.hpp"
@@ -103,17 +104,13 @@ void pack_light(const Light& l, const glm::dvec3& origin, const ShadeOptions& o,
         break;
     }
     case LightType::Area: { // k x k samples at the centres of a grid over the emitter
-        const glm::dvec3 m = unit_normal(l.u, l.v);
-        const int k = l.samples;
-        const glm::dvec3 c = l.color / double(k * k);
-        for (int a = 0; a < k; ++a)
-            for (int b = 0; b < k; ++b) {
-                const double fu = (a + 0.5) / k - 0.5, fw = (b + 0.5) / k - 0.5;
-                const glm::dvec3 S = l.position + fu * l.u + fw * l.v;
-                cls_pos_light r = pack_positional(l, S, c, origin, o);
-                r.ax = float(m.x); r.ay = float(m.y); r.az = float(m.z);
-                pk.areas.push_back(r);
-            }
+        const glm::dvec3 m = area_emitter_normal<double>(l);
+        const glm::dvec3 c = area_sample_color<double>(l);
+        for_each_area_sample<double>(l, [&](const glm::dvec3& S) {
+            cls_pos_light r = pack_positional(l, S, c, origin, o);
+            r.ax = float(m.x); r.ay = float(m.y); r.az = float(m.z);
+            pk.areas.push_back(r);
+        });
         break;
     }
     }
