@@ -168,12 +168,14 @@ TEST_CASE("culling reads half and oct16 G-buffers as the shading does", "[specia
             culled.precision = plain.precision = p;
             culled.kernel = plain.kernel = kind;
             plain.cull = false;
-            const Image a = engine().shade(g, s, culled);
-            const double culled_lights = engine().last_stats().lights_per_pixel;
-            CHECK_THAT(engine().last_stats().build_options, Catch::Matchers::Contains("#define CULL 1"));
-            const Image b = engine().shade(g, s, plain);
-            const double plain_lights = engine().last_stats().lights_per_pixel;
-            CHECK_THAT(engine().last_stats().build_options, Catch::Matchers::Contains("#define CULL 0"));
+            culled.cull_stats = true; // read the per-tile masks back for lights_per_pixel
+            ShadeStats culled_stats, plain_stats;
+            const Image a = engine().shade(g, s, culled, &culled_stats);
+            const double culled_lights = culled_stats.lights_per_pixel;
+            CHECK_THAT(culled_stats.build_options, Catch::Matchers::Contains("#define CULL 1"));
+            const Image b = engine().shade(g, s, plain, &plain_stats);
+            const double plain_lights = plain_stats.lights_per_pixel;
+            CHECK_THAT(plain_stats.build_options, Catch::Matchers::Contains("#define CULL 0"));
             INFO(to_string(p) << (kind == KernelKind::Generic ? " generic" : " specialised") << ": culled evaluates "
                               << culled_lights << " lights per tile, unculled " << plain_lights);
             CHECK(plain_lights == 120);
