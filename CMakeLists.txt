@@ -138,6 +138,8 @@ install(TARGETS clshade clshade_warnings clshade_sanitize EXPORT clshadeTargets
   ARCHIVE DESTINATION ${CMAKE_INSTALL_LIBDIR}
   LIBRARY DESTINATION ${CMAKE_INSTALL_LIBDIR})
 install(DIRECTORY include/clshade DESTINATION ${CMAKE_INSTALL_INCLUDEDIR})
+# The documents the headers and `clshade --help` point to: share/doc/clshade/.
+install(FILES README.md LICENSE docs/model.md docs/formats.md DESTINATION ${CMAKE_INSTALL_DOCDIR})
 install(EXPORT clshadeTargets NAMESPACE clshade:: DESTINATION ${CMAKE_INSTALL_LIBDIR}/cmake/clshade)
 include(CMakePackageConfigHelpers)
 configure_package_config_file(cmake/clshadeConfig.cmake.in

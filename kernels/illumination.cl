@@ -1,4 +1,4 @@
-/* illumination.cl - Phong's multi-light sum at VW surface points at once (SPEC.md):
+/* illumination.cl - Phong's multi-light sum at VW surface points at once (docs/model.md):
  *   I = ka Ia + kd * sum_j w_j I_j max(n.L_j, 0) + ks * sum_j w_j I_j spec_j,
  * w_j = att_j * spot_j. kd and ks are per pixel and the same for every light, so the
  * light loop accumulates two RGB sums and the material is applied once at the end. */
@@ -131,7 +131,7 @@ CLS_INLINE void cls_add_positional(const cls_surface* s, __global const cls_pos_
     cls_add_light(s, lx, ly, lz, w, l->r, l->g, l->b, acc);
 }
 
-/* Fog blend factor f(z) (SPEC "Atmospheric attenuation"). */
+/* Fog blend factor f(z) (docs/model.md, section 8). */
 CLS_INLINE floatV cls_fog_linear(floatV z, const cls_frame* f) {
     /* fog_b2 = 1/(end-start), 0 for start = end: a step at end. */
     floatV lin = clamp((f->fog_a - z) * f->fog_b2, 0.0f, 1.0f);

@@ -1,5 +1,5 @@
 /* lights.cl - what one light delivers to a surface point: its direction L and the
- * scalar weight att * spot (SPEC.md "Light types" and "Attenuation"). */
+ * scalar weight att * spot (docs/model.md, sections 3-6). */
 #ifndef CLSHADE_LIGHTS_CL
 #define CLSHADE_LIGHTS_CL
 
@@ -18,8 +18,8 @@ typedef struct {
     intV lit;           /* lanes that are shaded (not background) */
 } cls_surface;
 
-/* att(d) * window(d) from d^2 and 1/d (SPEC: de = max(d, r)). May be +Inf when the
- * true value is beyond float range (it then saturates the result, as SPEC says);
+/* att(d) * window(d) from d^2 and 1/d (docs/model.md: de = max(d, r)). May be +Inf when the
+ * true value is beyond float range (it then saturates the result, as docs/model.md says);
  * cls_add_light never multiplies it by a zero. */
 CLS_INLINE floatV cls_attenuation(__global const cls_pos_light* l, floatV d2, floatV inv_d) {
 #if ATT_GENERAL

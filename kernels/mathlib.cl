@@ -158,7 +158,7 @@ CLS_INLINE floatV cls_exp_fast(floatV y) {
     return select(p * cls_pow2i(ni), (floatV)0.0f, under);
 }
 
-/* x^s for a cosine x = 1 - t (t = 1 - x known accurately), SPEC's rules:
+/* x^s for a cosine x = 1 - t (t = 1 - x known accurately), docs/model.md's rules:
  * x <= 0 gives 0 for s > 0; x^0 = 1 for every x >= 0. */
 CLS_INLINE floatV cls_pow_cos(floatV x, floatV t, floatV s) {
     intV zero_s = MASK(s == 0.0f);

@@ -153,7 +153,7 @@ inline Scene random_scene(std::uint32_t seed, int n_lights, int n_materials, boo
 }
 
 /// Precise-mode tolerance: relative 1e-4 with an absolute floor of 1e-3 (values below
-/// the floor are compared absolutely); SPEC's precise target is 5e-4.
+/// the floor are compared absolutely); bench_precision's target off the LCG workload is 5e-4.
 inline constexpr double kPreciseRel = 1e-4;
 
 } // namespace clshade::test

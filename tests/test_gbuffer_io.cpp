@@ -1,4 +1,4 @@
-// G-buffer and image files: SCENE.md's channel names, half and float, uint materials,
+// G-buffer and image files: docs/formats.md's channel names, half and float, uint materials,
 // masks, bad pixels (strict and lenient), broken files, and atomic image writes.
 #include <catch2/catch.hpp>
 

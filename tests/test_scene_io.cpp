@@ -1,4 +1,4 @@
-// Scene files (SCENE.md): defaults, presets, every error with its JSON path and value,
+// Scene files (docs/formats.md): defaults, presets, every error with its JSON path and value,
 // JSON syntax errors with line and column, the render part, and the round trip.
 #include <catch2/catch.hpp>
 
@@ -66,7 +66,7 @@ std::string error_of(const std::string& text) {
 
 } // namespace
 
-TEST_CASE("SCENE.md's example parses to the documented values", "[scene_io]") {
+TEST_CASE("the example of docs/formats.md parses to the documented values", "[scene_io]") {
     const Scene s = parse_scene(kSceneMdExample, "example.json");
     CHECK(s.eye == dvec3(0, 0, 3));
     CHECK(s.specular == SpecularModel::Phong);
@@ -98,7 +98,7 @@ TEST_CASE("SCENE.md's example parses to the documented values", "[scene_io]") {
     CHECK(s.fog.color == dvec3(0.5));
 }
 
-TEST_CASE("optional keys take SPEC.md's defaults", "[scene_io]") {
+TEST_CASE("optional keys take the defaults of docs/model.md", "[scene_io]") {
     const Scene s = parse_scene(with_lights(R"(
         {"type": "point", "position": [1, 2, 3], "color": [1, 1, 1]},
         {"type": "spot", "position": [0, 3, 0], "direction": [0, -1, 0], "color": [1, 1, 1], "outer_angle": 20},
@@ -167,7 +167,7 @@ TEST_CASE("fog modes and their required keys", "[scene_io]") {
                Equals("scene.json: fog.color: colour must be >= 0, got [0, -1, 0]"));
 }
 
-TEST_CASE("every SCENE.md error names the JSON path and the value", "[scene_io]") {
+TEST_CASE("every scene file error names the JSON path and the value", "[scene_io]") {
     const std::string spot = R"({"type": "spot", "position": [0, 3, 0], "direction": [0, -1, 0], "color": [1, 1, 1], )";
     const std::string point = R"({"type": "point", "position": [0, 3, 0], "color": [1, 1, 1]})";
     struct Case {
@@ -345,7 +345,7 @@ TEST_CASE("scene_to_json round-trips", "[scene_io]") {
     changed.lights[3].inner_angle = 26;
     CHECK_FALSE(scenes_equal(s, changed));
 
-    // The SCENE.md example survives the trip too, linear fog included.
+    // The docs/formats.md example survives the trip too, linear fog included.
     const Scene example = parse_scene(kSceneMdExample);
     CHECK(scenes_equal(example, parse_scene(scene_to_json(example, -1))));
 }

@@ -209,7 +209,7 @@ std::string known_limit(Precision p, const std::string& c) {
     return "";
 }
 
-/// Ordinary-case tolerance of each mode (relative, floor 1e-3), from SPEC/README.
+/// Ordinary-case tolerance of each mode (relative, floor 1e-3), from the README.
 double mode_tolerance(Precision p) {
     switch (p) {
     case Precision::Precise: return 1e-3;

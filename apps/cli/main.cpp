@@ -73,7 +73,8 @@ int guarded(bool json, Run&& run) {
 
 int main(int argc, char** argv) {
     CLI::App app{"clshade: Phong illumination with OpenCL kernels. Deferred shading of G-buffer\n"
-                 "files and rendering of scene files (see SCENE.md for both formats)."};
+                 "files and rendering of scene files. The formats: docs/formats.md, the equation:\n"
+                 "docs/model.md (installed in share/doc/clshade/)."};
     app.name("clshade");
     app.footer(kFooter);
     app.require_subcommand(1);

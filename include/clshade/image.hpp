@@ -22,7 +22,7 @@ struct Image {
     const float* at(int x, int y) const { return &rgb[3 * (std::size_t(y) * std::size_t(width) + std::size_t(x))]; }
 };
 
-/// SPEC's display form: clamp to [0,1], sRGB encode, round to 8 bits.
+/// docs/model.md's display form: clamp to [0,1], sRGB encode, round to 8 bits.
 std::uint8_t srgb_encode8(float linear);
 /// Interleaved 8-bit sRGB, 3 * width * height bytes, no padding.
 std::vector<std::uint8_t> to_srgb8(const Image& image);

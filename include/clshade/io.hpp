@@ -1,7 +1,7 @@
 // clshade/io.hpp - G-buffer and image files (OpenEXR, PNG), read and written with
 // OpenImageIO behind this interface (OIIO never appears in a public header).
 //
-// File names and channel names follow ../SCENE.md. Errors name the file, the channel
+// File names and channel names follow docs/formats.md. Errors name the file, the channel
 // and, for bad pixel values, the first bad pixel (x, y) in scanline order.
 #pragma once
 #include <cstddef>
@@ -59,7 +59,7 @@ struct GBufferReadReport {
     static constexpr std::size_t kMaxIssues = 100;
 };
 
-/// Reads a G-buffer from an OpenEXR file (half or float channels; see SCENE.md for the
+/// Reads a G-buffer from an OpenEXR file (half or float channels; see docs/formats.md for the
 /// accepted channel names; a Blender material index pass `*.IndexMA.X` is accepted as
 /// `material`). Throws IoError for a missing, unreadable, truncated or non-EXR file and
 /// FileValidationError for missing channels or bad pixel values. The data window is

@@ -1,4 +1,4 @@
-// clshade/reference.hpp - the scalar reference: SPEC.md written out plainly in C++.
+// clshade/reference.hpp - the scalar reference: docs/model.md written out in C++.
 //
 // This is the definition the kernels are held to. It favours clarity over speed;
 // instantiate it with double to judge a device, with float to see float's own error.
@@ -28,7 +28,7 @@ T smoothstep(T e0, T e1, T x) {
     return t * t * (T(3) - T(2) * t);
 }
 
-/// max(x, 0)^s with x^0 = 1 for every x >= 0 (SPEC).
+/// max(x, 0)^s with x^0 = 1 for every x >= 0 (docs/model.md).
 template <class T>
 T pow_clamped(T x, T s) {
     if (s == T(0)) return T(1);
@@ -158,7 +158,7 @@ vec3<T> shade_point(const Scene& scene, const vec3<T>& P, const vec3<T>& N,
     return I;
 }
 
-/// SPEC's float output: a result beyond float range saturates to the largest float.
+/// docs/model.md's float output: a result beyond float range saturates to the largest float.
 template <class T>
 float saturate_to_float(T x) {
     const T big = T(std::numeric_limits<float>::max());

@@ -1,4 +1,4 @@
-// clshade/scene.hpp - lights, materials, fog: the inputs of ../SPEC.md's equation.
+// clshade/scene.hpp - lights, materials, fog: the inputs of docs/model.md's equation.
 //
 // Units are arbitrary but consistent; colours are linear RGB; angles in degrees.
 // Positions are doubles: a float copy of a point at 1e6 is off by up to 0.03, so the
@@ -26,7 +26,7 @@ struct Attenuation {
     bool operator==(const Attenuation& o) const { return kc == o.kc && kl == o.kl && kq == o.kq; }
 };
 
-/// One light. Which fields apply depends on `type` (see SPEC.md's table); the
+/// One light. Which fields apply depends on `type` (see docs/model.md's table); the
 /// factory functions set the ones that matter.
 struct Light {
     LightType type = LightType::Point;
@@ -95,7 +95,7 @@ struct Scene {
 };
 
 /// Throws ValidationError naming the field (`lights[2].inner_angle`) and the value
-/// for anything outside SPEC.md's ranges, NaN or Inf included.
+/// for anything outside docs/model.md's ranges, NaN or Inf included.
 void validate(const Scene& scene);
 
 } // namespace clshade

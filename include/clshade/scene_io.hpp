@@ -1,11 +1,11 @@
-// clshade/scene_io.hpp - scene files (JSON, ../SCENE.md) to and from clshade::Scene.
+// clshade/scene_io.hpp - scene files (JSON, docs/formats.md) to and from clshade::Scene.
 //
 // Every error is a FileValidationError (io.hpp) whose what() names the file, the JSON
 // path and the value: "scene.json: lights[2].inner_angle: must not exceed outer_angle
 // 30, got 40"; a JSON syntax error names the line and column
 // ("scene.json:3:14: invalid JSON: ..."). A file that cannot be read is an IoError.
 //
-// Besides SCENE.md's lighting keys a scene file may describe what to rasterize
+// Besides the lighting keys a scene file may describe what to rasterize
 // (`clshade render`):
 //
 //   "width": 640, "height": 480,                      // pixels, default 640 x 480
@@ -56,7 +56,7 @@ RenderScene load_render_scene(const std::string& path);
 RenderScene parse_render_scene(const std::string& text, const std::string& source_name,
                                const std::string& base_dir = ".");
 
-/// The scene as SCENE.md JSON (parse_scene gives back an equal scene). Optional keys at
+/// The scene as docs/formats.md JSON (parse_scene gives back an equal scene). Optional keys at
 /// their defaults are omitted; numbers are written with round-trip precision.
 std::string scene_to_json(const Scene& scene, int indent = 2);
 

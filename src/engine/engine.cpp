@@ -463,7 +463,7 @@ void floats_to_halves(float* in, std::uint16_t* out, std::size_t n) {
 #if defined(__x86_64__) && defined(__GNUC__)
     static const bool f16c = __builtin_cpu_supports("f16c") && __builtin_cpu_supports("avx");
     if (f16c) {
-        for (std::size_t i = 0; i < n; ++i) // finite input must stay finite (SPEC)
+        for (std::size_t i = 0; i < n; ++i) // finite input must stay finite (docs/model.md)
             if (std::fabs(in[i]) > 65504.0f && std::fabs(in[i]) <= std::numeric_limits<float>::max())
                 in[i] = std::copysign(65504.0f, in[i]);
         floats_to_halves_f16c(in, out, n);

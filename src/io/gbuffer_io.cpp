@@ -1,4 +1,4 @@
-// G-buffer files: OpenEXR with SCENE.md's channel names, read and written with OIIO.
+// G-buffer files: OpenEXR with docs/formats.md's channel names, read and written with OIIO.
 #include <clshade/error.hpp>
 #include <clshade/io.hpp>
 

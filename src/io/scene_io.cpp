@@ -1,4 +1,4 @@
-// Scene files: SCENE.md's JSON to clshade::Scene / RenderScene and back.
+// Scene files: docs/formats.md's JSON to clshade::Scene / RenderScene and back.
 //
 // Parsing is in two passes: the form (keys, types, required fields; every message
 // names the JSON path and the value) while building the Scene, then clshade::validate

@@ -1,4 +1,4 @@
-// Private to host/scene_io.cpp and host/render_scene_io.cpp: typed, path-naming
+// Private to src/io/scene_io.cpp and src/io/render_scene_io.cpp: typed, path-naming
 // access to the scene JSON.
 #pragma once
 #include <optional>
@@ -74,7 +74,7 @@ std::string read_text_file(const std::string& path);
 
 /// The keys a scene file's top level may have.
 const std::vector<std::string>& top_level_keys();
-/// SCENE.md's lighting keys of the top-level object (everything but eye handling).
+/// docs/formats.md's lighting keys of the top-level object (everything but eye handling).
 Scene parse_lighting(const Context& ctx, const Object& top);
 /// clshade::validate, its messages prefixed with the file name.
 void validate_in_file(const Context& ctx, const Scene& scene);
