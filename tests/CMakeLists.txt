@@ -20,8 +20,21 @@ catch_discover_tests(clshade_tests PROPERTIES TIMEOUT 300)
 # by tests/sanitize/lsan.supp. Variables already set in the environment win. An
 # ENVIRONMENT test property cannot carry three variables through catch_discover_tests
 # (its PROPERTIES list is flattened), so they are set in a script ctest includes.
+#
+# intercept_tls_get_addr=0: GCC 12's sanitizer runtime (Debian 12's libasan8) guesses
+# from an address whether a dynamic TLS block carries the header glibc 2.19 to 2.24 put
+# before it: a block that lands 16 bytes past a 4 KiB boundary is taken to have one,
+# the two words before it are read as its bounds, and LeakSanitizer's tracer dies with
+# "Tracer caught signal 11" when it scans that bogus range at exit. Debian 12's glibc
+# 2.36 has no such header. Dynamic TLS here belongs to what the ICD loader dlopens (PoCL,
+# LLVM, compiled kernels), allocated in their worker threads; where a block lands
+# depends on the run (a cold PoCL cache reproduced it in one test; with verbosity=2:
+# "__tls_get_addr: glibc >=2.19 suspected; tls={0x600002e90 0x1800001102}", then the
+# crash at addr=0x600002e90). Without the interceptor LSan does not scan dynamic TLS:
+# the only pointers it could miss are those libraries', whose leaks lsan.supp
+# suppresses anyway (clshade's own TLS is static, in the executable).
 if(CLSHADE_SANITIZE)
-  set(CLSHADE_ASAN_OPTIONS "detect_leaks=1:abort_on_error=0:halt_on_error=1:detect_stack_use_after_return=0:strict_string_checks=1:check_initialization_order=1")
+  set(CLSHADE_ASAN_OPTIONS "detect_leaks=1:abort_on_error=0:halt_on_error=1:detect_stack_use_after_return=0:strict_string_checks=1:check_initialization_order=1:intercept_tls_get_addr=0")
   set(CLSHADE_LSAN_OPTIONS "suppressions=${CMAKE_CURRENT_SOURCE_DIR}/sanitize/lsan.supp:print_suppressions=0")
   set(CLSHADE_UBSAN_OPTIONS "print_stacktrace=1:halt_on_error=1")
   configure_file(${CMAKE_CURRENT_SOURCE_DIR}/sanitize/ctest_env.cmake.in
