@@ -1,4 +1,4 @@
-/* illumination.cl - Phong's multi-light sum at VW surface points at once (SPEC.md):
+/* illumination.cl - Phong's multi-light sum at VW surface points at once (docs/model.md):
  *   I = ka Ia + kd * sum_j w_j I_j max(n.L_j, 0) + ks * sum_j w_j I_j spec_j,
  * w_j = att_j * spot_j. kd and ks are per pixel and the same for every light, so the
  * light loop accumulates two RGB sums and the material is applied once at the end. */
@@ -44,7 +44,7 @@ CLS_INLINE cls_surface cls_make_surface(cls_vec3V P, cls_vec3V N, floatV nm, int
     return s;
 }
 
-/* One light's terms (SPEC "The sum"): adds w I max(n.L, 0) and w I spec to the sums,
+/* One light's terms (docs/model.md section 2): adds w I max(n.L, 0) and w I spec to the sums,
  * for a unit direction L, weight w = att * spot and colour I = (r, g, b). */
 CLS_INLINE void cls_add_light(const cls_surface* s, cls_vec3V L, floatV w, float r, float g, float b,
                               cls_sums* acc) {
@@ -115,7 +115,7 @@ CLS_INLINE void cls_add_positional(const cls_surface* s, __global const cls_pos_
     cls_add_light(s, L, w, l->r, l->g, l->b, acc);
 }
 
-/* Fog blend factor f(z) (SPEC "Atmospheric attenuation"). */
+/* Fog blend factor f(z) (docs/model.md, section 8). */
 CLS_INLINE floatV cls_fog_linear(floatV z, const cls_frame* f) {
     /* fog_b2 = 1/(end-start), 0 for start = end: a step at end. */
     floatV lin = clamp((f->fog_a - z) * f->fog_b2, 0.0f, 1.0f);

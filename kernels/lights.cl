@@ -1,5 +1,5 @@
 /* lights.cl - what one light delivers to a surface point: its direction L and the
- * scalar weight att * spot (SPEC.md "Light types" and "Attenuation"). The scalar
+ * scalar weight att * spot (docs/model.md, sections 3-6). The scalar
  * reference (include/clshade/reference.hpp) has a function of the same name for each. */
 #ifndef CLSHADE_LIGHTS_CL
 #define CLSHADE_LIGHTS_CL
@@ -30,9 +30,9 @@ typedef struct {
     cls_vec3(((hx) - (P).x) + (lx), ((hy) - (P).y) + (ly), ((hz) - (P).z) + (lz))
 #endif
 
-/* att(d) = window(d) / (kc + kl de + kq de^2), de = max(d, r) (SPEC "Attenuation"),
+/* att(d) = window(d) / (kc + kl de + kq de^2), de = max(d, r) (docs/model.md section 4),
  * from d, d^2 and 1/d; window = clamp(1 - (d^2 / R^2)^2, 0, 1)^2. May be +Inf when the
- * true value is beyond float range (it then saturates the result, as SPEC says);
+ * true value is beyond float range (it then saturates the result, as docs/model.md section 11 says);
  * cls_add_light never multiplies it by a zero. `rare` (a constant): the rescaled path
  * of cls_positional, where d may be denormal or huge: the window's zero is selected
  * (not multiplied into an Inf), and fast mode keeps the denominator a normal float. */

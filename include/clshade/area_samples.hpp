@@ -1,5 +1,5 @@
-// clshade/area_samples.hpp - the sample grid of a rectangular area light (SPEC.md
-// "Light types"), one definition for the record packer (src/engine/records.cpp) and the
+// clshade/area_samples.hpp - the sample grid of a rectangular area light (docs/model.md
+// section 6), one definition for the record packer (src/engine/records.cpp) and the
 // scalar reference (reference.hpp).
 //
 // The rectangle (centre C, full edge vectors U, W) is split into k x k equal cells;
