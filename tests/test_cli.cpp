@@ -401,7 +401,7 @@ TEST_CASE("sharding with --shard I/N partitions the frames exactly", "[cli]") {
     CHECK(files == 5);
 }
 
-TEST_CASE("render --gbuffer then shade gives render --shading phong's image; figures", "[cli]") {
+TEST_CASE("render --gbuffer then shade gives render --shading phong's image, and figures", "[cli]") {
     test::TempDir dir;
     const std::string scene = dir.file("render.json");
     test::write_file(scene, R"({

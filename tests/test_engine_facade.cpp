@@ -65,7 +65,7 @@ TEST_CASE("facet shading is repeatable and reuses its buffers", "[engine][facets
     CHECK(engine().shade_facets(b, lit(0.3)) == fb);
 }
 
-TEST_CASE("prepare builds ahead; the program cache is bounded", "[engine][cache]") {
+TEST_CASE("prepare builds ahead, and the program cache is bounded", "[engine][cache]") {
     EngineOptions eo;
     eo.program_cache_capacity = 2;
     Engine e(eo);

@@ -10,6 +10,7 @@
 #include <vector>
 
 #if defined(__x86_64__)
+#include <cpuid.h>
 #include <immintrin.h>
 #endif
 
@@ -94,11 +95,25 @@ std::uint16_t float_to_half(float f) {
     return std::uint16_t(sign | h);
 }
 
+#if defined(__x86_64__) && defined(__GNUC__)
+/// F16C and AVX (with the OS's support for AVX state). Clang 14's
+/// __builtin_cpu_supports knows no "f16c", so that bit comes from CPUID.
+bool cpu_has_f16c() {
+#if defined(__clang__)
+    unsigned a = 0, b = 0, c = 0, d = 0;
+    if (!__get_cpuid(1, &a, &b, &c, &d)) return false;
+    return (c & bit_F16C) != 0 && __builtin_cpu_supports("avx");
+#else
+    return __builtin_cpu_supports("f16c") && __builtin_cpu_supports("avx");
+#endif
+}
+#endif
+
 /// The F16C instruction where the CPU has it (it rounds finite values beyond 65504 to
 /// Inf: those are clamped first), else the portable bit manipulation.
 void floats_to_halves(float* in, std::uint16_t* out, std::size_t n) {
 #if defined(__x86_64__) && defined(__GNUC__)
-    static const bool f16c = __builtin_cpu_supports("f16c") && __builtin_cpu_supports("avx");
+    static const bool f16c = cpu_has_f16c();
     if (f16c) {
         for (std::size_t i = 0; i < n; ++i) // finite input must stay finite (docs/model.md section 11)
             if (std::fabs(in[i]) > 65504.0f && std::fabs(in[i]) <= std::numeric_limits<float>::max())
