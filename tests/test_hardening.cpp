@@ -15,6 +15,7 @@
 #include <cmath>
 #include <cstring>
 #include <filesystem>
+#include <fstream>
 #include <future>
 #include <string>
 #include <vector>
@@ -452,4 +453,29 @@ TEST_CASE("hardening: tiled and scanline files read alike (reading in strips of 
                    r.material[i] == g.material[i] && r.coverage[i] == g.coverage[i];
         CHECK(same);
     }
+}
+
+TEST_CASE("hardening: an EXR header attribute that claims more bytes than the file holds is rejected before OpenEXR allocates", "[hardening][io]") {
+    // OpenEXR 3.1 allocates an attribute's declared size before reading it: this 16-byte
+    // file (magic, version 2, attribute "a" of type "x" claiming 0x70000000 bytes) made it
+    // allocate 1.8 GB (a libFuzzer finding).
+    test::TempDir dir;
+    const unsigned char bytes[] = {0x76, 0x2f, 0x31, 0x01, 2, 0, 0, 0, 'a', 0, 'x', 0, 0, 0, 0, 0x70};
+    const std::string path = dir.file("lying.exr");
+    {
+        std::ofstream f(path, std::ios::binary);
+        f.write(reinterpret_cast<const char*>(bytes), sizeof bytes);
+    }
+    CHECK_THROWS_AS(read_gbuffer_exr(path), IoError);
+    try {
+        read_gbuffer_exr(path);
+    } catch (const IoError& e) {
+        CHECK_THAT(e.what(), Catch::Matchers::Contains("lying.exr") && Catch::Matchers::Contains("'a'") &&
+                                 Catch::Matchers::Contains("declares 1879048192 bytes"));
+    }
+    // A real file with ordinary attributes still reads.
+    GBuffer g(4, 3, true, false);
+    g.nz[0] = 1;
+    write_gbuffer_exr(dir.file("ok.exr"), g);
+    CHECK(read_gbuffer_exr(dir.file("ok.exr")).width == 4);
 }

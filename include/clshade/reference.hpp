@@ -62,12 +62,10 @@ T attenuation(const Light& light, T d) {
 template <class T>
 T spot_factor(const Light& light, const vec3<T>& L) {
     const vec3<T> axis(unit_direction(light.direction));
-    const T pi = T(3.14159265358979323846);
-    const T cos_o = std::cos(T(light.outer_angle) * pi / T(180));
-    const T cos_i = std::cos(T(light.inner_angle) * pi / T(180));
+    const SpotCone sc = spot_cone(light);
+    const T cos_o = T(sc.cos_outer), cos_i = T(sc.cos_inner);
     const T c = -glm::dot(L, axis);
-    const T cone = light.inner_angle >= light.outer_angle ? (c > cos_o ? T(1) : T(0))
-                                                          : smoothstep(cos_o, cos_i, c);
+    const T cone = sc.hard ? (c > cos_o ? T(1) : T(0)) : smoothstep(cos_o, cos_i, c);
     return pow_clamped(c, T(light.exponent)) * cone;
 }
 

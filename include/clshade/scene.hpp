@@ -4,6 +4,7 @@
 // Positions are doubles: a float copy of a point at 1e6 is off by up to 0.03, so the
 // engine subtracts camera-relative in extended precision (see engine.hpp).
 #pragma once
+#include <cmath>
 #include <cstdint>
 #include <optional>
 #include <string>
@@ -51,6 +52,19 @@ struct Light {
     static Light area(dvec3 center, dvec3 u, dvec3 v, dvec3 color, int samples = 4,
                       Attenuation att = {});
 };
+
+/// A spot light's cone as cosines (docs/model.md section 5), computed in one place for
+/// the engine's light records and the scalar reference. `hard`: inner = outer angle, a
+/// hard edge (1 where c > cos_outer, the boundary itself outside).
+struct SpotCone {
+    double cos_outer = 1, cos_inner = 1;
+    bool hard = true;
+};
+inline SpotCone spot_cone(const Light& spot) {
+    const double rad = 3.14159265358979323846 / 180.0;
+    return {std::cos(spot.outer_angle * rad), std::cos(spot.inner_angle * rad),
+            !(spot.inner_angle < spot.outer_angle)};
+}
 
 /// Phong material: ka, kd, ks each in [0,1] per channel, shininess s >= 0.
 struct Material {

@@ -94,11 +94,11 @@ void pack_light(const Light& l, const glm::dvec3& origin, const ShadeOptions& o,
         cls_pos_light r = pack_positional(l, l.position, l.color, origin, o);
         const glm::dvec3 axis = unit_direction(l.direction);
         r.ax = float(axis.x); r.ay = float(axis.y); r.az = float(axis.z);
-        const double rad = 3.14159265358979323846 / 180.0;
-        const double co = std::cos(l.outer_angle * rad), ci = std::cos(l.inner_angle * rad);
+        const SpotCone cone = spot_cone(l);
+        const double co = cone.cos_outer, ci = cone.cos_inner;
         r.cos_outer = float(co);
         const float span = float(ci) - float(co);
-        r.inv_cos_span = (l.inner_angle < l.outer_angle && span > 0) ? float(1.0 / (ci - co)) : 0.0f;
+        r.inv_cos_span = (!cone.hard && span > 0) ? float(1.0 / (ci - co)) : 0.0f;
         r.exponent = float(l.exponent);
         pk.spots.push_back(r);
         break;

@@ -10,6 +10,7 @@
 #include <cmath>
 #include <cstdio>
 #include <cstring>
+#include <fstream>
 #include <filesystem>
 #include <map>
 #include <set>
@@ -108,6 +109,62 @@ std::string lower_extension(const std::string& path) {
     return ext;
 }
 
+namespace {
+
+/// OpenEXR 3.1 allocates whatever size an attribute's header entry declares before it
+/// reads the value, so a 30-byte file can make it allocate gigabytes. Walk the headers
+/// first (magic, version, then per attribute: name\0 type\0 int32 size, value) and
+/// reject a declared size larger than what is left of the file. Not OpenEXR (by its
+/// magic): nothing to check here.
+std::string printable(const std::string& s) { // bytes a terminal shows, at most 64
+    std::string out;
+    for (char c : s.substr(0, 64)) out.push_back(c >= 0x20 && c < 0x7f ? c : '?');
+    return out + (s.size() > 64 ? "..." : "");
+}
+
+void check_exr_header_sizes(const std::string& path, std::uintmax_t file_size) {
+    std::ifstream f(path, std::ios::binary);
+    if (!f) return; // opening fails later with the proper message
+    unsigned char head[8];
+    if (!f.read(reinterpret_cast<char*>(head), 8)) return;
+    if (!(head[0] == 0x76 && head[1] == 0x2f && head[2] == 0x31 && head[3] == 0x01)) return;
+    const std::uint32_t version = std::uint32_t(head[4]) | std::uint32_t(head[5]) << 8 |
+                                  std::uint32_t(head[6]) << 16 | std::uint32_t(head[7]) << 24;
+    const bool multipart = (version & 0x1000u) != 0;
+    auto read_string = [&](std::string& out) { // null-terminated, at most 255 characters
+        out.clear();
+        for (int c; (c = f.get()) != EOF;) {
+            if (c == 0) return true;
+            if (out.size() >= 255) return false;
+            out.push_back(char(c));
+        }
+        return false;
+    };
+    std::string name, type;
+    for (int part = 0; part < 1 << 16; ++part) {
+        for (;;) { // the attributes of one header, ended by an empty name
+            if (!read_string(name)) return; // truncated or malformed: OpenEXR says so
+            if (name.empty()) break;
+            unsigned char sz[4];
+            if (!read_string(type) || !f.read(reinterpret_cast<char*>(sz), 4)) return;
+            const std::int32_t size = std::int32_t(std::uint32_t(sz[0]) | std::uint32_t(sz[1]) << 8 |
+                                                   std::uint32_t(sz[2]) << 16 | std::uint32_t(sz[3]) << 24);
+            const std::streamoff pos = f.tellg();
+            const std::uintmax_t left = pos < 0 || std::uintmax_t(pos) > file_size ? 0 : file_size - std::uintmax_t(pos);
+            if (size < 0 || std::uintmax_t(size) > left)
+                throw IoError(path + ": OpenEXR header attribute '" + printable(name) + "' (" + printable(type) +
+                              ") declares " + std::to_string(size) + " bytes, but only " + std::to_string(left) +
+                              " are left in the file (a truncated or corrupt header)");
+            f.seekg(size, std::ios::cur);
+        }
+        if (!multipart) return;
+        const int next = f.peek(); // multi-part: another header, or an empty one ending the list
+        if (next == EOF || next == 0) return;
+    }
+}
+
+} // namespace
+
 std::unique_ptr<OIIO::ImageInput> open_image(const std::string& path, const char* expected_format) {
     std::error_code ec;
     const fs::file_status st = fs::status(path, ec);
@@ -116,6 +173,7 @@ std::unique_ptr<OIIO::ImageInput> open_image(const std::string& path, const char
     // A regular file only: OIIO would block for good opening a FIFO (while holding a
     // lock that every other open waits on) and read a device such as /dev/zero forever.
     if (!fs::is_regular_file(st)) throw IoError(path + ": not a regular file (a device, FIFO or socket)");
+    check_exr_header_sizes(path, fs::file_size(path, ec));
     auto in = OIIO::ImageInput::open(path);
     if (!in) {
         std::string err = one_line(OIIO::geterror());
