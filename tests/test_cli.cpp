@@ -25,7 +25,7 @@
 
 #include <nlohmann/json.hpp>
 
-#include "io_test_util.hpp"
+#include "cli_test_util.hpp"
 
 using namespace clshade;
 using Catch::Matchers::Contains;
@@ -35,41 +35,9 @@ namespace fs = std::filesystem;
 
 namespace {
 
-/// A shell word.
-std::string q(const std::string& s) {
-    std::string out = "'";
-    for (char c : s) out += c == '\'' ? std::string("'\\''") : std::string(1, c);
-    return out + "'";
-}
-
-struct Result {
-    int code = -1;
-    std::string out, err;
-    std::vector<std::string> error_lines() const {
-        std::vector<std::string> lines;
-        std::istringstream in(err);
-        for (std::string l; std::getline(in, l);)
-            if (l.rfind("clshade: error: ", 0) == 0) lines.push_back(l);
-        return lines;
-    }
-};
-
-/// Runs `clshade <args>` (with an optional shell prefix such as a ulimit), capturing
-/// stdout and stderr in files of `dir`.
-Result run(const test::TempDir& dir, const std::string& args, const std::string& prefix = "") {
-    static std::atomic<int> counter{0};
-    const std::string tag = std::to_string(counter++);
-    const std::string out = dir.file(".stdout" + tag), err = dir.file(".stderr" + tag);
-    const std::string cmd = prefix + q(CLSHADE_CLI_PATH) + " " + args + " > " + q(out) + " 2> " + q(err);
-    const int status = std::system(("sh -c " + q(cmd)).c_str());
-    Result r;
-    r.code = WIFEXITED(status) ? WEXITSTATUS(status) : 128 + (WIFSIGNALED(status) ? WTERMSIG(status) : 0);
-    r.out = test::read_file(out);
-    r.err = test::read_file(err);
-    fs::remove(out);
-    fs::remove(err);
-    return r;
-}
+using test::q;
+using test::Result;
+using test::run;
 
 /// Runs several invocations at once (each clshade process spends most of a short run
 /// loading its libraries: in parallel the test stays fast).

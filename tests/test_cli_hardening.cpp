@@ -26,7 +26,7 @@
 
 #include <nlohmann/json.hpp>
 
-#include "io_test_util.hpp"
+#include "cli_test_util.hpp"
 
 extern char** environ;
 
@@ -37,33 +37,9 @@ namespace fs = std::filesystem;
 
 namespace {
 
-std::string q(const std::string& s) {
-    std::string out = "'";
-    for (char c : s) out += c == '\'' ? std::string("'\\''") : std::string(1, c);
-    return out + "'";
-}
-
-struct Result {
-    int code = -1;
-    std::string out, err;
-};
-
-/// `clshade <args>` under `timeout` (exit 124 if it runs past `seconds`).
-Result run(const test::TempDir& dir, const std::string& args, int seconds = 120, const std::string& env = "") {
-    static int counter = 0;
-    const std::string tag = std::to_string(counter++);
-    const std::string out = dir.file(".stdout" + tag), err = dir.file(".stderr" + tag);
-    const std::string cmd = env + " timeout -k 5 " + std::to_string(seconds) + " " + q(CLSHADE_CLI_PATH) + " " +
-                            args + " > " + q(out) + " 2> " + q(err);
-    const int status = std::system(("sh -c " + q(cmd)).c_str());
-    Result r;
-    r.code = WIFEXITED(status) ? WEXITSTATUS(status) : 128 + (WIFSIGNALED(status) ? WTERMSIG(status) : 0);
-    r.out = test::read_file(out);
-    r.err = test::read_file(err);
-    fs::remove(out);
-    fs::remove(err);
-    return r;
-}
+using test::q;
+using test::Result;
+using test::run;
 
 const char* const kScene = R"({
   "eye": [0, 0, 4],
