@@ -479,3 +479,23 @@ TEST_CASE("hardening: an EXR header attribute that claims more bytes than the fi
     write_gbuffer_exr(dir.file("ok.exr"), g);
     CHECK(read_gbuffer_exr(dir.file("ok.exr")).width == 4);
 }
+
+TEST_CASE("hardening: every fuzzed EXR header that made OpenEXR allocate gigabytes is rejected by the header walk", "[hardening][io]") {
+    // The libFuzzer findings kept in tests/data/fuzz/regressions/fuzz_gbuffer: attribute
+    // values declaring up to 2 GB, and values of fixed-size types (compression, chlist)
+    // whose declared size OpenEXR ignores, so that its reading goes on elsewhere.
+    int checked = 0;
+    for (const auto& e : std::filesystem::directory_iterator(std::string(CLSHADE_TEST_DATA_DIR) + "/fuzz/regressions/fuzz_gbuffer")) {
+        const std::string name = e.path().filename().string();
+        if (name.find("-openexr-") == std::string::npos) continue;
+        INFO(name);
+        try {
+            read_gbuffer_exr(e.path().string());
+            FAIL("read");
+        } catch (const IoError& err) {
+            CHECK_THAT(err.what(), Catch::Matchers::Contains("OpenEXR header"));
+        }
+        ++checked;
+    }
+    CHECK(checked >= 8);
+}

@@ -111,26 +111,30 @@ std::string lower_extension(const std::string& path) {
 
 namespace {
 
-/// OpenEXR 3.1 allocates whatever size an attribute's header entry declares before it
-/// reads the value, so a 30-byte file can make it allocate gigabytes. Walk the headers
-/// first (magic, version, then per attribute: name\0 type\0 int32 size, value) and
-/// reject a declared size larger than what is left of the file. Not OpenEXR (by its
-/// magic): nothing to check here.
 std::string printable(const std::string& s) { // bytes a terminal shows, at most 64
     std::string out;
     for (char c : s.substr(0, 64)) out.push_back(c >= 0x20 && c < 0x7f ? c : '?');
     return out + (s.size() > 64 ? "..." : "");
 }
 
+/// OpenEXR 3.1 allocates what a header declares before it reads it: an attribute's
+/// value of any declared size, and a chunk offset table of 8 bytes per chunk of the
+/// declared data window. So a file of a few hundred bytes can make it allocate
+/// gigabytes. Walk the headers first (magic, version, then per attribute: name\0
+/// type\0 int32 size, value) and reject a declared size larger than what is left of the
+/// file, and offset tables larger than what follows the headers. Not OpenEXR (by its
+/// magic): nothing to check here; malformed headers are left to OpenEXR's own errors.
 void check_exr_header_sizes(const std::string& path, std::uintmax_t file_size) {
     std::ifstream f(path, std::ios::binary);
     if (!f) return; // opening fails later with the proper message
     unsigned char head[8];
     if (!f.read(reinterpret_cast<char*>(head), 8)) return;
     if (!(head[0] == 0x76 && head[1] == 0x2f && head[2] == 0x31 && head[3] == 0x01)) return;
-    const std::uint32_t version = std::uint32_t(head[4]) | std::uint32_t(head[5]) << 8 |
-                                  std::uint32_t(head[6]) << 16 | std::uint32_t(head[7]) << 24;
-    const bool multipart = (version & 0x1000u) != 0;
+    auto le32 = [](const unsigned char* p) {
+        return std::uint32_t(p[0]) | std::uint32_t(p[1]) << 8 | std::uint32_t(p[2]) << 16 | std::uint32_t(p[3]) << 24;
+    };
+    const std::uint32_t version = le32(head + 4);
+    const bool multipart = (version & 0x1000u) != 0, deep = (version & 0x800u) != 0;
     auto read_string = [&](std::string& out) { // null-terminated, at most 255 characters
         out.clear();
         for (int c; (c = f.get()) != EOF;) {
@@ -140,27 +144,95 @@ void check_exr_header_sizes(const std::string& path, std::uintmax_t file_size) {
         }
         return false;
     };
+    auto left_after = [&](std::streamoff pos) -> std::uintmax_t {
+        return pos < 0 || std::uintmax_t(pos) > file_size ? 0 : file_size - std::uintmax_t(pos);
+    };
     std::string name, type;
+    std::uintmax_t table_bytes = 0; // every part's chunk offset table
     for (int part = 0; part < 1 << 16; ++part) {
+        std::int64_t width = -1, height = -1, chunk_count = -1, tile_x = 0, tile_y = 0;
+        int compression = -1;
         for (;;) { // the attributes of one header, ended by an empty name
-            if (!read_string(name)) return; // truncated or malformed: OpenEXR says so
+            if (!read_string(name)) return;
             if (name.empty()) break;
             unsigned char sz[4];
             if (!read_string(type) || !f.read(reinterpret_cast<char*>(sz), 4)) return;
-            const std::int32_t size = std::int32_t(std::uint32_t(sz[0]) | std::uint32_t(sz[1]) << 8 |
-                                                   std::uint32_t(sz[2]) << 16 | std::uint32_t(sz[3]) << 24);
-            const std::streamoff pos = f.tellg();
-            const std::uintmax_t left = pos < 0 || std::uintmax_t(pos) > file_size ? 0 : file_size - std::uintmax_t(pos);
+            const std::int32_t size = std::int32_t(le32(sz));
+            const std::uintmax_t left = left_after(f.tellg());
             if (size < 0 || std::uintmax_t(size) > left)
                 throw IoError(path + ": OpenEXR header attribute '" + printable(name) + "' (" + printable(type) +
                               ") declares " + std::to_string(size) + " bytes, but only " + std::to_string(left) +
                               " are left in the file (a truncated or corrupt header)");
-            f.seekg(size, std::ios::cur);
+            // OpenEXR reads a value of a known fixed-size type by its content, whatever
+            // its declared size says, and goes on from there: so does this walk.
+            static const std::map<std::string, int> fixed = {
+                {"box2i", 16}, {"box2f", 16}, {"chromaticities", 32}, {"compression", 1}, {"double", 8},
+                {"envmap", 1}, {"float", 4}, {"int", 4}, {"keycode", 28}, {"lineOrder", 1}, {"m33f", 36},
+                {"m33d", 72}, {"m44f", 64}, {"m44d", 128}, {"rational", 8}, {"tiledesc", 9}, {"timecode", 8},
+                {"v2i", 8}, {"v2f", 8}, {"v2d", 16}, {"v3i", 12}, {"v3f", 12}, {"v3d", 24}, {"deepImageState", 1}};
+            if (const auto it = fixed.find(type); it != fixed.end() && it->second != size) {
+                if (name == "compression" && type == "compression") {
+                    const int c = f.get();
+                    if (c == EOF) return;
+                    compression = c;
+                } else {
+                    f.seekg(it->second, std::ios::cur);
+                }
+                if (!f) return;
+                continue;
+            }
+            if (type == "chlist") { // read by its content too
+                std::string channel;
+                while (read_string(channel) && !channel.empty()) f.seekg(16, std::ios::cur);
+                if (!f) return; // OpenEXR reports what is wrong
+                continue;
+            }
+            std::vector<unsigned char> v;
+            if ((name == "dataWindow" && type == "box2i" && size == 16) || (name == "compression" && size == 1) ||
+                (name == "tiles" && type == "tiledesc" && size == 9) || (name == "chunkCount" && size == 4)) {
+                v.resize(std::size_t(size));
+                if (!f.read(reinterpret_cast<char*>(v.data()), size)) return;
+            } else {
+                f.seekg(size, std::ios::cur);
+            }
+            if (name == "dataWindow" && v.size() == 16) {
+                const auto box = [&](int i) { return std::int64_t(std::int32_t(le32(v.data() + 4 * i))); };
+                width = box(2) - box(0) + 1;
+                height = box(3) - box(1) + 1;
+            } else if (name == "compression" && v.size() == 1) {
+                compression = v[0];
+            } else if (name == "tiles" && v.size() == 9) {
+                tile_x = le32(v.data());
+                tile_y = le32(v.data() + 4);
+            } else if (name == "chunkCount" && v.size() == 4) {
+                chunk_count = std::int32_t(le32(v.data()));
+            }
         }
-        if (!multipart) return;
+        // The fewest chunks the declared window can have (level 0 of a tiled file).
+        std::int64_t chunks = chunk_count;
+        if (chunks < 0 && width > 0 && height > 0 && !deep) {
+            if (tile_x > 0 && tile_y > 0) {
+                chunks = ((width + tile_x - 1) / tile_x) * ((height + tile_y - 1) / tile_y);
+            } else {
+                static const int lines[] = {1, 1, 1, 16, 32, 16, 32, 32, 32, 256}; // per compression
+                const int per = compression >= 0 && compression < 10 ? lines[compression] : 256;
+                chunks = (height + per - 1) / per;
+            }
+        }
+        if (chunks > 0) table_bytes += std::uintmax_t(chunks) * 8u;
+        if (!multipart) break;
         const int next = f.peek(); // multi-part: another header, or an empty one ending the list
-        if (next == EOF || next == 0) return;
+        if (next == EOF) return;
+        if (next == 0) {
+            f.get();
+            break;
+        }
     }
+    const std::uintmax_t left = left_after(f.tellg());
+    if (table_bytes > left)
+        throw IoError(path + ": the OpenEXR header declares " + std::to_string(table_bytes / 8) +
+                      " chunks (an offset table of " + std::to_string(table_bytes) + " bytes), but only " +
+                      std::to_string(left) + " bytes follow the header (a truncated file or a corrupt data window)");
 }
 
 } // namespace
