@@ -208,10 +208,10 @@ void check_exr_header_sizes(const std::string& path, std::uintmax_t file_size) {
                 chunk_count = std::int32_t(le32(v.data()));
             }
         }
-        // Readers allocate whole tiles: a tile side beyond any real file's (OpenEXR's own
-        // tools write 64..4096) that also exceeds the data window is a corrupt header.
-        constexpr std::int64_t kMaxTileSide = 65536;
-        if ((tile_x > kMaxTileSide && tile_x > width) || (tile_y > kMaxTileSide && tile_y > height))
+        // Readers allocate whole tiles: a tile larger than 2^22 pixels (real files use
+        // 32..4096 a side) that is also larger than the data window is a corrupt header.
+        constexpr std::int64_t kMaxTilePixels = std::int64_t(1) << 22;
+        if (tile_x > 0 && tile_y > 0 && tile_x * tile_y > std::max(kMaxTilePixels, width * height))
             throw IoError(path + ": the OpenEXR header declares tiles of " + std::to_string(tile_x) + " x " +
                           std::to_string(tile_y) + " pixels for a data window of " + std::to_string(width) + " x " +
                           std::to_string(height) + " (a corrupt header)");
