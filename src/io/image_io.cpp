@@ -148,7 +148,7 @@ void check_exr_header_sizes(const std::string& path, std::uintmax_t file_size) {
         return pos < 0 || std::uintmax_t(pos) > file_size ? 0 : file_size - std::uintmax_t(pos);
     };
     std::string name, type;
-    std::uintmax_t table_bytes = 0; // every part's chunk offset table
+    double table_bytes = 0; // every part's chunk offset table (in double: no overflow)
     for (int part = 0; part < 1 << 16; ++part) {
         std::int64_t width = -1, height = -1, chunk_count = -1, tile_x = 0, tile_y = 0;
         int compression = -1;
@@ -210,23 +210,25 @@ void check_exr_header_sizes(const std::string& path, std::uintmax_t file_size) {
         }
         // Readers allocate whole tiles: a tile larger than 2^22 pixels (real files use
         // 32..4096 a side) that is also larger than the data window is a corrupt header.
-        constexpr std::int64_t kMaxTilePixels = std::int64_t(1) << 22;
-        if (tile_x > 0 && tile_y > 0 && tile_x * tile_y > std::max(kMaxTilePixels, width * height))
+        // (Products in double: sides up to 2^32 overflow 64-bit integers.)
+        const double kMaxTilePixels = double(1 << 22);
+        const double window_pixels = width > 0 && height > 0 ? double(width) * double(height) : 0.0;
+        if (tile_x > 0 && tile_y > 0 && double(tile_x) * double(tile_y) > std::max(kMaxTilePixels, window_pixels))
             throw IoError(path + ": the OpenEXR header declares tiles of " + std::to_string(tile_x) + " x " +
                           std::to_string(tile_y) + " pixels for a data window of " + std::to_string(width) + " x " +
                           std::to_string(height) + " (a corrupt header)");
         // The fewest chunks the declared window can have (level 0 of a tiled file).
-        std::int64_t chunks = chunk_count;
-        if (chunks < 0 && width > 0 && height > 0 && !deep) {
+        double chunks = double(chunk_count);
+        if (chunk_count < 0 && width > 0 && height > 0 && !deep) {
             if (tile_x > 0 && tile_y > 0) {
-                chunks = ((width + tile_x - 1) / tile_x) * ((height + tile_y - 1) / tile_y);
+                chunks = double((width + tile_x - 1) / tile_x) * double((height + tile_y - 1) / tile_y);
             } else {
                 static const int lines[] = {1, 1, 1, 16, 32, 16, 32, 32, 32, 256}; // per compression
                 const int per = compression >= 0 && compression < 10 ? lines[compression] : 256;
-                chunks = (height + per - 1) / per;
+                chunks = double((height + per - 1) / per);
             }
         }
-        if (chunks > 0) table_bytes += std::uintmax_t(chunks) * 8u;
+        if (chunks > 0) table_bytes += chunks * 8.0;
         if (!multipart) break;
         const int next = f.peek(); // multi-part: another header, or an empty one ending the list
         if (next == EOF) return;
@@ -236,9 +238,9 @@ void check_exr_header_sizes(const std::string& path, std::uintmax_t file_size) {
         }
     }
     const std::uintmax_t left = left_after(f.tellg());
-    if (table_bytes > left)
-        throw IoError(path + ": the OpenEXR header declares " + std::to_string(table_bytes / 8) +
-                      " chunks (an offset table of " + std::to_string(table_bytes) + " bytes), but only " +
+    if (table_bytes > double(left))
+        throw IoError(path + ": the OpenEXR header declares " + std::to_string(std::uintmax_t(std::min(table_bytes / 8, 1e19))) +
+                      " chunks (an offset table of " + std::to_string(std::uintmax_t(std::min(table_bytes, 1e19))) + " bytes), but only " +
                       std::to_string(left) + " bytes follow the header (a truncated file or a corrupt data window)");
 }
 
