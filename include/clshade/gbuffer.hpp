@@ -4,6 +4,7 @@
 #include <cstdint>
 
 #include <clshade/aligned.hpp>
+#include <clshade/window.hpp>
 
 namespace clshade {
 
@@ -18,6 +19,11 @@ struct GBuffer {
     AlignedVector<float> nx, ny, nz; ///< normal N, any non-zero length
     AlignedVector<std::uint32_t> material; ///< index into Scene::materials; empty = all 0
     AlignedVector<float> coverage;   ///< empty = no mask; 0 = background, > 0 = shaded
+    /// Where the pixels lie in the frame, as Image's (the reader keeps the file's data
+    /// and display windows; shading carries them to the image).
+    int origin_x = 0;
+    int origin_y = 0;
+    Window display; ///< empty: the data window itself
 
     GBuffer() = default;
     /// Allocates all arrays (zero: background), material and coverage included
@@ -28,6 +34,8 @@ struct GBuffer {
     std::size_t index(int x, int y) const { return std::size_t(y) * std::size_t(width) + std::size_t(x); }
     bool is_background(std::size_t i) const;
     std::uint32_t material_at(std::size_t i) const { return material.empty() ? 0u : material[i]; }
+    Window data_window() const { return {origin_x, origin_y, width, height}; }
+    Window display_window() const { return display.empty() ? data_window() : display; }
 };
 
 } // namespace clshade

@@ -5,6 +5,7 @@
 #include <vector>
 
 #include <clshade/aligned.hpp>
+#include <clshade/window.hpp>
 
 namespace clshade {
 
@@ -14,6 +15,18 @@ struct Image {
     int width = 0;
     int height = 0;
     AlignedVector<float> rgb;
+    /// Coverage per pixel (padded_pixels(width*height) floats), already multiplied into
+    /// `rgb` (premultiplied, docs/model.md "Coverage"); empty: the image has no alpha.
+    AlignedVector<float> alpha;
+    /// The data window's origin: pixel (0, 0) of `rgb` is pixel (origin_x, origin_y)
+    /// of the frame.
+    int origin_x = 0;
+    int origin_y = 0;
+    /// The frame (display window); empty: the data window itself.
+    Window display;
+
+    Window data_window() const { return {origin_x, origin_y, width, height}; }
+    Window display_window() const { return display.empty() ? data_window() : display; }
 
     Image() = default;
     Image(int width, int height);
