@@ -6,6 +6,10 @@ option(CLSHADE_BUILD_BENCH "Build the benchmarks" ON)
 option(CLSHADE_BUILD_CLI "Build the clshade command-line tool" ON)
 option(CLSHADE_SANITIZE "Build host code with AddressSanitizer and UBSan" OFF)
 option(CLSHADE_FUZZ "Build libFuzzer targets (needs clang)" OFF)
+option(CLSHADE_BUILD_PYTHON "Build the Python module (needs python3-dev, pybind11-dev, python3-numpy)" ON)
+# BUILD_SHARED_LIBS=ON builds libclshade.so (and libclshade_content.so) instead of
+# static archives; both install, export and link the same way.
+option(BUILD_SHARED_LIBS "Build shared libraries" OFF)
 
 if(NOT CMAKE_BUILD_TYPE AND NOT CMAKE_CONFIGURATION_TYPES)
   set(CMAKE_BUILD_TYPE Release CACHE STRING "Build type" FORCE)
@@ -89,10 +93,14 @@ add_custom_command(
 file(GLOB CLSHADE_HOST_SOURCES CONFIGURE_DEPENDS
   ${CMAKE_CURRENT_SOURCE_DIR}/src/model/*.cpp ${CMAKE_CURRENT_SOURCE_DIR}/src/engine/*.cpp
   ${CMAKE_CURRENT_SOURCE_DIR}/src/geometry/*.cpp ${CMAKE_CURRENT_SOURCE_DIR}/src/io/*.cpp)
-add_library(clshade STATIC ${CLSHADE_HOST_SOURCES} ${CLSHADE_EMBEDDED})
+# The version, for clshade::version() and `clshade --version` (include/clshade/version.hpp.in).
+configure_file(include/clshade/version.hpp.in ${CMAKE_CURRENT_BINARY_DIR}/generated/include/clshade/version.hpp @ONLY)
+add_library(clshade ${CLSHADE_HOST_SOURCES} ${CLSHADE_EMBEDDED})
 add_library(clshade::clshade ALIAS clshade)
+set_target_properties(clshade PROPERTIES VERSION ${PROJECT_VERSION} SOVERSION ${PROJECT_VERSION_MAJOR}.${PROJECT_VERSION_MINOR})
 target_include_directories(clshade
   PUBLIC $<BUILD_INTERFACE:${CMAKE_CURRENT_SOURCE_DIR}/include>
+         $<BUILD_INTERFACE:${CMAKE_CURRENT_BINARY_DIR}/generated/include>
          $<INSTALL_INTERFACE:${CMAKE_INSTALL_INCLUDEDIR}>
   PRIVATE ${CMAKE_CURRENT_SOURCE_DIR}/src ${CMAKE_CURRENT_SOURCE_DIR}/kernels)
 target_compile_definitions(clshade PRIVATE CL_HPP_TARGET_OPENCL_VERSION=120
@@ -110,9 +118,10 @@ endif()
 # Not part of the umbrella header clshade.hpp; include <clshade/defaults.hpp> or
 # <clshade/figures.hpp> and link clshade::content.
 file(GLOB CLSHADE_CONTENT_SOURCES CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/src/content/*.cpp)
-add_library(clshade_content STATIC ${CLSHADE_CONTENT_SOURCES})
+add_library(clshade_content ${CLSHADE_CONTENT_SOURCES})
 add_library(clshade::content ALIAS clshade_content)
-set_target_properties(clshade_content PROPERTIES EXPORT_NAME content)
+set_target_properties(clshade_content PROPERTIES EXPORT_NAME content
+  VERSION ${PROJECT_VERSION} SOVERSION ${PROJECT_VERSION_MAJOR}.${PROJECT_VERSION_MINOR})
 target_link_libraries(clshade_content PUBLIC clshade
   PRIVATE $<BUILD_INTERFACE:clshade_warnings> $<BUILD_INTERFACE:clshade_sanitize>)
 
@@ -129,6 +138,8 @@ if(CLSHADE_BUILD_CLI)
     if(TARGET CLI11::CLI11)
       target_link_libraries(clshade_cli PRIVATE CLI11::CLI11)
     endif()
+    # An installed shared build finds its libraries beside bin/ (prefix/lib).
+    set_target_properties(clshade_cli PROPERTIES INSTALL_RPATH "$ORIGIN/../${CMAKE_INSTALL_LIBDIR}")
     install(TARGETS clshade_cli RUNTIME DESTINATION ${CMAKE_INSTALL_BINDIR})
   endif()
 endif()
@@ -152,12 +163,34 @@ endif()
 if(CLSHADE_FUZZ)
   add_subdirectory(tests/fuzz)
 endif()
+# The Python module (python/CMakeLists.txt): built when its dependencies are there,
+# with a message saying which one is missing when not.
+if(CLSHADE_BUILD_PYTHON)
+  add_subdirectory(python)
+endif()
 
 # --- Install and export ------------------------------------------------------------
 install(TARGETS clshade clshade_content clshade_warnings clshade_sanitize EXPORT clshadeTargets
   ARCHIVE DESTINATION ${CMAKE_INSTALL_LIBDIR}
-  LIBRARY DESTINATION ${CMAKE_INSTALL_LIBDIR})
-install(DIRECTORY include/clshade DESTINATION ${CMAKE_INSTALL_INCLUDEDIR})
+  LIBRARY DESTINATION ${CMAKE_INSTALL_LIBDIR}
+  RUNTIME DESTINATION ${CMAKE_INSTALL_BINDIR})
+install(DIRECTORY include/clshade DESTINATION ${CMAKE_INSTALL_INCLUDEDIR} PATTERN "*.in" EXCLUDE)
+install(FILES ${CMAKE_CURRENT_BINARY_DIR}/generated/include/clshade/version.hpp
+        DESTINATION ${CMAKE_INSTALL_INCLUDEDIR}/clshade)
+# pkg-config: `pkg-config --cflags --libs clshade` (a static build adds its private
+# dependencies under --static: Requires.private and Libs.private).
+if(BUILD_SHARED_LIBS)
+  set(CLSHADE_PC_REQUIRES_PRIVATE "")
+  set(CLSHADE_PC_LIBS_PRIVATE "")
+else()
+  set(CLSHADE_PC_REQUIRES_PRIVATE "OpenCL OpenImageIO")
+  if(tinyobjloader_FOUND)
+    string(APPEND CLSHADE_PC_REQUIRES_PRIVATE " tinyobjloader")
+  endif()
+  set(CLSHADE_PC_LIBS_PRIVATE "-pthread")
+endif()
+configure_file(cmake/clshade.pc.in ${CMAKE_CURRENT_BINARY_DIR}/clshade.pc @ONLY)
+install(FILES ${CMAKE_CURRENT_BINARY_DIR}/clshade.pc DESTINATION ${CMAKE_INSTALL_LIBDIR}/pkgconfig)
 # The documents the headers and `clshade --help` point to: share/doc/clshade/.
 install(FILES README.md LICENSE docs/model.md docs/formats.md DESTINATION ${CMAKE_INSTALL_DOCDIR})
 install(EXPORT clshadeTargets NAMESPACE clshade:: DESTINATION ${CMAKE_INSTALL_LIBDIR}/cmake/clshade)

@@ -330,7 +330,7 @@ int run_shade(const ShadeArgs& a) {
                        {"skipped", skipped},      {"pixels", pixels},   {"kernel_ms", kernel_ms},
                        {"total_ms", wall_s * 1e3}, {"frames_per_second", wall_s > 0 ? double(ok) / wall_s : 0.0}};
         // File names need not be UTF-8: invalid bytes become U+FFFD, the summary comes out.
-        std::printf("%s\n", j.dump(2, ' ', false, nlohmann::ordered_json::error_handler_t::replace).c_str());
+        print_json(j);
         std::fflush(stdout);
     }
     const int code = device_failed ? kExitDevice

@@ -7,6 +7,7 @@
 #include <string>
 
 #include <clshade/error.hpp>
+#include <clshade/version.hpp>
 
 #include <unistd.h>
 
@@ -61,6 +62,12 @@ void print_error(const std::string& message) {
 void print_warning(const std::string& message) {
     std::fprintf(stderr, "clshade: warning: %s\n", bounded_line(message).c_str());
     std::fflush(stderr);
+}
+
+void print_json(const nlohmann::ordered_json& j) {
+    nlohmann::ordered_json doc{{"schema", kJsonSchema}, {"clshade_version", clshade::version()}};
+    for (auto it = j.begin(); it != j.end(); ++it) doc[it.key()] = it.value();
+    print_json(doc);
 }
 
 std::string json_string(const std::string& s) {

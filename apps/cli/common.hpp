@@ -3,6 +3,8 @@
 #include <stdexcept>
 #include <string>
 
+#include <nlohmann/json.hpp>
+
 #include <clshade/engine.hpp>
 
 namespace clshade::cli {
@@ -38,6 +40,13 @@ struct UsageError : std::runtime_error {
 /// Prints "clshade: error: <message>" (one line; newlines in the message folded).
 void print_error(const std::string& message);
 void print_warning(const std::string& message);
+
+/// The version of the --json output's layout: raised when a key is renamed or removed
+/// or its meaning changes (adding keys keeps it).
+inline constexpr int kJsonSchema = 1;
+/// Prints a --json document on stdout: {"schema": kJsonSchema, "clshade_version":
+/// "X.Y.Z", then `j`'s keys}.
+void print_json(const nlohmann::ordered_json& j);
 
 /// A JSON string literal (quotes and escapes included).
 std::string json_string(const std::string& s);

@@ -69,7 +69,7 @@ int run_demo(const DemoArgs& a) {
                                  {"rel_error_floor", floor},
                                  {"max_abs_error", max_abs},
                                  {"max_srgb8_levels", max_level}};
-        std::printf("%s\n", j.dump(2, ' ', false, nlohmann::ordered_json::error_handler_t::replace).c_str());
+        print_json(j);
     } else if (!a.common.quiet) {
         std::printf("clshade demo: the built-in scene (3 spheres on a plane; ambient, directional, point,\n"
                     "  spot and 4x4 area lights; plastic and metal; exp2 fog), %d x %d, Phong shading\n"

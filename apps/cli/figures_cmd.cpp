@@ -54,7 +54,7 @@ int run_figures(const FiguresArgs& a) {
         nlohmann::ordered_json j{{"command", "figures"}, {"output", a.output}, {"files", written},
                                  {"device", engine.device().platform + " / " + engine.device().name},
                                  {"total_ms", ms}};
-        std::printf("%s\n", j.dump(2, ' ', false, nlohmann::ordered_json::error_handler_t::replace).c_str());
+        print_json(j);
         std::fflush(stdout);
     }
     return kExitOk;

@@ -30,7 +30,7 @@ int run_info(const InfoArgs& a) {
                             {"selected", d.platform + " / " + d.name == chosen}});
         j["selected"] = chosen.empty() ? nlohmann::ordered_json() : nlohmann::ordered_json(chosen);
         j["error"] = error.empty() ? nlohmann::ordered_json() : nlohmann::ordered_json(error);
-        std::printf("%s\n", j.dump(2, ' ', false, nlohmann::ordered_json::error_handler_t::replace).c_str());
+        print_json(j);
     } else {
         std::printf("OpenCL devices (%zu):\n", devices.size());
         for (std::size_t i = 0; i < devices.size(); ++i) {

@@ -9,6 +9,7 @@
 #include <nlohmann/json.hpp>
 
 #include <clshade/error.hpp>
+#include <clshade/version.hpp>
 
 #include "commands.hpp"
 
@@ -49,7 +50,7 @@ int guarded(bool json, Run&& run) {
         print_error(message);
         if (json) {
             nlohmann::ordered_json j{{"error", message}, {"exit_code", code}};
-            std::printf("%s\n", j.dump(2, ' ', false, nlohmann::ordered_json::error_handler_t::replace).c_str());
+            print_json(j);
         }
         return code;
     };
@@ -77,6 +78,7 @@ int main(int argc, char** argv) {
                  "files and rendering of scene files. The formats: docs/formats.md, the equation:\n"
                  "docs/model.md (installed in share/doc/clshade/)."};
     app.name("clshade");
+    app.set_version_flag("--version", std::string("clshade ") + clshade::version());
     app.footer(kFooter);
     app.require_subcommand(1);
 

@@ -103,7 +103,7 @@ int run_render(const RenderArgs& a) {
         j["write_ms"] = write_ms;
         j["total_ms"] = ms_since(t_start);
         j["error"] = error.empty() ? nlohmann::ordered_json() : nlohmann::ordered_json(error);
-        std::printf("%s\n", j.dump(2, ' ', false, nlohmann::ordered_json::error_handler_t::replace).c_str());
+        print_json(j);
         std::fflush(stdout);
     }
     return error.empty() ? kExitOk : kExitFrameFailed;

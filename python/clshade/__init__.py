@@ -1,0 +1,36 @@
+"""clshade: deferred Phong shading of G-buffers with OpenCL kernels, from numpy.
+
+    import numpy as np, clshade
+    g = clshade.GBuffer(P, N)                       # H x W x 3 float32/float64 arrays
+    scene = clshade.Scene({"eye": [0, 0, 3], "lights": [{"type": "point", "position": [2, 2, 2],
+                                                         "color": [6, 6, 6]}]})
+    rgb = clshade.Engine().shade(g, scene)          # H x W x 3 float32, linear
+    clshade.write_image("out.png", rgb)
+
+The illumination model is docs/model.md, the scene keys docs/formats.md (both installed
+in share/doc/clshade/). Errors: clshade.Error and its subclasses ValidationError (a
+ValueError with .path and .file), IoError (an OSError), DeviceError, BuildError.
+"""
+from ._errors import BuildError, DeviceError, Error, IoError, ValidationError
+from ._clshade import (
+    PRECISIONS,
+    EncodedGBuffer,
+    Engine,
+    GBuffer,
+    Scene,
+    ShadeStats,
+    __version__,
+    read_gbuffer,
+    read_image,
+    reference_shade,
+    reference_shade_point,
+    to_srgb8,
+    write_gbuffer,
+    write_image,
+)
+
+__all__ = [
+    "BuildError", "DeviceError", "EncodedGBuffer", "Engine", "Error", "GBuffer", "IoError", "PRECISIONS",
+    "Scene", "ShadeStats", "ValidationError", "__version__", "read_gbuffer", "read_image", "reference_shade",
+    "reference_shade_point", "to_srgb8", "write_gbuffer", "write_image",
+]

@@ -1,0 +1,40 @@
+// The Python module _clshade (pybind11): one bind_* function a concept, each in its
+// own file, and the numpy helpers they share (arrays.cpp).
+#pragma once
+#include <string>
+
+#include <pybind11/numpy.h>
+#include <pybind11/pybind11.h>
+
+#include <clshade/engine.hpp>
+#include <clshade/image.hpp>
+#include <clshade/scene.hpp>
+
+namespace clshade::py_binding {
+
+namespace py = pybind11;
+
+void bind_errors(py::module_& m);    // errors.cpp: C++ exceptions -> clshade.Error and subclasses
+void bind_scene(py::module_& m);     // scene.cpp: Scene from a dict, JSON text or a file
+void bind_gbuffer(py::module_& m);   // gbuffer.cpp: GBuffer from numpy, EncodedGBuffer
+void bind_engine(py::module_& m);    // engine.cpp: Engine, shade options, statistics
+void bind_io(py::module_& m);        // io.cpp: EXR G-buffers, image files
+void bind_reference(py::module_& m); // reference.cpp: the scalar reference
+
+/// An H x W x 3 float32 array that views `image`'s pixels in place (the array owns the
+/// image; nothing is copied).
+py::array image_to_array(Image&& image);
+/// The Image an array from image_to_array views, when `array` is one (whole, unsliced,
+/// writeable); nullptr otherwise.
+Image* image_of_array(const py::handle& array);
+/// An Image holding a copy of an H x W x 3 float array (any strides, float32 or float64;
+/// other real dtypes cast by numpy). `name` is the argument's name in errors.
+Image array_to_image(const py::handle& array, const char* name);
+
+/// A Scene from what Python passed: a clshade.Scene, or a dict (scene file keys).
+Scene scene_from_object(const py::handle& obj);
+
+/// The precision mode named by a string ("precise", ..., ValidationError otherwise).
+Precision precision_from(const py::handle& obj);
+
+} // namespace clshade::py_binding

@@ -1,0 +1,198 @@
+// clshade.Engine: device choice, shading with the GIL released, precision modes,
+// statistics. The keyword options of shade() and prepare() are read by one function,
+// shade_options(), which is where new ShadeOptions fields are bound.
+#include <chrono>
+
+#include "bindings.hpp"
+
+#include <pybind11/stl.h>
+
+#include <clshade/error.hpp>
+
+namespace clshade::py_binding {
+
+namespace {
+
+py::dict device_dict(const DeviceInfo& d) {
+    return py::dict(py::arg("platform") = d.platform, py::arg("name") = d.name, py::arg("version") = d.version,
+                    py::arg("compute_units") = d.compute_units, py::arg("is_cpu") = d.is_cpu);
+}
+
+KernelKind kernel_from(const std::string& name) {
+    if (name == "specialised" || name == "specialized") return KernelKind::Specialised;
+    if (name == "generic") return KernelKind::Generic;
+    throw ValidationError("kernel", "unknown kernel kind '" + name + "' (expected specialised or generic)");
+}
+
+/// The ShadeOptions named by shade()'s and prepare()'s keywords; `encoded` (may be
+/// null) supplies the default precision. Unknown keywords are a TypeError.
+ShadeOptions shade_options(const py::kwargs& kw, const EncodedGBuffer* encoded) {
+    ShadeOptions o;
+    if (encoded) o.precision = encoded->precision();
+    for (auto item : kw) {
+        const std::string key = item.first.cast<std::string>();
+        const py::handle v = item.second;
+        if (key == "precision") {
+            if (!v.is_none()) o.precision = precision_from(v);
+        } else if (key == "kernel") {
+            o.kernel = kernel_from(v.cast<std::string>());
+        } else if (key == "cull") {
+            o.cull = v.cast<bool>();
+        } else if (key == "cull_threshold") {
+            o.cull_threshold = v.cast<double>();
+        } else if (key == "mask_invalid") {
+            o.mask_invalid = v.cast<bool>();
+        } else if (key == "cull_stats") {
+            o.cull_stats = v.cast<bool>();
+        } else if (key != "out" && key != "return_stats") {
+            throw py::type_error("unexpected keyword '" + key +
+                                 "' (shade options: precision, kernel, cull, cull_threshold, mask_invalid, "
+                                 "cull_stats; shade() also takes out and return_stats)");
+        }
+    }
+    return o;
+}
+
+py::object kw_get(const py::kwargs& kw, const char* key) {
+    return kw.contains(key) ? py::object(kw[key]) : py::object(py::none());
+}
+
+/// Engine.shade for a GBuffer or an EncodedGBuffer `G`.
+template <class G>
+py::object shade(Engine& engine, const G& g, const py::object& scene_obj, const py::kwargs& kw) {
+    const EncodedGBuffer* encoded = nullptr;
+    if constexpr (std::is_same_v<G, EncodedGBuffer>) encoded = &g;
+    const ShadeOptions options = shade_options(kw, encoded);
+    const Scene scene = scene_from_object(scene_obj);
+    const py::object out = kw_get(kw, "out");
+    const bool want_stats = kw_get(kw, "return_stats").is_none() ? false : kw_get(kw, "return_stats").cast<bool>();
+    ShadeStats stats;
+    py::object result;
+    if (!out.is_none()) {
+        Image* image = image_of_array(out);
+        if (!image)
+            throw ValidationError("out", "must be a whole, writeable array returned by an earlier shade()");
+        int w = 0, h = 0;
+        if constexpr (std::is_same_v<G, EncodedGBuffer>) {
+            w = g.width();
+            h = g.height();
+        } else {
+            w = g.width;
+            h = g.height;
+        }
+        if (image->width != w || image->height != h)
+            throw ValidationError("out", "is " + std::to_string(image->height) + " x " + std::to_string(image->width) +
+                                             ", the G-buffer " + std::to_string(h) + " x " + std::to_string(w));
+        {
+            py::gil_scoped_release release;
+            stats = engine.shade(g, scene, *image, options);
+        }
+        result = out;
+    } else {
+        Image image;
+        {
+            py::gil_scoped_release release;
+            image = engine.shade(g, scene, options, &stats);
+        }
+        result = image_to_array(std::move(image));
+    }
+    if (want_stats) return py::make_tuple(result, stats);
+    return result;
+}
+
+template <class G>
+ShadeStats prepare(Engine& engine, const G& g, const py::object& scene_obj, const py::kwargs& kw) {
+    const EncodedGBuffer* encoded = nullptr;
+    if constexpr (std::is_same_v<G, EncodedGBuffer>) encoded = &g;
+    const ShadeOptions options = shade_options(kw, encoded);
+    const Scene scene = scene_from_object(scene_obj);
+    py::gil_scoped_release release;
+    return engine.prepare(g, scene, options);
+}
+
+const char* const kShadeDoc = R"doc(
+shade(gbuffer, scene, *, precision=None, kernel="specialised", cull=True,
+      cull_threshold=0.0, mask_invalid=False, cull_stats=False, out=None,
+      return_stats=False)
+
+Deferred shading of every pixel of `gbuffer` (a GBuffer or an EncodedGBuffer) under
+`scene` (a Scene or a dict). Returns an H x W x 3 float32 array (linear RGB) that views
+the engine's output in place; with out= (an array an earlier shade() returned, same
+size) the pixels are written into it and it is returned. return_stats=True returns
+(array, ShadeStats). precision: "precise" (default; an EncodedGBuffer's own mode),
+"native", "fast", "half", "oct16". The GIL is released while the kernel runs.)doc";
+
+} // namespace
+
+Precision precision_from(const py::handle& obj) {
+    if (!py::isinstance<py::str>(obj))
+        throw py::type_error("precision: expected a string (precise, native, fast, half or oct16)");
+    return parse_precision(obj.cast<std::string>());
+}
+
+void bind_engine(py::module_& m) {
+    std::vector<std::string> precisions;
+    for (Precision p : all_precisions()) precisions.push_back(to_string(p));
+    m.attr("PRECISIONS") = py::tuple(py::cast(precisions));
+
+    py::class_<ShadeStats>(m, "ShadeStats", "What one call did (engine.hpp ShadeStats).")
+        .def_readonly("kernel_ms", &ShadeStats::kernel_ms, "device time of the shading (and culling) kernels")
+        .def_readonly("total_ms", &ShadeStats::total_ms, "wall time of the call, waiting for the engine's lock included")
+        .def_readonly("build_ms", &ShadeStats::build_ms, "program build time in this call (0 on a cache hit)")
+        .def_readonly("cache_hit", &ShadeStats::cache_hit)
+        .def_readonly("lights_per_pixel", &ShadeStats::lights_per_pixel)
+        .def_readonly("invalid_pixels", &ShadeStats::invalid_pixels)
+        .def_readonly("build_options", &ShadeStats::build_options)
+        .def_property_readonly("precision", [](const ShadeStats& s) { return to_string(s.precision); })
+        .def("to_dict", [](const ShadeStats& s) {
+            return py::dict(py::arg("kernel_ms") = s.kernel_ms, py::arg("total_ms") = s.total_ms,
+                            py::arg("build_ms") = s.build_ms, py::arg("cache_hit") = s.cache_hit,
+                            py::arg("lights_per_pixel") = s.lights_per_pixel,
+                            py::arg("invalid_pixels") = s.invalid_pixels,
+                            py::arg("build_options") = s.build_options,
+                            py::arg("precision") = to_string(s.precision));
+        })
+        .def("__repr__", [](const ShadeStats& s) {
+            return "<clshade.ShadeStats kernel_ms=" + std::to_string(s.kernel_ms) +
+                   " total_ms=" + std::to_string(s.total_ms) + " precision=" + to_string(s.precision) + ">";
+        });
+
+    py::class_<Engine>(m, "Engine", R"doc(
+The OpenCL engine: PoCL's CPU device unless `device` (a case-insensitive substring of
+"platform / device") or CLSHADE_DEVICE says otherwise. One Engine may be shared by
+threads; its calls are serialised (use one Engine per thread to shade in parallel).)doc")
+        .def(py::init([](const std::string& device, const std::string& build_options, const std::string& dump_dir,
+                         int vector_width, std::size_t program_cache_capacity) {
+                 EngineOptions o;
+                 o.device = device;
+                 o.build_options = build_options;
+                 o.dump_dir = dump_dir;
+                 o.vector_width = vector_width;
+                 o.program_cache_capacity = program_cache_capacity;
+                 py::gil_scoped_release release;
+                 return std::make_unique<Engine>(o);
+             }),
+             py::arg("device") = "", py::arg("build_options") = "", py::arg("dump_dir") = "",
+             py::arg("vector_width") = 0, py::arg("program_cache_capacity") = 32)
+        .def_static("list_devices", [] {
+            py::list l;
+            for (const DeviceInfo& d : Engine::list_devices()) l.append(device_dict(d));
+            return l;
+        })
+        .def_property_readonly("device", [](const Engine& e) { return device_dict(e.device()); })
+        .def("shade", &shade<GBuffer>, py::arg("gbuffer"), py::arg("scene"), kShadeDoc)
+        .def("shade", &shade<EncodedGBuffer>, py::arg("gbuffer"), py::arg("scene"))
+        .def("prepare", &prepare<GBuffer>, py::arg("gbuffer"), py::arg("scene"),
+             "Builds (or finds in the cache) the program shade() would use, without shading; "
+             "takes shade()'s options and returns ShadeStats (build_ms, cache_hit, build_options).")
+        .def("prepare", &prepare<EncodedGBuffer>, py::arg("gbuffer"), py::arg("scene"))
+        .def("last_stats", &Engine::last_stats)
+        .def("cache_stats", [](const Engine& e) {
+            const ProgramCacheStats s = e.cache_stats();
+            return py::dict(py::arg("builds") = s.builds, py::arg("hits") = s.hits,
+                            py::arg("build_ms_total") = s.build_ms_total, py::arg("evictions") = s.evictions,
+                            py::arg("entries") = s.entries, py::arg("capacity") = s.capacity);
+        });
+}
+
+} // namespace clshade::py_binding

@@ -1,0 +1,199 @@
+// clshade.GBuffer from numpy arrays, and clshade.EncodedGBuffer.
+//
+// The engine reads a padded structure-of-arrays G-buffer (include/clshade/gbuffer.hpp:
+// one 64-byte aligned plane a component, padded to 16 pixels), and numpy's H x W x 3
+// arrays are interleaved: so building a GBuffer reads the arrays in place (any strides,
+// float32 or float64) and writes each value once into the planes, with the GIL released.
+// That is the one copy; shading a GBuffer or an EncodedGBuffer copies nothing more.
+#include <cmath>
+#include <limits>
+#include <memory>
+
+#include "bindings.hpp"
+#include "strided.hpp"
+
+#include <pybind11/stl.h>
+
+#include <clshade/error.hpp>
+#include <clshade/gbuffer.hpp>
+
+namespace clshade::py_binding {
+
+namespace {
+
+std::string pixel(py::ssize_t x, py::ssize_t y) {
+    return "(" + std::to_string(x) + ", " + std::to_string(y) + ")";
+}
+
+/// The three components of an H x W x 3 array into three planes.
+void fill_planes(const Strided& a, GBuffer& g, AlignedVector<float>& p0, AlignedVector<float>& p1,
+                 AlignedVector<float>& p2) {
+    dispatch(a, [&](auto t) {
+        using T = decltype(t);
+        for (py::ssize_t y = 0; y < a.shape[0]; ++y)
+            for (py::ssize_t x = 0; x < a.shape[1]; ++x) {
+                const std::size_t i = g.index(int(x), int(y));
+                p0[i] = float(a.get<T>(y, x, 0));
+                p1[i] = float(a.get<T>(y, x, 1));
+                p2[i] = float(a.get<T>(y, x, 2));
+            }
+    });
+}
+
+void fill_material(const Strided& a, GBuffer& g) {
+    std::string error;
+    dispatch(a, [&](auto t) {
+        using T = decltype(t);
+        for (py::ssize_t y = 0; y < a.shape[0] && error.empty(); ++y)
+            for (py::ssize_t x = 0; x < a.shape[1]; ++x) {
+                const T v = a.get<T>(y, x);
+                if constexpr (std::is_signed_v<T>) {
+                    if (v < 0) {
+                        error = "negative index " + std::to_string(v) + " at pixel " + pixel(x, y);
+                        break;
+                    }
+                }
+                if (std::uint64_t(v) > std::numeric_limits<std::uint32_t>::max()) {
+                    error = "index " + std::to_string(v) + " above 2^32 - 1 at pixel " + pixel(x, y);
+                    break;
+                }
+                g.material[g.index(int(x), int(y))] = std::uint32_t(v);
+            }
+    });
+    if (!error.empty()) throw ValidationError("material", error);
+}
+
+void fill_mask(const Strided& a, GBuffer& g) {
+    std::string error;
+    dispatch(a, [&](auto t) {
+        using T = decltype(t);
+        for (py::ssize_t y = 0; y < a.shape[0] && error.empty(); ++y)
+            for (py::ssize_t x = 0; x < a.shape[1]; ++x) {
+                const double v = double(a.get<T>(y, x));
+                if (!std::isfinite(v)) {
+                    error = (std::isnan(v) ? "NaN" : "inf") + std::string(" at pixel ") + pixel(x, y);
+                    break;
+                }
+                g.coverage[g.index(int(x), int(y))] = float(v);
+            }
+    });
+    if (!error.empty()) throw ValidationError("mask", error);
+}
+
+/// GBuffer(P, N, material=None, mask=None).
+std::shared_ptr<GBuffer> gbuffer_from_arrays(const py::object& P, const py::object& N, const py::object& material,
+                                             const py::object& mask) {
+    const Strided p = strided(P, "P", 3, 3, "f");
+    const Strided n = strided(N, "N", 3, 3, "f");
+    auto same = [&](const Strided& a, const char* name, const char* what) {
+        if (a.shape[0] != p.shape[0] || a.shape[1] != p.shape[1])
+            throw ValidationError(name, std::string(what) + " " + std::to_string(a.shape[0]) + " x " +
+                                            std::to_string(a.shape[1]) + " does not match P's " +
+                                            std::to_string(p.shape[0]) + " x " + std::to_string(p.shape[1]));
+    };
+    same(n, "N", "size");
+    if (p.shape[0] > kMaxArraySide || p.shape[1] > kMaxArraySide)
+        throw ValidationError("P", "side above 2^20 pixels");
+    Strided m, k;
+    if (!material.is_none()) {
+        m = strided(material, "material", 2, 0, "iub");
+        same(m, "material", "size");
+    }
+    if (!mask.is_none()) {
+        k = strided(mask, "mask", 2, 0, "fiub");
+        same(k, "mask", "size");
+    }
+    py::gil_scoped_release release;
+    auto g = std::make_shared<GBuffer>(int(p.shape[1]), int(p.shape[0]), !material.is_none(), !mask.is_none());
+    fill_planes(p, *g, g->px, g->py, g->pz);
+    fill_planes(n, *g, g->nx, g->ny, g->nz);
+    if (!material.is_none()) fill_material(m, *g);
+    if (!mask.is_none()) fill_mask(k, *g);
+    return g;
+}
+
+/// An H x W x 3 float32 copy of three planes.
+py::array planes_to_array(const GBuffer& g, const AlignedVector<float>& a, const AlignedVector<float>& b,
+                          const AlignedVector<float>& c) {
+    py::array_t<float> out({py::ssize_t(g.height), py::ssize_t(g.width), py::ssize_t(3)});
+    float* o = out.mutable_data();
+    const std::size_t n = g.pixel_count();
+    for (std::size_t i = 0; i < n; ++i) {
+        o[3 * i] = a[i];
+        o[3 * i + 1] = b[i];
+        o[3 * i + 2] = c[i];
+    }
+    return std::move(out);
+}
+
+template <class T>
+py::object plane_to_array(const GBuffer& g, const AlignedVector<T>& plane) {
+    if (plane.empty()) return py::none();
+    py::array_t<T> out({py::ssize_t(g.height), py::ssize_t(g.width)});
+    std::copy(plane.begin(), plane.begin() + std::ptrdiff_t(g.pixel_count()), out.mutable_data());
+    return std::move(out);
+}
+
+} // namespace
+
+void bind_gbuffer(py::module_& m) {
+    py::class_<GBuffer, std::shared_ptr<GBuffer>>(m, "GBuffer", R"doc(
+The per-pixel input of deferred shading: positions P and normals N (H x W x 3, float32
+or float64, any strides), optional material indices (H x W, any integer dtype) and a
+mask (H x W: 0 = background, > 0 = shaded). A pixel whose normal is (0, 0, 0) is
+background too. The arrays are read in place and written once into the engine's padded
+structure-of-arrays planes (the one copy: the layouts differ); the GBuffer is immutable
+and shading it copies nothing more. float16 or non-native byte orders are cast by numpy
+first (one more copy).)doc")
+        .def(py::init(&gbuffer_from_arrays), py::arg("P"), py::arg("N"), py::arg("material") = py::none(),
+             py::arg("mask") = py::none())
+        .def_property_readonly("width", [](const GBuffer& g) { return g.width; })
+        .def_property_readonly("height", [](const GBuffer& g) { return g.height; })
+        .def_property_readonly("shape", [](const GBuffer& g) { return py::make_tuple(g.height, g.width); })
+        .def_property_readonly("P", [](const GBuffer& g) { return planes_to_array(g, g.px, g.py, g.pz); },
+                               "H x W x 3 float32 copy of the positions")
+        .def_property_readonly("N", [](const GBuffer& g) { return planes_to_array(g, g.nx, g.ny, g.nz); },
+                               "H x W x 3 float32 copy of the normals")
+        .def_property_readonly("material", [](const GBuffer& g) { return plane_to_array(g, g.material); },
+                               "H x W uint32 copy of the material indices, or None")
+        .def_property_readonly("mask", [](const GBuffer& g) { return plane_to_array(g, g.coverage); },
+                               "H x W float32 copy of the mask (coverage), or None")
+        .def("__repr__", [](const GBuffer& g) {
+            return "<clshade.GBuffer " + std::to_string(g.width) + " x " + std::to_string(g.height) +
+                   (g.material.empty() ? "" : ", material") + (g.coverage.empty() ? "" : ", mask") + ">";
+        });
+
+    py::class_<EncodedGBuffer>(m, "EncodedGBuffer", R"doc(
+A GBuffer converted once into a precision mode's storage format (half planes,
+octahedral normals, or a float copy), its material indices checked and NaN/Inf pixels
+found: for relighting one G-buffer under many scenes, Engine.shade then converts,
+scans and copies nothing per frame. `origin`: half positions are stored relative to it;
+pass the eye of the scenes it will be shaded with.)doc")
+        .def(py::init([](const GBuffer& g, const py::object& precision, const py::object& origin) {
+                 const Precision p = precision_from(precision);
+                 dvec3 o(0.0);
+                 if (!origin.is_none()) {
+                     auto v = origin.cast<std::vector<double>>();
+                     if (v.size() != 3) throw ValidationError("origin", "must have 3 components");
+                     o = dvec3(v[0], v[1], v[2]);
+                 }
+                 py::gil_scoped_release release;
+                 return EncodedGBuffer(g, p, o);
+             }),
+             py::arg("gbuffer"), py::arg("precision") = "precise", py::arg("origin") = py::none())
+        .def_property_readonly("width", &EncodedGBuffer::width)
+        .def_property_readonly("height", &EncodedGBuffer::height)
+        .def_property_readonly("shape", [](const EncodedGBuffer& e) { return py::make_tuple(e.height(), e.width()); })
+        .def_property_readonly("precision", [](const EncodedGBuffer& e) { return to_string(e.precision()); })
+        .def_property_readonly("origin", [](const EncodedGBuffer& e) {
+            return py::make_tuple(e.origin().x, e.origin().y, e.origin().z);
+        })
+        .def_property_readonly("invalid_pixels", &EncodedGBuffer::invalid_pixels,
+                               "lit pixels with NaN/Inf input (shading rejects them unless mask_invalid=True)")
+        .def("__repr__", [](const EncodedGBuffer& e) {
+            return "<clshade.EncodedGBuffer " + std::to_string(e.width()) + " x " + std::to_string(e.height()) +
+                   ", " + to_string(e.precision()) + ">";
+        });
+}
+
+} // namespace clshade::py_binding
