@@ -116,3 +116,13 @@ if(CLSHADE_BUILD_TESTS)
     endforeach()
   endif()
 endif()
+
+# bench/bench_python.py's C++ side: the same calls timed in C++ (bench/python/cpp_call.cpp).
+if(CLSHADE_BUILD_BENCH)
+  pybind11_add_module(clshade_python_bench MODULE ${PROJECT_SOURCE_DIR}/bench/python/cpp_call.cpp)
+  set_target_properties(clshade_python_bench PROPERTIES OUTPUT_NAME _clshade_bench
+    LIBRARY_OUTPUT_DIRECTORY ${CMAKE_CURRENT_BINARY_DIR})
+  target_include_directories(clshade_python_bench PRIVATE ${PROJECT_SOURCE_DIR}/bench)
+  target_link_libraries(clshade_python_bench PRIVATE clshade clshade_warnings)
+  add_dependencies(clshade_python_bench clshade_python)
+endif()

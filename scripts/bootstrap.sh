@@ -11,6 +11,7 @@ packages=(
   pocl-opencl-icd ocl-icd-opencl-dev opencl-clhpp-headers opencl-c-headers clinfo
   libglm-dev libopenimageio-dev openimageio-tools catch2 nlohmann-json3-dev libcli11-dev libfmt-dev
   libbenchmark-dev libtinyobjloader-dev gnuplot-nox
+  python3-dev pybind11-dev python3-numpy python3-pytest pkg-config
 )
 missing=()
 for p in "${packages[@]}"; do

@@ -67,7 +67,7 @@ void print_warning(const std::string& message) {
 void print_json(const nlohmann::ordered_json& j) {
     nlohmann::ordered_json doc{{"schema", kJsonSchema}, {"clshade_version", clshade::version()}};
     for (auto it = j.begin(); it != j.end(); ++it) doc[it.key()] = it.value();
-    print_json(doc);
+    std::printf("%s\n", doc.dump(2, ' ', false, nlohmann::ordered_json::error_handler_t::replace).c_str());
 }
 
 std::string json_string(const std::string& s) {

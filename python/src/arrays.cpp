@@ -20,6 +20,24 @@ void delete_image(PyObject* capsule) {
 } // namespace
 
 py::array image_to_array(Image&& image) {
+    if (!image.alpha.empty()) {
+        // RGBA: the image keeps alpha in a plane of its own, so the four channels are
+        // interleaved into a new array (one copy; rgb stays premultiplied, as in Image).
+        const py::ssize_t h = image.height, w = image.width;
+        py::array_t<float> out({h, w, py::ssize_t(4)});
+        float* o = out.mutable_data();
+        const std::size_t n = image.pixel_count();
+        {
+            py::gil_scoped_release release;
+            for (std::size_t i = 0; i < n; ++i) {
+                o[4 * i] = image.rgb[3 * i];
+                o[4 * i + 1] = image.rgb[3 * i + 1];
+                o[4 * i + 2] = image.rgb[3 * i + 2];
+                o[4 * i + 3] = image.alpha[i];
+            }
+        }
+        return std::move(out);
+    }
     auto* owned = new Image(std::move(image));
     PyObject* cap = PyCapsule_New(owned, kImageCapsule, delete_image);
     if (!cap) {

@@ -22,7 +22,8 @@ void bind_io(py::module_& m);        // io.cpp: EXR G-buffers, image files
 void bind_reference(py::module_& m); // reference.cpp: the scalar reference
 
 /// An H x W x 3 float32 array that views `image`'s pixels in place (the array owns the
-/// image; nothing is copied).
+/// image; nothing is copied). An image with alpha gives an H x W x 4 copy (RGB
+/// premultiplied, then alpha), since Image keeps alpha in a plane of its own.
 py::array image_to_array(Image&& image);
 /// The Image an array from image_to_array views, when `array` is one (whole, unsliced,
 /// writeable); nullptr otherwise.
