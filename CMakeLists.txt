@@ -189,6 +189,8 @@ else()
   endif()
   set(CLSHADE_PC_LIBS_PRIVATE "-pthread")
 endif()
+# Relocatable: the prefix is found from the .pc file's own directory.
+file(RELATIVE_PATH CLSHADE_PC_TO_PREFIX "/p/${CMAKE_INSTALL_LIBDIR}/pkgconfig" "/p")
 configure_file(cmake/clshade.pc.in ${CMAKE_CURRENT_BINARY_DIR}/clshade.pc @ONLY)
 install(FILES ${CMAKE_CURRENT_BINARY_DIR}/clshade.pc DESTINATION ${CMAKE_INSTALL_LIBDIR}/pkgconfig)
 # The documents the headers and `clshade --help` point to: share/doc/clshade/.

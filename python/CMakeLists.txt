@@ -19,7 +19,7 @@ function(_clshade_has_numpy exe out)
 endfunction()
 if(Python3_FOUND)
   _clshade_has_numpy("${Python3_EXECUTABLE}" _numpy)
-  if(NOT _numpy AND NOT DEFINED CACHE{CLSHADE_PYTHON_TRIED_SYSTEM} AND EXISTS /usr/bin/python3
+  if(NOT _numpy AND EXISTS /usr/bin/python3
      AND NOT Python3_EXECUTABLE STREQUAL "/usr/bin/python3")
     _clshade_has_numpy(/usr/bin/python3 _sys_numpy)
     if(_sys_numpy)
