@@ -29,6 +29,9 @@ from ._clshade import (
     write_image,
 )
 
+for _cls in (EncodedGBuffer, Engine, GBuffer, Scene, ShadeStats):
+    _cls.__module__ = "clshade"  # clshade.Engine, not clshade._clshade.Engine, in help and reprs
+
 __all__ = [
     "BuildError", "DeviceError", "EncodedGBuffer", "Engine", "Error", "GBuffer", "IoError", "PRECISIONS",
     "Scene", "ShadeStats", "ValidationError", "__version__", "read_gbuffer", "read_image", "reference_shade",
