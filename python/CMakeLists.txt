@@ -8,6 +8,10 @@
 # interpreter first on PATH may lack them. Take the first interpreter that has numpy:
 # the one FindPython3 finds, then /usr/bin/python3 (Python3_EXECUTABLE overrides both).
 set(_py_missing "")
+set(_py_chosen FALSE)
+if(DEFINED Python3_EXECUTABLE)
+  set(_py_chosen TRUE) # given on the command line or kept in the cache: no fallback
+endif()
 find_package(Python3 3.7 QUIET COMPONENTS Interpreter Development.Module)
 function(_clshade_has_numpy exe out)
   execute_process(COMMAND "${exe}" -c "import numpy" RESULT_VARIABLE _rc OUTPUT_QUIET ERROR_QUIET)
@@ -19,7 +23,7 @@ function(_clshade_has_numpy exe out)
 endfunction()
 if(Python3_FOUND)
   _clshade_has_numpy("${Python3_EXECUTABLE}" _numpy)
-  if(NOT _numpy AND EXISTS /usr/bin/python3
+  if(NOT _numpy AND NOT _py_chosen AND EXISTS /usr/bin/python3
      AND NOT Python3_EXECUTABLE STREQUAL "/usr/bin/python3")
     _clshade_has_numpy(/usr/bin/python3 _sys_numpy)
     if(_sys_numpy)
