@@ -499,3 +499,39 @@ TEST_CASE("hardening: every fuzzed EXR header that made OpenEXR allocate gigabyt
     }
     CHECK(checked >= 8);
 }
+
+TEST_CASE("hardening: the size limits apply to every part's header, before OpenImageIO opens the file", "[hardening][io]") {
+    // OpenEXR allocates a part's line buffers for its declared data window when the part
+    // is opened (a fuzzed 2097157 x 4 window: 1 GB), so the limits are checked in the
+    // header walk, for every part, including one that holds no G-buffer pass.
+    test::TempDir dir;
+    const std::string path = dir.file("wide-extra-part.exr");
+    std::vector<OIIO::ImageSpec> specs{OIIO::ImageSpec(4, 3, 6, TypeDesc::FLOAT), OIIO::ImageSpec(40, 3, 1, TypeDesc::FLOAT)};
+    specs[0].channelnames = {"P.X", "P.Y", "P.Z", "N.X", "N.Y", "N.Z"};
+    specs[0].attribute("oiio:subimagename", "gbuffer");
+    specs[1].channelnames = {"Z"};
+    specs[1].attribute("oiio:subimagename", "wide");
+    for (OIIO::ImageSpec& s : specs) s.full_width = 40, s.full_height = 3; // one display window for all parts
+    {
+        auto out = OIIO::ImageOutput::create(path);
+        REQUIRE(out);
+        const bool opened = out->open(path, 2, specs.data());
+        INFO(out->geterror());
+        REQUIRE(opened);
+        for (std::size_t s = 0; s < specs.size(); ++s) {
+            if (s > 0) REQUIRE(out->open(path, specs[s], OIIO::ImageOutput::AppendSubimage));
+            std::vector<float> data(std::size_t(specs[s].width * 3 * specs[s].nchannels), 1.0f);
+            REQUIRE(out->write_image(TypeDesc::FLOAT, data.data()));
+        }
+        REQUIRE(out->close());
+    }
+    GBufferReadOptions options;
+    options.max_side = 32;
+    CHECK_THAT(error_of([&] { read_gbuffer_exr(path, options); }),
+               StartsWith(path + ": image size 40 x 3 (120 pixels) is above the limit of 32 pixels a side"));
+    options.max_side = 40;
+    CHECK(read_gbuffer_exr(path, options).width == 4);
+    // The fuzz finding itself: refused on its header.
+    const std::string wide = std::string(CLSHADE_TEST_DATA_DIR) + "/fuzz/regressions/fuzz_gbuffer/oom-wide-window-2097157x4.exr";
+    CHECK_THAT(error_of([&] { read_gbuffer_exr(wide); }), Contains("image size 2097157 x 4"));
+}

@@ -87,7 +87,8 @@ struct GBufferReadReport {
 /// multi-part file (a part's name standing for the layer of its channels); when more
 /// than one layer holds a position (or, with none in the position's layer, a normal),
 /// the error lists the layers. An image above options' size limits, or whose last
-/// chunk is missing (truncated), fails before its buffers are allocated.
+/// chunk is missing (truncated), fails before its buffers are allocated; the limits apply
+/// to every part's data window, checked on the headers before OpenEXR opens the file.
 GBuffer read_gbuffer_exr(const std::string& path, const GBufferReadOptions& options = {},
                          GBufferReadReport* report = nullptr);
 

@@ -206,7 +206,8 @@ void probe_end_chunks(OIIO::ImageInput& in, const std::string& path, int subimag
 
 GBuffer read_gbuffer_exr(const std::string& path, const GBufferReadOptions& options,
                          GBufferReadReport* report) {
-    auto in = detail::open_image(path, "openexr");
+    const detail::SizeLimits limits{options.max_side, options.max_pixels};
+    auto in = detail::open_image(path, "openexr", &limits);
 
     // The channels of every part; in a multi-part file each name is qualified by its
     // part's name (the part stands for the layer) unless it already starts with it.
@@ -247,14 +248,7 @@ GBuffer read_gbuffer_exr(const std::string& path, const GBufferReadOptions& opti
                           std::to_string(spec.width) + " x " + std::to_string(spec.height) + " and " +
                           std::to_string(si.width) + " x " + std::to_string(si.height) + ")");
     }
-    {
-        const std::uint64_t pixels = std::uint64_t(spec.width) * std::uint64_t(spec.height);
-        if (spec.width > options.max_side || spec.height > options.max_side || pixels > options.max_pixels)
-            throw IoError(path + ": image size " + std::to_string(spec.width) + " x " +
-                          std::to_string(spec.height) + " (" + std::to_string(pixels) +
-                          " pixels) is above the limit of " + std::to_string(options.max_side) +
-                          " pixels a side and " + std::to_string(options.max_pixels) + " pixels in all");
-    }
+    detail::check_size_limits(path, spec.width, spec.height, limits); // files OpenEXR's header walk missed
     for (int part : used) {
         for (const Channel* c : {&P[0], &P[1], &P[2], &N[0], &N[1], &N[2], &material, &coverage})
             if (*c && c->part == part) {

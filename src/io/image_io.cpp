@@ -124,7 +124,7 @@ std::string printable(const std::string& s) { // bytes a terminal shows, at most
 /// type\0 int32 size, value) and reject a declared size larger than what is left of the
 /// file, and offset tables larger than what follows the headers. Not OpenEXR (by its
 /// magic): nothing to check here; malformed headers are left to OpenEXR's own errors.
-void check_exr_header_sizes(const std::string& path, std::uintmax_t file_size) {
+void check_exr_header_sizes(const std::string& path, std::uintmax_t file_size, const SizeLimits* limits) {
     std::ifstream f(path, std::ios::binary);
     if (!f) return; // opening fails later with the proper message
     unsigned char head[8];
@@ -208,6 +208,7 @@ void check_exr_header_sizes(const std::string& path, std::uintmax_t file_size) {
                 chunk_count = std::int32_t(le32(v.data()));
             }
         }
+        if (limits && width > 0 && height > 0) check_size_limits(path, width, height, *limits);
         // Readers allocate whole tiles: a tile larger than 2^22 pixels (real files use
         // 32..4096 a side) that is also larger than the data window is a corrupt header.
         // (Products in double: sides up to 2^32 overflow 64-bit integers.)
@@ -246,7 +247,19 @@ void check_exr_header_sizes(const std::string& path, std::uintmax_t file_size) {
 
 } // namespace
 
-std::unique_ptr<OIIO::ImageInput> open_image(const std::string& path, const char* expected_format) {
+void check_size_limits(const std::string& path, std::int64_t width, std::int64_t height, const SizeLimits& limits) {
+    const double pixels = double(width) * double(height); // sides up to 2^32: no overflow
+    const bool side = limits.max_side > 0 && (width > limits.max_side || height > limits.max_side);
+    const bool all = limits.max_pixels > 0 && pixels > double(limits.max_pixels);
+    if (!side && !all) return;
+    throw IoError(path + ": image size " + std::to_string(width) + " x " + std::to_string(height) + " (" +
+                  std::to_string(std::uint64_t(pixels)) + " pixels) is above the limit of " +
+                  std::to_string(limits.max_side) + " pixels a side and " + std::to_string(limits.max_pixels) +
+                  " pixels in all");
+}
+
+std::unique_ptr<OIIO::ImageInput> open_image(const std::string& path, const char* expected_format,
+                                             const SizeLimits* limits) {
     std::error_code ec;
     const fs::file_status st = fs::status(path, ec);
     if (!fs::exists(st)) throw IoError(path + ": no such file");
@@ -254,7 +267,7 @@ std::unique_ptr<OIIO::ImageInput> open_image(const std::string& path, const char
     // A regular file only: OIIO would block for good opening a FIFO (while holding a
     // lock that every other open waits on) and read a device such as /dev/zero forever.
     if (!fs::is_regular_file(st)) throw IoError(path + ": not a regular file (a device, FIFO or socket)");
-    check_exr_header_sizes(path, fs::file_size(path, ec));
+    check_exr_header_sizes(path, fs::file_size(path, ec), limits);
     auto in = OIIO::ImageInput::open(path);
     if (!in) {
         std::string err = one_line(OIIO::geterror());
