@@ -9,6 +9,7 @@
 #include <cstring>
 
 #include "baseline/omp_glm.hpp"
+#include "baseline/simd_loop.hpp"
 #include "bench_util.hpp"
 #include "workload.hpp"
 
@@ -247,9 +248,12 @@ int main(int argc, char** argv) {
        << " threads; 'generic' = project flags (`" << CLSHADE_BENCH_CXX_FLAGS << "`), 'native' = plus `"
        << CLSHADE_BENCH_NATIVE_FLAGS << "`. Scalar reference = `reference::shade_image<float>`, one thread, "
           "on a row subsample, scaled to a frame. Ratio = C++ time / clshade time (how many times faster "
-          "clshade is), clshade = precise and fast kernel medians.\n\n"
-       << "| N | OpenMP+GLM generic ms (min) | OpenMP+GLM native ms (min) | scalar ref float ms/frame | clshade precise ms | clshade fast ms | generic/precise | native/precise | native/fast | scalar/precise | GLM max rel | GLM max sRGB8 | other load |\n"
-       << "|---|---|---|---|---|---|---|---|---|---|---|---|---|\n";
+          "clshade is), clshade = precise and fast kernel medians. Hand-vectorised = `baseline/simd_loop.cpp`: "
+          "structure of arrays, unit N, V and n.V per row, one `#pragma omp simd` loop per light over the row "
+          "with six sums, 1/sqrt, integer shininess by repeated squaring, compiled with `"
+       << simd_loop::flags() << "`.\n\n"
+       << "| N | OpenMP+GLM generic ms (min) | OpenMP+GLM native ms (min) | hand-vectorised ms (min) | scalar ref float ms/frame | clshade precise ms | clshade fast ms | generic/precise | native/precise | hand/precise | hand/fast | scalar/precise | GLM max rel | hand max rel | other load |\n"
+       << "|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|\n";
     for (int N : counts) {
         Scene scene = lcg_scene(N, 32);
         // Estimate the frame time from one run, then 3..7 repetitions (min 3 past 1.5 s/frame).
@@ -264,8 +268,13 @@ int main(int argc, char** argv) {
         Stats nat = bench_cpu(omp_glm_native::shade);
         Image glm_img(W, H);
         std::copy(cpu_out.begin(), cpu_out.end(), glm_img.rgb.begin());
+        Stats hand = bench_cpu(simd_loop::shade);
+        Image hand_img(W, H);
+        std::copy(cpu_out.begin(), cpu_out.end(), hand_img.rgb.begin());
         const int step = quick ? 15 : ref_row_step(g, N);
-        ErrorMetrics ge = compare(glm_img, reference_rows(g, scene, step));
+        const auto ref = reference_rows(g, scene, step);
+        ErrorMetrics ge = compare(glm_img, ref);
+        ErrorMetrics he = compare(hand_img, ref);
         const int sstep = N <= 8 ? 8 : (N <= 64 ? 30 : 90);
         ScalarRef sr = scalar_reference(g, scene, quick ? sstep * 2 : sstep, quick ? 3 : reps);
         const double cp = kernel_ms_at.count({N, "precise"}) ? kernel_ms_at[{N, "precise"}] : 0;
@@ -277,15 +286,22 @@ int main(int argc, char** argv) {
                        {"clshade_fast_kernel_ms", cf}, {"ratio_generic_over_precise", gen.median / cp},
                        {"ratio_native_over_precise", nat.median / cp}, {"ratio_native_over_fast", nat.median / cf},
                        {"ratio_scalar_over_precise", sr.frame_ms / cp}, {"omp_glm_error", to_json(ge)},
-                       {"omp_glm_native_mpls", mpls(W, H, N, nat.median)}});
+                       {"omp_glm_native_mpls", mpls(W, H, N, nat.median)}, {"hand_ms", to_json(hand)},
+                       {"hand_error", to_json(he)}, {"hand_mpls", mpls(W, H, N, hand.median)},
+                       {"ratio_hand_over_precise", hand.median / cp}, {"ratio_hand_over_fast", hand.median / cf},
+                       {"hand_flags", simd_loop::flags()}});
         md << "| " << N << " | " << fmt(gen.median, 1) << " (" << fmt(gen.min, 1) << ") | " << fmt(nat.median, 1)
-           << " (" << fmt(nat.min, 1) << ") | " << fmt(sr.frame_ms, 0) << " (rows 1/" << sr.step << ") | "
+           << " (" << fmt(nat.min, 1) << ") | " << fmt(hand.median, 2) << " (" << fmt(hand.min, 2) << ") | "
+           << fmt(sr.frame_ms, 0) << " (rows 1/" << sr.step << ") | "
            << fmt(cp, 2) << " | " << fmt(cf, 2) << " | " << fmt(gen.median / cp, 1) << "x | "
-           << fmt(nat.median / cp, 1) << "x | " << fmt(nat.median / cf, 1) << "x | " << fmt(sr.frame_ms / cp, 0)
-           << "x | " << sci(ge.max_rel) << " | " << ge.max_srgb8 << " | " << load_pct(std::max(gen.foreign, nat.foreign)) << " |\n";
+           << fmt(nat.median / cp, 1) << "x | " << fmt(hand.median / cp, 2) << "x | " << fmt(hand.median / cf, 2)
+           << "x | " << fmt(sr.frame_ms / cp, 0) << "x | " << sci(ge.max_rel) << " | " << sci(he.max_rel) << " | "
+           << load_pct(std::max({gen.foreign, nat.foreign, hand.foreign})) << " |\n";
         std::printf("C++ N=%d: OpenMP+GLM generic %.1f ms, native %.1f ms, scalar ref %.0f ms/frame; "
-                    "clshade precise %.2f ms -> generic/clshade %.1fx native/clshade %.1fx\n",
-                    N, gen.median, nat.median, sr.frame_ms, cp, gen.median / cp, nat.median / cp);
+                    "clshade precise %.2f ms -> generic/clshade %.1fx native/clshade %.1fx; hand-vectorised %.2f ms "
+                    "(%.0f Mpl/s, max rel %.1e) -> hand/clshade %.2fx\n",
+                    N, gen.median, nat.median, sr.frame_ms, cp, gen.median / cp, nat.median / cp, hand.median,
+                    mpls(W, H, N, hand.median), he.max_rel, hand.median / cp);
         std::fflush(stdout);
     }
 
