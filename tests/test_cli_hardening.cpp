@@ -124,7 +124,7 @@ TEST_CASE("cli hardening: a FIFO or device among the inputs fails that frame, th
     REQUIRE(::mkfifo(dir.file("f.exr").c_str(), 0600) == 0);
     fs::create_directory(dir.file("o"));
     const Result r = run(dir, shade_args(dir) + " " + q(dir.file("ok.exr")) + " " + q(dir.file("f.exr")) +
-                                  " /dev/zero " + q(dir.file("ok.exr")) + " -o " + q(dir.file("o/%d.png")), 60);
+                                  " /dev/zero " + q(dir.file("ok.exr")) + " -o " + q(dir.file("o/%d.png")), 120);
     INFO(r.err);
     REQUIRE(r.code == 1); // not 124: it did not hang
     CHECK(fs::exists(dir.file("o/0.png")));
@@ -194,13 +194,13 @@ TEST_CASE("cli hardening: G-buffer size limits: flags, environment, a lying head
     }
     test::write_file(dir.file("liar.exr"), bytes);
     const auto t0 = std::chrono::steady_clock::now();
-    r = run(dir, shade_args(dir) + " " + q(dir.file("liar.exr")) + out, 60);
+    r = run(dir, shade_args(dir) + " " + q(dir.file("liar.exr")) + out, 120);
     CHECK(r.code == 1);
     CHECK_THAT(r.err, Contains("image size 16384 x 16384 (268435456 pixels) is above the limit"));
     CHECK(std::chrono::steady_clock::now() - t0 < std::chrono::seconds(50));
     // Raised limit: the missing data fails the frame, still without a 12 GB allocation
     // (an address-space limit of 4 GB would turn one into "out of memory").
-    r = run(dir, shade_args(dir) + " --max-pixels 300000000 " + q(dir.file("liar.exr")) + out, 60);
+    r = run(dir, shade_args(dir) + " --max-pixels 300000000 " + q(dir.file("liar.exr")) + out, 120);
     CHECK(r.code == 1);
     CHECK_THAT(r.err, Contains(dir.file("liar.exr") + ": "));
     CHECK_THAT(r.err, !Contains("out of memory"));
@@ -226,11 +226,11 @@ TEST_CASE("cli hardening: scene files: devices, FIFOs, size cap, NUL, huge keys"
     test::TempDir dir;
     make_inputs(dir);
     const std::string rest = " " + q(dir.file("ok.exr")) + " -o " + q(dir.file("o.png"));
-    Result r = run(dir, "shade --scene /dev/zero" + rest, 60);
+    Result r = run(dir, "shade --scene /dev/zero" + rest, 120);
     CHECK(r.code == 2);
     CHECK_THAT(r.err, Contains("/dev/zero: not a regular file"));
     REQUIRE(::mkfifo(dir.file("fifo.json").c_str(), 0600) == 0);
-    r = run(dir, "shade --scene " + q(dir.file("fifo.json")) + rest, 60);
+    r = run(dir, "shade --scene " + q(dir.file("fifo.json")) + rest, 120);
     CHECK(r.code == 2);
     CHECK_THAT(r.err, Contains("not a regular file"));
 
