@@ -34,6 +34,8 @@ endif()
 find_package(nlohmann_json 3 REQUIRED)
 find_package(Threads REQUIRED)
 find_package(tinyobjloader QUIET)
+# Embree 3 casts the shadow rays (src/engine/shadows.cpp): a private dependency.
+find_package(embree 3 REQUIRED)
 
 include(GNUInstallDirs)
 
@@ -68,6 +70,7 @@ set(CLSHADE_KERNELS
   kernels/mathlib.cl
   kernels/gbuffer.cl
   kernels/lights.cl
+  kernels/shadow.cl
   kernels/illumination.cl
   kernels/deferred.cl
   kernels/vertex.cl
@@ -99,7 +102,7 @@ target_compile_definitions(clshade PRIVATE CL_HPP_TARGET_OPENCL_VERSION=120
   CL_HPP_MINIMUM_OPENCL_VERSION=120 CL_HPP_ENABLE_EXCEPTIONS CL_TARGET_OPENCL_VERSION=120)
 target_link_libraries(clshade
   PUBLIC glm::glm
-  PRIVATE OpenCL::OpenCL OpenImageIO::OpenImageIO nlohmann_json::nlohmann_json Threads::Threads
+  PRIVATE OpenCL::OpenCL OpenImageIO::OpenImageIO nlohmann_json::nlohmann_json Threads::Threads embree
           $<BUILD_INTERFACE:clshade_warnings> $<BUILD_INTERFACE:clshade_sanitize>)
 if(tinyobjloader_FOUND)
   target_link_libraries(clshade PRIVATE tinyobjloader::tinyobjloader)

@@ -69,6 +69,10 @@
 #ifndef SPOT_EXPONENT
 #define SPOT_EXPONENT 1
 #endif
+/* Shadows: lights whose record has a vis_plane read their visibility (shadow.cl). */
+#ifndef HAS_SHADOWS
+#define HAS_SHADOWS 1
+#endif
 /* CLS_FOG_NONE, _LINEAR, _EXP, _EXP2; CLS_FOG_RUNTIME: the frame's fog_mode (generic). */
 #ifndef FOG_MODE
 #define FOG_MODE CLS_FOG_RUNTIME

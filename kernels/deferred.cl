@@ -67,7 +67,8 @@ CLS_INLINE void cls_shade_groups(cls_group* q, const cls_frame* fp, __global con
                                  __global const cls_pos_light* restrict areas,
                                  __global const cls_material* restrict mats,
                                  __global const uint* restrict tile_mask,
-                                 volatile __global uint* restrict invalid_count) {
+                                 volatile __global uint* restrict invalid_count,
+                                 __global const uchar* restrict vis) {
     const cls_frame f = *fp;
     intV any_lit = q[0].lit, any_invalid = q[0].invalid;
     #pragma unroll
@@ -96,6 +97,12 @@ CLS_INLINE void cls_shade_groups(cls_group* q, const cls_frame* fp, __global con
         #pragma unroll
         for (int h = 0; h < PIXVEC; ++h) {
             s[h] = cls_make_surface(q[h].p, q[h].n, q[h].nm, q[h].lit, &f);
+#if HAS_SHADOWS
+            s[h].vis = vis + q[h].first;
+            s[h].vis_stride = f.vis_stride;
+#else
+            (void)vis;
+#endif
             /* The material: one record for all, or gathered per lane through the
              * material plane (indices clamped; lanes past `count` take material 0). */
 #if UNIFORM_MATERIAL
@@ -144,7 +151,8 @@ __kernel void shade_deferred(__global const GB_POS_T* restrict gpx, __global con
                              __global const cls_pos_light* restrict areas,
                              __global const cls_material* restrict mats,
                              __global const uint* restrict cull_masks,
-                             volatile __global uint* restrict invalid_count) {
+                             volatile __global uint* restrict invalid_count,
+                             __global const uchar* restrict vis) {
     const cls_frame f = frame;
     cls_group q[PIXVEC];
 #if CULL
@@ -162,7 +170,7 @@ __kernel void shade_deferred(__global const GB_POS_T* restrict gpx, __global con
                 q[h] = cls_load_group(gpx, gpy, gpz, gnx, gny, gnz, gcov, row + (size_t)x,
                                       min(VW, (int)x_end - x));
             }
-            cls_shade_groups(q, &f, gmat, out, dirs, points, spots, areas, mats, tile_mask, invalid_count);
+            cls_shade_groups(q, &f, gmat, out, dirs, points, spots, areas, mats, tile_mask, invalid_count, vis);
         }
     }
 #else
@@ -178,7 +186,7 @@ __kernel void shade_deferred(__global const GB_POS_T* restrict gpx, __global con
         q[h] = cls_load_group(gpx, gpy, gpz, gnx, gny, gnz, gcov, row + (size_t)x,
                               min(VW, (int)f.width - x));
     }
-    cls_shade_groups(q, &f, gmat, out, dirs, points, spots, areas, mats, tile_mask, invalid_count);
+    cls_shade_groups(q, &f, gmat, out, dirs, points, spots, areas, mats, tile_mask, invalid_count, vis);
 #endif
 #else
     const size_t npix = (size_t)f.width * f.height;
@@ -193,7 +201,7 @@ __kernel void shade_deferred(__global const GB_POS_T* restrict gpx, __global con
              * group is loaded; a group wholly past the end is skipped. */
             q[h] = cls_load_group(gpx, gpy, gpz, gnx, gny, gnz, gcov, fh, fh < npix ? VW : 0);
         }
-        cls_shade_groups(q, &f, gmat, out, dirs, points, spots, areas, mats, tile_mask, invalid_count);
+        cls_shade_groups(q, &f, gmat, out, dirs, points, spots, areas, mats, tile_mask, invalid_count, vis);
     }
 #endif
 }

@@ -1,11 +1,12 @@
 /* illumination.cl - Phong's multi-light sum at VW surface points at once (docs/model.md):
  *   I = ka Ia + kd * sum_j w_j I_j max(n.L_j, 0) + ks * sum_j w_j I_j spec_j,
- * w_j = att_j * spot_j. kd and ks are per pixel and the same for every light, so the
+ * w_j = att_j * spot_j * vis_j (vis_j: shadow.cl). kd and ks are per pixel and the same for every light, so the
  * light loop accumulates two RGB sums and the material is applied once at the end. */
 #ifndef CLSHADE_ILLUMINATION_CL
 #define CLSHADE_ILLUMINATION_CL
 
 #include "lights.cl"
+#include "shadow.cl"
 
 typedef struct {
     cls_rgbV diffuse;  /* sum of w I max(n.L, 0) */
@@ -112,6 +113,7 @@ CLS_INLINE void cls_add_positional(const cls_surface* s, __global const cls_pos_
         floatV c = cls_emitter_factor(l, L);
         w = select((floatV)0.0f, w * c, MASK(c > 0.0f));
     }
+    w = CLS_SHADOWED(s, l->vis_plane, w); /* vis_j */
     cls_add_light(s, L, w, l->r, l->g, l->b, acc);
 }
 
@@ -169,8 +171,8 @@ CLS_INLINE void cls_light_sums(const cls_surface* s, cls_sums* acc, const cls_fr
         __global const cls_dir_light* l = dirs + j;
         #pragma unroll
         for (int h = 0; h < PIXVEC; ++h)
-            cls_add_light(s + h, cls_vec3((floatV)l->lx, (floatV)l->ly, (floatV)l->lz), (floatV)1.0f,
-                          l->r, l->g, l->b, acc + h);
+            cls_add_light(s + h, cls_vec3((floatV)l->lx, (floatV)l->ly, (floatV)l->lz),
+                          CLS_SHADOWED(s + h, l->vis_plane, (floatV)1.0f), l->r, l->g, l->b, acc + h);
     }
 #endif
 #if CULL

@@ -17,6 +17,10 @@ typedef struct {
     floatV z;           /* distance to the eye (fog) */
     floatV shininess;
     intV lit;           /* lanes that are shaded (not background) */
+#if HAS_SHADOWS
+    __global const uchar* vis; /* the visibility input at this group's first pixel (shadow.cl) */
+    uint vis_stride;           /* bytes between its planes */
+#endif
 } cls_surface;
 
 /* A point given as hi/lo float pairs (types.h), minus P: (hi - P) + lo, accurate to

@@ -25,6 +25,8 @@ typedef std::uint32_t cls_uint;
 #define CLS_TILE_H 16        /* culling tile height in pixels */
 #define CLS_TILE_W_MIN 16    /* culling tile width: max(this, VW * PIXVEC) */
 #define CLS_CHUNKS_CPU 32    /* runs of VW * PIXVEC pixels per work-item without culling, VW > 1 */
+#define CLS_NO_SHADOW 0xFFFFFFFFu /* a light record's vis_plane when the light is not shadowed */
+#define CLS_VIS_PAD 64       /* bytes past each visibility plane's padded pixels (vector loads at row ends) */
 
 /* MATH_MODE */
 #define CLS_MATH_PRECISE 0
@@ -45,7 +47,8 @@ typedef std::uint32_t cls_uint;
 typedef struct {
     float lx, ly, lz; /* unit vector towards the light */
     float r, g, b;    /* colour */
-    float pad0, pad1;
+    cls_uint vis_plane; /* its plane of the visibility input (shadow.cl); CLS_NO_SHADOW: unshadowed */
+    float pad1;
 } cls_dir_light;
 
 /* A positional light: point, spot, or one area-light sample. 24 floats.
@@ -63,7 +66,8 @@ typedef struct {
     float inv_cos_span;        /* spot: 1 / (cos theta_i - cos theta_o); 0: hard edge */
     float exponent;            /* spot: fall-off exponent e */
     float cull_radius;         /* range, or the threshold-culling radius; 0 = unbounded */
-    float pad0, pad1, pad2;
+    cls_uint vis_plane;        /* its plane of the visibility input (shadow.cl); CLS_NO_SHADOW: unshadowed */
+    float pad1, pad2;
 } cls_pos_light;
 
 /* One material, ka premultiplied by the total ambient Ia (in double, on the host). */
@@ -88,6 +92,7 @@ typedef struct {
     cls_uint tiles_x;          /* culling: tiles per row */
     cls_uint cull_words;       /* culling: 32-bit mask words per tile */
     cls_uint fog_mode;         /* a CLS_FOG_* code (read when FOG_MODE = CLS_FOG_RUNTIME) */
+    cls_uint vis_stride;       /* bytes between planes of the visibility input (shadow.cl) */
 } cls_frame;
 
 #endif /* CLSHADE_TYPES_H */

@@ -10,7 +10,7 @@ packages=(
   build-essential cmake git
   pocl-opencl-icd ocl-icd-opencl-dev opencl-clhpp-headers opencl-c-headers clinfo
   libglm-dev libopenimageio-dev openimageio-tools catch2 nlohmann-json3-dev libcli11-dev libfmt-dev
-  libbenchmark-dev libtinyobjloader-dev gnuplot-nox
+  libbenchmark-dev libtinyobjloader-dev gnuplot-nox libembree-dev
 )
 missing=()
 for p in "${packages[@]}"; do

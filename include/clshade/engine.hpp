@@ -29,6 +29,18 @@ std::vector<Precision> all_precisions();
 /// ShadeStats::precision); the other modes are kept.
 Precision point_precision(Precision p) noexcept;
 
+/// How visibility (docs/model.md section 7) is computed, when a scene has occluders.
+/// Both cast rays on the host (Embree, in float, from the points' double positions taken
+/// relative to the occluders' centre) into a visibility input the kernel reads.
+enum class ShadowMode : std::uint8_t {
+    Exact, ///< a ray per point and shadowed light (per area sample): agrees with the reference
+    Fast,  ///< rays at every shadow_stride-th pixel of a 2-D image, every pixel only in
+           ///< cells whose corners disagree: a precision trade, measured in the README
+};
+const char* to_string(ShadowMode m) noexcept;
+/// "exact", "fast"; throws ValidationError otherwise.
+ShadowMode parse_shadow_mode(const std::string& name);
+
 enum class KernelKind : std::uint8_t {
     Specialised, ///< compiled for the scene's features and light counts (default)
     Generic,     ///< every feature compiled in, counts at run time
@@ -68,6 +80,12 @@ struct ShadeOptions {
     /// With culling, measure ShadeStats::lights_per_pixel from the tiles' masks: one
     /// blocking read-back per call, so off by default.
     bool cull_stats = false;
+    /// Visibility of shadowed lights (scenes with occluders). The visibility input is
+    /// kept per light and reused while the points, the light's geometry and the
+    /// occluders stay the same (a relighting batch recomputes only what changed).
+    ShadowMode shadows = ShadowMode::Exact;
+    /// ShadowMode::Fast: the grid step in pixels, 2..64.
+    int shadow_stride = 4;
 };
 
 /// What one call did. Returned by the call (safe with several threads); last_stats()
@@ -82,6 +100,10 @@ struct ShadeStats {
     /// tiles (without cull_stats the light count, an upper bound).
     double lights_per_pixel = 0;
     std::size_t invalid_pixels = 0; ///< lit pixels with NaN/Inf input, shaded as background
+    double shadow_ms = 0;           ///< host time building visibility (0 when all of it was reused)
+    std::size_t shadow_planes = 0;  ///< visibility planes the frame read (a light each, an area light per sample)
+    std::size_t shadow_planes_built = 0; ///< of those, computed in this call (the rest reused)
+    std::size_t shadow_rays = 0;    ///< rays cast in this call
     std::string build_options;   ///< full option string of the program used
     /// The precision mode used: options.precision, except point_precision() for
     /// shade_vertices and shade_facets.

@@ -5,7 +5,9 @@
 // Its functions mirror the kernel's one for one (kernels/lights.cl, illumination.cl):
 // attenuation, spot_factor, emitter_factor, add_light (one light's terms),
 // add_positional, light_sums, fog_factor, compose. The area-light sample grid is
-// area_samples.hpp, which the record packer uses too.
+// area_samples.hpp, which the record packer uses too. Visibility (shadow_offset,
+// ray_hits_triangle, visible) is exact ray casting in double against every occluder
+// triangle: brute force, the definition the engine's shadow modes are measured against.
 #pragma once
 #include <algorithm>
 #include <cmath>
@@ -76,6 +78,46 @@ T emitter_factor(const vec3<T>& m, const vec3<T>& L) {
     return std::max(glm::dot(m, -L), T(0));
 }
 
+/// The self-intersection offset of docs/model.md section 7: hits closer to P than
+/// delta = 1e-4 (1 + max |P_i|) along a shadow ray are ignored.
+inline double shadow_offset(const glm::dvec3& P) {
+    return 1e-4 * (1.0 + std::max({std::abs(P.x), std::abs(P.y), std::abs(P.z)}));
+}
+
+/// Whether the ray O + t D (D unit) meets triangle (a, b, c) at some t in (tmin, tmax):
+/// Moller-Trumbore in double, two-sided, edges and corners included.
+inline bool ray_hits_triangle(const glm::dvec3& O, const glm::dvec3& D, double tmin, double tmax,
+                              const glm::dvec3& a, const glm::dvec3& b, const glm::dvec3& c) {
+    const glm::dvec3 e1 = b - a, e2 = c - a;
+    const glm::dvec3 p = glm::cross(D, e2);
+    const double det = glm::dot(e1, p);
+    if (det == 0.0) return false; // the ray lies in the triangle's plane, or a degenerate triangle
+    const double inv = 1.0 / det;
+    const glm::dvec3 s = O - a;
+    const double u = glm::dot(s, p) * inv;
+    if (!(u >= 0.0 && u <= 1.0)) return false;
+    const glm::dvec3 q = glm::cross(s, e1);
+    const double v = glm::dot(D, q) * inv;
+    if (!(v >= 0.0 && u + v <= 1.0)) return false;
+    const double t = glm::dot(e2, q) * inv;
+    return t > tmin && t < tmax;
+}
+
+/// Visibility from P along the unit direction D up to distance `dist` (the light's
+/// distance; +Inf for a directional light): 1 where the ray (delta, dist) meets no
+/// occluder triangle, else 0 (docs/model.md section 7). Exact, in double, brute force.
+inline double visible(const Scene& scene, const glm::dvec3& P, const glm::dvec3& D, double dist) {
+    const double delta = shadow_offset(P);
+    if (!(dist > delta)) return 1.0; // nothing fits between P and the light
+    for (const Mesh& m : scene.occluders)
+        for (std::size_t t = 0; t + 2 < m.indices.size(); t += 3) {
+            const glm::dvec3 a(m.positions[m.indices[t]]), b(m.positions[m.indices[t + 1]]),
+                c(m.positions[m.indices[t + 2]]);
+            if (ray_hits_triangle(P, D, delta, dist, a, b, c)) return 0.0;
+        }
+    return 1.0;
+}
+
 /// The surface point (kernel: cls_surface, cls_make_surface): unit normal n, unit view
 /// vector V (V = n where E = P), eye distance z, shininess s.
 template <class T>
@@ -123,17 +165,24 @@ void add_light(const Scene& scene, const Surface<T>& s, const vec3<T>& L, T w, c
 }
 
 /// A point light, spot or area sample at S (kernel: cls_add_positional): its direction,
-/// attenuation and factor (spot, emitter; 1 for a point light), then its terms. The
-/// light on the point (d = 0) adds nothing.
+/// attenuation and factor (spot, emitter; 1 for a point light), visibility where
+/// `shadowed` (kernel: cls_shadow_visibility), then its terms. The light on the point
+/// (d = 0) adds nothing; nor does a hidden one.
 template <class T, class Factor>
 void add_positional(const Scene& scene, const Surface<T>& s, const Light& light, const vec3<T>& S,
-                    const vec3<T>& color, Factor&& factor, Sums<T>& acc) {
+                    const vec3<T>& color, Factor&& factor, bool shadowed, Sums<T>& acc) {
     const vec3<T> D = S - s.P;
     const T d = glm::length(D);
     if (d == T(0)) return;
     const vec3<T> L = D / d;
     const T w = attenuation(light, d) * factor(L);
-    if (w > T(0)) add_light(scene, s, L, w, color, acc);
+    if (!(w > T(0))) return;
+    if (shadowed) {
+        const glm::dvec3 Pd(s.P), Dd = glm::dvec3(S) - Pd;
+        const double dd = glm::length(Dd);
+        if (visible(scene, Pd, Dd / dd, dd) == 0.0) return;
+    }
+    add_light(scene, s, L, w, color, acc);
 }
 
 /// Every light's terms (kernel: cls_light_sums); ambient light is in compose.
@@ -141,24 +190,33 @@ template <class T>
 Sums<T> light_sums(const Scene& scene, const Surface<T>& s) {
     Sums<T> acc;
     auto one = [](const vec3<T>&) { return T(1); };
-    for (const Light& light : scene.lights) {
+    for (std::size_t i = 0; i < scene.lights.size(); ++i) {
+        const Light& light = scene.lights[i];
+        const bool shadowed = scene.shadowed(i);
         const vec3<T> color(light.color);
         switch (light.type) {
         case LightType::Ambient: break; // counted once, in compose
-        case LightType::Directional:
-            add_light(scene, s, -vec3<T>(unit_direction(light.direction)), T(1), color, acc);
+        case LightType::Directional: {
+            const glm::dvec3 toward = -unit_direction(light.direction);
+            if (shadowed && visible(scene, glm::dvec3(s.P), toward,
+                                    std::numeric_limits<double>::infinity()) == 0.0)
+                break;
+            add_light(scene, s, vec3<T>(toward), T(1), color, acc);
             break;
-        case LightType::Point: add_positional(scene, s, light, vec3<T>(light.position), color, one, acc); break;
+        }
+        case LightType::Point:
+            add_positional(scene, s, light, vec3<T>(light.position), color, one, shadowed, acc);
+            break;
         case LightType::Spot:
             add_positional(scene, s, light, vec3<T>(light.position), color,
-                           [&](const vec3<T>& L) { return spot_factor(light, L); }, acc);
+                           [&](const vec3<T>& L) { return spot_factor(light, L); }, shadowed, acc);
             break;
         case LightType::Area: {
             const vec3<T> m = area_emitter_normal<T>(light);
             const vec3<T> sample_color = area_sample_color<T>(light);
             for_each_area_sample<T>(light, [&](const vec3<T>& S) {
                 add_positional(scene, s, light, S, sample_color,
-                               [&](const vec3<T>& L) { return emitter_factor(m, L); }, acc);
+                               [&](const vec3<T>& L) { return emitter_factor(m, L); }, shadowed, acc);
             });
             break;
         }

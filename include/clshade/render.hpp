@@ -28,6 +28,9 @@ struct RenderOptions {
     ShadingFrequency frequency = ShadingFrequency::Phong;
     bool perspective_correct_colors = false; ///< Gouraud: interpolate colours perspective-correct
     bool cull_backfaces = false;
+    /// The meshes are occluders (docs/model.md section 7): they shadow every light that
+    /// has shadows on, besides the scene's own `occluders`.
+    bool mesh_shadows = true;
     ShadeOptions shade;
 };
 

@@ -12,6 +12,8 @@
 
 #include <glm/vec3.hpp>
 
+#include <clshade/mesh.hpp>
+
 namespace clshade {
 
 using dvec3 = glm::dvec3;
@@ -43,6 +45,9 @@ struct Light {
     dvec3 u{1, 0, 0};         ///< area: full edge vector U
     dvec3 v{0, 0, 1};         ///< area: full edge vector W; emitter normal normalize(U x W)
     int samples = 4;          ///< area: samples per edge (k x k in all), >= 1
+    /// Whether the scene's occluders shadow this light (docs/model.md section 7); ambient
+    /// light is never shadowed.
+    bool shadows = true;
 
     static Light ambient(dvec3 color);
     static Light directional(dvec3 direction, dvec3 color);
@@ -103,6 +108,14 @@ struct Scene {
     std::vector<Light> lights;
     std::vector<Material> materials{Material{}};
     Fog fog;
+    /// Triangle meshes that cast shadows (docs/model.md section 7), in the world space of
+    /// the positions shaded: opaque and two-sided, normals and materials unused. Empty:
+    /// nothing is shadowed.
+    std::vector<Mesh> occluders;
+
+    /// Whether light `i` is shadowed: it is not ambient, has shadows on, and the scene
+    /// has an occluder triangle.
+    bool shadowed(std::size_t i) const;
 
     /// Ia: top-level ambient plus every ambient light.
     dvec3 total_ambient() const;

@@ -19,6 +19,9 @@
 //      "transform": {"translate": [0, 0, 0], "rotate": [0, 45, 0], "scale": 1}},
 //     {"obj": "models/bunny.obj", "material": 1}      // relative to the scene file
 //   ]
+//   "occluders": [ ... ]  // meshes in the same form: what casts shadows onto a G-buffer
+//                          // that `shade` reads (in `render` the meshes cast them too)
+// Every light but ambient may set "shadows": false (default true).
 //
 // Shapes and their parameters (shapes.hpp; defaults there):
 //   sphere | uvsphere: radius, segments, rings
@@ -51,13 +54,16 @@ struct SceneReadOptions {
     std::uint64_t max_file_bytes = kDefaultMaxFileBytes;
 };
 
-/// Reads and parses a scene file (lighting only; `meshes`/`camera` are checked for
-/// form but not built). The result has passed clshade::validate. Only a regular file
+/// Reads and parses a scene file (lighting and `occluders`, built in world space with
+/// OBJ paths relative to the file's directory; `meshes`/`camera` are checked for form
+/// but not built). The result has passed clshade::validate. Only a regular file
 /// is read (a FIFO or a device such as /dev/zero is an IoError), up to the size limit.
 Scene load_scene(const std::string& path, const SceneReadOptions& options = {});
 
-/// Parses scene JSON text; `source_name` is the file name used in messages.
-Scene parse_scene(const std::string& text, const std::string& source_name = "<scene>");
+/// Parses scene JSON text; `source_name` is the file name used in messages; relative
+/// OBJ paths of `occluders` are resolved against `base_dir`.
+Scene parse_scene(const std::string& text, const std::string& source_name = "<scene>",
+                  const std::string& base_dir = ".");
 
 /// Reads a scene file with its meshes (built and transformed to world space, OBJ paths
 /// relative to the file's directory), camera and image size.
@@ -67,7 +73,8 @@ RenderScene load_render_scene(const std::string& path, const SceneReadOptions& o
 RenderScene parse_render_scene(const std::string& text, const std::string& source_name,
                                const std::string& base_dir = ".");
 
-/// The scene as docs/formats.md JSON (parse_scene gives back an equal scene). Optional keys at
+/// The scene as docs/formats.md JSON (parse_scene gives back an equal scene, except for
+/// `occluders`: built meshes are not written back). Optional keys at
 /// their defaults are omitted; numbers are written with round-trip precision.
 std::string scene_to_json(const Scene& scene, int indent = 2);
 

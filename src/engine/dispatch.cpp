@@ -1,5 +1,7 @@
 #include "engine/dispatch.hpp"
 
+#include <glm/geometric.hpp>
+
 #include <algorithm>
 #include <memory>
 
@@ -8,6 +10,13 @@
 namespace clshade::detail {
 
 namespace {
+
+/// Whether some light of the scene is shadowed (its points then need shadow rays).
+bool any_shadowed(const Scene& scene) {
+    for (std::size_t i = 0; i < scene.lights.size(); ++i)
+        if (scene.shadowed(i)) return true;
+    return false;
+}
 
 ValidationError material_error(std::uint32_t index, std::size_t pixel, int width, std::size_t count) {
     const std::size_t w = std::size_t(std::max(width, 1));
@@ -55,6 +64,11 @@ FrameInputs Dispatcher::inputs_of(const GBuffer& g, const Scene& scene, Precisio
     FrameInputs in;
     in.width = g.width;
     in.height = g.height;
+    if (any_shadowed(scene)) { // the points of shadow rays: the input's positions
+        lit_plane_.resize(npix);
+        for (std::size_t i = 0; i < npix; ++i) lit_plane_[i] = g.is_background(i) ? 0 : 1;
+        in.shadow_points = ShadowPoints{g.width, g.height, {g.px.data(), g.py.data(), g.pz.data()}, lit_plane_.data(), 0};
+    }
     in.gb_format = gb_code(p);
     if (!g.material.empty() && npix > 0)
         scan_materials(g.material.data(), npix, g.width, scene.materials.size(),
@@ -103,6 +117,9 @@ FrameInputs Dispatcher::inputs_of(const EncodedGBuffer::Data& e, const Scene& sc
         in.first_material = e.first_material;
     }
     in.host_invalid = e.host_invalid;
+    const bool half = in.gb_format == CLS_GB_HALF;
+    auto pos = [&](std::size_t c) { return half ? e.shadow_positions[c].data() : e.float_planes[c].data(); };
+    in.shadow_points = ShadowPoints{e.width, e.height, {pos(0), pos(1), pos(2)}, e.lit.data(), e.shadow_id};
     return in;
 }
 
@@ -147,6 +164,20 @@ FrameInputs Dispatcher::facet_inputs(const Mesh& mesh, const Scene& scene, const
     in.device_planes = &facet_planes_;
     in.plane_bytes = padded * sizeof(float);
     in.allow_cull = false;
+    if (any_shadowed(scene)) { // centroids on the host too, for the shadow rays
+        for (auto& c : facet_centroids_) c.assign(nt, 0.0f);
+        lit_plane_.assign(nt, 1);
+        for (std::size_t t = 0; t < nt; ++t) {
+            glm::vec3 v[3];
+            for (int c = 0; c < 3; ++c) v[c] = mesh.positions[mesh.indices[3 * t + std::size_t(c)]];
+            for (int c = 0; c < 3; ++c) facet_centroids_[std::size_t(c)][t] = (v[0][c] + v[1][c] + v[2][c]) / 3.0f;
+            const glm::vec3 n = glm::cross(v[1] - v[0], v[2] - v[0]);
+            lit_plane_[t] = n.x != 0 || n.y != 0 || n.z != 0;
+        }
+        in.shadow_points = ShadowPoints{int(nt), 1,
+                                        {facet_centroids_[0].data(), facet_centroids_[1].data(), facet_centroids_[2].data()},
+                                        lit_plane_.data(), 0};
+    }
     facet_material_.assign(padded, 0u);
     for (std::size_t t = 0; t < nt; ++t) facet_material_[t] = mesh.material_of(t);
     std::unique_ptr<GBuffer> normals; // read back only if some index is out of range
@@ -212,6 +243,15 @@ std::size_t Dispatcher::run(const FrameInputs& in, const Scene& scene, const Sha
     st.cache_hit = look.hit;
     st.build_options = look.program->options + "\n" + ft.defines();
 
+    // Shadows: the visibility input, built (or reused) on the host.
+    const std::uint8_t* vis = nullptr;
+    std::size_t vis_bytes = 0;
+    if (!rec.shadow_targets.empty()) {
+        std::size_t stride = 0;
+        vis = shadows_.build(scene.occluders, in.shadow_points, rec.shadow_targets, o, st, stride, vis_bytes);
+        pk.records.frame.vis_stride = cls_uint(stride);
+    }
+
     const cl_mem_flags ro = CL_MEM_READ_ONLY;
     auto wrap = [&](int slot, const void* p, std::size_t bytes) -> const cl::Buffer& {
         return inputs_[std::size_t(slot)].wrap(context_, ro, p, bytes);
@@ -259,7 +299,7 @@ std::size_t Dispatcher::run(const FrameInputs& in, const Scene& scene, const Sha
     }
     cl::Kernel& k = look.program->shade;
     bind(k, ShadeArgs{&planes, &mat, &cov, &out_b, &f, &dirs_b, &points_b, &spots_b, &areas_b, &mats_b,
-                      &masks_b, &counter});
+                      &masks_b, &counter, vis ? &vis_input_.wrap(context_, ro, vis, vis_bytes) : &mat});
     if (ft.cull) {
         if (per_item > 1) { // CPU: one work-item per tile, looping over its rows
             queue_.enqueueNDRangeKernel(k, cl::NullRange, cl::NDRange(f.tiles_x, tiles_y), cl::NDRange(1, 1),

@@ -13,6 +13,7 @@
 #include "engine/gbuffer_encoding.hpp"
 #include "engine/kernel_args.hpp"
 #include "engine/program_cache.hpp"
+#include "engine/shadows.hpp"
 
 namespace clshade::detail {
 
@@ -32,6 +33,7 @@ struct FrameInputs {
     std::size_t host_invalid = 0;      ///< lit pixels the encoding made background (oct16)
     bool allow_cull = true;            ///< a 2-D image (not vertices or facets)
     cl::Event device_event;            ///< the kernel that wrote device_planes (timed with the frame)
+    ShadowPoints shadow_points;        ///< the points' world positions, where the scene has shadows
 };
 
 class Dispatcher {
@@ -89,6 +91,11 @@ private:
     std::array<GrowBuffer, 6> facet_out_;
     Planes facet_planes_;
     AlignedVector<std::uint32_t> facet_material_;
+    // Shadows: the visibility input (built on the host, read by shadow.cl).
+    ShadowBuilder shadows_;
+    HostBuffer vis_input_;
+    std::vector<std::uint8_t> lit_plane_;               ///< ShadowPoints::lit of a GBuffer
+    std::array<std::vector<float>, 3> facet_centroids_; ///< facets' positions for their shadow rays
 };
 
 } // namespace clshade::detail

@@ -6,6 +6,7 @@
 
 #include "engine/features.hpp"
 #include "engine/gbuffer_encoding.hpp"
+#include "engine/shadows.hpp"
 
 namespace clshade {
 
@@ -40,11 +41,15 @@ EncodedGBuffer::EncodedGBuffer(const GBuffer& g, Precision precision, const dvec
     const AlignedVector<float>* src[6] = {&g.px, &g.py, &g.pz, &g.nx, &g.ny, &g.nz};
     if (gbf == CLS_GB_HALF) {
         detail::encode_half(g, d->origin, padded, d->half_planes);
+        for (int c = 0; c < 3; ++c) copy(*src[c], d->shadow_positions[std::size_t(c)]);
     } else {
         const int n = gbf == CLS_GB_OCT16 ? 3 : 6; // oct16: positions only, normals packed
         for (int c = 0; c < n; ++c) copy(*src[c], d->float_planes[std::size_t(c)]);
         if (gbf == CLS_GB_OCT16) d->host_invalid = detail::encode_oct(g, padded, d->oct_plane, d->coverage);
     }
+    d->lit.resize(npix);
+    for (std::size_t i = 0; i < npix; ++i) d->lit[i] = g.is_background(i) ? 0 : 1;
+    d->shadow_id = detail::new_shadow_points_id();
     d_ = std::move(d);
 }
 

@@ -35,6 +35,14 @@ Precision parse_precision(const std::string& name) {
                                            "' (expected precise, native, fast, half or oct16)");
 }
 
+const char* to_string(ShadowMode m) noexcept { return m == ShadowMode::Exact ? "exact" : "fast"; }
+
+ShadowMode parse_shadow_mode(const std::string& name) {
+    if (name == "exact") return ShadowMode::Exact;
+    if (name == "fast") return ShadowMode::Fast;
+    throw ValidationError("shadows", "unknown shadow mode '" + name + "' (expected exact or fast)");
+}
+
 Precision point_precision(Precision p) noexcept {
     return p == Precision::Half || p == Precision::Oct16 ? Precision::Precise : p;
 }

@@ -30,6 +30,7 @@ std::string Features::defines() const {
     def("UNIFORM_MATERIAL", uniform_material);
     def("HAS_COVERAGE", has_coverage);
     def("CULL", cull);
+    def("HAS_SHADOWS", has_shadows);
     return o.str();
 }
 
@@ -108,6 +109,7 @@ Features derive_features(const Scene& scene, const SceneRecords& r, const ShadeO
             }
         }
         ft.fog_mode = fog_code(scene.fog.mode);
+        ft.has_shadows = !r.shadow_targets.empty();
     }
     if (s.allow_cull && o.cull) {
         for (const auto* v : {&r.points, &r.spots})

@@ -30,6 +30,7 @@ struct Features {
     bool uniform_material = false;
     bool has_coverage = true;
     bool cull = false;
+    bool has_shadows = true;        ///< some light record reads a visibility plane (shadow.cl)
 
     /// The #define prolog, one per line, in a fixed order (part of the cache key).
     std::string defines() const;

@@ -4,6 +4,7 @@
 #include <array>
 #include <cstdint>
 #include <string>
+#include <vector>
 
 #include <clshade/engine.hpp>
 #include <clshade/gbuffer.hpp>
@@ -57,6 +58,11 @@ struct EncodedGBuffer::Data {
     std::size_t host_invalid = 0;        ///< oct16: NaN/Inf normals made background
     std::size_t invalid_pixels = 0;      ///< lit pixels with NaN/Inf input
     std::string invalid_field, invalid_message; ///< the first of them, as an error
+    // For shadow rays (src/engine/shadows.cpp): world positions (half: a float copy of the
+    // input's, since the half planes are rounded and eye-relative) and the lit pixels.
+    std::array<AlignedVector<float>, 3> shadow_positions; ///< half only; else float_planes[0..2]
+    std::vector<std::uint8_t> lit;
+    std::uint64_t shadow_id = 0; ///< identifies these points to the shadow cache
 };
 
 } // namespace clshade

@@ -20,7 +20,9 @@ static_assert(offsetof(cls_pos_light, ax) == 14 * 4);
 static_assert(offsetof(cls_pos_light, cull_radius) == 20 * 4);
 static_assert(sizeof(cls_material) == 12 * 4);
 static_assert(offsetof(cls_material, shininess) == 9 * 4);
-static_assert(sizeof(cls_frame) == 24 * 4);
+static_assert(sizeof(cls_frame) == 25 * 4);
+static_assert(offsetof(cls_pos_light, vis_plane) == 21 * 4);
+static_assert(offsetof(cls_dir_light, vis_plane) == 6 * 4);
 static_assert(offsetof(cls_frame, fog_mode) == 23 * 4);
 static_assert(offsetof(cls_frame, width) == 14 * 4);
 static_assert(offsetof(cls_frame, cull_words) == 22 * 4);
@@ -75,6 +77,7 @@ cls_pos_light pack_positional(const Light& l, const glm::dvec3& S, const glm::dv
     }
     r.cull_radius = float(cull);
     r.exponent = 0;
+    r.vis_plane = CLS_NO_SHADOW;
     return r;
 }
 
@@ -86,6 +89,7 @@ void pack_light(const Light& l, const glm::dvec3& origin, const ShadeOptions& o,
         const glm::dvec3 L = -unit_direction(l.direction);
         d.lx = float(L.x); d.ly = float(L.y); d.lz = float(L.z);
         d.r = to_float_sat(l.color.x); d.g = to_float_sat(l.color.y); d.b = to_float_sat(l.color.z);
+        d.vis_plane = CLS_NO_SHADOW;
         pk.dirs.push_back(d);
         break;
     }
@@ -132,7 +136,24 @@ cls_material pack_material(const Material& m, const glm::dvec3& Ia) {
 SceneRecords pack_records(const Scene& scene, const ShadeOptions& o, bool uniform_material,
                           std::uint32_t uniform_index, const glm::dvec3& origin) {
     SceneRecords pk;
-    for (const Light& l : scene.lights) pack_light(l, origin, o, pk);
+    for (std::size_t i = 0; i < scene.lights.size(); ++i) {
+        const Light& l = scene.lights[i];
+        const std::size_t nd = pk.dirs.size(), np = pk.points.size(), ns = pk.spots.size(), na = pk.areas.size();
+        pack_light(l, origin, o, pk);
+        if (!scene.shadowed(i)) continue;
+        // Each record this light added gets a visibility plane (an area light one per sample).
+        auto plane = [&](cls_uint& vis_plane, bool directional, const glm::dvec3& target) {
+            vis_plane = cls_uint(pk.shadow_targets.size());
+            pk.shadow_targets.push_back({directional, target});
+        };
+        if (pk.dirs.size() > nd) plane(pk.dirs[nd].vis_plane, true, -unit_direction(l.direction));
+        if (pk.points.size() > np) plane(pk.points[np].vis_plane, false, l.position);
+        if (pk.spots.size() > ns) plane(pk.spots[ns].vis_plane, false, l.position);
+        if (pk.areas.size() > na) {
+            std::size_t k = na;
+            for_each_area_sample<double>(l, [&](const glm::dvec3& S) { plane(pk.areas[k++].vis_plane, false, S); });
+        }
+    }
 
     const glm::dvec3 Ia = scene.total_ambient();
     if (uniform_material) pk.materials.push_back(pack_material(scene.materials.at(uniform_index), Ia));

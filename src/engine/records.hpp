@@ -11,12 +11,22 @@
 
 namespace clshade::detail {
 
+/// What one plane of the visibility input (kernels/shadow.cl) tests: rays from every
+/// point towards `target` (a point light's, spot's or area sample's position, world
+/// space), or along `target` without end (a directional light: the unit vector towards it).
+struct ShadowTarget {
+    bool directional = false;
+    glm::dvec3 target{0.0};
+};
+
 /// The light, material and frame records of one dispatch. The frame's size, tile and
 /// cull-word fields are the dispatcher's to fill.
 struct SceneRecords {
     std::vector<cls_dir_light> dirs;
     std::vector<cls_pos_light> points, spots, areas; ///< areas: one record per sample
     std::vector<cls_material> materials;
+    /// One per visibility plane, in plane order (a shadowed record's vis_plane indexes it).
+    std::vector<ShadowTarget> shadow_targets;
     cls_frame frame{};
 };
 

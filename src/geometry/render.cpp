@@ -36,10 +36,18 @@ Image render(Engine& engine, const RenderScene& scene, const RenderOptions& opti
     RasterOptions raster;
     raster.cull_backfaces = options.cull_backfaces;
     const RasterFrame frame(scene.meshes, scene.camera, scene.width, scene.height, raster);
+    // The meshes cast the shadows (with the scene's own occluders, if any).
+    Scene lighting;
+    const Scene* lit_scene = &scene.scene;
+    if (options.mesh_shadows && !scene.meshes.empty()) {
+        lighting = scene.scene;
+        lighting.occluders.insert(lighting.occluders.end(), scene.meshes.begin(), scene.meshes.end());
+        lit_scene = &lighting;
+    }
     // The G-buffer is built only where it is shaded or asked for.
     if (options.frequency == ShadingFrequency::Phong) {
         GBuffer gbuffer = frame.gbuffer();
-        Image image = engine.shade(gbuffer, scene.scene, options.shade, stats);
+        Image image = engine.shade(gbuffer, *lit_scene, options.shade, stats);
         if (gbuffer_out) *gbuffer_out = std::move(gbuffer);
         return image;
     }
@@ -56,9 +64,11 @@ Image render(Engine& engine, const RenderScene& scene, const RenderOptions& opti
             colors.emplace_back(3 * (gouraud ? mesh.positions.size() : 0), 0.0f);
             continue;
         }
-        colors.push_back(gouraud ? engine.shade_vertices(mesh, scene.scene, options.shade, &one)
-                                 : engine.shade_facets(mesh, scene.scene, options.shade, &one));
+        colors.push_back(gouraud ? engine.shade_vertices(mesh, *lit_scene, options.shade, &one)
+                                 : engine.shade_facets(mesh, *lit_scene, options.shade, &one));
         const double kernel_ms = sum.kernel_ms + one.kernel_ms, build_ms = sum.build_ms + one.build_ms;
+        const double shadow_ms = sum.shadow_ms + one.shadow_ms;
+        const std::size_t rays = sum.shadow_rays + one.shadow_rays;
         const std::size_t invalid = sum.invalid_pixels + one.invalid_pixels;
         const bool hit = sum.cache_hit && one.cache_hit;
         sum = one;
@@ -66,6 +76,8 @@ Image render(Engine& engine, const RenderScene& scene, const RenderOptions& opti
         sum.build_ms = build_ms;
         sum.invalid_pixels = invalid;
         sum.cache_hit = hit;
+        sum.shadow_ms = shadow_ms;
+        sum.shadow_rays = rays;
     }
     if (stats) *stats = sum;
     if (!gouraud) return frame.facet_colors(colors, scene.scene.background);

@@ -154,10 +154,10 @@ void check_shape_parameters(const Object& o, const ShapeKind& kind) {
 }
 
 std::vector<Mesh> parse_meshes(const Context& ctx, const json& meshes, std::size_t material_count,
-                               bool build) {
+                               bool build, const char* list_key = "meshes") {
     std::vector<Mesh> out;
     for (std::size_t i = 0; i < meshes.size(); ++i) {
-        const std::string path = Context::index("meshes", i);
+        const std::string path = Context::index(list_key, i);
         const json& j = meshes[i];
         if (!j.is_object())
             ctx.fail(path, "must be an object {\"shape\": ...} or {\"obj\": ...}, got " + shortened(j));
@@ -257,6 +257,9 @@ RenderScene parse_document(const Context& ctx, const std::string& text, bool bui
 
     if (top.has("meshes"))
         rs.meshes = parse_meshes(ctx, top.array("meshes"), rs.scene.materials.size(), build_meshes);
+    // Occluders are always built: shading a G-buffer needs them.
+    if (top.has("occluders"))
+        rs.scene.occluders = parse_meshes(ctx, top.array("occluders"), rs.scene.materials.size(), true, "occluders");
     return rs;
 }
 

@@ -464,6 +464,7 @@ Attenuation parse_attenuation(const Object& o) {
 }
 
 void parse_point_like(const Object& o, Light& l) {
+    l.shadows = o.boolean("shadows", true);
     l.attenuation = parse_attenuation(o);
     l.radius = o.number("radius", 0.0);
     l.range = o.optional_number("range");
@@ -483,22 +484,23 @@ Light parse_light(const Context& ctx, const json& j, const std::string& path) {
         Object o(ctx, j, path, {"type", "color"});
         l = Light::ambient(o.vec3("color"));
     } else if (type == "directional") {
-        Object o(ctx, j, path, {"type", "color", "direction"});
+        Object o(ctx, j, path, {"type", "color", "direction", "shadows"});
         l = Light::directional(o.vec3("direction"), o.vec3("color"));
+        l.shadows = o.boolean("shadows", true);
     } else if (type == "point") {
-        Object o(ctx, j, path, {"type", "color", "position", "attenuation", "radius", "range"});
+        Object o(ctx, j, path, {"type", "color", "position", "attenuation", "radius", "range", "shadows"});
         l = Light::point(o.vec3("position"), o.vec3("color"));
         parse_point_like(o, l);
     } else if (type == "spot") {
         Object o(ctx, j, path, {"type", "color", "position", "direction", "outer_angle",
-                                "inner_angle", "exponent", "attenuation", "radius", "range"});
+                                "inner_angle", "exponent", "attenuation", "radius", "range", "shadows"});
         double outer = o.number("outer_angle");
         l = Light::spot(o.vec3("position"), o.vec3("direction"), o.vec3("color"), outer,
                         o.number("inner_angle", outer), o.number("exponent", 0.0));
         parse_point_like(o, l);
     } else {
         Object o(ctx, j, path, {"type", "color", "center", "u", "v", "samples", "attenuation",
-                                "radius", "range"});
+                                "radius", "range", "shadows"});
         l = Light::area(o.vec3("center"), o.vec3("u"), o.vec3("v"), o.vec3("color"),
                         static_cast<int>(o.integer("samples", 4)));
         parse_point_like(o, l);
@@ -556,7 +558,7 @@ Fog parse_fog(const Context& ctx, const json& j) {
 
 const std::vector<std::string>& top_level_keys() {
     static const std::vector<std::string> keys{"eye", "specular", "ambient", "background",
-                                               "lights", "materials", "fog", "meshes",
+                                               "lights", "materials", "fog", "meshes", "occluders",
                                                "camera", "width", "height"};
     return keys;
 }
@@ -604,13 +606,14 @@ void validate_in_file(const Context& ctx, const Scene& scene) {
 
 // --- Public entry points ----------------------------------------------------------
 
-Scene parse_scene(const std::string& text, const std::string& source_name) {
-    detail::Context ctx{source_name, "."};
+Scene parse_scene(const std::string& text, const std::string& source_name, const std::string& base_dir) {
+    detail::Context ctx{source_name, base_dir};
     return detail::parse_document(ctx, text, /*build_meshes=*/false).scene;
 }
 
 Scene load_scene(const std::string& path, const SceneReadOptions& options) {
-    return parse_scene(detail::read_text_file(path, options.max_file_bytes), path);
+    std::string base = fs::path(path).parent_path().string();
+    return parse_scene(detail::read_text_file(path, options.max_file_bytes), path, base.empty() ? "." : base);
 }
 
 RenderScene parse_render_scene(const std::string& text, const std::string& source_name,
@@ -665,6 +668,7 @@ ojson light_to_json(const Light& l) {
         break;
     }
     j["color"] = to_j(l.color);
+    if (!l.shadows) j["shadows"] = false;
     return j;
 }
 
@@ -700,7 +704,7 @@ std::string scene_to_json(const Scene& s, int indent) {
 namespace {
 
 bool same_light(const Light& a, const Light& b) {
-    if (a.type != b.type || a.color != b.color) return false;
+    if (a.type != b.type || a.color != b.color || a.shadows != b.shadows) return false;
     auto positional = [&] {
         return a.attenuation == b.attenuation && a.radius == b.radius && a.range == b.range;
     };
@@ -733,8 +737,12 @@ bool same_fog(const Fog& a, const Fog& b) {
 bool scenes_equal(const Scene& a, const Scene& b) {
     if (a.eye != b.eye || a.specular != b.specular || a.ambient != b.ambient ||
         a.background != b.background || !same_fog(a.fog, b.fog) ||
-        a.lights.size() != b.lights.size() || a.materials.size() != b.materials.size())
+        a.lights.size() != b.lights.size() || a.materials.size() != b.materials.size() ||
+        a.occluders.size() != b.occluders.size())
         return false;
+    for (std::size_t i = 0; i < a.occluders.size(); ++i)
+        if (a.occluders[i].positions != b.occluders[i].positions || a.occluders[i].indices != b.occluders[i].indices)
+            return false;
     for (std::size_t i = 0; i < a.lights.size(); ++i)
         if (!same_light(a.lights[i], b.lights[i])) return false;
     for (std::size_t i = 0; i < a.materials.size(); ++i) {

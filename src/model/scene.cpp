@@ -88,6 +88,14 @@ Material Material::metal(dvec3 color, double shininess) {
     return Material{color, color, color, shininess};
 }
 
+bool Scene::shadowed(std::size_t i) const {
+    const Light& l = lights.at(i);
+    if (l.type == LightType::Ambient || !l.shadows) return false;
+    for (const Mesh& m : occluders)
+        if (m.triangle_count() > 0) return true;
+    return false;
+}
+
 dvec3 Scene::total_ambient() const {
     dvec3 sum = ambient;
     for (const Light& l : lights)
@@ -189,6 +197,18 @@ void validate(const Scene& s) {
             break;
         }
         }
+    }
+    for (std::size_t i = 0; i < s.occluders.size(); ++i) {
+        const Mesh& m = s.occluders[i];
+        const std::string p = "occluders[" + std::to_string(i) + "]";
+        if (m.indices.size() % 3 != 0)
+            fail(p + ".indices", "must hold 3 per triangle, got " + std::to_string(m.indices.size()));
+        for (std::size_t k = 0; k < m.indices.size(); ++k)
+            if (m.indices[k] >= m.positions.size())
+                fail(p + ".indices", "vertex index " + std::to_string(m.indices[k]) + " out of range (" +
+                                         std::to_string(m.positions.size()) + " vertices)");
+        for (std::size_t k = 0; k < m.positions.size(); ++k)
+            finite(p + ".positions[" + std::to_string(k) + "]", dvec3(m.positions[k]));
     }
     if (s.materials.empty()) fail("materials", "at least one material is needed");
     for (std::size_t i = 0; i < s.materials.size(); ++i) {
