@@ -131,14 +131,14 @@ TEST_CASE("write_figures writes every figure as a PNG of its layout's size", "[f
     const Written& w = written();
     cleanup.written_dir = w.dir;
     const auto& catalog = figure_catalog();
-    REQUIRE(catalog.size() == 10);
+    REQUIRE(catalog.size() == 11);
     REQUIRE(w.paths.size() == catalog.size() + 1); // + README.md
     std::set<std::string> names;
     for (const std::string& p : w.paths) names.insert(fs::path(p).filename().string());
     for (const char* f : {"fig1_light_directions.png", "fig2_ambient.png", "fig3a_specular_light_motion.png",
                           "fig3b_shininess.png", "fig4_frequencies.png", "fig4b_gouraud_artifacts.png",
                           "fig5_light_types.png", "fig5b_attenuation.png", "fig5c_colored_lights.png",
-                          "fig5d_fog.png", "README.md"})
+                          "fig5d_fog.png", "fig5e_soft_shadows.png", "README.md"})
         CHECK(names.count(f) == 1);
 
     std::ifstream readme(w.dir / "README.md");

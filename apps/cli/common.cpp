@@ -20,6 +20,10 @@ ShadeOptions CommonOptions::shade_options() const {
     else
         throw ValidationError("--kernel", "must be \"specialised\" or \"generic\", got \"" + kernel + "\"");
     o.cull = !no_cull;
+    o.shadows = parse_shadow_mode(shadows);
+    if (shadow_stride < 2 || shadow_stride > 64)
+        throw ValidationError("--shadow-stride", "must be in [2, 64] pixels, got " + std::to_string(shadow_stride));
+    o.shadow_stride = shadow_stride;
     return o;
 }
 

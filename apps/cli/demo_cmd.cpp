@@ -44,17 +44,31 @@ int run_demo(const DemoArgs& a) {
     write_image(png, image);
     write_image(exr, image);
 
-    // The double-precision reference on the same G-buffer: the kernel's error.
-    const Image want = reference::shade_image<double>(gbuffer, rs.scene);
+    // The double-precision reference on the same G-buffer: the kernel's error. The
+    // meshes are the occluders (as render() made them); the reference casts its shadow
+    // rays by brute force, so it is evaluated at every 4th pixel of every 4th row.
+    Scene lit = rs.scene;
+    lit.occluders.insert(lit.occluders.end(), rs.meshes.begin(), rs.meshes.end());
+    const reference::OccluderBounds bounds = reference::occluder_bounds(lit);
+    constexpr int kStep = 4;
     double max_rel = 0, max_abs = 0;
     int max_level = 0;
     const double floor = 1e-3;
-    for (std::size_t i = 0; i < 3 * image.pixel_count(); ++i) {
-        const double g = image.rgb[i], w = want.rgb[i];
-        max_abs = std::max(max_abs, std::fabs(g - w));
-        max_rel = std::max(max_rel, std::fabs(g - w) / std::max(std::fabs(w), floor));
-        max_level = std::max(max_level, std::abs(int(srgb_encode8(image.rgb[i])) - int(srgb_encode8(want.rgb[i]))));
-    }
+    for (int y = 0; y < gbuffer.height; y += kStep)
+        for (int x = 0; x < gbuffer.width; x += kStep) {
+            const std::size_t p = gbuffer.index(x, y);
+            reference::vec3<double> want(lit.background);
+            if (!gbuffer.is_background(p))
+                want = reference::shade_point<double>(lit, {gbuffer.px[p], gbuffer.py[p], gbuffer.pz[p]},
+                                                      {gbuffer.nx[p], gbuffer.ny[p], gbuffer.nz[p]},
+                                                      gbuffer.material_at(p), &bounds);
+            for (int c = 0; c < 3; ++c) {
+                const double g = image.rgb[3 * p + std::size_t(c)], w = reference::saturate_to_float(want[c]);
+                max_abs = std::max(max_abs, std::fabs(g - w));
+                max_rel = std::max(max_rel, std::fabs(g - w) / std::max(std::fabs(w), floor));
+                max_level = std::max(max_level, std::abs(int(srgb_encode8(float(g))) - int(srgb_encode8(float(w)))));
+            }
+        }
     const DeviceInfo& dev = engine.device();
     if (a.common.json) {
         nlohmann::ordered_json j{{"command", "demo"},
@@ -79,6 +93,7 @@ int run_demo(const DemoArgs& a) {
                     "render time:   %.1f ms (rasterize + shade, wall)\n"
                     "worst error:   %.3g relative (floor %g), %.3g absolute, %d sRGB 8-bit levels,\n"
                     "               against the double-precision reference on the same G-buffer\n"
+                    "               (every 4th pixel of every 4th row; shadows by exact ray casting)\n"
                     "wrote:         %s and %s\n",
                     a.width, a.height, dev.platform.c_str(), dev.name.c_str(), to_string(options.shade.precision),
                     stats.kernel_ms, render_ms, max_rel, floor, max_abs, max_level, png.c_str(), exr.c_str());

@@ -33,7 +33,8 @@ GBuffer ray_cast_gbuffer(const AnalyticScene& shapes, const Camera& camera, int 
 
 /// The built-in default scene: three spheres on a plane lit by every light type
 /// (ambient, directional, ranged point, soft spot with exponent, 4x4 area light) with
-/// plastic and metal materials and a light exp2 fog.
+/// plastic and metal materials and a light exp2 fog; the spheres (as 64 x 32 UV-sphere
+/// meshes) are its occluders, so every light but the ambient casts their shadows.
 Scene default_scene();
 AnalyticScene default_shapes();
 Camera default_camera();

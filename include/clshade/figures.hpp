@@ -33,7 +33,7 @@ struct FigureInfo {
     std::vector<std::string> panels; ///< label of each panel, columns * rows of them
 };
 
-/// Every figure, in order (fig1, fig2, fig3a, fig3b, fig4, fig4b, fig5, fig5b, fig5c, fig5d).
+/// Every figure, in order (fig1, fig2, fig3a, fig3b, fig4, fig4b, fig5, fig5b, fig5c, fig5d, fig5e).
 const std::vector<FigureInfo>& figure_catalog();
 /// The catalog entry named `file` (with or without ".png"); throws ValidationError.
 const FigureInfo& figure_info(const std::string& file);

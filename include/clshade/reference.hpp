@@ -13,6 +13,7 @@
 #include <cmath>
 #include <cstdint>
 #include <limits>
+#include <vector>
 
 #include <glm/geometric.hpp>
 #include <glm/vec3.hpp>
@@ -103,18 +104,50 @@ inline bool ray_hits_triangle(const glm::dvec3& O, const glm::dvec3& D, double t
     return t > tmin && t < tmax;
 }
 
+/// A bounding sphere per occluder mesh: rays that pass outside one skip its triangles
+/// (a conservative test, so visibility stays exact). Optional: shade_image uses them.
+struct OccluderBounds {
+    std::vector<glm::dvec3> centre;
+    std::vector<double> radius;
+};
+inline OccluderBounds occluder_bounds(const Scene& scene) {
+    OccluderBounds b;
+    for (const Mesh& m : scene.occluders) {
+        glm::dvec3 lo(std::numeric_limits<double>::infinity()), hi(-std::numeric_limits<double>::infinity());
+        for (const glm::vec3& p : m.positions) {
+            lo = glm::min(lo, glm::dvec3(p));
+            hi = glm::max(hi, glm::dvec3(p));
+        }
+        const glm::dvec3 c = m.positions.empty() ? glm::dvec3(0.0) : 0.5 * (lo + hi);
+        double r = 0;
+        for (const glm::vec3& p : m.positions) r = std::max(r, glm::length(glm::dvec3(p) - c));
+        b.centre.push_back(c);
+        b.radius.push_back(r * (1 + 1e-9) + 1e-300);
+    }
+    return b;
+}
+
 /// Visibility from P along the unit direction D up to distance `dist` (the light's
 /// distance; +Inf for a directional light): 1 where the ray (delta, dist) meets no
-/// occluder triangle, else 0 (docs/model.md section 7). Exact, in double, brute force.
-inline double visible(const Scene& scene, const glm::dvec3& P, const glm::dvec3& D, double dist) {
+/// occluder triangle, else 0 (docs/model.md section 7). Exact, in double, brute force
+/// (with `bounds`, meshes whose bounding sphere the ray misses are skipped).
+inline double visible(const Scene& scene, const glm::dvec3& P, const glm::dvec3& D, double dist,
+                      const OccluderBounds* bounds = nullptr) {
     const double delta = shadow_offset(P);
     if (!(dist > delta)) return 1.0; // nothing fits between P and the light
-    for (const Mesh& m : scene.occluders)
+    for (std::size_t k = 0; k < scene.occluders.size(); ++k) {
+        const Mesh& m = scene.occluders[k];
+        if (bounds) { // the closest point of the ray's segment to the sphere's centre
+            const glm::dvec3 oc = bounds->centre[k] - P;
+            const double t = std::clamp(glm::dot(oc, D), 0.0, dist);
+            if (glm::length(oc - t * D) > bounds->radius[k]) continue;
+        }
         for (std::size_t t = 0; t + 2 < m.indices.size(); t += 3) {
             const glm::dvec3 a(m.positions[m.indices[t]]), b(m.positions[m.indices[t + 1]]),
                 c(m.positions[m.indices[t + 2]]);
             if (ray_hits_triangle(P, D, delta, dist, a, b, c)) return 0.0;
         }
+    }
     return 1.0;
 }
 
@@ -124,6 +157,7 @@ template <class T>
 struct Surface {
     vec3<T> P, n, V;
     T z, shininess;
+    const OccluderBounds* bounds = nullptr; ///< speeds up visible(); null: none
 };
 
 template <class T>
@@ -180,7 +214,7 @@ void add_positional(const Scene& scene, const Surface<T>& s, const Light& light,
     if (shadowed) {
         const glm::dvec3 Pd(s.P), Dd = glm::dvec3(S) - Pd;
         const double dd = glm::length(Dd);
-        if (visible(scene, Pd, Dd / dd, dd) == 0.0) return;
+        if (visible(scene, Pd, Dd / dd, dd, s.bounds) == 0.0) return;
     }
     add_light(scene, s, L, w, color, acc);
 }
@@ -199,7 +233,7 @@ Sums<T> light_sums(const Scene& scene, const Surface<T>& s) {
         case LightType::Directional: {
             const glm::dvec3 toward = -unit_direction(light.direction);
             if (shadowed && visible(scene, glm::dvec3(s.P), toward,
-                                    std::numeric_limits<double>::infinity()) == 0.0)
+                                    std::numeric_limits<double>::infinity(), s.bounds) == 0.0)
                 break;
             add_light(scene, s, vec3<T>(toward), T(1), color, acc);
             break;
@@ -254,9 +288,10 @@ vec3<T> compose(const Scene& scene, const Material& m, const Sums<T>& acc, const
 /// The lit colour I at one surface point, with fog; no saturation.
 template <class T>
 vec3<T> shade_point(const Scene& scene, const vec3<T>& P, const vec3<T>& N,
-                    std::uint32_t material_index) {
+                    std::uint32_t material_index, const OccluderBounds* bounds = nullptr) {
     const Material& m = scene.materials.at(material_index);
-    const Surface<T> s = make_surface(scene, P, N, T(m.shininess));
+    Surface<T> s = make_surface(scene, P, N, T(m.shininess));
+    s.bounds = bounds;
     return compose(scene, m, light_sums(scene, s), s);
 }
 
@@ -274,6 +309,7 @@ template <class T>
 Image shade_image(const GBuffer& g, const Scene& scene) {
     Image out(g.width, g.height);
     const std::size_t n = g.pixel_count();
+    const OccluderBounds bounds = occluder_bounds(scene);
     for (std::size_t i = 0; i < n; ++i) {
         float* o = &out.rgb[3 * i];
         if (g.is_background(i)) {
@@ -282,7 +318,7 @@ Image shade_image(const GBuffer& g, const Scene& scene) {
         }
         vec3<T> P(T(g.px[i]), T(g.py[i]), T(g.pz[i]));
         vec3<T> N(T(g.nx[i]), T(g.ny[i]), T(g.nz[i]));
-        vec3<T> I = shade_point<T>(scene, P, N, g.material_at(i));
+        vec3<T> I = shade_point<T>(scene, P, N, g.material_at(i), &bounds);
         for (int c = 0; c < 3; ++c) o[c] = saturate_to_float(I[c]);
     }
     return out;

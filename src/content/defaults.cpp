@@ -71,6 +71,19 @@ GBuffer ray_cast_gbuffer(const AnalyticScene& shapes, const Camera& cam, int wid
     return g;
 }
 
+namespace {
+
+Mesh sphere_mesh(const AnalyticSphere& s) {
+    Mesh m = uv_sphere(s.radius, 64, 32);
+    Transform t;
+    t.translate = s.center;
+    apply_transform(m, t.worldFromObject());
+    m.material = s.material;
+    return m;
+}
+
+} // namespace
+
 Scene default_scene() {
     Scene s;
     s.eye = {0, 1.2, 5.5};
@@ -92,6 +105,9 @@ Scene default_scene() {
         Material{{0.1, 0.2, 0.5}, {0.15, 0.3, 0.8}, {0.5, 0.5, 0.5}, 1000},  // glossy blue
     };
     s.fog = Fog{FogMode::Exp2, 0, 1, 0.06, {0.25, 0.27, 0.32}};
+    // The spheres cast shadows (as the meshes render() draws: the analytic spheres'
+    // points lie on or just outside these inscribed meshes, never inside).
+    for (const AnalyticSphere& sp : default_shapes().spheres) s.occluders.push_back(sphere_mesh(sp));
     return s;
 }
 
@@ -116,19 +132,13 @@ Camera default_camera() {
 RenderScene default_render_scene(int width, int height) {
     RenderScene r;
     r.scene = default_scene();
+    r.scene.occluders.clear(); // render() makes its meshes the occluders
     r.camera = default_camera();
     r.scene.eye = r.camera.position;
     r.width = width;
     r.height = height;
     const AnalyticScene a = default_shapes();
-    for (const AnalyticSphere& s : a.spheres) {
-        Mesh m = uv_sphere(s.radius, 64, 32);
-        Transform t;
-        t.translate = s.center;
-        apply_transform(m, t.worldFromObject());
-        m.material = s.material;
-        r.meshes.push_back(std::move(m));
-    }
+    for (const AnalyticSphere& s : a.spheres) r.meshes.push_back(sphere_mesh(s));
     Mesh floor = plane(2 * a.plane_half_size, 2 * a.plane_half_size, 8);
     Transform t;
     t.translate = {0, a.plane_y, 0};

@@ -365,6 +365,25 @@ std::vector<Image> fig5(const Ctx& c) {
     return out;
 }
 
+/// One sphere's shadow under a point light and under a small and a large area light,
+/// all centred at the same place with the same power.
+std::vector<Image> fig5e(const Ctx& c) {
+    std::vector<Image> out;
+    const dvec3 at{-0.5, 2.2, 0.5};
+    const int k = c.quick ? 4 : 8;
+    const std::vector<Light> lights = {
+        Light::point(at, dvec3(5.0)),
+        Light::area(at, {0.3, 0, 0}, {0, 0, 0.3}, dvec3(5.0), k),
+        Light::area(at, {1.8, 0, 0}, {0, 0, 1.8}, dvec3(5.0), k),
+    };
+    for (const Light& l : lights) {
+        Scene s = stage_scene();
+        s.lights = {l};
+        out.push_back(draw(c, s, stage(c), stage_camera()));
+    }
+    return out;
+}
+
 std::vector<Image> fig5b(const Ctx& c) {
     std::vector<Image> out;
     const dvec3 dir = glm::normalize(dvec3(-0.5, 0.8, 0.6));
@@ -484,9 +503,11 @@ const std::vector<Entry>& entries() {
             "interpolation reproduces exactly.",
             {"GOURAUD", "PHONG", "SCREEN-SPACE", "PERSP.-CORRECT", "PHONG"}, fig4b);
         add("fig5_light_types.png", "Light types",
-            "A red plastic sphere over a grey floor (no shadows: there are none yet), one light per "
-            "panel: ambient only, directional, point (1/d^2), spot with a soft edge (inner 16, outer 28 "
-            "degrees, exponent 1) and a 1.6 x 1.6 rectangular area light (k x k samples).",
+            "A red plastic sphere over a grey floor, one light per panel: ambient only (never "
+            "shadowed), directional (a sharp, stretched shadow), point (1/d^2; a hard shadow that grows "
+            "with the light's nearness), spot with a soft edge (inner 16, outer 28 degrees, exponent 1; "
+            "the shadow inside its pool) and a 1.6 x 1.6 rectangular area light (k x k samples, each "
+            "with its own visibility: a soft shadow).",
             {"AMBIENT", "DIRECTIONAL", "POINT", "SPOT", "AREA"}, fig5);
         add("fig5b_attenuation.png", "Distance attenuation",
             "The same scene lit by a point light (intensity 2.5, att = 1/d^2) moved away from the "
@@ -504,6 +525,13 @@ const std::vector<Entry>& entries() {
             "background colour. exp fogs the near spheres already; exp2 keeps them clear and "
             "closes in faster.",
             {"NO FOG", "LINEAR", "EXP", "EXP2"}, fig5d);
+        add("fig5e_soft_shadows.png", "Hard and soft shadows",
+            "The same sphere under three lights of equal power centred at one point: a point light "
+            "casts a hard shadow (each floor point sees the light or not); a small 0.3 x 0.3 area light "
+            "a narrow penumbra; a large 1.8 x 1.8 one a wide penumbra around a small umbra (area lights "
+            "as 8 x 8 samples, each with its own visibility: the penumbra is 64 overlapping hard "
+            "shadows).",
+            {"POINT", "SMALL AREA", "LARGE AREA"}, fig5e);
         return e;
     }();
     return list;

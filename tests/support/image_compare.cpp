@@ -24,6 +24,7 @@ ReferenceImage reference_rows(const GBuffer& g, const Scene& scene, int row_step
     r.rgb.assign(r.rows.size() * std::size_t(g.width) * 3, 0.0);
     const auto t0 = Clock::now();
     const int nrows = int(r.rows.size());
+    const reference::OccluderBounds bounds = reference::occluder_bounds(scene);
 #ifdef _OPENMP
 #pragma omp parallel for schedule(dynamic, 1)
 #endif
@@ -38,7 +39,7 @@ ReferenceImage reference_rows(const GBuffer& g, const Scene& scene, int row_step
             }
             const reference::vec3<T> P(T(g.px[i]), T(g.py[i]), T(g.pz[i]));
             const reference::vec3<T> N(T(g.nx[i]), T(g.ny[i]), T(g.nz[i]));
-            const reference::vec3<T> I = reference::shade_point<T>(scene, P, N, g.material_at(i));
+            const reference::vec3<T> I = reference::shade_point<T>(scene, P, N, g.material_at(i), &bounds);
             for (int c = 0; c < 3; ++c) {
                 // reference::saturate_to_float without the rounding: NaN and values
                 // beyond float range give FLT_MAX, negatives 0.
