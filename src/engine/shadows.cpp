@@ -186,10 +186,11 @@ struct ShadowBuilder::Impl {
         ++generation;
     }
 
-    /// The visibility of point i towards target t: one ray.
-    std::uint8_t cast(std::size_t i, const ShadowTarget& t, RTCIntersectContext& ctx) const {
+    /// The shadow ray of point i towards target t, in the occluders' frame; false where
+    /// none is needed (the point is not finite, or the light within delta of it).
+    bool ray_of(std::size_t i, const ShadowTarget& t, float org[3], float dir[3], float& tnear, float& tfar) const {
         const glm::dvec3 P(px[i], py[i], pz[i]);
-        if (!std::isfinite(P.x) || !std::isfinite(P.y) || !std::isfinite(P.z)) return kVisible;
+        if (!std::isfinite(P.x) || !std::isfinite(P.y) || !std::isfinite(P.z)) return false;
         const double delta = reference::shadow_offset(P);
         glm::dvec3 D;
         double dist;
@@ -199,25 +200,49 @@ struct ShadowBuilder::Impl {
         } else {
             const glm::dvec3 toward = t.target - P;
             dist = glm::length(toward);
-            if (!(dist > delta)) return kVisible; // nothing fits between P and the light
+            if (!(dist > delta)) return false; // nothing fits between P and the light
             D = toward / dist;
         }
-        RTCRay r;
-        r.org_x = float(P.x - centre.x);
-        r.org_y = float(P.y - centre.y);
-        r.org_z = float(P.z - centre.z);
-        r.dir_x = float(D.x);
-        r.dir_y = float(D.y);
-        r.dir_z = float(D.z);
-        r.tnear = float(delta);
+        for (int c = 0; c < 3; ++c) {
+            org[c] = float(P[c] - centre[c]);
+            dir[c] = float(D[c]);
+        }
+        tnear = float(delta);
         // The open segment: the light's own position is not part of it.
-        r.tfar = std::isfinite(dist) ? std::nextafter(float(dist), 0.0f) : std::numeric_limits<float>::infinity();
-        r.time = 0;
-        r.mask = ~0u;
-        r.id = 0;
-        r.flags = 0;
-        rtcOccluded1(scene, &ctx, &r);
-        return r.tfar < 0 ? kHidden : kVisible; // Embree sets tfar to -inf on a hit
+        tfar = std::isfinite(dist) ? std::nextafter(float(dist), 0.0f) : std::numeric_limits<float>::infinity();
+        return true;
+    }
+
+    /// The visibility of points idx[0..n) towards t into out[idx[k]], 16 rays a packet
+    /// (neighbouring pixels' rays to one light are coherent).
+    void cast(const std::size_t* idx, std::size_t n, const ShadowTarget& t, std::uint8_t* out) const {
+        RTCIntersectContext ctx;
+        rtcInitIntersectContext(&ctx);
+        ctx.flags = RTC_INTERSECT_CONTEXT_FLAG_COHERENT;
+        for (std::size_t k0 = 0; k0 < n; k0 += 16) {
+            RTCRay16 r;
+            alignas(64) int valid[16];
+            const std::size_t m = std::min<std::size_t>(16, n - k0);
+            for (std::size_t k = 0; k < 16; ++k) {
+                valid[k] = 0;
+                r.tfar[k] = 0;
+                if (k >= m) continue;
+                float org[3], dir[3], tn, tf;
+                if (!ray_of(idx[k0 + k], t, org, dir, tn, tf)) continue;
+                valid[k] = -1;
+                r.org_x[k] = org[0]; r.org_y[k] = org[1]; r.org_z[k] = org[2];
+                r.dir_x[k] = dir[0]; r.dir_y[k] = dir[1]; r.dir_z[k] = dir[2];
+                r.tnear[k] = tn;
+                r.tfar[k] = tf;
+                r.time[k] = 0;
+                r.mask[k] = ~0u;
+                r.id[k] = unsigned(k);
+                r.flags[k] = 0;
+            }
+            rtcOccluded16(valid, scene, &ctx, &r);
+            for (std::size_t k = 0; k < m; ++k) // Embree sets tfar to -inf on a hit
+                out[idx[k0 + k]] = valid[k] && r.tfar[k] < 0 ? kHidden : kVisible;
+        }
     }
 
     /// One plane: a ray per lit point (exact), or the fast grid (docs/model.md section 7,
@@ -227,18 +252,17 @@ struct ShadowBuilder::Impl {
         std::atomic<std::size_t> rays{0};
         const int s = o.shadow_stride;
         if (o.shadows == ShadowMode::Exact || height < 2 || width < 2) {
-            const int rows = std::max(height, 1);
-            const std::size_t per_row = rows == 1 ? n : std::size_t(width);
+            // Rows of an image; a one-row dispatch (vertices, facets) in chunks.
+            const std::size_t per_row = height > 1 ? std::size_t(width) : 4096;
+            const int rows = int((n + per_row - 1) / per_row);
             parallel_rows(rows, [&](int y) {
-                RTCIntersectContext ctx;
-                rtcInitIntersectContext(&ctx);
-                std::size_t cast_here = 0;
-                for (std::size_t i = std::size_t(y) * per_row, e = i + per_row; i < e; ++i) {
-                    if (!lit[i]) { out[i] = kVisible; continue; }
-                    out[i] = cast(i, t, ctx);
-                    ++cast_here;
+                std::vector<std::size_t> idx;
+                for (std::size_t i = std::size_t(y) * per_row, e = std::min(n, i + per_row); i < e; ++i) {
+                    out[i] = kVisible;
+                    if (lit[i]) idx.push_back(i);
                 }
-                rays += cast_here;
+                cast(idx.data(), idx.size(), t, out);
+                rays += idx.size();
             });
             return rays;
         }
@@ -251,21 +275,20 @@ struct ShadowBuilder::Impl {
         constexpr std::uint8_t kUnknown = 1;
         std::vector<std::uint8_t> grid(std::size_t(gw) * std::size_t(gh));
         parallel_rows(gh, [&](int ky) {
-            RTCIntersectContext ctx;
-            rtcInitIntersectContext(&ctx);
-            std::size_t cast_here = 0;
+            std::vector<std::size_t> idx;
             for (int kx = 0; kx < gw; ++kx) {
                 const std::size_t i = std::size_t(gy(ky)) * std::size_t(width) + std::size_t(gx(kx));
-                std::uint8_t v = kUnknown;
-                if (lit[i]) { v = cast(i, t, ctx); ++cast_here; }
-                grid[std::size_t(ky) * std::size_t(gw) + std::size_t(kx)] = v;
+                if (lit[i]) idx.push_back(i);
             }
-            rays += cast_here;
+            cast(idx.data(), idx.size(), t, out);
+            for (int kx = 0; kx < gw; ++kx) {
+                const std::size_t i = std::size_t(gy(ky)) * std::size_t(width) + std::size_t(gx(kx));
+                grid[std::size_t(ky) * std::size_t(gw) + std::size_t(kx)] = lit[i] ? out[i] : kUnknown;
+            }
+            rays += idx.size();
         });
         parallel_rows(gh - 1, [&](int ky) {
-            RTCIntersectContext ctx;
-            rtcInitIntersectContext(&ctx);
-            std::size_t cast_here = 0;
+            std::vector<std::size_t> idx; // pixels of this cell row that need a ray
             const int y0 = gy(ky), y1 = ky + 2 == gh ? height : gy(ky + 1); // the last cell row takes its end row
             for (int kx = 0; kx + 1 < gw; ++kx) {
                 const std::uint8_t* g0 = &grid[std::size_t(ky) * std::size_t(gw) + std::size_t(kx)];
@@ -278,10 +301,11 @@ struct ShadowBuilder::Impl {
                         const std::size_t i = std::size_t(y) * std::size_t(width) + std::size_t(x);
                         if (!lit[i]) out[i] = kVisible;
                         else if (uniform) out[i] = v;
-                        else { out[i] = cast(i, t, ctx); ++cast_here; }
+                        else idx.push_back(i);
                     }
             }
-            rays += cast_here;
+            cast(idx.data(), idx.size(), t, out);
+            rays += idx.size();
         });
         return rays;
     }
