@@ -402,3 +402,49 @@ TEST_CASE("render's meshes cast shadows at every shading frequency", "[shadows]"
         CHECK(sum_on < sum_off * 0.97);
     }
 }
+
+TEST_CASE("scene files carry occluders and per-light shadows", "[shadows][scene_io]") {
+    const std::string text = R"({
+      "eye": [0, 10, 0],
+      "lights": [{"type": "point", "position": [0.3, 3, 0.2], "color": [4, 4, 4]},
+                 {"type": "directional", "direction": [0, -1, 0], "color": [1, 1, 1], "shadows": false}],
+      "materials": [{"ka": [0, 0, 0], "kd": [0.8, 0.8, 0.8], "ks": [0, 0, 0], "shininess": 1}],
+      "occluders": [{"shape": "icosphere", "radius": 0.5, "subdivisions": 2,
+                     "transform": {"translate": [0, 1, 0]}}]
+    })";
+    const Scene s = parse_scene(text, "s.json");
+    REQUIRE(s.occluders.size() == 1);
+    CHECK(s.occluders[0].triangle_count() == 320);
+    CHECK(s.lights[0].shadows);
+    CHECK_FALSE(s.lights[1].shadows);
+    CHECK(s.shadowed(0));
+    CHECK_FALSE(s.shadowed(1));
+    const Scene back = parse_scene(scene_to_json(s), "back.json");
+    CHECK_FALSE(back.lights[1].shadows);
+    CHECK(back.occluders.empty()); // built meshes are not written back
+    // Shaded from the file: the sphere's shadow falls on the plane below it.
+    const GBuffer g = plane_gbuffer(32, 32, 2.0);
+    const Image img = engine().shade(g, s);
+    const Image unshadowed = engine().shade(g, back);
+    const std::size_t centre = 3 * g.index(16, 16);
+    CHECK(img.rgb[centre] > 0.5f); // the directional light, unshadowed
+    CHECK(img.rgb[centre] < unshadowed.rgb[centre] - 0.1f); // the point light hidden
+
+    auto error_of = [](const std::string& t) {
+        try {
+            parse_scene(t, "bad.json");
+        } catch (const std::exception& e) {
+            return std::string(e.what());
+        }
+        return std::string();
+    };
+    const std::string head = R"({"eye": [0, 1, 0], "materials": [{"preset": "metal", "color": [1, 1, 1], "shininess": 1}], )";
+    CHECK(error_of(head + R"("lights": [{"type": "ambient", "color": [1, 1, 1], "shadows": false}]})")
+              .find("bad.json: lights[0]") != std::string::npos);
+    CHECK(error_of(head + R"("lights": [{"type": "point", "position": [0, 1, 0], "color": [1, 1, 1], "shadows": 1}]})")
+              .find("lights[0].shadows") != std::string::npos);
+    CHECK(error_of(head + R"("lights": [], "occluders": [{"shape": "sphere", "segments": 1}]})")
+              .find("occluders[0].segments") != std::string::npos);
+    CHECK(error_of(head + R"("lights": [], "occluders": [{"obj": "no/such/file.obj"}]})")
+              .find("occluders[0].obj") != std::string::npos);
+}

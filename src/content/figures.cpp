@@ -666,7 +666,7 @@ std::string figures_readme() {
     o << "# The lecture's figures\n\n"
          "Written by `clshade::write_figures` (clshade/figures.hpp). Every figure is one PNG, its "
          "panels left to right, each labelled underneath. Phong shading (per pixel) unless a "
-         "panel says otherwise; no shadows.\n";
+         "panel says otherwise; the meshes cast shadows (exact visibility, docs/model.md section 7).\n";
     for (const FigureInfo& i : figure_catalog()) {
         o << "\n## " << i.file << ": " << i.title << "\n\n![" << i.title << "](" << i.file << ")\n\n"
           << i.description << "\n\nPanels:";
