@@ -517,7 +517,9 @@ const std::vector<Entry>& entries() {
         add("fig5c_colored_lights.png", "Coloured lights",
             "A white sphere on a white floor seen from above, lit by a red, a green and a blue point "
             "light, one at a time and then all three: where the pools overlap the colours add "
-            "(yellow, cyan, magenta, white), and each light makes its own coloured highlight.",
+            "(yellow, cyan, magenta, white), and each light makes its own coloured highlight. The lights "
+            "sit at the sphere's height, so each casts a long shadow across the floor; with all three on, "
+            "each shadow is lit by the other two lights and takes their mixed colour.",
             {"RED", "GREEN", "BLUE", "RED+GREEN+BLUE"}, fig5c);
         add("fig5d_fog.png", "Atmospheric attenuation (fog)",
             "A row of spheres receding in depth on a floor: no fog, linear fog (start 2, end 22), "
