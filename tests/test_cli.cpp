@@ -381,8 +381,10 @@ TEST_CASE("render --gbuffer then shade gives render --shading phong's image, and
       "materials": [{"preset": "plastic", "color": [0.8, 0.3, 0.2], "shininess": 40},
                     {"preset": "metal", "color": [0.9, 0.8, 0.4], "shininess": 200}],
       "meshes": [{"shape": "sphere", "radius": 0.8, "transform": {"translate": [-0.6, 0, 0]}},
+                 {"shape": "cube", "size": 0.9, "material": 1, "transform": {"translate": [0.9, 0, 0], "rotate": [20, 30, 0]}}],
+      "occluders": [{"shape": "sphere", "radius": 0.8, "transform": {"translate": [-0.6, 0, 0]}},
                  {"shape": "cube", "size": 0.9, "material": 1, "transform": {"translate": [0.9, 0, 0], "rotate": [20, 30, 0]}}]
-    })");
+    })"); // render's meshes cast shadows; shade's come from `occluders`, the same meshes here
     const std::vector<Result> renders = run_all(dir, {
         "render " + q(scene) + " -o " + q(dir.file("phong.exr")) + " --shading phong --gbuffer " + q(dir.file("g.exr")),
         "render " + q(scene) + " -o " + q(dir.file("flat.png")) + " --shading flat --quiet",
