@@ -111,7 +111,11 @@ TEST_CASE("Phong shading through the rasterizer agrees with the ray-cast sphere"
     rs.height = 150;
     rs.meshes = {uv_sphere(1.0, 256, 128)};
     GBuffer raster;
-    const Image a = render(engine(), rs, {}, &raster);
+    // Geometry only: the mesh's self-shadowing near the terminator (its flat facets
+    // behind a smooth normal, docs/model.md section 7) is not what is compared here.
+    RenderOptions no_shadows;
+    no_shadows.mesh_shadows = false;
+    const Image a = render(engine(), rs, no_shadows, &raster);
     AnalyticScene exact;
     exact.spheres = {{{0, 0, 0}, 1.0, 0}};
     const GBuffer cast = ray_cast_gbuffer(exact, rs.camera, rs.width, rs.height);
