@@ -43,7 +43,9 @@ validated; a bad one raises clshade.ValidationError naming the field
              }),
              py::arg("scene") = py::none())
         .def_static("from_json", &parse_scene, py::arg("text"), py::arg("source_name") = "<scene>",
-                    "Parses scene JSON text; `source_name` names it in errors.")
+                    py::arg("base_dir") = ".",
+                    "Parses scene JSON text; `source_name` names it in errors; relative OBJ paths of "
+                    "`occluders` are resolved against `base_dir`.")
         .def_static(
             "load",
             [](const std::string& path, std::uint64_t max_file_bytes) {
