@@ -66,6 +66,7 @@ set(CLSHADE_KERNELS
   kernels/types.h
   kernels/common.cl
   kernels/mathlib.cl
+  kernels/coverage.cl
   kernels/gbuffer.cl
   kernels/lights.cl
   kernels/illumination.cl

@@ -27,7 +27,8 @@ CLS_INLINE float cls_hmax(floatV v) {
 __kernel void cull_tiles(__global const GB_POS_T* restrict gpx, __global const GB_POS_T* restrict gpy,
                          __global const GB_POS_T* restrict gpz, __global const GB_NRM_T* restrict gnx,
                          __global const GB_NRM_T* restrict gny, __global const GB_NRM_T* restrict gnz,
-                         __global const float* restrict gcov, const cls_frame frame,
+                         __global const float* restrict gcov, __global const float* restrict galpha,
+                         const cls_frame frame,
                          __global const cls_pos_light* restrict points,
                          __global const cls_pos_light* restrict spots,
                          __global uint* restrict masks) {
@@ -42,7 +43,7 @@ __kernel void cull_tiles(__global const GB_POS_T* restrict gpx, __global const G
         for (uint x = tx * TILE_W; x < x_end; x += VW) {
             /* A partial group at the row's end is loaded lane by lane: nothing outside
              * the row is read. */
-            cls_group q = cls_load_group(gpx, gpy, gpz, gnx, gny, gnz, gcov, row + x, min(VW, (int)(x_end - x)));
+            cls_group q = cls_load_group(gpx, gpy, gpz, gnx, gny, gnz, gcov, galpha, row + x, min(VW, (int)(x_end - x)));
             lo.x = select(lo.x, fmin(lo.x, q.p.x), q.lit); hi.x = select(hi.x, fmax(hi.x, q.p.x), q.lit);
             lo.y = select(lo.y, fmin(lo.y, q.p.y), q.lit); hi.y = select(hi.y, fmax(hi.y, q.p.y), q.lit);
             lo.z = select(lo.z, fmin(lo.z, q.p.z), q.lit); hi.z = select(hi.z, fmax(hi.z, q.p.z), q.lit);

@@ -60,7 +60,8 @@ CLS_INLINE void cls_store_rgb(__global float* out, size_t first, cls_rgbV c, int
 
 /* Shades PIXVEC loaded groups and stores them. */
 CLS_INLINE void cls_shade_groups(cls_group* q, const cls_frame* fp, __global const uint* restrict gmat,
-                                 __global float* restrict out,
+                                 __global const float* const* colour, __global float* restrict out,
+                                 __global float* restrict out_alpha,
                                  __global const cls_dir_light* restrict dirs,
                                  __global const cls_pos_light* restrict points,
                                  __global const cls_pos_light* restrict spots,
@@ -89,7 +90,7 @@ CLS_INLINE void cls_shade_groups(cls_group* q, const cls_frame* fp, __global con
 
     cls_rgbV c[PIXVEC];
     #pragma unroll
-    for (int h = 0; h < PIXVEC; ++h) c[h] = cls_rgb((floatV)f.bg_r, (floatV)f.bg_g, (floatV)f.bg_b);
+    for (int h = 0; h < PIXVEC; ++h) c[h] = cls_background(&f);
     if (ANY(any_lit)) {
         cls_materialV m[PIXVEC];
         cls_surface s[PIXVEC];
@@ -104,8 +105,9 @@ CLS_INLINE void cls_shade_groups(cls_group* q, const cls_frame* fp, __global con
             m[h].kd = cls_rgb((floatV)mats[0].kd_r, (floatV)mats[0].kd_g, (floatV)mats[0].kd_b);
             m[h].ks = cls_rgb((floatV)mats[0].ks_r, (floatV)mats[0].ks_g, (floatV)mats[0].ks_b);
             s[h].shininess = mats[0].shininess;
+            const floatV ka_kd = (floatV)mats[0].ka_kd;
 #else
-            floatV_lanes a0, a1, a2, d0, d1, d2, s0, s1, s2, sh;
+            floatV_lanes a0, a1, a2, d0, d1, d2, s0, s1, s2, sh, kk;
             #pragma unroll
             for (int k = 0; k < VW; ++k) {
                 uint m_index = 0u;
@@ -115,20 +117,40 @@ CLS_INLINE void cls_shade_groups(cls_group* q, const cls_frame* fp, __global con
                 d0.s[k] = r->kd_r; d1.s[k] = r->kd_g; d2.s[k] = r->kd_b;
                 s0.s[k] = r->ks_r; s1.s[k] = r->ks_g; s2.s[k] = r->ks_b;
                 sh.s[k] = r->shininess;
+                kk.s[k] = r->ka_kd;
             }
             m[h].ka.r = a0.v; m[h].ka.g = a1.v; m[h].ka.b = a2.v;
             m[h].kd.r = d0.v; m[h].kd.g = d1.v; m[h].kd.b = d2.v;
             m[h].ks.r = s0.v; m[h].ks.g = s1.v; m[h].ks.b = s2.v;
             s[h].shininess = sh.v;
+            const floatV ka_kd = kk.v;
 #endif
+#if HAS_ALPHA
+            const floatV inv_c = q[h].inv_c;
+#else
+            const floatV inv_c = (floatV)1.0f;
+#endif
+            cls_pixel_colours(m + h, ka_kd, colour, q[h].first, q[h].count, inv_c);
         }
         cls_sums acc[PIXVEC];
         cls_light_sums(s, acc, &f, dirs, points, spots, areas, tile_mask);
         #pragma unroll
-        for (int h = 0; h < PIXVEC; ++h) c[h] = cls_rgb_select(c[h], cls_compose(acc + h, s + h, &f, m + h), q[h].lit);
+        for (int h = 0; h < PIXVEC; ++h) {
+            cls_rgbV I = cls_compose(acc + h, s + h, &f, m + h);
+#if HAS_ALPHA
+            I = cls_apply_coverage(I, q[h].c, &f);
+#endif
+            c[h] = cls_rgb_select(c[h], I, q[h].lit);
+        }
     }
     #pragma unroll
-    for (int h = 0; h < PIXVEC; ++h) cls_store_rgb(out, q[h].first, c[h], q[h].count);
+    for (int h = 0; h < PIXVEC; ++h) {
+        cls_store_rgb(out, q[h].first, c[h], q[h].count);
+#if HAS_ALPHA && !ALPHA_COMPOSITE
+        cls_store_plane(out_alpha, q[h].first, select((floatV)0.0f, q[h].c, q[h].lit), q[h].count);
+#endif
+    }
+    (void)out_alpha;
 }
 
 /* Work per work-item: CHUNKS runs of PIXVEC x VW pixels (common.cl) without culling;
@@ -137,7 +159,12 @@ __kernel void shade_deferred(__global const GB_POS_T* restrict gpx, __global con
                              __global const GB_POS_T* restrict gpz, __global const GB_NRM_T* restrict gnx,
                              __global const GB_NRM_T* restrict gny, __global const GB_NRM_T* restrict gnz,
                              __global const uint* restrict gmat, __global const float* restrict gcov,
-                             __global float* restrict out, const cls_frame frame,
+                             __global const float* restrict galpha,
+                             __global const float* restrict gkd_r, __global const float* restrict gkd_g,
+                             __global const float* restrict gkd_b, __global const float* restrict gks_r,
+                             __global const float* restrict gks_g, __global const float* restrict gks_b,
+                             __global float* restrict out, __global float* restrict out_alpha,
+                             const cls_frame frame,
                              __global const cls_dir_light* restrict dirs,
                              __global const cls_pos_light* restrict points,
                              __global const cls_pos_light* restrict spots,
@@ -147,6 +174,7 @@ __kernel void shade_deferred(__global const GB_POS_T* restrict gpx, __global con
                              volatile __global uint* restrict invalid_count) {
     const cls_frame f = frame;
     cls_group q[PIXVEC];
+    __global const float* colour[6] = {gkd_r, gkd_g, gkd_b, gks_r, gks_g, gks_b};
 #if CULL
 #if VW > 1
     const uint tx = (uint)get_global_id(0), ty = (uint)get_global_id(1);
@@ -159,10 +187,10 @@ __kernel void shade_deferred(__global const GB_POS_T* restrict gpx, __global con
             #pragma unroll
             for (int h = 0; h < PIXVEC; ++h) {
                 int x = (int)x0 + h * VW;
-                q[h] = cls_load_group(gpx, gpy, gpz, gnx, gny, gnz, gcov, row + (size_t)x,
+                q[h] = cls_load_group(gpx, gpy, gpz, gnx, gny, gnz, gcov, galpha, row + (size_t)x,
                                       min(VW, (int)x_end - x));
             }
-            cls_shade_groups(q, &f, gmat, out, dirs, points, spots, areas, mats, tile_mask, invalid_count);
+            cls_shade_groups(q, &f, gmat, colour, out, out_alpha, dirs, points, spots, areas, mats, tile_mask, invalid_count);
         }
     }
 #else
@@ -175,10 +203,10 @@ __kernel void shade_deferred(__global const GB_POS_T* restrict gpx, __global con
     #pragma unroll
     for (int h = 0; h < PIXVEC; ++h) {
         int x = (int)x0 + h * VW;
-        q[h] = cls_load_group(gpx, gpy, gpz, gnx, gny, gnz, gcov, row + (size_t)x,
+        q[h] = cls_load_group(gpx, gpy, gpz, gnx, gny, gnz, gcov, galpha, row + (size_t)x,
                               min(VW, (int)f.width - x));
     }
-    cls_shade_groups(q, &f, gmat, out, dirs, points, spots, areas, mats, tile_mask, invalid_count);
+    cls_shade_groups(q, &f, gmat, colour, out, out_alpha, dirs, points, spots, areas, mats, tile_mask, invalid_count);
 #endif
 #else
     const size_t npix = (size_t)f.width * f.height;
@@ -191,9 +219,9 @@ __kernel void shade_deferred(__global const GB_POS_T* restrict gpx, __global con
             size_t fh = first + (size_t)(h * VW);
             /* Padding lanes of the last group are background (zero normals), so a whole
              * group is loaded; a group wholly past the end is skipped. */
-            q[h] = cls_load_group(gpx, gpy, gpz, gnx, gny, gnz, gcov, fh, fh < npix ? VW : 0);
+            q[h] = cls_load_group(gpx, gpy, gpz, gnx, gny, gnz, gcov, galpha, fh, fh < npix ? VW : 0);
         }
-        cls_shade_groups(q, &f, gmat, out, dirs, points, spots, areas, mats, tile_mask, invalid_count);
+        cls_shade_groups(q, &f, gmat, colour, out, out_alpha, dirs, points, spots, areas, mats, tile_mask, invalid_count);
     }
 #endif
 }

@@ -13,6 +13,7 @@
 #define CLSHADE_GBUFFER_CL
 
 #include "common.cl"
+#include "coverage.cl"
 
 #if GB_FORMAT == CLS_GB_HALF
 #define GB_POS_T half
@@ -59,6 +60,9 @@ typedef struct {
     floatV nm; /* max(|nx|, |ny|, |nz|) */
     intV lit;
     intV invalid; /* lanes that would be lit but hold NaN or Inf: shaded as background */
+#if HAS_ALPHA
+    floatV c, inv_c; /* coverage min(alpha, 1) and 1 / c (1 where not covered) */
+#endif
     size_t first;
     int count;
 } cls_group;
@@ -95,22 +99,47 @@ CLS_INLINE void cls_mask_lit(cls_group* q, intV cov) {
     }
 }
 
+/* Alpha: the position of covered lanes divided by c (half positions arrive divided:
+ * the host's conversion to camera-relative half does it). */
+CLS_INLINE void cls_unpremultiply_group(cls_group* q) {
+#if HAS_ALPHA && GB_FORMAT != CLS_GB_HALF
+    q->p = cls_vec3(cls_unpremultiply(q->p.x, q->inv_c), cls_unpremultiply(q->p.y, q->inv_c),
+                    cls_unpremultiply(q->p.z, q->inv_c));
+#else
+    (void)q;
+#endif
+}
+
 /* The group of `count` pixels from index `first` (count <= 0: an empty group). A
  * partial group (0 < count < VW) is loaded lane by lane, clamped to its last pixel, so
  * nothing past first + count is read. */
 CLS_INLINE cls_group cls_load_group(__global const GB_POS_T* gpx, __global const GB_POS_T* gpy,
                                     __global const GB_POS_T* gpz, __global const GB_NRM_T* gnx,
                                     __global const GB_NRM_T* gny, __global const GB_NRM_T* gnz,
-                                    __global const float* gcov, size_t first, int count) {
+                                    __global const float* gcov, __global const float* galpha, size_t first,
+                                    int count) {
     cls_group q;
     q.first = first;
     q.count = count;
+#if HAS_ALPHA
+    q.c = (floatV)0.0f;
+    q.inv_c = (floatV)1.0f;
+#endif
     if (count <= 0) {
         q.p.x = q.p.y = q.p.z = q.n.x = q.n.y = q.n.z = q.nm = (floatV)0.0f;
         q.lit = (intV)0;
         q.invalid = (intV)0;
         return q;
     }
+#if HAS_ALPHA
+    /* Alpha decides background (c <= 0, NaN); edge positions are divided by c below. */
+    q.c = cls_coverage(cls_load_plane(galpha, first, count));
+    const intV covered = MASK(q.c > 0.0f);
+    q.inv_c = cls_inv_coverage(q.c);
+#else
+    (void)galpha;
+    const intV covered = (intV)(-1);
+#endif
 #if VW > 1
     if (count < VW) {
         /* Partial group at a row's end: lane loads, clamped to the row. */
@@ -140,7 +169,8 @@ CLS_INLINE cls_group cls_load_group(__global const GB_POS_T* gpx, __global const
 #if HAS_COVERAGE
         lane.v &= MASK(cv.v > 0.0f);
 #endif
-        cls_mask_lit(&q, lane.v);
+        cls_mask_lit(&q, lane.v & covered);
+        cls_unpremultiply_group(&q);
         return q;
     }
 #endif
@@ -154,11 +184,12 @@ CLS_INLINE cls_group cls_load_group(__global const GB_POS_T* gpx, __global const
     /* Background: no coverage, or a normal that is exactly zero (oct16 carries
      * background in the coverage plane the host writes). */
 #if HAS_COVERAGE
-    cls_mask_lit(&q, MASK(VLOAD(0, gcov + first) > 0.0f));
+    cls_mask_lit(&q, MASK(VLOAD(0, gcov + first) > 0.0f) & covered);
 #else
     (void)gcov;
-    cls_mask_lit(&q, (intV)(-1));
+    cls_mask_lit(&q, covered);
 #endif
+    cls_unpremultiply_group(&q);
     return q;
 }
 

@@ -66,13 +66,15 @@ typedef struct {
     float pad0, pad1, pad2;
 } cls_pos_light;
 
-/* One material, ka premultiplied by the total ambient Ia (in double, on the host). */
+/* One material, ka premultiplied by the total ambient Ia (in double, on the host).
+ * ka_kd = 1: ka follows a per-pixel kd (KD_PLANE), and ka_ia holds Ia itself. */
 typedef struct {
     float ka_ia_r, ka_ia_g, ka_ia_b;
     float kd_r, kd_g, kd_b;
     float ks_r, ks_g, ks_b;
     float shininess;
-    float pad0, pad1;
+    float ka_kd;
+    float pad1;
 } cls_material;
 
 /* Per-frame constants. */

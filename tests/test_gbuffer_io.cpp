@@ -141,7 +141,7 @@ TEST_CASE("write_gbuffer_exr / read_gbuffer_exr round-trip, float and half", "[g
             CHECK(r.material[i] == g.material[i]);
             CHECK(r.coverage[i] == 1.0f);
         }
-        CHECK(report.channels == std::vector<std::string>{"P.X", "P.Y", "P.Z", "N.X", "N.Y", "N.Z", "material", "mask"});
+        CHECK(report.channels == std::vector<std::string>{"P.X", "P.Y", "P.Z", "N.X", "N.Y", "N.Z", "material", "mask", ""});
         CHECK_FALSE(report.half);
         CHECK(report.bad_pixels == 0);
         // The arrays are padded, the padding background.
@@ -214,9 +214,10 @@ TEST_CASE("channel names: P.x / P.R styles and Blender's passes", "[gbuffer_io]"
         CHECK(rep.channels == std::vector<std::string>{"ViewLayer.Position.X", "ViewLayer.Position.Y",
                                                        "ViewLayer.Position.Z", "ViewLayer.Normal.X",
                                                        "ViewLayer.Normal.Y", "ViewLayer.Normal.Z",
-                                                       "ViewLayer.IndexMA.X", "A"});
+                                                       "ViewLayer.IndexMA.X", "", "A"});
         CHECK(r.material_at(0) == 1u);
-        CHECK(!r.coverage.empty());
+        CHECK(r.coverage.empty()); // A is alpha, not a mask
+        CHECK(r.has_alpha());
     }
     SECTION("integer-valued float and half material channels") {
         for (TypeDesc t : {TypeDesc(TypeDesc::FLOAT), TypeDesc(TypeDesc::HALF)}) {

@@ -68,6 +68,10 @@ struct ShadeOptions {
     /// With culling, measure ShadeStats::lights_per_pixel from the tiles' masks: one
     /// blocking read-back per call, so off by default.
     bool cull_stats = false;
+    /// With a G-buffer that has alpha: a premultiplied RGBA image (Image::alpha filled)
+    /// or one composited over the scene's background (RGB, no alpha). Without alpha
+    /// it changes nothing.
+    AlphaOutput alpha = AlphaOutput::Premultiplied;
 };
 
 /// What one call did. Returned by the call (safe with several threads); last_stats()

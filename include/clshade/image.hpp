@@ -9,6 +9,16 @@
 
 namespace clshade {
 
+/// What shading does with a G-buffer's alpha (docs/model.md section 9).
+enum class AlphaOutput : std::uint8_t {
+    /// rgb = c I (background 0) and Image::alpha = c: an RGBA image, premultiplied.
+    Premultiplied,
+    /// rgb = c I + (1 - c) background, no Image::alpha: an RGB image, composited over
+    /// the scene's background colour.
+    Composite,
+};
+const char* to_string(AlphaOutput a) noexcept;
+
 /// Linear float RGB, interleaved, row-major, y down. `rgb` holds
 /// 3 * padded_pixels(width*height) floats.
 struct Image {

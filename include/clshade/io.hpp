@@ -40,6 +40,10 @@ struct GBufferReadOptions {
     /// false: the first bad pixel (NaN/Inf, bad material index) throws. true: every bad
     /// pixel becomes background and is listed in the report instead.
     bool lenient = false;
+    /// The layer to read (`ViewLayer` for `ViewLayer.Position.X`; in a multi-part file a
+    /// part name can be the layer). Empty: the only layer that holds a position; with
+    /// more than one the read fails, listing them.
+    std::string layer;
 
     /// Defaults of the size limits: 16384 pixels a side (as `clshade render`), 2^26
     /// pixels in all (8192 x 8192, about 2.3 GB while read).
@@ -58,7 +62,8 @@ struct GBufferReadOptions {
 
 /// The bytes a width x height GBuffer holds (a read takes up to twice as much while
 /// it decodes).
-std::size_t gbuffer_bytes(int width, int height, bool with_material = true, bool with_coverage = false);
+std::size_t gbuffer_bytes(int width, int height, bool with_material = true, bool with_coverage = false,
+                          int extra_planes = 0);
 
 /// One bad pixel: (x, y) from the top-left, the channel as named in the file.
 struct GBufferIssue {
@@ -68,10 +73,22 @@ struct GBufferIssue {
     std::string what; ///< e.g. "NaN", "inf", "material index 7 out of range [0, 2)"
 };
 
+/// One channel the reader took, and what for.
+struct GBufferChannelUse {
+    std::string role;    ///< "position.x" .. "normal.z", "material", "mask", "alpha", "kd.r" .. "ks.b"
+    std::string channel; ///< as named in the file (multi-part: qualified by the part, see read_gbuffer_exr)
+    int part = 0;        ///< the part (subimage) it came from
+    std::string type;    ///< "half", "float", "uint"
+};
+
 struct GBufferReadReport {
-    /// The file's channels that were used, in the order P.xyz, N.xyz, material, coverage
-    /// (the last two empty when absent).
+    /// The file's channels that were used, in the order P.xyz, N.xyz, material, mask,
+    /// alpha (the last three empty when absent).
     std::vector<std::string> channels;
+    /// Every channel taken and its role (position, normal, then the optional ones present).
+    std::vector<GBufferChannelUse> taken;
+    std::string layer;            ///< the layer read ("" for unlayered names)
+    int parts = 1;                ///< parts (subimages) in the file
     bool half = false;            ///< position or normal stored as half
     std::size_t bad_pixels = 0;   ///< lenient mode: how many pixels were made background
     std::vector<GBufferIssue> issues; ///< the first kMaxIssues of them, scanline order
@@ -80,14 +97,19 @@ struct GBufferReadReport {
 
 /// Reads a G-buffer from an OpenEXR file (half or float channels; see docs/formats.md for the
 /// accepted channel names; a Blender material index pass `*.IndexMA.X` is accepted as
-/// `material`). Throws IoError for a missing, unreadable, truncated or non-EXR file and
-/// FileValidationError for missing channels or bad pixel values. The data window is
-/// the image (its origin is ignored). Only a regular file is opened (a FIFO or a
-/// device is an IoError, not a wait). The passes are looked for across all parts of a
-/// multi-part file (a part's name standing for the layer of its channels); when more
-/// than one layer holds a position (or, with none in the position's layer, a normal),
-/// the error lists the layers. An image above options' size limits, or whose last
-/// chunk is missing (truncated), fails before its buffers are allocated.
+/// `material`, `A`, `alpha` or the layer's `Combined.A` / `A` as alpha, `DiffCol` / `kd`
+/// and `GlossCol` / `ks` as per-pixel colours). Throws IoError for a missing,
+/// unreadable, truncated or non-EXR file and FileValidationError for missing channels
+/// or bad pixel values. The data window is the image; its origin and the display
+/// window are kept (GBuffer::origin_x, origin_y, display). Only a regular file is
+/// opened (a FIFO or a device is an IoError, not a wait). The passes are looked for
+/// across all parts of a multi-part file: a part's name stands for a missing layer or
+/// pass prefix (`X` in part `ViewLayer.Position`, `Position.X` in part `ViewLayer`;
+/// a name with a layer already, `ViewLayer.Position.X`, is kept). When more than one
+/// layer holds a position and options.layer is empty, the error lists the layers; a
+/// missing channel's error lists every part's channels. Only the channels used are
+/// decoded. An image above options' size limits, or whose last chunk is missing
+/// (truncated), fails before its buffers are allocated.
 GBuffer read_gbuffer_exr(const std::string& path, const GBufferReadOptions& options = {},
                          GBufferReadReport* report = nullptr);
 

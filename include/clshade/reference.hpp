@@ -210,22 +210,71 @@ float saturate_to_float(T x) {
     return float(std::max(x, T(0)));
 }
 
-/// Reference shading of a whole G-buffer (background pixels get the background).
-/// Runs in T and rounds to float at the end.
+/// The material of pixel i (docs/model.md section 10): the indexed one, with kd and ks
+/// from the G-buffer's colour passes where it has them, divided by the coverage c
+/// (unpremultiplied), and ka = kd where the material follows kd.
+inline Material pixel_material(const GBuffer& g, std::size_t i, const Scene& scene, double c = 1.0) {
+    Material m = scene.materials.at(g.material_at(i));
+    if (g.has_kd()) {
+        m.kd = dvec3(double(g.kd_r[i]), double(g.kd_g[i]), double(g.kd_b[i])) / c;
+        if (m.ka_follows_kd) m.ka = m.kd;
+    }
+    if (g.has_ks()) m.ks = dvec3(double(g.ks_r[i]), double(g.ks_g[i]), double(g.ks_b[i])) / c;
+    return m;
+}
+
+/// The lit colour of pixel i (not background), unpremultiplied: with alpha, P and the
+/// colour passes divided by c = min(alpha, 1) first (docs/model.md section 9).
 template <class T>
-Image shade_image(const GBuffer& g, const Scene& scene) {
+vec3<T> shade_gbuffer_point(const GBuffer& g, std::size_t i, const Scene& scene) {
+    const double c = double(g.coverage_at(i));
+    const Material m = pixel_material(g, i, scene, c);
+    vec3<T> P(T(g.px[i]), T(g.py[i]), T(g.pz[i]));
+    if (g.has_alpha()) P = vec3<T>(T(double(g.px[i]) / c), T(double(g.py[i]) / c), T(double(g.pz[i]) / c));
+    const vec3<T> N(T(g.nx[i]), T(g.ny[i]), T(g.nz[i]));
+    const Surface<T> s = make_surface(scene, P, N, T(m.shininess));
+    return compose(scene, m, light_sums(scene, s), s);
+}
+
+/// Pixel i as the output holds it (docs/model.md section 9), not yet saturated: without
+/// alpha the lit colour or the background; with alpha c I (background 0) when
+/// premultiplied, c I + (1 - c) background when composited. `alpha_out`, if given,
+/// receives the output alpha (c, 0 at background; 1 without alpha).
+template <class T>
+vec3<T> shade_gbuffer_pixel(const GBuffer& g, std::size_t i, const Scene& scene,
+                            AlphaOutput mode = AlphaOutput::Premultiplied, T* alpha_out = nullptr) {
+    const vec3<T> bg(scene.background);
+    const bool bgpix = g.is_background(i);
+    if (!g.has_alpha()) {
+        if (alpha_out) *alpha_out = T(1);
+        return bgpix ? bg : shade_gbuffer_point<T>(g, i, scene);
+    }
+    const T c = bgpix ? T(0) : T(g.coverage_at(i));
+    if (alpha_out) *alpha_out = c;
+    const vec3<T> I = bgpix ? vec3<T>(T(0)) : shade_gbuffer_point<T>(g, i, scene);
+    if (mode == AlphaOutput::Premultiplied) return c * I;
+    return c * I + (T(1) - c) * bg;
+}
+
+/// Reference shading of a whole G-buffer (background pixels get the background; with
+/// alpha, shade_gbuffer_pixel's output and Image::alpha when premultiplied). Runs in T
+/// and rounds to float at the end. The windows are carried to the image.
+template <class T>
+Image shade_image(const GBuffer& g, const Scene& scene, AlphaOutput mode = AlphaOutput::Premultiplied) {
     Image out(g.width, g.height);
+    out.origin_x = g.origin_x;
+    out.origin_y = g.origin_y;
+    out.display = g.display;
+    const bool alpha = g.has_alpha() && mode == AlphaOutput::Premultiplied;
+    if (alpha) out.alpha.assign(padded_pixels(g.pixel_count()), 0.0f);
     const std::size_t n = g.pixel_count();
     for (std::size_t i = 0; i < n; ++i) {
         float* o = &out.rgb[3 * i];
-        if (g.is_background(i)) {
-            for (int c = 0; c < 3; ++c) o[c] = float(scene.background[c]);
-            continue;
-        }
-        vec3<T> P(T(g.px[i]), T(g.py[i]), T(g.pz[i]));
-        vec3<T> N(T(g.nx[i]), T(g.ny[i]), T(g.nz[i]));
-        vec3<T> I = shade_point<T>(scene, P, N, g.material_at(i));
-        for (int c = 0; c < 3; ++c) o[c] = saturate_to_float(I[c]);
+        T a = T(1);
+        const vec3<T> I = shade_gbuffer_pixel<T>(g, i, scene, mode, &a);
+        for (int c = 0; c < 3; ++c) o[c] = g.is_background(i) && !g.has_alpha() ? float(scene.background[c])
+                                                                                  : saturate_to_float(I[c]);
+        if (alpha) out.alpha[i] = float(a);
     }
     return out;
 }

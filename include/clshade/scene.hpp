@@ -72,6 +72,10 @@ struct Material {
     dvec3 kd{0.7};
     dvec3 ks{0.3};
     double shininess = 32.0;
+    /// Where the G-buffer has a per-pixel diffuse colour (docs/model.md section 10): true
+    /// (the presets) makes ka follow that per-pixel kd; false keeps this ka. Without a
+    /// colour pass it changes nothing.
+    bool ka_follows_kd = false;
 
     /// ka = kd = color, ks = white: the highlight takes the light's colour.
     static Material plastic(dvec3 color, double shininess);

@@ -65,6 +65,10 @@ FrameInputs Dispatcher::inputs_of(const GBuffer& g, const Scene& scene, Precisio
     for (int c = 0; c < 6; ++c) in.planes[c] = src[c]->data();
     in.plane_bytes = padded * sizeof(float);
     if (!g.coverage.empty()) in.coverage = g.coverage.data();
+    if (g.has_alpha()) in.alpha = g.alpha.data();
+    const AlignedVector<float>* colour[6] = {&g.kd_r, &g.kd_g, &g.kd_b, &g.ks_r, &g.ks_g, &g.ks_b};
+    for (int c = 0; c < 6; ++c)
+        if (!colour[c]->empty()) in.colour[c] = colour[c]->data();
     if (in.gb_format == CLS_GB_HALF) {
         in.origin = scene.eye;
         encode_half(g, scene.eye, padded, half_planes_);
@@ -97,6 +101,9 @@ FrameInputs Dispatcher::inputs_of(const EncodedGBuffer::Data& e, const Scene& sc
         if (in.gb_format == CLS_GB_OCT16) in.planes[3] = in.planes[4] = in.planes[5] = e.oct_plane.data();
     }
     if (!e.coverage.empty()) in.coverage = e.coverage.data();
+    if (!e.alpha.empty()) in.alpha = e.alpha.data();
+    for (std::size_t c = 0; c < 6; ++c)
+        if (!e.colour[c].empty()) in.colour[c] = e.colour[c].data();
     if (!e.material.empty()) {
         in.material = e.material.data();
         in.uniform_material = e.uniform_material;
@@ -172,6 +179,9 @@ Packed Dispatcher::plan(const FrameInputs& in, const Scene& scene, const ShadeOp
     const bool has_material = in.material != nullptr;
     SurfaceTraits s;
     s.has_coverage = in.coverage != nullptr;
+    s.has_alpha = in.alpha != nullptr;
+    s.has_kd = in.colour[0] != nullptr;
+    s.has_ks = in.colour[3] != nullptr;
     s.has_material_plane = has_material;
     s.uniform_material = has_material ? in.uniform_material : true;
     s.uniform_index = in.first_material < scene.materials.size() ? in.first_material : 0;
@@ -197,7 +207,7 @@ void Dispatcher::prepare(const FrameInputs& in, const Scene& scene, const ShadeO
 }
 
 std::size_t Dispatcher::run(const FrameInputs& in, const Scene& scene, const ShadeOptions& o, float* out,
-                            std::size_t out_floats, ShadeStats& st) {
+                            std::size_t out_floats, ShadeStats& st, float* out_alpha) {
     const std::size_t npix = std::size_t(in.width) * std::size_t(in.height);
     const std::size_t padded = padded_pixels(npix);
     Packed pk = plan(in, scene, o);
@@ -227,6 +237,12 @@ std::size_t Dispatcher::run(const FrameInputs& in, const Scene& scene, const Sha
     const cl::Buffer& mat = in.material == nullptr ? upload(dummy_material_, kMaterialZero, 1)
                                                    : wrap(6, in.material, padded * 4);
     const cl::Buffer& cov = in.coverage != nullptr ? wrap(7, in.coverage, padded * sizeof(float)) : planes[0];
+    // Absent planes are bound to a plane the kernel has (it compiles no read of them).
+    const cl::Buffer& alpha = in.alpha != nullptr ? wrap(8, in.alpha, padded * sizeof(float)) : planes[0];
+    std::array<const cl::Buffer*, 6> colour;
+    for (int c = 0; c < 6; ++c)
+        colour[std::size_t(c)] =
+            in.colour[c] != nullptr ? &wrap(9 + c, in.colour[c], padded * sizeof(float)) : &planes[0];
     const cl::Buffer& dirs_b = upload(dirs_, rec.dirs.data(), rec.dirs.size());
     const cl::Buffer& points_b = upload(points_, rec.points.data(), rec.points.size());
     const cl::Buffer& spots_b = upload(spots_, rec.spots.data(), rec.spots.size());
@@ -236,6 +252,10 @@ std::size_t Dispatcher::run(const FrameInputs& in, const Scene& scene, const Sha
     const std::size_t mask_words = tiles * std::max<cls_uint>(f.cull_words, 1);
     const cl::Buffer& masks_b = masks_.ensure(context_, CL_MEM_READ_WRITE, mask_words * 4);
     const cl::Buffer& out_b = output_.wrap(context_, CL_MEM_WRITE_ONLY, out, out_floats * sizeof(float));
+    const bool alpha_out = ft.has_alpha && !ft.alpha_composite;
+    if (alpha_out && out_alpha == nullptr) throw Error("shading with alpha needs an alpha plane to write");
+    const cl::Buffer& out_alpha_b =
+        alpha_out ? output_alpha_.wrap(context_, CL_MEM_WRITE_ONLY, out_alpha, padded * sizeof(float)) : out_b;
     // The counter only ever grows: a frame's count is the difference (mod 2^32), so no
     // command resets it per frame.
     const bool fresh = invalid_counter_.bytes == 0;
@@ -251,14 +271,14 @@ std::size_t Dispatcher::run(const FrameInputs& in, const Scene& scene, const Sha
     const std::size_t per_item = std::size_t(ft.vw * ft.pixvec);
     if (ft.cull) {
         cl::Kernel& k = look.program->cull;
-        bind(k, CullArgs{&planes, &cov, &f, &points_b, &spots_b, &masks_b});
+        bind(k, CullArgs{&planes, &cov, &alpha, &f, &points_b, &spots_b, &masks_b});
         // One work-item per tile; on a CPU also one per work-group (no work-item loop
         // for PoCL to split into regions).
         queue_.enqueueNDRangeKernel(k, cl::NullRange, cl::NDRange(f.tiles_x, tiles_y),
                                     per_item > 1 ? cl::NDRange(1, 1) : cl::NullRange, nullptr, &events[1]);
     }
     cl::Kernel& k = look.program->shade;
-    bind(k, ShadeArgs{&planes, &mat, &cov, &out_b, &f, &dirs_b, &points_b, &spots_b, &areas_b, &mats_b,
+    bind(k, ShadeArgs{&planes, &mat, &cov, &alpha, &colour, &out_b, &out_alpha_b, &f, &dirs_b, &points_b, &spots_b, &areas_b, &mats_b,
                       &masks_b, &counter});
     if (ft.cull) {
         if (per_item > 1) { // CPU: one work-item per tile, looping over its rows
@@ -282,6 +302,10 @@ std::size_t Dispatcher::run(const FrameInputs& in, const Scene& scene, const Sha
     // is a round trip through PoCL's worker threads.
     void* mapped = queue_.enqueueMapBuffer(out_b, CL_FALSE, CL_MAP_READ, 0, out_floats * sizeof(float));
     queue_.enqueueUnmapMemObject(out_b, mapped);
+    if (alpha_out) {
+        void* mapped_alpha = queue_.enqueueMapBuffer(out_alpha_b, CL_FALSE, CL_MAP_READ, 0, padded * sizeof(float));
+        queue_.enqueueUnmapMemObject(out_alpha_b, mapped_alpha);
+    }
     cls_uint total = 0;
     queue_.enqueueReadBuffer(counter, CL_TRUE, 0, 4, &total);
     const std::size_t invalid = std::size_t(cls_uint(total - invalid_total_)) + in.host_invalid;

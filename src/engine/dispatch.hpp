@@ -28,6 +28,8 @@ struct FrameInputs {
     bool uniform_material = true;
     std::uint32_t first_material = 0;
     const float* coverage = nullptr;   ///< null: none
+    const float* alpha = nullptr;      ///< null: none (docs/model.md section 9)
+    const float* colour[6] = {};       ///< kd r g b, ks r g b; null: the material's
     glm::dvec3 origin{0.0};            ///< positions are relative to it (half)
     std::size_t host_invalid = 0;      ///< lit pixels the encoding made background (oct16)
     bool allow_cull = true;            ///< a 2-D image (not vertices or facets)
@@ -55,11 +57,12 @@ public:
 
     /// The program `in` would use, built now unless cached (build_ms, cache_hit, build_options).
     void prepare(const FrameInputs& in, const Scene& scene, const ShadeOptions& o, ShadeStats& st);
-    /// Shades `in` into `out` (3 floats per pixel, padded). Adds to st's kernel_ms,
+    /// Shades `in` into `out` (3 floats per pixel, padded) and, with alpha and
+    /// AlphaOutput::Premultiplied, the coverage into `out_alpha` (1 float per pixel, padded). Adds to st's kernel_ms,
     /// build_ms and invalid_pixels; returns the invalid pixels of this dispatch (the
     /// caller reports them unless o.mask_invalid).
     std::size_t run(const FrameInputs& in, const Scene& scene, const ShadeOptions& o, float* out,
-                    std::size_t out_floats, ShadeStats& st);
+                    std::size_t out_floats, ShadeStats& st, float* out_alpha = nullptr);
 
 private:
     Packed plan(const FrameInputs& in, const Scene& scene, const ShadeOptions& o) const;
@@ -72,8 +75,8 @@ private:
     cl::Context context_;
     cl::CommandQueue queue_;
     ProgramCache cache_;
-    std::array<HostBuffer, 8> inputs_;
-    HostBuffer output_;
+    std::array<HostBuffer, 15> inputs_; ///< 6 planes, material, coverage, alpha, 6 colour planes
+    HostBuffer output_, output_alpha_;
     GrowBuffer dirs_, points_, spots_, areas_, materials_, masks_, dummy_material_;
     GrowBuffer invalid_counter_;
     cls_uint invalid_total_ = 0; ///< the counter's value after the last dispatch

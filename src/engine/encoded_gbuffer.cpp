@@ -36,6 +36,13 @@ EncodedGBuffer::EncodedGBuffer(const GBuffer& g, Precision precision, const dvec
         }
     }
     if (!g.coverage.empty()) copy(g.coverage, d->coverage);
+    if (g.has_alpha()) copy(g.alpha, d->alpha);
+    const AlignedVector<float>* colour[6] = {&g.kd_r, &g.kd_g, &g.kd_b, &g.ks_r, &g.ks_g, &g.ks_b};
+    for (int c = 0; c < 6; ++c)
+        if (!colour[c]->empty()) copy(*colour[c], d->colour[std::size_t(c)]);
+    d->origin_x = g.origin_x;
+    d->origin_y = g.origin_y;
+    d->display = g.display;
     d->invalid_pixels = detail::find_invalid(g, d->invalid_field, d->invalid_message, false);
     const AlignedVector<float>* src[6] = {&g.px, &g.py, &g.pz, &g.nx, &g.ny, &g.nz};
     if (gbf == CLS_GB_HALF) {

@@ -53,6 +53,22 @@ detail::SelectedDevice open_device(const EngineOptions& o) {
     return detail::select_device(o.device);
 }
 
+/// The image's alpha plane and windows for a G-buffer with these (docs/model.md section
+/// 9): an alpha plane where the input has alpha and the output is premultiplied, none
+/// otherwise. Returns the plane to write, or null.
+float* prepare_alpha(Image& out, bool has_alpha, const ShadeOptions& o, int origin_x, int origin_y,
+                     const Window& display) {
+    out.origin_x = origin_x;
+    out.origin_y = origin_y;
+    out.display = display;
+    if (!has_alpha || o.alpha != AlphaOutput::Premultiplied) {
+        out.alpha = AlignedVector<float>();
+        return nullptr;
+    }
+    out.alpha.resize(padded_pixels(out.pixel_count()));
+    return out.alpha.data();
+}
+
 /// A one-row G-buffer of n points (vertices), with a material plane.
 GBuffer points_gbuffer(std::size_t n) { return GBuffer(int(n), n > 0 ? 1 : 0, true, false); }
 
@@ -159,9 +175,12 @@ ShadeStats Engine::shade(const GBuffer& gbuffer, const Scene& scene, Image& out,
         if (out.width != gbuffer.width || out.height != gbuffer.height ||
             out.rgb.size() < 3 * padded_pixels(gbuffer.pixel_count()))
             out = Image(gbuffer.width, gbuffer.height);
+        float* alpha = prepare_alpha(out, gbuffer.has_alpha(), options, gbuffer.origin_x, gbuffer.origin_y,
+                                     gbuffer.display);
         if (gbuffer.pixel_count() == 0) return;
         const detail::FrameInputs in = im.dispatcher.inputs_of(gbuffer, scene, options.precision);
-        if (im.dispatcher.run(in, scene, options, out.rgb.data(), out.rgb.size(), st) > 0 && !options.mask_invalid) {
+        if (im.dispatcher.run(in, scene, options, out.rgb.data(), out.rgb.size(), st, alpha) > 0 &&
+            !options.mask_invalid) {
             std::string field, message;
             detail::find_invalid(gbuffer, field, message, true);
             throw ValidationError(field, message);
@@ -189,9 +208,11 @@ ShadeStats Engine::shade(const EncodedGBuffer& gbuffer, const Scene& scene, Imag
         const std::size_t npix = std::size_t(e.width) * std::size_t(e.height);
         if (out.width != e.width || out.height != e.height || out.rgb.size() < 3 * padded_pixels(npix))
             out = Image(e.width, e.height);
+        float* alpha = prepare_alpha(out, !e.alpha.empty(), options, e.origin_x, e.origin_y, e.display);
         if (npix == 0) return;
         const detail::FrameInputs in = im.dispatcher.inputs_of(e, scene, options);
-        if (im.dispatcher.run(in, scene, options, out.rgb.data(), out.rgb.size(), st) > 0 && !options.mask_invalid)
+        if (im.dispatcher.run(in, scene, options, out.rgb.data(), out.rgb.size(), st, alpha) > 0 &&
+            !options.mask_invalid)
             throw ValidationError(e.invalid_field, e.invalid_message);
     });
 }

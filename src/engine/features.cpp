@@ -29,6 +29,10 @@ std::string Features::defines() const {
     def("FOG_MODE", fog_mode);
     def("UNIFORM_MATERIAL", uniform_material);
     def("HAS_COVERAGE", has_coverage);
+    def("HAS_ALPHA", has_alpha);
+    def("ALPHA_COMPOSITE", alpha_composite);
+    def("KD_PLANE", kd_plane);
+    def("KS_PLANE", ks_plane);
     def("CULL", cull);
     return o.str();
 }
@@ -77,6 +81,11 @@ Features derive_features(const Scene& scene, const SceneRecords& r, const ShadeO
     Features ft;
     const bool uniform = uniform_material(o, s);
     ft.has_coverage = s.has_coverage;
+    // Alpha and colour planes are data too: both kernels compile what the G-buffer has.
+    ft.has_alpha = s.has_alpha;
+    ft.alpha_composite = s.has_alpha && o.alpha == AlphaOutput::Composite;
+    ft.kd_plane = s.has_kd;
+    ft.ks_plane = s.has_ks;
     ft.math_mode = math_code(o.precision);
     ft.gb_format = gb_code(o.precision);
     ft.spec_blinn = scene.specular == SpecularModel::BlinnPhong; // a model, not a feature
@@ -90,6 +99,7 @@ Features derive_features(const Scene& scene, const SceneRecords& r, const ShadeO
         ft.has_specular = false;
         for (const cls_material& m : r.materials)
             ft.has_specular = ft.has_specular || m.ks_r > 0 || m.ks_g > 0 || m.ks_b > 0;
+        ft.has_specular = ft.has_specular || s.has_ks; // per-pixel ks
         if (uniform && ft.has_specular) {
             const double sh = scene.materials.at(s.uniform_index).shininess;
             if (sh >= 1 && sh <= 64 && sh == std::floor(sh)) ft.spec_int = int(sh);
@@ -122,7 +132,7 @@ Features derive_features(const Scene& scene, const SceneRecords& r, const ShadeO
 
 Packed pack(const Scene& scene, const ShadeOptions& o, const SurfaceTraits& s, const glm::dvec3& origin) {
     Packed pk;
-    pk.records = pack_records(scene, o, uniform_material(o, s), s.uniform_index, origin);
+    pk.records = pack_records(scene, o, uniform_material(o, s), s.uniform_index, origin, s.has_kd);
     pk.features = derive_features(scene, pk.records, o, s);
     if (pk.features.cull)
         pk.records.frame.cull_words = cls_uint((pk.records.points.size() + pk.records.spots.size() + 31) / 32);

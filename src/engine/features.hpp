@@ -29,6 +29,9 @@ struct Features {
     int fog_mode = CLS_FOG_RUNTIME; ///< CLS_FOG_*; CLS_FOG_RUNTIME: the frame's, read at run time
     bool uniform_material = false;
     bool has_coverage = true;
+    bool has_alpha = false;         ///< coverage from alpha: unpremultiply, premultiply (coverage.cl)
+    bool alpha_composite = false;   ///< with alpha: composite over the background, no alpha plane
+    bool kd_plane = false, ks_plane = false; ///< per-pixel kd / ks planes
     bool cull = false;
 
     /// The #define prolog, one per line, in a fixed order (part of the cache key).
@@ -55,6 +58,8 @@ struct SurfaceTraits {
     bool uniform_material = true;     ///< every pixel has material `uniform_index`
     std::uint32_t uniform_index = 0;  ///< in range of the scene's materials
     bool allow_cull = false;          ///< tiles are meaningful (a 2-D image, float positions)
+    bool has_alpha = false;           ///< an alpha plane (coverage, premultiplied passes)
+    bool has_kd = false, has_ks = false; ///< per-pixel colour planes
 };
 
 /// Whether the program reads one material rather than gathering per pixel: the

@@ -68,6 +68,20 @@ void check_gbuffer(const GBuffer& g) {
     check("nx", g.nx.size(), false); check("ny", g.ny.size(), false); check("nz", g.nz.size(), false);
     check("material", g.material.size(), true);
     check("coverage", g.coverage.size(), true);
+    check("alpha", g.alpha.size(), true);
+    auto triple = [&](const char* name, const AlignedVector<float>& r, const AlignedVector<float>& gg,
+                      const AlignedVector<float>& b) {
+        const bool any = !r.empty() || !gg.empty() || !b.empty();
+        if (any && (r.empty() || gg.empty() || b.empty()))
+            throw ValidationError(std::string("gbuffer.") + name,
+                                  "has only some of its r, g, b planes (all three or none)");
+        const std::string n(name);
+        check((n + "_r").c_str(), r.size(), true);
+        check((n + "_g").c_str(), gg.size(), true);
+        check((n + "_b").c_str(), b.size(), true);
+    };
+    triple("kd", g.kd_r, g.kd_g, g.kd_b);
+    triple("ks", g.ks_r, g.ks_g, g.ks_b);
 }
 
 std::uint16_t float_to_half(float f) {
@@ -144,6 +158,7 @@ std::uint32_t oct_encode(float x, float y, float z) {
 void encode_half(const GBuffer& g, const glm::dvec3& eye, std::size_t padded,
                  std::array<AlignedVector<std::uint16_t>, 6>& half_planes) {
     for (auto& h : half_planes) h.resize(padded);
+    const float* alpha = g.alpha.empty() ? nullptr : g.alpha.data();
     parallel_for(padded, [&](std::size_t lo, std::size_t hi) {
         constexpr std::size_t kBlock = 1024;
         alignas(64) float tmp[6][kBlock];
@@ -151,16 +166,20 @@ void encode_half(const GBuffer& g, const glm::dvec3& eye, std::size_t padded,
             const std::size_t n = std::min(kBlock, hi - b);
             for (std::size_t i = 0; i < n; ++i) { // vectorised by the compiler
                 const std::size_t j = b + i;
-                tmp[0][i] = float(double(g.px[j]) - eye.x);
-                tmp[1][i] = float(double(g.py[j]) - eye.y);
-                tmp[2][i] = float(double(g.pz[j]) - eye.z);
+                // Alpha: the premultiplied position divided by c in double, before it is
+                // made camera-relative (docs/model.md section 9).
+                const double c = alpha ? double(std::min(alpha[j], 1.0f)) : 1.0;
+                const double k = alpha && c > 0 ? 1.0 / c : 1.0;
+                tmp[0][i] = float(double(g.px[j]) * k - eye.x);
+                tmp[1][i] = float(double(g.py[j]) * k - eye.y);
+                tmp[2][i] = float(double(g.pz[j]) * k - eye.z);
                 const double x = g.nx[j], y = g.ny[j], z = g.nz[j];
                 const double m = std::max(std::fabs(x), std::max(std::fabs(y), std::fabs(z)));
                 // In double, dividing by the largest component first: any length,
                 // 1e-30 or 1e30 or denormal, keeps its direction; then normalise.
                 const bool keep = m > 0 && m <= std::numeric_limits<double>::max();
-                const double k = keep ? 1.0 / m : 1.0;
-                const double ux = x * k, uy = y * k, uz = z * k;
+                const double kn = keep ? 1.0 / m : 1.0;
+                const double ux = x * kn, uy = y * kn, uz = z * kn;
                 const double inv = 1.0 / std::sqrt(std::max(ux * ux + uy * uy + uz * uz, 1e-30));
                 tmp[3][i] = keep ? float(ux * inv) : float(x); // zero and non-finite stay
                 tmp[4][i] = keep ? float(uy * inv) : float(y);

@@ -25,7 +25,8 @@ void floats_to_halves(float* in, std::uint16_t* out, std::size_t n);
 /// direction (zero, or a component NaN/Inf) encodes as 0, what background pixels hold.
 std::uint32_t oct_encode(float x, float y, float z);
 
-/// Half G-buffer: positions relative to `eye` and unit normals, `padded` pixels.
+/// Half G-buffer: positions relative to `eye` and unit normals, `padded` pixels. With
+/// alpha, positions are unpremultiplied (P / c where c > 0) on the way.
 void encode_half(const GBuffer& g, const glm::dvec3& eye, std::size_t padded,
                  std::array<AlignedVector<std::uint16_t>, 6>& half_planes);
 /// Octahedral normals and an explicit coverage plane; returns how many lit pixels had
@@ -48,6 +49,10 @@ struct EncodedGBuffer::Data {
     std::array<AlignedVector<std::uint16_t>, 6> half_planes;   ///< half
     AlignedVector<std::uint32_t> oct_plane;                    ///< oct16 normals
     AlignedVector<float> coverage;                             ///< oct16: always; else as given
+    AlignedVector<float> alpha;                                ///< as given (half: positions divided by it)
+    std::array<AlignedVector<float>, 6> colour;                ///< kd r g b, ks r g b; empty: none
+    int origin_x = 0, origin_y = 0;                            ///< the G-buffer's windows
+    Window display;
     AlignedVector<std::uint32_t> material;                     ///< empty: all 0
     bool uniform_material = true;
     std::uint32_t first_material = 0;

@@ -13,23 +13,27 @@ using Planes = std::array<cl::Buffer, 6>;
 
 /// deferred.cl:
 ///   shade_deferred(gpx, gpy, gpz, gnx, gny, gnz, const uint* gmat, const float* gcov,
-///                  float* out, const cls_frame frame, const cls_dir_light* dirs,
+///                  const float* galpha, gkd_r, gkd_g, gkd_b, gks_r, gks_g, gks_b,
+///                  float* out, float* out_alpha, const cls_frame frame, const cls_dir_light* dirs,
 ///                  const cls_pos_light* points, spots, areas, const cls_material* mats,
 ///                  const uint* cull_masks, volatile uint* invalid_count)
 struct ShadeArgs {
     const Planes* planes;
-    const cl::Buffer *material, *coverage, *out;
+    const cl::Buffer *material, *coverage, *alpha;
+    const std::array<const cl::Buffer*, 6>* colour; ///< kd r g b, ks r g b
+    const cl::Buffer *out, *out_alpha;
     const cls_frame* frame;
     const cl::Buffer *dirs, *points, *spots, *areas, *materials, *cull_masks, *invalid_count;
 };
 void bind(cl::Kernel& shade_deferred, const ShadeArgs& a);
 
 /// cull.cl:
-///   cull_tiles(gpx, gpy, gpz, gnx, gny, gnz (float), const float* gcov, const cls_frame frame,
+///   cull_tiles(gpx, gpy, gpz, gnx, gny, gnz (float), const float* gcov, const float* galpha,
+///              const cls_frame frame,
 ///              const cls_pos_light* points, spots, uint* masks)
 struct CullArgs {
     const Planes* planes;
-    const cl::Buffer* coverage;
+    const cl::Buffer *coverage, *alpha;
     const cls_frame* frame;
     const cl::Buffer *points, *spots, *masks;
 };

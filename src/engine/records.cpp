@@ -116,11 +116,14 @@ void pack_light(const Light& l, const glm::dvec3& origin, const ShadeOptions& o,
     }
 }
 
-cls_material pack_material(const Material& m, const glm::dvec3& Ia) {
+cls_material pack_material(const Material& m, const glm::dvec3& Ia, bool per_pixel_kd) {
     cls_material r{};
-    r.ka_ia_r = to_float_sat(m.ka.x * Ia.x);
-    r.ka_ia_g = to_float_sat(m.ka.y * Ia.y);
-    r.ka_ia_b = to_float_sat(m.ka.z * Ia.z);
+    const bool follow = per_pixel_kd && m.ka_follows_kd; // ka = the pixel's kd: the kernel multiplies
+    const glm::dvec3 ka = follow ? glm::dvec3(1.0) : m.ka;
+    r.ka_ia_r = to_float_sat(ka.x * Ia.x);
+    r.ka_ia_g = to_float_sat(ka.y * Ia.y);
+    r.ka_ia_b = to_float_sat(ka.z * Ia.z);
+    r.ka_kd = follow ? 1.0f : 0.0f;
     r.kd_r = float(m.kd.x); r.kd_g = float(m.kd.y); r.kd_b = float(m.kd.z);
     r.ks_r = float(m.ks.x); r.ks_g = float(m.ks.y); r.ks_b = float(m.ks.z);
     r.shininess = float(m.shininess);
@@ -130,14 +133,14 @@ cls_material pack_material(const Material& m, const glm::dvec3& Ia) {
 } // namespace
 
 SceneRecords pack_records(const Scene& scene, const ShadeOptions& o, bool uniform_material,
-                          std::uint32_t uniform_index, const glm::dvec3& origin) {
+                          std::uint32_t uniform_index, const glm::dvec3& origin, bool per_pixel_kd) {
     SceneRecords pk;
     for (const Light& l : scene.lights) pack_light(l, origin, o, pk);
 
     const glm::dvec3 Ia = scene.total_ambient();
-    if (uniform_material) pk.materials.push_back(pack_material(scene.materials.at(uniform_index), Ia));
+    if (uniform_material) pk.materials.push_back(pack_material(scene.materials.at(uniform_index), Ia, per_pixel_kd));
     else
-        for (const Material& m : scene.materials) pk.materials.push_back(pack_material(m, Ia));
+        for (const Material& m : scene.materials) pk.materials.push_back(pack_material(m, Ia, per_pixel_kd));
 
     cls_frame& f = pk.frame;
     split(scene.eye.x - origin.x, f.ex, f.elx);

@@ -31,8 +31,10 @@ double threshold_radius(const Light& l, double threshold);
 
 /// The scene's records. Positions are relative to `origin` (what the G-buffer's are
 /// relative to: the eye for half, else 0). `uniform_material`: only material
-/// `uniform_index` is packed; else every material. Materials carry ka * Ia.
+/// `uniform_index` is packed; else every material. Materials carry ka * Ia, or (with
+/// `per_pixel_kd`, for a material whose ka follows kd) Ia and ka_kd = 1.
 SceneRecords pack_records(const Scene& scene, const ShadeOptions& o, bool uniform_material,
-                          std::uint32_t uniform_index, const glm::dvec3& origin = glm::dvec3(0.0));
+                          std::uint32_t uniform_index, const glm::dvec3& origin = glm::dvec3(0.0),
+                          bool per_pixel_kd = false);
 
 } // namespace clshade::detail

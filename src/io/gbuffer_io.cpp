@@ -29,6 +29,7 @@ struct Channel {
     int part = -1;
     int index = -1;
     std::string name;
+    std::string part_name; ///< multi-part files: the part's name
     explicit operator bool() const { return index >= 0; }
 };
 
@@ -36,11 +37,47 @@ bool ends_with(const std::string& s, const std::string& suffix) {
     return s.size() >= suffix.size() && s.compare(s.size() - suffix.size(), suffix.size(), suffix) == 0;
 }
 
+/// The channels, part by part in a multi-part file ("part 0 'Position': ViewLayer.Position.X, ...;
+/// part 1 ..."), up to 24 names a part.
 std::string list_channels(const std::vector<Channel>& channels) {
+    int parts = 0;
+    for (const Channel& c : channels) parts = std::max(parts, c.part + 1);
     std::string s;
-    for (std::size_t i = 0; i < channels.size() && i < 24; ++i) s += (i ? ", " : "") + channels[i].name;
-    if (channels.size() > 24) s += ", ... (" + std::to_string(channels.size()) + " in all)";
+    for (int p = 0; p < parts; ++p) {
+        std::string part;
+        std::size_t k = 0, in_part = 0;
+        for (const Channel& c : channels) {
+            if (c.part != p) continue;
+            ++in_part;
+            if (k++ < 24) part += (k > 1 ? ", " : "") + c.name;
+        }
+        if (in_part > 24) part += ", ... (" + std::to_string(in_part) + " in all)";
+        if (parts > 1) {
+            std::string name;
+            for (const Channel& c : channels)
+                if (c.part == p) name = c.part_name;
+            part = "part " + std::to_string(p) + " '" + name + "': " + (part.empty() ? "none" : part);
+        }
+        s += (s.empty() ? "" : "; ") + part;
+    }
     return s.empty() ? "none" : s;
+}
+
+/// A channel's name in a multi-part file, with the part's name standing for a missing
+/// layer or pass prefix: a name with two or more dots (`ViewLayer.Position.X`) or one
+/// starting with the part's name is kept; `X` in part `ViewLayer.Position` and
+/// `Position.X` in part `ViewLayer` become `ViewLayer.Position.X`, as does `Position.X`
+/// in part `ViewLayer.Position` (the pass given twice).
+std::string qualified_name(const std::string& part, const std::string& name) {
+    if (part.empty() || name.rfind(part + ".", 0) == 0) return name;
+    if (std::count(name.begin(), name.end(), '.') >= 2) return name;
+    const std::size_t dot = name.find('.');
+    if (dot != std::string::npos) {
+        const std::string pass = name.substr(0, dot);
+        if (part == pass) return name; // the part is the pass: nothing is missing
+        if (ends_with(part, "." + pass)) return part.substr(0, part.size() - pass.size()) + name;
+    }
+    return part + "." + name;
 }
 
 /// `prefix` as a layer name for messages: "ViewLayer." -> "ViewLayer", "" -> "(none)".
@@ -110,28 +147,64 @@ public:
     }
 
     /// The one vector to use: in `prefer_layer` if there is one there, else the only one;
-    /// std::nullopt when there is none.
+    /// std::nullopt when there is none. `required_layer`: the user's choice (with its
+    /// '.'), an error when no vector is in it.
     std::optional<Vector> choose(const std::vector<Vector>& found, const std::optional<std::string>& prefer_layer,
-                                 const char* what) const {
+                                 const char* what, const std::string& required_layer = "") const {
+        auto listing = [&] {
+            std::string list;
+            for (const Vector& v : found)
+                list += (list.empty() ? "" : "; ") + layer_name(v.layer) + " (" + v.ch[0].name + ", " +
+                        v.ch[1].name + ", " + v.ch[2].name + ")";
+            return list;
+        };
+        if (!required_layer.empty()) {
+            for (const Vector& v : found)
+                if (v.layer == required_layer) return v;
+            if (found.empty()) return std::nullopt;
+            throw FileValidationError(file_, required_layer.substr(0, required_layer.size() - 1),
+                                      std::string("no ") + what + " in this layer; the layers holding one: " +
+                                          listing());
+        }
         if (found.empty()) return std::nullopt;
         if (prefer_layer)
             for (const Vector& v : found)
                 if (v.layer == *prefer_layer) return v;
         if (found.size() == 1) return found[0];
-        std::string list;
-        for (const Vector& v : found)
-            list += (list.empty() ? "" : "; ") + layer_name(v.layer) + " (" + v.ch[0].name + ", " + v.ch[1].name +
-                    ", " + v.ch[2].name + ")";
         throw FileValidationError(file_, found[1].ch[0].name,
                                   "ambiguous " + std::string(what) + ": " + std::to_string(found.size()) +
-                                      " layers hold one: " + list +
-                                      " (choosing a layer is not supported yet: keep one of them in the file)");
+                                      " layers hold one: " + listing() +
+                                      " (pick one with --layer NAME, GBufferReadOptions::layer)");
+    }
+
+    /// A colour pass `<layer><pass>.R/G/B` for the first of `passes` present (in the
+    /// layer, then without one); all three channels or none (a partial one throws).
+    std::optional<std::array<Channel, 3>> colour(std::initializer_list<const char*> passes,
+                                                 const std::string& layer, const char* what) const {
+        static const char* const kComp[3] = {"R", "G", "B"};
+        for (const std::string& prefix : {layer, std::string()}) {
+            for (const char* pass : passes) {
+                std::array<Channel, 3> ch;
+                int have = 0;
+                for (int k = 0; k < 3; ++k)
+                    if ((ch[std::size_t(k)] = named(prefix + pass + "." + kComp[k]))) ++have;
+                if (have == 3) return ch;
+                if (have > 0)
+                    for (int k = 0; k < 3; ++k)
+                        if (!ch[std::size_t(k)])
+                            throw FileValidationError(file_, prefix + pass + "." + kComp[k],
+                                                      std::string("missing ") + what + " channel (the file has " +
+                                                          list_channels(channels_) + ")");
+            }
+            if (layer.empty()) break;
+        }
+        return std::nullopt;
     }
 
     std::array<Channel, 3> required(const std::string& short_name, const std::string& blender_name,
                                     const char* what, const std::optional<std::string>& prefer_layer,
-                                    std::string* layer = nullptr) const {
-        if (auto v = choose(vectors(short_name, blender_name, what), prefer_layer, what)) {
+                                    std::string* layer = nullptr, const std::string& required_layer = "") const {
+        if (auto v = choose(vectors(short_name, blender_name, what), prefer_layer, what, required_layer)) {
             if (layer) *layer = v->layer;
             return v->ch;
         }
@@ -143,12 +216,15 @@ public:
     }
 
     /// The first of `names` in `layer`, else without a layer, else (`blender_pass`,
-    /// "IndexMA") the first `*.<pass>.X`.
+    /// "IndexMA") the first `*.<pass>.X`. Layered names (`Combined.A`) are only
+    /// looked for in the layer.
     Channel first_of(std::initializer_list<const char*> names, const char* blender_pass,
                      const std::string& layer) const {
         for (const std::string& prefix : {layer, std::string()})
-            for (const char* n : names)
+            for (const char* n : names) {
+                if (prefix.empty() && !layer.empty() && std::strchr(n, '.') != nullptr) continue;
                 if (Channel c = named(prefix + n)) return c;
+            }
         if (blender_pass) {
             const std::string tail = std::string(blender_pass) + ".X";
             if (Channel c = named(layer + tail)) return c;
@@ -209,7 +285,7 @@ GBuffer read_gbuffer_exr(const std::string& path, const GBufferReadOptions& opti
     auto in = detail::open_image(path, "openexr");
 
     // The channels of every part; in a multi-part file each name is qualified by its
-    // part's name (the part stands for the layer) unless it already starts with it.
+    // part's name where that stands for a missing layer or pass (qualified_name).
     std::vector<OIIO::ImageSpec> parts;
     for (int s = 0; in->seek_subimage(s, 0); ++s) parts.push_back(in->spec());
     if (parts.empty()) throw IoError(path + ": no image in the file");
@@ -217,24 +293,43 @@ GBuffer read_gbuffer_exr(const std::string& path, const GBufferReadOptions& opti
     for (int s = 0; s < int(parts.size()); ++s) {
         const OIIO::ImageSpec& si = parts[std::size_t(s)];
         const std::string part = parts.size() > 1 ? si.get_string_attribute("oiio:subimagename") : "";
-        for (int c = 0; c < si.nchannels; ++c) {
-            std::string name = si.channelnames[std::size_t(c)];
-            if (!part.empty() && name.rfind(part + ".", 0) != 0) name = part + "." + name;
-            all.push_back(Channel{s, c, name});
-        }
+        for (int c = 0; c < si.nchannels; ++c)
+            all.push_back(Channel{s, c, qualified_name(part, si.channelnames[std::size_t(c)]), part});
     }
 
     const ChannelFinder finder(path, all);
     std::string layer;
-    const std::array<Channel, 3> P = finder.required("P", "Position", "position", std::nullopt, &layer);
-    const std::array<Channel, 3> N = finder.required("N", "Normal", "normal", layer);
+    const std::string wanted = options.layer.empty() ? "" : options.layer + ".";
+    const std::array<Channel, 3> P = finder.required("P", "Position", "position", std::nullopt, &layer, wanted);
+    const std::array<Channel, 3> N = finder.required("N", "Normal", "normal", layer, nullptr, wanted);
     const Channel material = finder.first_of({"material"}, "IndexMA", layer);
-    const Channel coverage = finder.first_of({"mask", "A"}, nullptr, layer);
+    const Channel mask = finder.first_of({"mask"}, nullptr, layer);
+    const Channel alpha = finder.first_of({"Combined.A", "A", "alpha"}, nullptr, layer);
+    const std::optional<std::array<Channel, 3>> kd = finder.colour({"DiffCol", "kd"}, layer, "diffuse colour");
+    const std::optional<std::array<Channel, 3>> ks = finder.colour({"GlossCol", "ks"}, layer, "specular colour");
 
-    // Every part the passes come from: one size, no deep data, within the limits.
+    // Every channel used, with its role.
+    struct Use {
+        const char* role;
+        Channel ch;
+    };
+    std::vector<Use> uses;
+    static const char* const kP[3] = {"position.x", "position.y", "position.z"};
+    static const char* const kN[3] = {"normal.x", "normal.y", "normal.z"};
+    static const char* const kKd[3] = {"kd.r", "kd.g", "kd.b"};
+    static const char* const kKs[3] = {"ks.r", "ks.g", "ks.b"};
+    for (int c = 0; c < 3; ++c) uses.push_back({kP[c], P[std::size_t(c)]});
+    for (int c = 0; c < 3; ++c) uses.push_back({kN[c], N[std::size_t(c)]});
+    if (material) uses.push_back({"material", material});
+    if (mask) uses.push_back({"mask", mask});
+    if (alpha) uses.push_back({"alpha", alpha});
+    if (kd) for (int c = 0; c < 3; ++c) uses.push_back({kKd[c], (*kd)[std::size_t(c)]});
+    if (ks) for (int c = 0; c < 3; ++c) uses.push_back({kKs[c], (*ks)[std::size_t(c)]});
+
+    // Every part the passes come from: one data window, no deep data, within the limits.
     std::vector<int> used;
-    for (const Channel* c : {&P[0], &P[1], &P[2], &N[0], &N[1], &N[2], &material, &coverage})
-        if (*c && std::find(used.begin(), used.end(), c->part) == used.end()) used.push_back(c->part);
+    for (const Use& u : uses)
+        if (std::find(used.begin(), used.end(), u.ch.part) == used.end()) used.push_back(u.ch.part);
     const OIIO::ImageSpec& spec = parts[std::size_t(P[0].part)];
     for (int part : used) {
         const OIIO::ImageSpec& si = parts[std::size_t(part)];
@@ -244,8 +339,10 @@ GBuffer read_gbuffer_exr(const std::string& path, const GBufferReadOptions& opti
                           std::to_string(si.height));
         if (si.width != spec.width || si.height != spec.height || si.x != spec.x || si.y != spec.y)
             throw IoError(path + ": the parts holding the G-buffer differ in their data windows (" +
-                          std::to_string(spec.width) + " x " + std::to_string(spec.height) + " and " +
-                          std::to_string(si.width) + " x " + std::to_string(si.height) + ")");
+                          std::to_string(spec.width) + " x " + std::to_string(spec.height) + " at (" +
+                          std::to_string(spec.x) + ", " + std::to_string(spec.y) + ") and " +
+                          std::to_string(si.width) + " x " + std::to_string(si.height) + " at (" +
+                          std::to_string(si.x) + ", " + std::to_string(si.y) + "))");
     }
     {
         const std::uint64_t pixels = std::uint64_t(spec.width) * std::uint64_t(spec.height);
@@ -255,20 +352,27 @@ GBuffer read_gbuffer_exr(const std::string& path, const GBufferReadOptions& opti
                           " pixels) is above the limit of " + std::to_string(options.max_side) +
                           " pixels a side and " + std::to_string(options.max_pixels) + " pixels in all");
     }
-    for (int part : used) {
-        for (const Channel* c : {&P[0], &P[1], &P[2], &N[0], &N[1], &N[2], &material, &coverage})
-            if (*c && c->part == part) {
-                probe_end_chunks(*in, path, part, parts[std::size_t(part)], c->index);
+    for (int part : used)
+        for (const Use& u : uses)
+            if (u.ch.part == part) {
+                probe_end_chunks(*in, path, part, parts[std::size_t(part)], u.ch.index);
                 break;
             }
-    }
+    const int extra = (alpha ? 1 : 0) + (kd ? 3 : 0) + (ks ? 3 : 0);
     if (options.before_allocate)
         options.before_allocate(spec.width, spec.height,
-                                gbuffer_bytes(spec.width, spec.height, bool(material), bool(coverage)));
+                                gbuffer_bytes(spec.width, spec.height, bool(material), bool(mask), extra));
 
     const int w = spec.width, h = spec.height;
     const std::size_t n = std::size_t(w) * std::size_t(h);
-    GBuffer g(w, h, bool(material), bool(coverage));
+    GBuffer g(w, h, bool(material), bool(mask));
+    if (alpha) g.add_alpha();
+    if (kd) g.add_kd();
+    if (ks) g.add_ks();
+    // Where the pixels lie: the data window's origin, and the display window.
+    g.origin_x = spec.x;
+    g.origin_y = spec.y;
+    g.display = Window{spec.full_x, spec.full_y, spec.full_width, spec.full_height};
     float* const soa[] = {g.px.data(), g.py.data(), g.pz.data(), g.nx.data(), g.ny.data(), g.nz.data()};
 
     // The float channels, read in runs of adjacent channels (one decompression pass each).
@@ -280,7 +384,14 @@ GBuffer read_gbuffer_exr(const std::string& path, const GBufferReadOptions& opti
     std::vector<Target> targets;
     for (int c = 0; c < 3; ++c) targets.push_back({P[c].part, P[c].index, soa[c]});
     for (int c = 0; c < 3; ++c) targets.push_back({N[c].part, N[c].index, soa[3 + c]});
-    if (coverage) targets.push_back({coverage.part, coverage.index, g.coverage.data()});
+    if (mask) targets.push_back({mask.part, mask.index, g.coverage.data()});
+    if (alpha) targets.push_back({alpha.part, alpha.index, g.alpha.data()});
+    float* const kd_dst[3] = {g.kd_r.data(), g.kd_g.data(), g.kd_b.data()};
+    float* const ks_dst[3] = {g.ks_r.data(), g.ks_g.data(), g.ks_b.data()};
+    for (int c = 0; c < 3; ++c) {
+        if (kd) targets.push_back({(*kd)[std::size_t(c)].part, (*kd)[std::size_t(c)].index, kd_dst[c]});
+        if (ks) targets.push_back({(*ks)[std::size_t(c)].part, (*ks)[std::size_t(c)].index, ks_dst[c]});
+    }
     auto format_of = [&](const Channel& c) { return parts[std::size_t(c.part)].channelformat(c.index); };
     const TypeDesc material_type = material ? format_of(material) : TypeDesc();
     const bool material_is_uint = material && (material_type.basetype == TypeDesc::UINT32 ||
@@ -296,9 +407,12 @@ GBuffer read_gbuffer_exr(const std::string& path, const GBufferReadOptions& opti
         return a.part != b.part ? a.part < b.part : a.channel < b.channel;
     });
     // In strips of rows: the decoding buffers stay a few MB whatever the image size
-    // (whole-image reads took another G-buffer's worth, twice, while reading).
-    const int strip = spec.tile_width > 0 ? std::max(spec.tile_height, 1) * std::max(1, 64 / std::max(spec.tile_height, 1))
-                                          : 64;
+    // (whole-image reads took another G-buffer's worth, twice, while reading), and a
+    // strip holds enough chunks (16 to 32 rows each) for OpenEXR's threads to decode
+    // in parallel.
+    const int strip = spec.tile_width > 0
+                          ? std::max(spec.tile_height, 1) * std::max(1, 256 / std::max(spec.tile_height, 1))
+                          : 256;
     std::vector<float> run;
     for (int y0 = 0; y0 < h; y0 += strip) {
         const int y1 = std::min(h, y0 + strip);
@@ -333,11 +447,26 @@ GBuffer read_gbuffer_exr(const std::string& path, const GBufferReadOptions& opti
     for (const Channel& c : P) rep.channels.push_back(c.name);
     for (const Channel& c : N) rep.channels.push_back(c.name);
     rep.channels.push_back(material.name);
-    rep.channels.push_back(coverage.name);
+    rep.channels.push_back(mask.name);
+    rep.channels.push_back(alpha.name);
+    rep.layer = layer_name(layer) == "(no layer)" ? "" : layer_name(layer);
+    rep.parts = int(parts.size());
+    for (const Use& u : uses) {
+        const TypeDesc t = format_of(u.ch);
+        rep.taken.push_back({u.role, u.ch.name, u.ch.part,
+                             t.basetype == TypeDesc::HALF ? "half" : t.basetype == TypeDesc::FLOAT ? "float" : "uint"});
+    }
     for (int c = 0; c < 3; ++c)
         rep.half = rep.half || format_of(P[c]).basetype == TypeDesc::HALF ||
                    format_of(N[c]).basetype == TypeDesc::HALF;
 
+    const float* const colour[6] = {g.kd_r.data(), g.kd_g.data(), g.kd_b.data(),
+                                    g.ks_r.data(), g.ks_g.data(), g.ks_b.data()};
+    const Channel* colour_ch[6] = {};
+    for (int c = 0; c < 3; ++c) {
+        if (kd) colour_ch[c] = &(*kd)[std::size_t(c)];
+        if (ks) colour_ch[3 + c] = &(*ks)[std::size_t(c)];
+    }
     const std::size_t material_count = options.material_count;
     std::optional<GBufferIssue> first;
     std::size_t bad = 0;
@@ -348,16 +477,24 @@ GBuffer read_gbuffer_exr(const std::string& path, const GBufferReadOptions& opti
             auto flag = [&](const std::string& channel, std::string what) {
                 if (!issue) issue = GBufferIssue{x, y, channel, std::move(what)};
             };
-            if (coverage) {
+            if (alpha) { // alpha decides background (docs/model.md section 9)
+                const float a = g.alpha[i];
+                if (!std::isfinite(a)) flag(alpha.name, describe_nonfinite(a));
+                else if (!(a > 0.0f)) continue; // background: its values are ignored
+            }
+            if (mask && !issue) {
                 const float m = g.coverage[i];
-                if (!std::isfinite(m)) flag(coverage.name, describe_nonfinite(m));
-                else if (!(m > 0.0f)) continue; // background: its values are ignored
+                if (!std::isfinite(m)) flag(mask.name, describe_nonfinite(m));
+                else if (!(m > 0.0f)) continue;
             }
             if (!issue && g.nx[i] == 0.0f && g.ny[i] == 0.0f && g.nz[i] == 0.0f) continue;
             for (int c = 0; c < 6 && !issue; ++c) {
                 const float v = soa[c][i];
                 if (!std::isfinite(v)) flag(c < 3 ? P[c].name : N[c - 3].name, describe_nonfinite(v));
             }
+            for (int c = 0; c < 6 && !issue; ++c)
+                if (colour_ch[c] && !std::isfinite(colour[c][i]))
+                    flag(colour_ch[c]->name, describe_nonfinite(colour[c][i]));
             if (material && !issue) {
                 if (material_is_uint) {
                     const std::uint32_t m = g.material[i];
@@ -384,7 +521,8 @@ GBuffer read_gbuffer_exr(const std::string& path, const GBufferReadOptions& opti
             if (options.lenient) {
                 if (rep.issues.size() < GBufferReadReport::kMaxIssues) rep.issues.push_back(*issue);
                 for (float* a : soa) a[i] = 0.0f;
-                if (coverage) g.coverage[i] = 0.0f;
+                if (mask) g.coverage[i] = 0.0f;
+                if (alpha) g.alpha[i] = 0.0f;
                 if (material) g.material[i] = 0;
             }
         }
@@ -398,9 +536,10 @@ GBuffer read_gbuffer_exr(const std::string& path, const GBufferReadOptions& opti
     return g;
 }
 
-std::size_t gbuffer_bytes(int width, int height, bool with_material, bool with_coverage) {
+std::size_t gbuffer_bytes(int width, int height, bool with_material, bool with_coverage, int extra_planes) {
     if (width <= 0 || height <= 0) return 0;
-    const std::size_t arrays = 6 + (with_material ? 1 : 0) + (with_coverage ? 1 : 0);
+    const std::size_t arrays =
+        6 + (with_material ? 1 : 0) + (with_coverage ? 1 : 0) + std::size_t(std::max(extra_planes, 0));
     return padded_pixels(std::size_t(width) * std::size_t(height)) * arrays * sizeof(float);
 }
 

@@ -5,6 +5,10 @@
 
 namespace clshade {
 
+const char* to_string(AlphaOutput a) noexcept {
+    return a == AlphaOutput::Composite ? "composite" : "premultiplied";
+}
+
 Image::Image(int w, int h) : width(w), height(h), rgb(3 * padded_pixels(pixel_count()), 0.0f) {}
 
 std::uint8_t srgb_encode8(float linear) {

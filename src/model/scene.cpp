@@ -81,11 +81,11 @@ Light Light::area(dvec3 center, dvec3 u, dvec3 v, dvec3 color, int samples, Atte
 }
 
 Material Material::plastic(dvec3 color, double shininess) {
-    return Material{color, color, dvec3(1.0), shininess};
+    return Material{color, color, dvec3(1.0), shininess, true};
 }
 
 Material Material::metal(dvec3 color, double shininess) {
-    return Material{color, color, color, shininess};
+    return Material{color, color, color, shininess, true};
 }
 
 dvec3 Scene::total_ambient() const {

@@ -32,13 +32,12 @@ ReferenceImage reference_rows(const GBuffer& g, const Scene& scene, int row_step
         for (int x = 0; x < g.width; ++x) {
             const std::size_t i = g.index(x, y);
             double* o = &r.rgb[(std::size_t(k) * std::size_t(g.width) + std::size_t(x)) * 3];
-            if (g.is_background(i)) {
+            if (g.is_background(i) && !g.has_alpha()) {
                 for (int c = 0; c < 3; ++c) o[c] = scene.background[c];
                 continue;
             }
-            const reference::vec3<T> P(T(g.px[i]), T(g.py[i]), T(g.pz[i]));
-            const reference::vec3<T> N(T(g.nx[i]), T(g.ny[i]), T(g.nz[i]));
-            const reference::vec3<T> I = reference::shade_point<T>(scene, P, N, g.material_at(i));
+            // With alpha: premultiplied (docs/model.md section 9), background 0.
+            const reference::vec3<T> I = reference::shade_gbuffer_pixel<T>(g, i, scene);
             for (int c = 0; c < 3; ++c) {
                 // reference::saturate_to_float without the rounding: NaN and values
                 // beyond float range give FLT_MAX, negatives 0.

@@ -1,0 +1,387 @@
+// Alpha coverage and per-pixel colour passes (docs/model.md sections 9 and 10): the
+// kernels against the double reference with fractional coverage in every precision
+// mode, and Blender-style renders (2 x 2 box-filtered spheres over a plane) read from
+// the layouts renderers write, shaded and checked against the reference run on the
+// exact per-sample G-buffer.
+#include <catch2/catch.hpp>
+
+#include <clshade/io.hpp>
+
+#include <algorithm>
+#include <cmath>
+#include <random>
+
+#include "fixtures.hpp"
+#include "io_test_util.hpp"
+#include "support/blender_render.hpp"
+
+using namespace clshade;
+using namespace clshade::test;
+using clshade::testsupport::BlenderLayout;
+using clshade::testsupport::BlenderRender;
+
+namespace {
+
+/// The mode's tolerance (relative, floor 1e-3) against the double reference.
+double tolerance(Precision p) {
+    switch (p) {
+    case Precision::Precise: case Precision::Native: return kPreciseRel;
+    case Precision::Fast: return 5e-3;
+    case Precision::Half: return 2e-2;
+    case Precision::Oct16: return 2e-3;
+    }
+    return 0;
+}
+
+/// A random G-buffer with alpha: coverage in (0, 1] (some 0, some tiny), positions,
+/// normals and colours premultiplied by it; per-pixel kd and ks.
+GBuffer covered_gbuffer(std::uint32_t seed, int w, int h, bool kd, bool ks) {
+    GBuffer g = random_gbuffer(seed, w, h, 3);
+    g.add_alpha();
+    if (kd) g.add_kd();
+    if (ks) g.add_ks();
+    std::mt19937 rng(seed);
+    std::uniform_real_distribution<float> u(0.0f, 1.0f);
+    for (std::size_t i = 0; i < g.pixel_count(); ++i) {
+        const float r = u(rng);
+        const float c = r < 0.15f ? 0.0f : r < 0.2f ? 1e-3f : r < 0.6f ? 1.0f : u(rng);
+        g.alpha[i] = c;
+        if (c == 0.0f) { // a lossy codec's noise where alpha says background
+            g.nx[i] = -6e-8f;
+            continue;
+        }
+        for (auto* a : {&g.px, &g.py, &g.pz, &g.nx, &g.ny, &g.nz}) (*a)[i] *= c;
+        if (kd) g.kd_r[i] = c * u(rng), g.kd_g[i] = c * u(rng), g.kd_b[i] = c * u(rng);
+        if (ks) g.ks_r[i] = c * u(rng), g.ks_g[i] = c * u(rng), g.ks_b[i] = c * u(rng);
+    }
+    return g;
+}
+
+Scene coverage_scene() {
+    Scene s = random_scene(5, 6, 3, true);
+    s.background = {0.1, 0.2, 0.3};
+    s.materials[1].ka_follows_kd = true; // ka from the pixel's kd; the others keep theirs
+    return s;
+}
+
+void check_alpha(const Image& got, const Image& want) {
+    REQUIRE(got.alpha.size() >= got.pixel_count());
+    REQUIRE(want.alpha.size() >= want.pixel_count());
+    std::size_t differ = 0;
+    for (std::size_t i = 0; i < got.pixel_count(); ++i) differ += got.alpha[i] != want.alpha[i];
+    CHECK(differ == 0);
+}
+
+} // namespace
+
+TEST_CASE("fractional coverage and per-pixel colours match the reference in every mode", "[coverage]") {
+    const Scene s = coverage_scene();
+    for (int variant = 0; variant < 3; ++variant) {
+        const bool kd = variant != 1, ks = variant != 2;
+        const GBuffer g = covered_gbuffer(11 + std::uint32_t(variant), 53, 19, kd, ks);
+        for (AlphaOutput mode : {AlphaOutput::Premultiplied, AlphaOutput::Composite}) {
+            const Image want = reference::shade_image<double>(g, s, mode);
+            for (Precision p : all_precisions()) {
+                ShadeOptions o;
+                o.precision = p;
+                o.alpha = mode;
+                const Image got = engine().shade(g, s, o);
+                const ErrorMetrics e = compare(got, want);
+                INFO("kd " << kd << " ks " << ks << " " << to_string(mode) << " " << to_string(p) << ": "
+                           << e.describe());
+                CHECK(e.nonfinite == 0);
+                CHECK(e.negative == 0);
+                CHECK(e.max_rel <= tolerance(p));
+                if (mode == AlphaOutput::Premultiplied) check_alpha(got, want);
+                else CHECK(got.alpha.empty());
+                // The encoded path shades the same.
+                const EncodedGBuffer enc(g, p, s.eye);
+                const Image eg = engine().shade(enc, s, o);
+                const ErrorMetrics ee = compare(eg, want);
+                INFO("encoded: " << ee.describe());
+                CHECK(ee.max_rel <= tolerance(p));
+                if (mode == AlphaOutput::Premultiplied) check_alpha(eg, want);
+            }
+        }
+    }
+}
+
+TEST_CASE("coverage in the GPU-style kernels and with culling", "[coverage][vw1]") {
+    Scene s = coverage_scene();
+    for (Light& l : s.lights)
+        if (l.type == LightType::Point) l.range = 2.5; // the culled dispatch bounds unpremultiplied positions
+    const GBuffer g = covered_gbuffer(21, 45, 23, true, true);
+    EngineOptions eo;
+    eo.vector_width = 1;
+    Engine scalar(eo);
+    for (AlphaOutput mode : {AlphaOutput::Premultiplied, AlphaOutput::Composite}) {
+        ShadeOptions o;
+        o.alpha = mode;
+        const Image want = reference::shade_image<double>(g, s, mode);
+        for (Engine* e : {&scalar, &engine()}) {
+            const Image got = e->shade(g, s, o);
+            const ErrorMetrics m = compare(got, want);
+            INFO(to_string(mode) << ": " << m.describe());
+            CHECK(m.max_rel <= kPreciseRel);
+            if (mode == AlphaOutput::Premultiplied) check_alpha(got, want);
+        }
+    }
+}
+
+TEST_CASE("a G-buffer without alpha or colour passes compiles none of their code", "[coverage][specialise]") {
+    const Scene s = coverage_scene();
+    GBuffer plain = random_gbuffer(3, 16, 4, 3);
+    engine().shade(plain, s);
+    const std::string plain_opts = engine().last_stats().build_options;
+    CHECK_THAT(plain_opts, Catch::Matchers::Contains("#define HAS_ALPHA 0") &&
+                               Catch::Matchers::Contains("#define KD_PLANE 0") &&
+                               Catch::Matchers::Contains("#define KS_PLANE 0"));
+    const GBuffer g = covered_gbuffer(3, 16, 4, true, false);
+    const Image img = engine().shade(g, s);
+    CHECK_THAT(engine().last_stats().build_options, Catch::Matchers::Contains("#define HAS_ALPHA 1") &&
+                                                        Catch::Matchers::Contains("#define ALPHA_COMPOSITE 0") &&
+                                                        Catch::Matchers::Contains("#define KD_PLANE 1") &&
+                                                        Catch::Matchers::Contains("#define KS_PLANE 0"));
+    CHECK(img.alpha.size() >= img.pixel_count());
+    CHECK(engine().shade(plain, s).alpha.empty());
+}
+
+TEST_CASE("the G-buffer's windows are carried to the image", "[coverage]") {
+    GBuffer g = random_gbuffer(4, 20, 10, 3);
+    g.origin_x = -7;
+    g.origin_y = 12;
+    g.display = Window{0, 0, 640, 360};
+    const Scene s = coverage_scene();
+    const Image img = engine().shade(g, s);
+    CHECK(img.data_window() == (Window{-7, 12, 20, 10}));
+    CHECK(img.display_window() == (Window{0, 0, 640, 360}));
+    const Image enc = engine().shade(EncodedGBuffer(g, Precision::Half, s.eye), s, [] {
+        ShadeOptions o;
+        o.precision = Precision::Half;
+        return o;
+    }());
+    CHECK(enc.data_window() == (Window{-7, 12, 20, 10}));
+    CHECK(enc.display == g.display);
+}
+
+namespace {
+
+struct EdgeStats {
+    std::size_t background = 0, interior = 0, edge = 0, edge_outside = 0, mixed = 0, mixed_outside = 0;
+    double interior_rel = 0, edge_excess = 0;
+};
+
+/// Shades the file's G-buffer and holds it to the render's per-sample G-buffer:
+/// background exactly 0 with alpha 0; interior pixels (4 hits on one object) against
+/// the reference on the exact filtered inputs at `interior_tol`; edge pixels within the
+/// bound of the averaging (see docs/model.md section 9): per channel, the premultiplied
+/// output lies within c [min_s I_s, max_s I_s] of the pixel's hit samples' shades I_s,
+/// widened by half that range and by `interior_tol` relative.
+EdgeStats check_render(const GBuffer& read, const BlenderRender& r, const Scene& s, double interior_tol) {
+    EdgeStats st;
+    const Image img = engine().shade(read, s);
+    REQUIRE(img.alpha.size() >= img.pixel_count());
+    const GBuffer& f = r.filtered;
+    const GBuffer& smp = r.samples;
+    for (int y = 0; y < f.height; ++y)
+        for (int x = 0; x < f.width; ++x) {
+            const std::size_t i = f.index(x, y);
+            const float* got = img.at(x, y);
+            const int hits = r.hits[i];
+            if (hits == 0) {
+                ++st.background;
+                INFO("background pixel (" << x << ", " << y << ")");
+                REQUIRE(got[0] == 0.0f);
+                REQUIRE(got[1] == 0.0f);
+                REQUIRE(got[2] == 0.0f);
+                REQUIRE(img.alpha[i] == 0.0f);
+                continue;
+            }
+            REQUIRE(img.alpha[i] == float(hits) / 4.0f);
+            const double c = hits / 4.0;
+            if (hits == 4 && r.one_object[i]) {
+                ++st.interior;
+                const auto want = reference::shade_gbuffer_pixel<double>(f, i, s);
+                for (int k = 0; k < 3; ++k) {
+                    const double rel = std::fabs(got[k] - want[k]) / std::max(std::fabs(want[k]), 1e-3);
+                    st.interior_rel = std::max(st.interior_rel, rel);
+                }
+                continue;
+            }
+            if (hits == 4 || !r.one_object[i] && hits > 0) {
+                bool one = true;
+                std::uint32_t m0 = ~0u;
+                for (int sy = 0; sy < 2; ++sy)
+                    for (int sx = 0; sx < 2; ++sx) {
+                        const std::size_t j = smp.index(2 * x + sx, 2 * y + sy);
+                        if (smp.is_background(j)) continue;
+                        if (m0 != ~0u && smp.material[j] != m0) one = false;
+                        m0 = smp.material[j];
+                    }
+                if (!one) {
+                    // Samples on two objects: the averaged normal points where neither
+                    // does, so the shade need not lie between theirs. The bound is the
+                    // model's largest value at the averaged position for any normal:
+                    // ka Ia + sum_j att_j I_j (kd + ks) (n.L <= 1, spec <= 1).
+                    ++st.mixed;
+                    const Material m = reference::pixel_material(f, i, s, c);
+                    const glm::dvec3 P = glm::dvec3(f.px[i], f.py[i], f.pz[i]) / c;
+                    glm::dvec3 top = m.ka * s.total_ambient();
+                    for (const Light& l : s.lights) {
+                        if (l.type == LightType::Ambient) continue;
+                        const double att = l.type == LightType::Directional
+                                               ? 1.0
+                                               : reference::attenuation<double>(l, glm::length(l.position - P));
+                        top += att * l.color * (m.kd + m.ks);
+                    }
+                    for (int k = 0; k < 3; ++k)
+                        if (!(got[k] >= 0.0f && got[k] <= c * top[k] * (1 + interior_tol))) ++st.mixed_outside;
+                    continue;
+                }
+            }
+            ++st.edge;
+            glm::dvec3 lo(1e300), hi(-1e300);
+            for (int sy = 0; sy < 2; ++sy)
+                for (int sx = 0; sx < 2; ++sx) {
+                    const std::size_t j = smp.index(2 * x + sx, 2 * y + sy);
+                    if (smp.is_background(j)) continue;
+                    const auto I = reference::shade_gbuffer_point<double>(smp, j, s);
+                    lo = glm::min(lo, I);
+                    hi = glm::max(hi, I);
+                }
+            for (int k = 0; k < 3; ++k) {
+                const double margin = 0.5 * (hi[k] - lo[k]) + interior_tol * std::max(hi[k], 1e-3);
+                const double a = c * (lo[k] - margin), b = c * (hi[k] + margin);
+                const double excess = std::max(a - got[k], got[k] - b);
+                if (excess > 0) {
+                    ++st.edge_outside;
+                    st.edge_excess = std::max(st.edge_excess, excess);
+                }
+            }
+        }
+    return st;
+}
+
+} // namespace
+
+TEST_CASE("Blender-style renders relight: alpha, edges, windows, layouts", "[coverage][blender]") {
+    test::TempDir dir;
+    const Scene s = testsupport::blender_scene();
+    const int W = 96, H = 54;
+    const BlenderRender full = testsupport::blender_render(W, H, Window{0, 0, W, H});
+    struct Case {
+        const char* name;
+        BlenderLayout layout;
+        Window window;
+        double tol;
+    };
+    using Parts = BlenderLayout::Parts;
+    const Case cases[] = {
+        {"zip, float", {"zip", false}, {0, 0, W, H}, kPreciseRel},
+        {"zip, half", {"zip", true}, {0, 0, W, H}, 2e-2},
+        {"piz, half", {"piz", true}, {0, 0, W, H}, 2e-2},
+        // DWAA is lossy (*.Y even in float, R/G/B in half): measured 8.8% at worst inside.
+        {"dwaa, float", {"dwaa", false}, {0, 0, W, H}, 0.15},
+        {"dwaa, half", {"dwaa", true}, {0, 0, W, H}, 0.15},
+        {"cropped data window", {"zip", false}, {18, 6, 60, 40}, kPreciseRel},
+        {"negative data window (overscan)", {"zip", false}, {-6, -4, W + 12, H + 8}, kPreciseRel},
+        {"multi-part, full names", {"zip", false, Parts::FullNames}, {0, 0, W, H}, kPreciseRel},
+        {"multi-part, short names", {"zip", false, Parts::ShortNames}, {0, 0, W, H}, kPreciseRel},
+    };
+    for (const Case& c : cases) {
+        INFO(c.name);
+        const BlenderRender r = c.window == full.window ? full : testsupport::blender_render(W, H, c.window);
+        const std::string path = dir.file("render.exr");
+        testsupport::write_blender_exr(path, r, c.layout);
+        GBufferReadReport rep;
+        const GBuffer g = read_gbuffer_exr(path, GBufferReadOptions{3}, &rep);
+        CHECK(rep.layer == "ViewLayer");
+        CHECK(g.data_window() == c.window);
+        CHECK(g.display_window() == (Window{0, 0, W, H}));
+        REQUIRE(g.has_alpha());
+        REQUIRE(g.has_kd());
+        REQUIRE(g.has_ks());
+        CHECK(g.coverage.empty());
+        for (std::size_t i = 0; i < g.pixel_count(); ++i) REQUIRE(g.alpha[i] == r.filtered.alpha[i]);
+        const EdgeStats st = check_render(g, r, s, c.tol);
+        INFO("background " << st.background << ", interior " << st.interior << " (max rel " << st.interior_rel
+                           << "), edge " << st.edge << " (outside the bound: " << st.edge_outside
+                           << ", by up to " << st.edge_excess << "), on two objects " << st.mixed << " (outside: "
+                           << st.mixed_outside << ")");
+        CHECK(st.background > 0);
+        CHECK(st.edge > 0);
+        CHECK(st.interior_rel <= c.tol);
+        CHECK(st.edge_outside == 0);
+        CHECK(st.mixed > 0);
+        CHECK(st.mixed_outside == 0);
+        const Image img = engine().shade(g, s);
+        CHECK(img.data_window() == c.window);
+        CHECK(img.display_window() == (Window{0, 0, W, H}));
+    }
+}
+
+TEST_CASE("Blender-style renders: two view layers, --layer, and the channels taken", "[coverage][blender]") {
+    test::TempDir dir;
+    const BlenderRender r = testsupport::blender_render(32, 18, Window{0, 0, 32, 18});
+    const std::string path = dir.file("layers.exr");
+    BlenderLayout layout{"zip", false};
+    layout.two_layers = true;
+    testsupport::write_blender_exr(path, r, layout);
+    try {
+        read_gbuffer_exr(path);
+        FAIL("two layers read without a choice");
+    } catch (const FileValidationError& e) {
+        CHECK_THAT(std::string(e.what()), Catch::Matchers::Contains("ambiguous position") &&
+                                              Catch::Matchers::Contains("ViewLayer (ViewLayer.Position.X") &&
+                                              Catch::Matchers::Contains("Layer2 (Layer2.Position.X") &&
+                                              Catch::Matchers::Contains("--layer"));
+    }
+    GBufferReadOptions o;
+    o.layer = "Layer2";
+    GBufferReadReport rep;
+    const GBuffer g2 = read_gbuffer_exr(path, o, &rep);
+    CHECK(rep.layer == "Layer2");
+    REQUIRE(g2.has_kd());
+    for (std::size_t i = 0; i < g2.pixel_count(); ++i) REQUIRE(g2.kd_r[i] == float(r.filtered.kd_r[i] * 0.5));
+    bool alpha_from_combined = false;
+    for (const GBufferChannelUse& u : rep.taken)
+        if (u.role == "alpha") alpha_from_combined = u.channel == "Layer2.Combined.A";
+    CHECK(alpha_from_combined);
+    o.layer = "ViewLayer";
+    const GBuffer g1 = read_gbuffer_exr(path, o);
+    for (std::size_t i = 0; i < g1.pixel_count(); ++i) REQUIRE(g1.kd_r[i] == r.filtered.kd_r[i]);
+    o.layer = "Nope";
+    try {
+        read_gbuffer_exr(path, o);
+        FAIL("a missing layer was read");
+    } catch (const FileValidationError& e) {
+        CHECK(e.path() == "Nope");
+        CHECK_THAT(std::string(e.what()), Catch::Matchers::Contains("ViewLayer") && Catch::Matchers::Contains("Layer2"));
+    }
+    // Multi-part with the layers in parts: a missing pass lists every part's channels.
+    layout.parts = BlenderLayout::Parts::ShortNames;
+    layout.two_layers = false;
+    testsupport::write_blender_exr(path, r, layout);
+    const GBuffer mp = read_gbuffer_exr(path);
+    CHECK(mp.has_alpha());
+}
+
+TEST_CASE("composited output: edges over the background colour, background exact", "[coverage][blender]") {
+    Scene s = testsupport::blender_scene();
+    s.background = {0.25, 0.5, 0.75};
+    const BlenderRender r = testsupport::blender_render(48, 27, Window{0, 0, 48, 27});
+    ShadeOptions o;
+    o.alpha = AlphaOutput::Composite;
+    const Image img = engine().shade(r.filtered, s, o);
+    CHECK(img.alpha.empty());
+    const Image pre = engine().shade(r.filtered, s);
+    for (std::size_t i = 0; i < img.pixel_count(); ++i) {
+        const float c = r.filtered.alpha[i];
+        for (int k = 0; k < 3; ++k) {
+            const float want = r.hits[i] == 0 ? float(s.background[k])
+                                              : pre.rgb[3 * i + k] + (1.0f - c) * float(s.background[k]);
+            if (r.hits[i] == 0) REQUIRE(img.rgb[3 * i + std::size_t(k)] == want);
+            else REQUIRE(img.rgb[3 * i + std::size_t(k)] == Approx(want).epsilon(1e-5).margin(1e-6));
+        }
+    }
+}
