@@ -385,3 +385,39 @@ TEST_CASE("composited output: edges over the background colour, background exact
         }
     }
 }
+
+#include <clshade/scene_io.hpp>
+#include <nlohmann/json.hpp>
+
+#include "cli_test_util.hpp"
+
+TEST_CASE("clshade shade --layer, and --json says which channels were taken for what", "[coverage][cli]") {
+    test::TempDir dir;
+    const BlenderRender r = testsupport::blender_render(32, 18, Window{4, -2, 24, 20});
+    BlenderLayout layout{"zip", false};
+    layout.two_layers = true;
+    testsupport::write_blender_exr(dir.file("render.exr"), r, layout);
+    test::write_file(dir.file("scene.json"), scene_to_json(testsupport::blender_scene()));
+    const std::string base = "shade --json --quiet --scene " + test::q(dir.file("scene.json")) + " " +
+                             test::q(dir.file("render.exr")) + " -o " + test::q(dir.file("out.exr"));
+    const test::Result amb = test::run(dir, base);
+    CHECK(amb.code == 1);
+    CHECK_THAT(amb.out + amb.err, Catch::Matchers::Contains("ambiguous position") && Catch::Matchers::Contains("Layer2"));
+    const test::Result ok = test::run(dir, base + " --layer Layer2");
+    INFO(ok.err);
+    REQUIRE(ok.code == 0);
+    const nlohmann::json j = nlohmann::json::parse(ok.out);
+    const auto& f = j["frames"][0];
+    CHECK(f["layer"] == "Layer2");
+    CHECK(f["alpha"] == true);
+    CHECK(f["channels"]["position.x"]["channel"] == "Layer2.Position.X");
+    CHECK(f["channels"]["normal.z"]["channel"] == "Layer2.Normal.Z");
+    CHECK(f["channels"]["alpha"]["channel"] == "Layer2.Combined.A");
+    CHECK(f["channels"]["kd.g"]["channel"] == "Layer2.DiffCol.G");
+    CHECK(f["channels"]["ks.b"]["channel"] == "Layer2.GlossCol.B");
+    CHECK(f["channels"]["material"]["channel"] == "Layer2.IndexMA.X");
+    CHECK(f["channels"]["position.x"]["type"] == "float");
+    CHECK(!f["channels"].contains("mask"));
+    CHECK(test::run(dir, base + " --layer Layer2 --alpha composite").code == 0);
+    CHECK(test::run(dir, base + " --layer Layer2 --alpha bogus").code == 2);
+}

@@ -61,6 +61,9 @@ struct Record {
     int width = 0, height = 0;
     std::size_t bad_pixels = 0;
     std::vector<GBufferIssue> issues;
+    std::string layer;                    ///< the layer read
+    std::vector<GBufferChannelUse> taken; ///< the channels read, and what for
+    bool alpha = false;
     double read_ms = 0, kernel_ms = 0, shade_ms = 0, write_ms = 0;
 };
 
@@ -188,6 +191,13 @@ nlohmann::ordered_json record_json(const Record& r) {
     j["height"] = r.height;
     j["pixels"] = std::size_t(r.width) * std::size_t(r.height);
     j["bad_pixels"] = r.bad_pixels;
+    if (!r.taken.empty()) {
+        j["layer"] = r.layer;
+        j["alpha"] = r.alpha;
+        auto& ch = j["channels"] = nlohmann::ordered_json::object();
+        for (const GBufferChannelUse& u : r.taken)
+            ch[u.role] = {{"channel", u.channel}, {"part", u.part}, {"type", u.type}};
+    }
     if (!r.issues.empty()) {
         auto& list = j["bad_pixel_list"] = nlohmann::ordered_json::array();
         for (const GBufferIssue& i : r.issues)
@@ -207,7 +217,8 @@ nlohmann::ordered_json record_json(const Record& r) {
 int run_shade(const ShadeArgs& a) {
     const auto t_start = Clock::now();
     // Everything that can be checked before shading is: options, outputs, the scene.
-    const ShadeOptions shade_options = a.common.shade_options();
+    ShadeOptions shade_options = a.common.shade_options();
+    shade_options.alpha = a.alpha == "composite" ? AlphaOutput::Composite : AlphaOutput::Premultiplied;
     const Shard shard = parse_shard(a.shard);
     const std::vector<Frame> all = plan_outputs(a.inputs, a.output, a.format);
     SceneReadOptions scene_options;
@@ -227,6 +238,7 @@ int run_shade(const ShadeArgs& a) {
     GBufferReadOptions read_options;
     read_options.material_count = scene.materials.size();
     read_options.lenient = a.lenient;
+    read_options.layer = a.layer;
     read_options.max_pixels = a.max_pixels;
     read_options.max_side = a.max_side;
     // Starts reading while the device initialises.
@@ -253,6 +265,9 @@ int run_shade(const ShadeArgs& a) {
             r.height = g.height;
             r.bad_pixels = d->report.bad_pixels;
             r.issues = d->report.issues;
+            r.layer = d->report.layer;
+            r.taken = d->report.taken;
+            r.alpha = g.has_alpha();
             if (r.bad_pixels)
                 progress.warning(r.frame.input + ": " + std::to_string(r.bad_pixels) +
                                  " bad pixel(s) shaded as background (first: " +

@@ -23,6 +23,8 @@ struct ShadeArgs {
     std::string shard = "0/1";  ///< "I/N": every N-th frame starting at I
     bool lenient = false;
     bool fail_fast = false;
+    std::string layer;                  ///< --layer: the G-buffer layer to read
+    std::string alpha = "premultiplied"; ///< --alpha: premultiplied (RGBA) or composite (RGB over the background)
     // Limits (README "Reliability"; flags and CLSHADE_* environment variables).
     std::uint64_t max_pixels = GBufferReadOptions::kDefaultMaxPixels; ///< --max-pixels
     int max_side = GBufferReadOptions::kDefaultMaxSide;                ///< --max-side

@@ -91,6 +91,12 @@ int main(int argc, char** argv) {
         ->required();
     s->add_option("--format", shade.format, "png (default) or exr, for a directory output");
     s->add_option("--shard", shade.shard, "I/N: shade every N-th input starting at I (0-based)");
+    s->add_option("--layer", shade.layer,
+                  "the layer to read (ViewLayer for ViewLayer.Position.X) when the file has several");
+    s->add_option("--alpha", shade.alpha,
+                  "with alpha in the input: premultiplied (default; RGBA output, c I) or composite "
+                  "(RGB, c I + (1 - c) background)")
+        ->check(CLI::IsMember({"premultiplied", "composite"}));
     s->add_flag("--lenient", shade.lenient, "shade bad G-buffer pixels (NaN/Inf, bad material) as background and report them");
     s->add_flag("--fail-fast", shade.fail_fast, "stop at the first failed frame");
     // Limits (each also settable by its environment variable; the flag wins).
