@@ -109,7 +109,8 @@ struct GBufferReadReport {
 /// layer holds a position and options.layer is empty, the error lists the layers; a
 /// missing channel's error lists every part's channels. Only the channels used are
 /// decoded. An image above options' size limits, or whose last chunk is missing
-/// (truncated), fails before its buffers are allocated.
+/// (truncated), fails before its buffers are allocated; the limits apply to every
+/// part's data window, checked on the headers before OpenEXR opens the file.
 GBuffer read_gbuffer_exr(const std::string& path, const GBufferReadOptions& options = {},
                          GBufferReadReport* report = nullptr);
 
