@@ -79,6 +79,19 @@
 #ifndef HAS_COVERAGE
 #define HAS_COVERAGE 1
 #endif
+/* Alpha coverage and per-pixel colour planes (coverage.cl): off unless the G-buffer has them. */
+#ifndef HAS_ALPHA
+#define HAS_ALPHA 0
+#endif
+#ifndef ALPHA_COMPOSITE
+#define ALPHA_COMPOSITE 0
+#endif
+#ifndef KD_PLANE
+#define KD_PLANE 0
+#endif
+#ifndef KS_PLANE
+#define KS_PLANE 0
+#endif
 /* Tiled light culling of point/spot lights with a cull radius (cull.cl). */
 #ifndef CULL
 #define CULL 0

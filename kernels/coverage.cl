@@ -13,18 +13,6 @@
 
 #include "common.cl"
 
-#ifndef HAS_ALPHA
-#define HAS_ALPHA 0
-#endif
-#ifndef ALPHA_COMPOSITE
-#define ALPHA_COMPOSITE 0
-#endif
-#ifndef KD_PLANE
-#define KD_PLANE 0
-#endif
-#ifndef KS_PLANE
-#define KS_PLANE 0
-#endif
 
 /* `count` float values from `first` (count < VW: lane by lane, clamped to the last
  * real pixel, so nothing past first + count is read; count <= 0: zeros). */

@@ -119,7 +119,9 @@ struct GBufferWriteOptions {
 };
 
 /// Writes channels P.X P.Y P.Z N.X N.Y N.Z (float or half), `material` (32-bit
-/// unsigned) when the G-buffer has materials, `mask` (float) when it has coverage.
+/// unsigned) when the G-buffer has materials, `mask` (float) when it has coverage,
+/// `A` (alpha), `kd.R/G/B` and `ks.R/G/B` (float) when it has those, and the data
+/// window at (origin_x, origin_y) with the display window: read_gbuffer_exr reads it back.
 /// Atomic, like write_image.
 void write_gbuffer_exr(const std::string& path, const GBuffer& gbuffer,
                        const GBufferWriteOptions& options = {});

@@ -541,7 +541,9 @@ void write_gbuffer_exr(const std::string& path, const GBuffer& g, const GBufferW
     const std::size_t n = g.pixel_count();
     if (g.width <= 0 || g.height <= 0 || g.px.size() < n || g.py.size() < n || g.pz.size() < n ||
         g.nx.size() < n || g.ny.size() < n || g.nz.size() < n ||
-        (!g.material.empty() && g.material.size() < n) || (!g.coverage.empty() && g.coverage.size() < n))
+        (!g.material.empty() && g.material.size() < n) || (!g.coverage.empty() && g.coverage.size() < n) ||
+        (g.has_alpha() && g.alpha.size() < n) || (g.has_kd() && (g.kd_g.size() < n || g.kd_b.size() < n || g.kd_r.size() < n)) ||
+        (g.has_ks() && (g.ks_g.size() < n || g.ks_b.size() < n || g.ks_r.size() < n)))
         throw ValidationError("gbuffer", "cannot write an empty or inconsistent G-buffer (" +
                                              std::to_string(g.width) + " x " + std::to_string(g.height) +
                                              ") to " + path);
@@ -557,8 +559,26 @@ void write_gbuffer_exr(const std::string& path, const GBuffer& g, const GBufferW
         spec.channelnames.push_back("mask");
         spec.channelformats.push_back(TypeDesc::FLOAT);
     }
+    // Alpha and the colour passes (float), as the reader names them.
+    std::vector<const AlignedVector<float>*> extra;
+    auto add = [&](const char* name, const AlignedVector<float>& a) {
+        spec.channelnames.push_back(name);
+        spec.channelformats.push_back(TypeDesc::FLOAT);
+        extra.push_back(&a);
+    };
+    if (g.has_alpha()) add("A", g.alpha);
+    if (g.has_kd()) add("kd.R", g.kd_r), add("kd.G", g.kd_g), add("kd.B", g.kd_b);
+    if (g.has_ks()) add("ks.R", g.ks_r), add("ks.G", g.ks_g), add("ks.B", g.ks_b);
     spec.nchannels = int(spec.channelnames.size());
     spec.alpha_channel = -1;
+    // The windows: the data window at the G-buffer's origin, and its display window.
+    spec.x = g.origin_x;
+    spec.y = g.origin_y;
+    const Window dw = g.display_window();
+    spec.full_x = dw.x;
+    spec.full_y = dw.y;
+    spec.full_width = dw.width;
+    spec.full_height = dw.height;
     spec.attribute("compression", "zip");
 
     // The native layout: per pixel, each channel in its own format.
@@ -581,7 +601,14 @@ void write_gbuffer_exr(const std::string& path, const GBuffer& g, const GBufferW
             std::memcpy(p, &g.material[i], sizeof(std::uint32_t));
             p += sizeof(std::uint32_t);
         }
-        if (!g.coverage.empty()) std::memcpy(p, &g.coverage[i], sizeof(float));
+        if (!g.coverage.empty()) {
+            std::memcpy(p, &g.coverage[i], sizeof(float));
+            p += sizeof(float);
+        }
+        for (const AlignedVector<float>* a : extra) {
+            std::memcpy(p, &(*a)[i], sizeof(float));
+            p += sizeof(float);
+        }
     }
     detail::write_image_atomic(path, spec, TypeDesc::UNKNOWN, data.data());
 }
