@@ -86,6 +86,10 @@ struct ShadeOptions {
     ShadowMode shadows = ShadowMode::Exact;
     /// ShadowMode::Fast: the grid step in pixels, 2..64.
     int shadow_stride = 4;
+    /// With a G-buffer that has alpha: a premultiplied RGBA image (Image::alpha filled)
+    /// or one composited over the scene's background (RGB, no alpha). Without alpha
+    /// it changes nothing.
+    AlphaOutput alpha = AlphaOutput::Premultiplied;
 };
 
 /// What one call did. Returned by the call (safe with several threads); last_stats()
