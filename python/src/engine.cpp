@@ -44,10 +44,19 @@ ShadeOptions shade_options(const py::kwargs& kw, const EncodedGBuffer* encoded) 
             o.mask_invalid = v.cast<bool>();
         } else if (key == "cull_stats") {
             o.cull_stats = v.cast<bool>();
+        } else if (key == "shadows") {
+            o.shadows = parse_shadow_mode(v.cast<std::string>());
+        } else if (key == "shadow_stride") {
+            o.shadow_stride = v.cast<int>();
+        } else if (key == "alpha") {
+            const std::string a = v.cast<std::string>();
+            if (a == "premultiplied") o.alpha = AlphaOutput::Premultiplied;
+            else if (a == "composite") o.alpha = AlphaOutput::Composite;
+            else throw ValidationError("alpha", "is '" + a + "'; expected premultiplied or composite");
         } else if (key != "out" && key != "return_stats") {
             throw py::type_error("unexpected keyword '" + key +
                                  "' (shade options: precision, kernel, cull, cull_threshold, mask_invalid, "
-                                 "cull_stats; shade() also takes out and return_stats)");
+                                 "cull_stats, shadows, shadow_stride, alpha; shade() also takes out and return_stats)");
         }
     }
     return o;
@@ -87,6 +96,9 @@ py::object shade(Engine& engine, const G& g, const py::object& scene_obj, const 
             py::gil_scoped_release release;
             stats = engine.shade(g, scene, *image, options);
         }
+        if (!image->alpha.empty())
+            throw ValidationError("out", "takes RGB results only: with alpha, shade() returns a new H x W x 4 array "
+                                         "(or pass alpha=\"composite\" for RGB)");
         result = out;
     } else {
         Image image;
@@ -112,15 +124,18 @@ ShadeStats prepare(Engine& engine, const G& g, const py::object& scene_obj, cons
 
 const char* const kShadeDoc = R"doc(
 shade(gbuffer, scene, *, precision=None, kernel="specialised", cull=True,
-      cull_threshold=0.0, mask_invalid=False, cull_stats=False, out=None,
-      return_stats=False)
+      cull_threshold=0.0, mask_invalid=False, cull_stats=False, shadows="exact",
+      shadow_stride=4, alpha="premultiplied", out=None, return_stats=False)
 
 Deferred shading of every pixel of `gbuffer` (a GBuffer or an EncodedGBuffer) under
 `scene` (a Scene or a dict). Returns an H x W x 3 float32 array (linear RGB) that views
 the engine's output in place; with out= (an array an earlier shade() returned, same
 size) the pixels are written into it and it is returned. return_stats=True returns
 (array, ShadeStats). precision: "precise" (default; an EncodedGBuffer's own mode),
-"native", "fast", "half", "oct16". The GIL is released while the kernel runs.)doc";
+"native", "fast", "half", "oct16". shadows: "exact" or "fast" (rays every
+shadow_stride-th pixel) for scenes with occluders. With a G-buffer that has alpha the
+result is H x W x 4, premultiplied RGBA; alpha="composite" gives H x W x 3 composited
+over the scene's background instead. The GIL is released while the kernel runs.)doc";
 
 } // namespace
 
@@ -143,6 +158,10 @@ void bind_engine(py::module_& m) {
         .def_readonly("lights_per_pixel", &ShadeStats::lights_per_pixel)
         .def_readonly("invalid_pixels", &ShadeStats::invalid_pixels)
         .def_readonly("build_options", &ShadeStats::build_options)
+        .def_readonly("shadow_ms", &ShadeStats::shadow_ms, "host time building visibility (0 when reused)")
+        .def_readonly("shadow_planes", &ShadeStats::shadow_planes, "visibility planes the frame read")
+        .def_readonly("shadow_planes_built", &ShadeStats::shadow_planes_built, "of those, computed in this call")
+        .def_readonly("shadow_rays", &ShadeStats::shadow_rays, "shadow rays cast in this call")
         .def_property_readonly("precision", [](const ShadeStats& s) { return to_string(s.precision); })
         .def("to_dict", [](const ShadeStats& s) {
             return py::dict(py::arg("kernel_ms") = s.kernel_ms, py::arg("total_ms") = s.total_ms,
@@ -150,7 +169,10 @@ void bind_engine(py::module_& m) {
                             py::arg("lights_per_pixel") = s.lights_per_pixel,
                             py::arg("invalid_pixels") = s.invalid_pixels,
                             py::arg("build_options") = s.build_options,
-                            py::arg("precision") = to_string(s.precision));
+                            py::arg("precision") = to_string(s.precision), py::arg("shadow_ms") = s.shadow_ms,
+                            py::arg("shadow_planes") = s.shadow_planes,
+                            py::arg("shadow_planes_built") = s.shadow_planes_built,
+                            py::arg("shadow_rays") = s.shadow_rays);
         })
         .def("__repr__", [](const ShadeStats& s) {
             return "<clshade.ShadeStats kernel_ms=" + std::to_string(s.kernel_ms) +

@@ -63,7 +63,7 @@ void fill_material(const Strided& a, GBuffer& g) {
     if (!error.empty()) throw ValidationError("material", error);
 }
 
-void fill_mask(const Strided& a, GBuffer& g) {
+void fill_mask(const Strided& a, GBuffer& g, AlignedVector<float>& plane, const char* field) {
     std::string error;
     dispatch(a, [&](auto t) {
         using T = decltype(t);
@@ -74,15 +74,16 @@ void fill_mask(const Strided& a, GBuffer& g) {
                     error = (std::isnan(v) ? "NaN" : "inf") + std::string(" at pixel ") + pixel(x, y);
                     break;
                 }
-                g.coverage[g.index(int(x), int(y))] = float(v);
+                plane[g.index(int(x), int(y))] = float(v);
             }
     });
-    if (!error.empty()) throw ValidationError("mask", error);
+    if (!error.empty()) throw ValidationError(field, error);
 }
 
-/// GBuffer(P, N, material=None, mask=None).
+/// GBuffer(P, N, material=None, mask=None, alpha=None, kd=None, ks=None).
 std::shared_ptr<GBuffer> gbuffer_from_arrays(const py::object& P, const py::object& N, const py::object& material,
-                                             const py::object& mask) {
+                                             const py::object& mask, const py::object& alpha,
+                                             const py::object& kd, const py::object& ks) {
     const Strided p = strided(P, "P", 3, 3, "f");
     const Strided n = strided(N, "N", 3, 3, "f");
     auto same = [&](const Strided& a, const char* name, const char* what) {
@@ -94,7 +95,7 @@ std::shared_ptr<GBuffer> gbuffer_from_arrays(const py::object& P, const py::obje
     same(n, "N", "size");
     if (p.shape[0] > kMaxArraySide || p.shape[1] > kMaxArraySide)
         throw ValidationError("P", "side above 2^20 pixels");
-    Strided m, k;
+    Strided m, k, a, d, sp;
     if (!material.is_none()) {
         m = strided(material, "material", 2, 0, "iub");
         same(m, "material", "size");
@@ -103,12 +104,36 @@ std::shared_ptr<GBuffer> gbuffer_from_arrays(const py::object& P, const py::obje
         k = strided(mask, "mask", 2, 0, "fiub");
         same(k, "mask", "size");
     }
+    if (!alpha.is_none()) {
+        a = strided(alpha, "alpha", 2, 0, "f");
+        same(a, "alpha", "size");
+    }
+    if (!kd.is_none()) {
+        d = strided(kd, "kd", 3, 3, "f");
+        same(d, "kd", "size");
+    }
+    if (!ks.is_none()) {
+        sp = strided(ks, "ks", 3, 3, "f");
+        same(sp, "ks", "size");
+    }
     py::gil_scoped_release release;
     auto g = std::make_shared<GBuffer>(int(p.shape[1]), int(p.shape[0]), !material.is_none(), !mask.is_none());
     fill_planes(p, *g, g->px, g->py, g->pz);
     fill_planes(n, *g, g->nx, g->ny, g->nz);
     if (!material.is_none()) fill_material(m, *g);
-    if (!mask.is_none()) fill_mask(k, *g);
+    if (!mask.is_none()) fill_mask(k, *g, g->coverage, "mask");
+    if (!alpha.is_none()) {
+        g->add_alpha();
+        fill_mask(a, *g, g->alpha, "alpha");
+    }
+    if (!kd.is_none()) {
+        g->add_kd();
+        fill_planes(d, *g, g->kd_r, g->kd_g, g->kd_b);
+    }
+    if (!ks.is_none()) {
+        g->add_ks();
+        fill_planes(sp, *g, g->ks_r, g->ks_g, g->ks_b);
+    }
     return g;
 }
 
@@ -140,13 +165,17 @@ void bind_gbuffer(py::module_& m) {
     py::class_<GBuffer, std::shared_ptr<GBuffer>>(m, "GBuffer", R"doc(
 The per-pixel input of deferred shading: positions P and normals N (H x W x 3, float32
 or float64, any strides), optional material indices (H x W, any integer dtype) and a
-mask (H x W: 0 = background, > 0 = shaded). A pixel whose normal is (0, 0, 0) is
-background too. The arrays are read in place and written once into the engine's padded
+mask (H x W: 0 = background, > 0 = shaded), or instead an alpha (H x W coverage, with
+P, kd and ks premultiplied by it as a renderer's pixel filter leaves them: shading
+unpremultiplies them and returns an H x W x 4 premultiplied RGBA image; docs/model.md
+section 9), and per-pixel colours kd and ks (H x W x 3, replacing the material's). A
+pixel whose normal is (0, 0, 0) is background too. The arrays are read in place and written once into the engine's padded
 structure-of-arrays planes (the one copy: the layouts differ); the GBuffer is immutable
 and shading it copies nothing more. float16 or non-native byte orders are cast by numpy
 first (one more copy).)doc")
         .def(py::init(&gbuffer_from_arrays), py::arg("P"), py::arg("N"), py::arg("material") = py::none(),
-             py::arg("mask") = py::none())
+             py::arg("mask") = py::none(), py::arg("alpha") = py::none(), py::arg("kd") = py::none(),
+             py::arg("ks") = py::none())
         .def_property_readonly("width", [](const GBuffer& g) { return g.width; })
         .def_property_readonly("height", [](const GBuffer& g) { return g.height; })
         .def_property_readonly("shape", [](const GBuffer& g) { return py::make_tuple(g.height, g.width); })
@@ -158,9 +187,20 @@ first (one more copy).)doc")
                                "H x W uint32 copy of the material indices, or None")
         .def_property_readonly("mask", [](const GBuffer& g) { return plane_to_array(g, g.coverage); },
                                "H x W float32 copy of the mask (coverage), or None")
+        .def_property_readonly("alpha", [](const GBuffer& g) { return plane_to_array(g, g.alpha); },
+                               "H x W float32 copy of the alpha, or None")
+        .def_property_readonly("kd", [](const GBuffer& g) -> py::object {
+            if (!g.has_kd()) return py::none();
+            return planes_to_array(g, g.kd_r, g.kd_g, g.kd_b);
+        }, "H x W x 3 float32 copy of the per-pixel kd, or None")
+        .def_property_readonly("ks", [](const GBuffer& g) -> py::object {
+            if (!g.has_ks()) return py::none();
+            return planes_to_array(g, g.ks_r, g.ks_g, g.ks_b);
+        }, "H x W x 3 float32 copy of the per-pixel ks, or None")
         .def("__repr__", [](const GBuffer& g) {
             return "<clshade.GBuffer " + std::to_string(g.width) + " x " + std::to_string(g.height) +
-                   (g.material.empty() ? "" : ", material") + (g.coverage.empty() ? "" : ", mask") + ">";
+                   (g.material.empty() ? "" : ", material") + (g.coverage.empty() ? "" : ", mask") + (g.alpha.empty() ? "" : ", alpha") +
+                   (g.has_kd() ? ", kd" : "") + (g.has_ks() ? ", ks" : "") + ">";
         });
 
     py::class_<EncodedGBuffer>(m, "EncodedGBuffer", R"doc(

@@ -1,0 +1,83 @@
+"""Alpha coverage, per-pixel colours and shadows through the Python module, against the
+scalar reference (docs/model.md sections 7 and 9)."""
+import numpy as np
+import pytest
+
+import clshade
+from conftest import SCENE, sphere_on_plane
+
+
+def covered(dtype=np.float64):
+    """The sphere-on-plane arrays with an alpha that falls to 0.3 at the right edge:
+    P and the colours premultiplied by it, as a renderer's pixel filter leaves them."""
+    P, N, material, mask = sphere_on_plane(dtype=dtype)
+    h, w = mask.shape
+    alpha = np.tile(np.linspace(1.0, 0.3, w, dtype=np.float32), (h, 1)) * mask
+    kd = np.broadcast_to(np.array([0.2, 0.7, 0.4]), P.shape) * alpha[..., None]
+    return (P * alpha[..., None]).astype(dtype), N, material, alpha, kd.astype(np.float32)
+
+
+def test_alpha_gives_premultiplied_rgba_matching_the_reference(engine, scene):
+    P, N, material, alpha, kd = covered()
+    g = clshade.GBuffer(P, N, material=material, alpha=alpha, kd=kd)
+    assert g.alpha is not None and g.kd is not None and g.ks is None
+    out = engine.shade(g, scene)
+    ref = clshade.reference_shade(g, scene)
+    assert out.shape == (48, 64, 4) and ref.shape == (48, 64, 4)
+    np.testing.assert_array_equal(out[..., 3], ref[..., 3])
+    np.testing.assert_array_equal(out[..., 3], alpha)
+    np.testing.assert_allclose(out[..., :3], ref[..., :3], rtol=1e-4, atol=1e-4)
+    # Background (alpha 0) is 0 in every channel, whatever the scene's background.
+    assert np.all(out[alpha == 0] == 0)
+
+
+def test_composite_is_rgb_over_the_background(engine, scene):
+    P, N, material, alpha, kd = covered()
+    g = clshade.GBuffer(P, N, material=material, alpha=alpha, kd=kd)
+    rgba = engine.shade(g, scene)
+    rgb = engine.shade(g, scene, alpha="composite")
+    assert rgb.shape == (48, 64, 3)
+    bg = np.array(SCENE["background"], np.float32)
+    want = rgba[..., :3] + (1 - rgba[..., 3:]) * bg
+    np.testing.assert_allclose(rgb, want, rtol=1e-5, atol=1e-6)
+    with pytest.raises(clshade.ValidationError) as e:
+        engine.shade(g, scene, alpha="straight")
+    assert e.value.path == "alpha"
+
+
+def test_out_refuses_an_rgba_result(engine, scene):
+    P, N, material, alpha, kd = covered()
+    g = clshade.GBuffer(P, N, material=material, alpha=alpha)
+    plain = engine.shade(clshade.GBuffer(P, N, material=material), scene)
+    with pytest.raises(clshade.ValidationError) as e:
+        engine.shade(g, scene, out=plain)
+    assert e.value.path == "out"
+
+
+def shadow_scene():
+    s = dict(SCENE)
+    s["lights"] = [{"type": "point", "position": [0, 3, 0.2], "color": [6, 6, 6]}]
+    s.pop("fog")
+    # A small sphere between the light and the big one's top.
+    s["occluders"] = [{"shape": "sphere", "radius": 0.3, "segments": 32, "rings": 16,
+                       "transform": {"translate": [0, 1.8, 0.2]}}]
+    return s
+
+
+def test_shadows_exact_and_fast_match_the_reference(engine):
+    P, N, material, mask = sphere_on_plane()
+    g = clshade.GBuffer(P, N, material=material, mask=mask)
+    scene = clshade.Scene(shadow_scene())
+    ref = clshade.reference_shade(g, scene)
+    lit = clshade.reference_shade(g, clshade.Scene({k: v for k, v in shadow_scene().items() if k != "occluders"}))
+    exact, stats = engine.shade(g, scene, shadows="exact", return_stats=True)
+    assert stats.shadow_planes == 1 and stats.shadow_rays > 0
+    np.testing.assert_allclose(exact, ref, rtol=1e-4, atol=1e-4)
+    hidden = np.any(np.abs(ref - lit) > 1e-3, axis=-1)
+    assert hidden.sum() > 20  # the occluder does shadow part of the frame
+    fast = engine.shade(g, scene, shadows="fast", shadow_stride=4)
+    differ = np.any(np.abs(fast - ref) > 1e-3, axis=-1)
+    assert differ.mean() < 0.02
+    # Reused: the same G-buffer and lights build nothing the second time.
+    _, again = engine.shade(g, scene, shadows="exact", return_stats=True)
+    assert again.shadow_planes_built == 0
