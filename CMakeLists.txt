@@ -68,6 +68,7 @@ set(CLSHADE_KERNELS
   kernels/mathlib.cl
   kernels/gbuffer.cl
   kernels/lights.cl
+  kernels/aov.cl
   kernels/illumination.cl
   kernels/deferred.cl
   kernels/vertex.cl

@@ -67,7 +67,8 @@ CLS_INLINE void cls_shade_groups(cls_group* q, const cls_frame* fp, __global con
                                  __global const cls_pos_light* restrict areas,
                                  __global const cls_material* restrict mats,
                                  __global const uint* restrict tile_mask,
-                                 volatile __global uint* restrict invalid_count) {
+                                 volatile __global uint* restrict invalid_count,
+                                 __global float* restrict aov_out, const uint aov_stride) {
     const cls_frame f = *fp;
     intV any_lit = q[0].lit, any_invalid = q[0].invalid;
     #pragma unroll
@@ -90,6 +91,15 @@ CLS_INLINE void cls_shade_groups(cls_group* q, const cls_frame* fp, __global con
     cls_rgbV c[PIXVEC];
     #pragma unroll
     for (int h = 0; h < PIXVEC; ++h) c[h] = cls_rgb((floatV)f.bg_r, (floatV)f.bg_g, (floatV)f.bg_b);
+#if AOV_COUNT > 0
+    cls_rgbV layers[PIXVEC][AOV_COUNT]; /* aov.cl: 0 where nothing is lit */
+    #pragma unroll
+    for (int h = 0; h < PIXVEC; ++h)
+        #pragma unroll
+        for (int k = 0; k < AOV_COUNT; ++k) layers[h][k] = cls_rgb((floatV)0.0f, (floatV)0.0f, (floatV)0.0f);
+#else
+    (void)aov_out; (void)aov_stride;
+#endif
     if (ANY(any_lit)) {
         cls_materialV m[PIXVEC];
         cls_surface s[PIXVEC];
@@ -123,12 +133,35 @@ CLS_INLINE void cls_shade_groups(cls_group* q, const cls_frame* fp, __global con
 #endif
         }
         cls_sums acc[PIXVEC];
+#if AOV_LIGHTS > 0
+        #pragma unroll
+        for (int h = 0; h < PIXVEC; ++h) {
+            acc[h].split.kd = m[h].kd;
+            acc[h].split.ks = m[h].ks;
+        }
+#endif
         cls_light_sums(s, acc, &f, dirs, points, spots, areas, tile_mask);
+#if AOV_COUNT > 0
+        #pragma unroll
+        for (int h = 0; h < PIXVEC; ++h)
+            cls_aov_layers(layers[h], m + h, acc[h].diffuse, acc[h].specular, q[h].lit
+#if AOV_LIGHTS > 0
+                           , &acc[h].split
+#endif
+            );
+#endif
         #pragma unroll
         for (int h = 0; h < PIXVEC; ++h) c[h] = cls_rgb_select(c[h], cls_compose(acc + h, s + h, &f, m + h), q[h].lit);
     }
     #pragma unroll
     for (int h = 0; h < PIXVEC; ++h) cls_store_rgb(out, q[h].first, c[h], q[h].count);
+#if AOV_COUNT > 0
+    #pragma unroll
+    for (int h = 0; h < PIXVEC; ++h)
+        #pragma unroll
+        for (int k = 0; k < AOV_COUNT; ++k)
+            cls_store_rgb(aov_out + (size_t)k * aov_stride, q[h].first, layers[h][k], q[h].count);
+#endif
 }
 
 /* Work per work-item: CHUNKS runs of PIXVEC x VW pixels (common.cl) without culling;
@@ -144,7 +177,8 @@ __kernel void shade_deferred(__global const GB_POS_T* restrict gpx, __global con
                              __global const cls_pos_light* restrict areas,
                              __global const cls_material* restrict mats,
                              __global const uint* restrict cull_masks,
-                             volatile __global uint* restrict invalid_count) {
+                             volatile __global uint* restrict invalid_count,
+                             __global float* restrict aov_out, const uint aov_stride) {
     const cls_frame f = frame;
     cls_group q[PIXVEC];
 #if CULL
@@ -162,7 +196,7 @@ __kernel void shade_deferred(__global const GB_POS_T* restrict gpx, __global con
                 q[h] = cls_load_group(gpx, gpy, gpz, gnx, gny, gnz, gcov, row + (size_t)x,
                                       min(VW, (int)x_end - x));
             }
-            cls_shade_groups(q, &f, gmat, out, dirs, points, spots, areas, mats, tile_mask, invalid_count);
+            cls_shade_groups(q, &f, gmat, out, dirs, points, spots, areas, mats, tile_mask, invalid_count, aov_out, aov_stride);
         }
     }
 #else
@@ -178,7 +212,7 @@ __kernel void shade_deferred(__global const GB_POS_T* restrict gpx, __global con
         q[h] = cls_load_group(gpx, gpy, gpz, gnx, gny, gnz, gcov, row + (size_t)x,
                               min(VW, (int)f.width - x));
     }
-    cls_shade_groups(q, &f, gmat, out, dirs, points, spots, areas, mats, tile_mask, invalid_count);
+    cls_shade_groups(q, &f, gmat, out, dirs, points, spots, areas, mats, tile_mask, invalid_count, aov_out, aov_stride);
 #endif
 #else
     const size_t npix = (size_t)f.width * f.height;
@@ -193,7 +227,7 @@ __kernel void shade_deferred(__global const GB_POS_T* restrict gpx, __global con
              * group is loaded; a group wholly past the end is skipped. */
             q[h] = cls_load_group(gpx, gpy, gpz, gnx, gny, gnz, gcov, fh, fh < npix ? VW : 0);
         }
-        cls_shade_groups(q, &f, gmat, out, dirs, points, spots, areas, mats, tile_mask, invalid_count);
+        cls_shade_groups(q, &f, gmat, out, dirs, points, spots, areas, mats, tile_mask, invalid_count, aov_out, aov_stride);
     }
 #endif
 }

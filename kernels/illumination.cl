@@ -6,10 +6,14 @@
 #define CLSHADE_ILLUMINATION_CL
 
 #include "lights.cl"
+#include "aov.cl"
 
 typedef struct {
     cls_rgbV diffuse;  /* sum of w I max(n.L, 0) */
     cls_rgbV specular; /* sum of w I spec */
+#if AOV_LIGHTS > 0
+    cls_aov_lights split; /* aov.cl: the per-light layers asked for */
+#endif
 } cls_sums;
 
 /* Surface set-up: unit normal and view vector by the robust normalisation (mathlib.cl:
@@ -45,9 +49,10 @@ CLS_INLINE cls_surface cls_make_surface(cls_vec3V P, cls_vec3V N, floatV nm, int
 }
 
 /* One light's terms (docs/model.md section 2): adds w I max(n.L, 0) and w I spec to the sums,
- * for a unit direction L, weight w = att * spot and colour I = (r, g, b). */
+ * for a unit direction L, weight w = att * spot and colour I = (r, g, b); with split
+ * outputs, also to the light's layer `slot` (aov.cl). */
 CLS_INLINE void cls_add_light(const cls_surface* s, cls_vec3V L, floatV w, float r, float g, float b,
-                              cls_sums* acc) {
+                              float slot, cls_sums* acc) {
     floatV ndl = cls_dot3(s->n, L);
     /* w may be +Inf (a light at 1e-20): multiply only where the factor is positive. */
     intV front = MASK(ndl > 0.0f);
@@ -90,6 +95,13 @@ CLS_INLINE void cls_add_light(const cls_surface* s, cls_vec3V L, floatV w, float
 #endif
     floatV bw = select((floatV)0.0f, w * sp, front & MASK(sp > 0.0f)); /* back-facing: nothing */
     acc->specular = cls_rgb_fma(bw, r, g, b, acc->specular);
+#else
+    const floatV bw = (floatV)0.0f;
+#endif
+#if AOV_LIGHTS > 0
+    cls_aov_add_light(&acc->split, slot, a, bw, r, g, b);
+#else
+    (void)slot; (void)bw;
 #endif
 }
 
@@ -112,7 +124,7 @@ CLS_INLINE void cls_add_positional(const cls_surface* s, __global const cls_pos_
         floatV c = cls_emitter_factor(l, L);
         w = select((floatV)0.0f, w * c, MASK(c > 0.0f));
     }
-    cls_add_light(s, L, w, l->r, l->g, l->b, acc);
+    cls_add_light(s, L, w, l->r, l->g, l->b, l->aov_slot, acc);
 }
 
 /* Fog blend factor f(z) (docs/model.md, section 8). */
@@ -163,6 +175,9 @@ CLS_INLINE void cls_light_sums(const cls_surface* s, cls_sums* acc, const cls_fr
     #pragma unroll
     for (int h = 0; h < PIXVEC; ++h) {
         acc[h].diffuse = acc[h].specular = cls_rgb((floatV)0.0f, (floatV)0.0f, (floatV)0.0f);
+#if AOV_LIGHTS > 0
+        cls_aov_clear(&acc[h].split);
+#endif
     }
 #if N_DIR != 0
     for (int j = 0; j < COUNT_OF(N_DIR, f->n_dir); ++j) {
@@ -170,7 +185,7 @@ CLS_INLINE void cls_light_sums(const cls_surface* s, cls_sums* acc, const cls_fr
         #pragma unroll
         for (int h = 0; h < PIXVEC; ++h)
             cls_add_light(s + h, cls_vec3((floatV)l->lx, (floatV)l->ly, (floatV)l->lz), (floatV)1.0f,
-                          l->r, l->g, l->b, acc + h);
+                          l->r, l->g, l->b, l->aov_slot, acc + h);
     }
 #endif
 #if CULL

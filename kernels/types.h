@@ -45,7 +45,8 @@ typedef std::uint32_t cls_uint;
 typedef struct {
     float lx, ly, lz; /* unit vector towards the light */
     float r, g, b;    /* colour */
-    float pad0, pad1;
+    float pad0;
+    float aov_slot;   /* its split-output layer among the lights asked for (aov.cl); -1: none */
 } cls_dir_light;
 
 /* A positional light: point, spot, or one area-light sample. 24 floats.
@@ -63,7 +64,8 @@ typedef struct {
     float inv_cos_span;        /* spot: 1 / (cos theta_i - cos theta_o); 0: hard edge */
     float exponent;            /* spot: fall-off exponent e */
     float cull_radius;         /* range, or the threshold-culling radius; 0 = unbounded */
-    float pad0, pad1, pad2;
+    float pad0, pad1;
+    float aov_slot;            /* its split-output layer among the lights asked for (aov.cl); -1: none */
 } cls_pos_light;
 
 /* One material, ka premultiplied by the total ambient Ia (in double, on the host). */

@@ -24,6 +24,7 @@
 #include <sys/wait.h>
 
 #include <nlohmann/json.hpp>
+#include <OpenImageIO/imageio.h>
 
 #include "cli_test_util.hpp"
 
@@ -55,7 +56,7 @@ const char* const kScene = R"({
   "background": [0.1, 0.2, 0.3],
   "lights": [
     {"type": "directional", "direction": [-1, -1, -1], "color": [0.6, 0.6, 0.6]},
-    {"type": "point", "position": [1.5, 2, 2], "color": [6, 5, 4], "range": 12, "radius": 0.1},
+    {"type": "point", "name": "key", "position": [1.5, 2, 2], "color": [6, 5, 4], "range": 12, "radius": 0.1},
     {"type": "spot", "position": [0, 3, 1], "direction": [0, -1, -0.3], "color": [9, 9, 9],
      "outer_angle": 35, "inner_angle": 20, "exponent": 1},
     {"type": "area", "center": [-1, 2.5, 1], "u": [0.5, 0, 0], "v": [0, 0, -0.5], "color": [5, 5, 5], "samples": 2}
@@ -271,8 +272,8 @@ TEST_CASE("scene and usage errors: exit 2 before anything is shaded", "[cli]") {
          "-o " + out + ": 2 inputs need an output directory or a pattern such as out/%04d.png"},
         {"", "--scene " + q(scene) + " " + q(in[0]) + " -o " + q(dir.file("out.jpg")),
          "-o " + dir.file("out.jpg") + ": unsupported output format \".jpg\" (use .exr for linear float RGB or .png for sRGB 8-bit)"},
-        {"", "--scene " + q(scene) + " " + q(in[0]) + " -o " + q(dir.file("none/out.png")),
-         "-o " + dir.file("none/out.png") + ": output directory " + dir.file("none") + " does not exist"},
+        {"", "--scene " + q(scene) + " " + q(in[0]) + " -o " + q(in[1] + "/out.png"),
+         "-o " + in[1] + "/out.png: cannot create output directory " + in[1] + ": it is a file"},
         {"", "--scene " + q(scene) + " " + q(in[0]) + " -o " + q(dir.file("%s.png")),
          "-o " + dir.file("%s.png") + ": unsupported '%' in an output pattern (use %d or %04d, and %% for a literal %)"},
         {"", "--scene " + q(scene) + " " + q(in[0]) + " -o " + q(in[0]), in[0] + ": its output " + in[0] + " would overwrite an input"},
@@ -447,3 +448,61 @@ TEST_CASE("info lists the devices and the one it would use", "[cli]") {
 }
 
 #endif // CLSHADE_CLI_PATH
+
+TEST_CASE("shade: frame numbers, folders made, codecs, kept channels and split outputs", "[cli][outputs]") {
+    test::TempDir dir;
+    test::write_file(dir.file("scene.json"), kScene);
+    const std::string scene = dir.file("scene.json");
+    std::vector<std::string> in;
+    for (const char* name : {"shot_0101.exr", "shot_0102.exr"}) {
+        in.push_back(dir.file(name));
+        write_gbuffer_exr(in.back(), test_gbuffer(24, 16));
+    }
+    // # is the frame number, %04d the index; missing folders are made.
+    Result r = run(dir, "shade --scene " + q(scene) + join(in) + " -o " + q(dir.file("new/deep/relit.####.exr")) +
+                            " --half --compression piz --aov diffuse,specular,lights --aov-lights key,0");
+    INFO(r.err);
+    REQUIRE(r.code == 0);
+    for (const char* f : {"new/deep/relit.0101.exr", "new/deep/relit.0102.exr"}) {
+        INFO(f);
+        auto img = OIIO::ImageInput::open(dir.file(f));
+        REQUIRE(img);
+        const OIIO::ImageSpec& s = img->spec();
+        CHECK(s.get_string_attribute("compression") == "piz");
+        CHECK(s.format == OIIO::TypeDesc::HALF);
+        for (const char* c : {"R", "diffuse.R", "specular.B", "light.key.G", "light.0.R"}) CHECK(s.channelindex(c) >= 0);
+    }
+    r = run(dir, "shade --scene " + q(scene) + join(in) + " -o " + q(dir.file("idx_%04d_#.png")));
+    REQUIRE(r.code == 0);
+    CHECK(fs::exists(dir.file("idx_0000_101.png")));
+    CHECK(fs::exists(dir.file("idx_0001_102.png")));
+    // --keep-channels: the input's channels and the result as relit.*.
+    r = run(dir, "shade --scene " + q(scene) + " " + q(in[0]) + " -o " + q(dir.file("kept.exr")) +
+                     " --keep-channels --layer-name beauty");
+    REQUIRE(r.code == 0);
+    {
+        auto img = OIIO::ImageInput::open(dir.file("kept.exr"));
+        REQUIRE(img);
+        for (const char* c : {"P.X", "N.Z", "material", "beauty.R", "beauty.B"}) CHECK(img->spec().channelindex(c) >= 0);
+    }
+    // Errors before anything is shaded.
+    const std::string same = dir.file("shot_101.exr");
+    write_gbuffer_exr(same, test_gbuffer(24, 16));
+    const std::vector<Result> bad = run_all(dir, {
+        "shade --scene " + q(scene) + " " + q(in[0]) + " " + q(same) + " -o " + q(dir.file("c.####.exr")),
+        "shade --scene " + q(scene) + " " + q(in[0]) + " -o " + q(dir.file("x.exr")) + " --compression lzw",
+        "shade --scene " + q(scene) + " " + q(in[0]) + " -o " + q(dir.file("x.png")) + " --keep-channels",
+        "shade --scene " + q(scene) + " " + q(in[0]) + " -o " + q(dir.file("x.exr")) + " --aov lights --aov-lights nope",
+        "shade --scene " + q(scene) + " " + q(dir.file("noframe.exr")) + " -o " + q(dir.file("n.#.exr")),
+    });
+    CHECK(bad[0].error_lines() == std::vector<std::string>{"clshade: error: inputs " + in[0] + " and " + same +
+                                                           " would both write " + dir.file("c.0101.exr") +
+                                                           " (the same frame number 101)"});
+    CHECK_THAT(bad[1].err, Contains("--compression: unknown OpenEXR compression 'lzw' (expected one of none, rle, zips, "
+                                    "zip, piz, pxr24, b44, b44a, dwaa, dwab)"));
+    CHECK_THAT(bad[2].err, Contains(dir.file("x.png") + ": --keep-channels needs an .exr output"));
+    CHECK_THAT(bad[3].err, Contains("--aov-lights: " + scene + " has no light named \"nope\""));
+    CHECK_THAT(bad[4].err, Contains("noframe.exr has no frame number (digits) in its file name"));
+    for (const Result& b : bad) CHECK(b.code == 2);
+    CHECK_FALSE(fs::exists(dir.file("c.0101.exr")));
+}

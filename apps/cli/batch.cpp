@@ -8,7 +8,11 @@
 // after the frame in flight even when the reader is stuck in a read. A bad frame is reported and the batch goes on (or stops,
 // with --fail-fast); outputs are written atomically, so a failed frame never replaces
 // an existing file.
+#include <algorithm>
 #include <atomic>
+#include <cctype>
+#include <cmath>
+#include <filesystem>
 #include <chrono>
 #include <condition_variable>
 #include <cstdlib>
@@ -25,6 +29,7 @@
 #include <clshade/engine.hpp>
 #include <clshade/error.hpp>
 #include <clshade/io.hpp>
+#include <clshade/output.hpp>
 #include <clshade/scene_io.hpp>
 
 #include "bounded_queue.hpp"
@@ -46,6 +51,7 @@ double ms_since(Clock::time_point t0) {
 struct Decoded {
     std::size_t slot = 0; ///< position in this shard's frame list
     std::optional<GBuffer> gbuffer;
+    std::shared_ptr<const InputChannels> kept; ///< --keep-channels: the input as stored
     GBufferReadReport report;
     std::string error; ///< empty: read fine
     double read_ms = 0;
@@ -81,9 +87,10 @@ struct StopReading {};
 /// in a read that never returns (a hung network file system) can be left behind.
 class Reader {
 public:
-    Reader(std::vector<Frame> frames, GBufferReadOptions options, std::size_t depth, std::size_t budget_bytes)
+    Reader(std::vector<Frame> frames, GBufferReadOptions options, std::size_t depth, std::size_t budget_bytes,
+           bool keep_channels)
         : state_(std::make_shared<State>(std::move(frames), depth, depth == 0 ? 0 : budget_bytes)) {
-        thread_ = std::thread([st = state_, options] { run(*st, options); });
+        thread_ = std::thread([st = state_, options, keep_channels] { run(*st, options, keep_channels); });
     }
     ~Reader() { stop(std::chrono::seconds(2)); }
     Reader(const Reader&) = delete;
@@ -130,7 +137,7 @@ private:
         bool finished = false;
     };
 
-    static void run(State& st, GBufferReadOptions options) {
+    static void run(State& st, GBufferReadOptions options, bool keep_channels) {
         for (std::size_t k = 0; k < st.frames.size() && !st.stopping; ++k) {
             Decoded d;
             d.slot = k;
@@ -142,6 +149,7 @@ private:
             const auto t0 = Clock::now();
             try {
                 d.gbuffer = read_gbuffer_exr(st.frames[k].input, options, &d.report);
+                if (keep_channels) d.kept = read_input_channels(st.frames[k].input);
             } catch (const StopReading&) {
                 break;
             } catch (const std::bad_alloc&) {
@@ -149,6 +157,7 @@ private:
             } catch (const std::exception& e) {
                 d.error = e.what();
             }
+            if (!d.error.empty()) d.gbuffer.reset(), d.kept.reset();
             if (!d.gbuffer && reserved) st.budget.release(reserved), reserved = 0;
             d.reserved = reserved;
             d.read_ms = ms_since(t0);
@@ -202,18 +211,94 @@ nlohmann::ordered_json record_json(const Record& r) {
     return j;
 }
 
+/// What every frame's shading and output take from the flags.
+struct OutputPlan {
+    ShadeOptions shade;
+    OutputOptions output;
+};
+
+std::vector<std::string> split_list(const std::string& text) {
+    std::vector<std::string> out;
+    std::size_t at = 0;
+    while (at <= text.size()) {
+        const std::size_t comma = std::min(text.find(',', at), text.size());
+        std::string item = text.substr(at, comma - at);
+        while (!item.empty() && item.back() == ' ') item.pop_back();
+        while (!item.empty() && item.front() == ' ') item.erase(0, 1);
+        if (!item.empty()) out.push_back(item);
+        at = comma + 1;
+    }
+    return out;
+}
+
+/// The output and AOV flags, checked against the outputs and the scene before anything
+/// is shaded.
+OutputPlan plan_output_options(const ShadeArgs& a, const Scene& scene, const std::vector<Frame>& frames) {
+    OutputPlan p;
+    p.shade = a.common.shade_options();
+    try {
+        p.output.compression = parse_compression(a.compression);
+    } catch (const ValidationError& e) {
+        throw UsageError("--compression: " + std::string(e.what()).substr(std::string("compression: ").size()));
+    }
+    p.output.half = a.half;
+    p.output.exposure = a.exposure;
+    if (!std::isfinite(a.exposure) || std::fabs(a.exposure) > 64)
+        throw UsageError("--exposure: must be a number of stops in [-64, 64], got " + std::to_string(a.exposure));
+    p.output.layer_name = a.layer_name;
+    if (a.layer_name.empty() || a.layer_name.find_first_of(". \t") != std::string::npos)
+        throw UsageError("--layer-name: must be a non-empty name without dots or spaces, got \"" + a.layer_name + "\"");
+    AovRequest& aov = p.shade.aovs;
+    bool lights = false;
+    for (const std::string& item : split_list(a.aov)) {
+        if (item == "ambient") aov.ambient = true;
+        else if (item == "diffuse") aov.diffuse = true;
+        else if (item == "specular") aov.specular = true;
+        else if (item == "lights") lights = true;
+        else throw UsageError("--aov: unknown split output \"" + item + "\" (expected ambient, diffuse, specular or lights)");
+    }
+    if (!a.aov_lights.empty() && !lights)
+        throw UsageError("--aov-lights needs --aov lights");
+    if (lights) {
+        const std::vector<std::string> names = split_list(a.aov_lights);
+        if (names.empty()) {
+            for (std::size_t i = 0; i < scene.lights.size(); ++i)
+                if (scene.lights[i].type != LightType::Ambient) aov.lights.push_back(i);
+        }
+        for (const std::string& n : names) {
+            const std::optional<std::size_t> i = find_light(scene, n);
+            if (!i) throw UsageError("--aov-lights: " + a.scene + " has no light named \"" + n + "\"");
+            if (scene.lights[*i].type == LightType::Ambient)
+                throw UsageError("--aov-lights: light \"" + n + "\" is ambient (its part is the ambient layer)");
+            if (std::find(aov.lights.begin(), aov.lights.end(), *i) == aov.lights.end()) aov.lights.push_back(*i);
+        }
+    }
+    const bool exr_only = a.keep_channels || aov.any() || a.half;
+    for (const Frame& f : frames) {
+        std::string ext = std::filesystem::path(f.output).extension().string();
+        for (char& c : ext) c = char(std::tolower(static_cast<unsigned char>(c)));
+        if (exr_only && ext != ".exr")
+            throw UsageError(f.output + ": " +
+                             std::string(a.keep_channels ? "--keep-channels" : aov.any() ? "--aov" : "--half") +
+                             " needs an .exr output");
+    }
+    return p;
+}
+
 } // namespace
 
 int run_shade(const ShadeArgs& a) {
     const auto t_start = Clock::now();
     // Everything that can be checked before shading is: options, outputs, the scene.
-    const ShadeOptions shade_options = a.common.shade_options();
+    const ShadeOptions shade_options = a.common.shade_options(); // reported in --json
     const Shard shard = parse_shard(a.shard);
     const std::vector<Frame> all = plan_outputs(a.inputs, a.output, a.format);
     SceneReadOptions scene_options;
     scene_options.max_file_bytes = a.max_scene_mb << 20;
     const Scene scene = load_scene(a.scene, scene_options);
     const std::vector<Frame> frames = select_shard(all, shard);
+    const OutputPlan plan = plan_output_options(a, scene, frames);
+    make_output_directories(frames, a.output);
 
     std::vector<Record> records(frames.size());
     for (std::size_t k = 0; k < frames.size(); ++k) records[k].frame = frames[k];
@@ -230,7 +315,7 @@ int run_shade(const ShadeArgs& a) {
     read_options.max_pixels = a.max_pixels;
     read_options.max_side = a.max_side;
     // Starts reading while the device initialises.
-    Reader reader(frames, read_options, a.read_ahead, std::size_t(a.read_ahead_mb) << 20);
+    Reader reader(frames, read_options, a.read_ahead, std::size_t(a.read_ahead_mb) << 20, a.keep_channels);
 
     Engine engine(a.common.engine_options()); // DeviceError: exit 3 (main)
     Progress progress(frames.size(), Progress::choose(a.common.quiet));
@@ -259,13 +344,15 @@ int run_shade(const ShadeArgs& a) {
                                  describe_issue(d->report.issues.front()) + ")");
             try {
                 const auto t0 = Clock::now();
-                ShadeStats stats;
-                Image image = engine.shade(g, scene, shade_options, &stats);
+                Image image;
+                OutputOptions out = plan.output;
+                out.keep = std::move(d->kept);
+                const ShadeStats stats = engine.shade(g, scene, image, out.layers, plan.shade);
                 r.shade_ms = ms_since(t0);
                 r.kernel_ms = stats.kernel_ms;
                 d->gbuffer.reset(); // free it before writing
                 const auto t1 = Clock::now();
-                write_image(r.frame.output, image);
+                write_image(r.frame.output, image, out);
                 r.write_ms = ms_since(t1);
                 r.status = Status::Ok;
             } catch (const DeviceError& e) {
@@ -281,6 +368,7 @@ int run_shade(const ShadeArgs& a) {
             }
         }
         d->gbuffer.reset();
+        d->kept.reset();
         reader.done_with(*d);
         set_frame_in_flight(-1);
         if (r.status == Status::Failed) progress.error(r.error);

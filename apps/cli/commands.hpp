@@ -23,6 +23,14 @@ struct ShadeArgs {
     std::string shard = "0/1";  ///< "I/N": every N-th frame starting at I
     bool lenient = false;
     bool fail_fast = false;
+    // What each output holds (OutputOptions).
+    bool half = false;                 ///< --half
+    std::string compression = "zip";   ///< --compression
+    double exposure = 0.0;             ///< --exposure (PNG)
+    bool keep_channels = false;        ///< --keep-channels
+    std::string layer_name = "relit";  ///< --layer-name
+    std::string aov;                   ///< --aov: ambient,diffuse,specular,lights
+    std::string aov_lights;            ///< --aov-lights: names or indices; empty: all
     // Limits (README "Reliability"; flags and CLSHADE_* environment variables).
     std::uint64_t max_pixels = GBufferReadOptions::kDefaultMaxPixels; ///< --max-pixels
     int max_side = GBufferReadOptions::kDefaultMaxSide;                ///< --max-side

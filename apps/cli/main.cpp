@@ -87,9 +87,23 @@ int main(int argc, char** argv) {
     s->add_option("-o,--output", shade.output,
                   "output: a file (.exr linear float RGB, .png sRGB 8-bit) for one input; a directory "
                   "(outputs named after the inputs) or a pattern such as out/%04d.png (%d: the input's "
-                  "index in the list) for many")
+                  "index in the list; #### the frame number in the input's name, padded to 4) for many; "
+                  "missing folders are made")
         ->required();
     s->add_option("--format", shade.format, "png (default) or exr, for a directory output");
+    s->add_flag("--half", shade.half, "EXR: write the result (and its layers) as half float instead of float");
+    s->add_option("--compression", shade.compression,
+                  "EXR codec: none, rle, zips, zip (default), piz, pxr24, b44, b44a, dwaa or dwab");
+    s->add_option("--exposure", shade.exposure, "PNG: scale by 2^STOPS before the sRGB encode (default 0)");
+    s->add_flag("--keep-channels", shade.keep_channels,
+                "EXR: keep every channel, part and header attribute of the input and add the result as a "
+                "layer (--layer-name)");
+    s->add_option("--layer-name", shade.layer_name, "the result's layer with --keep-channels (default relit)");
+    s->add_option("--aov", shade.aov,
+                  "EXR: split outputs, any of ambient,diffuse,specular,lights (layers ambient.*, diffuse.*, "
+                  "specular.*, light.<name>.*)");
+    s->add_option("--aov-lights", shade.aov_lights,
+                  "with --aov lights: the lights to split out, by name or index (default: all)");
     s->add_option("--shard", shade.shard, "I/N: shade every N-th input starting at I (0-based)");
     s->add_flag("--lenient", shade.lenient, "shade bad G-buffer pixels (NaN/Inf, bad material) as background and report them");
     s->add_flag("--fail-fast", shade.fail_fast, "stop at the first failed frame");

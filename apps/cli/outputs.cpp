@@ -2,7 +2,9 @@
 
 #include <cctype>
 #include <filesystem>
+#include <algorithm>
 #include <map>
+#include <set>
 #include <string>
 #include <system_error>
 
@@ -45,6 +47,18 @@ Conversion find_conversion(const std::string& p) {
     return conv;
 }
 
+/// The run of '#' in the pattern ([begin, end)); none: begin = npos. Throws for two runs.
+std::pair<std::size_t, std::size_t> find_hashes(const std::string& p) {
+    const std::size_t b = p.find('#');
+    if (b == std::string::npos) return {b, b};
+    const std::size_t e = p.find_first_not_of('#', b);
+    const std::size_t end = e == std::string::npos ? p.size() : e;
+    if (p.find('#', end) != std::string::npos)
+        throw UsageError("-o " + p + ": an output pattern takes one run of # (the frame number), got more");
+    if (end - b > 32) throw UsageError("-o " + p + ": more than 32 # in an output pattern");
+    return {b, end};
+}
+
 std::string unescape_percent(const std::string& s) {
     std::string out;
     for (std::size_t i = 0; i < s.size(); ++i) {
@@ -67,12 +81,6 @@ void check_extension(const std::string& shown, const std::string& path) {
                          "\" (use .exr for linear float RGB or .png for sRGB 8-bit)");
 }
 
-void check_parent_exists(const std::string& shown, const std::string& path) {
-    const fs::path parent = fs::path(path).parent_path();
-    std::error_code ec;
-    if (!parent.empty() && !fs::is_directory(parent, ec))
-        throw UsageError("-o " + shown + ": output directory " + parent.string() + " does not exist");
-}
 
 /// A path's identity for "same file" checks (it need not exist yet).
 std::string identity(const std::string& path) {
@@ -84,15 +92,66 @@ std::string identity(const std::string& path) {
 } // namespace
 
 bool is_output_pattern(const std::string& pattern) {
-    return find_conversion(pattern).begin != std::string::npos;
+    return find_conversion(pattern).begin != std::string::npos || find_hashes(pattern).first != std::string::npos;
 }
 
-std::string format_output_pattern(const std::string& pattern, std::size_t index) {
+bool has_frame_number(const std::string& pattern) { return find_hashes(pattern).first != std::string::npos; }
+
+std::string frame_number(const std::string& input) {
+    const std::string name = fs::path(input).stem().string();
+    const std::size_t last = name.find_last_of("0123456789");
+    if (last == std::string::npos) return "";
+    std::size_t first = last;
+    while (first > 0 && std::isdigit(static_cast<unsigned char>(name[first - 1]))) --first;
+    std::string digits = name.substr(first, last + 1 - first);
+    const std::size_t nz = digits.find_first_not_of('0');
+    return nz == std::string::npos ? "0" : digits.substr(nz);
+}
+
+std::string format_output_pattern(const std::string& pattern, std::size_t index, const std::string& frame) {
     const Conversion c = find_conversion(pattern);
-    if (c.begin == std::string::npos) return unescape_percent(pattern);
-    std::string number = std::to_string(index);
-    if (int(number.size()) < c.width) number.insert(0, std::size_t(c.width) - number.size(), c.zero_pad ? '0' : ' ');
-    return unescape_percent(pattern.substr(0, c.begin)) + number + unescape_percent(pattern.substr(c.end));
+    const auto [hb, he] = find_hashes(pattern);
+    // Text pieces between the conversions, each unescaped; the numbers put in between.
+    struct Piece {
+        std::size_t begin, end;
+        std::string number;
+    };
+    std::vector<Piece> subs;
+    if (c.begin != std::string::npos) {
+        std::string number = std::to_string(index);
+        if (int(number.size()) < c.width)
+            number.insert(0, std::size_t(c.width) - number.size(), c.zero_pad ? '0' : ' ');
+        subs.push_back({c.begin, c.end, number});
+    }
+    if (hb != std::string::npos) {
+        std::string number = frame;
+        if (number.size() < he - hb) number.insert(0, he - hb - number.size(), '0');
+        subs.push_back({hb, he, number});
+    }
+    std::sort(subs.begin(), subs.end(), [](const Piece& a, const Piece& b) { return a.begin < b.begin; });
+    std::string out;
+    std::size_t at = 0;
+    for (const Piece& p : subs) {
+        out += unescape_percent(pattern.substr(at, p.begin - at)) + p.number;
+        at = p.end;
+    }
+    return out + unescape_percent(pattern.substr(at));
+}
+
+void make_output_directories(const std::vector<Frame>& frames, const std::string& shown) {
+    std::set<std::string> done;
+    for (const Frame& f : frames) {
+        const fs::path parent = fs::path(f.output).parent_path();
+        if (parent.empty() || !done.insert(parent.string()).second) continue;
+        std::error_code ec;
+        if (fs::is_directory(parent, ec)) continue;
+        if (fs::exists(parent, ec))
+            throw UsageError("-o " + shown + ": cannot create output directory " + parent.string() + ": it is a file");
+        fs::create_directories(parent, ec);
+        if (ec || !fs::is_directory(parent))
+            throw UsageError("-o " + shown + ": cannot create output directory " + parent.string() + ": " +
+                             (ec ? ec.message() : std::string("a file is in the way")));
+    }
 }
 
 std::vector<Frame> plan_outputs(const std::vector<std::string>& inputs, const std::string& output,
@@ -109,15 +168,18 @@ std::vector<Frame> plan_outputs(const std::vector<std::string>& inputs, const st
     for (std::size_t i = 0; i < inputs.size(); ++i) frames.push_back(Frame{i, inputs[i], ""});
 
     if (pattern) {
-        const std::string first = format_output_pattern(output, 0);
-        check_extension(output, first);
-        if (!format.empty() && lower_extension(first) != "." + format)
+        const bool numbered = has_frame_number(output);
+        for (Frame& f : frames) {
+            const std::string number = numbered ? frame_number(f.input) : "";
+            if (numbered && number.empty())
+                throw UsageError("-o " + output + ": " + f.input +
+                                 " has no frame number (digits) in its file name for the pattern's #");
+            f.output = format_output_pattern(output, f.index, number);
+        }
+        check_extension(output, frames[0].output);
+        if (!format.empty() && lower_extension(frames[0].output) != "." + format)
             throw UsageError("--format " + format + " contradicts the output pattern " + output);
-        check_parent_exists(output, first);
-        for (Frame& f : frames) f.output = format_output_pattern(output, f.index);
     } else if (directory) {
-        if (!fs::is_directory(output, ec))
-            throw UsageError("-o " + output + ": output directory does not exist");
         const std::string ext = "." + (format.empty() ? std::string("png") : format);
         for (Frame& f : frames) f.output = (fs::path(output) / (fs::path(f.input).stem().string() + ext)).string();
     } else {
@@ -127,7 +189,6 @@ std::vector<Frame> plan_outputs(const std::vector<std::string>& inputs, const st
         check_extension(output, output);
         if (!format.empty() && lower_extension(output) != "." + format)
             throw UsageError("--format " + format + " contradicts the output file " + output);
-        check_parent_exists(output, output);
         frames[0].output = output;
     }
 
@@ -139,7 +200,9 @@ std::vector<Frame> plan_outputs(const std::vector<std::string>& inputs, const st
         auto [it, fresh] = outputs_by_id.emplace(id, f.index);
         if (!fresh)
             throw UsageError("inputs " + inputs[it->second] + " and " + f.input + " would both write " + f.output +
-                             (pattern ? "" : "; use a pattern such as out/%04d.png"));
+                             (!pattern ? "; use a pattern such as out/%04d.png"
+                              : has_frame_number(output) ? " (the same frame number " + frame_number(f.input) + ")"
+                                                         : ""));
         if (inputs_by_id.count(id)) throw UsageError(f.input + ": its output " + f.output + " would overwrite an input");
     }
     return frames;

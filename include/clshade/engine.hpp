@@ -8,6 +8,7 @@
 #include <clshade/gbuffer.hpp>
 #include <clshade/image.hpp>
 #include <clshade/mesh.hpp>
+#include <clshade/output.hpp>
 #include <clshade/scene.hpp>
 
 namespace clshade {
@@ -68,6 +69,10 @@ struct ShadeOptions {
     /// With culling, measure ShadeStats::lights_per_pixel from the tiles' masks: one
     /// blocking read-back per call, so off by default.
     bool cull_stats = false;
+    /// Split outputs computed in the same pass (output.hpp): only with the shade()
+    /// overloads that take a std::vector<Layer>&. None asked for: no AOV code is compiled.
+    /// Gouraud and flat shading (shade_vertices, shade_facets) ignore it.
+    AovRequest aovs;
 };
 
 /// What one call did. Returned by the call (safe with several threads); last_stats()
@@ -160,6 +165,14 @@ public:
                 ShadeStats* stats = nullptr);
     ShadeStats shade(const EncodedGBuffer& gbuffer, const Scene& scene, Image& out,
                      const ShadeOptions& options = {});
+    /// The same, and options.aovs' split outputs into `aovs` (resized to
+    /// options.aovs.count(), named by aov_layer_names, each with `out`'s size and
+    /// windows; their images are reused when they have the size already). The overloads
+    /// without `aovs` throw ValidationError when options.aovs asks for any.
+    ShadeStats shade(const GBuffer& gbuffer, const Scene& scene, Image& out, std::vector<Layer>& aovs,
+                     const ShadeOptions& options);
+    ShadeStats shade(const EncodedGBuffer& gbuffer, const Scene& scene, Image& out, std::vector<Layer>& aovs,
+                     const ShadeOptions& options);
 
     /// Builds (or finds in the cache) the program that shade(gbuffer, scene, options)
     /// would use, without shading: warm-up ahead of a batch. The statistics carry

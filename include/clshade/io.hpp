@@ -13,6 +13,7 @@
 #include <clshade/error.hpp>
 #include <clshade/gbuffer.hpp>
 #include <clshade/image.hpp>
+#include <clshade/output.hpp>
 
 namespace clshade {
 
@@ -103,11 +104,19 @@ void write_gbuffer_exr(const std::string& path, const GBuffer& gbuffer,
 
 // --- Images ------------------------------------------------------------------------
 
-/// Writes `.exr` (linear float RGB) or `.png` (clamped sRGB 8-bit, to_srgb8), chosen by
-/// the extension (case-insensitive); anything else is a ValidationError. The file is
-/// written whole or not at all: into a temporary file in the same directory, renamed
-/// over `path` at the end; on failure the temporary is removed and an existing `path`
-/// is left as it was. IoError names `path`.
+/// Writes `.exr` (linear RGB, plus A where the image has alpha, premultiplied; float or
+/// half; options' codec; options' layers and kept input channels) or `.png` (sRGB 8-bit
+/// after options.exposure; RGBA with straight alpha where the image has alpha), chosen
+/// by the extension (case-insensitive); anything else is a ValidationError, as are
+/// layers or kept channels with PNG. Both windows are written: an EXR's data window is
+/// the image's (origin_x, origin_y, width, height), its display window
+/// image.display_window(); a PNG covers the display window, pixels outside the data
+/// window transparent (with alpha) or black. The file is written whole or not at all:
+/// into a temporary file in the same directory, renamed over `path` at the end; on
+/// failure the temporary is removed and an existing `path` is left as it was. IoError
+/// names `path`.
+void write_image(const std::string& path, const Image& image, const OutputOptions& options);
+/// The same with the defaults (float, zip, no layers).
 void write_image(const std::string& path, const Image& image);
 
 /// Removes the temporaries that the atomic writers left next to these outputs when

@@ -11,6 +11,8 @@
 #include <cmath>
 #include <cstdint>
 #include <limits>
+#include <string>
+#include <vector>
 
 #include <glm/geometric.hpp>
 #include <glm/vec3.hpp>
@@ -19,6 +21,7 @@
 #include <clshade/direction.hpp>
 #include <clshade/gbuffer.hpp>
 #include <clshade/image.hpp>
+#include <clshade/output.hpp>
 #include <clshade/scene.hpp>
 
 namespace clshade {
@@ -136,34 +139,38 @@ void add_positional(const Scene& scene, const Surface<T>& s, const Light& light,
     if (w > T(0)) add_light(scene, s, L, w, color, acc);
 }
 
+/// One light's terms (ambient light: none; it is in compose).
+template <class T>
+void add_scene_light(const Scene& scene, const Surface<T>& s, const Light& light, Sums<T>& acc) {
+    auto one = [](const vec3<T>&) { return T(1); };
+    const vec3<T> color(light.color);
+    switch (light.type) {
+    case LightType::Ambient: break; // counted once, in compose
+    case LightType::Directional:
+        add_light(scene, s, -vec3<T>(unit_direction(light.direction)), T(1), color, acc);
+        break;
+    case LightType::Point: add_positional(scene, s, light, vec3<T>(light.position), color, one, acc); break;
+    case LightType::Spot:
+        add_positional(scene, s, light, vec3<T>(light.position), color,
+                       [&](const vec3<T>& L) { return spot_factor(light, L); }, acc);
+        break;
+    case LightType::Area: {
+        const vec3<T> m = area_emitter_normal<T>(light);
+        const vec3<T> sample_color = area_sample_color<T>(light);
+        for_each_area_sample<T>(light, [&](const vec3<T>& S) {
+            add_positional(scene, s, light, S, sample_color,
+                           [&](const vec3<T>& L) { return emitter_factor(m, L); }, acc);
+        });
+        break;
+    }
+    }
+}
+
 /// Every light's terms (kernel: cls_light_sums); ambient light is in compose.
 template <class T>
 Sums<T> light_sums(const Scene& scene, const Surface<T>& s) {
     Sums<T> acc;
-    auto one = [](const vec3<T>&) { return T(1); };
-    for (const Light& light : scene.lights) {
-        const vec3<T> color(light.color);
-        switch (light.type) {
-        case LightType::Ambient: break; // counted once, in compose
-        case LightType::Directional:
-            add_light(scene, s, -vec3<T>(unit_direction(light.direction)), T(1), color, acc);
-            break;
-        case LightType::Point: add_positional(scene, s, light, vec3<T>(light.position), color, one, acc); break;
-        case LightType::Spot:
-            add_positional(scene, s, light, vec3<T>(light.position), color,
-                           [&](const vec3<T>& L) { return spot_factor(light, L); }, acc);
-            break;
-        case LightType::Area: {
-            const vec3<T> m = area_emitter_normal<T>(light);
-            const vec3<T> sample_color = area_sample_color<T>(light);
-            for_each_area_sample<T>(light, [&](const vec3<T>& S) {
-                add_positional(scene, s, light, S, sample_color,
-                               [&](const vec3<T>& L) { return emitter_factor(m, L); }, acc);
-            });
-            break;
-        }
-        }
-    }
+    for (const Light& light : scene.lights) add_scene_light(scene, s, light, acc);
     return acc;
 }
 
@@ -228,6 +235,60 @@ Image shade_image(const GBuffer& g, const Scene& scene) {
         for (int c = 0; c < 3; ++c) o[c] = saturate_to_float(I[c]);
     }
     return out;
+}
+
+/// Split outputs at one point (docs/model.md "Split outputs"; kernel: aov.cl), before
+/// fog and saturation: ka Ia, kd * diffuse sum, ks * specular sum, and per light asked
+/// for kd * its diffuse + ks * its specular.
+template <class T>
+struct Split {
+    vec3<T> ambient{T(0)}, diffuse{T(0)}, specular{T(0)};
+    std::vector<vec3<T>> lights;
+};
+
+template <class T>
+Split<T> split_point(const Scene& scene, const vec3<T>& P, const vec3<T>& N, std::uint32_t material_index,
+                     const AovRequest& request) {
+    const Material& m = scene.materials.at(material_index);
+    const Surface<T> s = make_surface(scene, P, N, T(m.shininess));
+    const Sums<T> all = light_sums(scene, s);
+    Split<T> out;
+    out.ambient = vec3<T>(m.ka) * vec3<T>(scene.total_ambient());
+    out.diffuse = vec3<T>(m.kd) * all.diffuse;
+    out.specular = vec3<T>(m.ks) * all.specular;
+    for (std::size_t i : request.lights) {
+        Sums<T> one;
+        add_scene_light(scene, s, scene.lights.at(i), one);
+        out.lights.push_back(vec3<T>(m.kd) * one.diffuse + vec3<T>(m.ks) * one.specular);
+    }
+    return out;
+}
+
+/// Reference split outputs of a whole G-buffer, as Engine::shade returns them (names
+/// from aov_layer_names; background pixels 0). Runs in T, rounds to float at the end.
+template <class T>
+std::vector<Layer> shade_layers(const GBuffer& g, const Scene& scene, const AovRequest& request) {
+    const std::vector<std::string> names = aov_layer_names(scene, request);
+    std::vector<Layer> layers(names.size());
+    for (std::size_t k = 0; k < names.size(); ++k) {
+        layers[k].name = names[k];
+        layers[k].image = Image(g.width, g.height);
+    }
+    const std::size_t n = g.pixel_count();
+    for (std::size_t i = 0; i < n; ++i) {
+        if (g.is_background(i)) continue;
+        const vec3<T> P(T(g.px[i]), T(g.py[i]), T(g.pz[i]));
+        const vec3<T> N(T(g.nx[i]), T(g.ny[i]), T(g.nz[i]));
+        const Split<T> sp = split_point<T>(scene, P, N, g.material_at(i), request);
+        std::vector<vec3<T>> values;
+        if (request.ambient) values.push_back(sp.ambient);
+        if (request.diffuse) values.push_back(sp.diffuse);
+        if (request.specular) values.push_back(sp.specular);
+        values.insert(values.end(), sp.lights.begin(), sp.lights.end());
+        for (std::size_t k = 0; k < values.size(); ++k)
+            for (int c = 0; c < 3; ++c) layers[k].image.rgb[3 * i + std::size_t(c)] = saturate_to_float(values[k][c]);
+    }
+    return layers;
 }
 
 } // namespace reference

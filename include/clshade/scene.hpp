@@ -43,6 +43,9 @@ struct Light {
     dvec3 u{1, 0, 0};         ///< area: full edge vector U
     dvec3 v{0, 0, 1};         ///< area: full edge vector W; emitter normal normalize(U x W)
     int samples = 4;          ///< area: samples per edge (k x k in all), >= 1
+    /// Names the light's split-output layer (`light.<name>`); empty: its index in
+    /// Scene::lights. Unique in a scene; letters, digits, '_' and '-' only.
+    std::string name;
 
     static Light ambient(dvec3 color);
     static Light directional(dvec3 direction, dvec3 color);
@@ -107,6 +110,11 @@ struct Scene {
     /// Ia: top-level ambient plus every ambient light.
     dvec3 total_ambient() const;
 };
+
+/// A light's name: Light::name, or its index when that is empty.
+std::string light_name(const Scene& scene, std::size_t index);
+/// The light called `name` (light_name), if any.
+std::optional<std::size_t> find_light(const Scene& scene, const std::string& name);
 
 /// Throws ValidationError naming the field (`lights[2].inner_angle`) and the value
 /// for anything outside docs/model.md's ranges, NaN or Inf included.

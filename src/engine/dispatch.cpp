@@ -197,7 +197,7 @@ void Dispatcher::prepare(const FrameInputs& in, const Scene& scene, const ShadeO
 }
 
 std::size_t Dispatcher::run(const FrameInputs& in, const Scene& scene, const ShadeOptions& o, float* out,
-                            std::size_t out_floats, ShadeStats& st) {
+                            std::size_t out_floats, ShadeStats& st, float* aov_out, std::size_t aov_floats) {
     const std::size_t npix = std::size_t(in.width) * std::size_t(in.height);
     const std::size_t padded = padded_pixels(npix);
     Packed pk = plan(in, scene, o);
@@ -236,6 +236,10 @@ std::size_t Dispatcher::run(const FrameInputs& in, const Scene& scene, const Sha
     const std::size_t mask_words = tiles * std::max<cls_uint>(f.cull_words, 1);
     const cl::Buffer& masks_b = masks_.ensure(context_, CL_MEM_READ_WRITE, mask_words * 4);
     const cl::Buffer& out_b = output_.wrap(context_, CL_MEM_WRITE_ONLY, out, out_floats * sizeof(float));
+    // Without split outputs the kernel has no AOV code: the argument is a placeholder.
+    const cl::Buffer& aov_b = aov_out != nullptr
+                                  ? aov_output_.wrap(context_, CL_MEM_WRITE_ONLY, aov_out, aov_floats * sizeof(float))
+                                  : out_b;
     // The counter only ever grows: a frame's count is the difference (mod 2^32), so no
     // command resets it per frame.
     const bool fresh = invalid_counter_.bytes == 0;
@@ -259,7 +263,7 @@ std::size_t Dispatcher::run(const FrameInputs& in, const Scene& scene, const Sha
     }
     cl::Kernel& k = look.program->shade;
     bind(k, ShadeArgs{&planes, &mat, &cov, &out_b, &f, &dirs_b, &points_b, &spots_b, &areas_b, &mats_b,
-                      &masks_b, &counter});
+                      &masks_b, &counter, &aov_b, cls_uint(3 * padded)});
     if (ft.cull) {
         if (per_item > 1) { // CPU: one work-item per tile, looping over its rows
             queue_.enqueueNDRangeKernel(k, cl::NullRange, cl::NDRange(f.tiles_x, tiles_y), cl::NDRange(1, 1),
@@ -282,6 +286,10 @@ std::size_t Dispatcher::run(const FrameInputs& in, const Scene& scene, const Sha
     // is a round trip through PoCL's worker threads.
     void* mapped = queue_.enqueueMapBuffer(out_b, CL_FALSE, CL_MAP_READ, 0, out_floats * sizeof(float));
     queue_.enqueueUnmapMemObject(out_b, mapped);
+    if (aov_out != nullptr) {
+        void* layers = queue_.enqueueMapBuffer(aov_b, CL_FALSE, CL_MAP_READ, 0, aov_floats * sizeof(float));
+        queue_.enqueueUnmapMemObject(aov_b, layers);
+    }
     cls_uint total = 0;
     queue_.enqueueReadBuffer(counter, CL_TRUE, 0, 4, &total);
     const std::size_t invalid = std::size_t(cls_uint(total - invalid_total_)) + in.host_invalid;

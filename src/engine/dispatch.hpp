@@ -58,8 +58,10 @@ public:
     /// Shades `in` into `out` (3 floats per pixel, padded). Adds to st's kernel_ms,
     /// build_ms and invalid_pixels; returns the invalid pixels of this dispatch (the
     /// caller reports them unless o.mask_invalid).
+    /// `aov_out`: o.aovs' layers (aov.cl), each 3 floats per pixel, padded, one after
+    /// the other (aov_floats in all); null when none are asked for.
     std::size_t run(const FrameInputs& in, const Scene& scene, const ShadeOptions& o, float* out,
-                    std::size_t out_floats, ShadeStats& st);
+                    std::size_t out_floats, ShadeStats& st, float* aov_out = nullptr, std::size_t aov_floats = 0);
 
 private:
     Packed plan(const FrameInputs& in, const Scene& scene, const ShadeOptions& o) const;
@@ -73,7 +75,7 @@ private:
     cl::CommandQueue queue_;
     ProgramCache cache_;
     std::array<HostBuffer, 8> inputs_;
-    HostBuffer output_;
+    HostBuffer output_, aov_output_;
     GrowBuffer dirs_, points_, spots_, areas_, materials_, masks_, dummy_material_;
     GrowBuffer invalid_counter_;
     cls_uint invalid_total_ = 0; ///< the counter's value after the last dispatch

@@ -3,6 +3,7 @@
 #include <clshade/engine.hpp>
 #include <clshade/error.hpp>
 
+#include <algorithm>
 #include <chrono>
 #include <mutex>
 
@@ -62,6 +63,11 @@ struct Engine::Impl {
     std::mutex mutex; ///< one call at a time: kernels, buffers and the queue are shared
     detail::Dispatcher dispatcher;
     ShadeStats last;
+    /// Split outputs land here (one buffer: one kernel argument), then are copied
+    /// into the caller's layers.
+    AlignedVector<float> aov_storage;
+    void prepare_layers(const Scene& scene, const ShadeOptions& o, int width, int height);
+    void fill_layers(const Scene& scene, const ShadeOptions& o, const Image& out, std::vector<Layer>& aovs);
 
     static detail::Dispatcher open(const EngineOptions& o) {
         detail::SelectedDevice sel = open_device(o);
@@ -151,17 +157,69 @@ Image Engine::shade(const GBuffer& gbuffer, const Scene& scene, const ShadeOptio
     return out;
 }
 
+namespace {
+
+void no_layers(const ShadeOptions& o) {
+    if (o.aovs.any())
+        throw ValidationError("options.aovs", "split outputs need the Engine::shade() that takes a std::vector<Layer>&");
+}
+
+} // namespace
+
 ShadeStats Engine::shade(const GBuffer& gbuffer, const Scene& scene, Image& out, const ShadeOptions& options) {
+    no_layers(options);
+    std::vector<Layer> none;
+    return shade(gbuffer, scene, out, none, options);
+}
+
+ShadeStats Engine::shade(const EncodedGBuffer& gbuffer, const Scene& scene, Image& out, const ShadeOptions& options) {
+    no_layers(options);
+    std::vector<Layer> none;
+    return shade(gbuffer, scene, out, none, options);
+}
+
+void Engine::Impl::prepare_layers(const Scene& scene, const ShadeOptions& o, int width, int height) {
+    const std::size_t n = o.aovs.count();
+    aov_storage.resize(n * 3 * padded_pixels(std::size_t(width) * std::size_t(height)));
+    (void)scene;
+}
+
+void Engine::Impl::fill_layers(const Scene& scene, const ShadeOptions& o, const Image& out, std::vector<Layer>& aovs) {
+    const std::vector<std::string> names = aov_layer_names(scene, o.aovs);
+    aovs.resize(names.size());
+    const std::size_t stride = 3 * padded_pixels(out.pixel_count());
+    for (std::size_t k = 0; k < names.size(); ++k) {
+        Layer& l = aovs[k];
+        l.name = names[k];
+        if (l.image.width != out.width || l.image.height != out.height || l.image.rgb.size() < stride)
+            l.image = Image(out.width, out.height);
+        l.image.alpha.clear();
+        l.image.origin_x = out.origin_x;
+        l.image.origin_y = out.origin_y;
+        l.image.display = out.display;
+        if (!aov_storage.empty()) std::copy_n(aov_storage.data() + k * stride, stride, l.image.rgb.data());
+    }
+}
+
+ShadeStats Engine::shade(const GBuffer& gbuffer, const Scene& scene, Image& out, std::vector<Layer>& aovs,
+                         const ShadeOptions& options) {
     Impl& im = impl();
     validate(scene);
+    validate(options.aovs, scene);
     detail::check_gbuffer(gbuffer);
     return im.locked("shading", options.precision, [&](ShadeStats& st) {
         if (out.width != gbuffer.width || out.height != gbuffer.height ||
             out.rgb.size() < 3 * padded_pixels(gbuffer.pixel_count()))
             out = Image(gbuffer.width, gbuffer.height);
-        if (gbuffer.pixel_count() == 0) return;
+        im.prepare_layers(scene, options, gbuffer.width, gbuffer.height);
+        if (gbuffer.pixel_count() == 0) return im.fill_layers(scene, options, out, aovs);
         const detail::FrameInputs in = im.dispatcher.inputs_of(gbuffer, scene, options.precision);
-        if (im.dispatcher.run(in, scene, options, out.rgb.data(), out.rgb.size(), st) > 0 && !options.mask_invalid) {
+        const bool layers = options.aovs.any();
+        const std::size_t invalid =
+            im.dispatcher.run(in, scene, options, out.rgb.data(), out.rgb.size(), st,
+                              layers ? im.aov_storage.data() : nullptr, im.aov_storage.size());
+        im.fill_layers(scene, options, out, aovs);
+        if (invalid > 0 && !options.mask_invalid) {
             std::string field, message;
             detail::find_invalid(gbuffer, field, message, true);
             throw ValidationError(field, message);
@@ -177,7 +235,8 @@ Image Engine::shade(const EncodedGBuffer& gbuffer, const Scene& scene, const Sha
     return out;
 }
 
-ShadeStats Engine::shade(const EncodedGBuffer& gbuffer, const Scene& scene, Image& out, const ShadeOptions& options) {
+ShadeStats Engine::shade(const EncodedGBuffer& gbuffer, const Scene& scene, Image& out, std::vector<Layer>& aovs,
+                         const ShadeOptions& options) {
     Impl& im = impl();
     const EncodedGBuffer::Data& e = *gbuffer.d_;
     if (options.precision != e.precision)
@@ -185,13 +244,20 @@ ShadeStats Engine::shade(const EncodedGBuffer& gbuffer, const Scene& scene, Imag
                                                        "' but the G-buffer was encoded for '" +
                                                        to_string(e.precision) + "'");
     validate(scene);
+    validate(options.aovs, scene);
     return im.locked("shading", options.precision, [&](ShadeStats& st) {
         const std::size_t npix = std::size_t(e.width) * std::size_t(e.height);
         if (out.width != e.width || out.height != e.height || out.rgb.size() < 3 * padded_pixels(npix))
             out = Image(e.width, e.height);
-        if (npix == 0) return;
+        im.prepare_layers(scene, options, e.width, e.height);
+        if (npix == 0) return im.fill_layers(scene, options, out, aovs);
         const detail::FrameInputs in = im.dispatcher.inputs_of(e, scene, options);
-        if (im.dispatcher.run(in, scene, options, out.rgb.data(), out.rgb.size(), st) > 0 && !options.mask_invalid)
+        const bool layers = options.aovs.any();
+        const std::size_t invalid =
+            im.dispatcher.run(in, scene, options, out.rgb.data(), out.rgb.size(), st,
+                              layers ? im.aov_storage.data() : nullptr, im.aov_storage.size());
+        im.fill_layers(scene, options, out, aovs);
+        if (invalid > 0 && !options.mask_invalid)
             throw ValidationError(e.invalid_field, e.invalid_message);
     });
 }
@@ -221,6 +287,7 @@ std::vector<float> Engine::shade_vertices(const Mesh& mesh, const Scene& scene, 
     }
     ShadeOptions o = options;
     o.precision = point_precision(options.precision);
+    o.aovs = {};
     std::vector<float> out;
     const ShadeStats st = im.locked("vertex shading", o.precision, [&](ShadeStats& s) {
         if (n == 0) return;
@@ -249,6 +316,7 @@ std::vector<float> Engine::shade_facets(const Mesh& mesh, const Scene& scene, co
                                                       std::to_string(nv) + " vertices)");
     ShadeOptions o = options;
     o.precision = point_precision(options.precision);
+    o.aovs = {};
     std::vector<float> out;
     const ShadeStats st = im.locked("facet shading", o.precision, [&](ShadeStats& s) {
         if (nt == 0) return;

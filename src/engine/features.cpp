@@ -30,6 +30,10 @@ std::string Features::defines() const {
     def("UNIFORM_MATERIAL", uniform_material);
     def("HAS_COVERAGE", has_coverage);
     def("CULL", cull);
+    def("AOV_AMBIENT", aov_ambient);
+    def("AOV_DIFFUSE", aov_diffuse);
+    def("AOV_SPECULAR", aov_specular);
+    def("AOV_LIGHTS", aov_lights);
     return o.str();
 }
 
@@ -81,6 +85,10 @@ Features derive_features(const Scene& scene, const SceneRecords& r, const ShadeO
     ft.gb_format = gb_code(o.precision);
     ft.spec_blinn = scene.specular == SpecularModel::BlinnPhong; // a model, not a feature
     ft.uniform_material = uniform;
+    ft.aov_ambient = o.aovs.ambient;
+    ft.aov_diffuse = o.aovs.diffuse;
+    ft.aov_specular = o.aovs.specular;
+    ft.aov_lights = int(o.aovs.lights.size());
     if (o.kernel == KernelKind::Specialised) {
         auto count = [](std::size_t n) { return n <= std::size_t(kMaxCompiledCount) ? int(n) : -1; };
         ft.n_dir = count(r.dirs.size());

@@ -30,6 +30,9 @@ struct Features {
     bool uniform_material = false;
     bool has_coverage = true;
     bool cull = false;
+    /// Split outputs (aov.cl): the layers asked for, not a scene feature (both kernels).
+    bool aov_ambient = false, aov_diffuse = false, aov_specular = false;
+    int aov_lights = 0; ///< per-light layers
 
     /// The #define prolog, one per line, in a fixed order (part of the cache key).
     std::string defines() const;

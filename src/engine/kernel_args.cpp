@@ -15,6 +15,8 @@ void bind(cl::Kernel& k, const ShadeArgs& a) {
     k.setArg(14, *a.materials);                                  // mats
     k.setArg(15, *a.cull_masks);
     k.setArg(16, *a.invalid_count);
+    k.setArg(17, *a.aov_out);
+    k.setArg(18, a.aov_stride);
 }
 
 void bind(cl::Kernel& k, const CullArgs& a) {

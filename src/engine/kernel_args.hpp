@@ -15,12 +15,15 @@ using Planes = std::array<cl::Buffer, 6>;
 ///   shade_deferred(gpx, gpy, gpz, gnx, gny, gnz, const uint* gmat, const float* gcov,
 ///                  float* out, const cls_frame frame, const cls_dir_light* dirs,
 ///                  const cls_pos_light* points, spots, areas, const cls_material* mats,
-///                  const uint* cull_masks, volatile uint* invalid_count)
+///                  const uint* cull_masks, volatile uint* invalid_count,
+///                  float* aov_out, const uint aov_stride)
 struct ShadeArgs {
     const Planes* planes;
     const cl::Buffer *material, *coverage, *out;
     const cls_frame* frame;
     const cl::Buffer *dirs, *points, *spots, *areas, *materials, *cull_masks, *invalid_count;
+    const cl::Buffer* aov_out; ///< the split-output layers (aov.cl), aov_stride floats apart
+    cls_uint aov_stride;
 };
 void bind(cl::Kernel& shade_deferred, const ShadeArgs& a);
 

@@ -20,6 +20,8 @@ static_assert(offsetof(cls_pos_light, ax) == 14 * 4);
 static_assert(offsetof(cls_pos_light, cull_radius) == 20 * 4);
 static_assert(sizeof(cls_material) == 12 * 4);
 static_assert(offsetof(cls_material, shininess) == 9 * 4);
+static_assert(offsetof(cls_pos_light, aov_slot) == 23 * 4);
+static_assert(offsetof(cls_dir_light, aov_slot) == 7 * 4);
 static_assert(sizeof(cls_frame) == 24 * 4);
 static_assert(offsetof(cls_frame, fog_mode) == 23 * 4);
 static_assert(offsetof(cls_frame, width) == 14 * 4);
@@ -78,7 +80,20 @@ cls_pos_light pack_positional(const Light& l, const glm::dvec3& S, const glm::dv
     return r;
 }
 
-void pack_light(const Light& l, const glm::dvec3& origin, const ShadeOptions& o, SceneRecords& pk) {
+void pack_light(const Light& l, const glm::dvec3& origin, const ShadeOptions& o, float slot, SceneRecords& pk) {
+    const std::size_t first_dir = pk.dirs.size(), first_point = pk.points.size(), first_spot = pk.spots.size(),
+                      first_area = pk.areas.size();
+    struct SetSlot { // every record this light adds carries its split-output slot
+        SceneRecords& pk;
+        std::size_t d, p, s, a;
+        float slot;
+        ~SetSlot() {
+            for (std::size_t i = d; i < pk.dirs.size(); ++i) pk.dirs[i].aov_slot = slot;
+            for (std::size_t i = p; i < pk.points.size(); ++i) pk.points[i].aov_slot = slot;
+            for (std::size_t i = s; i < pk.spots.size(); ++i) pk.spots[i].aov_slot = slot;
+            for (std::size_t i = a; i < pk.areas.size(); ++i) pk.areas[i].aov_slot = slot;
+        }
+    } set_slot{pk, first_dir, first_point, first_spot, first_area, slot};
     switch (l.type) {
     case LightType::Ambient: break;
     case LightType::Directional: {
@@ -132,7 +147,12 @@ cls_material pack_material(const Material& m, const glm::dvec3& Ia) {
 SceneRecords pack_records(const Scene& scene, const ShadeOptions& o, bool uniform_material,
                           std::uint32_t uniform_index, const glm::dvec3& origin) {
     SceneRecords pk;
-    for (const Light& l : scene.lights) pack_light(l, origin, o, pk);
+    for (std::size_t i = 0; i < scene.lights.size(); ++i) {
+        // The light's layer among the per-light split outputs asked for; -1: none.
+        const auto& asked = o.aovs.lights;
+        const auto at = std::find(asked.begin(), asked.end(), i);
+        pack_light(scene.lights[i], origin, o, at == asked.end() ? -1.0f : float(at - asked.begin()), pk);
+    }
 
     const glm::dvec3 Ia = scene.total_ambient();
     if (uniform_material) pk.materials.push_back(pack_material(scene.materials.at(uniform_index), Ia));

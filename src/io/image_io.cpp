@@ -312,6 +312,11 @@ void write_all(const std::string& target, int fd, const std::vector<unsigned cha
 
 void write_image_atomic(const std::string& path, const OIIO::ImageSpec& spec, OIIO::TypeDesc format,
                         const void* data) {
+    write_parts_atomic(path, {spec}, {format}, {data});
+}
+
+void write_parts_atomic(const std::string& path, const std::vector<OIIO::ImageSpec>& specs,
+                        const std::vector<OIIO::TypeDesc>& formats, const std::vector<const void*>& data) {
     std::error_code ec;
     if (fs::is_directory(path, ec)) throw IoError(path + ": cannot write: is a directory");
     check_writable_directory(path); // first: an unwritable place fails before any work
@@ -322,11 +327,39 @@ void write_image_atomic(const std::string& path, const OIIO::ImageSpec& spec, OI
     if (!out->supports("ioproxy"))
         throw IoError(path + ": cannot write: the " + std::string(out->format_name()) +
                       " writer cannot encode to memory");
+    if (specs.size() > 1 && !out->supports("multiimage"))
+        throw IoError(path + ": cannot write: the " + std::string(out->format_name()) +
+                      " writer holds one image, not " + std::to_string(specs.size()) + " parts");
+    if (specs.size() > 1) {
+        // OIIO 2.4 does not route a multi-part OpenEXR through an IOProxy (it writes
+        // nothing there): the parts go straight into the temporary, which OpenEXR's
+        // own write checks cover (an error throws, and so fails the write here).
+        auto [tmp_path, fd] = create_temp_next_to(path);
+        ::close(fd);
+        TempFile tmp(tmp_path);
+        bool ok = out->open(tmp.path(), int(specs.size()), specs.data());
+        for (std::size_t i = 0; i < specs.size() && ok; ++i) {
+            if (i > 0) ok = out->open(tmp.path(), specs[i], OIIO::ImageOutput::AppendSubimage);
+            ok = ok && out->write_image(formats[i], data[i]);
+        }
+        std::string err = ok ? "" : one_line(out->geterror());
+        if (!out->close() && ok) {
+            ok = false;
+            err = one_line(out->geterror());
+        }
+        if (!ok) throw IoError(path + ": cannot write: " + err);
+        struct stat old {};
+        if (::stat(path.c_str(), &old) == 0 && S_ISREG(old.st_mode)) (void)::chmod(tmp.path().c_str(), old.st_mode & 07777);
+        if (std::rename(tmp.path().c_str(), path.c_str()) != 0)
+            throw IoError(path + ": cannot write: " + errno_text(errno));
+        tmp.release();
+        return;
+    }
     std::vector<unsigned char> bytes;
     OIIO::Filesystem::IOVecOutput proxy(bytes);
-    if (!out->set_ioproxy(&proxy) || !out->open(path, spec))
-        throw IoError(path + ": cannot write: " + one_line(out->geterror()));
-    bool ok = out->write_image(format, data);
+    const bool opened = out->set_ioproxy(&proxy) && out->open(path, specs[0]);
+    if (!opened) throw IoError(path + ": cannot write: " + one_line(out->geterror()));
+    bool ok = out->write_image(formats[0], data[0]);
     std::string err = ok ? "" : one_line(out->geterror());
     if (!out->close() && ok) {
         ok = false;
@@ -393,27 +426,7 @@ namespace detail {
 
 // --- Public -------------------------------------------------------------------------
 
-void write_image(const std::string& path, const Image& image) {
-    if (image.width <= 0 || image.height <= 0 ||
-        image.rgb.size() < 3 * image.pixel_count())
-        throw ValidationError("image", "cannot write an empty or inconsistent image (" +
-                                           std::to_string(image.width) + " x " +
-                                           std::to_string(image.height) + ") to " + path);
-    const std::string ext = detail::lower_extension(path);
-    if (ext == ".exr") {
-        OIIO::ImageSpec spec(image.width, image.height, 3, OIIO::TypeDesc::FLOAT);
-        spec.attribute("compression", "zip");
-        detail::write_image_atomic(path, spec, OIIO::TypeDesc::FLOAT, image.rgb.data());
-    } else if (ext == ".png") {
-        const std::vector<std::uint8_t> bytes = to_srgb8(image);
-        OIIO::ImageSpec spec(image.width, image.height, 3, OIIO::TypeDesc::UINT8);
-        spec.attribute("oiio:ColorSpace", "sRGB");
-        detail::write_image_atomic(path, spec, OIIO::TypeDesc::UINT8, bytes.data());
-    } else {
-        throw ValidationError("output", path + ": unsupported image format \"" + ext +
-                                            "\" (use .exr for linear float or .png for sRGB 8-bit)");
-    }
-}
+void write_image(const std::string& path, const Image& image) { write_image(path, image, OutputOptions{}); }
 
 namespace {
 

@@ -3,6 +3,7 @@
 #pragma once
 #include <memory>
 #include <string>
+#include <vector>
 
 #include <OpenImageIO/imageio.h>
 
@@ -20,6 +21,11 @@ std::unique_ptr<OIIO::ImageInput> open_image(const std::string& path,
 /// ImageOutput::write_image (TypeUnknown: `data` in the spec's native per-channel layout).
 void write_image_atomic(const std::string& path, const OIIO::ImageSpec& spec,
                         OIIO::TypeDesc format, const void* data);
+
+/// The same for several images: one subimage (OpenEXR part) per spec, each written
+/// with ImageOutput::write_image(formats[i], data[i]).
+void write_parts_atomic(const std::string& path, const std::vector<OIIO::ImageSpec>& specs,
+                        const std::vector<OIIO::TypeDesc>& formats, const std::vector<const void*>& data);
 
 /// An OIIO error message on one line ("unknown error" when empty).
 std::string one_line(std::string message);

@@ -483,25 +483,29 @@ Light parse_light(const Context& ctx, const json& j, const std::string& path) {
         Object o(ctx, j, path, {"type", "color"});
         l = Light::ambient(o.vec3("color"));
     } else if (type == "directional") {
-        Object o(ctx, j, path, {"type", "color", "direction"});
+        Object o(ctx, j, path, {"type", "color", "direction", "name"});
         l = Light::directional(o.vec3("direction"), o.vec3("color"));
+        if (o.has("name")) l.name = o.string("name");
     } else if (type == "point") {
-        Object o(ctx, j, path, {"type", "color", "position", "attenuation", "radius", "range"});
+        Object o(ctx, j, path, {"type", "color", "position", "attenuation", "radius", "range", "name"});
         l = Light::point(o.vec3("position"), o.vec3("color"));
         parse_point_like(o, l);
+        if (o.has("name")) l.name = o.string("name");
     } else if (type == "spot") {
         Object o(ctx, j, path, {"type", "color", "position", "direction", "outer_angle",
-                                "inner_angle", "exponent", "attenuation", "radius", "range"});
+                                "inner_angle", "exponent", "attenuation", "radius", "range", "name"});
         double outer = o.number("outer_angle");
         l = Light::spot(o.vec3("position"), o.vec3("direction"), o.vec3("color"), outer,
                         o.number("inner_angle", outer), o.number("exponent", 0.0));
         parse_point_like(o, l);
+        if (o.has("name")) l.name = o.string("name");
     } else {
         Object o(ctx, j, path, {"type", "color", "center", "u", "v", "samples", "attenuation",
-                                "radius", "range"});
+                                "radius", "range", "name"});
         l = Light::area(o.vec3("center"), o.vec3("u"), o.vec3("v"), o.vec3("color"),
                         static_cast<int>(o.integer("samples", 4)));
         parse_point_like(o, l);
+        if (o.has("name")) l.name = o.string("name");
     }
     return l;
 }
@@ -635,6 +639,7 @@ ojson to_j(const dvec3& v) { return ojson::array({v.x, v.y, v.z}); }
 ojson light_to_json(const Light& l) {
     ojson j;
     j["type"] = to_string(l.type);
+    if (!l.name.empty()) j["name"] = l.name;
     auto positional = [&] {
         const Attenuation& a = l.attenuation;
         if (!(a == Attenuation{})) j["attenuation"] = ojson::array({a.kc, a.kl, a.kq});

@@ -146,8 +146,32 @@ void validate_attenuation(const std::string& p, const Light& l) {
 
 } // namespace
 
+std::string light_name(const Scene& scene, std::size_t index) {
+    const std::string& n = scene.lights.at(index).name;
+    return n.empty() ? std::to_string(index) : n;
+}
+
+std::optional<std::size_t> find_light(const Scene& scene, const std::string& name) {
+    for (std::size_t i = 0; i < scene.lights.size(); ++i)
+        if (light_name(scene, i) == name) return i;
+    return std::nullopt;
+}
+
 void validate(const Scene& s) {
     finite("eye", s.eye);
+    for (std::size_t i = 0; i < s.lights.size(); ++i) {
+        const std::string& n = s.lights[i].name;
+        const std::string p = "lights[" + std::to_string(i) + "].name";
+        if (n.empty()) continue;
+        if (n.size() > 64 || n.find_first_not_of("abcdefghijklmnopqrstuvwxyzABCDEFGHIJKLMNOPQRSTUVWXYZ0123456789_-") !=
+                                 std::string::npos)
+            fail(p, "must be 1 to 64 letters, digits, '_' or '-' (it names a layer light.<name>), got \"" +
+                        n.substr(0, 80) + "\"");
+        for (std::size_t k = 0; k < s.lights.size(); ++k)
+            if (k != i && light_name(s, k) == n)
+                fail(p, "\"" + n + "\" is also the name of lights[" + std::to_string(k) + "]" +
+                            (s.lights[k].name.empty() ? " (its index)" : ""));
+    }
     nonneg_color("ambient", s.ambient);
     nonneg_color("background", s.background);
     for (std::size_t i = 0; i < s.lights.size(); ++i) {

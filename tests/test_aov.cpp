@@ -1,0 +1,200 @@
+// Split outputs (AOVs): each layer against the scalar reference split the same way,
+// their sum against the beauty, a light's layer against a scene of that light alone,
+// and no AOV code in a program that asks for none.
+#include <catch2/catch.hpp>
+
+#include <clshade/clshade.hpp>
+#include <clshade/output.hpp>
+#include <clshade/reference.hpp>
+
+#include "fixtures.hpp"
+
+using namespace clshade;
+using namespace clshade::test;
+
+namespace {
+
+AovRequest everything(const Scene& s) {
+    AovRequest r;
+    r.ambient = r.diffuse = r.specular = true;
+    for (std::size_t i = 0; i < s.lights.size(); ++i)
+        if (s.lights[i].type != LightType::Ambient) r.lights.push_back(i);
+    return r;
+}
+
+/// A moderate scene of every light type (smooth enough for every precision mode).
+Scene aov_scene() {
+    Scene s;
+    s.eye = {0.2, 0.1, 4.0};
+    s.ambient = {0.08, 0.06, 0.05};
+    s.lights.push_back(Light::directional({-0.3, -1, -0.6}, {0.6, 0.55, 0.5}));
+    s.lights.back().name = "sun";
+    s.lights.push_back(Light::point({1.5, 1.5, 2.0}, {3, 2.5, 2}, {0.2, 0.1, 0.3}));
+    s.lights.back().name = "key";
+    s.lights.push_back(Light::spot({-1.5, 1.0, 2.5}, {0.5, -0.3, -1}, {4, 4, 5}, 40, 25, 1.0, {0.1, 0.0, 0.4}));
+    s.lights.push_back(Light::area({0, 2.5, 1}, {0.6, 0, 0}, {0, 0, -0.6}, {5, 5, 5}, 2));
+    s.lights.back().name = "rim";
+    s.lights.push_back(Light::ambient({0.02, 0.02, 0.03}));
+    s.materials = {Material{{0.2, 0.2, 0.2}, {0.7, 0.5, 0.3}, {0.4, 0.4, 0.4}, 24},
+                   Material::metal({0.9, 0.7, 0.3}, 60)};
+    return s;
+}
+
+GBuffer two_material_sphere(int w, int h) {
+    GBuffer g = sphere_gbuffer(w, h);
+    for (int y = 0; y < h; ++y)
+        for (int x = w / 2; x < w; ++x) g.material[g.index(x, y)] = 1;
+    return g;
+}
+
+double mode_tolerance(Precision p) {
+    switch (p) {
+    case Precision::Precise: return kPreciseRel;
+    case Precision::Native: return 2e-3;
+    case Precision::Fast: return 5e-3;
+    case Precision::Half: return 2e-2;
+    case Precision::Oct16: return 5e-3;
+    }
+    return 0;
+}
+
+} // namespace
+
+TEST_CASE("every split output matches the reference split, in every precision mode and VW=1", "[aov]") {
+    const GBuffer g = two_material_sphere(53, 37);
+    const Scene s = aov_scene();
+    const AovRequest req = everything(s);
+    const std::vector<Layer> want = reference::shade_layers<double>(g, s, req);
+    REQUIRE(want.size() == 3 + 4);
+    CHECK(want[3].name == "light.sun");
+    CHECK(want[4].name == "light.key");
+    CHECK(want[5].name == "light.2"); // unnamed: its index
+    CHECK(want[6].name == "light.rim");
+    EngineOptions eo;
+    eo.vector_width = 1;
+    Engine scalar(eo);
+    for (Engine* e : {&engine(), &scalar})
+        for (Precision p : all_precisions())
+            for (KernelKind kind : {KernelKind::Specialised, KernelKind::Generic}) {
+                if (e == &scalar && p != Precision::Precise && p != Precision::Fast) continue;
+                ShadeOptions o;
+                o.precision = p;
+                o.kernel = kind;
+                o.aovs = req;
+                Image beauty;
+                std::vector<Layer> got;
+                const ShadeStats st = e->shade(g, s, beauty, got, o);
+                CHECK_THAT(st.build_options, Catch::Matchers::Contains("#define AOV_LIGHTS 4"));
+                REQUIRE(got.size() == want.size());
+                // Half and oct16 store the G-buffer coarsely: at grazing light a layer is
+                // off by what the input's rounding makes of it, as the beauty is. There
+                // the bound is the beauty's own error against the reference.
+                const bool stored = p == Precision::Half || p == Precision::Oct16;
+                const ErrorMetrics be = compare(beauty, reference::shade_image<double>(g, s));
+                for (std::size_t k = 0; k < want.size(); ++k) {
+                    CHECK(got[k].name == want[k].name);
+                    const ErrorMetrics m = compare(got[k].image, want[k].image);
+                    INFO(to_string(p) << (kind == KernelKind::Generic ? " generic " : " specialised ")
+                                      << (e == &scalar ? "VW=1 " : "") << got[k].name << ": " << m.describe());
+                    CHECK(m.nonfinite == 0);
+                    CHECK(m.negative == 0);
+                    if (stored) CHECK(m.max_abs <= 1.5 * be.max_abs);
+                    else CHECK(m.max_rel <= mode_tolerance(p));
+                }
+                // The beauty is what it is without split outputs.
+                ShadeOptions plain = o;
+                plain.aovs = {};
+                const ErrorMetrics b = compare(beauty, e->shade(g, s, plain));
+                CHECK(b.max_rel <= 1e-6);
+            }
+}
+
+TEST_CASE("split outputs add up to the beauty before fog, randomised scenes, culled too", "[aov]") {
+    for (std::uint32_t seed = 1; seed <= 4; ++seed) {
+        const GBuffer g = random_gbuffer(300 + seed, 61, 29, 4, seed % 2 == 0);
+        Scene s = random_scene(seed + 40, 6 + int(seed) * 2, 4, /*fog=*/false);
+        if (seed >= 3)
+            for (Light& l : s.lights)
+                if (l.type == LightType::Point || l.type == LightType::Spot) l.range = 3.0; // culled dispatch
+        ShadeOptions o;
+        o.aovs = everything(s);
+        Image beauty;
+        std::vector<Layer> layers;
+        engine().shade(g, s, beauty, layers, o);
+        // Each against the reference split.
+        const std::vector<Layer> want = reference::shade_layers<double>(g, s, o.aovs);
+        for (std::size_t k = 0; k < want.size(); ++k) {
+            const ErrorMetrics m = compare(layers[k].image, want[k].image);
+            INFO("seed " << seed << " " << want[k].name << ": " << m.describe());
+            CHECK(m.max_rel <= kPreciseRel);
+        }
+        // ambient + diffuse + specular = ambient + sum_j light_j = beauty (lit pixels).
+        Image parts(g.width, g.height), lights(g.width, g.height);
+        for (std::size_t i = 0; i < 3 * g.pixel_count(); ++i) {
+            parts.rgb[i] = layers[0].image.rgb[i] + layers[1].image.rgb[i] + layers[2].image.rgb[i];
+            float sum = layers[0].image.rgb[i];
+            for (std::size_t k = 3; k < layers.size(); ++k) sum += layers[k].image.rgb[i];
+            lights.rgb[i] = sum;
+            if (g.is_background(i / 3)) parts.rgb[i] = lights.rgb[i] = beauty.rgb[i]; // background: 0 in layers
+        }
+        INFO("seed " << seed);
+        CHECK(compare(parts, beauty).max_rel <= 1e-5);
+        CHECK(compare(lights, beauty).max_rel <= 1e-5);
+        for (std::size_t i = 0; i < g.pixel_count(); ++i)
+            if (g.is_background(i)) {
+                REQUIRE(layers[1].image.rgb[3 * i] == 0.0f);
+                REQUIRE(layers.back().image.rgb[3 * i + 2] == 0.0f);
+            }
+    }
+}
+
+TEST_CASE("one light's layer equals the scene with only that light", "[aov]") {
+    const GBuffer g = two_material_sphere(40, 30);
+    const Scene s = aov_scene();
+    for (std::size_t j : {std::size_t(1), std::size_t(3)}) { // the point and the area light
+        ShadeOptions o;
+        o.aovs.lights = {j};
+        Image beauty;
+        std::vector<Layer> layers;
+        const ShadeStats st = engine().shade(g, s, beauty, layers, o);
+        CHECK_THAT(st.build_options, Catch::Matchers::Contains("#define AOV_LIGHTS 1"));
+        CHECK_THAT(st.build_options, Catch::Matchers::Contains("#define AOV_DIFFUSE 0"));
+        REQUIRE(layers.size() == 1);
+        CHECK(layers[0].name == "light." + light_name(s, j));
+        Scene alone = s;
+        alone.lights = {s.lights[j]};
+        alone.ambient = dvec3(0.0);
+        const Image want = engine().shade(g, alone);
+        const ErrorMetrics m = compare(layers[0].image, want);
+        INFO(layers[0].name << ": " << m.describe());
+        CHECK(m.max_rel <= 1e-5);
+    }
+}
+
+TEST_CASE("no AOV code without split outputs; bad requests are errors", "[aov][specialise]") {
+    const GBuffer g = sphere_gbuffer(16, 16);
+    const Scene s = aov_scene();
+    const ShadeStats plain = engine().prepare(g, s);
+    for (const char* d : {"#define AOV_AMBIENT 0", "#define AOV_DIFFUSE 0", "#define AOV_SPECULAR 0",
+                          "#define AOV_LIGHTS 0"})
+        CHECK_THAT(plain.build_options, Catch::Matchers::Contains(d));
+    ShadeOptions o;
+    o.aovs.diffuse = true;
+    Image out;
+    CHECK_THROWS_WITH(engine().shade(g, s, out, o),
+                      "options.aovs: split outputs need the Engine::shade() that takes a std::vector<Layer>&");
+    std::vector<Layer> layers;
+    o.aovs.lights = {4};
+    CHECK_THROWS_WITH(engine().shade(g, s, out, layers, o),
+                      "aovs.lights[0]: light 4 is ambient: its part is the ambient layer");
+    o.aovs.lights = {1, 1};
+    CHECK_THROWS_WITH(engine().shade(g, s, out, layers, o), "aovs.lights[1]: light key is asked for twice");
+    o.aovs.lights = {9};
+    CHECK_THROWS_WITH(engine().shade(g, s, out, layers, o),
+                      "aovs.lights[0]: light 9 is out of range: the scene has 5 lights");
+    Scene dup = s;
+    dup.lights[2].name = "key";
+    CHECK_THROWS_WITH(validate(dup), "lights[1].name: \"key\" is also the name of lights[2]");
+    dup.lights[2].name = "a.b";
+    CHECK_THROWS_AS(validate(dup), ValidationError);
+}

@@ -1,0 +1,307 @@
+// Output files read back with OpenImageIO: every codec in half and float, RGBA and
+// both windows, PNG previews (straight alpha, exposure), kept input channels bit for
+// bit with their header attributes and windows, multi-part in and out.
+#include <catch2/catch.hpp>
+
+#include <cstring>
+
+#include <Imath/half.h>
+#include <OpenImageIO/imageio.h>
+
+#include <clshade/clshade.hpp>
+#include <clshade/io.hpp>
+#include <clshade/output.hpp>
+
+#include "io_test_util.hpp"
+
+using namespace clshade;
+using OIIO::TypeDesc;
+using Catch::Matchers::Contains;
+
+namespace {
+
+/// A w x h image with values in [0, 4), alpha in [0, 1] (premultiplied), windows set.
+Image test_image(int w, int h, bool alpha) {
+    Image img(w, h);
+    for (std::size_t i = 0; i < 3 * img.pixel_count(); ++i) img.rgb[i] = float((i * 37) % 101) / 25.0f;
+    if (alpha) {
+        img.alpha.assign(padded_pixels(img.pixel_count()), 0.0f);
+        for (std::size_t i = 0; i < img.pixel_count(); ++i) {
+            img.alpha[i] = float(i % 5) / 4.0f;
+            for (int c = 0; c < 3; ++c) img.rgb[3 * i + std::size_t(c)] *= img.alpha[i];
+        }
+    }
+    img.origin_x = -3;
+    img.origin_y = 5;
+    img.display = Window{-8, 0, w + 20, h + 12};
+    return img;
+}
+
+struct ReadBack {
+    std::vector<OIIO::ImageSpec> parts;
+    std::vector<std::vector<float>> pixels; ///< per part, as float
+};
+
+ReadBack read_all(const std::string& path) {
+    auto in = OIIO::ImageInput::open(path);
+    REQUIRE(in);
+    ReadBack r;
+    for (int s = 0; in->seek_subimage(s, 0); ++s) {
+        r.parts.push_back(in->spec());
+        std::vector<float> px(std::size_t(in->spec().image_pixels()) * std::size_t(in->spec().nchannels));
+        REQUIRE(in->read_image(s, 0, 0, in->spec().nchannels, TypeDesc::FLOAT, px.data()));
+        r.pixels.push_back(std::move(px));
+    }
+    return r;
+}
+
+/// Bytes of one channel of a part, as stored (its own type).
+std::vector<unsigned char> channel_bytes(const std::string& path, int part, const std::string& name) {
+    auto in = OIIO::ImageInput::open(path);
+    REQUIRE(in);
+    REQUIRE(in->seek_subimage(part, 0));
+    const OIIO::ImageSpec spec = in->spec();
+    const int c = spec.channelindex(name);
+    INFO(path << " part " << part << " channel " << name);
+    REQUIRE(c >= 0);
+    const TypeDesc t = spec.channelformat(c);
+    std::vector<unsigned char> b(std::size_t(spec.image_pixels()) * t.size());
+    REQUIRE(in->read_image(part, 0, c, c + 1, t, b.data()));
+    return b;
+}
+
+/// A Blender-style multi-layer input: 20 channels (half, float and uint), header
+/// attributes, a data window inside a larger display window.
+std::string write_blender_like(const test::TempDir& dir, const std::string& name, int w, int h, bool two_parts) {
+    const std::string path = dir.file(name);
+    const std::vector<std::string> names = {
+        "ViewLayer.Combined.R", "ViewLayer.Combined.G", "ViewLayer.Combined.B", "ViewLayer.Combined.A",
+        "ViewLayer.Depth.Z", "ViewLayer.Position.X", "ViewLayer.Position.Y", "ViewLayer.Position.Z",
+        "ViewLayer.Normal.X", "ViewLayer.Normal.Y", "ViewLayer.Normal.Z", "ViewLayer.DiffCol.R",
+        "ViewLayer.DiffCol.G", "ViewLayer.DiffCol.B", "ViewLayer.GlossCol.R", "ViewLayer.GlossCol.G",
+        "ViewLayer.GlossCol.B", "ViewLayer.Emit.R", "ViewLayer.Emit.G", "ViewLayer.IndexMA.X"};
+    OIIO::ImageSpec spec(w, h, int(names.size()), TypeDesc::HALF);
+    spec.channelnames = names;
+    std::vector<TypeDesc> formats(names.size(), TypeDesc::HALF);
+    for (int c = 5; c < 11; ++c) formats[std::size_t(c)] = TypeDesc::FLOAT;
+    formats.back() = TypeDesc::UINT32;
+    spec.channelformats = formats;
+    spec.x = 4, spec.y = -2, spec.full_x = 0, spec.full_y = -6, spec.full_width = w + 10, spec.full_height = h + 8;
+    spec.attribute("compression", "piz");
+    spec.attribute("renderer", "Blender 4.1");
+    spec.attribute("frame", 101);
+    const float m[16] = {1, 0, 0, 0, 0, 1, 0, 0, 0, 0, 1, 0, 0.5f, -2, 7, 1};
+    spec.attribute("worldToCamera", TypeDesc::TypeMatrix44, m);
+    const std::size_t px = spec.pixel_bytes(true);
+    std::vector<unsigned char> data(std::size_t(w) * std::size_t(h) * px);
+    std::uint32_t seed = 12345;
+    for (std::size_t i = 0; i < std::size_t(w) * std::size_t(h); ++i) {
+        unsigned char* p = data.data() + i * px;
+        for (std::size_t c = 0; c < names.size(); ++c) {
+            seed = seed * 1664525u + 1013904223u;
+            const float v = float(seed >> 8) / float(1 << 24) * 3.0f - 1.0f;
+            if (formats[c] == TypeDesc::HALF) {
+                const Imath::half hv(v);
+                std::memcpy(p, &hv, 2);
+                p += 2;
+            } else if (formats[c] == TypeDesc::FLOAT) {
+                std::memcpy(p, &v, 4);
+                p += 4;
+            } else {
+                const std::uint32_t u = seed % 3;
+                std::memcpy(p, &u, 4);
+                p += 4;
+            }
+        }
+    }
+    auto out = OIIO::ImageOutput::create(path);
+    REQUIRE(out);
+    if (!two_parts) {
+        REQUIRE(out->open(path, spec));
+        REQUIRE(out->write_image(TypeDesc::UNKNOWN, data.data()));
+    } else {
+        OIIO::ImageSpec specs[2] = {spec, OIIO::ImageSpec(w, h, 3, TypeDesc::FLOAT)};
+        specs[0].attribute("oiio:subimagename", "ViewLayer");
+        specs[1].channelnames = {"Shadow.R", "Shadow.G", "Shadow.B"};
+        specs[1].x = spec.x, specs[1].y = spec.y;
+        specs[1].full_x = spec.full_x, specs[1].full_y = spec.full_y;
+        specs[1].full_width = spec.full_width, specs[1].full_height = spec.full_height;
+        specs[1].attribute("oiio:subimagename", "Extra");
+        std::vector<float> extra(std::size_t(w) * std::size_t(h) * 3);
+        for (std::size_t i = 0; i < extra.size(); ++i) extra[i] = float(i % 7) * 0.125f;
+        REQUIRE(out->open(path, 2, specs));
+        REQUIRE(out->write_image(TypeDesc::UNKNOWN, data.data()));
+        REQUIRE(out->open(path, specs[1], OIIO::ImageOutput::AppendSubimage));
+        REQUIRE(out->write_image(TypeDesc::FLOAT, extra.data()));
+    }
+    REQUIRE(out->close());
+    return path;
+}
+
+} // namespace
+
+TEST_CASE("every codec, half and float, RGBA with both windows, read back", "[outputs]") {
+    test::TempDir dir;
+    const Image img = test_image(37, 21, true);
+    for (Compression c : all_compressions())
+        for (bool half : {false, true}) {
+            OutputOptions o;
+            o.compression = c;
+            o.half = half;
+            const std::string path = dir.file(std::string("c_") + to_string(c) + (half ? "_h" : "_f") + ".exr");
+            write_image(path, img, o);
+            const ReadBack r = read_all(path);
+            REQUIRE(r.parts.size() == 1);
+            const OIIO::ImageSpec& s = r.parts[0];
+            INFO(path);
+            CHECK(s.get_string_attribute("compression") == to_string(c));
+            REQUIRE(s.nchannels == 4);
+            CHECK(s.channelnames == std::vector<std::string>{"R", "G", "B", "A"});
+            CHECK(s.alpha_channel == 3);
+            CHECK(s.format == (half ? TypeDesc::HALF : TypeDesc::FLOAT));
+            CHECK((s.x == -3 && s.y == 5 && s.width == 37 && s.height == 21));
+            CHECK((s.full_x == -8 && s.full_y == 0 && s.full_width == 57 && s.full_height == 33));
+            const bool exact = is_lossless(c, half);
+            double worst = 0, total = 0;
+            for (std::size_t i = 0; i < img.pixel_count(); ++i)
+                for (int ch = 0; ch < 4; ++ch) {
+                    const float v = ch < 3 ? img.rgb[3 * i + std::size_t(ch)] : img.alpha[i];
+                    const float want = half ? float(Imath::half(v)) : v;
+                    const float got = r.pixels[0][4 * i + std::size_t(ch)];
+                    if (exact) REQUIRE(got == want);
+                    REQUIRE(std::isfinite(got));
+                    worst = std::max(worst, double(std::fabs(got - want)));
+                    total += double(std::fabs(got - want));
+                }
+            CHECK(worst == (exact ? 0.0 : worst));
+            // Lossy codecs: close on average over values up to 4 (b44 packs 4 x 4 blocks
+            // of this noise-like pattern into 14 bytes, dwa quantises in frequency).
+            const bool b44 = c == Compression::B44 || c == Compression::B44a;
+            CHECK(total / double(4 * img.pixel_count()) <= (b44 ? 0.15 : 0.05));
+        }
+}
+
+TEST_CASE("layers are written beside R,G,B; PNG and bad names are errors", "[outputs]") {
+    test::TempDir dir;
+    const Image img = test_image(9, 7, false);
+    OutputOptions o;
+    o.layers = {{"diffuse", test_image(9, 7, false)}, {"light.key", test_image(9, 7, false)}};
+    o.layers[1].image.rgb[5] = 42.0f;
+    write_image(dir.file("l.exr"), img, o);
+    const ReadBack r = read_all(dir.file("l.exr"));
+    REQUIRE(r.parts[0].nchannels == 9);
+    const int k = r.parts[0].channelindex("light.key.B");
+    REQUIRE(k >= 0);
+    CHECK(r.pixels[0][std::size_t(9 + k)] == 42.0f); // pixel 1, channel B of layer light.key
+    CHECK_THROWS_WITH(write_image(dir.file("l.png"), img, o), Contains("layers and kept channels need .exr"));
+    CHECK_THROWS_WITH(parse_compression("lzw"),
+                      "compression: unknown OpenEXR compression 'lzw' (expected one of none, rle, zips, zip, piz, "
+                      "pxr24, b44, b44a, dwaa, dwab)");
+    o.layers[1].image = Image(3, 3);
+    CHECK_THROWS_WITH(write_image(dir.file("m.exr"), img, o), Contains("layers[1]: layer 'light.key' is 3 x 3"));
+    CHECK_FALSE(std::filesystem::exists(dir.file("m.exr")));
+}
+
+TEST_CASE("PNG previews: straight alpha over the display window, exposure", "[outputs]") {
+    test::TempDir dir;
+    Image img(2, 1);
+    img.alpha = AlignedVector<float>(padded_pixels(2), 0.0f);
+    img.rgb[0] = img.rgb[1] = img.rgb[2] = 0.25f; // premultiplied by alpha 0.5: colour 0.5
+    img.alpha[0] = 0.5f;
+    img.rgb[3] = 0.1f; // alpha 0: transparent, whatever rgb says
+    img.origin_x = 1;
+    img.display = Window{0, 0, 4, 2};
+    write_image(dir.file("a.png"), img);
+    OIIO::ImageSpec config;
+    config.attribute("oiio:UnassociatedAlpha", 1); // the bytes as stored
+    auto in = OIIO::ImageInput::open(dir.file("a.png"), &config);
+    REQUIRE(in);
+    REQUIRE(in->spec().nchannels == 4);
+    REQUIRE((in->spec().width == 4 && in->spec().height == 2));
+    std::vector<std::uint8_t> px(4 * 2 * 4);
+    REQUIRE(in->read_image(0, 0, 0, 4, TypeDesc::UINT8, px.data()));
+    const std::uint8_t* p1 = &px[4 * 1]; // frame pixel (1, 0) = data pixel (0, 0)
+    CHECK(int(p1[0]) == int(srgb_encode8(0.5f)));
+    CHECK(int(p1[3]) == 128);
+    CHECK(int(px[4 * 2 + 3]) == 0);  // alpha 0
+    CHECK(int(px[0 * 4 + 3]) == 0);  // outside the data window: transparent
+    CHECK(int(px[4 * 5 + 3]) == 0);
+    in->close();
+
+    Image rgb(1, 1);
+    rgb.rgb[0] = rgb.rgb[1] = rgb.rgb[2] = 0.2f;
+    OutputOptions o;
+    o.exposure = 1.0;
+    write_image(dir.file("e.png"), rgb, o);
+    int w = 0, h = 0;
+    const std::vector<std::uint8_t> e = read_image8(dir.file("e.png"), w, h);
+    CHECK(int(e[0]) == int(srgb_encode8(0.4f)));
+}
+
+TEST_CASE("kept channels: bit-identical, header attributes and windows kept; multi-part", "[outputs]") {
+    test::TempDir dir;
+    const int w = 23, h = 13;
+    for (bool two_parts : {true, false}) {
+        const std::string in = write_blender_like(dir, two_parts ? "mp.exr" : "sp.exr", w, h, two_parts);
+        const auto kept = read_input_channels(in);
+        CHECK(kept->parts() == (two_parts ? 2 : 1));
+        Image img = test_image(w, h, true);
+        for (Compression c : {Compression::None, Compression::Zip, Compression::Piz, Compression::Rle,
+                              Compression::Zips, Compression::Dwaa})
+            for (bool half : {false, true}) {
+                OutputOptions o;
+                o.keep = kept;
+                o.half = half;
+                o.compression = c;
+                o.layers = {{"diffuse", test_image(w, h, false)}};
+                const std::string out = dir.file(std::string("k") + (two_parts ? "m_" : "s_") + to_string(c) +
+                                                 (half ? "h" : "f") + ".exr");
+                write_image(out, img, o);
+                INFO(out);
+                const ReadBack r = read_all(out);
+                REQUIRE(int(r.parts.size()) == (two_parts ? 3 : 1));
+                const OIIO::ImageSpec& s0 = r.parts[0];
+                CHECK(s0.get_string_attribute("renderer") == "Blender 4.1");
+                CHECK(s0.get_int_attribute("frame") == 101);
+                const OIIO::ParamValue* m = s0.find_attribute("worldToCamera");
+                REQUIRE(m);
+                CHECK(static_cast<const float*>(m->data())[13] == -2.0f);
+                CHECK((s0.x == 4 && s0.y == -2 && s0.width == w && s0.height == h));
+                CHECK((s0.full_x == 0 && s0.full_y == -6 && s0.full_width == w + 10 && s0.full_height == h + 8));
+                CHECK(s0.get_string_attribute("compression") == to_string(c));
+                // Every input channel as it was (lossless codecs), types included.
+                for (const std::string& name : kept->channel_names()) {
+                    const int part = name.rfind("Shadow", 0) == 0 ? 1 : 0;
+                    if (!is_lossless(c, true) && !is_lossless(c, false)) continue;
+                    const auto& spec = read_all(in).parts[std::size_t(part)];
+                    const bool is_half = spec.channelformat(spec.channelindex(name)) == TypeDesc::HALF;
+                    if (!is_lossless(c, is_half)) continue;
+                    INFO(name);
+                    CHECK(channel_bytes(out, part, name) == channel_bytes(in, part, name));
+                }
+                // The result: in the same part (single-part) or a part of its own.
+                const int rp = two_parts ? 2 : 0;
+                const OIIO::ImageSpec& sr = r.parts[std::size_t(rp)];
+                if (two_parts) {
+                    CHECK(sr.get_string_attribute("oiio:subimagename") == "relit");
+                    CHECK((sr.x == 4 && sr.y == -2 && sr.full_width == w + 10));
+                    CHECK(sr.get_int_attribute("frame") == 101);
+                } else {
+                    CHECK(sr.nchannels == 20 + 4 + 3);
+                }
+                const int a = sr.channelindex("relit.A"), g = sr.channelindex("relit.G");
+                REQUIRE((a >= 0 && g >= 0 && sr.channelindex("diffuse.B") >= 0));
+                CHECK(sr.channelformat(a) == (half ? TypeDesc::HALF : TypeDesc::FLOAT));
+                if (is_lossless(c, half)) {
+                    const std::size_t i = 17;
+                    const float* px = &r.pixels[std::size_t(rp)][i * std::size_t(sr.nchannels)];
+                    CHECK(px[a] == (half ? float(Imath::half(img.alpha[i])) : img.alpha[i]));
+                    CHECK(px[g] == (half ? float(Imath::half(img.rgb[3 * i + 1])) : img.rgb[3 * i + 1]));
+                }
+            }
+        OutputOptions o;
+        o.keep = kept;
+        CHECK_THROWS_WITH(write_image(dir.file("bad.exr"), Image(5, 5), o), Contains("but the data window of"));
+    }
+    CHECK_THROWS_WITH(read_input_channels(dir.file("none.exr")), Contains("none.exr: no such file"));
+}
