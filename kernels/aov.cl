@@ -16,18 +16,7 @@
 
 #include "common.cl"
 
-#ifndef AOV_AMBIENT
-#define AOV_AMBIENT 0
-#endif
-#ifndef AOV_DIFFUSE
-#define AOV_DIFFUSE 0
-#endif
-#ifndef AOV_SPECULAR
-#define AOV_SPECULAR 0
-#endif
-#ifndef AOV_LIGHTS
-#define AOV_LIGHTS 0
-#endif
+/* AOV_AMBIENT, AOV_DIFFUSE, AOV_SPECULAR, AOV_LIGHTS: defaults in common.cl. */
 #define AOV_COUNT (AOV_AMBIENT + AOV_DIFFUSE + AOV_SPECULAR + AOV_LIGHTS)
 
 #if AOV_LIGHTS > 0
@@ -53,7 +42,11 @@ CLS_INLINE void cls_aov_add_light(cls_aov_lights* a, float slot, floatV dw, floa
     cls_rgbV t = cls_rgb(cls_aov_scale(a->kd.r, dw * r) + cls_aov_scale(a->ks.r, sw * r),
                          cls_aov_scale(a->kd.g, dw * g) + cls_aov_scale(a->ks.g, sw * g),
                          cls_aov_scale(a->kd.b, dw * b) + cls_aov_scale(a->ks.b, sw * b));
-    a->light[j] = cls_rgb_add(a->light[j], t);
+    /* Constant indices (a branch per layer, the same for every lane): the layers can
+     * stay in registers, where a computed index would put them all in memory. */
+    #pragma unroll
+    for (int k = 0; k < AOV_LIGHTS; ++k)
+        if (k == j) a->light[k] = cls_rgb_add(a->light[k], t);
 }
 #endif
 

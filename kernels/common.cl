@@ -83,6 +83,19 @@
 #ifndef CULL
 #define CULL 0
 #endif
+/* Split outputs (aov.cl): the layers asked for; all 0: no AOV code. */
+#ifndef AOV_AMBIENT
+#define AOV_AMBIENT 0
+#endif
+#ifndef AOV_DIFFUSE
+#define AOV_DIFFUSE 0
+#endif
+#ifndef AOV_SPECULAR
+#define AOV_SPECULAR 0
+#endif
+#ifndef AOV_LIGHTS
+#define AOV_LIGHTS 0
+#endif
 /* Streaming (non-temporal) stores of the output image in the flat dispatch. */
 #ifndef NT_STORE
 #define NT_STORE 1

@@ -294,7 +294,8 @@ TEST_CASE("the define prolog: every feature, in order, with the shared constants
     const std::vector<std::string> want = {"VW", "PIXVEC", "TILE_W", "TILE_H", "CHUNKS", "MATH_MODE", "GB_FORMAT",
                                            "N_DIR", "N_POINT", "N_SPOT", "N_AREA", "HAS_SPECULAR", "SPEC_INT",
                                            "SPEC_BLINN", "ATT_GENERAL", "HAS_RANGE", "SPOT_SOFT", "SPOT_EXPONENT",
-                                           "FOG_MODE", "UNIFORM_MATERIAL", "HAS_COVERAGE", "CULL"};
+                                           "FOG_MODE", "UNIFORM_MATERIAL", "HAS_COVERAGE", "CULL",
+                                           "AOV_AMBIENT", "AOV_DIFFUSE", "AOV_SPECULAR", "AOV_LIGHTS"};
     CHECK(defined_names(d) == want);
     CHECK_THAT(d, Catch::Matchers::Contains("#define TILE_W 32\n"));
     CHECK_THAT(d, Catch::Matchers::Contains("#define TILE_H " + std::to_string(CLS_TILE_H) + "\n"));

@@ -222,9 +222,9 @@ TEST_CASE("every scene file error names the JSON path and the value", "[scene_io
          "scene.json: specular: must be one of \"phong\", \"blinn-phong\", got \"blinn\""},
         // Unknown keys, with a suggestion when one is close.
         {with_lights(R"({"type": "point", "position": [0, 3, 0], "colour": [1, 1, 1]})"),
-         "scene.json: lights[0].colour: unknown key; did you mean \"color\"? (allowed here: type, color, position, attenuation, radius, range)"},
+         "scene.json: lights[0].colour: unknown key; did you mean \"color\"? (allowed here: type, color, position, attenuation, radius, range, name)"},
         {with_lights(R"({"type": "directional", "direction": [0, -1, 0], "color": [1, 1, 1], "range": 5})"),
-         "scene.json: lights[0].range: unknown key (allowed here: type, color, direction)"},
+         "scene.json: lights[0].range: unknown key (allowed here: type, color, direction, name)"},
         {with_lights(R"({"type": "laser", "color": [1, 1, 1]})"),
          "scene.json: lights[0].type: must be one of \"ambient\", \"directional\", \"point\", \"spot\", \"area\", got \"laser\""},
         {with_lights(R"({"color": [1, 1, 1]})"),
