@@ -69,6 +69,10 @@
 #ifndef SPOT_EXPONENT
 #define SPOT_EXPONENT 1
 #endif
+/* Shadows: lights whose record has a vis_plane read their visibility (shadow.cl). */
+#ifndef HAS_SHADOWS
+#define HAS_SHADOWS 1
+#endif
 /* CLS_FOG_NONE, _LINEAR, _EXP, _EXP2; CLS_FOG_RUNTIME: the frame's fog_mode (generic). */
 #ifndef FOG_MODE
 #define FOG_MODE CLS_FOG_RUNTIME
@@ -78,6 +82,19 @@
 #endif
 #ifndef HAS_COVERAGE
 #define HAS_COVERAGE 1
+#endif
+/* Alpha coverage and per-pixel colour planes (coverage.cl): off unless the G-buffer has them. */
+#ifndef HAS_ALPHA
+#define HAS_ALPHA 0
+#endif
+#ifndef ALPHA_COMPOSITE
+#define ALPHA_COMPOSITE 0
+#endif
+#ifndef KD_PLANE
+#define KD_PLANE 0
+#endif
+#ifndef KS_PLANE
+#define KS_PLANE 0
 #endif
 /* Tiled light culling of point/spot lights with a cull radius (cull.cl). */
 #ifndef CULL

@@ -6,6 +6,9 @@
 #include <clshade/clshade.hpp>
 #include <clshade/output.hpp>
 #include <clshade/reference.hpp>
+#include <clshade/shapes.hpp>
+
+#include <random>
 
 #include "fixtures.hpp"
 
@@ -197,4 +200,58 @@ TEST_CASE("no AOV code without split outputs; bad requests are errors", "[aov][s
     CHECK_THROWS_WITH(validate(dup), "lights[1].name: \"key\" is also the name of lights[2]");
     dup.lights[2].name = "a.b";
     CHECK_THROWS_AS(validate(dup), ValidationError);
+}
+
+TEST_CASE("split outputs with alpha coverage, colour passes and shadows: premultiplied like the beauty", "[aov][coverage][shadows]") {
+    // Coverage in (0, 1], positions and colour passes premultiplied by it (a renderer's
+    // pixel filter), and an occluder shadowing every light: each layer against the
+    // reference split, and the layers adding up to the premultiplied beauty.
+    GBuffer g = random_gbuffer(77, 47, 31, 2);
+    g.add_alpha();
+    g.add_kd();
+    std::mt19937 rng(77);
+    std::uniform_real_distribution<float> u(0.0f, 1.0f);
+    for (std::size_t i = 0; i < g.pixel_count(); ++i) {
+        const float r = u(rng);
+        const float c = r < 0.15f ? 0.0f : r < 0.6f ? 1.0f : 0.05f + 0.95f * u(rng);
+        g.alpha[i] = c;
+        if (c == 0.0f) continue;
+        for (auto* a : {&g.px, &g.py, &g.pz, &g.nx, &g.ny, &g.nz}) (*a)[i] *= c;
+        g.kd_r[i] = c * u(rng), g.kd_g[i] = c * u(rng), g.kd_b[i] = c * u(rng);
+    }
+    Scene s = aov_scene();
+    s.occluders = {icosphere(0.4, 1)};
+    for (glm::vec3& p : s.occluders[0].positions) p += glm::vec3(0.3f, 1.2f, 0.8f);
+    for (AlphaOutput mode : {AlphaOutput::Premultiplied, AlphaOutput::Composite}) {
+        ShadeOptions o;
+        o.aovs = everything(s);
+        o.alpha = mode;
+        Image beauty;
+        std::vector<Layer> layers;
+        const ShadeStats st = engine().shade(g, s, beauty, layers, o);
+        CHECK_THAT(st.build_options, Catch::Matchers::Contains("#define HAS_SHADOWS 1"));
+        CHECK_THAT(st.build_options, Catch::Matchers::Contains("#define HAS_ALPHA 1"));
+        {
+            const ErrorMetrics m = compare(beauty, reference::shade_image<double>(g, s, mode));
+            INFO("beauty: " << m.describe());
+            CHECK(m.max_rel <= kPreciseRel);
+        }
+        const std::vector<Layer> want = reference::shade_layers<double>(g, s, o.aovs);
+        REQUIRE(layers.size() == want.size());
+        for (std::size_t k = 0; k < want.size(); ++k) {
+            const ErrorMetrics m = compare(layers[k].image, want[k].image);
+            INFO((mode == AlphaOutput::Composite ? "composite " : "premultiplied ") << want[k].name << ": "
+                                                                                    << m.describe());
+            CHECK(m.nonfinite == 0);
+            CHECK(m.max_rel <= kPreciseRel);
+        }
+        if (mode != AlphaOutput::Premultiplied) continue;
+        // ambient + diffuse + specular = c I, the premultiplied beauty (no fog).
+        Image parts(g.width, g.height);
+        for (std::size_t i = 0; i < 3 * g.pixel_count(); ++i)
+            parts.rgb[i] = layers[0].image.rgb[i] + layers[1].image.rgb[i] + layers[2].image.rgb[i];
+        const ErrorMetrics m = compare(parts, beauty);
+        INFO(m.describe());
+        CHECK(m.max_rel <= kPreciseRel);
+    }
 }

@@ -67,6 +67,9 @@ struct Record {
     int width = 0, height = 0;
     std::size_t bad_pixels = 0;
     std::vector<GBufferIssue> issues;
+    std::string layer;                    ///< the layer read
+    std::vector<GBufferChannelUse> taken; ///< the channels read, and what for
+    bool alpha = false;
     double read_ms = 0, kernel_ms = 0, shade_ms = 0, write_ms = 0;
 };
 
@@ -197,6 +200,13 @@ nlohmann::ordered_json record_json(const Record& r) {
     j["height"] = r.height;
     j["pixels"] = std::size_t(r.width) * std::size_t(r.height);
     j["bad_pixels"] = r.bad_pixels;
+    if (!r.taken.empty()) {
+        j["layer"] = r.layer;
+        j["alpha"] = r.alpha;
+        auto& ch = j["channels"] = nlohmann::ordered_json::object();
+        for (const GBufferChannelUse& u : r.taken)
+            ch[u.role] = {{"channel", u.channel}, {"part", u.part}, {"type", u.type}};
+    }
     if (!r.issues.empty()) {
         auto& list = j["bad_pixel_list"] = nlohmann::ordered_json::array();
         for (const GBufferIssue& i : r.issues)
@@ -233,9 +243,10 @@ std::vector<std::string> split_list(const std::string& text) {
 
 /// The output and AOV flags, checked against the outputs and the scene before anything
 /// is shaded.
-OutputPlan plan_output_options(const ShadeArgs& a, const Scene& scene, const std::vector<Frame>& frames) {
+OutputPlan plan_output_options(const ShadeArgs& a, const ShadeOptions& base, const Scene& scene,
+                               const std::vector<Frame>& frames) {
     OutputPlan p;
-    p.shade = a.common.shade_options();
+    p.shade = base; // --alpha and the common options
     try {
         p.output.compression = parse_compression(a.compression);
     } catch (const ValidationError& e) {
@@ -290,14 +301,15 @@ OutputPlan plan_output_options(const ShadeArgs& a, const Scene& scene, const std
 int run_shade(const ShadeArgs& a) {
     const auto t_start = Clock::now();
     // Everything that can be checked before shading is: options, outputs, the scene.
-    const ShadeOptions shade_options = a.common.shade_options(); // reported in --json
+    ShadeOptions shade_options = a.common.shade_options(); // reported in --json
+    shade_options.alpha = a.alpha == "composite" ? AlphaOutput::Composite : AlphaOutput::Premultiplied;
     const Shard shard = parse_shard(a.shard);
     const std::vector<Frame> all = plan_outputs(a.inputs, a.output, a.format);
     SceneReadOptions scene_options;
     scene_options.max_file_bytes = a.max_scene_mb << 20;
     const Scene scene = load_scene(a.scene, scene_options);
     const std::vector<Frame> frames = select_shard(all, shard);
-    const OutputPlan plan = plan_output_options(a, scene, frames);
+    const OutputPlan plan = plan_output_options(a, shade_options, scene, frames);
     make_output_directories(frames, a.output);
 
     std::vector<Record> records(frames.size());
@@ -312,6 +324,7 @@ int run_shade(const ShadeArgs& a) {
     GBufferReadOptions read_options;
     read_options.material_count = scene.materials.size();
     read_options.lenient = a.lenient;
+    read_options.layer = a.layer;
     read_options.max_pixels = a.max_pixels;
     read_options.max_side = a.max_side;
     // Starts reading while the device initialises.
@@ -338,6 +351,9 @@ int run_shade(const ShadeArgs& a) {
             r.height = g.height;
             r.bad_pixels = d->report.bad_pixels;
             r.issues = d->report.issues;
+            r.layer = d->report.layer;
+            r.taken = d->report.taken;
+            r.alpha = g.has_alpha();
             if (r.bad_pixels)
                 progress.warning(r.frame.input + ": " + std::to_string(r.bad_pixels) +
                                  " bad pixel(s) shaded as background (first: " +
@@ -418,7 +434,7 @@ int run_shade(const ShadeArgs& a) {
                        {"skipped", skipped},      {"pixels", pixels},   {"kernel_ms", kernel_ms},
                        {"total_ms", wall_s * 1e3}, {"frames_per_second", wall_s > 0 ? double(ok) / wall_s : 0.0}};
         // File names need not be UTF-8: invalid bytes become U+FFFD, the summary comes out.
-        std::printf("%s\n", j.dump(2, ' ', false, nlohmann::ordered_json::error_handler_t::replace).c_str());
+        print_json(j);
         std::fflush(stdout);
     }
     const int code = device_failed ? kExitDevice

@@ -7,6 +7,7 @@
 #include <string>
 
 #include <clshade/error.hpp>
+#include <clshade/version.hpp>
 
 #include <unistd.h>
 
@@ -20,6 +21,10 @@ ShadeOptions CommonOptions::shade_options() const {
     else
         throw ValidationError("--kernel", "must be \"specialised\" or \"generic\", got \"" + kernel + "\"");
     o.cull = !no_cull;
+    o.shadows = parse_shadow_mode(shadows);
+    if (shadow_stride < 2 || shadow_stride > 64)
+        throw ValidationError("--shadow-stride", "must be in [2, 64] pixels, got " + std::to_string(shadow_stride));
+    o.shadow_stride = shadow_stride;
     return o;
 }
 
@@ -61,6 +66,12 @@ void print_error(const std::string& message) {
 void print_warning(const std::string& message) {
     std::fprintf(stderr, "clshade: warning: %s\n", bounded_line(message).c_str());
     std::fflush(stderr);
+}
+
+void print_json(const nlohmann::ordered_json& j) {
+    nlohmann::ordered_json doc{{"schema", kJsonSchema}, {"clshade_version", clshade::version()}};
+    for (auto it = j.begin(); it != j.end(); ++it) doc[it.key()] = it.value();
+    std::printf("%s\n", doc.dump(2, ' ', false, nlohmann::ordered_json::error_handler_t::replace).c_str());
 }
 
 std::string json_string(const std::string& s) {

@@ -9,6 +9,7 @@
 #include <nlohmann/json.hpp>
 
 #include <clshade/error.hpp>
+#include <clshade/version.hpp>
 
 #include "commands.hpp"
 
@@ -37,6 +38,9 @@ void add_common(CLI::App* sub, CommonOptions& c, bool shading = true) {
         sub->add_option("--precision", c.precision, "precise (default), native, fast, half or oct16");
         sub->add_option("--kernel", c.kernel, "specialised (default: compiled for the scene) or generic");
         sub->add_flag("--no-cull", c.no_cull, "no tiled culling of ranged lights");
+        sub->add_option("--shadows", c.shadows,
+                        "exact (default: a ray per pixel and light) or fast (rays on a grid, refined at edges)");
+        sub->add_option("--shadow-stride", c.shadow_stride, "fast shadows: the grid step in pixels, 2..64 (default 4)");
         sub->add_flag("-q,--quiet", c.quiet, "print errors only");
     }
     sub->add_flag("--json", c.json, "a machine-readable summary on stdout");
@@ -49,7 +53,7 @@ int guarded(bool json, Run&& run) {
         print_error(message);
         if (json) {
             nlohmann::ordered_json j{{"error", message}, {"exit_code", code}};
-            std::printf("%s\n", j.dump(2, ' ', false, nlohmann::ordered_json::error_handler_t::replace).c_str());
+            print_json(j);
         }
         return code;
     };
@@ -77,6 +81,7 @@ int main(int argc, char** argv) {
                  "files and rendering of scene files. The formats: docs/formats.md, the equation:\n"
                  "docs/model.md (installed in share/doc/clshade/)."};
     app.name("clshade");
+    app.set_version_flag("--version", std::string("clshade ") + clshade::version());
     app.footer(kFooter);
     app.require_subcommand(1);
 
@@ -105,6 +110,12 @@ int main(int argc, char** argv) {
     s->add_option("--aov-lights", shade.aov_lights,
                   "with --aov lights: the lights to split out, by name or index (default: all)");
     s->add_option("--shard", shade.shard, "I/N: shade every N-th input starting at I (0-based)");
+    s->add_option("--layer", shade.layer,
+                  "the layer to read (ViewLayer for ViewLayer.Position.X) when the file has several");
+    s->add_option("--alpha", shade.alpha,
+                  "with alpha in the input: premultiplied (default; RGBA output, c I) or composite "
+                  "(RGB, c I + (1 - c) background)")
+        ->check(CLI::IsMember({"premultiplied", "composite"}));
     s->add_flag("--lenient", shade.lenient, "shade bad G-buffer pixels (NaN/Inf, bad material) as background and report them");
     s->add_flag("--fail-fast", shade.fail_fast, "stop at the first failed frame");
     // Limits (each also settable by its environment variable; the flag wins).

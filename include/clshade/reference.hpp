@@ -5,7 +5,9 @@
 // Its functions mirror the kernel's one for one (kernels/lights.cl, illumination.cl):
 // attenuation, spot_factor, emitter_factor, add_light (one light's terms),
 // add_positional, light_sums, fog_factor, compose. The area-light sample grid is
-// area_samples.hpp, which the record packer uses too.
+// area_samples.hpp, which the record packer uses too. Visibility (shadow_offset,
+// ray_hits_triangle, visible) is exact ray casting in double against every occluder
+// triangle: brute force, the definition the engine's shadow modes are measured against.
 #pragma once
 #include <algorithm>
 #include <cmath>
@@ -79,12 +81,85 @@ T emitter_factor(const vec3<T>& m, const vec3<T>& L) {
     return std::max(glm::dot(m, -L), T(0));
 }
 
+/// The self-intersection offset of docs/model.md section 7: hits closer to P than
+/// delta = 1e-4 (1 + max |P_i|) along a shadow ray are ignored.
+inline double shadow_offset(const glm::dvec3& P) {
+    return 1e-4 * (1.0 + std::max({std::abs(P.x), std::abs(P.y), std::abs(P.z)}));
+}
+
+/// Whether the ray O + t D (D unit) meets triangle (a, b, c) at some t in (tmin, tmax):
+/// Moller-Trumbore in double, two-sided, edges and corners included.
+inline bool ray_hits_triangle(const glm::dvec3& O, const glm::dvec3& D, double tmin, double tmax,
+                              const glm::dvec3& a, const glm::dvec3& b, const glm::dvec3& c) {
+    const glm::dvec3 e1 = b - a, e2 = c - a;
+    const glm::dvec3 p = glm::cross(D, e2);
+    const double det = glm::dot(e1, p);
+    if (det == 0.0) return false; // the ray lies in the triangle's plane, or a degenerate triangle
+    const double inv = 1.0 / det;
+    const glm::dvec3 s = O - a;
+    const double u = glm::dot(s, p) * inv;
+    if (!(u >= 0.0 && u <= 1.0)) return false;
+    const glm::dvec3 q = glm::cross(s, e1);
+    const double v = glm::dot(D, q) * inv;
+    if (!(v >= 0.0 && u + v <= 1.0)) return false;
+    const double t = glm::dot(e2, q) * inv;
+    return t > tmin && t < tmax;
+}
+
+/// A bounding sphere per occluder mesh: rays that pass outside one skip its triangles
+/// (a conservative test, so visibility stays exact). Optional: shade_image uses them.
+struct OccluderBounds {
+    std::vector<glm::dvec3> centre;
+    std::vector<double> radius;
+};
+inline OccluderBounds occluder_bounds(const Scene& scene) {
+    OccluderBounds b;
+    for (const Mesh& m : scene.occluders) {
+        glm::dvec3 lo(std::numeric_limits<double>::infinity()), hi(-std::numeric_limits<double>::infinity());
+        for (const glm::vec3& p : m.positions) {
+            lo = glm::min(lo, glm::dvec3(p));
+            hi = glm::max(hi, glm::dvec3(p));
+        }
+        const glm::dvec3 c = m.positions.empty() ? glm::dvec3(0.0) : 0.5 * (lo + hi);
+        double r = 0;
+        for (const glm::vec3& p : m.positions) r = std::max(r, glm::length(glm::dvec3(p) - c));
+        b.centre.push_back(c);
+        b.radius.push_back(r * (1 + 1e-9) + 1e-300);
+    }
+    return b;
+}
+
+/// Visibility from P along the unit direction D up to distance `dist` (the light's
+/// distance; +Inf for a directional light): 1 where the ray (delta, dist) meets no
+/// occluder triangle, else 0 (docs/model.md section 7). Exact, in double, brute force
+/// (with `bounds`, meshes whose bounding sphere the ray misses are skipped).
+inline double visible(const Scene& scene, const glm::dvec3& P, const glm::dvec3& D, double dist,
+                      const OccluderBounds* bounds = nullptr) {
+    const double delta = shadow_offset(P);
+    if (!(dist > delta)) return 1.0; // nothing fits between P and the light
+    for (std::size_t k = 0; k < scene.occluders.size(); ++k) {
+        const Mesh& m = scene.occluders[k];
+        if (bounds) { // the closest point of the ray's segment to the sphere's centre
+            const glm::dvec3 oc = bounds->centre[k] - P;
+            const double t = std::clamp(glm::dot(oc, D), 0.0, dist);
+            if (glm::length(oc - t * D) > bounds->radius[k]) continue;
+        }
+        for (std::size_t t = 0; t + 2 < m.indices.size(); t += 3) {
+            const glm::dvec3 a(m.positions[m.indices[t]]), b(m.positions[m.indices[t + 1]]),
+                c(m.positions[m.indices[t + 2]]);
+            if (ray_hits_triangle(P, D, delta, dist, a, b, c)) return 0.0;
+        }
+    }
+    return 1.0;
+}
+
 /// The surface point (kernel: cls_surface, cls_make_surface): unit normal n, unit view
 /// vector V (V = n where E = P), eye distance z, shininess s.
 template <class T>
 struct Surface {
     vec3<T> P, n, V;
     T z, shininess;
+    const OccluderBounds* bounds = nullptr; ///< speeds up visible(); null: none
 };
 
 template <class T>
@@ -126,40 +201,55 @@ void add_light(const Scene& scene, const Surface<T>& s, const vec3<T>& L, T w, c
 }
 
 /// A point light, spot or area sample at S (kernel: cls_add_positional): its direction,
-/// attenuation and factor (spot, emitter; 1 for a point light), then its terms. The
-/// light on the point (d = 0) adds nothing.
+/// attenuation and factor (spot, emitter; 1 for a point light), visibility where
+/// `shadowed` (kernel: cls_shadow_visibility), then its terms. The light on the point
+/// (d = 0) adds nothing; nor does a hidden one.
 template <class T, class Factor>
 void add_positional(const Scene& scene, const Surface<T>& s, const Light& light, const vec3<T>& S,
-                    const vec3<T>& color, Factor&& factor, Sums<T>& acc) {
+                    const vec3<T>& color, Factor&& factor, bool shadowed, Sums<T>& acc) {
     const vec3<T> D = S - s.P;
     const T d = glm::length(D);
     if (d == T(0)) return;
     const vec3<T> L = D / d;
     const T w = attenuation(light, d) * factor(L);
-    if (w > T(0)) add_light(scene, s, L, w, color, acc);
+    if (!(w > T(0))) return;
+    if (shadowed) {
+        const glm::dvec3 Pd(s.P), Dd = glm::dvec3(S) - Pd;
+        const double dd = glm::length(Dd);
+        if (visible(scene, Pd, Dd / dd, dd, s.bounds) == 0.0) return;
+    }
+    add_light(scene, s, L, w, color, acc);
 }
 
-/// One light's terms (ambient light: none; it is in compose).
+/// One light's terms (ambient light: none; it is in compose), hidden where `shadowed`
+/// and an occluder lies between the point and the light (or an area sample).
 template <class T>
-void add_scene_light(const Scene& scene, const Surface<T>& s, const Light& light, Sums<T>& acc) {
+void add_scene_light(const Scene& scene, const Surface<T>& s, const Light& light, bool shadowed, Sums<T>& acc) {
     auto one = [](const vec3<T>&) { return T(1); };
     const vec3<T> color(light.color);
     switch (light.type) {
     case LightType::Ambient: break; // counted once, in compose
-    case LightType::Directional:
-        add_light(scene, s, -vec3<T>(unit_direction(light.direction)), T(1), color, acc);
+    case LightType::Directional: {
+        const glm::dvec3 toward = -unit_direction(light.direction);
+        if (shadowed &&
+            visible(scene, glm::dvec3(s.P), toward, std::numeric_limits<double>::infinity(), s.bounds) == 0.0)
+            break;
+        add_light(scene, s, vec3<T>(toward), T(1), color, acc);
         break;
-    case LightType::Point: add_positional(scene, s, light, vec3<T>(light.position), color, one, acc); break;
+    }
+    case LightType::Point:
+        add_positional(scene, s, light, vec3<T>(light.position), color, one, shadowed, acc);
+        break;
     case LightType::Spot:
         add_positional(scene, s, light, vec3<T>(light.position), color,
-                       [&](const vec3<T>& L) { return spot_factor(light, L); }, acc);
+                       [&](const vec3<T>& L) { return spot_factor(light, L); }, shadowed, acc);
         break;
     case LightType::Area: {
         const vec3<T> m = area_emitter_normal<T>(light);
         const vec3<T> sample_color = area_sample_color<T>(light);
         for_each_area_sample<T>(light, [&](const vec3<T>& S) {
             add_positional(scene, s, light, S, sample_color,
-                           [&](const vec3<T>& L) { return emitter_factor(m, L); }, acc);
+                           [&](const vec3<T>& L) { return emitter_factor(m, L); }, shadowed, acc);
         });
         break;
     }
@@ -170,7 +260,8 @@ void add_scene_light(const Scene& scene, const Surface<T>& s, const Light& light
 template <class T>
 Sums<T> light_sums(const Scene& scene, const Surface<T>& s) {
     Sums<T> acc;
-    for (const Light& light : scene.lights) add_scene_light(scene, s, light, acc);
+    for (std::size_t i = 0; i < scene.lights.size(); ++i)
+        add_scene_light(scene, s, scene.lights[i], scene.shadowed(i), acc);
     return acc;
 }
 
@@ -203,9 +294,10 @@ vec3<T> compose(const Scene& scene, const Material& m, const Sums<T>& acc, const
 /// The lit colour I at one surface point, with fog; no saturation.
 template <class T>
 vec3<T> shade_point(const Scene& scene, const vec3<T>& P, const vec3<T>& N,
-                    std::uint32_t material_index) {
+                    std::uint32_t material_index, const OccluderBounds* bounds = nullptr) {
     const Material& m = scene.materials.at(material_index);
-    const Surface<T> s = make_surface(scene, P, N, T(m.shininess));
+    Surface<T> s = make_surface(scene, P, N, T(m.shininess));
+    s.bounds = bounds;
     return compose(scene, m, light_sums(scene, s), s);
 }
 
@@ -217,22 +309,75 @@ float saturate_to_float(T x) {
     return float(std::max(x, T(0)));
 }
 
-/// Reference shading of a whole G-buffer (background pixels get the background).
-/// Runs in T and rounds to float at the end.
+/// The material of pixel i (docs/model.md section 10): the indexed one, with kd and ks
+/// from the G-buffer's colour passes where it has them, divided by the coverage c
+/// (unpremultiplied), and ka = kd where the material follows kd.
+inline Material pixel_material(const GBuffer& g, std::size_t i, const Scene& scene, double c = 1.0) {
+    Material m = scene.materials.at(g.material_at(i));
+    if (g.has_kd()) {
+        m.kd = dvec3(double(g.kd_r[i]), double(g.kd_g[i]), double(g.kd_b[i])) / c;
+        if (m.ka_follows_kd) m.ka = m.kd;
+    }
+    if (g.has_ks()) m.ks = dvec3(double(g.ks_r[i]), double(g.ks_g[i]), double(g.ks_b[i])) / c;
+    return m;
+}
+
+/// The lit colour of pixel i (not background), unpremultiplied: with alpha, P and the
+/// colour passes divided by c = min(alpha, 1) first (docs/model.md section 9).
 template <class T>
-Image shade_image(const GBuffer& g, const Scene& scene) {
+vec3<T> shade_gbuffer_point(const GBuffer& g, std::size_t i, const Scene& scene,
+                            const OccluderBounds* bounds = nullptr) {
+    const double c = double(g.coverage_at(i));
+    const Material m = pixel_material(g, i, scene, c);
+    vec3<T> P(T(g.px[i]), T(g.py[i]), T(g.pz[i]));
+    if (g.has_alpha()) P = vec3<T>(T(double(g.px[i]) / c), T(double(g.py[i]) / c), T(double(g.pz[i]) / c));
+    const vec3<T> N(T(g.nx[i]), T(g.ny[i]), T(g.nz[i]));
+    Surface<T> s = make_surface(scene, P, N, T(m.shininess));
+    s.bounds = bounds;
+    return compose(scene, m, light_sums(scene, s), s);
+}
+
+/// Pixel i as the output holds it (docs/model.md section 9), not yet saturated: without
+/// alpha the lit colour or the background; with alpha c I (background 0) when
+/// premultiplied, c I + (1 - c) background when composited. `alpha_out`, if given,
+/// receives the output alpha (c, 0 at background; 1 without alpha).
+template <class T>
+vec3<T> shade_gbuffer_pixel(const GBuffer& g, std::size_t i, const Scene& scene,
+                            AlphaOutput mode = AlphaOutput::Premultiplied, T* alpha_out = nullptr,
+                            const OccluderBounds* bounds = nullptr) {
+    const vec3<T> bg(scene.background);
+    const bool bgpix = g.is_background(i);
+    if (!g.has_alpha()) {
+        if (alpha_out) *alpha_out = T(1);
+        return bgpix ? bg : shade_gbuffer_point<T>(g, i, scene, bounds);
+    }
+    const T c = bgpix ? T(0) : T(g.coverage_at(i));
+    if (alpha_out) *alpha_out = c;
+    const vec3<T> I = bgpix ? vec3<T>(T(0)) : shade_gbuffer_point<T>(g, i, scene, bounds);
+    if (mode == AlphaOutput::Premultiplied) return c * I;
+    return c * I + (T(1) - c) * bg;
+}
+
+/// Reference shading of a whole G-buffer (background pixels get the background; with
+/// alpha, shade_gbuffer_pixel's output and Image::alpha when premultiplied). Runs in T
+/// and rounds to float at the end. The windows are carried to the image.
+template <class T>
+Image shade_image(const GBuffer& g, const Scene& scene, AlphaOutput mode = AlphaOutput::Premultiplied) {
     Image out(g.width, g.height);
+    out.origin_x = g.origin_x;
+    out.origin_y = g.origin_y;
+    out.display = g.display;
+    const bool alpha = g.has_alpha() && mode == AlphaOutput::Premultiplied;
+    if (alpha) out.alpha.assign(padded_pixels(g.pixel_count()), 0.0f);
     const std::size_t n = g.pixel_count();
+    const OccluderBounds bounds = occluder_bounds(scene);
     for (std::size_t i = 0; i < n; ++i) {
         float* o = &out.rgb[3 * i];
-        if (g.is_background(i)) {
-            for (int c = 0; c < 3; ++c) o[c] = float(scene.background[c]);
-            continue;
-        }
-        vec3<T> P(T(g.px[i]), T(g.py[i]), T(g.pz[i]));
-        vec3<T> N(T(g.nx[i]), T(g.ny[i]), T(g.nz[i]));
-        vec3<T> I = shade_point<T>(scene, P, N, g.material_at(i));
-        for (int c = 0; c < 3; ++c) o[c] = saturate_to_float(I[c]);
+        T a = T(1);
+        const vec3<T> I = shade_gbuffer_pixel<T>(g, i, scene, mode, &a, &bounds);
+        for (int c = 0; c < 3; ++c) o[c] = g.is_background(i) && !g.has_alpha() ? float(scene.background[c])
+                                                                                  : saturate_to_float(I[c]);
+        if (alpha) out.alpha[i] = float(a);
     }
     return out;
 }
@@ -247,10 +392,10 @@ struct Split {
 };
 
 template <class T>
-Split<T> split_point(const Scene& scene, const vec3<T>& P, const vec3<T>& N, std::uint32_t material_index,
-                     const AovRequest& request) {
-    const Material& m = scene.materials.at(material_index);
-    const Surface<T> s = make_surface(scene, P, N, T(m.shininess));
+Split<T> split_point(const Scene& scene, const vec3<T>& P, const vec3<T>& N, const Material& m,
+                     const AovRequest& request, const OccluderBounds* bounds = nullptr) {
+    Surface<T> s = make_surface(scene, P, N, T(m.shininess));
+    s.bounds = bounds;
     const Sums<T> all = light_sums(scene, s);
     Split<T> out;
     out.ambient = vec3<T>(m.ka) * vec3<T>(scene.total_ambient());
@@ -258,14 +403,24 @@ Split<T> split_point(const Scene& scene, const vec3<T>& P, const vec3<T>& N, std
     out.specular = vec3<T>(m.ks) * all.specular;
     for (std::size_t i : request.lights) {
         Sums<T> one;
-        add_scene_light(scene, s, scene.lights.at(i), one);
+        add_scene_light(scene, s, scene.lights.at(i), scene.shadowed(i), one);
         out.lights.push_back(vec3<T>(m.kd) * one.diffuse + vec3<T>(m.ks) * one.specular);
     }
     return out;
 }
 
+/// split_point with the scene's material `material_index`.
+template <class T>
+Split<T> split_point(const Scene& scene, const vec3<T>& P, const vec3<T>& N, std::uint32_t material_index,
+                     const AovRequest& request, const OccluderBounds* bounds = nullptr) {
+    return split_point<T>(scene, P, N, scene.materials.at(material_index), request, bounds);
+}
+
 /// Reference split outputs of a whole G-buffer, as Engine::shade returns them (names
-/// from aov_layer_names; background pixels 0). Runs in T, rounds to float at the end.
+/// from aov_layer_names; background pixels 0). With alpha the point is unpremultiplied
+/// as in shade_gbuffer_point and every layer premultiplied by the coverage c, as the
+/// beauty is (whatever the AlphaOutput: layers are never composited). Runs in T,
+/// rounds to float at the end. The windows are carried to the layers.
 template <class T>
 std::vector<Layer> shade_layers(const GBuffer& g, const Scene& scene, const AovRequest& request) {
     const std::vector<std::string> names = aov_layer_names(scene, request);
@@ -273,13 +428,26 @@ std::vector<Layer> shade_layers(const GBuffer& g, const Scene& scene, const AovR
     for (std::size_t k = 0; k < names.size(); ++k) {
         layers[k].name = names[k];
         layers[k].image = Image(g.width, g.height);
+        layers[k].image.origin_x = g.origin_x;
+        layers[k].image.origin_y = g.origin_y;
+        layers[k].image.display = g.display;
     }
     const std::size_t n = g.pixel_count();
+    const OccluderBounds bounds = occluder_bounds(scene);
     for (std::size_t i = 0; i < n; ++i) {
         if (g.is_background(i)) continue;
-        const vec3<T> P(T(g.px[i]), T(g.py[i]), T(g.pz[i]));
+        const double cov = double(g.coverage_at(i));
+        const Material m = pixel_material(g, i, scene, cov);
+        vec3<T> P(T(g.px[i]), T(g.py[i]), T(g.pz[i]));
+        if (g.has_alpha()) P = vec3<T>(T(double(g.px[i]) / cov), T(double(g.py[i]) / cov), T(double(g.pz[i]) / cov));
         const vec3<T> N(T(g.nx[i]), T(g.ny[i]), T(g.nz[i]));
-        const Split<T> sp = split_point<T>(scene, P, N, g.material_at(i), request);
+        Split<T> sp = split_point<T>(scene, P, N, m, request, &bounds);
+        if (g.has_alpha()) {
+            sp.ambient *= T(cov);
+            sp.diffuse *= T(cov);
+            sp.specular *= T(cov);
+            for (vec3<T>& l : sp.lights) l *= T(cov);
+        }
         std::vector<vec3<T>> values;
         if (request.ambient) values.push_back(sp.ambient);
         if (request.diffuse) values.push_back(sp.diffuse);

@@ -12,6 +12,8 @@
 
 #include <glm/vec3.hpp>
 
+#include <clshade/mesh.hpp>
+
 namespace clshade {
 
 using dvec3 = glm::dvec3;
@@ -46,6 +48,9 @@ struct Light {
     /// Names the light's split-output layer (`light.<name>`); empty: its index in
     /// Scene::lights. Unique in a scene; letters, digits, '_' and '-' only.
     std::string name;
+    /// Whether the scene's occluders shadow this light (docs/model.md section 7); ambient
+    /// light is never shadowed.
+    bool shadows = true;
 
     static Light ambient(dvec3 color);
     static Light directional(dvec3 direction, dvec3 color);
@@ -75,6 +80,10 @@ struct Material {
     dvec3 kd{0.7};
     dvec3 ks{0.3};
     double shininess = 32.0;
+    /// Where the G-buffer has a per-pixel diffuse colour (docs/model.md section 10): true
+    /// (the presets) makes ka follow that per-pixel kd; false keeps this ka. Without a
+    /// colour pass it changes nothing.
+    bool ka_follows_kd = false;
 
     /// ka = kd = color, ks = white: the highlight takes the light's colour.
     static Material plastic(dvec3 color, double shininess);
@@ -106,6 +115,14 @@ struct Scene {
     std::vector<Light> lights;
     std::vector<Material> materials{Material{}};
     Fog fog;
+    /// Triangle meshes that cast shadows (docs/model.md section 7), in the world space of
+    /// the positions shaded: opaque and two-sided, normals and materials unused. Empty:
+    /// nothing is shadowed.
+    std::vector<Mesh> occluders;
+
+    /// Whether light `i` is shadowed: it is not ambient, has shadows on, and the scene
+    /// has an occluder triangle.
+    bool shadowed(std::size_t i) const;
 
     /// Ia: top-level ambient plus every ambient light.
     dvec3 total_ambient() const;

@@ -1,5 +1,7 @@
 #include "engine/dispatch.hpp"
 
+#include <glm/geometric.hpp>
+
 #include <algorithm>
 #include <memory>
 
@@ -8,6 +10,13 @@
 namespace clshade::detail {
 
 namespace {
+
+/// Whether some light of the scene is shadowed (its points then need shadow rays).
+bool any_shadowed(const Scene& scene) {
+    for (std::size_t i = 0; i < scene.lights.size(); ++i)
+        if (scene.shadowed(i)) return true;
+    return false;
+}
 
 ValidationError material_error(std::uint32_t index, std::size_t pixel, int width, std::size_t count) {
     const std::size_t w = std::size_t(std::max(width, 1));
@@ -55,6 +64,15 @@ FrameInputs Dispatcher::inputs_of(const GBuffer& g, const Scene& scene, Precisio
     FrameInputs in;
     in.width = g.width;
     in.height = g.height;
+    if (any_shadowed(scene)) { // the points of shadow rays: the input's positions
+        lit_plane_.resize(npix);
+        for (std::size_t i = 0; i < npix; ++i) lit_plane_[i] = g.is_background(i) ? 0 : 1;
+        in.shadow_points = ShadowPoints{g.width, g.height, {g.px.data(), g.py.data(), g.pz.data()}, lit_plane_.data(), 0};
+        if (g.has_alpha()) { // rays start at P / c, the point that is shaded
+            unpremultiplied_positions(g, shadow_positions_);
+            for (int c = 0; c < 3; ++c) in.shadow_points.p[c] = shadow_positions_[std::size_t(c)].data();
+        }
+    }
     in.gb_format = gb_code(p);
     if (!g.material.empty() && npix > 0)
         scan_materials(g.material.data(), npix, g.width, scene.materials.size(),
@@ -65,6 +83,10 @@ FrameInputs Dispatcher::inputs_of(const GBuffer& g, const Scene& scene, Precisio
     for (int c = 0; c < 6; ++c) in.planes[c] = src[c]->data();
     in.plane_bytes = padded * sizeof(float);
     if (!g.coverage.empty()) in.coverage = g.coverage.data();
+    if (g.has_alpha()) in.alpha = g.alpha.data();
+    const AlignedVector<float>* colour[6] = {&g.kd_r, &g.kd_g, &g.kd_b, &g.ks_r, &g.ks_g, &g.ks_b};
+    for (int c = 0; c < 6; ++c)
+        if (!colour[c]->empty()) in.colour[c] = colour[c]->data();
     if (in.gb_format == CLS_GB_HALF) {
         in.origin = scene.eye;
         encode_half(g, scene.eye, padded, half_planes_);
@@ -97,12 +119,19 @@ FrameInputs Dispatcher::inputs_of(const EncodedGBuffer::Data& e, const Scene& sc
         if (in.gb_format == CLS_GB_OCT16) in.planes[3] = in.planes[4] = in.planes[5] = e.oct_plane.data();
     }
     if (!e.coverage.empty()) in.coverage = e.coverage.data();
+    if (!e.alpha.empty()) in.alpha = e.alpha.data();
+    for (std::size_t c = 0; c < 6; ++c)
+        if (!e.colour[c].empty()) in.colour[c] = e.colour[c].data();
     if (!e.material.empty()) {
         in.material = e.material.data();
         in.uniform_material = e.uniform_material;
         in.first_material = e.first_material;
     }
     in.host_invalid = e.host_invalid;
+    const bool half = in.gb_format == CLS_GB_HALF;
+    const bool own = half || !e.alpha.empty(); // with alpha: unpremultiplied copies
+    auto pos = [&](std::size_t c) { return own ? e.shadow_positions[c].data() : e.float_planes[c].data(); };
+    in.shadow_points = ShadowPoints{e.width, e.height, {pos(0), pos(1), pos(2)}, e.lit.data(), e.shadow_id};
     return in;
 }
 
@@ -147,6 +176,20 @@ FrameInputs Dispatcher::facet_inputs(const Mesh& mesh, const Scene& scene, const
     in.device_planes = &facet_planes_;
     in.plane_bytes = padded * sizeof(float);
     in.allow_cull = false;
+    if (any_shadowed(scene)) { // centroids on the host too, for the shadow rays
+        for (auto& c : facet_centroids_) c.assign(nt, 0.0f);
+        lit_plane_.assign(nt, 1);
+        for (std::size_t t = 0; t < nt; ++t) {
+            glm::vec3 v[3];
+            for (int c = 0; c < 3; ++c) v[c] = mesh.positions[mesh.indices[3 * t + std::size_t(c)]];
+            for (int c = 0; c < 3; ++c) facet_centroids_[std::size_t(c)][t] = (v[0][c] + v[1][c] + v[2][c]) / 3.0f;
+            const glm::vec3 n = glm::cross(v[1] - v[0], v[2] - v[0]);
+            lit_plane_[t] = n.x != 0 || n.y != 0 || n.z != 0;
+        }
+        in.shadow_points = ShadowPoints{int(nt), 1,
+                                        {facet_centroids_[0].data(), facet_centroids_[1].data(), facet_centroids_[2].data()},
+                                        lit_plane_.data(), 0};
+    }
     facet_material_.assign(padded, 0u);
     for (std::size_t t = 0; t < nt; ++t) facet_material_[t] = mesh.material_of(t);
     std::unique_ptr<GBuffer> normals; // read back only if some index is out of range
@@ -172,6 +215,9 @@ Packed Dispatcher::plan(const FrameInputs& in, const Scene& scene, const ShadeOp
     const bool has_material = in.material != nullptr;
     SurfaceTraits s;
     s.has_coverage = in.coverage != nullptr;
+    s.has_alpha = in.alpha != nullptr;
+    s.has_kd = in.colour[0] != nullptr;
+    s.has_ks = in.colour[3] != nullptr;
     s.has_material_plane = has_material;
     s.uniform_material = has_material ? in.uniform_material : true;
     s.uniform_index = in.first_material < scene.materials.size() ? in.first_material : 0;
@@ -197,7 +243,8 @@ void Dispatcher::prepare(const FrameInputs& in, const Scene& scene, const ShadeO
 }
 
 std::size_t Dispatcher::run(const FrameInputs& in, const Scene& scene, const ShadeOptions& o, float* out,
-                            std::size_t out_floats, ShadeStats& st, float* aov_out, std::size_t aov_floats) {
+                            std::size_t out_floats, ShadeStats& st, float* out_alpha, float* aov_out,
+                            std::size_t aov_floats) {
     const std::size_t npix = std::size_t(in.width) * std::size_t(in.height);
     const std::size_t padded = padded_pixels(npix);
     Packed pk = plan(in, scene, o);
@@ -211,6 +258,15 @@ std::size_t Dispatcher::run(const FrameInputs& in, const Scene& scene, const Sha
     st.build_ms += look.build_ms;
     st.cache_hit = look.hit;
     st.build_options = look.program->options + "\n" + ft.defines();
+
+    // Shadows: the visibility input, built (or reused) on the host.
+    const std::uint8_t* vis = nullptr;
+    std::size_t vis_bytes = 0;
+    if (!rec.shadow_targets.empty()) {
+        std::size_t stride = 0;
+        vis = shadows_.build(scene.occluders, in.shadow_points, rec.shadow_targets, o, st, stride, vis_bytes);
+        pk.records.frame.vis_stride = cls_uint(stride);
+    }
 
     const cl_mem_flags ro = CL_MEM_READ_ONLY;
     auto wrap = [&](int slot, const void* p, std::size_t bytes) -> const cl::Buffer& {
@@ -227,6 +283,12 @@ std::size_t Dispatcher::run(const FrameInputs& in, const Scene& scene, const Sha
     const cl::Buffer& mat = in.material == nullptr ? upload(dummy_material_, kMaterialZero, 1)
                                                    : wrap(6, in.material, padded * 4);
     const cl::Buffer& cov = in.coverage != nullptr ? wrap(7, in.coverage, padded * sizeof(float)) : planes[0];
+    // Absent planes are bound to a plane the kernel has (it compiles no read of them).
+    const cl::Buffer& alpha = in.alpha != nullptr ? wrap(8, in.alpha, padded * sizeof(float)) : planes[0];
+    std::array<const cl::Buffer*, 6> colour;
+    for (int c = 0; c < 6; ++c)
+        colour[std::size_t(c)] =
+            in.colour[c] != nullptr ? &wrap(9 + c, in.colour[c], padded * sizeof(float)) : &planes[0];
     const cl::Buffer& dirs_b = upload(dirs_, rec.dirs.data(), rec.dirs.size());
     const cl::Buffer& points_b = upload(points_, rec.points.data(), rec.points.size());
     const cl::Buffer& spots_b = upload(spots_, rec.spots.data(), rec.spots.size());
@@ -240,6 +302,10 @@ std::size_t Dispatcher::run(const FrameInputs& in, const Scene& scene, const Sha
     const cl::Buffer& aov_b = aov_out != nullptr
                                   ? aov_output_.wrap(context_, CL_MEM_WRITE_ONLY, aov_out, aov_floats * sizeof(float))
                                   : out_b;
+    const bool alpha_out = ft.has_alpha && !ft.alpha_composite;
+    if (alpha_out && out_alpha == nullptr) throw Error("shading with alpha needs an alpha plane to write");
+    const cl::Buffer& out_alpha_b =
+        alpha_out ? output_alpha_.wrap(context_, CL_MEM_WRITE_ONLY, out_alpha, padded * sizeof(float)) : out_b;
     // The counter only ever grows: a frame's count is the difference (mod 2^32), so no
     // command resets it per frame.
     const bool fresh = invalid_counter_.bytes == 0;
@@ -255,15 +321,16 @@ std::size_t Dispatcher::run(const FrameInputs& in, const Scene& scene, const Sha
     const std::size_t per_item = std::size_t(ft.vw * ft.pixvec);
     if (ft.cull) {
         cl::Kernel& k = look.program->cull;
-        bind(k, CullArgs{&planes, &cov, &f, &points_b, &spots_b, &masks_b});
+        bind(k, CullArgs{&planes, &cov, &alpha, &f, &points_b, &spots_b, &masks_b});
         // One work-item per tile; on a CPU also one per work-group (no work-item loop
         // for PoCL to split into regions).
         queue_.enqueueNDRangeKernel(k, cl::NullRange, cl::NDRange(f.tiles_x, tiles_y),
                                     per_item > 1 ? cl::NDRange(1, 1) : cl::NullRange, nullptr, &events[1]);
     }
     cl::Kernel& k = look.program->shade;
-    bind(k, ShadeArgs{&planes, &mat, &cov, &out_b, &f, &dirs_b, &points_b, &spots_b, &areas_b, &mats_b,
-                      &masks_b, &counter, &aov_b, cls_uint(3 * padded)});
+    bind(k, ShadeArgs{&planes, &mat, &cov, &alpha, &colour, &out_b, &out_alpha_b, &f, &dirs_b, &points_b, &spots_b,
+                      &areas_b, &mats_b, &masks_b, &counter,
+                      vis ? &vis_input_.wrap(context_, ro, vis, vis_bytes) : &mat, &aov_b, cls_uint(3 * padded)});
     if (ft.cull) {
         if (per_item > 1) { // CPU: one work-item per tile, looping over its rows
             queue_.enqueueNDRangeKernel(k, cl::NullRange, cl::NDRange(f.tiles_x, tiles_y), cl::NDRange(1, 1),
@@ -286,6 +353,10 @@ std::size_t Dispatcher::run(const FrameInputs& in, const Scene& scene, const Sha
     // is a round trip through PoCL's worker threads.
     void* mapped = queue_.enqueueMapBuffer(out_b, CL_FALSE, CL_MAP_READ, 0, out_floats * sizeof(float));
     queue_.enqueueUnmapMemObject(out_b, mapped);
+    if (alpha_out) {
+        void* mapped_alpha = queue_.enqueueMapBuffer(out_alpha_b, CL_FALSE, CL_MAP_READ, 0, padded * sizeof(float));
+        queue_.enqueueUnmapMemObject(out_alpha_b, mapped_alpha);
+    }
     if (aov_out != nullptr) {
         void* layers = queue_.enqueueMapBuffer(aov_b, CL_FALSE, CL_MAP_READ, 0, aov_floats * sizeof(float));
         queue_.enqueueUnmapMemObject(aov_b, layers);

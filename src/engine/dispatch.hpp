@@ -13,6 +13,7 @@
 #include "engine/gbuffer_encoding.hpp"
 #include "engine/kernel_args.hpp"
 #include "engine/program_cache.hpp"
+#include "engine/shadows.hpp"
 
 namespace clshade::detail {
 
@@ -28,10 +29,13 @@ struct FrameInputs {
     bool uniform_material = true;
     std::uint32_t first_material = 0;
     const float* coverage = nullptr;   ///< null: none
+    const float* alpha = nullptr;      ///< null: none (docs/model.md section 9)
+    const float* colour[6] = {};       ///< kd r g b, ks r g b; null: the material's
     glm::dvec3 origin{0.0};            ///< positions are relative to it (half)
     std::size_t host_invalid = 0;      ///< lit pixels the encoding made background (oct16)
     bool allow_cull = true;            ///< a 2-D image (not vertices or facets)
     cl::Event device_event;            ///< the kernel that wrote device_planes (timed with the frame)
+    ShadowPoints shadow_points;        ///< the points' world positions, where the scene has shadows
 };
 
 class Dispatcher {
@@ -55,13 +59,15 @@ public:
 
     /// The program `in` would use, built now unless cached (build_ms, cache_hit, build_options).
     void prepare(const FrameInputs& in, const Scene& scene, const ShadeOptions& o, ShadeStats& st);
-    /// Shades `in` into `out` (3 floats per pixel, padded). Adds to st's kernel_ms,
+    /// Shades `in` into `out` (3 floats per pixel, padded) and, with alpha and
+    /// AlphaOutput::Premultiplied, the coverage into `out_alpha` (1 float per pixel, padded). Adds to st's kernel_ms,
     /// build_ms and invalid_pixels; returns the invalid pixels of this dispatch (the
     /// caller reports them unless o.mask_invalid).
     /// `aov_out`: o.aovs' layers (aov.cl), each 3 floats per pixel, padded, one after
     /// the other (aov_floats in all); null when none are asked for.
     std::size_t run(const FrameInputs& in, const Scene& scene, const ShadeOptions& o, float* out,
-                    std::size_t out_floats, ShadeStats& st, float* aov_out = nullptr, std::size_t aov_floats = 0);
+                    std::size_t out_floats, ShadeStats& st, float* out_alpha = nullptr, float* aov_out = nullptr,
+                    std::size_t aov_floats = 0);
 
 private:
     Packed plan(const FrameInputs& in, const Scene& scene, const ShadeOptions& o) const;
@@ -74,8 +80,8 @@ private:
     cl::Context context_;
     cl::CommandQueue queue_;
     ProgramCache cache_;
-    std::array<HostBuffer, 8> inputs_;
-    HostBuffer output_, aov_output_;
+    std::array<HostBuffer, 15> inputs_; ///< 6 planes, material, coverage, alpha, 6 colour planes
+    HostBuffer output_, output_alpha_, aov_output_;
     GrowBuffer dirs_, points_, spots_, areas_, materials_, masks_, dummy_material_;
     GrowBuffer invalid_counter_;
     cls_uint invalid_total_ = 0; ///< the counter's value after the last dispatch
@@ -91,6 +97,12 @@ private:
     std::array<GrowBuffer, 6> facet_out_;
     Planes facet_planes_;
     AlignedVector<std::uint32_t> facet_material_;
+    // Shadows: the visibility input (built on the host, read by shadow.cl).
+    ShadowBuilder shadows_;
+    HostBuffer vis_input_;
+    std::array<AlignedVector<float>, 3> shadow_positions_; ///< a GBuffer's with alpha, unpremultiplied
+    std::vector<std::uint8_t> lit_plane_;               ///< ShadowPoints::lit of a GBuffer
+    std::array<std::vector<float>, 3> facet_centroids_; ///< facets' positions for their shadow rays
 };
 
 } // namespace clshade::detail

@@ -36,6 +36,14 @@ Precision parse_precision(const std::string& name) {
                                            "' (expected precise, native, fast, half or oct16)");
 }
 
+const char* to_string(ShadowMode m) noexcept { return m == ShadowMode::Exact ? "exact" : "fast"; }
+
+ShadowMode parse_shadow_mode(const std::string& name) {
+    if (name == "exact") return ShadowMode::Exact;
+    if (name == "fast") return ShadowMode::Fast;
+    throw ValidationError("shadows", "unknown shadow mode '" + name + "' (expected exact or fast)");
+}
+
 Precision point_precision(Precision p) noexcept {
     return p == Precision::Half || p == Precision::Oct16 ? Precision::Precise : p;
 }
@@ -52,6 +60,22 @@ detail::SelectedDevice open_device(const EngineOptions& o) {
         throw ValidationError("vector_width", "must be 0 (auto), 1 or 16, got " + std::to_string(o.vector_width));
     if (o.program_cache_capacity == 0) throw ValidationError("program_cache_capacity", "must be at least 1");
     return detail::select_device(o.device);
+}
+
+/// The image's alpha plane and windows for a G-buffer with these (docs/model.md section
+/// 9): an alpha plane where the input has alpha and the output is premultiplied, none
+/// otherwise. Returns the plane to write, or null.
+float* prepare_alpha(Image& out, bool has_alpha, const ShadeOptions& o, int origin_x, int origin_y,
+                     const Window& display) {
+    out.origin_x = origin_x;
+    out.origin_y = origin_y;
+    out.display = display;
+    if (!has_alpha || o.alpha != AlphaOutput::Premultiplied) {
+        out.alpha = AlignedVector<float>();
+        return nullptr;
+    }
+    out.alpha.resize(padded_pixels(out.pixel_count()));
+    return out.alpha.data();
 }
 
 /// A one-row G-buffer of n points (vertices), with a material plane.
@@ -211,12 +235,14 @@ ShadeStats Engine::shade(const GBuffer& gbuffer, const Scene& scene, Image& out,
         if (out.width != gbuffer.width || out.height != gbuffer.height ||
             out.rgb.size() < 3 * padded_pixels(gbuffer.pixel_count()))
             out = Image(gbuffer.width, gbuffer.height);
+        float* alpha = prepare_alpha(out, gbuffer.has_alpha(), options, gbuffer.origin_x, gbuffer.origin_y,
+                                     gbuffer.display);
         im.prepare_layers(scene, options, gbuffer.width, gbuffer.height);
         if (gbuffer.pixel_count() == 0) return im.fill_layers(scene, options, out, aovs);
         const detail::FrameInputs in = im.dispatcher.inputs_of(gbuffer, scene, options.precision);
         const bool layers = options.aovs.any();
         const std::size_t invalid =
-            im.dispatcher.run(in, scene, options, out.rgb.data(), out.rgb.size(), st,
+            im.dispatcher.run(in, scene, options, out.rgb.data(), out.rgb.size(), st, alpha,
                               layers ? im.aov_storage.data() : nullptr, im.aov_storage.size());
         im.fill_layers(scene, options, out, aovs);
         if (invalid > 0 && !options.mask_invalid) {
@@ -249,12 +275,13 @@ ShadeStats Engine::shade(const EncodedGBuffer& gbuffer, const Scene& scene, Imag
         const std::size_t npix = std::size_t(e.width) * std::size_t(e.height);
         if (out.width != e.width || out.height != e.height || out.rgb.size() < 3 * padded_pixels(npix))
             out = Image(e.width, e.height);
+        float* alpha = prepare_alpha(out, !e.alpha.empty(), options, e.origin_x, e.origin_y, e.display);
         im.prepare_layers(scene, options, e.width, e.height);
         if (npix == 0) return im.fill_layers(scene, options, out, aovs);
         const detail::FrameInputs in = im.dispatcher.inputs_of(e, scene, options);
         const bool layers = options.aovs.any();
         const std::size_t invalid =
-            im.dispatcher.run(in, scene, options, out.rgb.data(), out.rgb.size(), st,
+            im.dispatcher.run(in, scene, options, out.rgb.data(), out.rgb.size(), st, alpha,
                               layers ? im.aov_storage.data() : nullptr, im.aov_storage.size());
         im.fill_layers(scene, options, out, aovs);
         if (invalid > 0 && !options.mask_invalid)

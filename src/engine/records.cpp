@@ -20,9 +20,11 @@ static_assert(offsetof(cls_pos_light, ax) == 14 * 4);
 static_assert(offsetof(cls_pos_light, cull_radius) == 20 * 4);
 static_assert(sizeof(cls_material) == 12 * 4);
 static_assert(offsetof(cls_material, shininess) == 9 * 4);
+static_assert(sizeof(cls_frame) == 25 * 4);
+static_assert(offsetof(cls_pos_light, vis_plane) == 21 * 4);
+static_assert(offsetof(cls_dir_light, vis_plane) == 6 * 4);
 static_assert(offsetof(cls_pos_light, aov_slot) == 23 * 4);
 static_assert(offsetof(cls_dir_light, aov_slot) == 7 * 4);
-static_assert(sizeof(cls_frame) == 24 * 4);
 static_assert(offsetof(cls_frame, fog_mode) == 23 * 4);
 static_assert(offsetof(cls_frame, width) == 14 * 4);
 static_assert(offsetof(cls_frame, cull_words) == 22 * 4);
@@ -77,6 +79,7 @@ cls_pos_light pack_positional(const Light& l, const glm::dvec3& S, const glm::dv
     }
     r.cull_radius = float(cull);
     r.exponent = 0;
+    r.vis_plane = CLS_NO_SHADOW;
     return r;
 }
 
@@ -101,6 +104,7 @@ void pack_light(const Light& l, const glm::dvec3& origin, const ShadeOptions& o,
         const glm::dvec3 L = -unit_direction(l.direction);
         d.lx = float(L.x); d.ly = float(L.y); d.lz = float(L.z);
         d.r = to_float_sat(l.color.x); d.g = to_float_sat(l.color.y); d.b = to_float_sat(l.color.z);
+        d.vis_plane = CLS_NO_SHADOW;
         pk.dirs.push_back(d);
         break;
     }
@@ -131,11 +135,14 @@ void pack_light(const Light& l, const glm::dvec3& origin, const ShadeOptions& o,
     }
 }
 
-cls_material pack_material(const Material& m, const glm::dvec3& Ia) {
+cls_material pack_material(const Material& m, const glm::dvec3& Ia, bool per_pixel_kd) {
     cls_material r{};
-    r.ka_ia_r = to_float_sat(m.ka.x * Ia.x);
-    r.ka_ia_g = to_float_sat(m.ka.y * Ia.y);
-    r.ka_ia_b = to_float_sat(m.ka.z * Ia.z);
+    const bool follow = per_pixel_kd && m.ka_follows_kd; // ka = the pixel's kd: the kernel multiplies
+    const glm::dvec3 ka = follow ? glm::dvec3(1.0) : m.ka;
+    r.ka_ia_r = to_float_sat(ka.x * Ia.x);
+    r.ka_ia_g = to_float_sat(ka.y * Ia.y);
+    r.ka_ia_b = to_float_sat(ka.z * Ia.z);
+    r.ka_kd = follow ? 1.0f : 0.0f;
     r.kd_r = float(m.kd.x); r.kd_g = float(m.kd.y); r.kd_b = float(m.kd.z);
     r.ks_r = float(m.ks.x); r.ks_g = float(m.ks.y); r.ks_b = float(m.ks.z);
     r.shininess = float(m.shininess);
@@ -145,19 +152,34 @@ cls_material pack_material(const Material& m, const glm::dvec3& Ia) {
 } // namespace
 
 SceneRecords pack_records(const Scene& scene, const ShadeOptions& o, bool uniform_material,
-                          std::uint32_t uniform_index, const glm::dvec3& origin) {
+                          std::uint32_t uniform_index, const glm::dvec3& origin, bool per_pixel_kd) {
     SceneRecords pk;
     for (std::size_t i = 0; i < scene.lights.size(); ++i) {
+        const Light& l = scene.lights[i];
+        const std::size_t nd = pk.dirs.size(), np = pk.points.size(), ns = pk.spots.size(), na = pk.areas.size();
         // The light's layer among the per-light split outputs asked for; -1: none.
         const auto& asked = o.aovs.lights;
         const auto at = std::find(asked.begin(), asked.end(), i);
-        pack_light(scene.lights[i], origin, o, at == asked.end() ? -1.0f : float(at - asked.begin()), pk);
+        pack_light(l, origin, o, at == asked.end() ? -1.0f : float(at - asked.begin()), pk);
+        if (!scene.shadowed(i)) continue;
+        // Each record this light added gets a visibility plane (an area light one per sample).
+        auto plane = [&](cls_uint& vis_plane, bool directional, const glm::dvec3& target) {
+            vis_plane = cls_uint(pk.shadow_targets.size());
+            pk.shadow_targets.push_back({directional, target});
+        };
+        if (pk.dirs.size() > nd) plane(pk.dirs[nd].vis_plane, true, -unit_direction(l.direction));
+        if (pk.points.size() > np) plane(pk.points[np].vis_plane, false, l.position);
+        if (pk.spots.size() > ns) plane(pk.spots[ns].vis_plane, false, l.position);
+        if (pk.areas.size() > na) {
+            std::size_t k = na;
+            for_each_area_sample<double>(l, [&](const glm::dvec3& S) { plane(pk.areas[k++].vis_plane, false, S); });
+        }
     }
 
     const glm::dvec3 Ia = scene.total_ambient();
-    if (uniform_material) pk.materials.push_back(pack_material(scene.materials.at(uniform_index), Ia));
+    if (uniform_material) pk.materials.push_back(pack_material(scene.materials.at(uniform_index), Ia, per_pixel_kd));
     else
-        for (const Material& m : scene.materials) pk.materials.push_back(pack_material(m, Ia));
+        for (const Material& m : scene.materials) pk.materials.push_back(pack_material(m, Ia, per_pixel_kd));
 
     cls_frame& f = pk.frame;
     split(scene.eye.x - origin.x, f.ex, f.elx);

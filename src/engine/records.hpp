@@ -11,12 +11,22 @@
 
 namespace clshade::detail {
 
+/// What one plane of the visibility input (kernels/shadow.cl) tests: rays from every
+/// point towards `target` (a point light's, spot's or area sample's position, world
+/// space), or along `target` without end (a directional light: the unit vector towards it).
+struct ShadowTarget {
+    bool directional = false;
+    glm::dvec3 target{0.0};
+};
+
 /// The light, material and frame records of one dispatch. The frame's size, tile and
 /// cull-word fields are the dispatcher's to fill.
 struct SceneRecords {
     std::vector<cls_dir_light> dirs;
     std::vector<cls_pos_light> points, spots, areas; ///< areas: one record per sample
     std::vector<cls_material> materials;
+    /// One per visibility plane, in plane order (a shadowed record's vis_plane indexes it).
+    std::vector<ShadowTarget> shadow_targets;
     cls_frame frame{};
 };
 
@@ -31,8 +41,10 @@ double threshold_radius(const Light& l, double threshold);
 
 /// The scene's records. Positions are relative to `origin` (what the G-buffer's are
 /// relative to: the eye for half, else 0). `uniform_material`: only material
-/// `uniform_index` is packed; else every material. Materials carry ka * Ia.
+/// `uniform_index` is packed; else every material. Materials carry ka * Ia, or (with
+/// `per_pixel_kd`, for a material whose ka follows kd) Ia and ka_kd = 1.
 SceneRecords pack_records(const Scene& scene, const ShadeOptions& o, bool uniform_material,
-                          std::uint32_t uniform_index, const glm::dvec3& origin = glm::dvec3(0.0));
+                          std::uint32_t uniform_index, const glm::dvec3& origin = glm::dvec3(0.0),
+                          bool per_pixel_kd = false);
 
 } // namespace clshade::detail
