@@ -75,6 +75,7 @@ set(CLSHADE_KERNELS
   kernels/coverage.cl
   kernels/gbuffer.cl
   kernels/lights.cl
+  kernels/aov.cl
   kernels/shadow.cl
   kernels/illumination.cl
   kernels/deferred.cl

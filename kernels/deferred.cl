@@ -69,7 +69,8 @@ CLS_INLINE void cls_shade_groups(cls_group* q, const cls_frame* fp, __global con
                                  __global const cls_material* restrict mats,
                                  __global const uint* restrict tile_mask,
                                  volatile __global uint* restrict invalid_count,
-                                 __global const uchar* restrict vis) {
+                                 __global const uchar* restrict vis,
+                                 __global float* restrict aov_out, const uint aov_stride) {
     const cls_frame f = *fp;
     intV any_lit = q[0].lit, any_invalid = q[0].invalid;
     #pragma unroll
@@ -92,6 +93,15 @@ CLS_INLINE void cls_shade_groups(cls_group* q, const cls_frame* fp, __global con
     cls_rgbV c[PIXVEC];
     #pragma unroll
     for (int h = 0; h < PIXVEC; ++h) c[h] = cls_background(&f);
+#if AOV_COUNT > 0
+    cls_rgbV layers[PIXVEC][AOV_COUNT]; /* aov.cl: 0 where nothing is lit */
+    #pragma unroll
+    for (int h = 0; h < PIXVEC; ++h)
+        #pragma unroll
+        for (int k = 0; k < AOV_COUNT; ++k) layers[h][k] = cls_rgb((floatV)0.0f, (floatV)0.0f, (floatV)0.0f);
+#else
+    (void)aov_out; (void)aov_stride;
+#endif
     if (ANY(any_lit)) {
         cls_materialV m[PIXVEC];
         cls_surface s[PIXVEC];
@@ -140,7 +150,31 @@ CLS_INLINE void cls_shade_groups(cls_group* q, const cls_frame* fp, __global con
             cls_pixel_colours(m + h, ka_kd, colour, q[h].first, q[h].count, inv_c);
         }
         cls_sums acc[PIXVEC];
+#if AOV_LIGHTS > 0
+        #pragma unroll
+        for (int h = 0; h < PIXVEC; ++h) {
+            acc[h].split.kd = m[h].kd;
+            acc[h].split.ks = m[h].ks;
+        }
+#endif
         cls_light_sums(s, acc, &f, dirs, points, spots, areas, tile_mask);
+#if AOV_COUNT > 0
+        #pragma unroll
+        for (int h = 0; h < PIXVEC; ++h) {
+            cls_aov_layers(layers[h], m + h, acc[h].diffuse, acc[h].specular, q[h].lit
+#if AOV_LIGHTS > 0
+                           , &acc[h].split
+#endif
+            );
+#if HAS_ALPHA
+            /* Premultiplied by the coverage like the beauty (docs/model.md, split outputs). */
+            const floatV cv = select((floatV)0.0f, q[h].c, q[h].lit);
+            #pragma unroll
+            for (int k = 0; k < AOV_COUNT; ++k)
+                layers[h][k] = cls_rgb(cv * layers[h][k].r, cv * layers[h][k].g, cv * layers[h][k].b);
+#endif
+        }
+#endif
         #pragma unroll
         for (int h = 0; h < PIXVEC; ++h) {
             cls_rgbV I = cls_compose(acc + h, s + h, &f, m + h);
@@ -158,6 +192,13 @@ CLS_INLINE void cls_shade_groups(cls_group* q, const cls_frame* fp, __global con
 #endif
     }
     (void)out_alpha;
+#if AOV_COUNT > 0
+    #pragma unroll
+    for (int h = 0; h < PIXVEC; ++h)
+        #pragma unroll
+        for (int k = 0; k < AOV_COUNT; ++k)
+            cls_store_rgb(aov_out + (size_t)k * aov_stride, q[h].first, layers[h][k], q[h].count);
+#endif
 }
 
 /* Work per work-item: CHUNKS runs of PIXVEC x VW pixels (common.cl) without culling;
@@ -179,7 +220,8 @@ __kernel void shade_deferred(__global const GB_POS_T* restrict gpx, __global con
                              __global const cls_material* restrict mats,
                              __global const uint* restrict cull_masks,
                              volatile __global uint* restrict invalid_count,
-                             __global const uchar* restrict vis) {
+                             __global const uchar* restrict vis,
+                             __global float* restrict aov_out, const uint aov_stride) {
     const cls_frame f = frame;
     cls_group q[PIXVEC];
     __global const float* colour[6] = {gkd_r, gkd_g, gkd_b, gks_r, gks_g, gks_b};
@@ -198,7 +240,8 @@ __kernel void shade_deferred(__global const GB_POS_T* restrict gpx, __global con
                 q[h] = cls_load_group(gpx, gpy, gpz, gnx, gny, gnz, gcov, galpha, row + (size_t)x,
                                       min(VW, (int)x_end - x));
             }
-            cls_shade_groups(q, &f, gmat, colour, out, out_alpha, dirs, points, spots, areas, mats, tile_mask, invalid_count, vis);
+            cls_shade_groups(q, &f, gmat, colour, out, out_alpha, dirs, points, spots, areas, mats, tile_mask, invalid_count,
+                             vis, aov_out, aov_stride);
         }
     }
 #else
@@ -214,7 +257,8 @@ __kernel void shade_deferred(__global const GB_POS_T* restrict gpx, __global con
         q[h] = cls_load_group(gpx, gpy, gpz, gnx, gny, gnz, gcov, galpha, row + (size_t)x,
                               min(VW, (int)f.width - x));
     }
-    cls_shade_groups(q, &f, gmat, colour, out, out_alpha, dirs, points, spots, areas, mats, tile_mask, invalid_count, vis);
+    cls_shade_groups(q, &f, gmat, colour, out, out_alpha, dirs, points, spots, areas, mats, tile_mask, invalid_count,
+                     vis, aov_out, aov_stride);
 #endif
 #else
     const size_t npix = (size_t)f.width * f.height;
@@ -229,7 +273,8 @@ __kernel void shade_deferred(__global const GB_POS_T* restrict gpx, __global con
              * group is loaded; a group wholly past the end is skipped. */
             q[h] = cls_load_group(gpx, gpy, gpz, gnx, gny, gnz, gcov, galpha, fh, fh < npix ? VW : 0);
         }
-        cls_shade_groups(q, &f, gmat, colour, out, out_alpha, dirs, points, spots, areas, mats, tile_mask, invalid_count, vis);
+        cls_shade_groups(q, &f, gmat, colour, out, out_alpha, dirs, points, spots, areas, mats, tile_mask, invalid_count,
+                         vis, aov_out, aov_stride);
     }
 #endif
 }

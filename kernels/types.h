@@ -48,7 +48,7 @@ typedef struct {
     float lx, ly, lz; /* unit vector towards the light */
     float r, g, b;    /* colour */
     cls_uint vis_plane; /* its plane of the visibility input (shadow.cl); CLS_NO_SHADOW: unshadowed */
-    float pad1;
+    float aov_slot;     /* its split-output layer among the lights asked for (aov.cl); -1: none */
 } cls_dir_light;
 
 /* A positional light: point, spot, or one area-light sample. 24 floats.
@@ -67,7 +67,8 @@ typedef struct {
     float exponent;            /* spot: fall-off exponent e */
     float cull_radius;         /* range, or the threshold-culling radius; 0 = unbounded */
     cls_uint vis_plane;        /* its plane of the visibility input (shadow.cl); CLS_NO_SHADOW: unshadowed */
-    float pad1, pad2;
+    float pad1;
+    float aov_slot;            /* its split-output layer among the lights asked for (aov.cl); -1: none */
 } cls_pos_light;
 
 /* One material, ka premultiplied by the total ambient Ia (in double, on the host).

@@ -13,6 +13,7 @@
 #include <cmath>
 #include <cstdint>
 #include <limits>
+#include <string>
 #include <vector>
 
 #include <glm/geometric.hpp>
@@ -22,6 +23,7 @@
 #include <clshade/direction.hpp>
 #include <clshade/gbuffer.hpp>
 #include <clshade/image.hpp>
+#include <clshade/output.hpp>
 #include <clshade/scene.hpp>
 
 namespace clshade {
@@ -219,43 +221,47 @@ void add_positional(const Scene& scene, const Surface<T>& s, const Light& light,
     add_light(scene, s, L, w, color, acc);
 }
 
+/// One light's terms (ambient light: none; it is in compose), hidden where `shadowed`
+/// and an occluder lies between the point and the light (or an area sample).
+template <class T>
+void add_scene_light(const Scene& scene, const Surface<T>& s, const Light& light, bool shadowed, Sums<T>& acc) {
+    auto one = [](const vec3<T>&) { return T(1); };
+    const vec3<T> color(light.color);
+    switch (light.type) {
+    case LightType::Ambient: break; // counted once, in compose
+    case LightType::Directional: {
+        const glm::dvec3 toward = -unit_direction(light.direction);
+        if (shadowed &&
+            visible(scene, glm::dvec3(s.P), toward, std::numeric_limits<double>::infinity(), s.bounds) == 0.0)
+            break;
+        add_light(scene, s, vec3<T>(toward), T(1), color, acc);
+        break;
+    }
+    case LightType::Point:
+        add_positional(scene, s, light, vec3<T>(light.position), color, one, shadowed, acc);
+        break;
+    case LightType::Spot:
+        add_positional(scene, s, light, vec3<T>(light.position), color,
+                       [&](const vec3<T>& L) { return spot_factor(light, L); }, shadowed, acc);
+        break;
+    case LightType::Area: {
+        const vec3<T> m = area_emitter_normal<T>(light);
+        const vec3<T> sample_color = area_sample_color<T>(light);
+        for_each_area_sample<T>(light, [&](const vec3<T>& S) {
+            add_positional(scene, s, light, S, sample_color,
+                           [&](const vec3<T>& L) { return emitter_factor(m, L); }, shadowed, acc);
+        });
+        break;
+    }
+    }
+}
+
 /// Every light's terms (kernel: cls_light_sums); ambient light is in compose.
 template <class T>
 Sums<T> light_sums(const Scene& scene, const Surface<T>& s) {
     Sums<T> acc;
-    auto one = [](const vec3<T>&) { return T(1); };
-    for (std::size_t i = 0; i < scene.lights.size(); ++i) {
-        const Light& light = scene.lights[i];
-        const bool shadowed = scene.shadowed(i);
-        const vec3<T> color(light.color);
-        switch (light.type) {
-        case LightType::Ambient: break; // counted once, in compose
-        case LightType::Directional: {
-            const glm::dvec3 toward = -unit_direction(light.direction);
-            if (shadowed && visible(scene, glm::dvec3(s.P), toward,
-                                    std::numeric_limits<double>::infinity(), s.bounds) == 0.0)
-                break;
-            add_light(scene, s, vec3<T>(toward), T(1), color, acc);
-            break;
-        }
-        case LightType::Point:
-            add_positional(scene, s, light, vec3<T>(light.position), color, one, shadowed, acc);
-            break;
-        case LightType::Spot:
-            add_positional(scene, s, light, vec3<T>(light.position), color,
-                           [&](const vec3<T>& L) { return spot_factor(light, L); }, shadowed, acc);
-            break;
-        case LightType::Area: {
-            const vec3<T> m = area_emitter_normal<T>(light);
-            const vec3<T> sample_color = area_sample_color<T>(light);
-            for_each_area_sample<T>(light, [&](const vec3<T>& S) {
-                add_positional(scene, s, light, S, sample_color,
-                               [&](const vec3<T>& L) { return emitter_factor(m, L); }, shadowed, acc);
-            });
-            break;
-        }
-        }
-    }
+    for (std::size_t i = 0; i < scene.lights.size(); ++i)
+        add_scene_light(scene, s, scene.lights[i], scene.shadowed(i), acc);
     return acc;
 }
 
@@ -374,6 +380,83 @@ Image shade_image(const GBuffer& g, const Scene& scene, AlphaOutput mode = Alpha
         if (alpha) out.alpha[i] = float(a);
     }
     return out;
+}
+
+/// Split outputs at one point (docs/model.md "Split outputs"; kernel: aov.cl), before
+/// fog and saturation: ka Ia, kd * diffuse sum, ks * specular sum, and per light asked
+/// for kd * its diffuse + ks * its specular.
+template <class T>
+struct Split {
+    vec3<T> ambient{T(0)}, diffuse{T(0)}, specular{T(0)};
+    std::vector<vec3<T>> lights;
+};
+
+template <class T>
+Split<T> split_point(const Scene& scene, const vec3<T>& P, const vec3<T>& N, const Material& m,
+                     const AovRequest& request, const OccluderBounds* bounds = nullptr) {
+    Surface<T> s = make_surface(scene, P, N, T(m.shininess));
+    s.bounds = bounds;
+    const Sums<T> all = light_sums(scene, s);
+    Split<T> out;
+    out.ambient = vec3<T>(m.ka) * vec3<T>(scene.total_ambient());
+    out.diffuse = vec3<T>(m.kd) * all.diffuse;
+    out.specular = vec3<T>(m.ks) * all.specular;
+    for (std::size_t i : request.lights) {
+        Sums<T> one;
+        add_scene_light(scene, s, scene.lights.at(i), scene.shadowed(i), one);
+        out.lights.push_back(vec3<T>(m.kd) * one.diffuse + vec3<T>(m.ks) * one.specular);
+    }
+    return out;
+}
+
+/// split_point with the scene's material `material_index`.
+template <class T>
+Split<T> split_point(const Scene& scene, const vec3<T>& P, const vec3<T>& N, std::uint32_t material_index,
+                     const AovRequest& request, const OccluderBounds* bounds = nullptr) {
+    return split_point<T>(scene, P, N, scene.materials.at(material_index), request, bounds);
+}
+
+/// Reference split outputs of a whole G-buffer, as Engine::shade returns them (names
+/// from aov_layer_names; background pixels 0). With alpha the point is unpremultiplied
+/// as in shade_gbuffer_point and every layer premultiplied by the coverage c, as the
+/// beauty is (whatever the AlphaOutput: layers are never composited). Runs in T,
+/// rounds to float at the end. The windows are carried to the layers.
+template <class T>
+std::vector<Layer> shade_layers(const GBuffer& g, const Scene& scene, const AovRequest& request) {
+    const std::vector<std::string> names = aov_layer_names(scene, request);
+    std::vector<Layer> layers(names.size());
+    for (std::size_t k = 0; k < names.size(); ++k) {
+        layers[k].name = names[k];
+        layers[k].image = Image(g.width, g.height);
+        layers[k].image.origin_x = g.origin_x;
+        layers[k].image.origin_y = g.origin_y;
+        layers[k].image.display = g.display;
+    }
+    const std::size_t n = g.pixel_count();
+    const OccluderBounds bounds = occluder_bounds(scene);
+    for (std::size_t i = 0; i < n; ++i) {
+        if (g.is_background(i)) continue;
+        const double cov = double(g.coverage_at(i));
+        const Material m = pixel_material(g, i, scene, cov);
+        vec3<T> P(T(g.px[i]), T(g.py[i]), T(g.pz[i]));
+        if (g.has_alpha()) P = vec3<T>(T(double(g.px[i]) / cov), T(double(g.py[i]) / cov), T(double(g.pz[i]) / cov));
+        const vec3<T> N(T(g.nx[i]), T(g.ny[i]), T(g.nz[i]));
+        Split<T> sp = split_point<T>(scene, P, N, m, request, &bounds);
+        if (g.has_alpha()) {
+            sp.ambient *= T(cov);
+            sp.diffuse *= T(cov);
+            sp.specular *= T(cov);
+            for (vec3<T>& l : sp.lights) l *= T(cov);
+        }
+        std::vector<vec3<T>> values;
+        if (request.ambient) values.push_back(sp.ambient);
+        if (request.diffuse) values.push_back(sp.diffuse);
+        if (request.specular) values.push_back(sp.specular);
+        values.insert(values.end(), sp.lights.begin(), sp.lights.end());
+        for (std::size_t k = 0; k < values.size(); ++k)
+            for (int c = 0; c < 3; ++c) layers[k].image.rgb[3 * i + std::size_t(c)] = saturate_to_float(values[k][c]);
+    }
+    return layers;
 }
 
 } // namespace reference

@@ -68,6 +68,10 @@ FrameInputs Dispatcher::inputs_of(const GBuffer& g, const Scene& scene, Precisio
         lit_plane_.resize(npix);
         for (std::size_t i = 0; i < npix; ++i) lit_plane_[i] = g.is_background(i) ? 0 : 1;
         in.shadow_points = ShadowPoints{g.width, g.height, {g.px.data(), g.py.data(), g.pz.data()}, lit_plane_.data(), 0};
+        if (g.has_alpha()) { // rays start at P / c, the point that is shaded
+            unpremultiplied_positions(g, shadow_positions_);
+            for (int c = 0; c < 3; ++c) in.shadow_points.p[c] = shadow_positions_[std::size_t(c)].data();
+        }
     }
     in.gb_format = gb_code(p);
     if (!g.material.empty() && npix > 0)
@@ -125,7 +129,8 @@ FrameInputs Dispatcher::inputs_of(const EncodedGBuffer::Data& e, const Scene& sc
     }
     in.host_invalid = e.host_invalid;
     const bool half = in.gb_format == CLS_GB_HALF;
-    auto pos = [&](std::size_t c) { return half ? e.shadow_positions[c].data() : e.float_planes[c].data(); };
+    const bool own = half || !e.alpha.empty(); // with alpha: unpremultiplied copies
+    auto pos = [&](std::size_t c) { return own ? e.shadow_positions[c].data() : e.float_planes[c].data(); };
     in.shadow_points = ShadowPoints{e.width, e.height, {pos(0), pos(1), pos(2)}, e.lit.data(), e.shadow_id};
     return in;
 }
@@ -238,7 +243,8 @@ void Dispatcher::prepare(const FrameInputs& in, const Scene& scene, const ShadeO
 }
 
 std::size_t Dispatcher::run(const FrameInputs& in, const Scene& scene, const ShadeOptions& o, float* out,
-                            std::size_t out_floats, ShadeStats& st, float* out_alpha) {
+                            std::size_t out_floats, ShadeStats& st, float* out_alpha, float* aov_out,
+                            std::size_t aov_floats) {
     const std::size_t npix = std::size_t(in.width) * std::size_t(in.height);
     const std::size_t padded = padded_pixels(npix);
     Packed pk = plan(in, scene, o);
@@ -292,6 +298,10 @@ std::size_t Dispatcher::run(const FrameInputs& in, const Scene& scene, const Sha
     const std::size_t mask_words = tiles * std::max<cls_uint>(f.cull_words, 1);
     const cl::Buffer& masks_b = masks_.ensure(context_, CL_MEM_READ_WRITE, mask_words * 4);
     const cl::Buffer& out_b = output_.wrap(context_, CL_MEM_WRITE_ONLY, out, out_floats * sizeof(float));
+    // Without split outputs the kernel has no AOV code: the argument is a placeholder.
+    const cl::Buffer& aov_b = aov_out != nullptr
+                                  ? aov_output_.wrap(context_, CL_MEM_WRITE_ONLY, aov_out, aov_floats * sizeof(float))
+                                  : out_b;
     const bool alpha_out = ft.has_alpha && !ft.alpha_composite;
     if (alpha_out && out_alpha == nullptr) throw Error("shading with alpha needs an alpha plane to write");
     const cl::Buffer& out_alpha_b =
@@ -318,8 +328,9 @@ std::size_t Dispatcher::run(const FrameInputs& in, const Scene& scene, const Sha
                                     per_item > 1 ? cl::NDRange(1, 1) : cl::NullRange, nullptr, &events[1]);
     }
     cl::Kernel& k = look.program->shade;
-    bind(k, ShadeArgs{&planes, &mat, &cov, &alpha, &colour, &out_b, &out_alpha_b, &f, &dirs_b, &points_b, &spots_b, &areas_b, &mats_b,
-                      &masks_b, &counter, vis ? &vis_input_.wrap(context_, ro, vis, vis_bytes) : &mat});
+    bind(k, ShadeArgs{&planes, &mat, &cov, &alpha, &colour, &out_b, &out_alpha_b, &f, &dirs_b, &points_b, &spots_b,
+                      &areas_b, &mats_b, &masks_b, &counter,
+                      vis ? &vis_input_.wrap(context_, ro, vis, vis_bytes) : &mat, &aov_b, cls_uint(3 * padded)});
     if (ft.cull) {
         if (per_item > 1) { // CPU: one work-item per tile, looping over its rows
             queue_.enqueueNDRangeKernel(k, cl::NullRange, cl::NDRange(f.tiles_x, tiles_y), cl::NDRange(1, 1),
@@ -345,6 +356,10 @@ std::size_t Dispatcher::run(const FrameInputs& in, const Scene& scene, const Sha
     if (alpha_out) {
         void* mapped_alpha = queue_.enqueueMapBuffer(out_alpha_b, CL_FALSE, CL_MAP_READ, 0, padded * sizeof(float));
         queue_.enqueueUnmapMemObject(out_alpha_b, mapped_alpha);
+    }
+    if (aov_out != nullptr) {
+        void* layers = queue_.enqueueMapBuffer(aov_b, CL_FALSE, CL_MAP_READ, 0, aov_floats * sizeof(float));
+        queue_.enqueueUnmapMemObject(aov_b, layers);
     }
     cls_uint total = 0;
     queue_.enqueueReadBuffer(counter, CL_TRUE, 0, 4, &total);

@@ -63,8 +63,11 @@ public:
     /// AlphaOutput::Premultiplied, the coverage into `out_alpha` (1 float per pixel, padded). Adds to st's kernel_ms,
     /// build_ms and invalid_pixels; returns the invalid pixels of this dispatch (the
     /// caller reports them unless o.mask_invalid).
+    /// `aov_out`: o.aovs' layers (aov.cl), each 3 floats per pixel, padded, one after
+    /// the other (aov_floats in all); null when none are asked for.
     std::size_t run(const FrameInputs& in, const Scene& scene, const ShadeOptions& o, float* out,
-                    std::size_t out_floats, ShadeStats& st, float* out_alpha = nullptr);
+                    std::size_t out_floats, ShadeStats& st, float* out_alpha = nullptr, float* aov_out = nullptr,
+                    std::size_t aov_floats = 0);
 
 private:
     Packed plan(const FrameInputs& in, const Scene& scene, const ShadeOptions& o) const;
@@ -78,7 +81,7 @@ private:
     cl::CommandQueue queue_;
     ProgramCache cache_;
     std::array<HostBuffer, 15> inputs_; ///< 6 planes, material, coverage, alpha, 6 colour planes
-    HostBuffer output_, output_alpha_;
+    HostBuffer output_, output_alpha_, aov_output_;
     GrowBuffer dirs_, points_, spots_, areas_, materials_, masks_, dummy_material_;
     GrowBuffer invalid_counter_;
     cls_uint invalid_total_ = 0; ///< the counter's value after the last dispatch
@@ -97,6 +100,7 @@ private:
     // Shadows: the visibility input (built on the host, read by shadow.cl).
     ShadowBuilder shadows_;
     HostBuffer vis_input_;
+    std::array<AlignedVector<float>, 3> shadow_positions_; ///< a GBuffer's with alpha, unpremultiplied
     std::vector<std::uint8_t> lit_plane_;               ///< ShadowPoints::lit of a GBuffer
     std::array<std::vector<float>, 3> facet_centroids_; ///< facets' positions for their shadow rays
 };

@@ -35,6 +35,10 @@ std::string Features::defines() const {
     def("KS_PLANE", ks_plane);
     def("CULL", cull);
     def("HAS_SHADOWS", has_shadows);
+    def("AOV_AMBIENT", aov_ambient);
+    def("AOV_DIFFUSE", aov_diffuse);
+    def("AOV_SPECULAR", aov_specular);
+    def("AOV_LIGHTS", aov_lights);
     return o.str();
 }
 
@@ -91,6 +95,10 @@ Features derive_features(const Scene& scene, const SceneRecords& r, const ShadeO
     ft.gb_format = gb_code(o.precision);
     ft.spec_blinn = scene.specular == SpecularModel::BlinnPhong; // a model, not a feature
     ft.uniform_material = uniform;
+    ft.aov_ambient = o.aovs.ambient;
+    ft.aov_diffuse = o.aovs.diffuse;
+    ft.aov_specular = o.aovs.specular;
+    ft.aov_lights = int(o.aovs.lights.size());
     if (o.kernel == KernelKind::Specialised) {
         auto count = [](std::size_t n) { return n <= std::size_t(kMaxCompiledCount) ? int(n) : -1; };
         ft.n_dir = count(r.dirs.size());

@@ -34,6 +34,9 @@ struct Features {
     bool kd_plane = false, ks_plane = false; ///< per-pixel kd / ks planes
     bool cull = false;
     bool has_shadows = true;        ///< some light record reads a visibility plane (shadow.cl)
+    /// Split outputs (aov.cl): the layers asked for, not a scene feature (both kernels).
+    bool aov_ambient = false, aov_diffuse = false, aov_specular = false;
+    int aov_lights = 0; ///< per-light layers
 
     /// The #define prolog, one per line, in a fixed order (part of the cache key).
     std::string defines() const;

@@ -19,6 +19,8 @@ void bind(cl::Kernel& k, const ShadeArgs& a) {
     k.setArg(23, *a.cull_masks);
     k.setArg(24, *a.invalid_count);
     k.setArg(25, *a.vis);                                        // vis
+    k.setArg(26, *a.aov_out);                                    // aov_out
+    k.setArg(27, a.aov_stride);                                  // aov_stride
 }
 
 void bind(cl::Kernel& k, const CullArgs& a) {

@@ -16,7 +16,8 @@ using Planes = std::array<cl::Buffer, 6>;
 ///                  const float* galpha, gkd_r, gkd_g, gkd_b, gks_r, gks_g, gks_b,
 ///                  float* out, float* out_alpha, const cls_frame frame, const cls_dir_light* dirs,
 ///                  const cls_pos_light* points, spots, areas, const cls_material* mats,
-///                  const uint* cull_masks, volatile uint* invalid_count, const uchar* vis)
+///                  const uint* cull_masks, volatile uint* invalid_count, const uchar* vis,
+///                  float* aov_out, const uint aov_stride)
 struct ShadeArgs {
     const Planes* planes;
     const cl::Buffer *material, *coverage, *alpha;
@@ -25,6 +26,8 @@ struct ShadeArgs {
     const cls_frame* frame;
     const cl::Buffer *dirs, *points, *spots, *areas, *materials, *cull_masks, *invalid_count;
     const cl::Buffer* vis; ///< the visibility input (shadow.cl), or any buffer without shadows
+    const cl::Buffer* aov_out; ///< the split-output layers (aov.cl), aov_stride floats apart
+    cls_uint aov_stride;
 };
 void bind(cl::Kernel& shade_deferred, const ShadeArgs& a);
 
