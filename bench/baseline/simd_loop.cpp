@@ -1,7 +1,10 @@
 // simd_loop.cpp - see simd_loop.hpp.
 #include "simd_loop.hpp"
 
+#include <array>
 #include <cmath>
+#include <stdexcept>
+#include <utility>
 #include <cstddef>
 #include <vector>
 
@@ -14,6 +17,58 @@
 namespace clshade::bench::simd_loop {
 
 const char* flags() { return SIMD_LOOP_FLAGS; }
+
+namespace {
+
+// One light over one row. NB = the number of bits of the shininess s, a compile-time
+// constant so that GCC unrolls the repeated squaring and vectorises the row loop (with
+// a run-time trip count it vectorises nothing: "number of iterations cannot be
+// computed"); the bits of s themselves stay run-time values (uniform selects).
+using RowLight = void (*)(std::size_t, const float*, const float*, const float*, const float*, const float*,
+                          const float*, const float*, const float*, const float*, const float*, float, float,
+                          float, float, float, float, unsigned, float*, float*, float*, float*, float*, float*);
+
+template <int NB>
+void row_light_n(std::size_t W, const float* __restrict Px, const float* __restrict Py, const float* __restrict Pz,
+                 const float* __restrict ux, const float* __restrict uy, const float* __restrict uz,
+                 const float* __restrict vx, const float* __restrict vy, const float* __restrict vz,
+                 const float* __restrict ndv, float Sx, float Sy, float Sz, float cr, float cg, float cb,
+                 unsigned s, float* __restrict dr, float* __restrict dg, float* __restrict db,
+                 float* __restrict sr, float* __restrict sg, float* __restrict sb) {
+#pragma omp simd
+    for (std::size_t x = 0; x < W; ++x) {
+        const float Lx = Sx - Px[x], Ly = Sy - Py[x], Lz = Sz - Pz[x];
+        const float rd = 1.0f / std::sqrt(Lx * Lx + Ly * Ly + Lz * Lz);
+        const float ndl = (ux[x] * Lx + uy[x] * Ly + uz[x] * Lz) * rd;
+        const float ldv = (vx[x] * Lx + vy[x] * Ly + vz[x] * Lz) * rd;
+        const float rdv = 2.0f * ndl * ndv[x] - ldv;
+        float b = rdv > 0.0f ? rdv : 0.0f, p = 1.0f;
+        for (int k = 0; k < NB; ++k) { // integer power by repeated squaring
+            if ((s >> k) & 1u) p *= b;
+            b *= b;
+        }
+        const float att = ndl > 0.0f ? rd * rd : 0.0f;
+        const float d = att * ndl, sp = att * p;
+        dr[x] += cr * d, dg[x] += cg * d, db[x] += cb * d;
+        sr[x] += cr * sp, sg[x] += cg * sp, sb[x] += cb * sp;
+    }
+}
+
+template <std::size_t... I>
+constexpr std::array<RowLight, sizeof...(I)> row_light_table(std::index_sequence<I...>) {
+    return {&row_light_n<int(I)>...};
+}
+
+constexpr auto kRowLight = row_light_table(std::make_index_sequence<17>{});
+
+int bit_count(unsigned s) {
+    int n = 0;
+    for (; s; s >>= 1) ++n;
+    return n;
+}
+
+} // namespace
+
 
 void shade(const GBuffer& g, const Scene& scene, float* out) {
     std::vector<float> lx, ly, lz, lr, lg, lb;
@@ -30,6 +85,8 @@ void shade(const GBuffer& g, const Scene& scene, float* out) {
     const float bgr = float(scene.background.x), bgg = float(scene.background.y), bgb = float(scene.background.z);
     const float ex = float(scene.eye.x), ey = float(scene.eye.y), ez = float(scene.eye.z);
     const unsigned s = unsigned(std::lround(m.shininess));
+    if (s >= (1u << 16)) throw std::invalid_argument("simd_loop: shininess above 65535");
+    const RowLight row_light = kRowLight[std::size_t(bit_count(s))];
     const int W = g.width, H = g.height, nl = int(lx.size());
     const float *px = g.px.data(), *py = g.py.data(), *pz = g.pz.data();
     const float *nx = g.nx.data(), *ny = g.ny.data(), *nz = g.nz.data();
@@ -65,27 +122,10 @@ void shade(const GBuffer& g, const Scene& scene, float* out) {
                 ndv[x] = ux[x] * vx[x] + uy[x] * vy[x] + uz[x] * vz[x];
                 dr[x] = dg[x] = db[x] = sr[x] = sg[x] = sb[x] = 0.0f;
             }
-            for (int j = 0; j < nl; ++j) {
-                const float Sx = lx[std::size_t(j)], Sy = ly[std::size_t(j)], Sz = lz[std::size_t(j)];
-                const float cr = lr[std::size_t(j)], cg = lg[std::size_t(j)], cb = lb[std::size_t(j)];
-#pragma omp simd
-                for (int x = 0; x < W; ++x) {
-                    const float Lx = Sx - Px[x], Ly = Sy - Py[x], Lz = Sz - Pz[x];
-                    const float rd = 1.0f / std::sqrt(Lx * Lx + Ly * Ly + Lz * Lz);
-                    const float ndl = (ux[x] * Lx + uy[x] * Ly + uz[x] * Lz) * rd;
-                    const float ldv = (vx[x] * Lx + vy[x] * Ly + vz[x] * Lz) * rd;
-                    const float rdv = 2.0f * ndl * ndv[x] - ldv;
-                    float b = rdv > 0.0f ? rdv : 0.0f, p = 1.0f;
-                    for (unsigned e = s; e; e >>= 1) { // integer power by repeated squaring
-                        if (e & 1u) p *= b;
-                        b *= b;
-                    }
-                    const float att = ndl > 0.0f ? rd * rd : 0.0f;
-                    const float d = att * ndl, sp = att * p;
-                    dr[x] += cr * d, dg[x] += cg * d, db[x] += cb * d;
-                    sr[x] += cr * sp, sg[x] += cg * sp, sb[x] += cb * sp;
-                }
-            }
+            for (int j = 0; j < nl; ++j)
+                row_light(std::size_t(W), Px, Py, Pz, ux, uy, uz, vx, vy, vz, ndv, lx[std::size_t(j)],
+                          ly[std::size_t(j)], lz[std::size_t(j)], lr[std::size_t(j)], lg[std::size_t(j)],
+                          lb[std::size_t(j)], s, dr, dg, db, sr, sg, sb);
             float* __restrict rgb = out + 3 * o;
 #pragma omp simd
             for (int x = 0; x < W; ++x) {
