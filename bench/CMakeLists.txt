@@ -52,3 +52,9 @@ if(TARGET bench_throughput)
     target_compile_definitions(bench_throughput PRIVATE "CLSHADE_BENCH_NATIVE_FLAGS=\"(none: -march=native unsupported)\"")
   endif()
 endif()
+
+# bench_outputs runs the CLI itself to time the kernel inside `clshade shade`.
+if(TARGET bench_outputs AND TARGET clshade_cli)
+  target_compile_definitions(bench_outputs PRIVATE CLSHADE_CLI_PATH="$<TARGET_FILE:clshade_cli>")
+  add_dependencies(bench_outputs clshade_cli)
+endif()

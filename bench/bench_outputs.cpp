@@ -1,25 +1,36 @@
 // bench_outputs: what the output format costs a batch, beside the floor of reading and
-// writing the same files with OpenImageIO alone on the same cores; and what split
-// outputs cost the kernel.
+// writing the same files with OpenImageIO alone on the same cores; the kernel's time
+// inside `clshade shade` against the library's; and what split outputs cost the kernel.
 //
-// Batch: frames/s of read (G-buffer, and with --keep-channels the input's channels) ->
-// shade -> write, the next frame read while this one is shaded and written (as
-// `clshade shade` does), for float zip, half zip, half piz, half dwaa, and
-// --keep-channels on a 20-channel Blender-style input. Floor: the same pipeline with
-// OpenImageIO alone: read every channel of the input, write an output of the same
-// channels, type and codec (no shading). Goal: batch >= 0.9 x floor.
+// Batch: frames/s of read (G-buffer, and with --keep-channels the input's channels,
+// from one decode) -> shade -> write, the next frame read while this one is shaded and
+// written, the reader paused while the kernel runs (as `clshade shade` does), for float
+// zip, half zip, half piz, half dwaa, --keep-channels on a 20-channel Blender-style
+// input, and RGBA outputs from the Blender-style inputs' alpha (issue 12). Floor: the
+// same pipeline with OpenImageIO alone: read every channel of the input as stored,
+// write an output of the same channels, types, codec and pixel values (the batch's
+// results, shaded beforehand; no shading). Batch and floor alternate, `reps` times;
+// the other processes' CPU use is shown. Goal: batch >= 0.9 x floor.
+// Kernel in the batch: `clshade shade --json` (the CLI itself) at 1080p, 64 lights:
+// its per-frame kernel_ms against Engine::shade alone on the same frame (goal: within
+// 10%), with and without --read-during-kernel, and its steady per-frame wall time
+// beside the floor's for the same files.
 // AOVs: kernel ms at 1080p, 8 point lights, beauty alone vs diffuse + specular + 8
 // per-light layers (goal: within 1.5x).
 //
-//   bench_outputs [--quick] [--out DIR] [--alpha] [--aov-only]
-//   (--alpha: inputs carry an A channel; --aov-only: the kernel comparison alone)
+//   bench_outputs [--quick] [--out DIR] [--aov-only]
+#include <atomic>
+#include <condition_variable>
+#include <cstdio>
 #include <future>
+#include <mutex>
 
 #include <Imath/half.h>
 #include <OpenImageIO/imageio.h>
 
 #include <clshade/io.hpp>
 #include <clshade/output.hpp>
+#include <clshade/scene_io.hpp>
 
 #include "bench_util.hpp"
 
@@ -30,8 +41,8 @@ using OIIO::TypeDesc;
 namespace {
 
 /// A 1080p G-buffer: a sphere (positions and normals) over background, and with
-/// `blender` 20 channels in all (Blender's pass names, other passes half), with `alpha`
-/// an A channel. Written with zip, as renderers write.
+/// `blender` 20 channels in all (Blender's pass names, other passes half; Combined.A
+/// is the coverage, 1 on the sphere, 0 elsewhere), with `alpha` an A channel. Written with zip, as renderers write.
 void write_input(const std::string& path, int w, int h, bool blender, bool alpha, float shift) {
     std::vector<std::string> names;
     std::vector<TypeDesc> types;
@@ -60,7 +71,8 @@ void write_input(const std::string& path, int w, int h, bool blender, bool alpha
             std::memcpy(p, f, sizeof f);
             p += sizeof f;
             for (std::size_t c = 6; c < names.size(); ++c) {
-                const bool index = names[c] == "ViewLayer.IndexMA.X", a = c + 1 == names.size() && alpha;
+                const bool index = names[c] == "ViewLayer.IndexMA.X",
+                           a = (c + 1 == names.size() && alpha) || names[c] == "ViewLayer.Combined.A";
                 const Imath::half hv(a ? (r2 < 1 ? 1.0f : 0.0f) : index ? 0.0f : 0.5f * std::fabs(u) * float(c % 3));
                 std::memcpy(p, &hv, 2);
                 p += 2;
@@ -87,21 +99,187 @@ Scene bench_scene(int n_lights) {
 struct Config {
     std::string name;
     OutputOptions output;
-    bool blender = false;
+    bool blender = false; ///< the 20-channel Blender-style inputs (alpha, DiffCol, GlossCol)
     bool keep = false;
 };
 
-/// The next frame read on a thread while `work` handles this one.
+/// Closed while a kernel runs: the reader waits at it between strips (as `clshade
+/// shade` does unless --read-during-kernel).
+class Gate {
+public:
+    void close() {
+        std::lock_guard<std::mutex> l(m_);
+        closed_ = true;
+    }
+    void open() {
+        {
+            std::lock_guard<std::mutex> l(m_);
+            closed_ = false;
+        }
+        cv_.notify_all();
+    }
+    void pass() {
+        std::unique_lock<std::mutex> l(m_);
+        cv_.wait(l, [&] { return !closed_; });
+    }
+
+private:
+    std::mutex m_;
+    std::condition_variable cv_;
+    bool closed_ = false;
+};
+
+/// Time spent per stage, summed over the frames (the stages overlap: read runs beside
+/// the rest).
+struct Stages {
+    std::atomic<double> read{0}, work{0};
+    void add(std::atomic<double>& a, double v) {
+        double cur = a.load();
+        while (!a.compare_exchange_weak(cur, cur + v)) {}
+    }
+};
+
+/// The next frame read on a thread while `work` handles this one. Returns the wall
+/// seconds; `done` gets the seconds since the start at which each frame was done.
 template <class Read, class Work>
-double pipelined_seconds(const std::vector<std::string>& inputs, Read&& read, Work&& work) {
+double pipelined_seconds(const std::vector<std::string>& inputs, Read&& read, Work&& work,
+                         std::vector<double>* done = nullptr) {
     const auto t0 = Clock::now();
     auto next = std::async(std::launch::async, read, inputs[0]);
     for (std::size_t k = 0; k < inputs.size(); ++k) {
         auto frame = next.get();
         if (k + 1 < inputs.size()) next = std::async(std::launch::async, read, inputs[k + 1]);
         work(k, frame);
+        if (done) done->push_back(ms_since(t0) / 1e3);
     }
     return ms_since(t0) / 1e3;
+}
+
+/// A frame as the floor reads it: every part's channels as stored.
+struct Raw {
+    OIIO::ImageSpec spec;
+    std::vector<unsigned char> px;
+};
+
+Raw floor_read(const std::string& p) {
+    auto in = OIIO::ImageInput::open(p);
+    if (!in) throw std::runtime_error(p + ": cannot open");
+    Raw r{in->spec(), {}};
+    r.px.resize(r.spec.image_bytes(true));
+    if (!in->read_image(0, 0, 0, r.spec.nchannels, TypeDesc::UNKNOWN, r.px.data()))
+        throw std::runtime_error(p + ": cannot read");
+    return r;
+}
+
+/// The result's pixels as the floor hands them to OpenImageIO: R, G, B (, A)
+/// interleaved, float (OIIO converts to half where the output is half).
+std::vector<float> interleaved(const Image& img) {
+    const std::size_t n = img.pixel_count(), c = img.alpha.empty() ? 3 : 4;
+    std::vector<float> v(n * c);
+    for (std::size_t i = 0; i < n; ++i) {
+        for (std::size_t k = 0; k < 3; ++k) v[i * c + k] = img.rgb[3 * i + k];
+        if (c == 4) v[i * c + 3] = img.alpha[i];
+    }
+    return v;
+}
+
+/// The floor's write: the same file the batch writes (the same channels, types, codec
+/// and pixel values), with OpenImageIO alone. Plain: the result as float, converted by
+/// OIIO; kept: the input's channels as stored, then the result's, one native buffer.
+void floor_write(const std::string& path, const Raw& r, const std::vector<float>& result, int result_ch,
+                 const Config& cf) {
+    const TypeDesc rt = cf.output.half ? TypeDesc::HALF : TypeDesc::FLOAT;
+    OIIO::ImageSpec s(r.spec.width, r.spec.height, result_ch, rt);
+    static const char* const kRGBA[] = {"R", "G", "B", "A"};
+    s.channelnames.clear();
+    for (int c = 0; c < result_ch; ++c) s.channelnames.push_back(kRGBA[c]);
+    std::vector<unsigned char> buf;
+    const void* data = result.data();
+    TypeDesc type = TypeDesc::FLOAT;
+    if (cf.keep) {
+        s = r.spec;
+        std::vector<TypeDesc> f = s.channelformats;
+        if (int(f.size()) != s.nchannels) f.assign(std::size_t(s.nchannels), s.format);
+        for (int c = 0; c < result_ch; ++c) s.channelnames.push_back(std::string("relit.") + kRGBA[c]), f.push_back(rt);
+        s.nchannels = int(s.channelnames.size());
+        s.channelformats = f;
+        const std::size_t in_b = r.spec.pixel_bytes(true), out_b = in_b + std::size_t(result_ch) * rt.size();
+        const std::size_t n = std::size_t(r.spec.width) * std::size_t(r.spec.height);
+        buf.resize(n * out_b);
+        for (std::size_t i = 0; i < n; ++i) {
+            unsigned char* d = buf.data() + i * out_b;
+            std::memcpy(d, r.px.data() + i * in_b, in_b);
+            const float* v = result.data() + i * std::size_t(result_ch);
+            if (cf.output.half) {
+                Imath::half hv[4];
+                for (int c = 0; c < result_ch; ++c) hv[c] = Imath::half(v[c]);
+                std::memcpy(d + in_b, hv, std::size_t(result_ch) * 2);
+            } else {
+                std::memcpy(d + in_b, v, std::size_t(result_ch) * 4);
+            }
+        }
+        data = buf.data();
+        type = TypeDesc::UNKNOWN;
+    }
+    s.attribute("compression", to_string(cf.output.compression));
+    auto o = OIIO::ImageOutput::create(path);
+    if (!o || !o->open(path, s) || !o->write_image(type, data) || !o->close())
+        throw std::runtime_error(path + ": cannot write");
+}
+
+struct Measured {
+    double batch_fps, floor_fps;
+    double read_ms, work_ms, floor_read_ms, floor_work_ms; // per frame, summed stages
+};
+
+/// One alternation: the batch (as `clshade shade` does it: one decode per frame, the
+/// reader paused while the kernel runs), then the floor on the same inputs writing the
+/// same outputs.
+Measured measure(const Config& cf, const std::vector<std::string>& inputs, const std::vector<std::vector<float>>& results,
+                 int result_ch, Engine& engine, const Scene& scene, const std::string& dir) {
+    const double frames = double(inputs.size());
+    struct Read {
+        GBuffer g;
+        std::shared_ptr<const InputChannels> kept;
+    };
+    Gate gate;
+    Stages bs, fs;
+    GBufferReadOptions ro;
+    ro.between_strips = [&] { gate.pass(); };
+    const double batch_s = pipelined_seconds(
+        inputs,
+        [&](const std::string& p) {
+            const auto t0 = Clock::now();
+            Read r;
+            r.g = read_gbuffer_exr(p, ro, nullptr, cf.keep ? &r.kept : nullptr);
+            bs.add(bs.read, ms_since(t0));
+            return r;
+        },
+        [&](std::size_t k, Read& r) {
+            const auto t0 = Clock::now();
+            Image img;
+            gate.close();
+            engine.shade(r.g, scene, img);
+            gate.open();
+            OutputOptions o = cf.output;
+            o.keep = r.kept;
+            write_image(dir + "/out_" + std::to_string(k) + ".exr", img, o);
+            bs.add(bs.work, ms_since(t0));
+        });
+    const double floor_s = pipelined_seconds(
+        inputs,
+        [&](const std::string& p) {
+            const auto t0 = Clock::now();
+            Raw r = floor_read(p);
+            fs.add(fs.read, ms_since(t0));
+            return r;
+        },
+        [&](std::size_t k, Raw& r) {
+            const auto t0 = Clock::now();
+            floor_write(dir + "/floor_" + std::to_string(k) + ".exr", r, results[k], result_ch, cf);
+            fs.add(fs.work, ms_since(t0));
+        });
+    return {frames / batch_s, frames / floor_s, bs.read / frames, bs.work / frames, fs.read / frames, fs.work / frames};
 }
 
 } // namespace
@@ -109,9 +287,8 @@ double pipelined_seconds(const std::vector<std::string>& inputs, Read&& read, Wo
 int main(int argc, char** argv) {
     early_environment();
     Args args = parse_args(argc, argv);
-    const bool alpha = std::find(args.rest.begin(), args.rest.end(), "--alpha") != args.rest.end();
     const bool aov_only = std::find(args.rest.begin(), args.rest.end(), "--aov-only") != args.rest.end();
-    const int w = 1920, h = 1080, frames = args.quick ? 2 : 4;
+    const int w = 1920, h = 1080, frames = args.quick ? 2 : 4, reps = args.quick ? 2 : 3;
     const std::string dir = make_temp_dir("clshade_bench_outputs");
     ensure_dir(args.out);
 
@@ -119,99 +296,155 @@ int main(int argc, char** argv) {
     for (int k = 0; k < (aov_only ? 1 : frames); ++k) {
         plain.push_back(dir + "/in_" + std::to_string(k) + ".exr");
         blender.push_back(dir + "/bl_" + std::to_string(k) + ".exr");
-        write_input(plain.back(), w, h, false, alpha, 0.01f * float(k));
-        write_input(blender.back(), w, h, true, alpha, 0.01f * float(k));
+        write_input(plain.back(), w, h, false, false, 0.01f * float(k));
+        write_input(blender.back(), w, h, true, false, 0.01f * float(k));
     }
 
     Engine engine;
     const Scene scene = bench_scene(8);
     std::vector<Config> configs;
-    auto add = [&](std::string name, bool half, Compression c, bool keep) {
+    auto add = [&](std::string name, bool as_half, Compression c, bool blender_in, bool keep) {
         Config cf;
         cf.name = std::move(name);
-        cf.output.half = half;
+        cf.output.half = as_half;
         cf.output.compression = c;
-        cf.blender = cf.keep = keep;
+        cf.blender = blender_in;
+        cf.keep = keep;
         configs.push_back(cf);
     };
-    add("float zip", false, Compression::Zip, false);
-    add("half zip", true, Compression::Zip, false);
-    add("half piz", true, Compression::Piz, false);
-    add("half dwaa", true, Compression::Dwaa, false);
-    add("keep-channels (20 ch) float zip", false, Compression::Zip, true);
-    { // warm-up: the program is built before anything is timed
-        Image img;
-        engine.shade(read_gbuffer_exr(plain[0]), scene, img);
-    }
+    add("float zip", false, Compression::Zip, false, false);
+    add("half zip", true, Compression::Zip, false, false);
+    add("half piz", true, Compression::Piz, false, false);
+    add("half dwaa", true, Compression::Dwaa, false, false);
+    add("keep-channels (20 ch) float zip", false, Compression::Zip, true, true);
+    add("alpha in (Blender-style), RGBA float zip", false, Compression::Zip, true, false);
+    add("alpha in (Blender-style), RGBA half zip", true, Compression::Zip, true, false);
+
+    // The results the floor writes: the batch's own pixels (shaded once, untimed), so
+    // that both write the same values (a codec's speed depends on them).
+    auto results_of = [&](const std::vector<std::string>& inputs, const Scene& sc) {
+        std::vector<std::vector<float>> v;
+        for (const std::string& p : inputs) {
+            Image img;
+            engine.shade(read_gbuffer_exr(p), sc, img);
+            v.push_back(interleaved(img));
+        }
+        return v;
+    };
+    const std::vector<std::vector<float>> plain_results = aov_only ? decltype(plain_results){} : results_of(plain, scene);
+    const std::vector<std::vector<float>> blender_results = aov_only ? decltype(plain_results){} : results_of(blender, scene);
 
     Table table;
     std::ostringstream md;
-    md << "| output | batch frames/s | OIIO floor frames/s | ratio | goal |\n|---|---|---|---|---|\n";
+    md << "| output | batch frames/s (median, min) | OIIO floor frames/s (median, min) | ratio of medians | goal | "
+          "batch read / rest ms a frame | floor read / write ms a frame | other load |\n|---|---|---|---|---|---|---|---|\n";
     for (const Config& cf : configs) {
         if (aov_only) break;
         const std::vector<std::string>& inputs = cf.blender ? blender : plain;
-        // The batch: as `clshade shade` does it.
-        struct Read {
-            GBuffer g;
-            std::shared_ptr<const InputChannels> kept;
-        };
-        const double batch_s = pipelined_seconds(
-            inputs,
-            [&](const std::string& p) {
-                Read r{read_gbuffer_exr(p), nullptr};
-                if (cf.keep) r.kept = read_input_channels(p);
-                return r;
-            },
-            [&](std::size_t k, Read& r) {
-                Image img;
-                engine.shade(r.g, scene, img);
-                OutputOptions o = cf.output;
-                o.keep = r.kept;
-                write_image(dir + "/out_" + std::to_string(k) + ".exr", img, o);
-            });
-        // The floor: OIIO reads every channel, writes the same channels (+ the result's).
-        struct Raw {
-            OIIO::ImageSpec spec;
-            std::vector<float> px;
-        };
-        const double floor_s = pipelined_seconds(
-            inputs,
-            [&](const std::string& p) {
-                auto in = OIIO::ImageInput::open(p);
-                Raw r{in->spec(), {}};
-                r.px.resize(std::size_t(r.spec.image_pixels()) * std::size_t(r.spec.nchannels));
-                in->read_image(0, 0, 0, r.spec.nchannels, TypeDesc::FLOAT, r.px.data());
-                return r;
-            },
-            [&](std::size_t k, Raw& r) {
-                // Plain outputs: R, G, B (and A) of the result's type; kept: the input's
-                // channels as they were plus three float channels.
-                const int nout = cf.keep ? r.spec.nchannels + 3 : (alpha ? 4 : 3);
-                OIIO::ImageSpec s(w, h, nout, cf.output.half ? TypeDesc::HALF : TypeDesc::FLOAT);
-                if (cf.keep) {
-                    s = r.spec;
-                    std::vector<TypeDesc> f = s.channelformats;
-                    for (const char* c : {"relit.R", "relit.G", "relit.B"}) s.channelnames.push_back(c), f.push_back(TypeDesc::FLOAT);
-                    s.nchannels = nout;
-                    s.channelformats = f;
-                }
-                s.attribute("compression", to_string(cf.output.compression));
-                std::vector<float> out(std::size_t(w) * std::size_t(h) * std::size_t(nout));
-                for (std::size_t i = 0; i < std::size_t(w) * std::size_t(h); ++i)
-                    for (int c = 0; c < nout; ++c)
-                        out[i * std::size_t(nout) + std::size_t(c)] = r.px[i * std::size_t(r.spec.nchannels) + std::size_t(c % r.spec.nchannels)];
-                const std::string path = dir + "/floor_" + std::to_string(k) + ".exr";
-                auto o = OIIO::ImageOutput::create(path);
-                o->open(path, s);
-                o->write_image(TypeDesc::FLOAT, out.data());
-                o->close();
-            });
-        const double batch_fps = frames / batch_s, floor_fps = frames / floor_s;
-        table.rows.push_back(json{{"output", cf.name}, {"frames", frames}, {"batch_fps", batch_fps},
-                                  {"floor_fps", floor_fps}, {"ratio", batch_fps / floor_fps}});
-        md << "| " << cf.name << " | " << bench::fmt(batch_fps, 2) << " | " << bench::fmt(floor_fps, 2) << " | "
-           << bench::fmt(batch_fps / floor_fps, 2) << " | >= 0.9 |\n";
-        std::cerr << cf.name << ": batch " << batch_fps << " frames/s, floor " << floor_fps << "\n";
+        const auto& results = cf.blender ? blender_results : plain_results;
+        const int result_ch = cf.blender ? 4 : 3;
+        std::vector<double> bf, ff, br, bw, fr, fw;
+        const ForeignLoad load;
+        for (int r = 0; r < reps; ++r) {
+            const Measured m = measure(cf, inputs, results, result_ch, engine, scene, dir);
+            bf.push_back(m.batch_fps), ff.push_back(m.floor_fps);
+            br.push_back(m.read_ms), bw.push_back(m.work_ms), fr.push_back(m.floor_read_ms), fw.push_back(m.floor_work_ms);
+        }
+        const double foreign = load.fraction();
+        const Stats b = stats_of(bf), f = stats_of(ff);
+        table.rows.push_back(json{{"output", cf.name},
+                                  {"frames", frames},
+                                  {"batch_fps", to_json(b)},
+                                  {"floor_fps", to_json(f)},
+                                  {"ratio", b.median / f.median},
+                                  {"batch_read_ms", stats_of(br).median},
+                                  {"batch_shade_write_ms", stats_of(bw).median},
+                                  {"floor_read_ms", stats_of(fr).median},
+                                  {"floor_write_ms", stats_of(fw).median},
+                                  {"foreign_load", foreign}});
+        md << "| " << cf.name << " | " << bench::fmt(b.median, 2) << " (" << bench::fmt(b.min, 2) << ") | "
+           << bench::fmt(f.median, 2) << " (" << bench::fmt(f.min, 2) << ") | " << bench::fmt(b.median / f.median, 2)
+           << " | >= 0.9 | " << bench::fmt(stats_of(br).median, 0) << " / " << bench::fmt(stats_of(bw).median, 0)
+           << " | " << bench::fmt(stats_of(fr).median, 0) << " / " << bench::fmt(stats_of(fw).median, 0) << " | "
+           << load_pct(foreign) << " |\n";
+        std::cerr << cf.name << ": batch " << b.median << " frames/s, floor " << f.median << " (load "
+                  << load_pct(foreign) << ")\n";
+    }
+
+    // The kernel inside `clshade shade` (its --json per-frame kernel_ms) against
+    // Engine::shade on the same frame alone: 1080p, 64 lights, float zip outputs; the
+    // reader paused while the kernel runs (the default) and not (--read-during-kernel);
+    // the per-frame wall time of each beside the OIIO floor's for the same files.
+    if (!aov_only) {
+        const Scene s64 = bench_scene(64);
+        const std::string scene_path = dir + "/scene64.json";
+        std::ofstream(scene_path) << scene_to_json(s64);
+        std::vector<std::string> cli_inputs;
+        const int cli_frames = args.quick ? 4 : 8;
+        for (int k = 0; k < cli_frames; ++k) cli_inputs.push_back(plain[std::size_t(k) % plain.size()]);
+        const GBuffer g = read_gbuffer_exr(plain[0]);
+        std::vector<double> lib_k, cli_k[2], cli_wall[2], floor_wall;
+        Image img;
+        engine.shade(g, s64, img); // warm-up (program build)
+        std::vector<std::vector<float>> results64;
+        results64 = results_of(plain, s64);
+        std::vector<std::vector<float>> results64_all;
+        for (int k = 0; k < cli_frames; ++k) results64_all.push_back(results64[std::size_t(k) % results64.size()]);
+        Config fz;
+        fz.output.compression = Compression::Zip;
+        const ForeignLoad load;
+        const int kreps = args.quick ? 2 : 3;
+        for (int r = 0; r < kreps; ++r) {
+            for (int i = 0; i < 5; ++i) lib_k.push_back(engine.shade(g, s64, img).kernel_ms);
+            for (int mode = 0; mode < 2; ++mode) {
+                std::string cmd = std::string("'") + CLSHADE_CLI_PATH + "' shade --quiet --json --scene '" + scene_path +
+                                  "' -o '" + dir + "/cli_%04d.exr'" + (mode ? " --read-during-kernel" : "");
+                for (const std::string& p : cli_inputs) cmd += " '" + p + "'";
+                FILE* pipe = ::popen(cmd.c_str(), "r");
+                if (!pipe) throw std::runtime_error("cannot run " + cmd);
+                std::string out;
+                char buf[4096];
+                for (std::size_t n; (n = std::fread(buf, 1, sizeof buf, pipe)) > 0;) out.append(buf, n);
+                if (::pclose(pipe) != 0) throw std::runtime_error("clshade shade failed: " + cmd);
+                const json j = json::parse(out);
+                const json& fr = j["frames"];
+                for (std::size_t k = 0; k < fr.size(); ++k) cli_k[mode].push_back(fr[k]["kernel_ms"].get<double>());
+                // Steady state: from the end of the first frame to the end of the last.
+                cli_wall[mode].push_back((fr.back()["done_ms"].get<double>() - fr[0]["done_ms"].get<double>()) /
+                                         double(fr.size() - 1));
+            }
+            std::vector<double> done;
+            pipelined_seconds(
+                cli_inputs, floor_read,
+                [&](std::size_t k, Raw& raw) {
+                    floor_write(dir + "/floor_" + std::to_string(k) + ".exr", raw, results64_all[k], 3, fz);
+                },
+                &done);
+            floor_wall.push_back(1e3 * (done.back() - done.front()) / double(done.size() - 1));
+        }
+        const double foreign = load.fraction();
+        const Stats lk = stats_of(lib_k), fw = stats_of(floor_wall);
+        md << "\n| 1080p, 64 lights, float zip | kernel ms (median, min) | kernel vs library | wall ms a frame "
+              "(median, min) | OIIO floor ms a frame (median, min) | other load |\n|---|---|---|---|---|---|\n"
+           << "| `Engine::shade` alone | " << bench::fmt(lk.median, 1) << " (" << bench::fmt(lk.min, 1)
+           << ") | 1 | | | " << load_pct(foreign) << " |\n";
+        table.rows.push_back(json{{"output", "kernel: Engine::shade alone, 64 lights"}, {"kernel_ms", to_json(lk)}});
+        for (int mode = 0; mode < 2; ++mode) {
+            const Stats ck = stats_of(cli_k[mode]), cw = stats_of(cli_wall[mode]);
+            const std::string name = mode ? "`clshade shade --read-during-kernel`" : "`clshade shade` (reader paused during the kernel)";
+            md << "| " << name << " | " << bench::fmt(ck.median, 1) << " (" << bench::fmt(ck.min, 1) << ") | "
+               << bench::fmt(ck.median / lk.median, 2) << " (goal <= 1.10) | " << bench::fmt(cw.median, 0) << " ("
+               << bench::fmt(cw.min, 0) << ") | " << bench::fmt(fw.median, 0) << " (" << bench::fmt(fw.min, 0)
+               << ") | " << load_pct(foreign) << " |\n";
+            table.rows.push_back(json{{"output", mode ? "kernel: clshade shade --read-during-kernel" : "kernel: clshade shade"},
+                                      {"kernel_ms", to_json(ck)},
+                                      {"kernel_ratio", ck.median / lk.median},
+                                      {"wall_ms_per_frame", to_json(cw)},
+                                      {"floor_ms_per_frame", to_json(fw)},
+                                      {"foreign_load", foreign}});
+            std::cerr << name << ": kernel " << ck.median << " ms (library " << lk.median << "), wall " << cw.median
+                      << " ms a frame (floor " << fw.median << ")\n";
+        }
     }
 
     // AOVs: the kernel alone, beauty vs diffuse + specular + 8 per-light layers.
@@ -221,9 +454,9 @@ int main(int argc, char** argv) {
     for (std::size_t j = 0; j < 8; ++j) split.aovs.lights.push_back(j);
     Image img;
     std::vector<Layer> layers;
-    const int reps = args.quick ? 5 : 9;
+    const int areps = args.quick ? 5 : 9;
     std::vector<double> kb, ks;
-    for (int r = 0; r < reps + 1; ++r) { // the first of each: warm-up (program build)
+    for (int r = 0; r < areps + 1; ++r) { // the first of each: warm-up (program build)
         const ShadeStats a = engine.shade(g, scene, img, beauty);
         const ShadeStats b = engine.shade(g, scene, img, layers, split);
         if (r > 0) kb.push_back(a.kernel_ms), ks.push_back(b.kernel_ms);
@@ -238,7 +471,8 @@ int main(int argc, char** argv) {
        << " | <= 1.5 |\n";
 
     Environment env = environment_of(engine, "");
-    env.note = std::to_string(frames) + " frames of 1920x1080" + (alpha ? ", inputs with alpha" : "");
+    env.note = std::to_string(frames) + " frames of 1920x1080 a measurement, " + std::to_string(reps) +
+               " alternations of batch and floor";
     write_json(args.out + "/outputs.json", env, json::object(), table);
     std::ofstream(args.out + "/outputs.md") << env.line() << "\n\n" << md.str();
     std::cout << env.line() << "\n\n" << md.str();

@@ -6,6 +6,7 @@
 #include <catch2/catch.hpp>
 
 #include <clshade/io.hpp>
+#include <clshade/reference.hpp>
 
 #include <algorithm>
 #include <cmath>
@@ -448,6 +449,163 @@ TEST_CASE("clshade shade --layer, and --json says which channels were taken for 
     CHECK(!f["channels"].contains("mask"));
     CHECK(test::run(dir, base + " --layer Layer2 --alpha composite").code == 0);
     CHECK(test::run(dir, base + " --layer Layer2 --alpha bogus").code == 2);
+}
+
+#include <future>
+
+#include <OpenImageIO/imageio.h>
+
+namespace {
+
+/// An output file read back with OpenImageIO: its spec and every channel as float (a
+/// PNG as its 8-bit values, straight alpha as stored).
+struct ReadBack {
+    OIIO::ImageSpec spec;
+    std::vector<float> px;
+    float at(int x, int y, int c) const { // data-window coordinates
+        return px[(std::size_t(y) * std::size_t(spec.width) + std::size_t(x)) * std::size_t(spec.nchannels) +
+                  std::size_t(c)];
+    }
+};
+
+ReadBack read_back(const std::string& path) {
+    OIIO::ImageSpec config;
+    config.attribute("oiio:UnassociatedAlpha", 1); // a PNG's alpha as stored, not premultiplied by OIIO
+    auto in = OIIO::ImageInput::open(path, &config);
+    REQUIRE(in);
+    ReadBack r{in->spec(), {}};
+    const bool png = r.spec.format == OIIO::TypeDesc::UINT8;
+    r.px.resize(std::size_t(r.spec.image_pixels()) * std::size_t(r.spec.nchannels));
+    if (png) {
+        std::vector<std::uint8_t> b(r.px.size());
+        REQUIRE(in->read_image(0, 0, 0, r.spec.nchannels, OIIO::TypeDesc::UINT8, b.data()));
+        for (std::size_t i = 0; i < b.size(); ++i) r.px[i] = float(b[i]);
+    } else {
+        REQUIRE(in->read_image(0, 0, 0, r.spec.nchannels, OIIO::TypeDesc::FLOAT, r.px.data()));
+    }
+    return r;
+}
+
+} // namespace
+
+TEST_CASE("clshade shade from an alpha input file: RGBA EXR, RGBA PNG, composite, windows kept", "[coverage][cli]") {
+    test::TempDir dir;
+    const int W = 64, H = 36;
+    Scene s = testsupport::blender_scene();
+    s.background = {0.25, 0.5, 0.75};
+    test::write_file(dir.file("scene.json"), scene_to_json(s));
+    // The presets' ka follows the per-pixel kd through the scene file too.
+    const Scene back = load_scene(dir.file("scene.json"));
+    for (std::size_t m = 0; m < s.materials.size(); ++m) CHECK(back.materials[m].ka_follows_kd);
+    // A cropped data window with a negative origin (overscan on the left, cropped
+    // above, below and on the right), and a cropped one inside the frame.
+    for (const Window win : {Window{-5, 6, 52, 24}, Window{12, 4, 40, 26}}) {
+        INFO("data window " << win.width << " x " << win.height << " at (" << win.x << ", " << win.y << ")");
+        const BlenderRender r = testsupport::blender_render(W, H, win);
+        const std::string in = dir.file("render.exr");
+        testsupport::write_blender_exr(in, r, BlenderLayout{"zip", false});
+        const std::string base = "shade --quiet --scene " + test::q(dir.file("scene.json")) + " " + test::q(in) + " -o ";
+        const std::vector<std::string> runs = {base + test::q(dir.file("rgba.exr")), base + test::q(dir.file("rgba.png")),
+                                               base + test::q(dir.file("comp.exr")) + " --alpha composite"};
+        std::vector<std::future<test::Result>> futures;
+        for (const std::string& a : runs) futures.push_back(std::async(std::launch::async, [&dir, a] { return test::run(dir, a); }));
+        for (auto& f : futures) {
+            const test::Result res = f.get();
+            INFO(res.err);
+            REQUIRE(res.code == 0);
+        }
+        // The scalar reference on the file's (filtered) G-buffer; interior pixels are
+        // held to it at the precise tolerance.
+        const GBuffer& f = r.filtered;
+        const Image pre = reference::shade_image<double>(f, s, AlphaOutput::Premultiplied);
+        const Image comp = reference::shade_image<double>(f, s, AlphaOutput::Composite);
+        auto close = [](double got, double want) {
+            return std::fabs(got - want) <= kPreciseRel * std::max(std::fabs(want), 1e-3);
+        };
+
+        const ReadBack exr = read_back(dir.file("rgba.exr"));
+        REQUIRE(exr.spec.nchannels == 4);
+        CHECK(exr.spec.channelnames == std::vector<std::string>{"R", "G", "B", "A"});
+        CHECK((Window{exr.spec.x, exr.spec.y, exr.spec.width, exr.spec.height}) == win);
+        CHECK((Window{exr.spec.full_x, exr.spec.full_y, exr.spec.full_width, exr.spec.full_height}) == (Window{0, 0, W, H}));
+        const ReadBack cmp = read_back(dir.file("comp.exr"));
+        REQUIRE(cmp.spec.nchannels == 3);
+        CHECK((Window{cmp.spec.x, cmp.spec.y, cmp.spec.width, cmp.spec.height}) == win);
+        CHECK((Window{cmp.spec.full_x, cmp.spec.full_y, cmp.spec.full_width, cmp.spec.full_height}) == (Window{0, 0, W, H}));
+        const ReadBack png = read_back(dir.file("rgba.png"));
+        REQUIRE(png.spec.nchannels == 4);
+        CHECK((Window{png.spec.x, png.spec.y, png.spec.width, png.spec.height}) == (Window{0, 0, W, H})); // the display window
+
+        std::size_t background = 0, interior = 0, edge = 0, bad_interior = 0, bad_png = 0, bad_comp_edge = 0;
+        for (int y = 0; y < win.height; ++y)
+            for (int x = 0; x < win.width; ++x) {
+                const std::size_t i = f.index(x, y);
+                const int hits = r.hits[i];
+                const float a = float(hits) / 4.0f;
+                INFO("pixel (" << x << ", " << y << ") of the data window");
+                // RGBA EXR: premultiplied, alpha = coverage, background 0, 0, 0, 0.
+                REQUIRE(exr.at(x, y, 3) == a);
+                const int px = win.x + x, py = win.y + y; // frame coordinates: the PNG's pixel
+                const bool in_frame = px >= 0 && px < W && py >= 0 && py < H;
+                if (in_frame) REQUIRE(png.at(px, py, 3) == float(std::lround(a * 255.0f)));
+                if (hits == 0) {
+                    ++background;
+                    for (int c = 0; c < 3; ++c) {
+                        REQUIRE(exr.at(x, y, c) == 0.0f);
+                        REQUIRE(cmp.at(x, y, c) == float(s.background[std::size_t(c)]));
+                        if (in_frame) REQUIRE(png.at(px, py, c) == 0.0f);
+                    }
+                    continue;
+                }
+                for (int c = 0; c < 3; ++c) {
+                    const float e = exr.at(x, y, c);
+                    REQUIRE(e >= 0.0f);
+                    // Composite = premultiplied + (1 - alpha) background, on every pixel.
+                    const double want_comp = double(e) + (1.0 - a) * s.background[std::size_t(c)];
+                    if (std::fabs(cmp.at(x, y, c) - want_comp) > 1e-5 * std::max(want_comp, 1.0)) ++bad_comp_edge;
+                }
+                if (hits < 4 || !r.one_object[i]) {
+                    ++edge;
+                    continue;
+                }
+                ++interior;
+                for (int c = 0; c < 3; ++c) {
+                    const float want = pre.rgb[3 * i + std::size_t(c)];
+                    if (!close(exr.at(x, y, c), want)) ++bad_interior;
+                    if (!close(cmp.at(x, y, c), comp.rgb[3 * i + std::size_t(c)])) ++bad_interior;
+                    // PNG: straight alpha (alpha 1 inside: the value itself), sRGB 8-bit;
+                    // one step for the float kernel's rounding at a code boundary.
+                    if (in_frame && std::abs(int(png.at(px, py, c)) - int(srgb_encode8(want))) > 1) ++bad_png;
+                }
+            }
+        INFO("background " << background << ", edge " << edge << ", interior " << interior);
+        CHECK(background > 0);
+        CHECK(edge > 0);
+        CHECK(interior > 100);
+        CHECK(bad_interior == 0);
+        CHECK(bad_png == 0);
+        CHECK(bad_comp_edge == 0);
+        // Straight alpha in the PNG on an edge pixel: the stored colour times alpha is
+        // the premultiplied EXR's (to 8-bit sRGB rounding).
+        std::size_t straight = 0;
+        for (int y = 0; y < win.height; ++y)
+            for (int x = 0; x < win.width; ++x) {
+                const std::size_t i = f.index(x, y);
+                const int px = win.x + x, py = win.y + y;
+                if (r.hits[i] != 2 || px < 0 || px >= W || py < 0 || py >= H) continue;
+                for (int c = 0; c < 3; ++c) {
+                    const int want = int(srgb_encode8(exr.at(x, y, c) / 0.5f));
+                    CHECK(std::abs(int(png.at(px, py, c)) - want) <= 1);
+                }
+                ++straight;
+            }
+        CHECK(straight > 0);
+        // PNG pixels outside the data window: transparent black.
+        for (int py = 0; py < H; ++py)
+            for (int px = 0; px < W; ++px)
+                if (px < win.x || px >= win.x + win.width || py < win.y || py >= win.y + win.height)
+                    for (int c = 0; c < 4; ++c) REQUIRE(png.at(px, py, c) == 0.0f);
+    }
 }
 
 TEST_CASE("write_gbuffer_exr keeps alpha, colour passes and windows", "[coverage][gbuffer_io]") {

@@ -305,3 +305,63 @@ TEST_CASE("kept channels: bit-identical, header attributes and windows kept; mul
     }
     CHECK_THROWS_WITH(read_input_channels(dir.file("none.exr")), Contains("none.exr: no such file"));
 }
+
+TEST_CASE("one decode: read_gbuffer_exr keeping the channels gives read_input_channels' and the same G-buffer",
+          "[outputs][gbuffer_io]") {
+    test::TempDir dir;
+    const int w = 23, h = 300; // more than one strip of rows
+    for (bool two_parts : {false, true}) {
+        INFO((two_parts ? "two parts" : "one part"));
+        const std::string in = write_blender_like(dir, two_parts ? "mp.exr" : "sp.exr", w, h, two_parts);
+        GBufferReadReport plain_rep, kept_rep;
+        const GBuffer plain = read_gbuffer_exr(in, {}, &plain_rep);
+        std::shared_ptr<const InputChannels> kept;
+        std::size_t announced = 0;
+        int strips = 0;
+        GBufferReadOptions o;
+        o.before_allocate = [&](int, int, std::size_t bytes) { announced = bytes; };
+        o.between_strips = [&] { ++strips; };
+        const GBuffer g = read_gbuffer_exr(in, o, &kept_rep, &kept);
+        REQUIRE(kept);
+        CHECK(strips == (two_parts ? 4 : 2));
+        CHECK(announced > gbuffer_bytes(w, h, true, false, 7));
+        // The G-buffer: bit for bit the one read without keeping.
+        REQUIRE(g.has_alpha());
+        REQUIRE(g.has_kd());
+        REQUIRE(g.has_ks());
+        CHECK((g.origin_x == plain.origin_x && g.origin_y == plain.origin_y && g.display == plain.display));
+        auto same = [&](const AlignedVector<float>& a, const AlignedVector<float>& b) {
+            return std::memcmp(a.data(), b.data(), g.pixel_count() * sizeof(float)) == 0;
+        };
+        CHECK(same(g.px, plain.px));
+        CHECK(same(g.py, plain.py));
+        CHECK(same(g.pz, plain.pz));
+        CHECK(same(g.nx, plain.nx));
+        CHECK(same(g.ny, plain.ny));
+        CHECK(same(g.nz, plain.nz));
+        CHECK(same(g.alpha, plain.alpha));
+        CHECK(same(g.kd_r, plain.kd_r));
+        CHECK(same(g.ks_b, plain.ks_b));
+        CHECK(std::memcmp(g.material.data(), plain.material.data(), g.pixel_count() * 4) == 0);
+        CHECK(kept_rep.taken.size() == plain_rep.taken.size());
+        // The channels kept: those read_input_channels gives, as stored.
+        const auto alone = read_input_channels(in);
+        CHECK(kept->channel_names() == alone->channel_names());
+        CHECK(kept->parts() == alone->parts());
+        CHECK(kept->data_window() == alone->data_window());
+        CHECK(kept->display_window() == alone->display_window());
+        Image img = test_image(w, h, true);
+        OutputOptions oa, ob;
+        oa.compression = ob.compression = Compression::None;
+        oa.keep = kept;
+        ob.keep = alone;
+        write_image(dir.file("a.exr"), img, oa);
+        write_image(dir.file("b.exr"), img, ob);
+        for (const std::string& name : alone->channel_names()) {
+            INFO(name);
+            const int part = name.rfind("Shadow", 0) == 0 ? 1 : 0;
+            CHECK(channel_bytes(dir.file("a.exr"), part, name) == channel_bytes(in, part, name));
+            CHECK(channel_bytes(dir.file("a.exr"), part, name) == channel_bytes(dir.file("b.exr"), part, name));
+        }
+    }
+}

@@ -4,7 +4,10 @@
 // current one: up to --read-ahead frames ahead (default 2), and fewer when their
 // buffers would pass --read-ahead-mb together with the frame in flight (a header gives
 // a frame's size before its buffers exist; one frame larger than that still runs,
-// alone). The reader opens regular files only, and an interrupt stops the batch
+// alone). While the kernel runs the reader pauses between strips of rows, so that its
+// decoding threads leave the kernel its cores (--read-during-kernel: it does not);
+// with --keep-channels one decode of each input gives the G-buffer and the channels
+// kept. The reader opens regular files only, and an interrupt stops the batch
 // after the frame in flight even when the reader is stuck in a read. A bad frame is reported and the batch goes on (or stops,
 // with --fail-fast); outputs are written atomically, so a failed frame never replaces
 // an existing file.
@@ -71,6 +74,7 @@ struct Record {
     std::vector<GBufferChannelUse> taken; ///< the channels read, and what for
     bool alpha = false;
     double read_ms = 0, kernel_ms = 0, shade_ms = 0, write_ms = 0;
+    double done_ms = 0; ///< since the command started, when the frame was done
 };
 
 const char* to_string(Status s) {
@@ -86,15 +90,65 @@ const char* to_string(Status s) {
 /// Thrown from before_allocate when the batch stops while the reader waits for memory.
 struct StopReading {};
 
+/// Closed while a kernel runs: the reader waits at it between strips of rows, so that
+/// OpenEXR's decoding threads do not take the kernel's cores (the kernel ran 54.6 ms a
+/// 1080p frame at 64 lights in a batch against 38-41 ms alone, on 2 cores). The reader
+/// then decodes while the frame is written and the next one uploaded.
+class KernelGate {
+public:
+    void close() {
+        std::lock_guard<std::mutex> lock(mutex_);
+        closed_ = true;
+    }
+    void open() {
+        {
+            std::lock_guard<std::mutex> lock(mutex_);
+            closed_ = false;
+        }
+        cv_.notify_all();
+    }
+    /// Waits while closed; false when `stopping` was set meanwhile.
+    bool pass(const std::atomic<bool>& stopping) {
+        std::unique_lock<std::mutex> lock(mutex_);
+        while (closed_ && !stopping) cv_.wait_for(lock, std::chrono::milliseconds(50));
+        return !stopping;
+    }
+
+private:
+    std::mutex mutex_;
+    std::condition_variable cv_;
+    bool closed_ = false;
+};
+
 /// Runs the reader thread. Its state is shared with the thread, so that a thread stuck
 /// in a read that never returns (a hung network file system) can be left behind.
 class Reader {
+    struct State;
+
 public:
     Reader(std::vector<Frame> frames, GBufferReadOptions options, std::size_t depth, std::size_t budget_bytes,
-           bool keep_channels)
+           bool keep_channels, bool pause_for_kernel)
         : state_(std::make_shared<State>(std::move(frames), depth, depth == 0 ? 0 : budget_bytes)) {
+        state_->pause_for_kernel = pause_for_kernel;
         thread_ = std::thread([st = state_, options, keep_channels] { run(*st, options, keep_channels); });
     }
+
+    /// While one of these lives, the reader pauses between strips (unless
+    /// --read-during-kernel).
+    class KernelRunning {
+    public:
+        explicit KernelRunning(Reader& r) : st_(*r.state_) {
+            if (st_.pause_for_kernel) st_.gate.close();
+        }
+        ~KernelRunning() {
+            if (st_.pause_for_kernel) st_.gate.open();
+        }
+        KernelRunning(const KernelRunning&) = delete;
+        KernelRunning& operator=(const KernelRunning&) = delete;
+
+    private:
+        State& st_;
+    };
     ~Reader() { stop(std::chrono::seconds(2)); }
     Reader(const Reader&) = delete;
     Reader& operator=(const Reader&) = delete;
@@ -138,6 +192,8 @@ private:
         std::mutex mutex;
         std::condition_variable finished_cv;
         bool finished = false;
+        bool pause_for_kernel = true;
+        KernelGate gate;
     };
 
     static void run(State& st, GBufferReadOptions options, bool keep_channels) {
@@ -149,10 +205,13 @@ private:
                 if (!st.budget.acquire(bytes)) throw StopReading{};
                 reserved = bytes;
             };
+            options.between_strips = [&] {
+                if (!st.gate.pass(st.stopping)) throw StopReading{};
+            };
             const auto t0 = Clock::now();
             try {
-                d.gbuffer = read_gbuffer_exr(st.frames[k].input, options, &d.report);
-                if (keep_channels) d.kept = read_input_channels(st.frames[k].input);
+                // With --keep-channels one decode gives both (each chunk decompressed once).
+                d.gbuffer = read_gbuffer_exr(st.frames[k].input, options, &d.report, keep_channels ? &d.kept : nullptr);
             } catch (const StopReading&) {
                 break;
             } catch (const std::bad_alloc&) {
@@ -217,6 +276,7 @@ nlohmann::ordered_json record_json(const Record& r) {
     j["shade_ms"] = r.shade_ms;
     j["write_ms"] = r.write_ms;
     j["total_ms"] = r.read_ms + r.shade_ms + r.write_ms;
+    j["done_ms"] = r.done_ms;
     j["error"] = r.error.empty() ? nlohmann::ordered_json() : nlohmann::ordered_json(r.error);
     return j;
 }
@@ -328,7 +388,8 @@ int run_shade(const ShadeArgs& a) {
     read_options.max_pixels = a.max_pixels;
     read_options.max_side = a.max_side;
     // Starts reading while the device initialises.
-    Reader reader(frames, read_options, a.read_ahead, std::size_t(a.read_ahead_mb) << 20, a.keep_channels);
+    Reader reader(frames, read_options, a.read_ahead, std::size_t(a.read_ahead_mb) << 20, a.keep_channels,
+                  !a.read_during_kernel);
 
     Engine engine(a.common.engine_options()); // DeviceError: exit 3 (main)
     Progress progress(frames.size(), Progress::choose(a.common.quiet));
@@ -363,7 +424,11 @@ int run_shade(const ShadeArgs& a) {
                 Image image;
                 OutputOptions out = plan.output;
                 out.keep = std::move(d->kept);
-                const ShadeStats stats = engine.shade(g, scene, image, out.layers, plan.shade);
+                ShadeStats stats;
+                {
+                    const Reader::KernelRunning running(reader);
+                    stats = engine.shade(g, scene, image, out.layers, plan.shade);
+                }
                 r.shade_ms = ms_since(t0);
                 r.kernel_ms = stats.kernel_ms;
                 d->gbuffer.reset(); // free it before writing
@@ -387,6 +452,7 @@ int run_shade(const ShadeArgs& a) {
         d->kept.reset();
         reader.done_with(*d);
         set_frame_in_flight(-1);
+        r.done_ms = ms_since(t_start);
         if (r.status == Status::Failed) progress.error(r.error);
         progress.frame_done(frame_line(r), r.status == Status::Failed);
         if ((r.status == Status::Failed && a.fail_fast) || device_failed || interrupted()) stopped = true;

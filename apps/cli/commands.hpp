@@ -39,6 +39,7 @@ struct ShadeArgs {
     std::uint64_t max_scene_mb = SceneReadOptions::kDefaultMaxFileBytes >> 20; ///< --max-scene-mb
     std::size_t read_ahead = 2;       ///< --read-ahead: frames decoded ahead at most
     std::size_t read_ahead_mb = 1024; ///< --read-ahead-mb: G-buffers in memory together
+    bool read_during_kernel = false;  ///< --read-during-kernel: the reader does not pause while the kernel runs
 };
 int run_shade(const ShadeArgs& args);
 

@@ -142,6 +142,9 @@ int main(int argc, char** argv) {
     s->add_option("--read-ahead-mb", shade.read_ahead_mb,
                   "frames ahead and the frame in flight share this many MiB of G-buffers (default 1024)")
         ->envname("CLSHADE_READ_AHEAD_MB")->check(CLI::Range(std::size_t(0), std::size_t(1) << 24));
+    s->add_flag("--read-during-kernel", shade.read_during_kernel,
+                "keep decoding the next frames while the kernel runs (by default the reader pauses then, so "
+                "that it does not take the kernel's cores; worth it with cores to spare)");
     add_common(s, shade.common);
 
     RenderArgs render;

@@ -7,6 +7,7 @@
 #include <cstddef>
 #include <cstdint>
 #include <functional>
+#include <memory>
 #include <string>
 #include <vector>
 
@@ -59,6 +60,10 @@ struct GBufferReadOptions {
     /// allocated, with their size in bytes (gbuffer_bytes). A batch reader may wait
     /// here for memory, or throw to refuse the frame.
     std::function<void(int width, int height, std::size_t bytes)> before_allocate;
+    /// Called before each strip of rows (256, or whole tile rows) is decoded. A batch
+    /// reader may wait here while a kernel runs, so that the decode (OpenEXR's threads)
+    /// does not take the kernel's cores; or throw to stop the read.
+    std::function<void()> between_strips;
 };
 
 /// The bytes a width x height GBuffer holds (a read takes up to twice as much while
@@ -112,8 +117,14 @@ struct GBufferReadReport {
 /// decoded. An image above options' size limits, or whose last chunk is missing
 /// (truncated), fails before its buffers are allocated; the limits apply to every
 /// part's data window, checked on the headers before OpenEXR opens the file.
+///
+/// `kept`, when given, receives every channel of every part as stored (what
+/// read_input_channels gives, for OutputOptions::keep) from the same decode of the
+/// file: each chunk is decompressed once, and the G-buffer's channels are taken from
+/// it. Deep parts are then an IoError, and options.max_pixels applies to all parts
+/// together; before_allocate's bytes include the kept pixels.
 GBuffer read_gbuffer_exr(const std::string& path, const GBufferReadOptions& options = {},
-                         GBufferReadReport* report = nullptr);
+                         GBufferReadReport* report = nullptr, std::shared_ptr<const InputChannels>* kept = nullptr);
 
 struct GBufferWriteOptions {
     bool half = false; ///< position and normal as half instead of float

@@ -8,12 +8,14 @@
 #include <cstdio>
 #include <cstring>
 #include <limits>
+#include <memory>
 #include <optional>
 #include <string>
 #include <vector>
 
 #include <Imath/half.h>
 
+#include "io/input_channels_data.hpp"
 #include "io/oiio_util.hpp"
 
 namespace clshade {
@@ -281,7 +283,7 @@ void probe_end_chunks(OIIO::ImageInput& in, const std::string& path, int subimag
 } // namespace
 
 GBuffer read_gbuffer_exr(const std::string& path, const GBufferReadOptions& options,
-                         GBufferReadReport* report) {
+                         GBufferReadReport* report, std::shared_ptr<const InputChannels>* kept) {
     const detail::SizeLimits limits{options.max_side, options.max_pixels};
     auto in = detail::open_image(path, "openexr", &limits);
 
@@ -353,9 +355,23 @@ GBuffer read_gbuffer_exr(const std::string& path, const GBufferReadOptions& opti
                 break;
             }
     const int extra = (alpha ? 1 : 0) + (kd ? 3 : 0) + (ks ? 3 : 0);
+    // Keeping every channel: every part as stored, within the limits in all.
+    std::size_t kept_bytes = 0;
+    if (kept) {
+        std::uint64_t total = 0;
+        for (std::size_t s = 0; s < parts.size(); ++s) {
+            const OIIO::ImageSpec& si = parts[s];
+            if (si.deep) throw IoError(path + ": part " + std::to_string(s) + " is a deep image (not kept)");
+            total += std::uint64_t(si.width) * std::uint64_t(si.height);
+            kept_bytes += si.image_bytes(true);
+        }
+        if (options.max_pixels && total > options.max_pixels)
+            throw IoError(path + ": the parts hold " + std::to_string(total) + " pixels in all, above the limit of " +
+                          std::to_string(options.max_pixels));
+    }
     if (options.before_allocate)
         options.before_allocate(spec.width, spec.height,
-                                gbuffer_bytes(spec.width, spec.height, bool(material), bool(mask), extra));
+                                gbuffer_bytes(spec.width, spec.height, bool(material), bool(mask), extra) + kept_bytes);
 
     const int w = spec.width, h = spec.height;
     const std::size_t n = std::size_t(w) * std::size_t(h);
@@ -404,32 +420,99 @@ GBuffer read_gbuffer_exr(const std::string& path, const GBufferReadOptions& opti
     // (whole-image reads took another G-buffer's worth, twice, while reading), and a
     // strip holds enough chunks (16 to 32 rows each) for OpenEXR's threads to decode
     // in parallel.
-    const int strip = spec.tile_width > 0
-                          ? std::max(spec.tile_height, 1) * std::max(1, 256 / std::max(spec.tile_height, 1))
-                          : 256;
+    auto strip_of = [](const OIIO::ImageSpec& si) {
+        return si.tile_width > 0 ? std::max(si.tile_height, 1) * std::max(1, 256 / std::max(si.tile_height, 1)) : 256;
+    };
+    auto between_strips = [&] {
+        if (options.between_strips) options.between_strips();
+    };
+    constexpr std::size_t kBlock = 8192; // pixels: 8192 x 20 channels of float = 640 KB
     std::vector<float> run;
-    for (int y0 = 0; y0 < h; y0 += strip) {
-        const int y1 = std::min(h, y0 + strip);
-        const std::size_t rows_n = std::size_t(w) * std::size_t(y1 - y0), offset = std::size_t(w) * std::size_t(y0);
-        for (std::size_t t = 0; t < targets.size();) {
-            std::size_t u = t + 1;
-            while (u < targets.size() && targets[u].part == targets[t].part &&
-                   targets[u].channel - targets[u - 1].channel <= 2)
-                ++u;
-            const int begin = targets[t].channel, end = targets[u - 1].channel + 1, k = end - begin;
-            run.resize(rows_n * std::size_t(k));
-            read_rows(*in, path, parts[std::size_t(targets[t].part)], targets[t].part, y0, y1, begin, end,
-                      TypeDesc::FLOAT, run.data());
-            for (std::size_t q = t; q < u; ++q) {
-                float* dst = targets[q].dst + offset;
-                const float* src = run.data() + (targets[q].channel - begin);
-                for (std::size_t i = 0; i < rows_n; ++i) dst[i] = src[i * std::size_t(k)];
+    if (!kept) {
+        const int strip = strip_of(spec);
+        for (int y0 = 0; y0 < h; y0 += strip) {
+            between_strips();
+            const int y1 = std::min(h, y0 + strip);
+            const std::size_t rows_n = std::size_t(w) * std::size_t(y1 - y0), offset = std::size_t(w) * std::size_t(y0);
+            for (std::size_t t = 0; t < targets.size();) {
+                std::size_t u = t + 1;
+                while (u < targets.size() && targets[u].part == targets[t].part &&
+                       targets[u].channel - targets[u - 1].channel <= 2)
+                    ++u;
+                const int begin = targets[t].channel, end = targets[u - 1].channel + 1, k = end - begin;
+                run.resize(rows_n * std::size_t(k));
+                read_rows(*in, path, parts[std::size_t(targets[t].part)], targets[t].part, y0, y1, begin, end,
+                          TypeDesc::FLOAT, run.data());
+                // Into the planes a block of pixels at a time (all the run's channels
+                // while the block is in cache: a channel at a time streamed the strip
+                // through memory once per channel).
+                for (std::size_t b0 = 0; b0 < rows_n; b0 += kBlock) {
+                    const std::size_t b1 = std::min(rows_n, b0 + kBlock);
+                    for (std::size_t q = t; q < u; ++q) {
+                        float* dst = targets[q].dst + offset;
+                        const float* src = run.data() + (targets[q].channel - begin);
+                        for (std::size_t i = b0; i < b1; ++i) dst[i] = src[i * std::size_t(k)];
+                    }
+                }
+                t = u;
             }
-            t = u;
+            if (material_is_uint)
+                read_rows(*in, path, parts[std::size_t(material.part)], material.part, y0, y1, material.index,
+                          material.index + 1, TypeDesc::UINT32, g.material.data() + offset);
         }
-        if (material_is_uint)
-            read_rows(*in, path, parts[std::size_t(material.part)], material.part, y0, y1, material.index,
-                      material.index + 1, TypeDesc::UINT32, g.material.data() + offset);
+    } else {
+        // Every part decoded once, as stored (kept for the output), strip by strip; the
+        // G-buffer's channels taken from each strip while it is in cache.
+        auto data = std::make_shared<InputChannels::Data>();
+        data->path = path;
+        for (int p = 0; p < int(parts.size()); ++p) {
+            InputChannels::Data::Part part;
+            part.spec = parts[std::size_t(p)];
+            const OIIO::ImageSpec& si = part.spec;
+            part.pixels.resize(si.image_bytes(true));
+            const std::size_t px_bytes = si.pixel_bytes(true), row_bytes = px_bytes * std::size_t(si.width);
+            std::vector<std::size_t> at(std::size_t(si.nchannels) + 1, 0); // byte offset of each channel
+            for (int c = 0; c < si.nchannels; ++c) at[std::size_t(c) + 1] = at[std::size_t(c)] + si.channelformat(c).size();
+            const int strip = strip_of(si);
+            for (int y0 = 0; y0 < si.height; y0 += strip) {
+                between_strips();
+                const int y1 = std::min(si.height, y0 + strip);
+                unsigned char* rows = part.pixels.data() + std::size_t(y0) * row_bytes;
+                read_rows(*in, path, si, p, y0, y1, 0, si.nchannels, TypeDesc::UNKNOWN, rows);
+                const std::size_t rows_n = std::size_t(si.width) * std::size_t(y1 - y0);
+                const std::size_t offset = std::size_t(si.width) * std::size_t(y0);
+                // Pixels [b0, b1) of the strip, one channel, into its plane.
+                auto take = [&](int channel, TypeDesc to, void* dst, std::size_t b0, std::size_t b1) {
+                    const TypeDesc from = si.channelformat(channel);
+                    const unsigned char* src = rows + at[std::size_t(channel)] + b0 * px_bytes;
+                    if (to == TypeDesc::FLOAT && from == TypeDesc::HALF) {
+                        float* d = static_cast<float*>(dst) + offset;
+                        for (std::size_t i = b0; i < b1; ++i, src += px_bytes) {
+                            Imath::half v;
+                            std::memcpy(&v, src, sizeof v);
+                            d[i] = float(v);
+                        }
+                    } else if (from.size() == 4 && (to == from)) { // float to float, uint to uint
+                        auto* d = static_cast<unsigned char*>(dst) + offset * 4;
+                        for (std::size_t i = b0; i < b1; ++i, src += px_bytes) std::memcpy(d + 4 * i, src, 4);
+                    } else { // any other pairing, one value at a time
+                        auto* d = static_cast<unsigned char*>(dst) + offset * to.size();
+                        for (std::size_t i = b0; i < b1; ++i, src += px_bytes)
+                            OIIO::convert_pixel_values(from, src, to, d + i * to.size(), 1);
+                    }
+                };
+                // A block of pixels at a time, every channel taken while it is in cache.
+                for (std::size_t b0 = 0; b0 < rows_n; b0 += kBlock) {
+                    const std::size_t b1 = std::min(rows_n, b0 + kBlock);
+                    for (const Target& t : targets)
+                        if (t.part == p) take(t.channel, TypeDesc::FLOAT, t.dst, b0, b1);
+                    if (material_is_uint && material.part == p)
+                        take(material.index, TypeDesc::UINT32, g.material.data(), b0, b1);
+                }
+            }
+            data->parts.push_back(std::move(part));
+        }
+        *kept = std::make_shared<const InputChannels>(std::move(data));
     }
     run = std::vector<float>();
     in->close();

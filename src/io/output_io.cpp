@@ -13,22 +13,12 @@
 
 #include <Imath/half.h>
 
+#include "io/input_channels_data.hpp"
 #include "io/oiio_util.hpp"
 
 namespace clshade {
 
 using OIIO::TypeDesc;
-
-/// Every part of an input as stored: its spec (header attributes, windows, channel
-/// formats) and its pixels in the native per-channel layout (TypeUnknown).
-struct InputChannels::Data {
-    std::string path;
-    struct Part {
-        OIIO::ImageSpec spec;
-        std::vector<unsigned char> pixels;
-    };
-    std::vector<Part> parts;
-};
 
 namespace {
 
@@ -119,9 +109,9 @@ std::size_t put_result(unsigned char* dst, const Image& image, const OutputOptio
 
 /// The result channels of every pixel, interleaved, `half` or float.
 template <class T>
-std::vector<unsigned char> interleave_result(const Image& image, const OutputOptions& o, std::size_t nch) {
+detail::ByteBuffer interleave_result(const Image& image, const OutputOptions& o, std::size_t nch) {
     const std::size_t npix = image.pixel_count();
-    std::vector<unsigned char> buf(npix * nch * sizeof(T));
+    detail::ByteBuffer buf(npix * nch * sizeof(T));
     for (std::size_t i = 0; i < npix; ++i) put_result<T>(buf.data() + i * nch * sizeof(T), image, o, i);
     return buf;
 }
@@ -141,7 +131,7 @@ void write_exr_plain(const std::string& path, const Image& image, const OutputOp
         detail::write_image_atomic(path, spec, TypeDesc::FLOAT, image.rgb.data());
         return;
     }
-    const std::vector<unsigned char> buf = o.half ? interleave_result<Imath::half>(image, o, names.size())
+    const detail::ByteBuffer buf = o.half ? interleave_result<Imath::half>(image, o, names.size())
                                                   : interleave_result<float>(image, o, names.size());
     detail::write_image_atomic(path, spec, type, buf.data());
 }
@@ -181,7 +171,7 @@ void write_exr_kept(const std::string& path, const Image& image, const OutputOpt
         spec.nchannels = int(spec.channelnames.size());
         spec.channelformats = formats;
         const std::size_t in_bytes = part.spec.pixel_bytes(true), px_bytes = in_bytes + res_bytes;
-        std::vector<unsigned char> buf(npix * px_bytes);
+        detail::ByteBuffer buf(npix * px_bytes);
         for (std::size_t i = 0; i < npix; ++i) {
             unsigned char* dst = buf.data() + i * px_bytes;
             std::memcpy(dst, part.pixels.data() + i * in_bytes, in_bytes);
@@ -219,7 +209,7 @@ void write_exr_kept(const std::string& path, const Image& image, const OutputOpt
     spec.erase_attribute("openexr:roundingmode");
     spec.attribute("oiio:subimagename", o.layer_name);
     spec.attribute("name", o.layer_name);
-    const std::vector<unsigned char> buf =
+    const detail::ByteBuffer buf =
         o.half ? interleave_result<Imath::half>(image, o, names.size()) : interleave_result<float>(image, o, names.size());
     specs.push_back(spec);
     formats.push_back(type);

@@ -688,9 +688,18 @@ std::string scene_to_json(const Scene& s, int indent) {
     j["lights"] = ojson::array();
     for (const Light& l : s.lights) j["lights"].push_back(light_to_json(l));
     j["materials"] = ojson::array();
-    for (const Material& m : s.materials)
-        j["materials"].push_back(ojson{{"ka", to_j(m.ka)}, {"kd", to_j(m.kd)},
-                                       {"ks", to_j(m.ks)}, {"shininess", m.shininess}});
+    for (const Material& m : s.materials) {
+        // A preset's ka follows a per-pixel kd (DiffCol): written as the preset, so that
+        // it reads back the same (an explicit ka stays as given).
+        const bool plastic = m.ks == dvec3(1.0), metal = m.ks == m.kd;
+        const bool unit = glm::all(glm::greaterThanEqual(m.kd, dvec3(0.0))) && glm::all(glm::lessThanEqual(m.kd, dvec3(1.0)));
+        if (m.ka_follows_kd && m.ka == m.kd && (plastic || metal) && unit)
+            j["materials"].push_back(ojson{{"preset", plastic ? "plastic" : "metal"}, {"color", to_j(m.kd)},
+                                           {"shininess", m.shininess}});
+        else
+            j["materials"].push_back(ojson{{"ka", to_j(m.ka)}, {"kd", to_j(m.kd)},
+                                           {"ks", to_j(m.ks)}, {"shininess", m.shininess}});
+    }
     if (s.fog.mode != FogMode::None) {
         ojson f;
         f["mode"] = to_string(s.fog.mode);

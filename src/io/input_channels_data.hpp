@@ -1,0 +1,56 @@
+// Private to the I/O sources: what an InputChannels holds (output.hpp), shared by the
+// reader that fills it (gbuffer_io.cpp, output_io.cpp) and the writer (output_io.cpp).
+#pragma once
+#include <memory>
+#include <string>
+#include <type_traits>
+#include <utility>
+#include <vector>
+
+#include <OpenImageIO/imageio.h>
+
+#include <clshade/output.hpp>
+
+namespace clshade {
+
+namespace detail {
+
+/// A std::allocator whose value-less construct leaves the value uninitialised: a
+/// vector of bytes resized to a frame's size is not first set to zero (a memset of
+/// 100 MB a 20-channel 1080p frame) only to be overwritten by the decoder.
+template <class T>
+struct DefaultInitAllocator : std::allocator<T> {
+    template <class U>
+    struct rebind {
+        using other = DefaultInitAllocator<U>;
+    };
+    DefaultInitAllocator() noexcept = default;
+    template <class U>
+    DefaultInitAllocator(const DefaultInitAllocator<U>&) noexcept {}
+    template <class U>
+    void construct(U* p) noexcept(std::is_nothrow_default_constructible<U>::value) {
+        ::new (static_cast<void*>(p)) U;
+    }
+    template <class U, class... Args>
+    void construct(U* p, Args&&... args) {
+        ::new (static_cast<void*>(p)) U(std::forward<Args>(args)...);
+    }
+};
+
+/// Bytes that a decoder or an encoder fills whole.
+using ByteBuffer = std::vector<unsigned char, DefaultInitAllocator<unsigned char>>;
+
+} // namespace detail
+
+/// Every part of an input as stored: its spec (header attributes, windows, channel
+/// formats) and its pixels in the native per-channel layout (TypeUnknown).
+struct InputChannels::Data {
+    std::string path;
+    struct Part {
+        OIIO::ImageSpec spec;
+        detail::ByteBuffer pixels;
+    };
+    std::vector<Part> parts;
+};
+
+} // namespace clshade
