@@ -23,6 +23,7 @@
 #include <condition_variable>
 #include <cstdio>
 #include <future>
+#include <memory>
 #include <mutex>
 
 #include <Imath/half.h>
@@ -158,15 +159,15 @@ double pipelined_seconds(const std::vector<std::string>& inputs, Read&& read, Wo
 /// A frame as the floor reads it: every part's channels as stored.
 struct Raw {
     OIIO::ImageSpec spec;
-    std::vector<unsigned char> px;
+    std::unique_ptr<unsigned char[]> px; // not zeroed first: the decoder fills it
 };
 
 Raw floor_read(const std::string& p) {
     auto in = OIIO::ImageInput::open(p);
     if (!in) throw std::runtime_error(p + ": cannot open");
     Raw r{in->spec(), {}};
-    r.px.resize(r.spec.image_bytes(true));
-    if (!in->read_image(0, 0, 0, r.spec.nchannels, TypeDesc::UNKNOWN, r.px.data()))
+    r.px.reset(new unsigned char[r.spec.image_bytes(true)]);
+    if (!in->read_image(0, 0, 0, r.spec.nchannels, TypeDesc::UNKNOWN, r.px.get()))
         throw std::runtime_error(p + ": cannot read");
     return r;
 }
@@ -193,7 +194,7 @@ void floor_write(const std::string& path, const Raw& r, const std::vector<float>
     static const char* const kRGBA[] = {"R", "G", "B", "A"};
     s.channelnames.clear();
     for (int c = 0; c < result_ch; ++c) s.channelnames.push_back(kRGBA[c]);
-    std::vector<unsigned char> buf;
+    std::unique_ptr<unsigned char[]> buf;
     const void* data = result.data();
     TypeDesc type = TypeDesc::FLOAT;
     if (cf.keep) {
@@ -205,10 +206,10 @@ void floor_write(const std::string& path, const Raw& r, const std::vector<float>
         s.channelformats = f;
         const std::size_t in_b = r.spec.pixel_bytes(true), out_b = in_b + std::size_t(result_ch) * rt.size();
         const std::size_t n = std::size_t(r.spec.width) * std::size_t(r.spec.height);
-        buf.resize(n * out_b);
+        buf.reset(new unsigned char[n * out_b]);
         for (std::size_t i = 0; i < n; ++i) {
-            unsigned char* d = buf.data() + i * out_b;
-            std::memcpy(d, r.px.data() + i * in_b, in_b);
+            unsigned char* d = buf.get() + i * out_b;
+            std::memcpy(d, r.px.get() + i * in_b, in_b);
             const float* v = result.data() + i * std::size_t(result_ch);
             if (cf.output.half) {
                 Imath::half hv[4];
@@ -218,7 +219,7 @@ void floor_write(const std::string& path, const Raw& r, const std::vector<float>
                 std::memcpy(d + in_b, v, std::size_t(result_ch) * 4);
             }
         }
-        data = buf.data();
+        data = buf.get();
         type = TypeDesc::UNKNOWN;
     }
     s.attribute("compression", to_string(cf.output.compression));
