@@ -10,6 +10,7 @@
 #include <clshade/reference.hpp>
 #include <clshade/scene_io.hpp>
 
+#include <algorithm>
 #include <atomic>
 #include <cmath>
 #include <cstdlib>
@@ -507,4 +508,81 @@ TEST_CASE("shade: frame numbers, folders made, codecs, kept channels and split o
     CHECK_THAT(bad[4].err, Contains("noframe.exr has no frame number (digits) in its file name"));
     for (const Result& b : bad) CHECK(b.code == 2);
     CHECK_FALSE(fs::exists(dir.file("c.0101.exr")));
+}
+
+namespace {
+
+/// Every channel of an EXR's first part, as float.
+struct ReadBackAll {
+    std::vector<std::string> names;
+    std::vector<float> px;
+    std::size_t pixels = 0;
+    std::vector<float> channel(std::size_t c) const {
+        std::vector<float> v(pixels);
+        for (std::size_t i = 0; i < pixels; ++i) v[i] = px[i * names.size() + c];
+        return v;
+    }
+};
+
+ReadBackAll read_all_channels(const std::string& path) {
+    auto in = OIIO::ImageInput::open(path);
+    REQUIRE(in);
+    const OIIO::ImageSpec& s = in->spec();
+    ReadBackAll r{s.channelnames, {}, std::size_t(s.image_pixels())};
+    r.px.resize(r.pixels * r.names.size());
+    REQUIRE(in->read_image(0, 0, 0, s.nchannels, OIIO::TypeDesc::FLOAT, r.px.data()));
+    return r;
+}
+
+} // namespace
+
+TEST_CASE("shade: the reader paused for the kernel or not, kept or not, gives the same files", "[cli]") {
+    test::TempDir dir;
+    // Frames taller than one strip of rows (256): the reader pauses between strips.
+    const std::vector<std::string> in = make_frames(dir, 3, 20, 300);
+    const std::string base = "shade --json --quiet --scene " + q(dir.file("scene.json")) + join(in);
+    const std::vector<Result> r = run_all(dir, {base + " -o " + q(dir.file("a/%04d.exr")),
+                                                base + " -o " + q(dir.file("b/%04d.exr")) + " --read-during-kernel",
+                                                base + " -o " + q(dir.file("c/%04d.exr")) + " --keep-channels",
+                                                base + " -o " + q(dir.file("d/%04d.exr")) +
+                                                    " --keep-channels --read-during-kernel --read-ahead 0"});
+    for (const Result& x : r) {
+        INFO(x.err);
+        REQUIRE(x.code == 0);
+        const nlohmann::json j = nlohmann::json::parse(x.out);
+        REQUIRE(j["frames"].size() == 3);
+        double last = 0;
+        for (const auto& f : j["frames"]) { // done_ms: when each frame was done, in order
+            CHECK(f["done_ms"].get<double>() >= last);
+            CHECK(f["done_ms"].get<double>() >= f["kernel_ms"].get<double>());
+            last = f["done_ms"].get<double>();
+        }
+    }
+    for (int k = 0; k < 3; ++k) {
+        char name[16];
+        std::snprintf(name, sizeof name, "%04d.exr", k);
+        // The same pixels (the files' bytes differ where OIIO stamps the time of writing).
+        for (const char* pair : {"ab", "cd"}) {
+            const ReadBackAll x = read_all_channels(dir.file(std::string(1, pair[0]) + "/" + name));
+            const ReadBackAll y = read_all_channels(dir.file(std::string(1, pair[1]) + "/" + name));
+            CHECK(x.names == y.names);
+            CHECK(x.px == y.px);
+        }
+        // Kept: the input's channels as they were, and the result beside them.
+        const ReadBackAll kept = read_all_channels(dir.file(std::string("c/") + name));
+        const ReadBackAll plain = read_all_channels(dir.file(std::string("a/") + name));
+        const ReadBackAll input = read_all_channels(in[std::size_t(k)]);
+        REQUIRE(kept.names.size() == input.names.size() + 3);
+        auto index = [](const ReadBackAll& rb, const std::string& wanted) {
+            const auto it = std::find(rb.names.begin(), rb.names.end(), wanted);
+            REQUIRE(it != rb.names.end());
+            return std::size_t(it - rb.names.begin());
+        };
+        for (const std::string& n : input.names) {
+            INFO(n);
+            CHECK(kept.channel(index(kept, n)) == input.channel(index(input, n)));
+        }
+        for (const char* c : {"R", "G", "B"})
+            CHECK(kept.channel(index(kept, std::string("relit.") + c)) == plain.channel(index(plain, c)));
+    }
 }
