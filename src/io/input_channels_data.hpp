@@ -1,11 +1,15 @@
 // Private to the I/O sources: what an InputChannels holds (output.hpp), shared by the
 // reader that fills it (gbuffer_io.cpp, output_io.cpp) and the writer (output_io.cpp).
 #pragma once
+#include <cstdlib>
 #include <memory>
+#include <new>
 #include <string>
 #include <type_traits>
 #include <utility>
 #include <vector>
+
+#include <sys/mman.h>
 
 #include <OpenImageIO/imageio.h>
 
@@ -27,6 +31,23 @@ struct DefaultInitAllocator : std::allocator<T> {
     DefaultInitAllocator() noexcept = default;
     template <class U>
     DefaultInitAllocator(const DefaultInitAllocator<U>&) noexcept {}
+    /// A frame's worth (4 MB and more) on transparent huge pages where the system
+    /// offers them (madvise mode): its first touch then takes one page fault per 2 MB
+    /// instead of one per 4 KB, and in a VM each fault is dear (a fifth of a 20-channel
+    /// frame's decode time went to them).
+    T* allocate(std::size_t n) {
+        const std::size_t bytes = n * sizeof(T);
+        if (bytes < kHuge) return std::allocator<T>::allocate(n);
+        void* p = nullptr;
+        if (::posix_memalign(&p, kHugePage, bytes) != 0) throw std::bad_alloc();
+        ::madvise(p, bytes / kHugePage * kHugePage, MADV_HUGEPAGE); // a hint: failure is fine
+        return static_cast<T*>(p);
+    }
+    void deallocate(T* p, std::size_t n) noexcept {
+        if (n * sizeof(T) < kHuge) std::allocator<T>::deallocate(p, n);
+        else std::free(p);
+    }
+    static constexpr std::size_t kHugePage = std::size_t(2) << 20, kHuge = std::size_t(4) << 20;
     template <class U>
     void construct(U* p) noexcept(std::is_nothrow_default_constructible<U>::value) {
         ::new (static_cast<void*>(p)) U;
