@@ -221,37 +221,59 @@ TEST_CASE("fast shadows differ from exact ones only within their stride of an ed
     s.occluders = {moved(icosphere(0.5, 3), {0, 1, 0}), moved(cube(0.4), {-0.9, 0.2, 0.6})};
     s.lights = {Light::point({0.3, 3.0, 0.2}, {4, 4, 4}),
                 Light::area({-0.2, 2.5, 0.1}, {1.0, 0, 0}, {0, 0, -1.0}, {6, 6, 6}, 3)};
-    const int w = 80, h = 72;
-    const GBuffer g = plane_gbuffer(w, h, 2.0);
-    ShadeOptions exact;
-    const Image want = engine().shade(g, s, exact);
-    for (int stride : {2, 4, 8}) {
-        ShadeOptions fast;
-        fast.shadows = ShadowMode::Fast;
-        fast.shadow_stride = stride;
-        ShadeStats st;
-        const Image got = engine().shade(g, s, fast, &st);
-        CHECK(st.shadow_rays < g.pixel_count() * st.shadow_planes);
-        // A pixel farther than stride * sqrt(2) from every pixel of another value has
-        // its cell's four corners on its own side: it is exact.
-        std::size_t far_wrong = 0, wrong = 0;
-        const int reach = int(std::ceil(stride * std::sqrt(2.0)));
-        for (int y = 0; y < h; ++y)
-            for (int x = 0; x < w; ++x) {
-                const std::size_t i = g.index(x, y);
-                if (got.rgb[3 * i] == want.rgb[3 * i]) continue;
-                ++wrong;
-                bool edge = false;
-                for (int dy = -reach; dy <= reach && !edge; ++dy)
-                    for (int dx = -reach; dx <= reach && !edge; ++dx) {
-                        const int xx = x + dx, yy = y + dy;
-                        if (xx < 0 || yy < 0 || xx >= w || yy >= h) continue;
-                        edge = want.rgb[3 * g.index(xx, yy)] != want.rgb[3 * i];
-                    }
-                far_wrong += !edge;
-            }
-        INFO("stride " << stride << ": " << wrong << " pixels differ");
-        CHECK(far_wrong == 0);
+    // The whole plane, and the plane with holes of background (a disc, a diagonal
+    // stripe, scattered single pixels) at an odd size: a cell's corners may then be
+    // unlit, or its lit pixels cut off from its corners.
+    for (bool holes : {false, true}) {
+        const int w = holes ? 83 : 80, h = holes ? 61 : 72;
+        GBuffer g = plane_gbuffer(w, h, 2.0);
+        if (holes)
+            for (int y = 0; y < h; ++y)
+                for (int x = 0; x < w; ++x) {
+                    const bool disc = (x - 20) * (x - 20) + (y - 40) * (y - 40) < 81;
+                    const bool stripe = std::abs(x - y - 30) < 2;
+                    const bool speck = (x * 7 + y * 13) % 97 == 0;
+                    if (disc || stripe || speck) g.ny[g.index(x, y)] = 0.0f;
+                }
+        ShadeOptions exact;
+        ShadeStats exact_st;
+        const Image want = engine().shade(g, s, exact, &exact_st);
+        for (int stride : {2, 3, 4, 8, 16, 33}) {
+            ShadeOptions fast;
+            fast.shadows = ShadowMode::Fast;
+            fast.shadow_stride = stride;
+            ShadeStats st;
+            const Image got = engine().shade(g, s, fast, &st);
+            CHECK(st.shadow_rays < exact_st.shadow_rays);
+            // A pixel farther than stride * sqrt(2) from every pixel of another value
+            // (and from the background) has the corners of its cell on its own side:
+            // it is exact.
+            std::size_t far_wrong = 0, wrong = 0;
+            const int reach = int(std::ceil(stride * std::sqrt(2.0)));
+            for (int y = 0; y < h; ++y)
+                for (int x = 0; x < w; ++x) {
+                    const std::size_t i = g.index(x, y);
+                    if (got.rgb[3 * i] == want.rgb[3 * i]) continue;
+                    ++wrong;
+                    bool edge = false;
+                    for (int dy = -reach; dy <= reach && !edge; ++dy)
+                        for (int dx = -reach; dx <= reach && !edge; ++dx) {
+                            const int xx = x + dx, yy = y + dy;
+                            if (xx < 0 || yy < 0 || xx >= w || yy >= h) continue;
+                            const std::size_t k = g.index(xx, yy);
+                            edge = want.rgb[3 * k] != want.rgb[3 * i] || g.is_background(k);
+                        }
+                    far_wrong += !edge;
+                }
+            INFO((holes ? "with background, " : "") << "stride " << stride << ": " << wrong << " pixels differ, "
+                                                    << st.shadow_rays << " rays (exact " << exact_st.shadow_rays << ")");
+            CHECK(far_wrong == 0);
+            // The background stays background, whatever the visibility next to it.
+            std::size_t background_wrong = 0;
+            for (std::size_t i = 0; i < g.pixel_count(); ++i)
+                background_wrong += g.is_background(i) && got.rgb[3 * i] != want.rgb[3 * i];
+            CHECK(background_wrong == 0);
+        }
     }
 }
 

@@ -12,6 +12,7 @@
 #include <embree3/rtcore.h>
 
 #include <algorithm>
+#include <array>
 #include <atomic>
 #include <chrono>
 #include <cmath>
@@ -41,13 +42,26 @@ namespace {
 using Clock = std::chrono::steady_clock;
 
 constexpr std::uint8_t kVisible = 255, kHidden = 0;
-/// Planes kept for reuse, in bytes (beyond this the least recently used go first).
-constexpr std::size_t kPlaneBudget = std::size_t(512) << 20;
+/// States of a fast plane's pixel while it is built: not yet known, its ray queued.
+constexpr std::uint8_t kUnknown = 1, kQueued = 2;
 
-/// Runs f(row) for rows [0, n) on the machine's cores.
+/// A cell of the fast grid's quadtree: corners (x0, y0) and (x1, y1), inclusive; the
+/// value its corners agree on once it is uniform.
+struct Cell {
+    int x0, y0, x1, y1;
+    std::uint8_t value;
+};
+/// Planes kept for reuse, in bytes of their bit-packed form (beyond this the least
+/// recently used go first): 256 planes at 1920 x 1080.
+constexpr std::size_t kPlaneBudget = std::size_t(64) << 20;
+
+/// The threads a build may use: the machine's cores.
+int hardware_threads() { return std::max(1, int(std::thread::hardware_concurrency())); }
+
+/// Runs f(row) for rows [0, n) on up to `threads` threads (1: inline, nothing started).
 template <class F>
-void parallel_rows(int n, F&& f) {
-    const int threads = std::max(1, std::min<int>(int(std::thread::hardware_concurrency()), n));
+void parallel_rows(int n, int threads, F&& f) {
+    threads = std::max(1, std::min(threads, n));
     std::atomic<int> next{0};
     auto work = [&] {
         for (int r = next++; r < n; r = next++) f(r);
@@ -56,6 +70,50 @@ void parallel_rows(int n, F&& f) {
     for (int t = 1; t < threads; ++t) pool.emplace_back(work);
     work();
     for (std::thread& t : pool) t.join();
+}
+
+/// A kept plane, one bit per point (planes hold only 0 and 255): 8x less memory to
+/// keep, to touch and to copy than the bytes. Eight bytes go to one by a multiply
+/// that gathers their low bits (a bijection on the 256 patterns; unpacking inverts it
+/// by table).
+inline std::uint8_t pack8(std::uint64_t bytes) {
+    return std::uint8_t(((bytes & 0x0101010101010101ull) * 0x0102040810204080ull) >> 56);
+}
+
+const std::uint64_t* unpack_table() {
+    static const auto table = [] {
+        std::array<std::uint64_t, 256> t{};
+        for (unsigned m = 0; m < 256; ++m) {
+            std::uint64_t bytes = 0;
+            for (int k = 0; k < 8; ++k)
+                if ((m >> k) & 1) bytes |= std::uint64_t(0xff) << (8 * k);
+            t[pack8(bytes)] = bytes;
+        }
+        return t;
+    }();
+    return table.data();
+}
+
+void pack_plane(const std::uint8_t* in, std::size_t n, std::vector<std::uint8_t>& out) {
+    out.resize((n + 7) / 8);
+    const std::size_t full = n / 8;
+    for (std::size_t w = 0; w < full; ++w) {
+        std::uint64_t bytes;
+        std::memcpy(&bytes, in + 8 * w, 8);
+        out[w] = pack8(bytes);
+    }
+    if (full < out.size()) {
+        std::uint64_t bytes = 0;
+        std::memcpy(&bytes, in + 8 * full, n - 8 * full);
+        out[full] = pack8(bytes);
+    }
+}
+
+void unpack_plane(const std::vector<std::uint8_t>& in, std::size_t n, std::uint8_t* out) {
+    const std::uint64_t* table = unpack_table();
+    const std::size_t full = n / 8;
+    for (std::size_t w = 0; w < full; ++w) std::memcpy(out + 8 * w, &table[in[w]], 8);
+    if (full < in.size()) std::memcpy(out + 8 * full, &table[in[full]], n - 8 * full);
 }
 
 /// A plane's identity besides the points and occluders: its target and the mode.
@@ -92,7 +150,8 @@ struct ShadowBuilder::Impl {
     // The points of the last frame.
     std::uint64_t points_id = 0;
     int width = 0, height = 0;
-    std::vector<float> px, py, pz;
+    std::vector<float> px, py, pz; ///< the points, to compare the next frame's with
+    std::vector<float> xyz;        ///< the same, x y z interleaved: one cache line per ray (12 bytes a point more)
     std::vector<std::uint8_t> lit;
     std::uint64_t generation = 0; ///< bumped when points or occluders change: planes expire
 
@@ -100,7 +159,7 @@ struct ShadowBuilder::Impl {
     struct Kept {
         PlaneKey key;
         std::uint64_t generation;
-        std::vector<std::uint8_t> plane;
+        std::vector<std::uint8_t> bits; ///< pack_plane
     };
     std::list<Kept> kept;
     std::size_t kept_bytes = 0;
@@ -172,7 +231,7 @@ struct ShadowBuilder::Impl {
         const std::size_t n = std::size_t(p.width) * std::size_t(p.height);
         if (p.id != 0 && p.id == points_id && p.width == width && p.height == height) return;
         const bool same = p.id == 0 && points_id == 0 && p.width == width && p.height == height &&
-                          std::equal(px.begin(), px.end(), p.p[0], [](float a, float b) { return std::memcmp(&a, &b, 4) == 0; }) &&
+                          std::memcmp(px.data(), p.p[0], n * 4) == 0 &&
                           std::memcmp(py.data(), p.p[1], n * 4) == 0 && std::memcmp(pz.data(), p.p[2], n * 4) == 0 &&
                           std::memcmp(lit.data(), p.lit, n) == 0;
         if (same) return;
@@ -182,6 +241,12 @@ struct ShadowBuilder::Impl {
         px.assign(p.p[0], p.p[0] + n);
         py.assign(p.p[1], p.p[1] + n);
         pz.assign(p.p[2], p.p[2] + n);
+        xyz.resize(3 * n);
+        for (std::size_t i = 0; i < n; ++i) {
+            xyz[3 * i] = px[i];
+            xyz[3 * i + 1] = py[i];
+            xyz[3 * i + 2] = pz[i];
+        }
         lit.assign(p.lit, p.lit + n);
         ++generation;
     }
@@ -189,7 +254,7 @@ struct ShadowBuilder::Impl {
     /// The shadow ray of point i towards target t, in the occluders' frame; false where
     /// none is needed (the point is not finite, or the light within delta of it).
     bool ray_of(std::size_t i, const ShadowTarget& t, float org[3], float dir[3], float& tnear, float& tfar) const {
-        const glm::dvec3 P(px[i], py[i], pz[i]);
+        const glm::dvec3 P(xyz[3 * i], xyz[3 * i + 1], xyz[3 * i + 2]);
         if (!std::isfinite(P.x) || !std::isfinite(P.y) || !std::isfinite(P.z)) return false;
         const double delta = reference::shadow_offset(P);
         glm::dvec3 D;
@@ -209,7 +274,16 @@ struct ShadowBuilder::Impl {
         }
         tnear = float(delta);
         // The open segment: the light's own position is not part of it.
-        tfar = std::isfinite(dist) ? std::nextafter(float(dist), 0.0f) : std::numeric_limits<float>::infinity();
+        // (float(dist) >= 1e-4 > 0: the next float towards 0 is one ulp down.)
+        if (std::isfinite(dist)) {
+            std::uint32_t u;
+            const float fd = float(dist);
+            std::memcpy(&u, &fd, 4);
+            --u;
+            std::memcpy(&tfar, &u, 4);
+        } else {
+            tfar = std::numeric_limits<float>::infinity();
+        }
         return true;
     }
 
@@ -247,7 +321,7 @@ struct ShadowBuilder::Impl {
 
     /// One plane: a ray per lit point (exact), or the fast grid (docs/model.md section 7,
     /// README "Shadows").
-    std::size_t compute(const ShadowTarget& t, const ShadeOptions& o, std::uint8_t* out) const {
+    std::size_t compute(const ShadowTarget& t, const ShadeOptions& o, std::uint8_t* out, int threads) const {
         const std::size_t n = std::size_t(width) * std::size_t(height);
         std::atomic<std::size_t> rays{0};
         const int s = o.shadow_stride;
@@ -255,7 +329,7 @@ struct ShadowBuilder::Impl {
             // Rows of an image; a one-row dispatch (vertices, facets) in chunks.
             const std::size_t per_row = height > 1 ? std::size_t(width) : 4096;
             const int rows = int((n + per_row - 1) / per_row);
-            parallel_rows(rows, [&](int y) {
+            parallel_rows(rows, threads, [&](int y) {
                 std::vector<std::size_t> idx;
                 for (std::size_t i = std::size_t(y) * per_row, e = std::min(n, i + per_row); i < e; ++i) {
                     out[i] = kVisible;
@@ -266,66 +340,193 @@ struct ShadowBuilder::Impl {
             });
             return rays;
         }
-        // Fast: rays at the grid points (x, y multiples of s, and the last row/column);
-        // a cell whose four corners are lit and agree takes their value; any other
-        // cell casts a ray at each of its lit pixels.
+        // Fast: rays at the grid points (x, y multiples of s, and the last row/column),
+        // then a quadtree per grid cell: a cell whose lit corners agree (one at least)
+        // takes their value; any other cell is split at its midpoints, rays are cast at
+        // the new corners, and so on down to single pixels. The rays follow the
+        // visibility edges: their number grows with the edges' length, not with the
+        // stride times it.
         const int gw = (width - 1 + s - 1) / s + 1, gh = (height - 1 + s - 1) / s + 1;
         auto gx = [&](int k) { return std::min(k * s, width - 1); };
         auto gy = [&](int k) { return std::min(k * s, height - 1); };
-        constexpr std::uint8_t kUnknown = 1;
-        std::vector<std::uint8_t> grid(std::size_t(gw) * std::size_t(gh));
-        parallel_rows(gh, [&](int ky) {
-            std::vector<std::size_t> idx;
+        const std::size_t W = std::size_t(width);
+        const std::uint8_t* const lit_of = lit.data();
+        // Every lit pixel starts unknown, every other one visible (it gets no ray).
+        auto init_rows = [out, lit_of, W](int y0, int y1) {
+            std::uint8_t* __restrict dst = out;
+            const std::uint8_t* __restrict l = lit_of;
+            const std::size_t i0 = std::size_t(y0) * W, e = std::size_t(y1) * W;
+            for (std::size_t i = i0; i < e; ++i) dst[i] = std::uint8_t(kVisible - (kVisible - kUnknown) * l[i]); // lit is 0 or 1
+        };
+        auto grid_row = [&](int ky, std::vector<std::size_t>& idx) {
+            idx.clear();
             for (int kx = 0; kx < gw; ++kx) {
-                const std::size_t i = std::size_t(gy(ky)) * std::size_t(width) + std::size_t(gx(kx));
+                const std::size_t i = std::size_t(gy(ky)) * W + std::size_t(gx(kx));
                 if (lit[i]) idx.push_back(i);
             }
             cast(idx.data(), idx.size(), t, out);
-            for (int kx = 0; kx < gw; ++kx) {
-                const std::size_t i = std::size_t(gy(ky)) * std::size_t(width) + std::size_t(gx(kx));
-                grid[std::size_t(ky) * std::size_t(gw) + std::size_t(kx)] = lit[i] ? out[i] : kUnknown;
-            }
-            rays += idx.size();
-        });
-        parallel_rows(gh - 1, [&](int ky) {
-            std::vector<std::size_t> idx; // pixels of this cell row that need a ray
-            const int y0 = gy(ky), y1 = ky + 2 == gh ? height : gy(ky + 1); // the last cell row takes its end row
-            for (int kx = 0; kx + 1 < gw; ++kx) {
-                const std::uint8_t* g0 = &grid[std::size_t(ky) * std::size_t(gw) + std::size_t(kx)];
-                const std::uint8_t* g1 = g0 + gw;
-                const std::uint8_t v = g0[0];
-                const bool uniform = v != kUnknown && g0[1] == v && g1[0] == v && g1[1] == v;
-                const int x0 = gx(kx), x1 = kx + 2 == gw ? width : gx(kx + 1);
-                for (int y = y0; y < y1; ++y)
-                    for (int x = x0; x < x1; ++x) {
-                        const std::size_t i = std::size_t(y) * std::size_t(width) + std::size_t(x);
-                        if (!lit[i]) out[i] = kVisible;
-                        else if (uniform) out[i] = v;
-                        else idx.push_back(i);
+            return idx.size();
+        };
+        // Uniform cells take their corners' value: each fills the pixels it owns, its
+        // half-open rectangle (and the image's last row and column).
+        auto fill = [&](const std::vector<Cell>& leaves) {
+            for (const Cell& c : leaves) {
+                const int xe = c.x1 == width - 1 ? width : c.x1, ye = c.y1 == height - 1 ? height : c.y1;
+                const std::uint8_t v = c.value;
+                for (int y = c.y0; y < ye; ++y) {
+                    std::uint8_t* __restrict row = out + std::size_t(y) * W;
+                    for (int x = c.x0; x < xe; ++x) {
+                        const std::uint8_t m = std::uint8_t(-std::uint8_t(row[x] == kUnknown)); // 0xff where unknown
+                        row[x] = std::uint8_t((row[x] & ~m) | (v & m));
                     }
+                }
             }
-            cast(idx.data(), idx.size(), t, out);
-            rays += idx.size();
+        };
+        if (threads <= 1) {
+            // One thread: a sweep down the image, band by band, while its rows are in cache.
+            std::vector<std::size_t> idx;
+            std::vector<Cell> leaves;
+            init_rows(0, 1);
+            std::size_t r = grid_row(0, idx);
+            for (int ky = 0; ky + 1 < gh; ++ky) {
+                init_rows(gy(ky) + 1, gy(ky + 1) + 1);
+                r += grid_row(ky + 1, idx);
+                leaves.clear();
+                r += refine_band(t, gw, ky, gx, gy, out, leaves);
+                fill(leaves);
+            }
+            return r;
+        }
+        parallel_rows(height, threads, [&](int y) { init_rows(y, y + 1); });
+        parallel_rows(gh, threads, [&](int ky) {
+            std::vector<std::size_t> idx;
+            rays += grid_row(ky, idx);
         });
+        // One band per row of grid cells; neighbouring bands share the grid row between
+        // them (its midpoints), so the even bands are refined first, then the odd ones.
+        std::vector<std::vector<Cell>> leaves(std::size_t(gh - 1));
+        for (int parity = 0; parity < 2; ++parity)
+            parallel_rows(gh / 2, threads, [&](int b) {
+                const int ky = 2 * b + parity;
+                if (ky + 1 >= gh) return;
+                rays += refine_band(t, gw, ky, gx, gy, out, leaves[std::size_t(ky)]);
+            });
+        parallel_rows(int(leaves.size()), threads, [&](int ky) { fill(leaves[std::size_t(ky)]); });
         return rays;
     }
 
-    const std::vector<std::uint8_t>* find(const PlaneKey& k) {
+    /// The quadtree refinement of grid cell row ky (docs above), breadth first so that
+    /// each level's new corners are cast together in packets. Returns the rays cast; the
+    /// uniform cells go to `leaves`.
+    template <class GX, class GY>
+    std::size_t refine_band(const ShadowTarget& t, int gw, int ky, const GX& gx, const GY& gy, std::uint8_t* out,
+                            std::vector<Cell>& leaves) const {
+        std::vector<Cell> cells, next;
+        std::vector<std::size_t> pending;
+        for (int kx = 0; kx + 1 < gw; ++kx) cells.push_back(Cell{gx(kx), gy(ky), gx(kx + 1), gy(ky + 1), 0});
+        std::size_t rays = 0;
+        const std::size_t W = std::size_t(width);
+        auto at = [&](int x, int y) { return std::size_t(y) * W + std::size_t(x); };
+        auto want = [&](int x, int y) { // a new corner: cast unless known or queued
+            const std::size_t i = at(x, y);
+            if (out[i] == kUnknown) {
+                out[i] = kQueued;
+                pending.push_back(i);
+            }
+        };
+        while (!cells.empty()) {
+            next.clear();
+            pending.clear();
+            for (Cell c : cells) {
+                const std::size_t i00 = at(c.x0, c.y0), i10 = at(c.x1, c.y0), i01 = at(c.x0, c.y1), i11 = at(c.x1, c.y1);
+                // Uniform: the lit corners (one at least) agree. Unlit pixels keep their
+                // value (visible), lit ones take the corners'.
+                const std::uint8_t l00 = lit[i00], l10 = lit[i10], l01 = lit[i01], l11 = lit[i11];
+                const int nlit = l00 + l10 + l01 + l11;
+                if (nlit > 0) {
+                    const std::uint8_t v = l00 ? out[i00] : l10 ? out[i10] : l01 ? out[i01] : out[i11];
+                    if ((!l00 || out[i00] == v) && (!l10 || out[i10] == v) && (!l01 || out[i01] == v) &&
+                        (!l11 || out[i11] == v)) {
+                        c.value = v;
+                        // A run along the row: the fill's loops get long.
+                        Cell* last = leaves.empty() ? nullptr : &leaves.back();
+                        if (last && last->y0 == c.y0 && last->y1 == c.y1 && last->x1 == c.x0 && last->value == v)
+                            last->x1 = c.x1;
+                        else
+                            leaves.push_back(c);
+                        continue;
+                    }
+                }
+                const int w = c.x1 - c.x0, h = c.y1 - c.y0;
+                if (w <= 1 && h <= 1) continue; // every pixel it owns is a corner, cast
+                if (nlit == 0 && !any_lit(c)) continue;
+                const int xm = w > 1 ? c.x0 + w / 2 : c.x0, ym = h > 1 ? c.y0 + h / 2 : c.y0;
+                if (w > 1) {
+                    want(xm, c.y0);
+                    want(xm, c.y1);
+                }
+                if (h > 1) {
+                    want(c.x0, ym);
+                    want(c.x1, ym);
+                }
+                if (w > 1 && h > 1) want(xm, ym);
+                if (w > 1 && h > 1) {
+                    next.push_back(Cell{c.x0, c.y0, xm, ym, 0});
+                    next.push_back(Cell{xm, c.y0, c.x1, ym, 0});
+                    next.push_back(Cell{c.x0, ym, xm, c.y1, 0});
+                    next.push_back(Cell{xm, ym, c.x1, c.y1, 0});
+                } else if (w > 1) {
+                    next.push_back(Cell{c.x0, c.y0, xm, c.y1, 0});
+                    next.push_back(Cell{xm, c.y0, c.x1, c.y1, 0});
+                } else {
+                    next.push_back(Cell{c.x0, c.y0, c.x1, ym, 0});
+                    next.push_back(Cell{c.x0, ym, c.x1, c.y1, 0});
+                }
+            }
+            // Unlit new corners need no ray (they stay visible, and are never uniform).
+            std::size_t k = 0;
+            for (std::size_t i : pending)
+                if (lit[i]) pending[k++] = i;
+                else out[i] = kVisible;
+            pending.resize(k);
+            cast(pending.data(), pending.size(), t, out);
+            rays += pending.size();
+            cells.swap(next);
+        }
+        return rays;
+    }
+
+    /// Whether cell c owns a lit pixel (its half-open rectangle, the image's last row
+    /// and column included).
+    bool any_lit(const Cell& c) const {
+        const int xe = c.x1 == width - 1 ? width : c.x1, ye = c.y1 == height - 1 ? height : c.y1;
+        for (int y = c.y0; y < ye; ++y) {
+            const std::uint8_t* row = lit.data() + std::size_t(y) * std::size_t(width);
+            std::uint8_t any = 0;
+            for (int x = c.x0; x < xe; ++x) any |= row[x];
+            if (any) return true;
+        }
+        return false;
+    }
+
+    const Kept* find(const PlaneKey& k) {
         for (auto it = kept.begin(); it != kept.end(); ++it)
             if (it->generation == generation && it->key == k) {
                 kept.splice(kept.end(), kept, it); // most recently used last
-                return &kept.back().plane;
+                return &kept.back();
             }
         return nullptr;
     }
 
-    void keep(const PlaneKey& k, std::vector<std::uint8_t> plane) {
-        kept_bytes += plane.size();
-        kept.push_back({k, generation, std::move(plane)});
-        while (kept.size() > 1 && (kept_bytes > kPlaneBudget || kept.front().generation != generation)) {
-            kept_bytes -= kept.front().plane.size();
+    /// Keeps a plane under k, packed (pack_plane, n points).
+    void keep(const PlaneKey& k, std::vector<std::uint8_t> bits) {
+        const std::size_t add = bits.size();
+        while (!kept.empty() && (kept_bytes + add > kPlaneBudget || kept.front().generation != generation)) {
+            kept_bytes -= kept.front().bits.size();
             kept.pop_front();
         }
+        kept_bytes += add;
+        kept.push_back({k, generation, std::move(bits)});
     }
 };
 
@@ -352,25 +553,36 @@ const std::uint8_t* ShadowBuilder::build(const std::vector<Mesh>& occluders, con
     if (im.assembled.size() < bytes) im.assembled.resize(bytes, kVisible);
     const int mode = o.shadows == ShadowMode::Exact ? 0 : 1;
     const int fast_stride = mode == 0 ? 0 : o.shadow_stride;
-    std::size_t built = 0, rays = 0;
+    std::size_t built = 0;
+    std::atomic<std::size_t> rays{0};
+    std::vector<std::size_t> todo; // the slots whose plane is cast
+    std::vector<PlaneKey> keys(targets.size());
     for (std::size_t j = 0; j < targets.size(); ++j) {
         const ShadowTarget& t = targets[j];
         const PlaneKey key{t.directional, t.target.x, t.target.y, t.target.z, mode, fast_stride};
+        keys[j] = key;
         if (j < im.slot_keys.size() && im.slot_keys[j] == key) continue; // already in place
         std::uint8_t* dst = im.assembled.data() + j * stride;
-        if (const std::vector<std::uint8_t>* p = im.find(key)) {
-            std::memcpy(dst, p->data(), n);
-        } else {
-            std::vector<std::uint8_t> plane(n);
-            rays += im.compute(t, o, plane.data());
-            std::memcpy(dst, plane.data(), n);
-            im.keep(key, std::move(plane));
-            ++built;
-        }
+        if (const Impl::Kept* k = im.find(key)) unpack_plane(k->bits, n, dst);
+        else todo.push_back(j);
         std::memset(dst + n, kVisible, stride - n);
-        if (im.slot_keys.size() <= j) im.slot_keys.resize(j + 1, PlaneKey{false, 0.0, 0.0, 0.0, -1, -1});
-        im.slot_keys[j] = key;
     }
+    // Planes in whole rounds of the threads: one per thread at a time (each cast by one
+    // thread, nothing to synchronise within it); the rest: all threads on each.
+    const int threads = hardware_threads();
+    const std::size_t whole = todo.size() / std::size_t(threads) * std::size_t(threads);
+    std::vector<std::vector<std::uint8_t>> packed(todo.size());
+    auto one = [&](std::size_t q, int plane_threads) {
+        std::uint8_t* plane = im.assembled.data() + todo[q] * stride;
+        rays += im.compute(targets[todo[q]], o, plane, plane_threads);
+        pack_plane(plane, n, packed[q]);
+    };
+    parallel_rows(int(whole), threads, [&](int q) { one(std::size_t(q), 1); });
+    for (std::size_t q = whole; q < todo.size(); ++q) one(q, threads);
+    for (std::size_t q = 0; q < todo.size(); ++q) im.keep(keys[todo[q]], std::move(packed[q]));
+    built = todo.size();
+    if (im.slot_keys.size() < targets.size()) im.slot_keys.resize(targets.size(), PlaneKey{false, 0.0, 0.0, 0.0, -1, -1});
+    for (std::size_t j = 0; j < targets.size(); ++j) im.slot_keys[j] = keys[j];
     st.shadow_planes += targets.size();
     st.shadow_planes_built += built;
     st.shadow_rays += rays;

@@ -17,7 +17,7 @@ namespace clshade::detail {
 struct ShadowPoints {
     int width = 0, height = 0;      ///< a 2-D image when height > 1 (the fast grid needs one)
     const float* p[3] = {};         ///< x, y, z planes, width * height each
-    const std::uint8_t* lit = nullptr; ///< 1 where the point is shaded
+    const std::uint8_t* lit = nullptr; ///< 1 where the point is shaded, else 0
     /// Non-zero: the points never change under this id (an EncodedGBuffer), so they are
     /// not compared; 0: they are compared with the last frame's to reuse visibility.
     std::uint64_t id = 0;
