@@ -2,12 +2,14 @@
 // spheres on a plane, the spheres as 64 x 32 UV-sphere occluders), 8 point lights.
 // Kernel time unshadowed, with exact shadows and with fast shadows at several grid
 // strides, the host time to build the visibility input (every light moved, so every
-// plane is rebuilt) and to reuse it (nothing changed), and the fast modes' error
-// against the exact one: share of pixels whose visibility differs, max and mean
-// absolute image error.
+// plane is rebuilt) and to reuse it (nothing changed), all in the same run, and the
+// fast modes' error against the exact one: share of pixels whose visibility differs,
+// max and mean absolute image error. The goal (the issue): the fast build within one
+// frame's kernel, the same lights unshadowed.
 //
 //   bench_shadows [--quick] [--out DIR] [--reps N]
-// writes DIR/shadows.csv, shadows.json, shadows.md.
+// writes DIR/shadows.csv, shadows.json, shadows.md, shadows.gp and the plot
+// shadows.png (error against build time; gnuplot, when installed).
 #include <clshade/defaults.hpp>
 
 #include "bench_util.hpp"
@@ -91,7 +93,8 @@ int main(int argc, char** argv) {
     Image unshadowed(W, H), exact(W, H), fast(W, H);
     rows.push_back(run_mode("unshadowed", false, ShadowMode::Exact, 0, unshadowed));
     rows.push_back(run_mode("exact", true, ShadowMode::Exact, 0, exact));
-    const std::vector<int> strides = args.quick ? std::vector<int>{4, 16} : std::vector<int>{2, 4, 8, 16, 32};
+    const std::vector<int> strides =
+        args.quick ? std::vector<int>{4, 16, 32} : std::vector<int>{2, 4, 8, 16, 32, 64};
     for (int s : strides) {
         Row r = run_mode("fast", true, ShadowMode::Fast, s, fast);
         std::size_t differ = 0;
@@ -115,36 +118,82 @@ int main(int argc, char** argv) {
     // Tables: stdout, CSV, JSON, Markdown.
     std::filesystem::create_directories(args.out);
     std::ofstream csv(args.out + "/shadows.csv"), md(args.out + "/shadows.md");
-    csv << "mode,stride,kernel_ms_median,kernel_ms_min,kernel_ms_max,build_ms_median,reuse_ms_median,rays,"
-           "pixels_differ_share,max_abs_error,mean_abs_error\n";
-    md << "| shadows | kernel ms (median, min-max) | x unshadowed | build ms (all 8 planes) | reuse ms | rays "
-          "| pixels whose visibility differs | max abs error | mean abs error |\n|---|---|---|---|---|---|---|---|---|\n";
+    csv << "mode,stride,kernel_ms_median,kernel_ms_min,kernel_ms_max,build_ms_median,build_ms_min,reuse_ms_median,rays,"
+           "pixels_differ_share,max_abs_error,mean_abs_error,foreign_load\n";
+    md << "| shadows | kernel ms median (min) | x unshadowed | build ms median (min), all 8 planes | build / unshadowed "
+          "kernel | reuse ms | rays | pixels whose visibility differs | max abs error | mean abs error | other load "
+          "|\n|---|---|---|---|---|---|---|---|---|---|---|\n";
     json j{{"bench", "shadows"}, {"width", W}, {"height", H}, {"lit_pixels", lit},
            {"device", dev.platform + " / " + dev.name}, {"reps", args.reps}, {"rows", json::array()}};
     const double base_ms = rows[0].kernel.median;
+    auto fmt2 = [](double v) {
+        char b[32];
+        std::snprintf(b, sizeof b, "%.2f", v);
+        return std::string(b);
+    };
+    auto fmt_g = [](double v) {
+        char b[32];
+        std::snprintf(b, sizeof b, "%.3g", v);
+        return std::string(b);
+    };
     for (const Row& r : rows) {
         const std::string name = r.mode == "fast" ? "fast, stride " + std::to_string(r.stride) : r.mode;
-        std::printf("%-18s kernel %7.2f ms (%5.2fx)  build %8.1f ms  reuse %6.2f ms  rays %10.0f  differ %7.4f%%  "
-                    "max %.4g  mean %.3g  (foreign load %s)\n",
-                    name.c_str(), r.kernel.median, r.kernel.median / base_ms, r.build.median, r.reuse.median, r.rays,
-                    100 * r.differ, r.max_abs, r.mean_abs, load_pct(r.kernel.foreign).c_str());
+        const bool shadowed = r.mode != "unshadowed", is_fast = r.mode == "fast";
+        std::printf("%-18s kernel %7.2f ms (min %7.2f, %5.2fx)  build %8.2f ms (min %8.2f, %5.2fx the unshadowed kernel)  "
+                    "reuse %6.2f ms  rays %9.0f  differ %8.4f%%  max %.4g  mean %.3g  (other load %s)\n",
+                    name.c_str(), r.kernel.median, r.kernel.min, r.kernel.median / base_ms, r.build.median, r.build.min,
+                    r.build.median / base_ms, r.reuse.median, r.rays, 100 * r.differ, r.max_abs, r.mean_abs,
+                    load_pct(r.kernel.foreign).c_str());
         csv << r.mode << ',' << r.stride << ',' << r.kernel.median << ',' << r.kernel.min << ',' << r.kernel.max << ','
-            << r.build.median << ',' << r.reuse.median << ',' << r.rays << ',' << r.differ << ',' << r.max_abs << ','
-            << r.mean_abs << '\n';
-        char line[512];
-        std::snprintf(line, sizeof line, "| %s | %.2f (%.2f-%.2f) | %.2f | %s | %.2f | %s | %s | %s | %s |\n", name.c_str(),
-                      r.kernel.median, r.kernel.min, r.kernel.max, r.kernel.median / base_ms,
-                      r.mode == "unshadowed" ? "-" : (std::to_string(int(std::lround(r.build.median)))).c_str(),
-                      r.reuse.median, r.mode == "unshadowed" ? "-" : std::to_string(std::llround(r.rays)).c_str(),
-                      r.mode == "fast" ? (std::to_string(100 * r.differ).substr(0, 6) + "%").c_str() : "-",
-                      r.mode == "fast" ? std::to_string(r.max_abs).c_str() : "-",
-                      r.mode == "fast" ? std::to_string(r.mean_abs).c_str() : "-");
-        md << line;
+            << r.build.median << ',' << r.build.min << ',' << r.reuse.median << ',' << r.rays << ',' << r.differ << ','
+            << r.max_abs << ',' << r.mean_abs << ',' << r.kernel.foreign << '\n';
+        md << "| " << name << " | " << fmt2(r.kernel.median) << " (" << fmt2(r.kernel.min) << ") | "
+           << fmt2(r.kernel.median / base_ms) << " | "
+           << (shadowed ? fmt2(r.build.median) + " (" + fmt2(r.build.min) + ")" : "-") << " | "
+           << (shadowed ? fmt2(r.build.median / base_ms) : "-") << " | " << fmt2(r.reuse.median) << " | "
+           << (shadowed ? std::to_string(std::llround(r.rays)) : "-") << " | "
+           << (is_fast ? fmt_g(100 * r.differ) + "%" : "-") << " | " << (is_fast ? fmt_g(r.max_abs) : "-") << " | "
+           << (is_fast ? fmt_g(r.mean_abs) : "-") << " | " << load_pct(r.kernel.foreign) << " |\n";
         j["rows"].push_back(json{{"mode", r.mode}, {"stride", r.stride}, {"kernel_ms", to_json(r.kernel)},
                                  {"build_ms", to_json(r.build)}, {"reuse_ms", to_json(r.reuse)}, {"rays", r.rays},
                                  {"pixels_differ_share", r.differ}, {"max_abs_error", r.max_abs},
                                  {"mean_abs_error", r.mean_abs}});
     }
+    // The plot: each fast stride's error against its build time, exact at the floor.
+    {
+        std::ofstream dat(args.out + "/shadows_points.dat");
+        dat << "# build_ms_median share_differ max_abs mean_abs label (errors of 0 drawn at 1e-9)\n";
+        for (const Row& r : rows) {
+            if (r.mode == "unshadowed") continue;
+            const std::string label = r.mode == "fast" ? "s=" + std::to_string(r.stride) : "exact";
+            auto floor0 = [](double v) { return v > 0 ? v : 1e-9; };
+            dat << r.build.median << ' ' << floor0(r.differ) << ' ' << floor0(r.max_abs) << ' ' << floor0(r.mean_abs)
+                << ' ' << label << '\n';
+        }
+        std::ofstream gp(args.out + "/shadows.gp");
+        gp << "# gnuplot shadows.gp (run in the results directory): fast shadows' error against build time\n"
+           << "set terminal pngcairo size 1200,800 enhanced font 'Sans,10'\n"
+           << "set output 'shadows.png'\n"
+           << "set logscale xy\nset grid\nset format y '10^{%L}'\nset yrange [5e-10:2]\n"
+           << "set xlabel 'ms to build the visibility of 8 point lights at 1920x1080 (median; s = fast grid stride)'\n"
+           << "set ylabel 'error against exact visibility (0 drawn at 1e-9)'\n"
+           << "set title 'clshade shadows: error against build time (the unshadowed kernel: " << fmt2(base_ms)
+           << " ms, dashed)'\n"
+           << "set key top right\n"
+           << "set arrow from " << base_ms << ", graph 0 to " << base_ms << ", graph 1 nohead dt 2 lc rgb 'gray40'\n"
+           << "plot 'shadows_points.dat' using 1:2 with linespoints pt 7 ps 1.3 lc 1 title 'share of pixels whose "
+              "visibility differs', \\\n"
+           << "     '' using 1:3 with linespoints pt 5 ps 1.2 lc 2 title 'max abs image error', \\\n"
+           << "     '' using 1:4 with linespoints pt 9 ps 1.3 lc 3 title 'mean abs image error', \\\n"
+           << "     '' using 1:2:5 with labels offset char 0.8,0.8 left font ',9' notitle\n";
+    }
+    bool plotted = false;
+    if (!run_capture("command -v gnuplot").empty()) {
+        int status = 0;
+        run_capture("cd '" + args.out + "' && gnuplot shadows.gp 2>&1", &status);
+        plotted = status == 0;
+    }
+    j["plot"] = plotted ? "shadows.png" : "not drawn (gnuplot missing or failed)";
     std::ofstream(args.out + "/shadows.json") << j.dump(2) << '\n';
     return 0;
 }

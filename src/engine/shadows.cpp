@@ -266,7 +266,7 @@ struct ShadowBuilder::Impl {
             const glm::dvec3 toward = t.target - P;
             dist = glm::length(toward);
             if (!(dist > delta)) return false; // nothing fits between P and the light
-            D = toward / dist;
+            D = toward * (1.0 / dist); // one division, not three
         }
         for (int c = 0; c < 3; ++c) {
             org[c] = float(P[c] - centre[c]);
