@@ -23,10 +23,10 @@ for b in bench_throughput bench_precision bench_specialise bench_shadows bench_c
   "$build/bench/$b" --out "$out" "$@" 2>&1 | tee "$out/$b.log"
 done
 if command -v gnuplot >/dev/null; then
-  for gp in precision.gp throughput.gp; do
+  for gp in precision.gp throughput.gp shadows.gp; do
     [[ -f "$out/$gp" ]] && (cd "$out" && gnuplot "$gp")
   done
-  echo "plots: $out/precision.png $out/throughput_scaling.png"
+  echo "plots: $out/precision.png $out/throughput_scaling.png $out/shadows.png"
 else
   echo "gnuplot not found: plots not drawn (scripts in $out/*.gp)"
 fi
