@@ -404,6 +404,34 @@ TEST_CASE("shadow code is compiled only where a light is shadowed, and visibilit
     CHECK(built == 2);
 }
 
+TEST_CASE("kept visibility comes back exactly as it was cast", "[shadows]") {
+    // 37 x 29 points (not a multiple of the 8 a packed byte holds): scene a, then b
+    // (every light moved), then a again, its planes unpacked from the kept ones.
+    const GBuffer g = plane_gbuffer(37, 29, 2.0);
+    Scene a = dark_scene();
+    a.occluders = {moved(icosphere(0.5, 2), {0, 1, 0})};
+    a.lights = {Light::point({0.3, 3.0, 0.2}, {4, 4, 4}),
+                Light::area({-0.2, 2.5, 0.1}, {1.0, 0, 0}, {0, 0, -1.0}, {6, 6, 6}, 2)};
+    Scene b = a;
+    b.lights[0].position = {-0.4, 2.0, 0.5};
+    b.lights[1].position = {0.4, 2.2, -0.3};
+    for (ShadowMode m : {ShadowMode::Exact, ShadowMode::Fast}) {
+        ShadeOptions o;
+        o.shadows = m;
+        o.shadow_stride = 3;
+        ShadeStats first, moved_st, again;
+        const Image img_a = engine().shade(g, a, o, &first);
+        const Image img_b = engine().shade(g, b, o, &moved_st);
+        const Image img_a2 = engine().shade(g, a, o, &again);
+        INFO(to_string(m));
+        CHECK(moved_st.shadow_planes_built == moved_st.shadow_planes);
+        CHECK(again.shadow_planes_built == 0);
+        CHECK(again.shadow_rays == 0);
+        CHECK(img_a2.rgb == img_a.rgb);
+        CHECK(img_b.rgb != img_a.rgb);
+    }
+}
+
 TEST_CASE("render's meshes cast shadows at every shading frequency", "[shadows]") {
     RenderScene rs;
     rs.scene = dark_scene();
