@@ -9,6 +9,14 @@ namespace clshade {
 
 inline constexpr std::size_t kAlignment = 64;
 
+namespace detail {
+/// kAlignment-aligned storage; a frame's worth (4 MB and more) is 2 MB aligned and
+/// offered transparent huge pages where the system has them in madvise mode (a hint:
+/// its first touch then faults once per 2 MB, not once per 4 KB). Throws bad_alloc.
+void* allocate_aligned(std::size_t bytes);
+void free_aligned(void* p, std::size_t bytes) noexcept;
+} // namespace detail
+
 template <class T>
 struct AlignedAllocator {
     using value_type = T;
@@ -16,11 +24,10 @@ struct AlignedAllocator {
     template <class U>
     AlignedAllocator(const AlignedAllocator<U>&) noexcept {}
     T* allocate(std::size_t n) {
-        return static_cast<T*>(::operator new(n * sizeof(T), std::align_val_t{kAlignment}));
+        if (n > std::size_t(-1) / sizeof(T)) throw std::bad_array_new_length();
+        return static_cast<T*>(detail::allocate_aligned(n * sizeof(T)));
     }
-    void deallocate(T* p, std::size_t) noexcept {
-        ::operator delete(p, std::align_val_t{kAlignment});
-    }
+    void deallocate(T* p, std::size_t n) noexcept { detail::free_aligned(p, n * sizeof(T)); }
     template <class U>
     bool operator==(const AlignedAllocator<U>&) const noexcept { return true; }
     template <class U>
