@@ -4,8 +4,10 @@
 // scalar reference, scaling with resolution and light count, the 1-light bandwidth
 // bound and whether PoCL's code uses zmm registers.
 //
-//   bench_throughput [--quick] [--out DIR] [--reps N]
-// writes DIR/throughput.csv, throughput.json, throughput.md.
+//   bench_throughput [--quick] [--out DIR] [--reps N] [--vs-hand] [--vs-s 32,2000] [--vs-lights 1,8,64,256]
+// writes DIR/throughput.csv, throughput.json, throughput.md; --vs-hand runs only the
+// head-to-head table against the hand-vectorised loop (DIR/throughput_vs_hand.{csv,md});
+// --vs-s and --vs-lights choose that table's shininesses and light counts.
 #include <cstring>
 
 #include "baseline/omp_glm.hpp"
@@ -110,6 +112,144 @@ ScalarRef scalar_reference(const GBuffer& g, const Scene& scene, int step, int r
     return r;
 }
 
+/// One config of the head-to-head table: the hand-vectorised loop and clshade's precise
+/// and fast kernels, alternating call after call in the same run.
+struct VsHand {
+    double s = 0;
+    int n = 0;
+    Stats hand, precise, fast;
+    /// CPU time of this process per call (all threads, ms): the work done, which a loaded
+    /// machine's time slicing does not inflate as it does wall and kernel times.
+    Stats hand_cpu, precise_cpu, fast_cpu;
+    ErrorMetrics hand_err, precise_err, fast_err;
+    double load = -1;
+};
+
+/// Warm-up for one timed call: calls until at least `kVsWarmMs` of them (at least one), so
+/// that the other method's idle threads have woken; then one timed call.
+constexpr double kVsWarmMs = 25;
+
+VsHand vs_hand(Engine& engine, const GBuffer& g, Image& img, std::vector<float>& cpu_out, double s, int N,
+               int rounds, int ref_step) {
+    VsHand v;
+    v.s = s;
+    v.n = N;
+    const Scene scene = lcg_scene(N, s);
+    ShadeOptions po, fo;
+    po.precision = Precision::Precise;
+    fo.precision = Precision::Fast;
+    auto hand_call = [&] {
+        const auto t0 = Clock::now();
+        simd_loop::shade(g, scene, cpu_out.data());
+        return ms_since(t0);
+    };
+    auto kernel_call = [&](const ShadeOptions& o) { return engine.shade(g, scene, img, o).kernel_ms; };
+    auto cpu_ms = [] {
+        rusage ru{};
+        ::getrusage(RUSAGE_SELF, &ru);
+        return 1e3 * double(ru.ru_utime.tv_sec + ru.ru_stime.tv_sec) +
+               1e-3 * double(ru.ru_utime.tv_usec + ru.ru_stime.tv_usec);
+    };
+    auto warm_then = [&](const std::function<double()>& call, std::vector<double>& cpu) {
+        const auto w0 = Clock::now();
+        do call();
+        while (ms_since(w0) < kVsWarmMs);
+        const double c0 = cpu_ms();
+        const double t = call();
+        cpu.push_back(cpu_ms() - c0);
+        return t;
+    };
+    std::vector<double> h, p, f, hc, pc, fc;
+    ForeignLoad load;
+    for (int r = 0; r < rounds; ++r) {
+        h.push_back(warm_then(hand_call, hc));
+        p.push_back(warm_then([&] { return kernel_call(po); }, pc));
+        f.push_back(warm_then([&] { return kernel_call(fo); }, fc));
+    }
+    v.load = load.fraction();
+    v.hand = stats_of(h);
+    v.precise = stats_of(p);
+    v.fast = stats_of(f);
+    v.hand_cpu = stats_of(hc);
+    v.precise_cpu = stats_of(pc);
+    v.fast_cpu = stats_of(fc);
+    const ReferenceImage ref = reference_rows(g, scene, ref_step);
+    Image hand_img(g.width, g.height);
+    simd_loop::shade(g, scene, cpu_out.data());
+    std::copy(cpu_out.begin(), cpu_out.begin() + std::ptrdiff_t(hand_img.rgb.size()), hand_img.rgb.begin());
+    v.hand_err = compare(hand_img, ref);
+    engine.shade(g, scene, img, po);
+    v.precise_err = compare(img, ref);
+    engine.shade(g, scene, img, fo);
+    v.fast_err = compare(img, ref);
+    return v;
+}
+
+/// The head-to-head table (markdown) and its goal lines.
+std::string vs_hand_table(const std::vector<VsHand>& rows, int W, int H, Table& table) {
+    std::ostringstream md;
+    md << "### clshade against the hand-vectorised loop, alternating in one run (1920x1080)\n\n"
+       << "Each round times one call of each, in turn: the hand-vectorised loop (`baseline/simd_loop.cpp`, "
+          "wall time), then clshade precise and fast (`ShadeStats::kernel_ms`); before each timed call, "
+          "untimed calls of the same method until " << kVsWarmMs << " ms have passed (the other "
+          "method's threads wake). Median (min) over the rounds; ratio = hand / clshade from the medians "
+          "(from the mins in brackets). s = 2000 is not an integer power <= 64: clshade takes its exp/log "
+          "pow, the hand loop std::pow (libmvec). Max rel vs the double reference.\n\n"
+       << "CPU ms = this process's CPU time per call, all threads (the work, which time slicing on a "
+          "loaded machine does not inflate), and its hand/precise ratio.\n\n"
+       << "| s | N | rounds | hand ms | precise ms | fast ms | hand/precise | hand/fast | precise/fast | "
+          "precise Mpl/s | CPU ms hand / precise / fast | CPU hand/precise | max rel hand | max rel precise | "
+          "max rel fast | other load |\n"
+       << "|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|\n";
+    for (const VsHand& v : rows) {
+        auto ms = [](const Stats& st) { return fmt(st.median, 2) + " (" + fmt(st.min, 2) + ")"; };
+        auto ratio = [](const Stats& a, const Stats& b) {
+            return fmt(a.median / b.median, 2) + "x (" + fmt(a.min / b.min, 2) + "x)";
+        };
+        md << "| " << v.s << " | " << v.n << " | " << v.hand.n << " | " << ms(v.hand) << " | " << ms(v.precise)
+           << " | " << ms(v.fast) << " | " << ratio(v.hand, v.precise) << " | " << ratio(v.hand, v.fast) << " | "
+           << ratio(v.precise, v.fast) << " | " << fmt(mpls(W, H, v.n, v.precise.median), 0) << " | "
+           << fmt(v.hand_cpu.median, 1) << " / " << fmt(v.precise_cpu.median, 1) << " / "
+           << fmt(v.fast_cpu.median, 1) << " | " << fmt(v.hand_cpu.median / v.precise_cpu.median, 2) << "x | "
+           << sci(v.hand_err.max_rel) << " | " << sci(v.precise_err.max_rel) << " | " << sci(v.fast_err.max_rel)
+           << " | " << load_pct(v.load) << " |\n";
+        table.add(json{{"section", "vs_hand"}, {"width", W}, {"height", H}, {"shininess", v.s}, {"lights", v.n},
+                       {"hand_ms", to_json(v.hand)}, {"precise_ms", to_json(v.precise)},
+                       {"fast_ms", to_json(v.fast)}, {"hand_cpu_ms", to_json(v.hand_cpu)},
+                       {"precise_cpu_ms", to_json(v.precise_cpu)}, {"fast_cpu_ms", to_json(v.fast_cpu)},
+                       {"hand_over_precise", v.hand.median / v.precise.median},
+                       {"hand_over_fast", v.hand.median / v.fast.median},
+                       {"precise_over_fast", v.precise.median / v.fast.median},
+                       {"hand_error", to_json(v.hand_err)}, {"precise_error", to_json(v.precise_err)},
+                       {"fast_error", to_json(v.fast_err)}, {"foreign_load", v.load}});
+    }
+    // The throughput issue's goals, from this table.
+    auto find = [&](double s, int n) -> const VsHand* {
+        for (const VsHand& v : rows)
+            if (v.s == s && v.n == n) return &v;
+        return nullptr;
+    };
+    md << "\nGoals (medians of this table):\n\n";
+    auto line = [&](const std::string& what, double got, double goal) {
+        md << "- " << what << ": " << fmt(got, 2) << "x (goal >= " << fmt(goal, 2) << "x) "
+           << (got >= goal ? "met" : "**missed**") << "\n";
+    };
+    if (const VsHand* v = find(32, 1)) line("precise at 1 light, over the hand loop", v->hand.median / v->precise.median, 1.5);
+    for (int n : {8, 64, 256})
+        if (const VsHand* v = find(32, n))
+            line("precise at " + std::to_string(n) + " lights, over the hand loop", v->hand.median / v->precise.median, 2.0);
+    for (int n : {8, 64, 256})
+        if (const VsHand* v = find(32, n))
+            line("fast over precise at " + std::to_string(n) + " lights", v->precise.median / v->fast.median, 1.25);
+    for (int n : {8, 64, 256}) {
+        const VsHand *i = find(32, n), *x = find(2000, n);
+        if (i && x)
+            line("precise s = 2000 rate over s = 32 rate at " + std::to_string(n) + " lights",
+                 i->precise.median / x->precise.median, 0.5);
+    }
+    return md.str();
+}
+
 } // namespace
 
 int main(int argc, char** argv) {
@@ -127,7 +267,24 @@ int main(int argc, char** argv) {
     std::string zmm_text;
     std::vector<std::string> zmm_modes = quick ? std::vector<std::string>{"precise", "fast"}
                                                : std::vector<std::string>(std::begin(kModeNames), std::end(kModeNames));
-    json zmm = zmm_check(zmm_modes, zmm_text);
+    bool vs_hand_only = false;
+    std::vector<double> vs_s = {32, 2000};
+    std::vector<int> vs_n = {1, 8, 64, 256};
+    auto list_of = [](const std::string& text) {
+        std::vector<double> v;
+        std::stringstream in(text);
+        for (std::string item; std::getline(in, item, ',');) v.push_back(std::stod(item));
+        return v;
+    };
+    for (std::size_t i = 0; i < args.rest.size(); ++i) {
+        vs_hand_only = vs_hand_only || args.rest[i] == "--vs-hand";
+        if (i + 1 < args.rest.size() && args.rest[i] == "--vs-s") vs_s = list_of(args.rest[i + 1]);
+        if (i + 1 < args.rest.size() && args.rest[i] == "--vs-lights") {
+            vs_n.clear();
+            for (double n : list_of(args.rest[i + 1])) vs_n.push_back(int(n));
+        }
+    }
+    json zmm = vs_hand_only ? json::array() : zmm_check(zmm_modes, zmm_text);
 
     Engine engine;
     const int W = 1920, H = 1080;
@@ -148,6 +305,34 @@ int main(int argc, char** argv) {
     Table table;
     std::ostringstream md;
     md << "<!-- " << env.line() << " -->\n\n";
+
+    // ---------------------------------------------------------------- head to head with the hand loop
+    {
+        std::vector<VsHand> rows;
+        for (double s : vs_s)
+            for (int N : vs_n) {
+                const int rounds = N >= 256 ? 3 : (quick ? 5 : std::max(reps, 7));
+                const int step = quick ? (N <= 8 ? 4 : 30) : ref_row_step(g, N, 2.5e7, 15);
+                VsHand v = vs_hand(engine, g, img, cpu_out, s, N, rounds, step);
+                std::printf("vs hand s=%g N=%d: hand %.2f (min %.2f) precise %.2f (min %.2f) fast %.2f (min %.2f) ms: "
+                            "hand/precise %.2fx, precise/fast %.2fx; CPU ms %.1f / %.1f / %.1f (hand/precise %.2fx, "
+                            "precise/fast %.2fx); max rel hand %.1e precise %.1e fast %.1e; other load %s\n",
+                            s, N, v.hand.median, v.hand.min, v.precise.median, v.precise.min, v.fast.median,
+                            v.fast.min, v.hand.median / v.precise.median, v.precise.median / v.fast.median,
+                            v.hand_cpu.median, v.precise_cpu.median, v.fast_cpu.median,
+                            v.hand_cpu.median / v.precise_cpu.median, v.precise_cpu.median / v.fast_cpu.median,
+                            v.hand_err.max_rel, v.precise_err.max_rel, v.fast_err.max_rel, load_pct(v.load).c_str());
+                std::fflush(stdout);
+                rows.push_back(v);
+            }
+        md << vs_hand_table(rows, W, H, table) << "\n";
+    }
+    if (vs_hand_only) {
+        table.write_csv(args.out + "/throughput_vs_hand.csv", env.line());
+        std::ofstream(args.out + "/throughput_vs_hand.md") << md.str();
+        std::printf("\n%s\nwrote %s/throughput_vs_hand.{csv,md}\n", md.str().c_str(), args.out.c_str());
+        return 0;
+    }
 
     // ---------------------------------------------------------------- main table
     const std::vector<double> shininesses = quick ? std::vector<double>{32} : std::vector<double>{32, 2000};

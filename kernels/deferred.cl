@@ -157,6 +157,7 @@ CLS_INLINE void cls_shade_groups(cls_group* q, const cls_frame* fp, __global con
             acc[h].split.ks = m[h].ks;
         }
 #endif
+        cls_prepare_surfaces(s);
         cls_light_sums(s, acc, &f, dirs, points, spots, areas, tile_mask);
 #if AOV_COUNT > 0
         #pragma unroll

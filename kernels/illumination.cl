@@ -46,21 +46,60 @@ CLS_INLINE cls_surface cls_make_surface(cls_vec3V P, cls_vec3V N, floatV nm, int
         s.z = select(cls_length_rescaled(w2, inv_w, sc), (floatV)0.0f, at_eye);
     }
     s.ndv = cls_dot3(s.n, s.v);
+    floatV ndv2 = s.ndv + s.ndv;
+    s.rv = cls_vec3(fma(ndv2, s.n.x, -s.v.x), fma(ndv2, s.n.y, -s.v.y), fma(ndv2, s.n.z, -s.v.z));
     return s;
 }
 
+/* What the light loop needs of PIXVEC surfaces beyond cls_make_surface, once their
+ * shininess is known: the cosine below which the lobe is exactly 0 (a general shininess
+ * only), and a lit lane's position in every background lane, so that a background
+ * lane (whatever its inputs) never sends the group off the direct path of
+ * cls_add_positional. Call only when some lane is lit. */
+CLS_INLINE void cls_prepare_surfaces(cls_surface* s) {
+    intV all_lit = s[0].lit;
+    #pragma unroll
+    for (int h = 0; h < PIXVEC; ++h) {
+#if HAS_SPECULAR && SPEC_INT == 0
+        s[h].spec_min = cls_spec_skip_below(s[h].shininess);
+#else
+        s[h].spec_min = (floatV)0.0f;
+#endif
+        all_lit &= s[h].lit;
+    }
+    if (ALL(all_lit)) return;
+    /* Rare (image edges, holes): the last group's first lit lane, or an earlier group's. */
+    float px = 0.0f, py = 0.0f, pz = 0.0f;
+    for (int h = 0; h < PIXVEC; ++h) {
+        floatV_lanes x, y, z;
+        intV_lanes l;
+        x.v = s[h].p.x; y.v = s[h].p.y; z.v = s[h].p.z; l.v = s[h].lit;
+        for (int k = VW - 1; k >= 0; --k)
+            if (l.s[k] != 0) { px = x.s[k]; py = y.s[k]; pz = z.s[k]; }
+    }
+    #pragma unroll
+    for (int h = 0; h < PIXVEC; ++h)
+        s[h].p = cls_select3(cls_vec3((floatV)px, (floatV)py, (floatV)pz), s[h].p, s[h].lit);
+}
+
 /* One light's terms (docs/model.md section 2): adds w I max(n.L, 0) and w I spec to the sums,
- * for a unit direction L, weight w = att * spot and colour I = (r, g, b); with split
- * outputs, also to the light's layer `slot` (aov.cl). */
-CLS_INLINE void cls_add_light(const cls_surface* s, cls_vec3V L, floatV w, float r, float g, float b,
-                              float slot, cls_sums* acc) {
-    floatV ndl = cls_dot3(s->n, L);
+ * for the direction L = D * inv_d to the light (D any length, inv_d = 1/|D|; a unit D
+ * with inv_d = 1 for directional lights and the rare path), weight w = att * spot and
+ * colour I = (r, g, b); with split outputs, also to the light's layer `slot` (aov.cl).
+ * L itself is formed only where a formula needs it: n.L = (n.D) inv_d and, for an
+ * integer shininess, R.V = (D . rv) inv_d. `w_finite` (a constant): w is
+ * known to be finite, so a zero specular factor needs no select of its own. */
+CLS_INLINE void cls_add_light(const cls_surface* s, cls_vec3V D, floatV inv_d, floatV w, float r, float g, float b,
+                              float slot, cls_sums* acc, const int w_finite) {
+    floatV nd = cls_dot3(s->n, D);
+    floatV ndl = nd * inv_d;
     /* w may be +Inf (a light at 1e-20): multiply only where the factor is positive. */
-    intV front = MASK(ndl > 0.0f);
+    intV front = MASK(nd > 0.0f);
     floatV a = select((floatV)0.0f, w * ndl, front);
     acc->diffuse = cls_rgb_fma(a, r, g, b, acc->diffuse);
 #if HAS_SPECULAR
 #if SPEC_BLINN
+    cls_vec3V L = cls_scale3(D, inv_d);
     cls_vec3V h = cls_add3(L, s->v);
     floatV h2 = cls_dot3(h, h);
     intV has_h = MASK(h2 > 1e-30f);                 /* L + V = 0: no specular */
@@ -76,25 +115,26 @@ CLS_INLINE void cls_add_light(const cls_surface* s, cls_vec3V L, floatV w, float
     floatV x = (ndl + s->ndv) * inv_h;
     floatV t = 1.0f - x;
 #endif
-    floatV sp = select((floatV)0.0f, cls_spec_pow(x, t, s->shininess), has_h);
+    floatV sp = select((floatV)0.0f, cls_spec_pow(x, t, s->shininess, s->spec_min, front), has_h);
 #else
+    /* R . V = (2 (n.L) n - L) . V = L . rv, rv = 2 (n.V) n - V the mirrored view vector
+     * (set up once per pixel). */
 #if MATH_MODE == CLS_MATH_PRECISE && SPEC_INT == 0
-    /* 1 - R.V = |R - V|^2 / 2, R = 2 (n.L) n - L: no cancellation at shininess 1e6. */
-    floatV two_ndl = ndl + ndl;
-    cls_vec3V e = cls_vec3(fma(two_ndl, s->n.x, -L.x) - s->v.x, fma(two_ndl, s->n.y, -L.y) - s->v.y,
-                           fma(two_ndl, s->n.z, -L.z) - s->v.z); /* R - V, component by component */
+    /* 1 - R.V = |R - V|^2 / 2 = |L - rv|^2 / 2 (the mirror keeps lengths): no cancellation
+     * at shininess 1e6. */
+    cls_vec3V e = cls_sub3(cls_scale3(D, inv_d), s->rv);
     floatV t = 0.5f * cls_dot3(e, e);
     floatV x = 1.0f - t;
 #else
-    floatV ldv = cls_dot3(L, s->v);
     /* Also precise with an integer shininess <= 64: x^s of a rounded cosine is then off
      * by at most ~s ulp (relative 4e-6), within the mode's 1e-5. */
-    floatV x = fma(ndl + ndl, s->ndv, -ldv);
+    floatV x = cls_dot3(D, s->rv) * inv_d;
     floatV t = 1.0f - x;
 #endif
-    floatV sp = cls_spec_pow(x, t, s->shininess);
+    floatV sp = cls_spec_pow(x, t, s->shininess, s->spec_min, front);
 #endif
-    floatV bw = select((floatV)0.0f, w * sp, front & MASK(sp > 0.0f)); /* back-facing: nothing */
+    intV spec_on = w_finite ? front : front & MASK(sp > 0.0f);
+    floatV bw = select((floatV)0.0f, w * sp, spec_on); /* back-facing: nothing */
     acc->specular = cls_rgb_fma(bw, r, g, b, acc->specular);
 #else
     const floatV bw = (floatV)0.0f;
@@ -111,22 +151,76 @@ CLS_INLINE void cls_add_light(const cls_surface* s, cls_vec3V L, floatV w, float
 #define CLS_KIND_SPOT 1
 #define CLS_KIND_AREA 2
 
-/* A point light, spot or area sample: its direction, attenuation and (spot, area) its
- * factor, then its terms. `kind` is a constant. */
-CLS_INLINE void cls_add_positional(const cls_surface* s, __global const cls_pos_light* l,
-                                   const int kind, cls_sums* acc) {
-    cls_vec3V L;
-    floatV w = cls_positional(l, s, &L);
+/* The spot or emitter factor of a light, the shadow, then the light's terms for one
+ * group: D = S - P, inv_d = 1/|D| (unit D and inv_d = 1 from the rare path). */
+CLS_INLINE void cls_add_positional_terms(const cls_surface* s, __global const cls_pos_light* l, const int kind,
+                                         cls_vec3V D, floatV inv_d, floatV w, cls_sums* acc, const int w_finite) {
     if (kind == CLS_KIND_SPOT) {
-        floatV c = cls_spot_factor(l, L);
+        floatV c = cls_spot_factor(l, cls_scale3(D, inv_d));
         w = select((floatV)0.0f, w * c, MASK(c > 0.0f));
     }
     if (kind == CLS_KIND_AREA) {
-        floatV c = cls_emitter_factor(l, L);
+        floatV c = cls_emitter_factor(l, cls_scale3(D, inv_d));
         w = select((floatV)0.0f, w * c, MASK(c > 0.0f));
     }
     w = CLS_SHADOWED(s, l->vis_plane, w); /* vis_j */
-    cls_add_light(s, L, w, l->r, l->g, l->b, l->aov_slot, acc);
+    cls_add_light(s, D, inv_d, w, l->r, l->g, l->b, l->aov_slot, acc, w_finite);
+}
+
+/* LIGHT_PAIRS: the light loops take two records per step (cls_add_positionals), so
+ * that the long dependent chain of one light (|D|^2, 1/sqrt, Newton, the power) overlaps
+ * with the other's without more live pixel state than one step holds. */
+#ifndef LIGHT_PAIRS
+#define LIGHT_PAIRS 1
+#endif
+
+/* Records l[0 .. nl-1] (nl a constant, 1 or 2) of one kind at all PIXVEC groups:
+ * D = S - P and |D|^2 for each, then one test for all of them. In the ordinary case
+ * (every lane's |D|^2 a normal float) 1/|D| and the attenuation follow directly;
+ * otherwise every group takes the rescaling path (cls_positional_rare). `kind` is a
+ * constant. */
+CLS_INLINE void cls_add_positional(const cls_surface* s, __global const cls_pos_light* l, const int kind,
+                                   const int nl, cls_sums* acc) {
+    cls_vec3V D[2][PIXVEC];
+    floatV d2[2][PIXVEC];
+    intV ordinary = cls_ordinary_d2((floatV)1.0f);
+    #pragma unroll
+    for (int i = 0; i < nl; ++i)
+        #pragma unroll
+        for (int h = 0; h < PIXVEC; ++h) {
+            D[i][h] = CLS_HILO_MINUS(l[i].sx, l[i].sy, l[i].sz, l[i].slx, l[i].sly, l[i].slz, s[h].p);
+            d2[i][h] = cls_dot3(D[i][h], D[i][h]);
+            ordinary &= cls_ordinary_d2(d2[i][h]);
+        }
+    if (ALL(ordinary)) {
+        #pragma unroll
+        for (int i = 0; i < nl; ++i)
+            #pragma unroll
+            for (int h = 0; h < PIXVEC; ++h) {
+                floatV inv_d = cls_rsqrt_light(d2[i][h]);
+                floatV w = cls_attenuation(l + i, d2[i][h] * inv_d, d2[i][h], inv_d, 0);
+                cls_add_positional_terms(s + h, l + i, kind, D[i][h], inv_d, w, acc + h, !ATT_GENERAL);
+            }
+    } else {
+        #pragma unroll
+        for (int i = 0; i < nl; ++i)
+            #pragma unroll
+            for (int h = 0; h < PIXVEC; ++h) {
+                cls_vec3V L;
+                floatV w = cls_positional_rare(l + i, s + h, D[i][h], &L);
+                cls_add_positional_terms(s + h, l + i, kind, L, (floatV)1.0f, w, acc + h, 0);
+            }
+    }
+}
+
+/* n records of one kind from `first`, LIGHT_PAIRS at a time. */
+CLS_INLINE void cls_add_positionals(const cls_surface* s, __global const cls_pos_light* first, int n,
+                                    const int kind, cls_sums* acc) {
+    int j = 0;
+#if LIGHT_PAIRS
+    for (; j + 1 < n; j += 2) cls_add_positional(s, first + j, kind, 2, acc);
+#endif
+    for (; j < n; ++j) cls_add_positional(s, first + j, kind, 1, acc);
 }
 
 /* Fog blend factor f(z) (docs/model.md, section 8). */
@@ -186,9 +280,9 @@ CLS_INLINE void cls_light_sums(const cls_surface* s, cls_sums* acc, const cls_fr
         __global const cls_dir_light* l = dirs + j;
         #pragma unroll
         for (int h = 0; h < PIXVEC; ++h)
-            cls_add_light(s + h, cls_vec3((floatV)l->lx, (floatV)l->ly, (floatV)l->lz),
+            cls_add_light(s + h, cls_vec3((floatV)l->lx, (floatV)l->ly, (floatV)l->lz), (floatV)1.0f,
                           CLS_SHADOWED(s + h, l->vis_plane, (floatV)1.0f), l->r, l->g, l->b, l->aov_slot,
-                          acc + h);
+                          acc + h, 1);
     }
 #endif
 #if CULL
@@ -200,32 +294,21 @@ CLS_INLINE void cls_light_sums(const cls_surface* s, cls_sums* acc, const cls_fr
             int bit = 31 - (int)clz(word & (~word + 1u));
             word &= word - 1u;
             int j = (int)(wi * 32u) + bit;
-            if (j < np) {
-                #pragma unroll
-                for (int h = 0; h < PIXVEC; ++h) cls_add_positional(s + h, points + j, CLS_KIND_POINT, acc + h);
-            } else {
-                #pragma unroll
-                for (int h = 0; h < PIXVEC; ++h) cls_add_positional(s + h, spots + (j - np), CLS_KIND_SPOT, acc + h);
-            }
+            if (j < np) cls_add_positional(s, points + j, CLS_KIND_POINT, 1, acc);
+            else cls_add_positional(s, spots + (j - np), CLS_KIND_SPOT, 1, acc);
         }
     }
 #else
     (void)tile_mask;
 #if N_POINT != 0
-    for (int j = 0; j < COUNT_OF(N_POINT, f->n_point); ++j)
-        #pragma unroll
-        for (int h = 0; h < PIXVEC; ++h) cls_add_positional(s + h, points + j, CLS_KIND_POINT, acc + h);
+    cls_add_positionals(s, points, COUNT_OF(N_POINT, f->n_point), CLS_KIND_POINT, acc);
 #endif
 #if N_SPOT != 0
-    for (int j = 0; j < COUNT_OF(N_SPOT, f->n_spot); ++j)
-        #pragma unroll
-        for (int h = 0; h < PIXVEC; ++h) cls_add_positional(s + h, spots + j, CLS_KIND_SPOT, acc + h);
+    cls_add_positionals(s, spots, COUNT_OF(N_SPOT, f->n_spot), CLS_KIND_SPOT, acc);
 #endif
 #endif
 #if N_AREA != 0
-    for (int j = 0; j < COUNT_OF(N_AREA, f->n_area); ++j)
-        #pragma unroll
-        for (int h = 0; h < PIXVEC; ++h) cls_add_positional(s + h, areas + j, CLS_KIND_AREA, acc + h);
+    cls_add_positionals(s, areas, COUNT_OF(N_AREA, f->n_area), CLS_KIND_AREA, acc);
 #endif
 }
 

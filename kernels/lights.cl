@@ -14,8 +14,10 @@ typedef struct {
     cls_vec3V n;        /* unit normal */
     cls_vec3V v;        /* unit vector to the eye */
     floatV ndv;         /* n . V */
+    cls_vec3V rv;       /* V mirrored about n, 2 (n.V) n - V: R . V = L . rv (cls_add_light) */
     floatV z;           /* distance to the eye (fog) */
     floatV shininess;
+    floatV spec_min;    /* cosines below this give x^s = 0 exactly (cls_spec_skip_below) */
     intV lit;           /* lanes that are shaded (not background) */
 #if HAS_SHADOWS
     __global const uchar* vis; /* the visibility input at this group's first pixel (shadow.cl) */
@@ -66,20 +68,19 @@ CLS_INLINE floatV cls_attenuation(__global const cls_pos_light* l, floatV d, flo
     return att;
 }
 
-/* Direction L and attenuation of a positional light. Fast path for the ordinary case;
- * when any lit lane has |S-P|^2 outside the normal float range (a light at 1e-20 or
- * 1e20), the robust normalisation (mathlib.cl) rescales S - P first. S = P exactly
- * (the light on the point) gives weight 0. */
-CLS_INLINE floatV cls_positional(__global const cls_pos_light* l, const cls_surface* s, cls_vec3V* L) {
-    cls_vec3V D = CLS_HILO_MINUS(l->sx, l->sy, l->sz, l->slx, l->sly, l->slz, s->p);
-    floatV d2 = cls_dot3(D, D);
-    intV ordinary = MASK(d2 >= FLT_MIN_NORMAL && d2 <= FLT_BIG);
-    if (ALL(ordinary | ~s->lit)) {
-        floatV inv_d = cls_rsqrt(d2);
-        *L = cls_scale3(D, inv_d);
-        return cls_attenuation(l, d2 * inv_d, d2, inv_d, 0);
-    }
-    /* Rare: rescale D so that its largest component is in [1, 4). */
+/* The direct path of a positional light (cls_add_positional) takes every lane of a
+ * group whose |S-P|^2 is a normal float; then 1/d <= 2^63 and, for 1/d^2 attenuation,
+ * w <= 2^126 stays finite. Background lanes carry a lit lane's position
+ * (cls_prepare_surfaces), so they never send a group off this path. */
+CLS_INLINE intV cls_ordinary_d2(floatV d2) { return MASK(d2 >= FLT_MIN_NORMAL && d2 <= FLT_BIG); }
+
+/* The rare path of a positional light: when any lane has |D|^2 = |S-P|^2 outside the
+ * normal float range (a light at 1e-20 or 1e20), the robust normalisation (mathlib.cl)
+ * rescales D first. Unit direction in *L, attenuation returned; S = P exactly (the
+ * light on the point) gives weight 0. */
+CLS_INLINE floatV cls_positional_rare(__global const cls_pos_light* l, const cls_surface* s, cls_vec3V D,
+                                      cls_vec3V* L) {
+    /* Rescale D so that its largest component is in [1, 4). */
     floatV m = cls_max_abs3(D);
     floatV sc, s2, inv_s;
     cls_vec3V u = cls_unit(cls_rescaled(D, m, &sc), &s2, &inv_s);

@@ -76,6 +76,18 @@ CLS_INLINE floatV cls_rsqrt(floatV x) { return 1.0f / sqrt(x); }
 CLS_INLINE floatV cls_recip(floatV x) { return 1.0f / x; }
 #endif
 
+/* 1/sqrt(x) for a light's distance in cls_add_positional's direct path. Fast mode with
+ * an integer shininess <= 32 (or no specular) takes AVX-512's 14-bit estimate alone:
+ * |rel. error| < 2^-14, so 1/d^2 is within 1.3e-4 and x^s of the cosine within
+ * s 2^-14 <= 2e-3, inside the mode's 5e-3 (docs/model.md); a larger or general
+ * shininess, where the error grows with s, keeps the Newton step (cls_rsqrt). */
+#if MATH_MODE == CLS_MATH_FAST && VW == 16 && defined(__AVX512F__) && defined(__clang__) && \
+    (!HAS_SPECULAR || (SPEC_INT > 0 && SPEC_INT <= 32))
+CLS_INLINE floatV cls_rsqrt_light(floatV x) { return __builtin_ia32_rsqrt14ps512_mask(x, (floatV)0.0f, (ushort)0xffff); }
+#else
+CLS_INLINE floatV cls_rsqrt_light(floatV x) { return cls_rsqrt(x); }
+#endif
+
 /* Robust normalisation, the one way every direction is made unit (normal, view, light).
  * Vectors whose largest |component| m lies in [CLS_DIRECT_MIN, CLS_DIRECT_MAX] in every
  * lit lane are normalised directly: their squared length is then a normal float, and
@@ -205,13 +217,44 @@ CLS_INLINE floatV cls_pow_cos(floatV x, floatV t, floatV s) {
     return select(r, (floatV)1.0f, zero_s);
 }
 
-/* The specular lobe x^s. With one material whose shininess is a small integer
- * (SPEC_INT = s, 1..64) the host compiles s in and x^s is a chain of at most 11
- * multiplications (binary powering): relative error <= (2 log2(s)) ulp, about s times
- * cheaper to tolerate than to compute exp(s ln x); otherwise cls_pow_cos. */
-CLS_INLINE floatV cls_spec_pow(floatV x, floatV t, floatV s) {
+/* ln(1 - t) for x = 1 - t >= sqrt(1/2): cls_log1m's own path there (e = 0, f = -t),
+ * the same operations, so the same bits. */
+CLS_INLINE floatV cls_log1m_near1(floatV t) {
+    floatV f = -t;
+    floatV z = f * f;
+    floatV p = 7.0376836292e-2f;
+    p = fma(p, f, -1.1514610310e-1f);
+    p = fma(p, f, 1.1676998740e-1f);
+    p = fma(p, f, -1.2420140846e-1f);
+    p = fma(p, f, 1.4249322787e-1f);
+    p = fma(p, f, -1.6668057665e-1f);
+    p = fma(p, f, 2.0000714765e-1f);
+    p = fma(p, f, -2.4999993993e-1f);
+    p = fma(p, f, 3.3333331174e-1f);
+    floatV y = f * z * p;
+    y = fma(-0.5f, z, y);
+    return f + y;
+}
+
+/* The cosine below which x^s is exactly 0 in cls_pow_cos (its exp flushes e^y to 0 for
+ * y < -87.33): x < e^(-88/s) gives s ln x < -88, with a margin far beyond the log's
+ * rounding. Shininess 0 (x^0 = 1 everywhere): -2, below every cosine. Once per pixel. */
+CLS_INLINE floatV cls_spec_skip_below(floatV s) {
+    floatV s_pos = max(s, 1e-30f);
+    return select(cls_exp_neg(-88.0f / s_pos), (floatV)-2.0f, MASK(s == 0.0f));
+}
+
+/* The specular lobe x^s, for the lanes `on` (others get any finite value or 0). With one
+ * material whose shininess is a small integer (SPEC_INT = s, 1..64) the host compiles s
+ * in and x^s is a chain of at most 11 multiplications (binary powering): relative error
+ * <= (2 log2(s)) ulp, about s times cheaper to tolerate than to compute exp(s ln x).
+ * Otherwise cls_pow_cos, where some lane needs it: a lane with x <= x_min
+ * (cls_spec_skip_below) is exactly 0, and a narrow lobe (s = 2000: x > 0.957) leaves most
+ * groups of pixels with no lane to compute; where every such lane has x >= sqrt(1/2),
+ * the log takes its near-1 path alone. */
+CLS_INLINE floatV cls_spec_pow(floatV x, floatV t, floatV s, floatV x_min, intV on) {
 #if SPEC_INT > 0
-    (void)t; (void)s;
+    (void)t; (void)s; (void)x_min; (void)on;
     floatV base = max(x, 0.0f), result = (floatV)1.0f;
 #pragma unroll
     for (int e = SPEC_INT; e > 0; e >>= 1) {      /* SPEC_INT is a constant */
@@ -220,7 +263,13 @@ CLS_INLINE floatV cls_spec_pow(floatV x, floatV t, floatV s) {
     }
     return result;
 #else
-    return cls_pow_cos(x, t, s);
+    intV need = on & MASK(x > x_min);
+    if (!ANY(need)) return (floatV)0.0f;
+#if MATH_MODE == CLS_MATH_PRECISE
+    if (ALL(~need | MASK(x >= SQRT_HALF)))
+        return select((floatV)0.0f, cls_exp_neg(s * cls_log1m_near1(t)), need);
+#endif
+    return select((floatV)0.0f, cls_pow_cos(x, t, s), need);
 #endif
 }
 

@@ -3,7 +3,6 @@
 
 #include <array>
 #include <cmath>
-#include <stdexcept>
 #include <utility>
 #include <cstddef>
 #include <vector>
@@ -54,12 +53,35 @@ void row_light_n(std::size_t W, const float* __restrict Px, const float* __restr
     }
 }
 
+// The same loop for a shininess that is not a small integer: std::pow, which GCC
+// vectorises under -ffast-math with glibc's libmvec (_ZGVeN16vv_powf).
+void row_light_pow(std::size_t W, const float* __restrict Px, const float* __restrict Py, const float* __restrict Pz,
+                   const float* __restrict ux, const float* __restrict uy, const float* __restrict uz,
+                   const float* __restrict vx, const float* __restrict vy, const float* __restrict vz,
+                   const float* __restrict ndv, float Sx, float Sy, float Sz, float cr, float cg, float cb,
+                   float s, float* __restrict dr, float* __restrict dg, float* __restrict db,
+                   float* __restrict sr, float* __restrict sg, float* __restrict sb) {
+#pragma omp simd
+    for (std::size_t x = 0; x < W; ++x) {
+        const float Lx = Sx - Px[x], Ly = Sy - Py[x], Lz = Sz - Pz[x];
+        const float rd = 1.0f / std::sqrt(Lx * Lx + Ly * Ly + Lz * Lz);
+        const float ndl = (ux[x] * Lx + uy[x] * Ly + uz[x] * Lz) * rd;
+        const float ldv = (vx[x] * Lx + vy[x] * Ly + vz[x] * Lz) * rd;
+        const float rdv = 2.0f * ndl * ndv[x] - ldv;
+        const float p = rdv > 0.0f ? std::pow(rdv, s) : 0.0f;
+        const float att = ndl > 0.0f ? rd * rd : 0.0f;
+        const float d = att * ndl, sp = att * p;
+        dr[x] += cr * d, dg[x] += cg * d, db[x] += cb * d;
+        sr[x] += cr * sp, sg[x] += cg * sp, sb[x] += cb * sp;
+    }
+}
+
 template <std::size_t... I>
 constexpr std::array<RowLight, sizeof...(I)> row_light_table(std::index_sequence<I...>) {
     return {&row_light_n<int(I)>...};
 }
 
-constexpr auto kRowLight = row_light_table(std::make_index_sequence<17>{});
+constexpr auto kRowLight = row_light_table(std::make_index_sequence<8>{});
 
 int bit_count(unsigned s) {
     int n = 0;
@@ -84,8 +106,11 @@ void shade(const GBuffer& g, const Scene& scene, float* out) {
     const float ksr = float(m.ks.x), ksg = float(m.ks.y), ksb = float(m.ks.z);
     const float bgr = float(scene.background.x), bgg = float(scene.background.y), bgb = float(scene.background.z);
     const float ex = float(scene.eye.x), ey = float(scene.eye.y), ez = float(scene.eye.z);
-    const unsigned s = unsigned(std::lround(m.shininess));
-    if (s >= (1u << 16)) throw std::invalid_argument("simd_loop: shininess above 65535");
+    // An integer shininess up to 64 by repeated squaring (the rule clshade's own
+    // specialisation uses), any other with std::pow.
+    const bool int_pow = m.shininess >= 0 && m.shininess <= 64 && m.shininess == std::floor(m.shininess);
+    const unsigned s = int_pow ? unsigned(m.shininess) : 0u;
+    const float s_pow = float(m.shininess);
     const RowLight row_light = kRowLight[std::size_t(bit_count(s))];
     const int W = g.width, H = g.height, nl = int(lx.size());
     const float *px = g.px.data(), *py = g.py.data(), *pz = g.pz.data();
@@ -122,10 +147,15 @@ void shade(const GBuffer& g, const Scene& scene, float* out) {
                 ndv[x] = ux[x] * vx[x] + uy[x] * vy[x] + uz[x] * vz[x];
                 dr[x] = dg[x] = db[x] = sr[x] = sg[x] = sb[x] = 0.0f;
             }
-            for (int j = 0; j < nl; ++j)
-                row_light(std::size_t(W), Px, Py, Pz, ux, uy, uz, vx, vy, vz, ndv, lx[std::size_t(j)],
-                          ly[std::size_t(j)], lz[std::size_t(j)], lr[std::size_t(j)], lg[std::size_t(j)],
-                          lb[std::size_t(j)], s, dr, dg, db, sr, sg, sb);
+            for (int j = 0; j < nl; ++j) {
+                const std::size_t k = std::size_t(j);
+                if (int_pow)
+                    row_light(std::size_t(W), Px, Py, Pz, ux, uy, uz, vx, vy, vz, ndv, lx[k], ly[k], lz[k], lr[k],
+                              lg[k], lb[k], s, dr, dg, db, sr, sg, sb);
+                else
+                    row_light_pow(std::size_t(W), Px, Py, Pz, ux, uy, uz, vx, vy, vz, ndv, lx[k], ly[k], lz[k],
+                                  lr[k], lg[k], lb[k], s_pow, dr, dg, db, sr, sg, sb);
+            }
             float* __restrict rgb = out + 3 * o;
 #pragma omp simd
             for (int x = 0; x < W; ++x) {
