@@ -570,8 +570,8 @@ int main(int argc, char** argv) {
         md << "\n### Scaling with light count (1920x1080, s = 32)\n\n"
            << "Marginal = (t(N) - t(previous N)) / (W H (N - previous N)): the cost of one more "
               "pixel-light; fit = least squares t = a + b N over all N.\n\n"
-           << "| N | precise ms (min) | precise Mpl/s | precise marginal | fast ms (min) | fast Mpl/s | fast marginal | other load |\n"
-           << "|---|---|---|---|---|---|---|---|\n";
+           << "| N | precise ms (min) | precise Mpl/s | precise marginal | fast ms (min) | fast Mpl/s | fast marginal | hand-vectorised ms (min) | hand Mpl/s | hand/precise | other load |\n"
+           << "|---|---|---|---|---|---|---|---|---|---|---|\n";
         std::map<std::string, std::vector<double>> tms;
         std::map<std::string, std::vector<double>> tmin, tload;
         for (int n : ns) {
@@ -592,6 +592,18 @@ int main(int argc, char** argv) {
                             t.kernel.min, mpls(W, H, n, t.kernel.median));
                 std::fflush(stdout);
             }
+            // The hand-vectorised loop at the same N, in the same run.
+            const double est = n * 0.85 + 4; // ~ms
+            const int r = quick ? 3 : (est > 1000 ? 3 : reps);
+            Stats hand = time_fn([&] { simd_loop::shade(g, scene, cpu_out.data()); }, 1, r);
+            tms["hand"].push_back(hand.median);
+            tmin["hand"].push_back(hand.min);
+            tload["hand"].push_back(hand.foreign);
+            table.add(json{{"section", "scale_lights"}, {"width", W}, {"height", H}, {"lights", n},
+                           {"mode", "hand-vectorised"}, {"ms", to_json(hand)}, {"mpls", mpls(W, H, n, hand.median)}});
+            std::printf("N=%4d hand    %9.2f ms (min %.2f) %6.0f Mpl/s\n", n, hand.median, hand.min,
+                        mpls(W, H, n, hand.median));
+            std::fflush(stdout);
         }
         auto marginal = [&](const std::string& m, std::size_t i) -> std::string {
             if (i == 0) return "-";
@@ -615,24 +627,30 @@ int main(int argc, char** argv) {
                << fmt(mpls(W, H, ns[i], tms["precise"][i]), 0) << " | " << marginal("precise", i) << " | "
                << fmt(tms["fast"][i], 2) << " (" << fmt(tmin["fast"][i], 2) << ") | "
                << fmt(mpls(W, H, ns[i], tms["fast"][i]), 0) << " | " << marginal("fast", i) << " | "
-               << load_pct(std::max(tload["precise"][i], tload["fast"][i])) << " |\n";
+               << fmt(tms["hand"][i], 2) << " (" << fmt(tmin["hand"][i], 2) << ") | "
+               << fmt(mpls(W, H, ns[i], tms["hand"][i]), 0) << " | " << fmt(tms["hand"][i] / tms["precise"][i], 2)
+               << "x | " << load_pct(std::max({tload["precise"][i], tload["fast"][i], tload["hand"][i]})) << " |\n";
         {
             std::ofstream dat(args.out + "/throughput_lights.dat");
-            dat << "# N precise_ms fast_ms precise_mpls fast_mpls (1920x1080, kernel medians)\n";
+            dat << "# N precise_ms fast_ms precise_mpls fast_mpls hand_ms hand_mpls (1920x1080, kernel medians; "
+                   "hand = baseline/simd_loop.cpp wall medians, same run)\n";
             for (std::size_t i = 0; i < ns.size(); ++i)
                 dat << ns[i] << " " << tms["precise"][i] << " " << tms["fast"][i] << " "
-                    << mpls(W, H, ns[i], tms["precise"][i]) << " " << mpls(W, H, ns[i], tms["fast"][i]) << "\n";
+                    << mpls(W, H, ns[i], tms["precise"][i]) << " " << mpls(W, H, ns[i], tms["fast"][i]) << " "
+                    << tms["hand"][i] << " " << mpls(W, H, ns[i], tms["hand"][i]) << "\n";
             std::ofstream gp(args.out + "/throughput.gp");
             gp << "# gnuplot throughput.gp (run in the results directory): scaling with light count\n"
                << "set terminal pngcairo size 1100,700 font 'Sans,10'\nset output 'throughput_scaling.png'\n"
                << "set logscale x 2\nset logscale y\nset grid\nset key left top\n"
                << "set xlabel 'point lights N (1920x1080, LCG workload, s = 32)'\n"
                << "set ylabel 'kernel ms per frame (median)'\nset y2label 'Mpl/s'\nset y2tics\nset ytics nomirror\n"
-               << "set title 'clshade: time and throughput against light count' noenhanced\n"
+               << "set title 'clshade and the hand-vectorised loop: time and throughput against light count' noenhanced\n"
                << "plot 'throughput_lights.dat' using 1:2 with linespoints pt 7 title 'precise ms', "
                << "'' using 1:3 with linespoints pt 5 title 'fast ms', "
+               << "'' using 1:6 with linespoints pt 9 title 'hand-vectorised C++ ms', "
                << "'' using 1:4 axes x1y2 with lines dt 2 title 'precise Mpl/s', "
-               << "'' using 1:5 axes x1y2 with lines dt 3 title 'fast Mpl/s'\n";
+               << "'' using 1:5 axes x1y2 with lines dt 3 title 'fast Mpl/s', "
+               << "'' using 1:7 axes x1y2 with lines dt 4 title 'hand-vectorised Mpl/s'\n";
         }
         if (!run_capture("command -v gnuplot").empty())
             run_capture("cd '" + args.out + "' && gnuplot throughput.gp 2>&1");

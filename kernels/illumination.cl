@@ -167,60 +167,36 @@ CLS_INLINE void cls_add_positional_terms(const cls_surface* s, __global const cl
     cls_add_light(s, D, inv_d, w, l->r, l->g, l->b, l->aov_slot, acc, w_finite);
 }
 
-/* LIGHT_PAIRS: the light loops take two records per step (cls_add_positionals), so
- * that the long dependent chain of one light (|D|^2, 1/sqrt, Newton, the power) overlaps
- * with the other's without more live pixel state than one step holds. */
-#ifndef LIGHT_PAIRS
-#define LIGHT_PAIRS 1
-#endif
-
-/* Records l[0 .. nl-1] (nl a constant, 1 or 2) of one kind at all PIXVEC groups:
- * D = S - P and |D|^2 for each, then one test for all of them. In the ordinary case
- * (every lane's |D|^2 a normal float) 1/|D| and the attenuation follow directly;
- * otherwise every group takes the rescaling path (cls_positional_rare). `kind` is a
- * constant. */
+/* A point light, spot or area sample at all PIXVEC groups: D = S - P and |D|^2 for
+ * each, then one test for all of them. In the ordinary case (every lane's |D|^2 a
+ * normal float) 1/|D| and the attenuation follow directly; otherwise every group takes
+ * the rescaling path (cls_positional_rare). `kind` is a constant. */
 CLS_INLINE void cls_add_positional(const cls_surface* s, __global const cls_pos_light* l, const int kind,
-                                   const int nl, cls_sums* acc) {
-    cls_vec3V D[2][PIXVEC];
-    floatV d2[2][PIXVEC];
+                                   cls_sums* acc) {
+    cls_vec3V D[PIXVEC];
+    floatV d2[PIXVEC];
     intV ordinary = cls_ordinary_d2((floatV)1.0f);
     #pragma unroll
-    for (int i = 0; i < nl; ++i)
-        #pragma unroll
-        for (int h = 0; h < PIXVEC; ++h) {
-            D[i][h] = CLS_HILO_MINUS(l[i].sx, l[i].sy, l[i].sz, l[i].slx, l[i].sly, l[i].slz, s[h].p);
-            d2[i][h] = cls_dot3(D[i][h], D[i][h]);
-            ordinary &= cls_ordinary_d2(d2[i][h]);
-        }
+    for (int h = 0; h < PIXVEC; ++h) {
+        D[h] = CLS_HILO_MINUS(l->sx, l->sy, l->sz, l->slx, l->sly, l->slz, s[h].p);
+        d2[h] = cls_dot3(D[h], D[h]);
+        ordinary &= cls_ordinary_d2(d2[h]);
+    }
     if (ALL(ordinary)) {
         #pragma unroll
-        for (int i = 0; i < nl; ++i)
-            #pragma unroll
-            for (int h = 0; h < PIXVEC; ++h) {
-                floatV inv_d = cls_rsqrt_light(d2[i][h]);
-                floatV w = cls_attenuation(l + i, d2[i][h] * inv_d, d2[i][h], inv_d, 0);
-                cls_add_positional_terms(s + h, l + i, kind, D[i][h], inv_d, w, acc + h, !ATT_GENERAL);
-            }
+        for (int h = 0; h < PIXVEC; ++h) {
+            floatV inv_d = cls_rsqrt_light(d2[h]);
+            floatV w = cls_attenuation(l, d2[h] * inv_d, d2[h], inv_d, 0);
+            cls_add_positional_terms(s + h, l, kind, D[h], inv_d, w, acc + h, !ATT_GENERAL);
+        }
     } else {
         #pragma unroll
-        for (int i = 0; i < nl; ++i)
-            #pragma unroll
-            for (int h = 0; h < PIXVEC; ++h) {
-                cls_vec3V L;
-                floatV w = cls_positional_rare(l + i, s + h, D[i][h], &L);
-                cls_add_positional_terms(s + h, l + i, kind, L, (floatV)1.0f, w, acc + h, 0);
-            }
+        for (int h = 0; h < PIXVEC; ++h) {
+            cls_vec3V L;
+            floatV w = cls_positional_rare(l, s + h, D[h], &L);
+            cls_add_positional_terms(s + h, l, kind, L, (floatV)1.0f, w, acc + h, 0);
+        }
     }
-}
-
-/* n records of one kind from `first`, LIGHT_PAIRS at a time. */
-CLS_INLINE void cls_add_positionals(const cls_surface* s, __global const cls_pos_light* first, int n,
-                                    const int kind, cls_sums* acc) {
-    int j = 0;
-#if LIGHT_PAIRS
-    for (; j + 1 < n; j += 2) cls_add_positional(s, first + j, kind, 2, acc);
-#endif
-    for (; j < n; ++j) cls_add_positional(s, first + j, kind, 1, acc);
 }
 
 /* Fog blend factor f(z) (docs/model.md, section 8). */
@@ -294,21 +270,21 @@ CLS_INLINE void cls_light_sums(const cls_surface* s, cls_sums* acc, const cls_fr
             int bit = 31 - (int)clz(word & (~word + 1u));
             word &= word - 1u;
             int j = (int)(wi * 32u) + bit;
-            if (j < np) cls_add_positional(s, points + j, CLS_KIND_POINT, 1, acc);
-            else cls_add_positional(s, spots + (j - np), CLS_KIND_SPOT, 1, acc);
+            if (j < np) cls_add_positional(s, points + j, CLS_KIND_POINT, acc);
+            else cls_add_positional(s, spots + (j - np), CLS_KIND_SPOT, acc);
         }
     }
 #else
     (void)tile_mask;
 #if N_POINT != 0
-    cls_add_positionals(s, points, COUNT_OF(N_POINT, f->n_point), CLS_KIND_POINT, acc);
+    for (int j = 0; j < COUNT_OF(N_POINT, f->n_point); ++j) cls_add_positional(s, points + j, CLS_KIND_POINT, acc);
 #endif
 #if N_SPOT != 0
-    cls_add_positionals(s, spots, COUNT_OF(N_SPOT, f->n_spot), CLS_KIND_SPOT, acc);
+    for (int j = 0; j < COUNT_OF(N_SPOT, f->n_spot); ++j) cls_add_positional(s, spots + j, CLS_KIND_SPOT, acc);
 #endif
 #endif
 #if N_AREA != 0
-    cls_add_positionals(s, areas, COUNT_OF(N_AREA, f->n_area), CLS_KIND_AREA, acc);
+    for (int j = 0; j < COUNT_OF(N_AREA, f->n_area); ++j) cls_add_positional(s, areas + j, CLS_KIND_AREA, acc);
 #endif
 }
 

@@ -11,6 +11,12 @@ namespace clshade::detail {
 
 namespace {
 
+/// Groups of 16 pixels per work-item on a CPU device (AVX-512): three independent chains
+/// for the out-of-order core through each light's long dependent sequence (|D|^2, 1/sqrt,
+/// its Newton step, the power). Measured at 1080p against two (README, Throughput):
+/// 107.6 against 117.8 ms at 256 lights, 5.6 against 6.0 ms at 8.
+constexpr int kPixvecCpu = 3;
+
 /// Whether some light of the scene is shadowed (its points then need shadow rays).
 bool any_shadowed(const Scene& scene) {
     for (std::size_t i = 0; i < scene.lights.size(); ++i)
@@ -147,7 +153,7 @@ FrameInputs Dispatcher::facet_inputs(const Mesh& mesh, const Scene& scene, const
     // The facet program: compiled as the vertex program would be, without a uniform material.
     Packed pk = pack(scene, o, SurfaceTraits{false, true, false, 0, false});
     pk.features.vw = vector_width_;
-    pk.features.pixvec = vector_width_ >= 16 ? 2 : 1;
+    pk.features.pixvec = vector_width_ >= 16 ? kPixvecCpu : 1;
     const ProgramCache::Lookup look = cache_.get(pk.features);
     st.build_ms += look.build_ms;
 
@@ -225,7 +231,7 @@ Packed Dispatcher::plan(const FrameInputs& in, const Scene& scene, const ShadeOp
     s.allow_cull = in.allow_cull;
     Packed pk = pack(scene, o, s, in.origin);
     pk.features.vw = vector_width_;
-    pk.features.pixvec = vector_width_ >= 16 ? 2 : 1;
+    pk.features.pixvec = vector_width_ >= 16 ? kPixvecCpu : 1;
     cls_frame& f = pk.records.frame;
     f.width = cls_uint(in.width);
     f.height = cls_uint(in.height);
