@@ -1,6 +1,6 @@
 #!/usr/bin/env python3
 """Copies the latest benchmark tables (bench/results/*.md) into README.md between its
-<!-- throughput/precision/specialise:begin/end --> markers, with the numbers the prose
+<!-- throughput/vs_hand/precision/specialise:begin/end --> markers, with the numbers the prose
 quotes read from the same tables. Run after bench/run_all.sh:
 
     python3 bench/readme_tables.py [RESULTS_DIR] [README]
@@ -69,6 +69,8 @@ lines = [
     "| Halide 14 JIT with its fast_pow (the issue's table) | 1082 | 1167 | |",
     "| GLM + OpenMP, -march=native, 2 threads, measured in the same run | %s |"
     % " | ".join("%.0f" % mpl(n, first(cmp[str(n)][2])) for n in (8, 64, 256)),
+    "| hand-vectorised C++ (`bench/baseline/simd_loop.cpp`, all zmm), 2 threads, same run | %s |"
+    % " | ".join("%.0f" % mpl(n, first(cmp[str(n)][3])) for n in (8, 64, 256)),
 ]
 for mode in ("precise", "native", "fast", "half", "oct16"):
     r8, r64, r256 = (get[("32", str(n), mode)] for n in (8, 64, 256))
@@ -109,6 +111,15 @@ lines.append(
        get[("2000", "64", "precise")][6], cmp["8"][7], cmp["64"][7], cmp["256"][7]))
 text = readme.read_text()
 text = replace(text, "throughput", "\n".join(lines) + "\n")
+
+# The head-to-head table against the hand-vectorised loop: from the full run's
+# throughput.md, or from a `bench_throughput --vs-hand` run (throughput_vs_hand.md).
+vs_src = thr if "| s | N | rounds |" in thr else (results / "throughput_vs_hand.md").read_text()
+env = re.search(r"^<!-- (.*) -->$", vs_src, flags=re.M)
+i = vs_src.index("| s | N | rounds |")
+j = vs_src.index("\n\n", vs_src.index("Goals (medians of this table):") + 32)
+text = replace(text, "vs_hand",
+               ("Measured (%s):\n\n" % env.group(1) if env else "") + vs_src[i:j].rstrip() + "\n")
 
 prec = (results / "precision.md").read_text()
 text = replace(text, "precision", block(prec, "| scene | mode |") + "\n")
