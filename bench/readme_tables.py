@@ -69,9 +69,13 @@ lines = [
     "| Halide 14 JIT with its fast_pow (the issue's table) | 1082 | 1167 | |",
     "| GLM + OpenMP, -march=native, 2 threads, measured in the same run | %s |"
     % " | ".join("%.0f" % mpl(n, first(cmp[str(n)][2])) for n in (8, 64, 256)),
-    "| hand-vectorised C++ (`bench/baseline/simd_loop.cpp`, all zmm), 2 threads, same run | %s |"
-    % " | ".join("%.0f" % mpl(n, first(cmp[str(n)][3])) for n in (8, 64, 256)),
 ]
+# The hand-vectorised loop's column, where the results have it.
+cmp_head = [c.strip() for c in thr[thr.index("| N | OpenMP+GLM generic"):].split("\n")[0].strip().strip("|").split("|")]
+if "hand-vectorised ms (min)" in cmp_head:
+    k = cmp_head.index("hand-vectorised ms (min)")
+    lines.append("| hand-vectorised C++ (`bench/baseline/simd_loop.cpp`, all zmm), 2 threads, same run | %s |"
+                 % " | ".join("%.0f" % mpl(n, first(cmp[str(n)][k])) for n in (8, 64, 256)))
 for mode in ("precise", "native", "fast", "half", "oct16"):
     r8, r64, r256 = (get[("32", str(n), mode)] for n in (8, 64, 256))
     lines.append("| **clshade `%s`** (kernel; max rel error at 64 lights %s, max sRGB8 diff %s) | %s | %s | %s |"
