@@ -52,3 +52,8 @@ if(TARGET bench_throughput)
     target_compile_definitions(bench_throughput PRIVATE "CLSHADE_BENCH_NATIVE_FLAGS=\"(none: -march=native unsupported)\"")
   endif()
 endif()
+
+# bench_outputs' store probe runs its own OpenCL kernel on the engine's device.
+if(TARGET bench_outputs)
+  target_link_libraries(bench_outputs PRIVATE OpenCL::OpenCL)
+endif()

@@ -9,7 +9,9 @@
 // OpenImageIO alone: read every channel of the input, write an output of the same
 // channels, type and codec (no shading). Goal: batch >= 0.9 x floor.
 // AOVs: kernel ms at 1080p, 8 point lights, beauty alone vs diffuse + specular + 8
-// per-light layers (goal: within 1.5x).
+// per-light layers (goal: within 1.5x), the layers in float and in half
+// (AovRequest::half), beside a pure-store probe of the same bytes (StoreProbe) and the
+// floor it gives.
 //
 //   bench_outputs [--quick] [--out DIR] [--alpha] [--aov-only]
 //   (--alpha: inputs carry an A channel; --aov-only: the kernel comparison alone)
@@ -22,6 +24,7 @@
 #include <clshade/output.hpp>
 
 #include "bench_util.hpp"
+#include "engine/opencl.hpp"
 
 using namespace clshade;
 using namespace clshade::bench;
@@ -104,6 +107,109 @@ double pipelined_seconds(const std::vector<std::string>& inputs, Read&& read, Wo
     return ms_since(t0) / 1e3;
 }
 
+/// A pure-store probe on the engine's device (the same PoCL threads and streaming
+/// stores as the shading kernel, its dispatch shape: one work-item per 32 runs of
+/// 2 x 16 pixels): reads the six position and normal planes, writes an RGB float image
+/// and `layers` more RGB layers (float, or half bits), no shading. Its time is what
+/// those bytes cost on this machine now.
+class StoreProbe {
+public:
+    StoreProbe(const DeviceInfo& device, const GBuffer& g, int max_layers) : npix_(g.pixel_count()) {
+        std::vector<cl::Platform> platforms;
+        cl::Platform::get(&platforms);
+        for (cl::Platform& p : platforms) {
+            std::vector<cl::Device> ds;
+            p.getDevices(CL_DEVICE_TYPE_ALL, &ds);
+            for (cl::Device& d : ds)
+                if (d.getInfo<CL_DEVICE_NAME>() == device.name && device_() == nullptr) device_ = d;
+        }
+        if (device_() == nullptr) throw std::runtime_error("store probe: no device " + device.name);
+        ctx_ = cl::Context(device_);
+        queue_ = cl::CommandQueue(ctx_, device_, CL_QUEUE_PROFILING_ENABLE);
+        const float* planes[6] = {g.px.data(), g.py.data(), g.pz.data(), g.nx.data(), g.ny.data(), g.nz.data()};
+        for (int c = 0; c < 6; ++c)
+            in_[c] = cl::Buffer(ctx_, CL_MEM_READ_ONLY | CL_MEM_USE_HOST_PTR, padded_pixels(npix_) * 4,
+                                const_cast<float*>(planes[c]));
+        out_.resize(3 * padded_pixels(npix_));
+        stride_ = (3 * padded_pixels(npix_) + 15) / 16 * 16; // the engine's stride (64 bytes)
+        aov_.resize(stride_ * std::size_t(max_layers));
+        out_b_ = cl::Buffer(ctx_, CL_MEM_WRITE_ONLY | CL_MEM_USE_HOST_PTR, out_.size() * 4, out_.data());
+        aov_b_ = cl::Buffer(ctx_, CL_MEM_WRITE_ONLY | CL_MEM_USE_HOST_PTR, aov_.size() * 4, aov_.data());
+    }
+
+    /// Kernel ms of one run writing `layers` layers besides the image.
+    double run(int layers, bool half) {
+        const std::string key = std::to_string(layers) + (half ? "h" : "f");
+        auto it = kernels_.find(key);
+        if (it == kernels_.end()) {
+            cl::Program p(ctx_, source());
+            p.build({device_}, ("-DLAYERS=" + std::to_string(layers) + " -DHALF=" + (half ? "1" : "0")).c_str());
+            it = kernels_.emplace(key, cl::Kernel(p, "store_probe")).first;
+        }
+        cl::Kernel& k = it->second;
+        for (int c = 0; c < 6; ++c) k.setArg(cl_uint(c), in_[c]);
+        k.setArg(6, out_b_);
+        k.setArg(7, aov_b_);
+        k.setArg(8, cl_uint(half ? 2 * stride_ : stride_));
+        k.setArg(9, cl_uint(npix_));
+        const std::size_t per_item = 32 * 32, items = (npix_ + per_item - 1) / per_item;
+        cl::Event e;
+        queue_.enqueueNDRangeKernel(k, cl::NullRange, cl::NDRange(items), cl::NDRange(1), nullptr, &e);
+        e.wait();
+        return double(e.getProfilingInfo<CL_PROFILING_COMMAND_END>() - e.getProfilingInfo<CL_PROFILING_COMMAND_START>()) *
+               1e-6;
+    }
+
+private:
+    static std::string source() {
+        return R"CL(
+typedef float16 floatV;
+typedef ushort16 ushortV;
+#define NT(v, p) __builtin_nontemporal_store((v), (p))
+__kernel void store_probe(__global const float* px, __global const float* py, __global const float* pz,
+                          __global const float* nx, __global const float* ny, __global const float* nz,
+                          __global float* out, __global float* aov, const uint stride, const uint npix) {
+    for (int c = 0; c < 32; ++c) {
+        const size_t first = (get_global_id(0) * 32 + (size_t)c) * 32;
+        if (first >= npix) return;
+        floatV r[2], g[2], b[2];
+        #pragma unroll
+        for (int h = 0; h < 2; ++h) {
+            const size_t f = first + (size_t)(16 * h);
+            r[h] = vload16(0, px + f) + vload16(0, nx + f);
+            g[h] = vload16(0, py + f) + vload16(0, ny + f);
+            b[h] = vload16(0, pz + f) + vload16(0, nz + f);
+            __global floatV* d = (__global floatV*)(out + 3 * f);
+            NT(r[h], d); NT(g[h], d + 1); NT(b[h], d + 2);
+        }
+        #pragma unroll
+        for (int k = 0; k < LAYERS; ++k)
+            #pragma unroll
+            for (int h = 0; h < 2; ++h) {
+                const size_t f = first + (size_t)(16 * h);
+#if HALF
+                __global ushortV* d = (__global ushortV*)((__global ushort*)aov + (size_t)k * stride + 3 * f);
+                NT(convert_ushort16(as_uint16(r[h]) >> 16), d);
+                NT(convert_ushort16(as_uint16(g[h]) >> 16), d + 1);
+                NT(convert_ushort16(as_uint16(b[h]) >> 16), d + 2);
+#else
+                __global floatV* d = (__global floatV*)(aov + (size_t)k * stride + 3 * f);
+                NT(r[h], d); NT(g[h], d + 1); NT(b[h], d + 2);
+#endif
+            }
+    }
+}
+)CL";
+    }
+    std::size_t npix_, stride_ = 0;
+    cl::Device device_;
+    cl::Context ctx_;
+    cl::CommandQueue queue_;
+    cl::Buffer in_[6], out_b_, aov_b_;
+    AlignedVector<float> out_, aov_;
+    std::map<std::string, cl::Kernel> kernels_;
+};
+
 } // namespace
 
 int main(int argc, char** argv) {
@@ -126,10 +232,10 @@ int main(int argc, char** argv) {
     Engine engine;
     const Scene scene = bench_scene(8);
     std::vector<Config> configs;
-    auto add = [&](std::string name, bool half, Compression c, bool keep) {
+    auto add = [&](std::string name, bool half_out, Compression c, bool keep) {
         Config cf;
         cf.name = std::move(name);
-        cf.output.half = half;
+        cf.output.half = half_out;
         cf.output.compression = c;
         cf.blender = cf.keep = keep;
         configs.push_back(cf);
@@ -214,28 +320,84 @@ int main(int argc, char** argv) {
         std::cerr << cf.name << ": batch " << batch_fps << " frames/s, floor " << floor_fps << "\n";
     }
 
-    // AOVs: the kernel alone, beauty vs diffuse + specular + 8 per-light layers.
+    // AOVs: the kernel alone, beauty vs diffuse + specular + 8 per-light layers, in
+    // float and in half (AovRequest::half), beside a pure-store probe of the same bytes
+    // on the same device, all interleaved in one loop (the machine's load hits each).
     const GBuffer g = read_gbuffer_exr(plain[0]);
-    ShadeOptions beauty, split;
+    ShadeOptions beauty, split, split_half;
     split.aovs.diffuse = split.aovs.specular = true;
     for (std::size_t j = 0; j < 8; ++j) split.aovs.lights.push_back(j);
+    split_half.aovs = split.aovs;
+    split_half.aovs.half = true;
+    const int n_layers = int(split.aovs.count());
+    StoreProbe probe(engine.device(), g, n_layers);
     Image img;
     std::vector<Layer> layers;
-    const int reps = args.quick ? 5 : 9;
-    std::vector<double> kb, ks;
-    for (int r = 0; r < reps + 1; ++r) { // the first of each: warm-up (program build)
-        const ShadeStats a = engine.shade(g, scene, img, beauty);
-        const ShadeStats b = engine.shade(g, scene, img, layers, split);
-        if (r > 0) kb.push_back(a.kernel_ms), ks.push_back(b.kernel_ms);
+    const int reps = args.reps > 0 ? args.reps : args.quick ? 7 : 15;
+    std::vector<double> kb, ks, kh, pb, ps, ph;
+    for (int r = 0; r < 2; ++r) { // warm-up: program builds, first touch of every buffer
+        engine.shade(g, scene, img, beauty);
+        engine.shade(g, scene, img, layers, split);
+        engine.shade(g, scene, img, layers, split_half);
+        probe.run(0, false), probe.run(n_layers, false), probe.run(n_layers, true);
     }
-    const Stats sb = stats_of(kb), ss = stats_of(ks);
-    table.rows.push_back(json{{"output", "kernel: beauty alone"}, {"kernel_ms", to_json(sb)}});
-    table.rows.push_back(json{{"output", "kernel: diffuse + specular + 8 lights"}, {"kernel_ms", to_json(ss)},
-                              {"ratio", ss.median / sb.median}});
-    md << "\n| kernel at 1080p, 8 point lights | median ms | ratio | goal |\n|---|---|---|---|\n"
-       << "| beauty alone | " << bench::fmt(sb.median, 3) << " | 1 | |\n"
-       << "| + diffuse, specular, 8 per-light layers | " << bench::fmt(ss.median, 3) << " | " << bench::fmt(ss.median / sb.median, 2)
-       << " | <= 1.5 |\n";
+    ForeignLoad load;
+    for (int r = 0; r < reps; ++r) {
+        kb.push_back(engine.shade(g, scene, img, beauty).kernel_ms);
+        ks.push_back(engine.shade(g, scene, img, layers, split).kernel_ms);
+        kh.push_back(engine.shade(g, scene, img, layers, split_half).kernel_ms);
+        pb.push_back(probe.run(0, false));
+        ps.push_back(probe.run(n_layers, false));
+        ph.push_back(probe.run(n_layers, true));
+    }
+    const double foreign = load.fraction();
+    const Stats sb = stats_of(kb), ss = stats_of(ks), sh = stats_of(kh), qb = stats_of(pb), qs = stats_of(ps),
+                qh = stats_of(ph);
+    const double px = double(g.pixel_count()), mb = 1e-6;
+    const double beauty_mb = px * (6 * 4 + 3 * 4) * mb; // 6 float planes read, RGB float written
+    const double float_mb = beauty_mb + px * n_layers * 3 * 4 * mb, half_mb = beauty_mb + px * n_layers * 3 * 2 * mb;
+    // The floor of the split kernel: the beauty kernel plus what the probe says the
+    // layers' stores cost (their traffic not hidden under the shading at all), and,
+    // lower still, the probe alone (all of the shading hidden under the traffic).
+    auto floor_of = [&](const Stats& q) { return sb.median + (q.median - qb.median); };
+    auto row = [&](const std::string& name, const Stats& k, double bytes_mb, double ratio_of) {
+        json j{{"output", name}, {"kernel_ms", to_json(k)}, {"mb", bytes_mb}, {"gb_per_s", bytes_mb / k.median}};
+        if (ratio_of > 0) j["ratio"] = k.median / ratio_of;
+        table.rows.push_back(j);
+    };
+    row("kernel: beauty alone", sb, beauty_mb, 0);
+    row("kernel: diffuse + specular + 8 lights", ss, float_mb, sb.median);
+    row("kernel: diffuse + specular + 8 lights, half layers", sh, half_mb, sb.median);
+    row("store probe: beauty bytes", qb, beauty_mb, 0);
+    row("store probe: + 10 float layers", qs, float_mb, qb.median);
+    row("store probe: + 10 half layers", qh, half_mb, qb.median);
+    table.rows.push_back(json{{"output", "floor: beauty + probe's extra stores"},
+                              {"float_ms", floor_of(qs)}, {"half_ms", floor_of(qh)},
+                              {"float_ratio", floor_of(qs) / sb.median}, {"half_ratio", floor_of(qh) / sb.median},
+                              {"foreign_load", foreign}});
+    auto line = [&](const std::string& name, const Stats& k, double bytes_mb, const std::string& ratio,
+                    const std::string& goal) {
+        md << "| " << name << " | " << bench::fmt(k.min, 3) << " | " << bench::fmt(k.median, 3) << " | "
+           << bench::fmt(bytes_mb, 0) << " | " << bench::fmt(bytes_mb / k.median, 1) << " | " << ratio << " | " << goal
+           << " |\n";
+    };
+    md << "\n| kernel at 1080p, 8 point lights (" << reps << " runs each, interleaved; other load "
+       << load_pct(foreign) << ") | min ms | median ms | MB moved | GB/s | ratio (median) | goal |\n"
+       << "|---|---|---|---|---|---|---|\n";
+    line("beauty alone", sb, beauty_mb, "1", "");
+    line("+ diffuse, specular, 8 per-light layers (float)", ss, float_mb, bench::fmt(ss.median / sb.median, 2),
+         "<= 1.5");
+    line("+ the same layers stored as half (AovRequest::half, `--half`)", sh, half_mb,
+         bench::fmt(sh.median / sb.median, 2), "<= 1.5");
+    line("store probe: the beauty's bytes, no shading", qb, beauty_mb, "", "");
+    line("store probe: + 10 float layers", qs, float_mb, bench::fmt(qs.median / qb.median, 2) + " of the probe", "");
+    line("store probe: + 10 half layers", qh, half_mb, bench::fmt(qh.median / qb.median, 2) + " of the probe", "");
+    md << "\nFloor of the split kernel (the beauty kernel + the probe's extra store time): float "
+       << bench::fmt(floor_of(qs), 3) << " ms = " << bench::fmt(floor_of(qs) / sb.median, 2) << "x the beauty, half "
+       << bench::fmt(floor_of(qh), 3) << " ms = " << bench::fmt(floor_of(qh) / sb.median, 2) << "x.\n";
+    std::cerr << "aov: beauty " << sb.median << " ms, float layers " << ss.median << ", half layers " << sh.median
+              << "; probe " << qb.median << " / " << qs.median << " / " << qh.median << " ms; load "
+              << load_pct(foreign) << "\n";
 
     Environment env = environment_of(engine, "");
     env.note = std::to_string(frames) + " frames of 1920x1080" + (alpha ? ", inputs with alpha" : "");

@@ -10,7 +10,11 @@
  * order of their records' aov_slot.
  *
  * Compiled only when asked for: AOV_AMBIENT, AOV_DIFFUSE, AOV_SPECULAR (0/1) and
- * AOV_LIGHTS (the number of per-light layers) all 0 leave no code behind. */
+ * AOV_LIGHTS (the number of per-light layers) all 0 leave no code behind.
+ *
+ * AOV_HALF (AovRequest::half): the layers are stored as IEEE half (the bits, ushort),
+ * rounded to nearest even as OpenEXR's float-to-half conversion does, aov_stride
+ * halves apart: half the bytes of float layers. */
 #ifndef CLSHADE_AOV_CL
 #define CLSHADE_AOV_CL
 
@@ -18,6 +22,11 @@
 
 /* AOV_AMBIENT, AOV_DIFFUSE, AOV_SPECULAR, AOV_LIGHTS: defaults in common.cl. */
 #define AOV_COUNT (AOV_AMBIENT + AOV_DIFFUSE + AOV_SPECULAR + AOV_LIGHTS)
+
+#if AOV_COUNT > 0
+/* k * x, 0 where k = 0 (a weight may be +Inf: no NaN from 0 * Inf), as cls_scale. */
+CLS_INLINE floatV cls_aov_scale(floatV k, floatV x) { return select(k * x, (floatV)0.0f, MASK(k == 0.0f)); }
+#endif
 
 #if AOV_LIGHTS > 0
 /* The per-light layers of VW pixels, and the material they are taken through. */
@@ -30,9 +39,6 @@ CLS_INLINE void cls_aov_clear(cls_aov_lights* a) {
     #pragma unroll
     for (int j = 0; j < AOV_LIGHTS; ++j) a->light[j] = cls_rgb((floatV)0.0f, (floatV)0.0f, (floatV)0.0f);
 }
-
-/* k * x, 0 where k = 0 (a weight may be +Inf: no NaN from 0 * Inf), as cls_scale. */
-CLS_INLINE floatV cls_aov_scale(floatV k, floatV x) { return select(k * x, (floatV)0.0f, MASK(k == 0.0f)); }
 
 /* One light's part of its layer: kd (a I) + ks (bw I), a = w max(n.L, 0) and
  * bw = w spec the light's diffuse and specular weights (cls_add_light). */
@@ -85,6 +91,51 @@ CLS_INLINE void cls_aov_layers(cls_rgbV* layer, const cls_materialV* m, cls_rgbV
     for (int j = 0; j < AOV_LIGHTS; ++j) layer[k++] = cls_rgb_select(zero, cls_rgb_min(split->light[j], FLT_BIG), lit);
 #endif
     (void)m; (void)lit; (void)k;
+}
+#endif
+
+#if AOV_COUNT > 0 && AOV_HALF
+/* Stores `count` pixels of c at pixel `first` of an interleaved half RGB layer, rounded
+ * to nearest even (vstore_half's and OpenEXR's rounding; overflow gives Inf). */
+CLS_INLINE void cls_store_rgb_half(__global ushort* out, size_t first, cls_rgbV c, int count) {
+#if VW == 16 && defined(__clang__)
+    if (count == VW) {
+        /* One conversion instruction a vector (F16C's vcvtps2ph on x86), then the RGB
+         * interleave of cls_store_rgb (deferred.cl) on the half bits. */
+        typedef half cls_half16 __attribute__((ext_vector_type(16)));
+        const ushort16 hr = as_ushort16(__builtin_convertvector(c.r, cls_half16));
+        const ushort16 hg = as_ushort16(__builtin_convertvector(c.g, cls_half16));
+        const ushort16 hb = as_ushort16(__builtin_convertvector(c.b, cls_half16));
+        ushort16 o0 = __builtin_shufflevector(hr, hg, 0, 16, -1, 1, 17, -1, 2, 18, -1, 3, 19, -1, 4, 20, -1, 5);
+        o0 = __builtin_shufflevector(o0, hb, 0, 1, 16, 3, 4, 17, 6, 7, 18, 9, 10, 19, 12, 13, 20, 15);
+        ushort16 o1 = __builtin_shufflevector(hr, hg, 21, -1, 6, 22, -1, 7, 23, -1, 8, 24, -1, 9, 25, -1, 10, 26);
+        o1 = __builtin_shufflevector(o1, hb, 0, 21, 2, 3, 22, 5, 6, 23, 8, 9, 24, 11, 12, 25, 14, 15);
+        ushort16 o2 = __builtin_shufflevector(hr, hg, -1, 11, 27, -1, 12, 28, -1, 13, 29, -1, 14, 30, -1, 15, 31, -1);
+        o2 = __builtin_shufflevector(o2, hb, 26, 1, 2, 27, 4, 5, 28, 7, 8, 29, 10, 11, 30, 13, 14, 31);
+        __global ushort* dst = out + 3 * first;
+#if !CULL && NT_STORE
+        /* Flat dispatch: 3 * first halves is a multiple of 96 bytes and every layer
+         * starts on a cache line (the host's stride), so these 32-byte streaming stores
+         * are aligned and fill whole lines. */
+        if ((((size_t)out) & 63u) == 0u) {
+            __builtin_nontemporal_store(o0, (__global ushort16*)dst);
+            __builtin_nontemporal_store(o1, (__global ushort16*)(dst + VW));
+            __builtin_nontemporal_store(o2, (__global ushort16*)(dst + 2 * VW));
+            return;
+        }
+#endif
+        vstore16(o0, 0, dst); vstore16(o1, 1, dst); vstore16(o2, 2, dst);
+        return;
+    }
+#endif
+#if VW == 1
+    if (count > 0) vstore_half3((float3)(c.r, c.g, c.b), first, (__global half*)out);
+#else
+    floatV_lanes lr, lg, lb;
+    lr.v = c.r; lg.v = c.g; lb.v = c.b;
+    for (int k = 0; k < count; ++k)
+        vstore_half3((float3)(lr.s[k], lg.s[k], lb.s[k]), first + (size_t)k, (__global half*)out);
+#endif
 }
 #endif
 

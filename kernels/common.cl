@@ -113,6 +113,9 @@
 #ifndef AOV_LIGHTS
 #define AOV_LIGHTS 0
 #endif
+#ifndef AOV_HALF
+#define AOV_HALF 0
+#endif
 /* Streaming (non-temporal) stores of the output image in the flat dispatch. */
 #ifndef NT_STORE
 #define NT_STORE 1

@@ -193,11 +193,17 @@ CLS_INLINE void cls_shade_groups(cls_group* q, const cls_frame* fp, __global con
     }
     (void)out_alpha;
 #if AOV_COUNT > 0
+    /* Layer after layer (each layer's PIXVEC groups are one run of memory); aov.cl. */
     #pragma unroll
-    for (int h = 0; h < PIXVEC; ++h)
+    for (int k = 0; k < AOV_COUNT; ++k)
         #pragma unroll
-        for (int k = 0; k < AOV_COUNT; ++k)
+        for (int h = 0; h < PIXVEC; ++h)
+#if AOV_HALF
+            cls_store_rgb_half((__global ushort*)aov_out + (size_t)k * aov_stride, q[h].first, layers[h][k],
+                               q[h].count);
+#else
             cls_store_rgb(aov_out + (size_t)k * aov_stride, q[h].first, layers[h][k], q[h].count);
+#endif
 #endif
 }
 

@@ -66,7 +66,8 @@ set_target_properties(clshade_python PROPERTIES OUTPUT_NAME _clshade
   LIBRARY_OUTPUT_DIRECTORY ${_pkg}
   # An installed shared build finds libclshade in the install prefix's lib directory.
   INSTALL_RPATH "${CMAKE_INSTALL_FULL_LIBDIR}")
-target_link_libraries(clshade_python PRIVATE clshade clshade_warnings clshade_sanitize)
+# OpenImageIO: read_layers (the layers of an EXR read back, for checking outputs).
+target_link_libraries(clshade_python PRIVATE clshade clshade_warnings clshade_sanitize OpenImageIO::OpenImageIO)
 target_compile_definitions(clshade_python PRIVATE CLSHADE_PY_VERSION="${PROJECT_VERSION}")
 
 # The pure-Python part, copied next to the extension (and again whenever it changes).

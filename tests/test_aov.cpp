@@ -8,7 +8,11 @@
 #include <clshade/reference.hpp>
 #include <clshade/shapes.hpp>
 
+#include <cmath>
+#include <cstring>
 #include <random>
+
+#include <Imath/half.h>
 
 #include "fixtures.hpp"
 
@@ -254,4 +258,50 @@ TEST_CASE("split outputs with alpha coverage, colour passes and shadows: premult
         INFO(m.describe());
         CHECK(m.max_rel <= kPreciseRel);
     }
+}
+
+TEST_CASE("half split outputs are the float ones rounded to nearest even, bit for bit", "[aov][half]") {
+    // 53 x 37: full 16-pixel groups and a partial one per row end (the per-lane path);
+    // a bright light takes some values past half's range (65504: Inf in both).
+    const GBuffer g = two_material_sphere(53, 37);
+    Scene s = aov_scene();
+    s.lights.push_back(Light::point({0.5, 0.5, 1.6}, {2e5, 2e5, 2e5}));
+    s.lights.back().name = "hot";
+    const AovRequest req = everything(s);
+    EngineOptions eo;
+    eo.vector_width = 1;
+    Engine scalar(eo);
+    bool some_inf = false, some_rounded = false;
+    for (Engine* e : {&engine(), &scalar})
+        for (Precision p : {Precision::Precise, Precision::Fast, Precision::Half})
+            for (KernelKind kind : {KernelKind::Specialised, KernelKind::Generic}) {
+                if (e == &scalar && p == Precision::Half) continue;
+                ShadeOptions o;
+                o.precision = p;
+                o.kernel = kind;
+                o.aovs = req;
+                Image beauty, beauty_h;
+                std::vector<Layer> f, h;
+                e->shade(g, s, beauty, f, o);
+                o.aovs.half = true;
+                const ShadeStats st = e->shade(g, s, beauty_h, h, o);
+                CHECK_THAT(st.build_options, Catch::Matchers::Contains("#define AOV_HALF 1"));
+                REQUIRE(h.size() == f.size());
+                CHECK(std::memcmp(beauty.rgb.data(), beauty_h.rgb.data(), beauty.rgb.size() * sizeof(float)) == 0);
+                for (std::size_t k = 0; k < f.size(); ++k) {
+                    INFO(to_string(p) << (e == &scalar ? " VW=1 " : " ") << f[k].name);
+                    CHECK(h[k].name == f[k].name);
+                    std::size_t bad = 0;
+                    for (std::size_t i = 0; i < 3 * g.pixel_count(); ++i) {
+                        const float want = float(Imath::half(f[k].image.rgb[i]));
+                        const float got = h[k].image.rgb[i];
+                        if (std::memcmp(&want, &got, sizeof want) != 0) ++bad;
+                        some_inf = some_inf || std::isinf(got);
+                        some_rounded = some_rounded || got != f[k].image.rgb[i];
+                    }
+                    CHECK(bad == 0);
+                }
+            }
+    CHECK(some_inf);     // the overflow case was met
+    CHECK(some_rounded); // and the comparison can tell half from float
 }

@@ -284,6 +284,9 @@ OutputPlan plan_output_options(const ShadeArgs& a, const ShadeOptions& base, con
             if (std::find(aov.lights.begin(), aov.lights.end(), *i) == aov.lights.end()) aov.lights.push_back(*i);
         }
     }
+    // Half outputs: the kernel stores the layers as half already (the same file, half
+    // the bytes written by the kernel; AovRequest::half).
+    aov.half = a.half;
     const bool exr_only = a.keep_channels || aov.any() || a.half;
     for (const Frame& f : frames) {
         std::string ext = std::filesystem::path(f.output).extension().string();

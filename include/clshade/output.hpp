@@ -44,6 +44,14 @@ struct AovRequest {
     /// Layers "light.<name>" (light_name): one light's diffuse + specular; indices into
     /// Scene::lights, each once, none of them ambient.
     std::vector<std::size_t> lights;
+    /// The kernel stores the layers as half (IEEE binary16, rounded to nearest even)
+    /// instead of float: half the bytes it writes (10 layers at 1080p: 124 MB instead
+    /// of 249 MB), for outputs written with OutputOptions::half (`--half`), which
+    /// round to the same half values: such a file is bit-identical either way. The
+    /// layers returned still hold float, each value that half exactly: relative error
+    /// at most 2^-11 (4.9e-4) against float layers for values from 2^-14 (6.1e-5) to
+    /// 65504, an absolute error at most 2^-25 (3e-8) below 2^-14, and Inf from 65520 up.
+    bool half = false;
     bool any() const { return ambient || diffuse || specular || !lights.empty(); }
     std::size_t count() const { return std::size_t(ambient) + diffuse + specular + lights.size(); }
 };

@@ -25,15 +25,20 @@ from ._clshade import (
     reference_shade,
     reference_shade_point,
     to_srgb8,
+    COMPRESSIONS,
+    InputChannels,
+    read_input_channels,
+    read_layers,
     write_gbuffer,
     write_image,
 )
 
-for _cls in (EncodedGBuffer, Engine, GBuffer, Scene, ShadeStats):
+for _cls in (EncodedGBuffer, Engine, GBuffer, InputChannels, Scene, ShadeStats):
     _cls.__module__ = "clshade"  # clshade.Engine, not clshade._clshade.Engine, in help and reprs
 
 __all__ = [
-    "BuildError", "DeviceError", "EncodedGBuffer", "Engine", "Error", "GBuffer", "IoError", "PRECISIONS",
-    "Scene", "ShadeStats", "ValidationError", "__version__", "read_gbuffer", "read_image", "reference_shade",
-    "reference_shade_point", "to_srgb8", "write_gbuffer", "write_image",
+    "BuildError", "COMPRESSIONS", "DeviceError", "EncodedGBuffer", "Engine", "Error", "GBuffer", "InputChannels",
+    "IoError", "PRECISIONS", "Scene", "ShadeStats", "ValidationError", "__version__", "read_gbuffer", "read_image",
+    "read_input_channels", "read_layers", "reference_shade", "reference_shade_point", "to_srgb8", "write_gbuffer",
+    "write_image",
 ]

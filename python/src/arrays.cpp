@@ -67,6 +67,29 @@ Image* image_of_array(const py::handle& obj) {
 }
 
 Image array_to_image(const py::handle& obj, const char* name) {
+    // H x W x 4: RGB (premultiplied) and alpha, as shade() returns with alpha.
+    if (py::isinstance<py::array>(obj)) {
+        py::array arr = py::reinterpret_borrow<py::array>(obj);
+        if (arr.ndim() == 3 && arr.shape(2) == 4) {
+            const Strided a = strided(obj, name, 3, 4, "fiub");
+            if (a.shape[0] > kMaxArraySide || a.shape[1] > kMaxArraySide)
+                throw ValidationError(name, "side above 2^20 pixels");
+            Image image(int(a.shape[1]), int(a.shape[0]));
+            image.alpha.resize(padded_pixels(image.pixel_count()));
+            py::gil_scoped_release release;
+            dispatch(a, [&](auto t) {
+                using T = decltype(t);
+                const std::size_t w = std::size_t(a.shape[1]);
+                for (py::ssize_t y = 0; y < a.shape[0]; ++y)
+                    for (py::ssize_t x = 0; x < a.shape[1]; ++x) {
+                        const std::size_t i = std::size_t(y) * w + std::size_t(x);
+                        for (int c = 0; c < 3; ++c) image.rgb[3 * i + std::size_t(c)] = float(a.get<T>(y, x, c));
+                        image.alpha[i] = float(a.get<T>(y, x, 3));
+                    }
+            });
+            return image;
+        }
+    }
     const Strided a = strided(obj, name, 3, 3, "fiub");
     if (a.shape[0] > kMaxArraySide || a.shape[1] > kMaxArraySide)
         throw ValidationError(name, "side above 2^20 pixels");

@@ -29,7 +29,8 @@ py::array image_to_array(Image&& image);
 /// writeable); nullptr otherwise.
 Image* image_of_array(const py::handle& array);
 /// An Image holding a copy of an H x W x 3 float array (any strides, float32 or float64;
-/// other real dtypes cast by numpy). `name` is the argument's name in errors.
+/// other real dtypes cast by numpy), or of an H x W x 4 one (RGB premultiplied, then
+/// alpha: the image's alpha plane). `name` is the argument's name in errors.
 Image array_to_image(const py::handle& array, const char* name);
 
 /// A Scene from what Python passed: a clshade.Scene, or a dict (scene file keys).

@@ -1,13 +1,16 @@
 // clshade.Engine: device choice, shading with the GIL released, precision modes,
 // statistics. The keyword options of shade() and prepare() are read by one function,
 // shade_options(), which is where new ShadeOptions fields are bound.
+#include <algorithm>
 #include <chrono>
+#include <optional>
 
 #include "bindings.hpp"
 
 #include <pybind11/stl.h>
 
 #include <clshade/error.hpp>
+#include <clshade/output.hpp>
 
 namespace clshade::py_binding {
 
@@ -53,13 +56,102 @@ ShadeOptions shade_options(const py::kwargs& kw, const EncodedGBuffer* encoded) 
             if (a == "premultiplied") o.alpha = AlphaOutput::Premultiplied;
             else if (a == "composite") o.alpha = AlphaOutput::Composite;
             else throw ValidationError("alpha", "is '" + a + "'; expected premultiplied or composite");
-        } else if (key != "out" && key != "return_stats") {
+        } else if (key != "out" && key != "return_stats" && key != "aov" && key != "aov_lights" &&
+                   key != "aov_half") {
             throw py::type_error("unexpected keyword '" + key +
                                  "' (shade options: precision, kernel, cull, cull_threshold, mask_invalid, "
-                                 "cull_stats, shadows, shadow_stride, alpha; shade() also takes out and return_stats)");
+                                 "cull_stats, shadows, shadow_stride, alpha; shade() also takes out, return_stats, "
+                                 "aov, aov_lights and aov_half)");
         }
     }
     return o;
+}
+
+/// The items of a comma-separated string or a sequence of strings / ints, as objects.
+std::vector<py::object> list_items(const py::handle& v) {
+    std::vector<py::object> items;
+    if (py::isinstance<py::str>(v)) {
+        const std::string s = v.cast<std::string>();
+        std::size_t start = 0;
+        while (start <= s.size()) {
+            const std::size_t end = std::min(s.find(',', start), s.size());
+            const std::string item = s.substr(start, end - start);
+            if (!item.empty()) items.push_back(py::str(item));
+            start = end + 1;
+        }
+        return items;
+    }
+    for (py::handle item : py::iter(v)) items.push_back(py::reinterpret_borrow<py::object>(item));
+    return items;
+}
+
+/// The split outputs (AovRequest) asked for by aov= (names "ambient", "diffuse",
+/// "specular", "lights" for every non-ambient light, "light.<name>" for one light; a
+/// sequence or a comma-separated string, as `--aov`), aov_lights= (with "lights": the
+/// lights to split out, by name or index, as `--aov-lights`) and aov_half=.
+AovRequest aov_request(const py::kwargs& kw, const Scene& scene) {
+    AovRequest r;
+    const py::object aov = kw.contains("aov") ? py::object(kw["aov"]) : py::object(py::none());
+    const py::object which = kw.contains("aov_lights") ? py::object(kw["aov_lights"]) : py::object(py::none());
+    if (kw.contains("aov_half")) r.half = py::cast<bool>(kw["aov_half"]);
+    if (aov.is_none()) {
+        if (!which.is_none()) throw ValidationError("aov_lights", "needs \"lights\" in aov");
+        return r;
+    }
+    auto add_light = [&](std::size_t i, const std::string& field, const std::string& shown) {
+        if (scene.lights[i].type == LightType::Ambient)
+            throw ValidationError(field, "light " + shown + " is ambient (its part is the ambient layer)");
+        if (std::find(r.lights.begin(), r.lights.end(), i) == r.lights.end()) r.lights.push_back(i);
+    };
+    auto light_of = [&](const py::handle& v, const std::string& field) {
+        if (py::isinstance<py::int_>(v) && !py::isinstance<py::bool_>(v)) {
+            const long long i = v.cast<long long>();
+            if (i < 0 || std::size_t(i) >= scene.lights.size())
+                throw ValidationError(field, "light index " + std::to_string(i) + " is out of range (the scene has " +
+                                                 std::to_string(scene.lights.size()) + " lights)");
+            add_light(std::size_t(i), field, std::to_string(i));
+            return;
+        }
+        if (!py::isinstance<py::str>(v)) throw py::type_error(field + ": expected a light name or index");
+        const std::string n = v.cast<std::string>();
+        const std::optional<std::size_t> i = find_light(scene, n);
+        if (!i) throw ValidationError(field, "the scene has no light named '" + n + "'");
+        add_light(*i, field, "'" + n + "'");
+    };
+    bool lights = false;
+    const std::vector<py::object> items = list_items(aov);
+    for (std::size_t k = 0; k < items.size(); ++k) {
+        const std::string field = "aov[" + std::to_string(k) + "]";
+        if (!py::isinstance<py::str>(items[k])) throw py::type_error(field + ": expected a layer name (a string)");
+        const std::string item = items[k].cast<std::string>();
+        if (item == "ambient") r.ambient = true;
+        else if (item == "diffuse") r.diffuse = true;
+        else if (item == "specular") r.specular = true;
+        else if (item == "lights") lights = true;
+        else if (item.rfind("light.", 0) == 0) light_of(py::str(item.substr(6)), field);
+        else
+            throw ValidationError(field, "unknown split output '" + item +
+                                             "' (expected ambient, diffuse, specular, lights or light.<name>)");
+    }
+    if (!which.is_none() && !lights) throw ValidationError("aov_lights", "needs \"lights\" in aov");
+    if (lights) {
+        if (which.is_none()) {
+            for (std::size_t i = 0; i < scene.lights.size(); ++i)
+                if (scene.lights[i].type != LightType::Ambient && std::find(r.lights.begin(), r.lights.end(), i) == r.lights.end())
+                    r.lights.push_back(i);
+        } else {
+            const std::vector<py::object> names = list_items(which);
+            for (std::size_t k = 0; k < names.size(); ++k) light_of(names[k], "aov_lights[" + std::to_string(k) + "]");
+        }
+    }
+    return r;
+}
+
+/// The layers as a dict name -> H x W x 3 float32 array (each views its Image in place).
+py::dict layers_dict(std::vector<Layer>&& layers) {
+    py::dict d;
+    for (Layer& l : layers) d[py::str(l.name)] = image_to_array(std::move(l.image));
+    return d;
 }
 
 py::object kw_get(const py::kwargs& kw, const char* key) {
@@ -71,8 +163,11 @@ template <class G>
 py::object shade(Engine& engine, const G& g, const py::object& scene_obj, const py::kwargs& kw) {
     const EncodedGBuffer* encoded = nullptr;
     if constexpr (std::is_same_v<G, EncodedGBuffer>) encoded = &g;
-    const ShadeOptions options = shade_options(kw, encoded);
+    ShadeOptions options = shade_options(kw, encoded);
     const Scene scene = scene_from_object(scene_obj);
+    options.aovs = aov_request(kw, scene);
+    const bool split = !kw_get(kw, "aov").is_none();
+    std::vector<Layer> layers;
     const py::object out = kw_get(kw, "out");
     const bool want_stats = kw_get(kw, "return_stats").is_none() ? false : kw_get(kw, "return_stats").cast<bool>();
     ShadeStats stats;
@@ -94,7 +189,7 @@ py::object shade(Engine& engine, const G& g, const py::object& scene_obj, const 
                                              ", the G-buffer " + std::to_string(h) + " x " + std::to_string(w));
         {
             py::gil_scoped_release release;
-            stats = engine.shade(g, scene, *image, options);
+            stats = engine.shade(g, scene, *image, layers, options);
         }
         if (!image->alpha.empty())
             throw ValidationError("out", "takes RGB results only: with alpha, shade() returns a new H x W x 4 array "
@@ -104,9 +199,14 @@ py::object shade(Engine& engine, const G& g, const py::object& scene_obj, const 
         Image image;
         {
             py::gil_scoped_release release;
-            image = engine.shade(g, scene, options, &stats);
+            stats = engine.shade(g, scene, image, layers, options);
         }
         result = image_to_array(std::move(image));
+    }
+    if (split) {
+        py::dict d = layers_dict(std::move(layers));
+        if (want_stats) return py::make_tuple(result, d, stats);
+        return py::make_tuple(result, d);
     }
     if (want_stats) return py::make_tuple(result, stats);
     return result;
@@ -125,7 +225,8 @@ ShadeStats prepare(Engine& engine, const G& g, const py::object& scene_obj, cons
 const char* const kShadeDoc = R"doc(
 shade(gbuffer, scene, *, precision=None, kernel="specialised", cull=True,
       cull_threshold=0.0, mask_invalid=False, cull_stats=False, shadows="exact",
-      shadow_stride=4, alpha="premultiplied", out=None, return_stats=False)
+      shadow_stride=4, alpha="premultiplied", out=None, return_stats=False,
+      aov=None, aov_lights=None, aov_half=False)
 
 Deferred shading of every pixel of `gbuffer` (a GBuffer or an EncodedGBuffer) under
 `scene` (a Scene or a dict). Returns an H x W x 3 float32 array (linear RGB) that views
@@ -135,7 +236,18 @@ size) the pixels are written into it and it is returned. return_stats=True retur
 "native", "fast", "half", "oct16". shadows: "exact" or "fast" (rays every
 shadow_stride-th pixel) for scenes with occluders. With a G-buffer that has alpha the
 result is H x W x 4, premultiplied RGBA; alpha="composite" gives H x W x 3 composited
-over the scene's background instead. The GIL is released while the kernel runs.)doc";
+over the scene's background instead. The GIL is released while the kernel runs.
+
+Split outputs (docs/model.md "Split outputs"), from the same kernel pass: aov= a
+sequence (or a comma-separated string, as `clshade shade --aov`) of "ambient",
+"diffuse", "specular", "lights" (a layer per non-ambient light, or those aov_lights=
+names by name or index, as --aov-lights) and "light.<name>". Then shade() returns
+(array, layers) (or (array, layers, ShadeStats)), layers a dict "ambient", "diffuse",
+"specular", "light.<name>" -> H x W x 3 float32 array, in that order; they add up to
+the beauty before fog, background 0, premultiplied by the coverage like the beauty
+(the beauty's array carries the alpha). aov_half=True stores them as half in the kernel
+(half the bytes; AovRequest::half): what write_image(..., half=True) writes is then
+bit-identical, the arrays within 2^-11 relative of the float layers.)doc";
 
 } // namespace
 

@@ -1,10 +1,19 @@
 // Files: EXR G-buffers (read with the CLI's options: lenient, size limits, material
-// count; written float or half) and images (.exr linear float, .png sRGB 8-bit).
+// count; written float or half) and images (.exr linear float or half with the CLI's
+// output options: codec, split-output layers, kept input channels; .png sRGB 8-bit
+// after an exposure), and the layers of an EXR read back.
+#include <array>
+#include <map>
+
 #include "bindings.hpp"
 
 #include <pybind11/stl.h>
 
+#include <OpenImageIO/imageio.h>
+
+#include <clshade/error.hpp>
 #include <clshade/io.hpp>
+#include <clshade/output.hpp>
 
 namespace clshade::py_binding {
 
@@ -19,9 +28,145 @@ py::dict report_dict(const GBufferReadReport& r) {
                     py::arg("issues") = issues);
 }
 
+/// The Image to write for `rgb`: an array shade() returned is copied with its windows
+/// (into `held`, which the caller keeps), any other H x W x 3 (RGB) or H x W x 4 (RGB
+/// premultiplied, then alpha) array converted.
+const Image& image_for(const py::handle& rgb, const char* name, Image& held) {
+    if (Image* image = image_of_array(rgb)) return *image;
+    held = array_to_image(rgb, name);
+    return held;
+}
+
+/// OutputOptions from write_image's keywords (the CLI's --half, --compression,
+/// --exposure, --aov layers, --keep-channels, --layer-name).
+OutputOptions output_options(bool half, const std::string& compression, double exposure, const py::object& layers,
+                             const py::object& keep, const std::string& layer_name) {
+    OutputOptions o;
+    o.half = half;
+    o.compression = parse_compression(compression);
+    o.exposure = exposure;
+    o.layer_name = layer_name;
+    if (!layers.is_none()) {
+        std::vector<std::pair<py::object, py::object>> items;
+        if (py::isinstance<py::dict>(layers)) {
+            for (auto item : py::reinterpret_borrow<py::dict>(layers))
+                items.emplace_back(py::reinterpret_borrow<py::object>(item.first),
+                                   py::reinterpret_borrow<py::object>(item.second));
+        } else {
+            for (py::handle item : py::iter(layers)) {
+                const py::tuple t = py::reinterpret_borrow<py::object>(item).cast<py::tuple>();
+                if (t.size() != 2) throw py::type_error("layers: expected a dict or (name, array) pairs");
+                items.emplace_back(t[0], t[1]);
+            }
+        }
+        for (std::size_t k = 0; k < items.size(); ++k) {
+            const std::string field = "layers['" + py::str(items[k].first).cast<std::string>() + "']";
+            Layer l;
+            l.name = items[k].first.cast<std::string>();
+            if (Image* image = image_of_array(items[k].second)) l.image = *image; // a copy, windows kept
+            else l.image = array_to_image(items[k].second, field.c_str());
+            if (!l.image.alpha.empty())
+                throw ValidationError(field, "a layer is RGB (H x W x 3); its alpha is the image's");
+            o.layers.push_back(std::move(l));
+        }
+    }
+    if (!keep.is_none()) {
+        if (py::isinstance<py::str>(keep)) {
+            const std::string path = keep.cast<std::string>();
+            py::gil_scoped_release release;
+            o.keep = read_input_channels(path);
+        } else {
+            o.keep = keep.cast<std::shared_ptr<const InputChannels>>();
+        }
+    }
+    return o;
+}
+
+/// Every layer of an image file as float32 arrays: channels `<layer>.R/G/B` (and
+/// `.A`) give "<layer>" -> H x W x 3 (4), the unprefixed R, G, B (A) give "".
+py::dict read_layers(const std::string& path) {
+    struct Read {
+        OIIO::ImageSpec spec;
+        std::vector<float> px;
+    } r;
+    {
+        py::gil_scoped_release release;
+        auto in = OIIO::ImageInput::open(path);
+        if (!in) throw IoError(path + ": cannot open (" + OIIO::geterror() + ")");
+        r.spec = in->spec();
+        r.px.resize(std::size_t(r.spec.image_pixels()) * std::size_t(r.spec.nchannels));
+        if (!in->read_image(0, 0, 0, r.spec.nchannels, OIIO::TypeDesc::FLOAT, r.px.data()))
+            throw IoError(path + ": cannot read (" + in->geterror() + ")");
+    }
+    const int nc = r.spec.nchannels;
+    std::vector<std::string> order;
+    std::map<std::string, std::array<int, 4>> layers; // R, G, B, A channel indices
+    for (int c = 0; c < nc; ++c) {
+        const std::string& n = r.spec.channelnames[std::size_t(c)];
+        const std::size_t dot = n.rfind('.');
+        const std::string layer = dot == std::string::npos ? "" : n.substr(0, dot);
+        const std::string comp = dot == std::string::npos ? n : n.substr(dot + 1);
+        const int slot = comp == "R" ? 0 : comp == "G" ? 1 : comp == "B" ? 2 : comp == "A" ? 3 : -1;
+        if (slot < 0) continue;
+        auto it = layers.find(layer);
+        if (it == layers.end()) {
+            it = layers.emplace(layer, std::array<int, 4>{-1, -1, -1, -1}).first;
+            order.push_back(layer);
+        }
+        it->second[std::size_t(slot)] = c;
+    }
+    py::dict d;
+    const py::ssize_t h = r.spec.height, w = r.spec.width;
+    for (const std::string& name : order) {
+        const std::array<int, 4>& ch = layers[name];
+        if (ch[0] < 0 || ch[1] < 0 || ch[2] < 0) continue; // not an RGB layer
+        const py::ssize_t n = ch[3] >= 0 ? 4 : 3;
+        py::array_t<float> a({h, w, n});
+        float* o = a.mutable_data();
+        for (std::size_t i = 0; i < std::size_t(h * w); ++i)
+            for (py::ssize_t k = 0; k < n; ++k) o[i * std::size_t(n) + std::size_t(k)] = r.px[i * std::size_t(nc) + std::size_t(ch[std::size_t(k)])];
+        d[py::str(name)] = a;
+    }
+    return d;
+}
+
 } // namespace
 
 void bind_io(py::module_& m) {
+    std::vector<std::string> codecs;
+    for (Compression c : all_compressions()) codecs.push_back(to_string(c));
+    m.attr("COMPRESSIONS") = py::tuple(py::cast(codecs));
+
+    py::class_<InputChannels, std::shared_ptr<InputChannels>>(m, "InputChannels", R"doc(
+Every channel, part and header attribute of an OpenEXR input, as stored, read once by
+read_input_channels(path) to be written again beside a result (write_image's keep=, the
+CLI's --keep-channels).)doc")
+        .def_property_readonly("path", &InputChannels::path)
+        .def_property_readonly("parts", &InputChannels::parts)
+        .def_property_readonly("channel_names", &InputChannels::channel_names)
+        .def("data_window", [](const InputChannels& c, int part) {
+                 const Window w = c.data_window(part);
+                 return py::make_tuple(w.x, w.y, w.width, w.height);
+             }, py::arg("part") = 0, "(x, y, width, height) of part `part`'s data window")
+        .def("display_window", [](const InputChannels& c, int part) {
+                 const Window w = c.display_window(part);
+                 return py::make_tuple(w.x, w.y, w.width, w.height);
+             }, py::arg("part") = 0, "(x, y, width, height) of part `part`'s display window");
+    m.def(
+        "read_input_channels",
+        [](const std::string& path) {
+            std::shared_ptr<const InputChannels> c;
+            {
+                py::gil_scoped_release release;
+                c = read_input_channels(path);
+            }
+            return std::const_pointer_cast<InputChannels>(c);
+        },
+        py::arg("path"), "Reads every part and channel of an OpenEXR file natively (for write_image's keep=).");
+    m.def("read_layers", &read_layers, py::arg("path"),
+          R"doc(Every RGB(A) layer of an image file as float32 arrays: a dict "<layer>" -> H x W x 3
+(x 4 with an A channel) for channels <layer>.R/G/B(/A), "" for the unprefixed R, G, B(, A).
+For checking what write_image (or `clshade shade --aov`) wrote.)doc");
     m.def(
         "read_gbuffer",
         [](const std::string& path, std::size_t material_count, bool lenient, int max_side, std::uint64_t max_pixels,
@@ -59,20 +204,28 @@ return_report=True returns (GBuffer, report dict: channels, half, bad_pixels, is
         "Writes P, N (float, or half with half=True), material and mask channels; whole or not at all.");
     m.def(
         "write_image",
-        [](const std::string& path, const py::object& rgb) {
-            if (Image* image = image_of_array(rgb)) { // an array shade() returned: no copy
-                py::gil_scoped_release release;
-                write_image(path, *image);
-                return;
-            }
-            const Image image = array_to_image(rgb, "rgb");
+        [](const std::string& path, const py::object& rgb, bool half, const std::string& compression,
+           double exposure, const py::object& layers, const py::object& keep, const std::string& layer_name) {
+            const OutputOptions o = output_options(half, compression, exposure, layers, keep, layer_name);
+            Image held;
+            const Image& image = image_for(rgb, "rgb", held); // an array shade() returned: no copy
             py::gil_scoped_release release;
-            write_image(path, image);
+            write_image(path, image, o);
         },
-        py::arg("path"), py::arg("rgb"),
-        R"doc(Writes an H x W x 3 linear RGB array: .exr as linear float, .png clamped, sRGB
-encoded, 8-bit (by the extension). An array shade() returned is written in place; any
-other (float or integer dtype, any strides) is copied once. Whole or not at all.)doc");
+        py::arg("path"), py::arg("rgb"), py::kw_only(), py::arg("half") = false, py::arg("compression") = "zip",
+        py::arg("exposure") = 0.0, py::arg("layers") = py::none(), py::arg("keep") = py::none(),
+        py::arg("layer_name") = "relit",
+        R"doc(Writes an H x W x 3 linear RGB array, or H x W x 4 (RGB premultiplied, then alpha, as
+shade() returns with alpha), with the options of `clshade shade` (OutputOptions):
+.exr linear float (half=True: half, --half), compression one of COMPRESSIONS
+(--compression, default "zip"), layers a dict name -> H x W x 3 array (shade()'s split
+outputs: channels <name>.R/G/B, --aov), keep an input EXR's path or InputChannels
+(every channel and attribute of the input, the result as layer `layer_name`:
+relit.R/G/B(/A), --keep-channels, --layer-name); .png clamped, sRGB encoded, 8-bit
+after scaling by 2^exposure (--exposure), RGBA where there is alpha. By the extension.
+An array shade() returned is written in place (with its windows); any other (float or
+integer dtype, any strides) is copied once, as are the layers. Whole or not at all.
+A bad option is a ValidationError naming it (compression: the value and the codecs).)doc");
     m.def(
         "read_image",
         [](const std::string& path) {

@@ -243,8 +243,8 @@ void Dispatcher::prepare(const FrameInputs& in, const Scene& scene, const ShadeO
 }
 
 std::size_t Dispatcher::run(const FrameInputs& in, const Scene& scene, const ShadeOptions& o, float* out,
-                            std::size_t out_floats, ShadeStats& st, float* out_alpha, float* aov_out,
-                            std::size_t aov_floats) {
+                            std::size_t out_floats, ShadeStats& st, float* out_alpha, void* aov_out,
+                            std::size_t aov_bytes) {
     const std::size_t npix = std::size_t(in.width) * std::size_t(in.height);
     const std::size_t padded = padded_pixels(npix);
     Packed pk = plan(in, scene, o);
@@ -300,7 +300,7 @@ std::size_t Dispatcher::run(const FrameInputs& in, const Scene& scene, const Sha
     const cl::Buffer& out_b = output_.wrap(context_, CL_MEM_WRITE_ONLY, out, out_floats * sizeof(float));
     // Without split outputs the kernel has no AOV code: the argument is a placeholder.
     const cl::Buffer& aov_b = aov_out != nullptr
-                                  ? aov_output_.wrap(context_, CL_MEM_WRITE_ONLY, aov_out, aov_floats * sizeof(float))
+                                  ? aov_output_.wrap(context_, CL_MEM_WRITE_ONLY, aov_out, aov_bytes)
                                   : out_b;
     const bool alpha_out = ft.has_alpha && !ft.alpha_composite;
     if (alpha_out && out_alpha == nullptr) throw Error("shading with alpha needs an alpha plane to write");
@@ -330,7 +330,7 @@ std::size_t Dispatcher::run(const FrameInputs& in, const Scene& scene, const Sha
     cl::Kernel& k = look.program->shade;
     bind(k, ShadeArgs{&planes, &mat, &cov, &alpha, &colour, &out_b, &out_alpha_b, &f, &dirs_b, &points_b, &spots_b,
                       &areas_b, &mats_b, &masks_b, &counter,
-                      vis ? &vis_input_.wrap(context_, ro, vis, vis_bytes) : &mat, &aov_b, cls_uint(3 * padded)});
+                      vis ? &vis_input_.wrap(context_, ro, vis, vis_bytes) : &mat, &aov_b, cls_uint(aov_layer_stride(npix, ft.aov_half))});
     if (ft.cull) {
         if (per_item > 1) { // CPU: one work-item per tile, looping over its rows
             queue_.enqueueNDRangeKernel(k, cl::NullRange, cl::NDRange(f.tiles_x, tiles_y), cl::NDRange(1, 1),
@@ -358,7 +358,7 @@ std::size_t Dispatcher::run(const FrameInputs& in, const Scene& scene, const Sha
         queue_.enqueueUnmapMemObject(out_alpha_b, mapped_alpha);
     }
     if (aov_out != nullptr) {
-        void* layers = queue_.enqueueMapBuffer(aov_b, CL_FALSE, CL_MAP_READ, 0, aov_floats * sizeof(float));
+        void* layers = queue_.enqueueMapBuffer(aov_b, CL_FALSE, CL_MAP_READ, 0, aov_bytes);
         queue_.enqueueUnmapMemObject(aov_b, layers);
     }
     cls_uint total = 0;

@@ -17,6 +17,14 @@
 
 namespace clshade::detail {
 
+/// The distance between two split-output layers of an image of `pixels` pixels, in
+/// floats (halves with `half`): 3 per padded pixel, rounded up to 64 bytes, so that
+/// every layer starts on a cache line (the kernel's streaming stores write whole lines).
+inline std::size_t aov_layer_stride(std::size_t pixels, bool half) {
+    const std::size_t per_line = half ? 32 : 16;
+    return (3 * padded_pixels(pixels) + per_line - 1) / per_line * per_line;
+}
+
 /// What one deferred dispatch reads, in the kernel's storage format: host memory that
 /// a CPU device uses in place, or planes already on the device.
 struct FrameInputs {
@@ -63,11 +71,12 @@ public:
     /// AlphaOutput::Premultiplied, the coverage into `out_alpha` (1 float per pixel, padded). Adds to st's kernel_ms,
     /// build_ms and invalid_pixels; returns the invalid pixels of this dispatch (the
     /// caller reports them unless o.mask_invalid).
-    /// `aov_out`: o.aovs' layers (aov.cl), each 3 floats per pixel, padded, one after
-    /// the other (aov_floats in all); null when none are asked for.
+    /// `aov_out`: o.aovs' layers (aov.cl), 3 floats (halves with o.aovs.half) per pixel,
+    /// one after the other, aov_layer_stride() elements apart (aov_bytes in all, 64-byte
+    /// aligned); null when none are asked for.
     std::size_t run(const FrameInputs& in, const Scene& scene, const ShadeOptions& o, float* out,
-                    std::size_t out_floats, ShadeStats& st, float* out_alpha = nullptr, float* aov_out = nullptr,
-                    std::size_t aov_floats = 0);
+                    std::size_t out_floats, ShadeStats& st, float* out_alpha = nullptr, void* aov_out = nullptr,
+                    std::size_t aov_bytes = 0);
 
 private:
     Packed plan(const FrameInputs& in, const Scene& scene, const ShadeOptions& o) const;

@@ -5,7 +5,13 @@
 
 #include <algorithm>
 #include <chrono>
+#include <cstdint>
 #include <mutex>
+
+#include <Imath/half.h>
+#if defined(__x86_64__)
+#include <immintrin.h>
+#endif
 
 #include "engine/dispatch.hpp"
 #include "engine/features.hpp"
@@ -204,24 +210,56 @@ ShadeStats Engine::shade(const EncodedGBuffer& gbuffer, const Scene& scene, Imag
 
 void Engine::Impl::prepare_layers(const Scene& scene, const ShadeOptions& o, int width, int height) {
     const std::size_t n = o.aovs.count();
-    aov_storage.resize(n * 3 * padded_pixels(std::size_t(width) * std::size_t(height)));
+    const std::size_t stride = detail::aov_layer_stride(std::size_t(width) * std::size_t(height), o.aovs.half);
+    // Halves: two to a float of the buffer (the stride is even). The buffer is kept
+    // across frames (no allocation or page faults once it has its size).
+    aov_storage.resize(o.aovs.half ? (n * stride + 1) / 2 : n * stride);
     (void)scene;
 }
+
+namespace {
+
+/// Half bits to float, exactly. F16C where the CPU has it (every x86-64 since 2012:
+/// the conversion runs at the speed of memory), Imath's table otherwise.
+#if defined(__x86_64__) && (defined(__GNUC__) || defined(__clang__))
+__attribute__((target("avx,f16c"))) void halves_to_floats_f16c(const std::uint16_t* src, float* dst, std::size_t n) {
+    std::size_t i = 0;
+    for (; i + 8 <= n; i += 8)
+        _mm256_storeu_ps(dst + i, _mm256_cvtph_ps(_mm_loadu_si128(reinterpret_cast<const __m128i*>(src + i))));
+    for (; i < n; ++i) dst[i] = imath_half_to_float(src[i]);
+}
+#endif
+
+void halves_to_floats(const std::uint16_t* src, float* dst, std::size_t n) {
+#if defined(__x86_64__) && (defined(__GNUC__) || defined(__clang__))
+    static const bool f16c = __builtin_cpu_supports("f16c") && __builtin_cpu_supports("avx");
+    if (f16c) return halves_to_floats_f16c(src, dst, n);
+#endif
+    for (std::size_t i = 0; i < n; ++i) dst[i] = imath_half_to_float(src[i]);
+}
+
+} // namespace
 
 void Engine::Impl::fill_layers(const Scene& scene, const ShadeOptions& o, const Image& out, std::vector<Layer>& aovs) {
     const std::vector<std::string> names = aov_layer_names(scene, o.aovs);
     aovs.resize(names.size());
-    const std::size_t stride = 3 * padded_pixels(out.pixel_count());
+    const std::size_t floats = 3 * padded_pixels(out.pixel_count());
+    const std::size_t stride = detail::aov_layer_stride(out.pixel_count(), o.aovs.half);
     for (std::size_t k = 0; k < names.size(); ++k) {
         Layer& l = aovs[k];
         l.name = names[k];
-        if (l.image.width != out.width || l.image.height != out.height || l.image.rgb.size() < stride)
+        if (l.image.width != out.width || l.image.height != out.height || l.image.rgb.size() < floats)
             l.image = Image(out.width, out.height);
         l.image.alpha.clear();
         l.image.origin_x = out.origin_x;
         l.image.origin_y = out.origin_y;
         l.image.display = out.display;
-        if (!aov_storage.empty()) std::copy_n(aov_storage.data() + k * stride, stride, l.image.rgb.data());
+        if (aov_storage.empty()) continue;
+        if (o.aovs.half)
+            halves_to_floats(reinterpret_cast<const std::uint16_t*>(aov_storage.data()) + k * stride, l.image.rgb.data(),
+                             floats);
+        else
+            std::copy_n(aov_storage.data() + k * stride, floats, l.image.rgb.data());
     }
 }
 
@@ -243,7 +281,7 @@ ShadeStats Engine::shade(const GBuffer& gbuffer, const Scene& scene, Image& out,
         const bool layers = options.aovs.any();
         const std::size_t invalid =
             im.dispatcher.run(in, scene, options, out.rgb.data(), out.rgb.size(), st, alpha,
-                              layers ? im.aov_storage.data() : nullptr, im.aov_storage.size());
+                              layers ? im.aov_storage.data() : nullptr, im.aov_storage.size() * sizeof(float));
         im.fill_layers(scene, options, out, aovs);
         if (invalid > 0 && !options.mask_invalid) {
             std::string field, message;
@@ -282,7 +320,7 @@ ShadeStats Engine::shade(const EncodedGBuffer& gbuffer, const Scene& scene, Imag
         const bool layers = options.aovs.any();
         const std::size_t invalid =
             im.dispatcher.run(in, scene, options, out.rgb.data(), out.rgb.size(), st, alpha,
-                              layers ? im.aov_storage.data() : nullptr, im.aov_storage.size());
+                              layers ? im.aov_storage.data() : nullptr, im.aov_storage.size() * sizeof(float));
         im.fill_layers(scene, options, out, aovs);
         if (invalid > 0 && !options.mask_invalid)
             throw ValidationError(e.invalid_field, e.invalid_message);

@@ -39,6 +39,7 @@ std::string Features::defines() const {
     def("AOV_DIFFUSE", aov_diffuse);
     def("AOV_SPECULAR", aov_specular);
     def("AOV_LIGHTS", aov_lights);
+    def("AOV_HALF", aov_half);
     return o.str();
 }
 
@@ -99,6 +100,7 @@ Features derive_features(const Scene& scene, const SceneRecords& r, const ShadeO
     ft.aov_diffuse = o.aovs.diffuse;
     ft.aov_specular = o.aovs.specular;
     ft.aov_lights = int(o.aovs.lights.size());
+    ft.aov_half = o.aovs.half && o.aovs.any();
     if (o.kernel == KernelKind::Specialised) {
         auto count = [](std::size_t n) { return n <= std::size_t(kMaxCompiledCount) ? int(n) : -1; };
         ft.n_dir = count(r.dirs.size());

@@ -37,6 +37,7 @@ struct Features {
     /// Split outputs (aov.cl): the layers asked for, not a scene feature (both kernels).
     bool aov_ambient = false, aov_diffuse = false, aov_specular = false;
     int aov_lights = 0; ///< per-light layers
+    bool aov_half = false; ///< the layers stored as half (AovRequest::half)
 
     /// The #define prolog, one per line, in a fixed order (part of the cache key).
     std::string defines() const;

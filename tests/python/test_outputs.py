@@ -1,0 +1,171 @@
+"""Split outputs (aov=) and the output description (write_image's half, compression,
+exposure, layers, keep) through the Python module, against `clshade shade` (the C++
+library through the CLI) bit for bit, and their errors."""
+import json
+import subprocess
+
+import numpy as np
+import pytest
+
+import clshade
+from conftest import SCENE
+
+# The conftest scene without fog: the layers add up to the beauty before fog.
+NO_FOG = {k: v for k, v in SCENE.items() if k != "fog"}
+NO_FOG["lights"] = [dict(l, name=n) for l, n in zip(SCENE["lights"], ["key", "sky", "rim"])]
+
+
+def run_cli(cli, *args):
+    r = subprocess.run([cli, "shade", "-q", *args], capture_output=True, text=True, timeout=240)
+    assert r.returncode == 0, r.stderr
+    return r
+
+
+@pytest.fixture(scope="module")
+def files(tmp_path_factory, gbuffer):
+    d = tmp_path_factory.mktemp("outputs")
+    clshade.write_gbuffer(str(d / "g.exr"), gbuffer)
+    (d / "scene.json").write_text(json.dumps(NO_FOG))
+    return d
+
+
+def test_layers_equal_the_cli_bit_for_bit(files, cli, engine, gbuffer):
+    d = files
+    run_cli(cli, "--scene", str(d / "scene.json"), str(d / "g.exr"), "-o", str(d / "cli.exr"),
+            "--aov", "ambient,diffuse,specular,lights", "--aov-lights", "key,rim")
+    rgb, layers = engine.shade(gbuffer, NO_FOG, aov="ambient,diffuse,specular,lights", aov_lights=["key", "rim"])
+    assert list(layers) == ["ambient", "diffuse", "specular", "light.key", "light.rim"]
+    back = clshade.read_layers(str(d / "cli.exr"))
+    assert set(back) == {""} | set(layers)
+    np.testing.assert_array_equal(back[""], rgb)
+    for name, a in layers.items():
+        assert a.shape == (gbuffer.height, gbuffer.width, 3) and a.dtype == np.float32, name
+        np.testing.assert_array_equal(back[name], a, err_msg=name)
+    # The same from a sequence, by index and as light.<name>; an EncodedGBuffer too.
+    _, again = engine.shade(gbuffer, NO_FOG, aov=["lights"], aov_lights=[0, 2])
+    assert list(again) == ["light.key", "light.rim"]
+    np.testing.assert_array_equal(again["light.rim"], layers["light.rim"])
+    _, one = engine.shade(clshade.EncodedGBuffer(gbuffer, "precise", NO_FOG["eye"]), NO_FOG, aov=["light.rim"])
+    np.testing.assert_array_equal(one["light.rim"], layers["light.rim"])
+
+
+def test_layers_add_up_to_the_beauty_before_fog(engine, gbuffer):
+    rgb, layers, stats = engine.shade(gbuffer, NO_FOG, aov=["ambient", "diffuse", "specular", "lights"],
+                                      return_stats=True)
+    assert isinstance(stats, clshade.ShadeStats) and "#define AOV_LIGHTS 3" in stats.build_options
+    lit = gbuffer.N.any(axis=-1) & (gbuffer.mask > 0)
+    parts = layers["ambient"] + layers["diffuse"] + layers["specular"]
+    per_light = layers["ambient"] + layers["light.key"] + layers["light.sky"] + layers["light.rim"]
+    np.testing.assert_allclose(parts[lit], rgb[lit], rtol=1e-5, atol=1e-6)
+    np.testing.assert_allclose(per_light[lit], rgb[lit], rtol=1e-5, atol=1e-6)
+    for a in layers.values():
+        assert np.all(a[~lit] == 0)  # background 0, not the background colour
+    # Without aov= shade() returns the array alone, bit-identical to the beauty above.
+    np.testing.assert_array_equal(engine.shade(gbuffer, NO_FOG), rgb)
+
+
+def test_half_layers_are_the_float_layers_rounded_to_half(engine, gbuffer):
+    _, f = engine.shade(gbuffer, NO_FOG, aov=["diffuse", "specular", "lights"])
+    _, h, stats = engine.shade(gbuffer, NO_FOG, aov=["diffuse", "specular", "lights"], aov_half=True,
+                               return_stats=True)
+    assert "#define AOV_HALF 1" in stats.build_options
+    assert list(h) == list(f)
+    for name in f:
+        # numpy rounds float32 to float16 to nearest even, as OpenEXR does.
+        np.testing.assert_array_equal(h[name], f[name].astype(np.float16).astype(np.float32), err_msg=name)
+    assert any(not np.array_equal(h[n], f[n]) for n in f)  # the comparison can tell them apart
+
+
+def test_write_image_options_equal_the_cli(files, cli, engine, gbuffer):
+    d = files
+    for codec in ("piz", "dwaa"):
+        run_cli(cli, "--scene", str(d / "scene.json"), str(d / "g.exr"), "-o", str(d / f"cli_{codec}.exr"),
+                "--aov", "diffuse,lights", "--half", "--compression", codec)
+        # aov_half: the kernel's half layers give the same file as float layers converted.
+        for aov_half in (False, True):
+            rgb, layers = engine.shade(gbuffer, NO_FOG, aov="diffuse,lights", aov_half=aov_half)
+            path = str(d / f"py_{codec}_{aov_half}.exr")
+            clshade.write_image(path, rgb, half=True, compression=codec, layers=layers)
+            a, b = clshade.read_layers(path), clshade.read_layers(str(d / f"cli_{codec}.exr"))
+            # (OpenEXR stores channels sorted by name: light.rim before light.sky)
+            assert sorted(a) == sorted(b) == ["", "diffuse", "light.key", "light.rim", "light.sky"]
+            for name in a:
+                np.testing.assert_array_equal(a[name], b[name], err_msg=f"{codec} {aov_half} {name}")
+    # --keep-channels / keep=: the input's channels as stored, the result as layer "relit".
+    run_cli(cli, "--scene", str(d / "scene.json"), str(d / "g.exr"), "-o", str(d / "cli_keep.exr"),
+            "--keep-channels", "--layer-name", "lit")
+    rgb = engine.shade(gbuffer, NO_FOG)
+    kept = clshade.read_input_channels(str(d / "g.exr"))
+    assert kept.parts == 1 and {"P.X", "N.Z", "material", "mask"} <= set(kept.channel_names)
+    for keep in (str(d / "g.exr"), kept):
+        clshade.write_image(str(d / "py_keep.exr"), rgb, keep=keep, layer_name="lit")
+        mine, theirs = clshade.read_input_channels(str(d / "py_keep.exr")), clshade.read_input_channels(
+            str(d / "cli_keep.exr"))
+        assert mine.channel_names == theirs.channel_names and "lit.R" in mine.channel_names
+        assert mine.data_window() == theirs.data_window() == (0, 0, gbuffer.width, gbuffer.height)
+        a, b = clshade.read_layers(str(d / "py_keep.exr")), clshade.read_layers(str(d / "cli_keep.exr"))
+        np.testing.assert_array_equal(a["lit"], b["lit"])
+        np.testing.assert_array_equal(a["lit"], rgb)
+    # PNG with an exposure: the CLI's pixels, and 2^1 = the image scaled by 2.
+    run_cli(cli, "--scene", str(d / "scene.json"), str(d / "g.exr"), "-o", str(d / "cli.png"), "--exposure", "1")
+    clshade.write_image(str(d / "py.png"), rgb, exposure=1.0)
+    clshade.write_image(str(d / "py2.png"), rgb * 2)
+    np.testing.assert_array_equal(clshade.read_image(str(d / "py.png")), clshade.read_image(str(d / "cli.png")))
+    np.testing.assert_array_equal(clshade.read_image(str(d / "py.png")), clshade.read_image(str(d / "py2.png")))
+    assert not np.array_equal(clshade.read_image(str(d / "py.png")), clshade.to_srgb8(rgb) / 255.0)
+
+
+def test_rgba_is_written_with_its_alpha(tmp_path, engine, arrays):
+    P, N, material, mask = arrays
+    alpha = mask * np.tile(np.linspace(1.0, 0.25, P.shape[1], dtype=np.float32), (P.shape[0], 1))
+    g = clshade.GBuffer(P, N, material=material, alpha=alpha)
+    rgba, layers = engine.shade(g, NO_FOG, aov=["diffuse"])
+    assert rgba.shape[-1] == 4 and layers["diffuse"].shape[-1] == 3
+    path = str(tmp_path / "rgba.exr")
+    clshade.write_image(path, rgba, layers=layers)
+    back = clshade.read_layers(path)
+    np.testing.assert_array_equal(back[""], rgba)
+    np.testing.assert_array_equal(back["diffuse"], layers["diffuse"])
+    # A copy of the array (not the engine's) writes the same pixels.
+    clshade.write_image(str(tmp_path / "copy.exr"), np.array(rgba))
+    np.testing.assert_array_equal(clshade.read_layers(str(tmp_path / "copy.exr"))[""], rgba)
+
+
+def test_errors_name_the_field_and_value(tmp_path, engine, gbuffer):
+    rgb, layers = engine.shade(gbuffer, NO_FOG, aov=["diffuse"])
+    with pytest.raises(ValueError) as e:
+        clshade.write_image(str(tmp_path / "x.exr"), rgb, compression="zipp")
+    assert isinstance(e.value, clshade.ValidationError) and e.value.path == "compression"
+    assert "'zipp'" in str(e.value) and "dwab" in str(e.value)
+    assert not (tmp_path / "x.exr").exists()
+    with pytest.raises(clshade.ValidationError) as e:
+        clshade.write_image(str(tmp_path / "x.png"), rgb, layers=layers)
+    assert e.value.path == "output" and ".exr" in str(e.value)
+    with pytest.raises(clshade.ValidationError) as e:
+        clshade.write_image(str(tmp_path / "x.exr"), rgb, layers={"bad name": layers["diffuse"]})
+    assert e.value.path == "layers[0]" and "bad name" in str(e.value)
+    with pytest.raises(clshade.ValidationError) as e:
+        clshade.write_image(str(tmp_path / "x.exr"), rgb, layers={"small": layers["diffuse"][:4]})
+    assert "small" in str(e.value)
+    with pytest.raises(clshade.IoError):
+        clshade.write_image(str(tmp_path / "x.exr"), rgb, keep=str(tmp_path / "missing.exr"))
+    cases = [
+        (dict(aov=["difuse"]), "aov[0]", "'difuse'"),
+        (dict(aov="diffuse,light.nope"), "aov[1]", "'nope'"),
+        (dict(aov=["lights"], aov_lights=["key", "moon"]), "aov_lights[1]", "'moon'"),
+        (dict(aov=["lights"], aov_lights=[7]), "aov_lights[0]", "7"),
+        (dict(aov=["diffuse"], aov_lights=["key"]), "aov_lights", "lights"),
+    ]
+    for kw, path, value in cases:
+        with pytest.raises(clshade.ValidationError) as e:
+            engine.shade(gbuffer, NO_FOG, **kw)
+        assert e.value.path == path and value in str(e.value), (kw, str(e.value))
+    ambient = dict(NO_FOG, lights=NO_FOG["lights"] + [{"type": "ambient", "color": [0.1, 0.1, 0.1]}])
+    with pytest.raises(clshade.ValidationError) as e:
+        engine.shade(gbuffer, ambient, aov=["lights"], aov_lights=[3])
+    assert e.value.path == "aov_lights[0]" and "ambient" in str(e.value)
+    _, only = engine.shade(gbuffer, ambient, aov=["lights"])  # "lights": the non-ambient ones
+    assert list(only) == ["light.key", "light.sky", "light.rim"]
+    with pytest.raises(TypeError):
+        engine.shade(gbuffer, NO_FOG, aovs=["diffuse"])
+    assert set(clshade.COMPRESSIONS) == {"none", "rle", "zips", "zip", "piz", "pxr24", "b44", "b44a", "dwaa", "dwab"}
