@@ -5,7 +5,7 @@
 #   - checks that the installed public headers include nothing but the standard
 #     library, glm and clshade;
 #   - builds tests/install/consumer against the CMake package: for a shared build with
-#     OpenCL, OpenImageIO, nlohmann_json, tinyobjloader and Threads hidden from
+#     OpenCL, OpenImageIO, nlohmann_json, tinyobjloader, Threads and embree hidden from
 #     find_package (CMAKE_DISABLE_FIND_PACKAGE_<name>), so that a package config that
 #     asked for one of them would fail; then runs it;
 #   - builds the same program with pkg-config's flags only, and runs it;
@@ -36,7 +36,7 @@ echo ok
 work=$(mktemp -d)
 hide=()
 if [ "$kind" = shared ]; then
-  for d in OpenCL OpenImageIO nlohmann_json tinyobjloader Threads; do hide+=("-DCMAKE_DISABLE_FIND_PACKAGE_$d=ON"); done
+  for d in OpenCL OpenImageIO nlohmann_json tinyobjloader Threads embree; do hide+=("-DCMAKE_DISABLE_FIND_PACKAGE_$d=ON"); done
 fi
 echo "== CMake consumer ${hide[*]:-}"
 cmake -S tests/install/consumer -B "$work/cmake" -DCMAKE_PREFIX_PATH="$prefix" "${hide[@]}" >/dev/null

@@ -3,11 +3,16 @@
 #include <catch2/catch.hpp>
 
 #include <cmath>
+#include <cstdint>
+#include <cstring>
 #include <regex>
 #include <set>
 
+#include <Imath/half.h>
+
 #include <clshade/clshade.hpp>
 
+#include "engine/dispatch.hpp"
 #include "engine/features.hpp"
 #include "engine/gbuffer_encoding.hpp"
 #include "engine/kernel_source.hpp"
@@ -406,4 +411,29 @@ TEST_CASE("check_gbuffer names the field and allocates nothing", "[units][valida
     CHECK_NOTHROW(check_gbuffer(ok));
     ok.coverage.resize(3);
     CHECK_THROWS_AS(check_gbuffer(ok), ValidationError);
+}
+
+TEST_CASE("half split-output layers convert back to float exactly, every half", "[units][aov][half]") {
+    std::vector<std::uint16_t> h(65536);
+    for (std::size_t i = 0; i < h.size(); ++i) h[i] = std::uint16_t(i);
+    std::vector<float> fast(h.size()), portable(h.size());
+    halves_to_floats(h.data(), fast.data(), h.size());
+    halves_to_floats(h.data(), portable.data(), h.size(), false);
+    std::size_t bad = 0;
+    for (std::size_t i = 0; i < h.size(); ++i) {
+        Imath::half want;
+        want.setBits(h[i]);
+        const float w = float(want);
+        if (std::isnan(w)) { // NaN: a NaN of the same sign (payload bits may differ)
+            bad += !(std::isnan(fast[i]) && std::isnan(portable[i]) && std::signbit(fast[i]) == std::signbit(w) &&
+                     std::signbit(portable[i]) == std::signbit(w));
+            continue;
+        }
+        bad += std::memcmp(&w, &fast[i], 4) != 0 || std::memcmp(&w, &portable[i], 4) != 0;
+    }
+    CHECK(bad == 0);
+    CHECK(aov_layer_stride(1920 * 1080, false) % 16 == 0);
+    CHECK(aov_layer_stride(1920 * 1080, true) % 32 == 0);
+    CHECK(aov_layer_stride(16, true) == 64);  // 48 halves, rounded up to a 64-byte line
+    CHECK(aov_layer_stride(16, false) == 48); // 48 floats: 3 lines already
 }

@@ -25,6 +25,10 @@ inline std::size_t aov_layer_stride(std::size_t pixels, bool half) {
     return (3 * padded_pixels(pixels) + per_line - 1) / per_line * per_line;
 }
 
+/// Half-stored layers (AovRequest::half) back to float, exactly: F16C where the CPU
+/// has it (and `allow_f16c`), bit by bit otherwise (engine.cpp).
+void halves_to_floats(const std::uint16_t* src, float* dst, std::size_t n, bool allow_f16c = true);
+
 /// What one deferred dispatch reads, in the kernel's storage format: host memory that
 /// a CPU device uses in place, or planes already on the device.
 struct FrameInputs {

@@ -8,7 +8,7 @@
 #include <cstdint>
 #include <mutex>
 
-#include <Imath/half.h>
+#include <cstring>
 #if defined(__x86_64__)
 #include <immintrin.h>
 #endif
@@ -219,26 +219,47 @@ void Engine::Impl::prepare_layers(const Scene& scene, const ShadeOptions& o, int
 
 namespace {
 
+/// One half's bits as a float, exactly (IEEE binary16: every half is a float).
+float half_to_float(std::uint16_t h) {
+    const std::uint32_t sign = std::uint32_t(h & 0x8000u) << 16, e = (h >> 10) & 0x1fu, m = h & 0x3ffu;
+    std::uint32_t bits = sign;
+    if (e == 0x1fu) {
+        bits |= 0x7f800000u | (m << 13); // Inf, NaN
+    } else if (e != 0) {
+        bits |= ((e + 112u) << 23) | (m << 13); // rebias 15 -> 127
+    } else if (m != 0) {
+        float f = float(m) * 5.9604644775390625e-8f; // subnormal: m 2^-24, exact
+        std::uint32_t fb;
+        std::memcpy(&fb, &f, sizeof fb);
+        bits |= fb;
+    }
+    float out;
+    std::memcpy(&out, &bits, sizeof out);
+    return out;
+}
+
 /// Half bits to float, exactly. F16C where the CPU has it (every x86-64 since 2012:
-/// the conversion runs at the speed of memory), Imath's table otherwise.
+/// the conversion runs at the speed of memory), bit by bit otherwise. (No Imath here:
+/// the engine does not link it, and a static build's pkg-config file does not list it.)
 #if defined(__x86_64__) && (defined(__GNUC__) || defined(__clang__))
 __attribute__((target("avx,f16c"))) void halves_to_floats_f16c(const std::uint16_t* src, float* dst, std::size_t n) {
     std::size_t i = 0;
     for (; i + 8 <= n; i += 8)
         _mm256_storeu_ps(dst + i, _mm256_cvtph_ps(_mm_loadu_si128(reinterpret_cast<const __m128i*>(src + i))));
-    for (; i < n; ++i) dst[i] = imath_half_to_float(src[i]);
+    for (; i < n; ++i) dst[i] = half_to_float(src[i]);
 }
 #endif
-
-void halves_to_floats(const std::uint16_t* src, float* dst, std::size_t n) {
-#if defined(__x86_64__) && (defined(__GNUC__) || defined(__clang__))
-    static const bool f16c = __builtin_cpu_supports("f16c") && __builtin_cpu_supports("avx");
-    if (f16c) return halves_to_floats_f16c(src, dst, n);
-#endif
-    for (std::size_t i = 0; i < n; ++i) dst[i] = imath_half_to_float(src[i]);
-}
 
 } // namespace
+
+void detail::halves_to_floats(const std::uint16_t* src, float* dst, std::size_t n, bool allow_f16c) {
+#if defined(__x86_64__) && (defined(__GNUC__) || defined(__clang__))
+    static const bool f16c = __builtin_cpu_supports("f16c") && __builtin_cpu_supports("avx");
+    if (f16c && allow_f16c) return halves_to_floats_f16c(src, dst, n);
+#endif
+    (void)allow_f16c;
+    for (std::size_t i = 0; i < n; ++i) dst[i] = half_to_float(src[i]);
+}
 
 void Engine::Impl::fill_layers(const Scene& scene, const ShadeOptions& o, const Image& out, std::vector<Layer>& aovs) {
     const std::vector<std::string> names = aov_layer_names(scene, o.aovs);
@@ -256,7 +277,7 @@ void Engine::Impl::fill_layers(const Scene& scene, const ShadeOptions& o, const 
         l.image.display = out.display;
         if (aov_storage.empty()) continue;
         if (o.aovs.half)
-            halves_to_floats(reinterpret_cast<const std::uint16_t*>(aov_storage.data()) + k * stride, l.image.rgb.data(),
+            detail::halves_to_floats(reinterpret_cast<const std::uint16_t*>(aov_storage.data()) + k * stride, l.image.rgb.data(),
                              floats);
         else
             std::copy_n(aov_storage.data() + k * stride, floats, l.image.rgb.data());
