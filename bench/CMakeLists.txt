@@ -58,3 +58,7 @@ if(TARGET bench_outputs AND TARGET clshade_cli)
   target_compile_definitions(bench_outputs PRIVATE CLSHADE_CLI_PATH="$<TARGET_FILE:clshade_cli>")
   add_dependencies(bench_outputs clshade_cli)
 endif()
+# bench_outputs' store probe runs its own OpenCL kernel on the engine's device.
+if(TARGET bench_outputs)
+  target_link_libraries(bench_outputs PRIVATE OpenCL::OpenCL)
+endif()
