@@ -385,7 +385,7 @@ GBuffer read_gbuffer_exr(const std::string& path, const GBufferReadOptions& opti
     g.display = Window{spec.full_x, spec.full_y, spec.full_width, spec.full_height};
     float* const soa[] = {g.px.data(), g.py.data(), g.pz.data(), g.nx.data(), g.ny.data(), g.nz.data()};
 
-    // The float channels, read in runs of adjacent channels (one decompression pass each).
+    // The channels that go into the planes (read below, one decode per part and strip).
     struct Target {
         int part;
         int channel;
@@ -427,94 +427,83 @@ GBuffer read_gbuffer_exr(const std::string& path, const GBufferReadOptions& opti
         if (options.between_strips) options.between_strips();
     };
     constexpr std::size_t kBlock = 8192; // pixels: 8192 x 20 channels of float = 640 KB
-    std::vector<float> run;
-    if (!kept) {
-        const int strip = strip_of(spec);
-        for (int y0 = 0; y0 < h; y0 += strip) {
+    // Part p's channels [c0, c1) decoded once a strip, as stored (OpenEXR decompresses a
+    // chunk's every channel whatever is asked: a read per run of channels decoded the
+    // file once per run), into `whole` (the kept part) or one strip buffer; the
+    // G-buffer's channels are taken from each strip while it is in cache.
+    detail::ByteBuffer strip_buffer;
+    auto read_part = [&](int p, int c0, int c1, unsigned char* whole) {
+        const OIIO::ImageSpec& si = parts[std::size_t(p)];
+        std::vector<std::size_t> at(std::size_t(c1 - c0) + 1, 0); // byte offset of each channel in a pixel
+        for (int c = c0; c < c1; ++c)
+            at[std::size_t(c - c0) + 1] = at[std::size_t(c - c0)] + si.channelformat(c).size();
+        const std::size_t px_bytes = at.back(), row_bytes = px_bytes * std::size_t(si.width);
+        const int strip = strip_of(si);
+        for (int y0 = 0; y0 < si.height; y0 += strip) {
             between_strips();
-            const int y1 = std::min(h, y0 + strip);
-            const std::size_t rows_n = std::size_t(w) * std::size_t(y1 - y0), offset = std::size_t(w) * std::size_t(y0);
-            for (std::size_t t = 0; t < targets.size();) {
-                std::size_t u = t + 1;
-                while (u < targets.size() && targets[u].part == targets[t].part &&
-                       targets[u].channel - targets[u - 1].channel <= 2)
-                    ++u;
-                const int begin = targets[t].channel, end = targets[u - 1].channel + 1, k = end - begin;
-                run.resize(rows_n * std::size_t(k));
-                read_rows(*in, path, parts[std::size_t(targets[t].part)], targets[t].part, y0, y1, begin, end,
-                          TypeDesc::FLOAT, run.data());
-                // Into the planes a block of pixels at a time (all the run's channels
-                // while the block is in cache: a channel at a time streamed the strip
-                // through memory once per channel).
-                for (std::size_t b0 = 0; b0 < rows_n; b0 += kBlock) {
-                    const std::size_t b1 = std::min(rows_n, b0 + kBlock);
-                    for (std::size_t q = t; q < u; ++q) {
-                        float* dst = targets[q].dst + offset;
-                        const float* src = run.data() + (targets[q].channel - begin);
-                        for (std::size_t i = b0; i < b1; ++i) dst[i] = src[i * std::size_t(k)];
-                    }
-                }
-                t = u;
+            const int y1 = std::min(si.height, y0 + strip);
+            unsigned char* rows = whole ? whole + std::size_t(y0) * row_bytes : nullptr;
+            if (!rows) {
+                strip_buffer.resize(row_bytes * std::size_t(y1 - y0));
+                rows = strip_buffer.data();
             }
-            if (material_is_uint)
-                read_rows(*in, path, parts[std::size_t(material.part)], material.part, y0, y1, material.index,
-                          material.index + 1, TypeDesc::UINT32, g.material.data() + offset);
+            read_rows(*in, path, si, p, y0, y1, c0, c1, TypeDesc::UNKNOWN, rows);
+            const std::size_t rows_n = std::size_t(si.width) * std::size_t(y1 - y0);
+            const std::size_t offset = std::size_t(si.width) * std::size_t(y0);
+            // Pixels [b0, b1) of the strip, one channel, into its plane.
+            auto take = [&](int channel, TypeDesc to, void* dst, std::size_t b0, std::size_t b1) {
+                const TypeDesc from = si.channelformat(channel);
+                const unsigned char* src = rows + at[std::size_t(channel - c0)] + b0 * px_bytes;
+                if (to == TypeDesc::FLOAT && from == TypeDesc::HALF) {
+                    float* d = static_cast<float*>(dst) + offset;
+                    for (std::size_t i = b0; i < b1; ++i, src += px_bytes) {
+                        Imath::half v;
+                        std::memcpy(&v, src, sizeof v);
+                        d[i] = float(v);
+                    }
+                } else if (from.size() == 4 && (to == from)) { // float to float, uint to uint
+                    auto* d = static_cast<unsigned char*>(dst) + offset * 4;
+                    for (std::size_t i = b0; i < b1; ++i, src += px_bytes) std::memcpy(d + 4 * i, src, 4);
+                } else { // any other pairing, one value at a time
+                    auto* d = static_cast<unsigned char*>(dst) + offset * to.size();
+                    for (std::size_t i = b0; i < b1; ++i, src += px_bytes)
+                        OIIO::convert_pixel_values(from, src, to, d + i * to.size(), 1);
+                }
+            };
+            // A block of pixels at a time, every channel taken while it is in cache.
+            for (std::size_t b0 = 0; b0 < rows_n; b0 += kBlock) {
+                const std::size_t b1 = std::min(rows_n, b0 + kBlock);
+                for (const Target& t : targets)
+                    if (t.part == p) take(t.channel, TypeDesc::FLOAT, t.dst, b0, b1);
+                if (material_is_uint && material.part == p)
+                    take(material.index, TypeDesc::UINT32, g.material.data(), b0, b1);
+            }
+        }
+    };
+    if (!kept) {
+        // Each part that holds a channel used, over the span of the channels used.
+        for (int p = 0; p < int(parts.size()); ++p) {
+            int c0 = parts[std::size_t(p)].nchannels, c1 = 0;
+            auto use = [&](int c) { c0 = std::min(c0, c), c1 = std::max(c1, c + 1); };
+            for (const Target& t : targets)
+                if (t.part == p) use(t.channel);
+            if (material_is_uint && material.part == p) use(material.index);
+            if (c0 < c1) read_part(p, c0, c1, nullptr);
         }
     } else {
-        // Every part decoded once, as stored (kept for the output), strip by strip; the
-        // G-buffer's channels taken from each strip while it is in cache.
+        // Every part decoded whole, as stored (kept for the output).
         auto data = std::make_shared<InputChannels::Data>();
         data->path = path;
         for (int p = 0; p < int(parts.size()); ++p) {
             InputChannels::Data::Part part;
             part.spec = parts[std::size_t(p)];
-            const OIIO::ImageSpec& si = part.spec;
-            part.pixels.resize(si.image_bytes(true));
-            const std::size_t px_bytes = si.pixel_bytes(true), row_bytes = px_bytes * std::size_t(si.width);
-            std::vector<std::size_t> at(std::size_t(si.nchannels) + 1, 0); // byte offset of each channel
-            for (int c = 0; c < si.nchannels; ++c) at[std::size_t(c) + 1] = at[std::size_t(c)] + si.channelformat(c).size();
-            const int strip = strip_of(si);
-            for (int y0 = 0; y0 < si.height; y0 += strip) {
-                between_strips();
-                const int y1 = std::min(si.height, y0 + strip);
-                unsigned char* rows = part.pixels.data() + std::size_t(y0) * row_bytes;
-                read_rows(*in, path, si, p, y0, y1, 0, si.nchannels, TypeDesc::UNKNOWN, rows);
-                const std::size_t rows_n = std::size_t(si.width) * std::size_t(y1 - y0);
-                const std::size_t offset = std::size_t(si.width) * std::size_t(y0);
-                // Pixels [b0, b1) of the strip, one channel, into its plane.
-                auto take = [&](int channel, TypeDesc to, void* dst, std::size_t b0, std::size_t b1) {
-                    const TypeDesc from = si.channelformat(channel);
-                    const unsigned char* src = rows + at[std::size_t(channel)] + b0 * px_bytes;
-                    if (to == TypeDesc::FLOAT && from == TypeDesc::HALF) {
-                        float* d = static_cast<float*>(dst) + offset;
-                        for (std::size_t i = b0; i < b1; ++i, src += px_bytes) {
-                            Imath::half v;
-                            std::memcpy(&v, src, sizeof v);
-                            d[i] = float(v);
-                        }
-                    } else if (from.size() == 4 && (to == from)) { // float to float, uint to uint
-                        auto* d = static_cast<unsigned char*>(dst) + offset * 4;
-                        for (std::size_t i = b0; i < b1; ++i, src += px_bytes) std::memcpy(d + 4 * i, src, 4);
-                    } else { // any other pairing, one value at a time
-                        auto* d = static_cast<unsigned char*>(dst) + offset * to.size();
-                        for (std::size_t i = b0; i < b1; ++i, src += px_bytes)
-                            OIIO::convert_pixel_values(from, src, to, d + i * to.size(), 1);
-                    }
-                };
-                // A block of pixels at a time, every channel taken while it is in cache.
-                for (std::size_t b0 = 0; b0 < rows_n; b0 += kBlock) {
-                    const std::size_t b1 = std::min(rows_n, b0 + kBlock);
-                    for (const Target& t : targets)
-                        if (t.part == p) take(t.channel, TypeDesc::FLOAT, t.dst, b0, b1);
-                    if (material_is_uint && material.part == p)
-                        take(material.index, TypeDesc::UINT32, g.material.data(), b0, b1);
-                }
-            }
+            part.pixels.resize(part.spec.image_bytes(true));
+            read_part(p, 0, part.spec.nchannels, part.pixels.data());
             data->parts.push_back(std::move(part));
         }
         *kept = std::make_shared<const InputChannels>(std::move(data));
     }
-    run = std::vector<float>();
+    strip_buffer = detail::ByteBuffer();
     in->close();
 
     // Check every pixel that is not background, in scanline order.
