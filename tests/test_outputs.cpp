@@ -144,11 +144,11 @@ TEST_CASE("every codec, half and float, RGBA with both windows, read back", "[ou
     test::TempDir dir;
     const Image img = test_image(37, 21, true);
     for (Compression c : all_compressions())
-        for (bool half : {false, true}) {
+        for (bool as_half : {false, true}) {
             OutputOptions o;
             o.compression = c;
-            o.half = half;
-            const std::string path = dir.file(std::string("c_") + to_string(c) + (half ? "_h" : "_f") + ".exr");
+            o.half = as_half;
+            const std::string path = dir.file(std::string("c_") + to_string(c) + (as_half ? "_h" : "_f") + ".exr");
             write_image(path, img, o);
             const ReadBack r = read_all(path);
             REQUIRE(r.parts.size() == 1);
@@ -158,15 +158,15 @@ TEST_CASE("every codec, half and float, RGBA with both windows, read back", "[ou
             REQUIRE(s.nchannels == 4);
             CHECK(s.channelnames == std::vector<std::string>{"R", "G", "B", "A"});
             CHECK(s.alpha_channel == 3);
-            CHECK(s.format == (half ? TypeDesc::HALF : TypeDesc::FLOAT));
+            CHECK(s.format == (as_half ? TypeDesc::HALF : TypeDesc::FLOAT));
             CHECK((s.x == -3 && s.y == 5 && s.width == 37 && s.height == 21));
             CHECK((s.full_x == -8 && s.full_y == 0 && s.full_width == 57 && s.full_height == 33));
-            const bool exact = is_lossless(c, half);
+            const bool exact = is_lossless(c, as_half);
             double worst = 0, total = 0;
             for (std::size_t i = 0; i < img.pixel_count(); ++i)
                 for (int ch = 0; ch < 4; ++ch) {
                     const float v = ch < 3 ? img.rgb[3 * i + std::size_t(ch)] : img.alpha[i];
-                    const float want = half ? float(Imath::half(v)) : v;
+                    const float want = as_half ? float(Imath::half(v)) : v;
                     const float got = r.pixels[0][4 * i + std::size_t(ch)];
                     if (exact) REQUIRE(got == want);
                     REQUIRE(std::isfinite(got));
@@ -248,14 +248,14 @@ TEST_CASE("kept channels: bit-identical, header attributes and windows kept; mul
         Image img = test_image(w, h, true);
         for (Compression c : {Compression::None, Compression::Zip, Compression::Piz, Compression::Rle,
                               Compression::Zips, Compression::Dwaa})
-            for (bool half : {false, true}) {
+            for (bool as_half : {false, true}) {
                 OutputOptions o;
                 o.keep = kept;
-                o.half = half;
+                o.half = as_half;
                 o.compression = c;
                 o.layers = {{"diffuse", test_image(w, h, false)}};
                 const std::string out = dir.file(std::string("k") + (two_parts ? "m_" : "s_") + to_string(c) +
-                                                 (half ? "h" : "f") + ".exr");
+                                                 (as_half ? "h" : "f") + ".exr");
                 write_image(out, img, o);
                 INFO(out);
                 const ReadBack r = read_all(out);
@@ -291,12 +291,12 @@ TEST_CASE("kept channels: bit-identical, header attributes and windows kept; mul
                 }
                 const int a = sr.channelindex("relit.A"), g = sr.channelindex("relit.G");
                 REQUIRE((a >= 0 && g >= 0 && sr.channelindex("diffuse.B") >= 0));
-                CHECK(sr.channelformat(a) == (half ? TypeDesc::HALF : TypeDesc::FLOAT));
-                if (is_lossless(c, half)) {
+                CHECK(sr.channelformat(a) == (as_half ? TypeDesc::HALF : TypeDesc::FLOAT));
+                if (is_lossless(c, as_half)) {
                     const std::size_t i = 17;
                     const float* px = &r.pixels[std::size_t(rp)][i * std::size_t(sr.nchannels)];
-                    CHECK(px[a] == (half ? float(Imath::half(img.alpha[i])) : img.alpha[i]));
-                    CHECK(px[g] == (half ? float(Imath::half(img.rgb[3 * i + 1])) : img.rgb[3 * i + 1]));
+                    CHECK(px[a] == (as_half ? float(Imath::half(img.alpha[i])) : img.alpha[i]));
+                    CHECK(px[g] == (as_half ? float(Imath::half(img.rgb[3 * i + 1])) : img.rgb[3 * i + 1]));
                 }
             }
         OutputOptions o;
