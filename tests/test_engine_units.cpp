@@ -281,9 +281,9 @@ TEST_CASE("features: attenuation, range, spot shape, fog, coverage, culling", "[
     SurfaceTraits covered = image_traits();
     covered.has_coverage = true;
     CHECK(features_of(s, {}, covered).has_coverage);
-    ShadeOptions half;
-    half.precision = Precision::Half;
-    f = features_of(s, half);
+    ShadeOptions half_opts;
+    half_opts.precision = Precision::Half;
+    f = features_of(s, half_opts);
     CHECK(f.gb_format == CLS_GB_HALF);
     CHECK(f.math_mode == CLS_MATH_PRECISE);
     ShadeOptions fast;
