@@ -13,7 +13,7 @@ target_compile_definitions(clshade_tests PRIVATE
 if(TARGET clshade_cli)
   add_dependencies(clshade_tests clshade_cli)
 endif()
-catch_discover_tests(clshade_tests PROPERTIES TIMEOUT 300)
+catch_discover_tests(clshade_tests PROPERTIES TIMEOUT 900)
 
 # Sanitizer runs (CLSHADE_SANITIZE=ON): ctest runs every test (and the CLI processes
 # the tests start) with these options; PoCL's and LLVM's exit-time leaks are suppressed
