@@ -36,7 +36,7 @@ constexpr double kBandwidthGBs = 75.0; ///< the issue's memory bandwidth figure
 /// 12 B/px when stores are not streaming), light/material records (cache-resident).
 constexpr double kBytesPerPixel = 36.0;
 
-const char* kModeNames[] = {"precise", "native", "fast", "half", "oct16"};
+const char* kModeNames[] = {"precise", "native", "half", "oct16"};
 
 int zmm_child(const std::string& mode) {
     Engine engine;
@@ -113,15 +113,15 @@ ScalarRef scalar_reference(const GBuffer& g, const Scene& scene, int step, int r
 }
 
 /// One config of the head-to-head table: the hand-vectorised loop and clshade's precise
-/// and fast kernels, alternating call after call in the same run.
+/// kernel, alternating call after call in the same run.
 struct VsHand {
     double s = 0;
     int n = 0;
-    Stats hand, precise, fast;
+    Stats hand, precise;
     /// CPU time of this process per call (all threads, ms): the work done, which a loaded
     /// machine's time slicing does not inflate as it does wall and kernel times.
-    Stats hand_cpu, precise_cpu, fast_cpu;
-    ErrorMetrics hand_err, precise_err, fast_err;
+    Stats hand_cpu, precise_cpu;
+    ErrorMetrics hand_err, precise_err;
     double load = -1;
 };
 
@@ -135,9 +135,8 @@ VsHand vs_hand(Engine& engine, const GBuffer& g, Image& img, std::vector<float>&
     v.s = s;
     v.n = N;
     const Scene scene = lcg_scene(N, s);
-    ShadeOptions po, fo;
+    ShadeOptions po;
     po.precision = Precision::Precise;
-    fo.precision = Precision::Fast;
     auto hand_call = [&] {
         const auto t0 = Clock::now();
         simd_loop::shade(g, scene, cpu_out.data());
@@ -159,20 +158,17 @@ VsHand vs_hand(Engine& engine, const GBuffer& g, Image& img, std::vector<float>&
         cpu.push_back(cpu_ms() - c0);
         return t;
     };
-    std::vector<double> h, p, f, hc, pc, fc;
+    std::vector<double> h, p, hc, pc;
     ForeignLoad load;
     for (int r = 0; r < rounds; ++r) {
         h.push_back(warm_then(hand_call, hc));
         p.push_back(warm_then([&] { return kernel_call(po); }, pc));
-        f.push_back(warm_then([&] { return kernel_call(fo); }, fc));
     }
     v.load = load.fraction();
     v.hand = stats_of(h);
     v.precise = stats_of(p);
-    v.fast = stats_of(f);
     v.hand_cpu = stats_of(hc);
     v.precise_cpu = stats_of(pc);
-    v.fast_cpu = stats_of(fc);
     const ReferenceImage ref = reference_rows(g, scene, ref_step);
     Image hand_img(g.width, g.height);
     simd_loop::shade(g, scene, cpu_out.data());
@@ -180,8 +176,6 @@ VsHand vs_hand(Engine& engine, const GBuffer& g, Image& img, std::vector<float>&
     v.hand_err = compare(hand_img, ref);
     engine.shade(g, scene, img, po);
     v.precise_err = compare(img, ref);
-    engine.shade(g, scene, img, fo);
-    v.fast_err = compare(img, ref);
     return v;
 }
 
@@ -190,38 +184,33 @@ std::string vs_hand_table(const std::vector<VsHand>& rows, int W, int H, Table& 
     std::ostringstream md;
     md << "### clshade against the hand-vectorised loop, alternating in one run (1920x1080)\n\n"
        << "Each round times one call of each, in turn: the hand-vectorised loop (`baseline/simd_loop.cpp`, "
-          "wall time), then clshade precise and fast (`ShadeStats::kernel_ms`); before each timed call, "
+          "wall time), then clshade precise (`ShadeStats::kernel_ms`); before each timed call, "
           "untimed calls of the same method until " << kVsWarmMs << " ms have passed (the other "
           "method's threads wake). Median (min) over the rounds; ratio = hand / clshade from the medians "
           "(from the mins in brackets). s = 2000 is not an integer power <= 64: clshade takes its exp/log "
           "pow, the hand loop std::pow (libmvec). Max rel vs the double reference.\n\n"
        << "CPU ms = this process's CPU time per call, all threads (the work, which time slicing on a "
           "loaded machine does not inflate), and its hand/precise ratio.\n\n"
-       << "| s | N | rounds | hand ms | precise ms | fast ms | hand/precise | hand/fast | precise/fast | "
-          "precise Mpl/s | CPU ms hand / precise / fast | CPU hand/precise | max rel hand | max rel precise | "
-          "max rel fast | other load |\n"
-       << "|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|\n";
+       << "| s | N | rounds | hand ms | precise ms | hand/precise | "
+          "precise Mpl/s | CPU ms hand / precise | CPU hand/precise | max rel hand | max rel precise | "
+          "other load |\n"
+       << "|---|---|---|---|---|---|---|---|---|---|---|---|\n";
     for (const VsHand& v : rows) {
         auto ms = [](const Stats& st) { return fmt(st.median, 2) + " (" + fmt(st.min, 2) + ")"; };
         auto ratio = [](const Stats& a, const Stats& b) {
             return fmt(a.median / b.median, 2) + "x (" + fmt(a.min / b.min, 2) + "x)";
         };
         md << "| " << v.s << " | " << v.n << " | " << v.hand.n << " | " << ms(v.hand) << " | " << ms(v.precise)
-           << " | " << ms(v.fast) << " | " << ratio(v.hand, v.precise) << " | " << ratio(v.hand, v.fast) << " | "
-           << ratio(v.precise, v.fast) << " | " << fmt(mpls(W, H, v.n, v.precise.median), 0) << " | "
-           << fmt(v.hand_cpu.median, 1) << " / " << fmt(v.precise_cpu.median, 1) << " / "
-           << fmt(v.fast_cpu.median, 1) << " | " << fmt(v.hand_cpu.median / v.precise_cpu.median, 2) << "x | "
-           << sci(v.hand_err.max_rel) << " | " << sci(v.precise_err.max_rel) << " | " << sci(v.fast_err.max_rel)
-           << " | " << load_pct(v.load) << " |\n";
+           << " | " << ratio(v.hand, v.precise) << " | " << fmt(mpls(W, H, v.n, v.precise.median), 0) << " | "
+           << fmt(v.hand_cpu.median, 1) << " / " << fmt(v.precise_cpu.median, 1) << " | "
+           << fmt(v.hand_cpu.median / v.precise_cpu.median, 2) << "x | " << sci(v.hand_err.max_rel) << " | "
+           << sci(v.precise_err.max_rel) << " | " << load_pct(v.load) << " |\n";
         table.add(json{{"section", "vs_hand"}, {"width", W}, {"height", H}, {"shininess", v.s}, {"lights", v.n},
                        {"hand_ms", to_json(v.hand)}, {"precise_ms", to_json(v.precise)},
-                       {"fast_ms", to_json(v.fast)}, {"hand_cpu_ms", to_json(v.hand_cpu)},
-                       {"precise_cpu_ms", to_json(v.precise_cpu)}, {"fast_cpu_ms", to_json(v.fast_cpu)},
+                       {"hand_cpu_ms", to_json(v.hand_cpu)}, {"precise_cpu_ms", to_json(v.precise_cpu)},
                        {"hand_over_precise", v.hand.median / v.precise.median},
-                       {"hand_over_fast", v.hand.median / v.fast.median},
-                       {"precise_over_fast", v.precise.median / v.fast.median},
                        {"hand_error", to_json(v.hand_err)}, {"precise_error", to_json(v.precise_err)},
-                       {"fast_error", to_json(v.fast_err)}, {"foreign_load", v.load}});
+                       {"foreign_load", v.load}});
     }
     // The throughput issue's goals, from this table.
     auto find = [&](double s, int n) -> const VsHand* {
@@ -238,9 +227,6 @@ std::string vs_hand_table(const std::vector<VsHand>& rows, int W, int H, Table& 
     for (int n : {8, 64, 256})
         if (const VsHand* v = find(32, n))
             line("precise at " + std::to_string(n) + " lights, over the hand loop", v->hand.median / v->precise.median, 2.0);
-    for (int n : {8, 64, 256})
-        if (const VsHand* v = find(32, n))
-            line("fast over precise at " + std::to_string(n) + " lights", v->precise.median / v->fast.median, 1.25);
     for (int n : {8, 64, 256}) {
         const VsHand *i = find(32, n), *x = find(2000, n);
         if (i && x)
@@ -265,7 +251,7 @@ int main(int argc, char** argv) {
 
     // zmm check first, in child processes (nothing else runs meanwhile).
     std::string zmm_text;
-    std::vector<std::string> zmm_modes = quick ? std::vector<std::string>{"precise", "fast"}
+    std::vector<std::string> zmm_modes = quick ? std::vector<std::string>{"precise"}
                                                : std::vector<std::string>(std::begin(kModeNames), std::end(kModeNames));
     bool vs_hand_only = false;
     std::vector<double> vs_s = {32, 2000};
@@ -314,14 +300,13 @@ int main(int argc, char** argv) {
                 const int rounds = N >= 256 ? 3 : (quick ? 5 : std::max(reps, 7));
                 const int step = quick ? (N <= 8 ? 4 : 30) : ref_row_step(g, N, 2.5e7, 15);
                 VsHand v = vs_hand(engine, g, img, cpu_out, s, N, rounds, step);
-                std::printf("vs hand s=%g N=%d: hand %.2f (min %.2f) precise %.2f (min %.2f) fast %.2f (min %.2f) ms: "
-                            "hand/precise %.2fx, precise/fast %.2fx; CPU ms %.1f / %.1f / %.1f (hand/precise %.2fx, "
-                            "precise/fast %.2fx); max rel hand %.1e precise %.1e fast %.1e; other load %s\n",
-                            s, N, v.hand.median, v.hand.min, v.precise.median, v.precise.min, v.fast.median,
-                            v.fast.min, v.hand.median / v.precise.median, v.precise.median / v.fast.median,
-                            v.hand_cpu.median, v.precise_cpu.median, v.fast_cpu.median,
-                            v.hand_cpu.median / v.precise_cpu.median, v.precise_cpu.median / v.fast_cpu.median,
-                            v.hand_err.max_rel, v.precise_err.max_rel, v.fast_err.max_rel, load_pct(v.load).c_str());
+                std::printf("vs hand s=%g N=%d: hand %.2f (min %.2f) precise %.2f (min %.2f) ms: "
+                            "hand/precise %.2fx; CPU ms %.1f / %.1f (hand/precise %.2fx); "
+                            "max rel hand %.1e precise %.1e; other load %s\n",
+                            s, N, v.hand.median, v.hand.min, v.precise.median, v.precise.min,
+                            v.hand.median / v.precise.median, v.hand_cpu.median, v.precise_cpu.median,
+                            v.hand_cpu.median / v.precise_cpu.median, v.hand_err.max_rel, v.precise_err.max_rel,
+                            load_pct(v.load).c_str());
                 std::fflush(stdout);
                 rows.push_back(v);
             }
@@ -433,12 +418,12 @@ int main(int argc, char** argv) {
        << " threads; 'generic' = project flags (`" << CLSHADE_BENCH_CXX_FLAGS << "`), 'native' = plus `"
        << CLSHADE_BENCH_NATIVE_FLAGS << "`. Scalar reference = `reference::shade_image<float>`, one thread, "
           "on a row subsample, scaled to a frame. Ratio = C++ time / clshade time (how many times faster "
-          "clshade is), clshade = precise and fast kernel medians. Hand-vectorised = `baseline/simd_loop.cpp`: "
+          "clshade is), clshade = the precise kernel's median. Hand-vectorised = `baseline/simd_loop.cpp`: "
           "structure of arrays, unit N, V and n.V per row, one `#pragma omp simd` loop per light over the row "
           "with six sums, 1/sqrt, integer shininess by repeated squaring, compiled with `"
        << simd_loop::flags() << "`.\n\n"
-       << "| N | OpenMP+GLM generic ms (min) | OpenMP+GLM native ms (min) | hand-vectorised ms (min) | scalar ref float ms/frame | clshade precise ms | clshade fast ms | generic/precise | native/precise | hand/precise | hand/fast | scalar/precise | GLM max rel | hand max rel | other load |\n"
-       << "|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|\n";
+       << "| N | OpenMP+GLM generic ms (min) | OpenMP+GLM native ms (min) | hand-vectorised ms (min) | scalar ref float ms/frame | clshade precise ms | generic/precise | native/precise | hand/precise | scalar/precise | GLM max rel | hand max rel | other load |\n"
+       << "|---|---|---|---|---|---|---|---|---|---|---|---|---|\n";
     for (int N : counts) {
         Scene scene = lcg_scene(N, 32);
         // Estimate the frame time from one run, then 3..7 repetitions (min 3 past 1.5 s/frame).
@@ -463,24 +448,22 @@ int main(int argc, char** argv) {
         const int sstep = N <= 8 ? 8 : (N <= 64 ? 30 : 90);
         ScalarRef sr = scalar_reference(g, scene, quick ? sstep * 2 : sstep, quick ? 3 : reps);
         const double cp = kernel_ms_at.count({N, "precise"}) ? kernel_ms_at[{N, "precise"}] : 0;
-        const double cf = kernel_ms_at.count({N, "fast"}) ? kernel_ms_at[{N, "fast"}] : 0;
         table.add(json{{"section", "cpp_compare"}, {"width", W}, {"height", H}, {"shininess", 32}, {"lights", N},
                        {"omp_glm_generic_ms", to_json(gen)}, {"omp_glm_native_ms", to_json(nat)},
                        {"scalar_ref_frame_ms", sr.frame_ms}, {"scalar_ref_row_step", sr.step},
                        {"scalar_ref_reps", sr.reps}, {"clshade_precise_kernel_ms", cp},
-                       {"clshade_fast_kernel_ms", cf}, {"ratio_generic_over_precise", gen.median / cp},
-                       {"ratio_native_over_precise", nat.median / cp}, {"ratio_native_over_fast", nat.median / cf},
+                       {"ratio_generic_over_precise", gen.median / cp},
+                       {"ratio_native_over_precise", nat.median / cp},
                        {"ratio_scalar_over_precise", sr.frame_ms / cp}, {"omp_glm_error", to_json(ge)},
                        {"omp_glm_native_mpls", mpls(W, H, N, nat.median)}, {"hand_ms", to_json(hand)},
                        {"hand_error", to_json(he)}, {"hand_mpls", mpls(W, H, N, hand.median)},
-                       {"ratio_hand_over_precise", hand.median / cp}, {"ratio_hand_over_fast", hand.median / cf},
+                       {"ratio_hand_over_precise", hand.median / cp},
                        {"hand_flags", simd_loop::flags()}});
         md << "| " << N << " | " << fmt(gen.median, 1) << " (" << fmt(gen.min, 1) << ") | " << fmt(nat.median, 1)
            << " (" << fmt(nat.min, 1) << ") | " << fmt(hand.median, 2) << " (" << fmt(hand.min, 2) << ") | "
            << fmt(sr.frame_ms, 0) << " (rows 1/" << sr.step << ") | "
-           << fmt(cp, 2) << " | " << fmt(cf, 2) << " | " << fmt(gen.median / cp, 1) << "x | "
-           << fmt(nat.median / cp, 1) << "x | " << fmt(hand.median / cp, 2) << "x | " << fmt(hand.median / cf, 2)
-           << "x | " << fmt(sr.frame_ms / cp, 0) << "x | " << sci(ge.max_rel) << " | " << sci(he.max_rel) << " | "
+           << fmt(cp, 2) << " | " << fmt(gen.median / cp, 1) << "x | "
+           << fmt(nat.median / cp, 1) << "x | " << fmt(hand.median / cp, 2) << "x | " << fmt(sr.frame_ms / cp, 0) << "x | " << sci(ge.max_rel) << " | " << sci(he.max_rel) << " | "
            << load_pct(std::max({gen.foreign, nat.foreign, hand.foreign})) << " |\n";
         std::printf("C++ N=%d: OpenMP+GLM generic %.1f ms, native %.1f ms, scalar ref %.0f ms/frame; "
                     "clshade precise %.2f ms -> generic/clshade %.1fx native/clshade %.1fx; hand-vectorised %.2f ms "
@@ -545,7 +528,7 @@ int main(int argc, char** argv) {
         for (auto [w, h] : sizes) {
             GBuffer gs = height_field(w, h);
             Image im(w, h);
-            for (Precision p : {Precision::Precise, Precision::Fast}) {
+            for (Precision p : {Precision::Precise}) {
                 ShadeOptions o;
                 o.precision = p;
                 ShadeTiming t = time_shade(engine, gs, scene, im, o, warmup, quick ? 3 : reps);
@@ -570,13 +553,13 @@ int main(int argc, char** argv) {
         md << "\n### Scaling with light count (1920x1080, s = 32)\n\n"
            << "Marginal = (t(N) - t(previous N)) / (W H (N - previous N)): the cost of one more "
               "pixel-light; fit = least squares t = a + b N over all N.\n\n"
-           << "| N | precise ms (min) | precise Mpl/s | precise marginal | fast ms (min) | fast Mpl/s | fast marginal | hand-vectorised ms (min) | hand Mpl/s | hand/precise | other load |\n"
-           << "|---|---|---|---|---|---|---|---|---|---|---|\n";
+           << "| N | precise ms (min) | precise Mpl/s | precise marginal | hand-vectorised ms (min) | hand Mpl/s | hand/precise | other load |\n"
+           << "|---|---|---|---|---|---|---|---|\n";
         std::map<std::string, std::vector<double>> tms;
         std::map<std::string, std::vector<double>> tmin, tload;
         for (int n : ns) {
             Scene scene = lcg_scene(n, 32);
-            for (Precision p : {Precision::Precise, Precision::Fast}) {
+            for (Precision p : {Precision::Precise}) {
                 ShadeOptions o;
                 o.precision = p;
                 const double est = n * 1e-3 * 2.07; // ~ms at ~1000 Mpl/s
@@ -625,18 +608,15 @@ int main(int argc, char** argv) {
         for (std::size_t i = 0; i < ns.size(); ++i)
             md << "| " << ns[i] << " | " << fmt(tms["precise"][i], 2) << " (" << fmt(tmin["precise"][i], 2) << ") | "
                << fmt(mpls(W, H, ns[i], tms["precise"][i]), 0) << " | " << marginal("precise", i) << " | "
-               << fmt(tms["fast"][i], 2) << " (" << fmt(tmin["fast"][i], 2) << ") | "
-               << fmt(mpls(W, H, ns[i], tms["fast"][i]), 0) << " | " << marginal("fast", i) << " | "
                << fmt(tms["hand"][i], 2) << " (" << fmt(tmin["hand"][i], 2) << ") | "
                << fmt(mpls(W, H, ns[i], tms["hand"][i]), 0) << " | " << fmt(tms["hand"][i] / tms["precise"][i], 2)
-               << "x | " << load_pct(std::max({tload["precise"][i], tload["fast"][i], tload["hand"][i]})) << " |\n";
+               << "x | " << load_pct(std::max(tload["precise"][i], tload["hand"][i])) << " |\n";
         {
             std::ofstream dat(args.out + "/throughput_lights.dat");
-            dat << "# N precise_ms fast_ms precise_mpls fast_mpls hand_ms hand_mpls (1920x1080, kernel medians; "
+            dat << "# N precise_ms precise_mpls hand_ms hand_mpls (1920x1080, kernel medians; "
                    "hand = baseline/simd_loop.cpp wall medians, same run)\n";
             for (std::size_t i = 0; i < ns.size(); ++i)
-                dat << ns[i] << " " << tms["precise"][i] << " " << tms["fast"][i] << " "
-                    << mpls(W, H, ns[i], tms["precise"][i]) << " " << mpls(W, H, ns[i], tms["fast"][i]) << " "
+                dat << ns[i] << " " << tms["precise"][i] << " " << mpls(W, H, ns[i], tms["precise"][i]) << " "
                     << tms["hand"][i] << " " << mpls(W, H, ns[i], tms["hand"][i]) << "\n";
             std::ofstream gp(args.out + "/throughput.gp");
             gp << "# gnuplot throughput.gp (run in the results directory): scaling with light count\n"
@@ -646,11 +626,9 @@ int main(int argc, char** argv) {
                << "set ylabel 'kernel ms per frame (median)'\nset y2label 'Mpl/s'\nset y2tics\nset ytics nomirror\n"
                << "set title 'clshade and the hand-vectorised loop: time and throughput against light count' noenhanced\n"
                << "plot 'throughput_lights.dat' using 1:2 with linespoints pt 7 title 'precise ms', "
-               << "'' using 1:3 with linespoints pt 5 title 'fast ms', "
-               << "'' using 1:6 with linespoints pt 9 title 'hand-vectorised C++ ms', "
-               << "'' using 1:4 axes x1y2 with lines dt 2 title 'precise Mpl/s', "
-               << "'' using 1:5 axes x1y2 with lines dt 3 title 'fast Mpl/s', "
-               << "'' using 1:7 axes x1y2 with lines dt 4 title 'hand-vectorised Mpl/s'\n";
+               << "'' using 1:4 with linespoints pt 9 title 'hand-vectorised C++ ms', "
+               << "'' using 1:3 axes x1y2 with lines dt 2 title 'precise Mpl/s', "
+               << "'' using 1:5 axes x1y2 with lines dt 4 title 'hand-vectorised Mpl/s'\n";
         }
         if (!run_capture("command -v gnuplot").empty())
             run_capture("cd '" + args.out + "' && gnuplot throughput.gp 2>&1");

@@ -21,8 +21,8 @@
 #ifndef PIXVEC
 #define PIXVEC 2
 #endif
-/* Math: CLS_MATH_PRECISE (own accurate exp/log/rsqrt), CLS_MATH_NATIVE (native_*
- * builtins), CLS_MATH_FAST (mathlib.cl). */
+/* Math: CLS_MATH_PRECISE (own accurate exp/log/rsqrt, mathlib.cl) or CLS_MATH_NATIVE
+ * (native_* builtins). */
 #ifndef MATH_MODE
 #define MATH_MODE CLS_MATH_PRECISE
 #endif

@@ -26,22 +26,18 @@ typedef struct {
 } cls_surface;
 
 /* A point given as hi/lo float pairs (types.h), minus P: (hi - P) + lo, accurate to
- * about a float ulp of the difference; fast mode drops lo. A macro, not a function:
+ * about a float ulp of the difference. A macro, not a function:
  * the fields are then loaded where they are used, as the compiler always saw them
  * (loaded up front as arguments, PoCL schedules the code differently). */
-#if MATH_MODE == CLS_MATH_FAST
-#define CLS_HILO_MINUS(hx, hy, hz, lx, ly, lz, P) cls_vec3((hx) - (P).x, (hy) - (P).y, (hz) - (P).z)
-#else
 #define CLS_HILO_MINUS(hx, hy, hz, lx, ly, lz, P) \
     cls_vec3(((hx) - (P).x) + (lx), ((hy) - (P).y) + (ly), ((hz) - (P).z) + (lz))
-#endif
 
 /* att(d) = window(d) / (kc + kl de + kq de^2), de = max(d, r) (docs/model.md section 4),
  * from d, d^2 and 1/d; window = clamp(1 - (d^2 / R^2)^2, 0, 1)^2. May be +Inf when the
  * true value is beyond float range (it then saturates the result, as docs/model.md section 11 says);
  * cls_add_light never multiplies it by a zero. `rare` (a constant): the rescaled path
  * of cls_positional, where d may be denormal or huge: the window's zero is selected
- * (not multiplied into an Inf), and fast mode keeps the denominator a normal float. */
+ * (not multiplied into an Inf). */
 CLS_INLINE floatV cls_attenuation(__global const cls_pos_light* l, floatV d, floatV d2, floatV inv_d,
                                   const int rare) {
     floatV att;
@@ -49,9 +45,6 @@ CLS_INLINE floatV cls_attenuation(__global const cls_pos_light* l, floatV d, flo
     (void)inv_d;
     floatV de = max(d, l->radius);
     floatV denom = fma(de, fma(de, (floatV)l->kq, (floatV)l->kl), (floatV)l->kc);
-#if MATH_MODE == CLS_MATH_FAST
-    if (rare) denom = max(denom, 3e-38f);
-#endif
     att = cls_recip(denom);                          /* precise: +Inf beyond float range */
 #else
     (void)d;
@@ -86,11 +79,6 @@ CLS_INLINE floatV cls_positional_rare(__global const cls_pos_light* l, const cls
     cls_vec3V u = cls_unit(cls_rescaled(D, m, &sc), &s2, &inv_s);
     floatV d = cls_length_rescaled(s2, inv_s, sc);  /* may be denormal */
     floatV inv_d = inv_s * sc;                       /* 1/d, finite: sc <= 2^127 */
-#if MATH_MODE == CLS_MATH_FAST
-    /* fast-relaxed-math assumes no Inf: keep every intermediate finite. */
-    d = min(d, 1e18f);
-    inv_d = min(inv_d, 1.8e19f);
-#endif
     floatV att = cls_attenuation(l, d, d * d, inv_d, 1);
     intV zero = MASK(m == 0.0f);
     *L = cls_select3(u, cls_vec3((floatV)0.0f, (floatV)0.0f, (floatV)0.0f), zero);

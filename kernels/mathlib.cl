@@ -3,8 +3,6 @@
  * their accuracy stated. MATH_MODE picks the variant:
  *   CLS_MATH_PRECISE: Cephes-style logf/expf (about 2 ulp each), an accurate 1/sqrt.
  *   CLS_MATH_NATIVE:  OpenCL native_* builtins.
- *   CLS_MATH_FAST:    shorter polynomials, estimate-based rsqrt (built with
- *                     fast-relaxed-math).
  * References: S. L. Moshier, Cephes Math Library (logf.c, expf.c), the polynomials
  * of which are the classic single-precision minimax fits. */
 #ifndef CLSHADE_MATHLIB_CL
@@ -19,18 +17,13 @@
 
 /* Round to the nearest integer for |x| < 2^22, as a float and as an int: adding
  * 1.5 * 2^23 leaves the integer in the low mantissa bits. PoCL 3.1's rint() on vectors
- * is a dozen instructions; this is two. (Not under fast-relaxed-math, which may fold
- * (x + M) - M into x: fast mode uses convert_int_rte.) */
+ * is a dozen instructions; this is two. (Not under -cl-fast-relaxed-math, which may
+ * fold (x + M) - M into x.) */
 #define ROUND_MAGIC 12582912.0f
 CLS_INLINE floatV cls_round(floatV x, intV* n) {
-#if MATH_MODE == CLS_MATH_FAST
-    *n = CAT(convert_int, CAT(VW_SUFFIX, _rte))(x);
-    return convert_floatV(*n);
-#else
     floatV t = x + ROUND_MAGIC;
     *n = as_intV(t) - 0x4b400000;
     return t - ROUND_MAGIC;
-#endif
 }
 
 /* 2^k for integer k in [-126, 127], from the exponent bits. */
@@ -54,11 +47,6 @@ CLS_INLINE floatV cls_unscale(floatV sc) {
 #if MATH_MODE == CLS_MATH_NATIVE
 CLS_INLINE floatV cls_rsqrt(floatV x) { return native_rsqrt(x); }
 CLS_INLINE floatV cls_recip(floatV x) { return native_recip(x); }
-#elif MATH_MODE == CLS_MATH_FAST
-/* Under -cl-fast-relaxed-math LLVM emits vrsqrt14ps + a Newton step for some of these
- * calls (seen in the disassembly); PoCL's native_* are otherwise its precise builtins. */
-CLS_INLINE floatV cls_rsqrt(floatV x) { return native_rsqrt(x); }
-CLS_INLINE floatV cls_recip(floatV x) { return native_recip(x); }
 #elif VW == 16 && defined(__AVX512F__) && defined(__clang__)
 /* AVX-512's 14-bit estimate (vrsqrt14ps) and one Newton step, e = 1 - x y^2 with one
  * rounding: |rel. error| < 1.5 * 2^-28 + rounding, measured <= 1.5 ulp (tests), and
@@ -76,17 +64,8 @@ CLS_INLINE floatV cls_rsqrt(floatV x) { return 1.0f / sqrt(x); }
 CLS_INLINE floatV cls_recip(floatV x) { return 1.0f / x; }
 #endif
 
-/* 1/sqrt(x) for a light's distance in cls_add_positional's direct path. Fast mode with
- * an integer shininess <= 32 (or no specular) takes AVX-512's 14-bit estimate alone:
- * |rel. error| < 2^-14, so 1/d^2 is within 1.3e-4 and x^s of the cosine within
- * s 2^-14 <= 2e-3, inside the mode's 5e-3 (docs/model.md); a larger or general
- * shininess, where the error grows with s, keeps the Newton step (cls_rsqrt). */
-#if MATH_MODE == CLS_MATH_FAST && VW == 16 && defined(__AVX512F__) && defined(__clang__) && \
-    (!HAS_SPECULAR || (SPEC_INT > 0 && SPEC_INT <= 32))
-CLS_INLINE floatV cls_rsqrt_light(floatV x) { return __builtin_ia32_rsqrt14ps512_mask(x, (floatV)0.0f, (ushort)0xffff); }
-#else
+/* 1/sqrt(x) for a light's distance in cls_add_positional's direct path. */
 CLS_INLINE floatV cls_rsqrt_light(floatV x) { return cls_rsqrt(x); }
-#endif
 
 /* Robust normalisation, the one way every direction is made unit (normal, view, light).
  * Vectors whose largest |component| m lies in [CLS_DIRECT_MIN, CLS_DIRECT_MAX] in every
@@ -168,37 +147,6 @@ CLS_INLINE floatV cls_exp_neg(floatV y) {
     return select(res, (floatV)0.0f, under);
 }
 
-/* Fast mode: ln(x) through atanh, |rel. error| < 3e-8 + the divide's. */
-CLS_INLINE floatV cls_log_fast(floatV x) {
-    intV bits = as_intV(x);
-    intV e = ((bits >> 23) & 0xff) - 127;
-    floatV m = as_floatV((bits & 0x007fffff) | 0x3f800000); /* [1, 2) */
-    intV big = MASK(m > 1.41421356f);
-    e = select(e, e + 1, big);
-    m = select(m, 0.5f * m, big);
-    floatV u = native_divide(m - 1.0f, m + 1.0f);           /* |u| <= 0.1716 */
-    floatV u2 = u * u;
-    floatV p = fma(u2, 0.142857143f, 0.2f);
-    p = fma(p, u2, 0.333333333f);
-    p = fma(p, u2, 1.0f);
-    return fma(convert_floatV(e), 0.693147181f, 2.0f * u * p);
-}
-
-/* Fast mode: e^y for y <= 0, degree-5 Taylor on |r| <= ln2/2: |rel. error| < 3e-6. */
-CLS_INLINE floatV cls_exp_fast(floatV y) {
-    intV under = MASK(y < -87.33f);
-    y = max(y, -87.33f);
-    intV ni;
-    floatV n = cls_round(y * LOG2E, &ni);
-    floatV r = fma(n, -0.693147181f, y);
-    floatV p = fma(r, 8.33333333e-3f, 4.16666667e-2f);
-    p = fma(p, r, 1.66666667e-1f);
-    p = fma(p, r, 0.5f);
-    p = fma(p, r, 1.0f);
-    p = fma(p, r, 1.0f);
-    return select(p * cls_pow2i(ni), (floatV)0.0f, under);
-}
-
 /* x^s for a cosine x = 1 - t (t = 1 - x known accurately), docs/model.md's rules:
  * x <= 0 gives 0 for s > 0; x^0 = 1 for every x >= 0. */
 CLS_INLINE floatV cls_pow_cos(floatV x, floatV t, floatV s) {
@@ -207,9 +155,6 @@ CLS_INLINE floatV cls_pow_cos(floatV x, floatV t, floatV s) {
     floatV xs = max(x, 1.17549435e-38f);
 #if MATH_MODE == CLS_MATH_NATIVE
     floatV r = native_powr(xs, s);
-#elif MATH_MODE == CLS_MATH_FAST
-    floatV r = cls_exp_fast(s * cls_log_fast(xs));
-    (void)t;
 #else
     floatV r = cls_exp_neg(s * cls_log1m(t, xs));
 #endif

@@ -31,7 +31,6 @@ typedef std::uint32_t cls_uint;
 /* MATH_MODE */
 #define CLS_MATH_PRECISE 0
 #define CLS_MATH_NATIVE 1
-#define CLS_MATH_FAST 2
 /* GB_FORMAT */
 #define CLS_GB_FLOAT 0 /* float SoA positions and normals */
 #define CLS_GB_HALF 1  /* half positions (relative to the frame origin) and unit normals */

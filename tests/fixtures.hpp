@@ -122,4 +122,17 @@ inline Scene random_scene(std::uint32_t seed, int n_lights, int n_materials, boo
 /// the floor are compared absolutely); bench_precision's target off the LCG workload is 5e-4.
 inline constexpr double kPreciseRel = 1e-4;
 
+/// Ordinary-case tolerance of each precision mode (relative, floor 1e-3), from the
+/// README's precision table; `precise` is the precise mode's own (kPreciseRel where a
+/// test holds it to the precision benchmark's bound, 1e-3 for the stability cases).
+inline double mode_tolerance(Precision p, double precise = kPreciseRel) {
+    switch (p) {
+    case Precision::Precise: return precise;
+    case Precision::Native: return 2e-3;
+    case Precision::Half: return 2e-2;
+    case Precision::Oct16: return 5e-3;
+    }
+    return 0;
+}
+
 } // namespace clshade::test

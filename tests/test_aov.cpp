@@ -54,17 +54,6 @@ GBuffer two_material_sphere(int w, int h) {
     return g;
 }
 
-double mode_tolerance(Precision p) {
-    switch (p) {
-    case Precision::Precise: return kPreciseRel;
-    case Precision::Native: return 2e-3;
-    case Precision::Fast: return 5e-3;
-    case Precision::Half: return 2e-2;
-    case Precision::Oct16: return 5e-3;
-    }
-    return 0;
-}
-
 } // namespace
 
 TEST_CASE("every split output matches the reference split, in every precision mode and VW=1", "[aov]") {
@@ -83,7 +72,7 @@ TEST_CASE("every split output matches the reference split, in every precision mo
     for (Engine* e : {&engine(), &scalar})
         for (Precision p : all_precisions())
             for (KernelKind kind : {KernelKind::Specialised, KernelKind::Generic}) {
-                if (e == &scalar && p != Precision::Precise && p != Precision::Fast) continue;
+                if (e == &scalar && p != Precision::Precise) continue;
                 ShadeOptions o;
                 o.precision = p;
                 o.kernel = kind;
@@ -273,7 +262,7 @@ TEST_CASE("half split outputs are the float ones rounded to nearest even, bit fo
     Engine scalar(eo);
     bool some_inf = false, some_rounded = false;
     for (Engine* e : {&engine(), &scalar})
-        for (Precision p : {Precision::Precise, Precision::Fast, Precision::Half})
+        for (Precision p : {Precision::Precise, Precision::Half})
             for (KernelKind kind : {KernelKind::Specialised, KernelKind::Generic}) {
                 if (e == &scalar && p == Precision::Half) continue;
                 ShadeOptions o;

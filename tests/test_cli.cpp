@@ -266,7 +266,10 @@ TEST_CASE("scene and usage errors: exit 2 before anything is shaded", "[cli]") {
          "--shard: must be I/N with 0 <= I < N, got 2/2"},
         {"", "--scene " + q(scene) + " " + q(in[0]) + " -o " + q(out) + " --shard x", "--shard: must be I/N (0-based shard I of N), got \"x\""},
         {"", "--scene " + q(scene) + " " + q(in[0]) + " -o " + q(out) + " --precision exact",
-         "precision: unknown precision mode 'exact' (expected precise, native, fast, half or oct16)"},
+         "precision: unknown precision mode 'exact' (expected precise, native, half or oct16)"},
+        {"", "--scene " + q(scene) + " " + q(in[0]) + " -o " + q(out) + " --precision fast",
+         "precision: precision mode 'fast' was removed (it was at most 1.17x faster than precise at 100x the "
+         "error); expected precise, native, half or oct16"},
         {"", "--scene " + q(scene) + " " + q(in[0]) + " -o " + q(out) + " --kernel fast",
          "--kernel: must be \"specialised\" or \"generic\", got \"fast\""},
         {"", "--scene " + q(scene) + join(in) + " -o " + q(out),

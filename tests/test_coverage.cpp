@@ -27,7 +27,6 @@ namespace {
 double tolerance(Precision p) {
     switch (p) {
     case Precision::Precise: case Precision::Native: return kPreciseRel;
-    case Precision::Fast: return 5e-3;
     case Precision::Half: return 2e-2;
     case Precision::Oct16: return 2e-3;
     }

@@ -42,7 +42,7 @@ TEST_CASE("shade returns its statistics", "[engine][stats]") {
 
 TEST_CASE("points shaded in half or oct16 say they used precise", "[engine][stats]") {
     const Mesh m = uv_sphere(1.0, 8, 4);
-    for (Precision p : {Precision::Half, Precision::Oct16, Precision::Fast}) {
+    for (Precision p : {Precision::Half, Precision::Oct16, Precision::Native}) {
         ShadeOptions o;
         o.precision = p;
         ShadeStats sv, sf;

@@ -286,11 +286,11 @@ TEST_CASE("features: attenuation, range, spot shape, fog, coverage, culling", "[
     f = features_of(s, half_opts);
     CHECK(f.gb_format == CLS_GB_HALF);
     CHECK(f.math_mode == CLS_MATH_PRECISE);
-    ShadeOptions fast;
-    fast.precision = Precision::Fast;
-    f = features_of(s, fast);
-    CHECK(f.math_mode == CLS_MATH_FAST);
-    CHECK_THAT(f.math_options(), Catch::Matchers::Contains("-cl-fast-relaxed-math"));
+    ShadeOptions native_opts;
+    native_opts.precision = Precision::Native;
+    f = features_of(s, native_opts);
+    CHECK(f.math_mode == CLS_MATH_NATIVE);
+    CHECK(f.gb_format == CLS_GB_FLOAT);
 }
 
 TEST_CASE("the define prolog: every feature, in order, with the shared constants", "[units][features]") {

@@ -139,7 +139,9 @@ TEST_CASE("the one-pixel-per-work-item (GPU) kernels match the reference too", "
         Scene s = random_scene(seed + 10, 10, 4);
         for (Light& l : s.lights)
             if (l.type == LightType::Point) l.range = 2.5; // exercise the culled dispatch
-        for (Precision p : {Precision::Precise, Precision::Fast}) {
+        // Precise on every seed; the other math mode (native builtins) on the first.
+        for (Precision p : {Precision::Precise, Precision::Native}) {
+            if (p == Precision::Native && seed != 1) continue;
             ShadeOptions o;
             o.precision = p;
             const Image got = scalar.shade(g, s, o);
@@ -147,10 +149,10 @@ TEST_CASE("the one-pixel-per-work-item (GPU) kernels match the reference too", "
             const ErrorMetrics e = compare(got, reference::shade_image<double>(g, s));
             INFO("seed " << seed << " " << to_string(p) << ": " << e.describe());
             CHECK(e.nonfinite == 0);
-            CHECK(e.max_rel <= (p == Precision::Precise ? kPreciseRel : 5e-3));
+            CHECK(e.max_rel <= mode_tolerance(p));
             // And the 16-wide kernels agree with the scalar ones.
             const ErrorMetrics v = compare(engine().shade(g, s, o), got);
-            CHECK(v.max_rel <= (p == Precision::Precise ? kPreciseRel : 5e-3));
+            CHECK(v.max_rel <= mode_tolerance(p));
         }
     }
 }

@@ -114,7 +114,7 @@ TEST_CASE("culled and unculled shading agree exactly where lights have a range",
             g.nx[i] = 0.1f; g.ny[i] = 0.0f; g.nz[i] = 1.0f;
             g.coverage[i] = (x * 7 + y * 3) % 11 == 0 ? 0.0f : 1.0f;
         }
-    for (Precision p : {Precision::Precise, Precision::Fast, Precision::Oct16}) {
+    for (Precision p : {Precision::Precise, Precision::Oct16}) {
         ShadeOptions culled, plain;
         culled.precision = plain.precision = p;
         culled.cull_stats = true; // measure lights_per_pixel
@@ -128,7 +128,7 @@ TEST_CASE("culled and unculled shading agree exactly where lights have a range",
         std::size_t differ = 0;
         for (std::size_t i = 0; i < 3 * g.pixel_count(); ++i) differ += a.rgb[i] != b.rgb[i];
         CHECK(differ == 0);
-        CHECK(compare(a, reference::shade_image<double>(g, s)).max_rel <= (p == Precision::Precise ? kPreciseRel : 5e-3));
+        CHECK(compare(a, reference::shade_image<double>(g, s)).max_rel <= mode_tolerance(p));
     }
 }
 
@@ -238,9 +238,9 @@ TEST_CASE("the program cache builds once per feature set and rebuilds on a chang
     e.shade(g, s);
     CHECK_FALSE(e.last_stats().cache_hit);
     CHECK(e.cache_stats().builds == 2);
-    ShadeOptions fast;
-    fast.precision = Precision::Fast; // another precision mode is another program
-    e.shade(g, s, fast);
+    ShadeOptions native;
+    native.precision = Precision::Native; // another precision mode is another program
+    e.shade(g, s, native);
     CHECK(e.cache_stats().builds == 3);
     e.shade(g, s);
     CHECK(e.last_stats().cache_hit);

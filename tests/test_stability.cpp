@@ -218,15 +218,10 @@ double input_sensitivity(const GBuffer& g, const Scene& s) {
 std::string known_limit(Precision p, const std::string& c) {
     const bool stiff_lobe = c == "shininess 10000" || c == "shininess 1e+06" ||
                             c == "cosine rounding above 1";
-    if (p == Precision::Native || p == Precision::Fast) {
+    if (p == Precision::Native) {
         if (stiff_lobe) return "pow of a rounded cosine loses ~s * 2^-24 (no 1 - cos = |R-V|^2/2 form)";
         if (c == "spot exponent 1e3") return "pow of a rounded cosine at exponent 1e3";
     }
-    if (p == Precision::Fast && c == "positions at 1e6, features 1e-2")
-        return "no hi/lo subtraction: float positions at 1e6 are off by up to 0.03";
-    if (p == Precision::Fast && c == "light at distance 1e-20")
-        return "fast-relaxed-math assumes no Inf: attenuation is clamped finite, so a result "
-               "beyond float range comes out large but below FLT_MAX";
     if (p == Precision::Half) {
         if (c == "positions at 1e6, features 1e-2") return "half positions: 11 bits, 1e-2 features vanish";
         if (c == "light at distance 1e-20" || c == "radius at distance 1e-20")
@@ -237,18 +232,6 @@ std::string known_limit(Precision p, const std::string& c) {
     }
     if (p == Precision::Oct16 && stiff_lobe) return "16-bit octahedral normals: ~3e-5 rad, too coarse for a 1e-3 rad lobe";
     return "";
-}
-
-/// Ordinary-case tolerance of each mode (relative, floor 1e-3), from the README.
-double mode_tolerance(Precision p) {
-    switch (p) {
-    case Precision::Precise: return 1e-3;
-    case Precision::Native: return 2e-3;
-    case Precision::Fast: return 5e-3;
-    case Precision::Half: return 2e-2;
-    case Precision::Oct16: return 5e-3;
-    }
-    return 0;
 }
 
 } // namespace
@@ -271,7 +254,7 @@ TEST_CASE("stiff and extreme cases: finite, non-negative, within tolerance in ev
             CHECK(e.nonfinite == 0);
             CHECK(e.negative == 0);
             const std::string limit = known_limit(p, c.name);
-            const double tol = std::max(mode_tolerance(p), 4 * sens);
+            const double tol = std::max(mode_tolerance(p, 1e-3), 4 * sens);
             if (limit.empty()) CHECK(e.max_rel <= tol);
             table << c.name << " | " << to_string(p) << " | " << e.max_rel << " | " << tol << " | "
                   << (limit.empty() ? "" : "known limit: " + limit) << "\n";

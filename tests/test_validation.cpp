@@ -9,6 +9,7 @@
 using namespace clshade;
 using namespace clshade::test;
 using Catch::Matchers::Contains;
+using Catch::Matchers::Equals;
 
 namespace {
 
@@ -94,6 +95,12 @@ TEST_CASE("an unpadded G-buffer is rejected, not read out of bounds", "[validati
 TEST_CASE("precision names parse and unknown ones are rejected", "[validation]") {
     for (Precision p : all_precisions()) CHECK(parse_precision(to_string(p)) == p);
     CHECK_THROWS_WITH(parse_precision("turbo"), Contains("turbo"));
+    CHECK(all_precisions().size() == 4);
+    // The removed mode says so, and what to use instead.
+    CHECK_THROWS_AS(parse_precision("fast"), ValidationError);
+    CHECK_THROWS_WITH(parse_precision("fast"), Equals("precision: precision mode 'fast' was removed (it was at most "
+                                                      "1.17x faster than precise at 100x the error); expected "
+                                                      "precise, native, half or oct16"));
 }
 
 TEST_CASE("a device that does not exist is a clear error", "[validation]") {

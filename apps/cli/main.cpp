@@ -40,7 +40,7 @@ void add_common(CLI::App* sub, CommonOptions& c, bool shading = true) {
     sub->add_option("--device", c.device,
                     "OpenCL device: a case-insensitive substring of \"platform / device\" (see `clshade info`)");
     if (shading) {
-        sub->add_option("--precision", c.precision, "precise (default), native, fast, half or oct16");
+        sub->add_option("--precision", c.precision, "precise (default), native, half or oct16");
         sub->add_option("--kernel", c.kernel, "specialised (default: compiled for the scene) or generic");
         sub->add_flag("--no-cull", c.no_cull, "no tiled culling of ranged lights");
         sub->add_option("--shadows", c.shadows,

@@ -11,4 +11,4 @@ set y2label 'Mpl/s'
 set y2tics
 set ytics nomirror
 set title 'clshade: time and throughput against light count' noenhanced
-plot 'throughput_lights.dat' using 1:2 with linespoints pt 7 title 'precise ms', '' using 1:3 with linespoints pt 5 title 'fast ms', '' using 1:4 axes x1y2 with lines dt 2 title 'precise Mpl/s', '' using 1:5 axes x1y2 with lines dt 3 title 'fast Mpl/s'
+plot 'throughput_lights.dat' using 1:2 with linespoints pt 7 title 'precise ms', '' using 1:3 axes x1y2 with lines dt 2 title 'precise Mpl/s'

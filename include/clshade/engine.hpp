@@ -17,12 +17,12 @@ namespace clshade {
 enum class Precision : std::uint8_t {
     Precise, ///< accurate math, camera-relative extended-precision positions (default)
     Native,  ///< OpenCL native_* builtins (rsqrt, divide, powr) where they apply
-    Fast,    ///< -cl-fast-relaxed-math and a low-order pow/rsqrt; error bound in README
     Half,    ///< precise math on a half-precision G-buffer (positions and normals)
     Oct16,   ///< precise math, float positions, octahedral 2x16-bit unit normals
 };
 const char* to_string(Precision p) noexcept;
-/// "precise", "native", "fast", "half", "oct16"; throws ValidationError otherwise.
+/// "precise", "native", "half", "oct16"; throws ValidationError otherwise ("fast", a
+/// mode that was removed, with a message that says so).
 Precision parse_precision(const std::string& name);
 std::vector<Precision> all_precisions();
 /// The precision Engine::shade_vertices and Engine::shade_facets use for `p`: Half and

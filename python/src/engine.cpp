@@ -233,7 +233,7 @@ Deferred shading of every pixel of `gbuffer` (a GBuffer or an EncodedGBuffer) un
 the engine's output in place; with out= (an array an earlier shade() returned, same
 size) the pixels are written into it and it is returned. return_stats=True returns
 (array, ShadeStats). precision: "precise" (default; an EncodedGBuffer's own mode),
-"native", "fast", "half", "oct16". shadows: "exact" or "fast" (rays every
+"native", "half", "oct16" ("fast" was removed: a ValueError). shadows: "exact" or "fast" (rays every
 shadow_stride-th pixel) for scenes with occluders. With a G-buffer that has alpha the
 result is H x W x 4, premultiplied RGBA; alpha="composite" gives H x W x 3 composited
 over the scene's background instead. The GIL is released while the kernel runs.
@@ -253,7 +253,7 @@ bit-identical, the arrays within 2^-11 relative of the float layers.)doc";
 
 Precision precision_from(const py::handle& obj) {
     if (!py::isinstance<py::str>(obj))
-        throw py::type_error("precision: expected a string (precise, native, fast, half or oct16)");
+        throw py::type_error("precision: expected a string (precise, native, half or oct16)");
     return parse_precision(obj.cast<std::string>());
 }
 

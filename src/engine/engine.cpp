@@ -24,7 +24,6 @@ const char* to_string(Precision p) noexcept {
     switch (p) {
     case Precision::Precise: return "precise";
     case Precision::Native: return "native";
-    case Precision::Fast: return "fast";
     case Precision::Half: return "half";
     case Precision::Oct16: return "oct16";
     }
@@ -32,14 +31,17 @@ const char* to_string(Precision p) noexcept {
 }
 
 std::vector<Precision> all_precisions() {
-    return {Precision::Precise, Precision::Native, Precision::Fast, Precision::Half, Precision::Oct16};
+    return {Precision::Precise, Precision::Native, Precision::Half, Precision::Oct16};
 }
 
 Precision parse_precision(const std::string& name) {
     for (Precision p : all_precisions())
         if (name == to_string(p)) return p;
-    throw ValidationError("precision", "unknown precision mode '" + name +
-                                           "' (expected precise, native, fast, half or oct16)");
+    if (name == "fast")
+        throw ValidationError("precision", "precision mode 'fast' was removed (it was at most 1.17x faster than "
+                                           "precise at 100x the error); expected precise, native, half or oct16");
+    throw ValidationError("precision",
+                          "unknown precision mode '" + name + "' (expected precise, native, half or oct16)");
 }
 
 const char* to_string(ShadowMode m) noexcept { return m == ShadowMode::Exact ? "exact" : "fast"; }

@@ -43,13 +43,6 @@ std::string Features::defines() const {
     return o.str();
 }
 
-std::string Features::math_options() const {
-    // precise and native keep IEEE semantics (denormals too: they are valid normals);
-    // fast trades them away.
-    if (math_mode == CLS_MATH_FAST) return "-cl-fast-relaxed-math -cl-mad-enable";
-    return "";
-}
-
 int fog_code(FogMode m) {
     switch (m) {
     case FogMode::None: return CLS_FOG_NONE;
@@ -63,7 +56,6 @@ int fog_code(FogMode m) {
 int math_code(Precision p) {
     switch (p) {
     case Precision::Native: return CLS_MATH_NATIVE;
-    case Precision::Fast: return CLS_MATH_FAST;
     default: return CLS_MATH_PRECISE;
     }
 }

@@ -41,8 +41,6 @@ struct Features {
 
     /// The #define prolog, one per line, in a fixed order (part of the cache key).
     std::string defines() const;
-    /// -cl-* options of the precision mode.
-    std::string math_options() const;
     int tile_w() const { return std::max(CLS_TILE_W_MIN, vw * pixvec); }
     /// Runs of vw * pixvec pixels per work-item without culling (deferred.cl CHUNKS).
     int chunks() const { return vw > 1 ? CLS_CHUNKS_CPU : 1; }

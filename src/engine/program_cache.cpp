@@ -25,7 +25,7 @@ ProgramCache::ProgramCache(cl::Context context, cl::Device device, std::string d
 }
 
 ProgramCache::Lookup ProgramCache::get(const Features& ft) {
-    std::string opts = "-cl-std=CL1.2 " + ft.math_options();
+    std::string opts = "-cl-std=CL1.2";
     if (!extra_options_.empty()) opts += " " + extra_options_;
     const std::string env_opts = env("CLSHADE_BUILD_OPTIONS");
     if (!env_opts.empty()) opts += " " + env_opts;

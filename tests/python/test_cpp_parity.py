@@ -51,7 +51,7 @@ def test_modes_differ_from_each_other_and_stay_near_the_reference(cpp_outputs, g
     _, out = cpp_outputs
     ref = clshade.reference_shade(gbuffer, scene)
     assert not np.array_equal(out["precise"], out["half"])  # the comparison can tell modes apart
-    for p, tol in {"precise": 1e-5, "native": 1e-4, "fast": 1e-4, "half": 1e-2, "oct16": 1e-3}.items():
+    for p, tol in {"precise": 1e-5, "native": 1e-4, "half": 1e-2, "oct16": 1e-3}.items():
         rel = np.abs(out[p] - ref) / np.maximum(np.abs(ref), 1e-3)
         assert rel.max() < tol, p
     # Background pixels (masked rows) take the background colour, unfogged.

@@ -108,6 +108,15 @@ def test_shade_errors(engine, scene, gbuffer, arrays):
     with pytest.raises(clshade.ValidationError) as e:
         engine.shade(gbuffer, scene, precision="quick")
     assert e.value.path == "precision"
+    # The removed mode: a ValueError that names it, says why and lists the valid modes.
+    for call in (engine.shade, engine.prepare):
+        with pytest.raises(ValueError) as e:
+            call(gbuffer, scene, precision="fast")
+        assert isinstance(e.value, clshade.ValidationError) and e.value.path == "precision"
+        assert str(e.value) == ("precision: precision mode 'fast' was removed (it was at most 1.17x faster than "
+                                "precise at 100x the error); expected precise, native, half or oct16")
+    with pytest.raises(ValueError, match="'fast' was removed"):
+        clshade.EncodedGBuffer(gbuffer, "fast")
     with pytest.raises(TypeError):
         engine.shade(gbuffer, scene, precision=1)
     with pytest.raises(TypeError):

@@ -5,7 +5,7 @@ import clshade
 
 
 def test_every_precision_mode_and_its_statistics(engine, scene, gbuffer):
-    assert clshade.PRECISIONS == ("precise", "native", "fast", "half", "oct16")
+    assert clshade.PRECISIONS == ("precise", "native", "half", "oct16")
     for p in clshade.PRECISIONS:
         rgb, stats = engine.shade(gbuffer, scene, precision=p, return_stats=True)
         assert isinstance(stats, clshade.ShadeStats)
@@ -21,9 +21,9 @@ def test_every_precision_mode_and_its_statistics(engine, scene, gbuffer):
 
 def test_prepare_builds_what_shade_uses(scene, gbuffer):
     e = clshade.Engine(program_cache_capacity=4)
-    first = e.prepare(gbuffer, scene, precision="fast")
+    first = e.prepare(gbuffer, scene, precision="native")
     assert not first.cache_hit
-    _, stats = e.shade(gbuffer, scene, precision="fast", return_stats=True)
+    _, stats = e.shade(gbuffer, scene, precision="native", return_stats=True)
     assert stats.cache_hit and stats.build_ms == 0 and stats.build_options == first.build_options
     enc = clshade.EncodedGBuffer(gbuffer, "oct16")
     assert e.prepare(enc, scene).precision == "oct16"

@@ -70,7 +70,7 @@ def test_the_check_can_fail():
 
 def test_threads_give_the_serial_results(engine, scene):
     gbuffers = [clshade.GBuffer(*sphere_on_plane(40 + 8 * i, 56 + 8 * i)[:2]) for i in range(4)]
-    precisions = ["precise", "fast", "half", "oct16"]
+    precisions = ["precise", "native", "half", "oct16"]
     serial = [engine.shade(g, scene, precision=p) for g, p in zip(gbuffers, precisions)]
     results = {}
 
