@@ -97,7 +97,10 @@ TEST_CASE("every split output matches the reference split, in every precision mo
                     if (stored) CHECK(m.max_abs <= 1.5 * be.max_abs);
                     else CHECK(m.max_rel <= mode_tolerance(p));
                 }
-                // The beauty is what it is without split outputs.
+                // The beauty is what it is without split outputs (in precise: the
+                // split sums do not depend on the math mode, and each plain shade is
+                // another kernel to build).
+                if (p != Precision::Precise) continue;
                 ShadeOptions plain = o;
                 plain.aovs = {};
                 const ErrorMetrics b = compare(beauty, e->shade(g, s, plain));

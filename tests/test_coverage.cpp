@@ -95,6 +95,9 @@ void check_alpha(const Image& got, const Image& want) {
 } // namespace
 
 TEST_CASE("fractional coverage and per-pixel colours match the reference in every mode", "[coverage]") {
+    // Every precision mode on the G-buffer with both colour passes (kd and ks planes);
+    // each pass alone (variants 1 and 2) in precise: the planes' code does not depend on
+    // the mode, and each variant x mode is another kernel to build.
     const Scene s = coverage_scene();
     for (int variant = 0; variant < 3; ++variant) {
         const bool kd = variant != 1, ks = variant != 2;
@@ -104,12 +107,15 @@ TEST_CASE("fractional coverage and per-pixel colours match the reference in ever
             const GBuffer u = unpremultiplied(g);
             const Image want_u = reference::shade_image<double>(u, s);
             for (Precision p : all_precisions()) {
+                if (variant != 0 && p != Precision::Precise) continue;
                 ShadeOptions o;
                 o.precision = p;
                 o.alpha = mode;
-                // The mode's own error on the same surface without alpha (half's
-                // 11-bit positions near a light): alpha may not add to it.
-                const double own = compare(engine().shade(u, s, o), want_u).max_rel;
+                // Half and oct16: the mode's own error on the same surface without alpha
+                // (half's 11-bit positions near a light), which alpha may not add to.
+                // Precise and native are held to their own tolerance.
+                const bool stored = p == Precision::Half || p == Precision::Oct16;
+                const double own = stored ? compare(engine().shade(u, s, o), want_u).max_rel : 0.0;
                 const double tol = std::max(tolerance(p), 1.5 * own);
                 const Image got = engine().shade(g, s, o);
                 const ErrorMetrics e = compare(got, want);

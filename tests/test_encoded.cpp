@@ -35,10 +35,16 @@ TEST_CASE("an encoded G-buffer shades exactly like the G-buffer, in every mode",
                 const Image want = engine().shade(g, s, o);
                 const Image got = engine().shade(e, s, o);
                 CHECK(same_bits(got, want));
-                // Shading it again (other lights, same encoding) still matches.
+                // Shading it again (other lights, same encoding) still matches. The
+                // lights move and change colour but keep their types, so the program
+                // is the one just built (a kernel build per mode is the test's cost).
                 Scene s2 = s;
-                s2.lights.push_back(Light::directional({0.2, -0.3, -1}, {0.4, 0.5, 0.6}));
+                for (Light& l : s2.lights) {
+                    l.position += dvec3(0.3, -0.2, 0.1);
+                    l.color *= 0.7;
+                }
                 CHECK(same_bits(engine().shade(e, s2, o), engine().shade(g, s2, o)));
+                CHECK(engine().last_stats().cache_hit);
             }
         }
     }

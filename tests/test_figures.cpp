@@ -98,12 +98,22 @@ struct Cleanup {
 };
 Cleanup cleanup;
 
+/// The panels of one figure as write_figures writes it (render_figure, then the 8-bit
+/// sRGB PNG, read back): only that figure is rendered, so a test case (a process of its
+/// own) builds only its figure's kernels, not all eleven figures'.
 std::vector<Panel> panels_of(const std::string& file) {
-    const Written& w = written();
-    cleanup.written_dir = w.dir;
     const FigureInfo& info = figure_info(file);
+    FigureOptions o;
+    o.quick = true;
+    const fs::path path = fs::temp_directory_path() / ("clshade_figure_" + std::to_string(std::random_device{}()) +
+                                                       "_" + info.file);
+    write_image(path.string(), render_figure(test::engine(), info, o));
+    Png png;
+    png.rgb = read_image8(path.string(), png.width, png.height);
+    std::error_code ec;
+    fs::remove(path, ec);
     std::vector<Panel> out;
-    for (int i = 0; i < info.columns * info.rows; ++i) out.push_back(cut(w.png.at(file), info, w.options, i));
+    for (int i = 0; i < info.columns * info.rows; ++i) out.push_back(cut(png, info, o, i));
     return out;
 }
 
