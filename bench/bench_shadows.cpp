@@ -5,7 +5,9 @@
 // plane is rebuilt) and to reuse it (nothing changed), all in the same run, and the
 // fast modes' error against the exact one: share of pixels whose visibility differs,
 // max and mean absolute image error. The goal (the issue): the fast build within one
-// frame's kernel, the same lights unshadowed.
+// frame's kernel, the same lights unshadowed. The G-buffer is one frame with an
+// identity (ShadeOptions::frame_id), as a relighting batch's is; one more line
+// measures the reuse without it (the points compared with the last call's).
 //
 //   bench_shadows [--quick] [--out DIR] [--reps N]
 // writes DIR/shadows.csv, shadows.json, shadows.md, shadows.gp and the plot
@@ -62,6 +64,7 @@ int main(int argc, char** argv) {
         ShadeOptions o;
         o.shadows = m;
         o.shadow_stride = std::max(stride, 2);
+        o.frame_id = 1; // the one G-buffer of this bench
         Scene base = eight_lights(0);
         if (!shadows)
             for (Light& l : base.lights) l.shadows = false;
@@ -114,6 +117,18 @@ int main(int argc, char** argv) {
         r.mean_abs = sum / (3.0 * double(lit));
         rows.push_back(r);
     }
+    // Reuse without a frame id (ShadeOptions::frame_id 0): the points are compared with
+    // the last call's, every call.
+    Stats compared;
+    {
+        ShadeOptions o;
+        o.shadows = ShadowMode::Fast;
+        Scene base = eight_lights(0);
+        engine.shade(g, base, fast, o);
+        std::vector<double> v;
+        for (int rep = 0; rep < args.reps; ++rep) v.push_back(engine.shade(g, base, fast, o).shadow_ms);
+        compared = stats_of(v);
+    }
 
     // Tables: stdout, CSV, JSON, Markdown.
     std::filesystem::create_directories(args.out);
@@ -137,7 +152,9 @@ int main(int argc, char** argv) {
         return std::string(b);
     };
     for (const Row& r : rows) {
-        const std::string name = r.mode == "fast" ? "fast, stride " + std::to_string(r.stride) : r.mode;
+        const std::string name = r.mode == "fast" ? "fast, stride " + std::to_string(r.stride) +
+                                                        (r.stride == ShadeOptions{}.shadow_stride ? " (default)" : "")
+                                                  : r.mode;
         const bool shadowed = r.mode != "unshadowed", is_fast = r.mode == "fast";
         std::printf("%-18s kernel %7.2f ms (min %7.2f, %5.2fx)  build %8.2f ms (min %8.2f, %5.2fx the unshadowed kernel)  "
                     "reuse %6.2f ms  rays %9.0f  differ %8.4f%%  max %.4g  mean %.3g  (other load %s)\n",
@@ -159,6 +176,10 @@ int main(int argc, char** argv) {
                                  {"pixels_differ_share", r.differ}, {"max_abs_error", r.max_abs},
                                  {"mean_abs_error", r.mean_abs}});
     }
+    std::printf("reuse without a frame id (points compared): %.2f ms (min %.2f)\n", compared.median, compared.min);
+    md << "\nReuse without a frame id (ShadeOptions::frame_id 0: the points compared with the last call's): "
+       << fmt2(compared.median) << " ms (min " << fmt2(compared.min) << ").\n";
+    j["reuse_compared_ms"] = to_json(compared);
     // The plot: each fast stride's error against its build time, exact at the floor.
     {
         std::ofstream dat(args.out + "/shadows_points.dat");
@@ -170,11 +191,19 @@ int main(int argc, char** argv) {
             dat << r.build.median << ' ' << floor0(r.differ) << ' ' << floor0(r.max_abs) << ' ' << floor0(r.mean_abs)
                 << ' ' << label << '\n';
         }
+        // The x range holds every point and the dashed kernel line, with a margin (log axis).
+        double lo = base_ms, hi = base_ms;
+        for (const Row& r : rows)
+            if (r.mode != "unshadowed") {
+                lo = std::min(lo, r.build.median);
+                hi = std::max(hi, r.build.median);
+            }
         std::ofstream gp(args.out + "/shadows.gp");
         gp << "# gnuplot shadows.gp (run in the results directory): fast shadows' error against build time\n"
            << "set terminal pngcairo size 1200,800 enhanced font 'Sans,10'\n"
            << "set output 'shadows.png'\n"
            << "set logscale xy\nset grid\nset format y '10^{%L}'\nset yrange [5e-10:2]\n"
+           << "set xrange [" << lo / 1.5 << ":" << hi * 1.5 << "]\n"
            << "set xlabel 'ms to build the visibility of 8 point lights at 1920x1080 (median; s = fast grid stride)'\n"
            << "set ylabel 'error against exact visibility (0 drawn at 1e-9)'\n"
            << "set title 'clshade shadows: error against build time (the unshadowed kernel: " << fmt2(base_ms)

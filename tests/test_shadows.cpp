@@ -60,6 +60,10 @@ std::vector<ShadeOptions> shadow_options() {
             ShadeOptions o;
             o.precision = p;
             o.shadows = m;
+            // The stride these tests' small images are drawn for (their features are a few
+            // cells of it across); every stride's own guarantee, the default's included, is
+            // tested in "fast shadows differ from exact ones only within their stride".
+            o.shadow_stride = 4;
             out.push_back(o);
         }
     return out;
@@ -497,4 +501,168 @@ TEST_CASE("scene files carry occluders and per-light shadows", "[shadows][scene_
               .find("occluders[0].segments") != std::string::npos);
     CHECK(error_of(head + R"("lights": [], "occluders": [{"obj": "no/such/file.obj"}]})")
               .find("occluders[0].obj") != std::string::npos);
+}
+
+namespace {
+
+/// The rays exact shadows must cast for light l at each of g's lit points: one per
+/// sample where the reference lets the light add something (n.L > 0, the spot's or
+/// emitter's factor > 0, within the range), docs/model.md section 7.
+std::vector<int> rays_needed(const GBuffer& g, const Light& l) {
+    std::vector<int> rays(g.pixel_count(), 0);
+    for (std::size_t i = 0; i < g.pixel_count(); ++i) {
+        if (g.is_background(i)) continue;
+        const dvec3 P(g.px[i], g.py[i], g.pz[i]), n = glm::normalize(dvec3(g.nx[i], g.ny[i], g.nz[i]));
+        auto adds = [&](const dvec3& S, double factor) {
+            const double d = glm::length(S - P);
+            return d > 0 && glm::dot(n, (S - P) / d) > 0 && reference::attenuation(l, d) * factor > 0;
+        };
+        if (l.type == LightType::Area) {
+            const dvec3 m = area_emitter_normal<double>(l);
+            for_each_area_sample<double>(l, [&](const dvec3& S) {
+                rays[i] += adds(S, reference::emitter_factor(m, glm::normalize(S - P)));
+            });
+        } else {
+            const double f = l.type == LightType::Spot ? reference::spot_factor(l, glm::normalize(l.position - P)) : 1.0;
+            rays[i] += adds(l.position, f);
+        }
+    }
+    return rays;
+}
+
+/// Shades g under s (one light) in every precision mode and both shadow modes: no ray
+/// where the light adds nothing, the image (and the light's split output) the
+/// reference's where shadows are exact, and every point the light cannot reach (nor
+/// its neighbours: off the thin band where a mode's rounding moves that boundary) the
+/// ambient image, whatever the mode.
+void check_skip(const GBuffer& g, const Scene& s) {
+    const std::vector<int> need = rays_needed(g, s.lights.at(0));
+    std::size_t expected = 0, lit_points = 0, samples = 1;
+    if (s.lights[0].type == LightType::Area) samples = std::size_t(s.lights[0].samples * s.lights[0].samples);
+    for (std::size_t i = 0; i < g.pixel_count(); ++i) {
+        expected += std::size_t(need[i]);
+        lit_points += !g.is_background(i);
+    }
+    std::vector<char> idle(g.pixel_count(), 0); // the light adds nothing here nor next to it
+    std::size_t n_idle = 0;
+    for (int y = 1; y + 1 < g.height; ++y)
+        for (int x = 1; x + 1 < g.width; ++x) {
+            bool all = true;
+            for (int dy = -1; dy <= 1; ++dy)
+                for (int dx = -1; dx <= 1; ++dx) {
+                    const std::size_t k = g.index(x + dx, y + dy);
+                    all = all && !g.is_background(k) && need[k] == 0;
+                }
+            idle[g.index(x, y)] = all;
+            n_idle += all;
+        }
+    INFO(expected << " rays needed for " << lit_points << " lit points x " << samples << " samples; " << n_idle
+                  << " points the light cannot reach");
+    REQUIRE(expected > 50);
+    REQUIRE(expected < lit_points * samples * 3 / 4); // a good part of the image is skipped
+    REQUIRE(n_idle > 50);
+    const Image want = reference::shade_image<double>(g, s);
+    AovRequest req;
+    req.lights = {0};
+    const std::vector<Layer> want_layers = reference::shade_layers<double>(g, s, req);
+    Scene none = s;
+    none.lights.clear();
+    for (const ShadeOptions& base : shadow_options()) {
+        ShadeOptions o = base;
+        ShadeStats st;
+        const Image got = engine().shade(g, s, o, &st);
+        const Image ambient = engine().shade(g, none, o);
+        INFO(describe(o) << ": " << st.shadow_rays << " rays");
+        const ErrorMetrics e = compare(got, want);
+        CHECK(e.nonfinite == 0);
+        CHECK(e.negative == 0);
+        // Planes are kept across precision modes (and a spot's inner angle does not
+        // change them): rays only where this call built the plane.
+        const bool built = st.shadow_planes_built > 0;
+        if (!built) CHECK(st.shadow_rays == 0);
+        if (o.shadows == ShadowMode::Exact) {
+            if (built) CHECK(st.shadow_rays == expected);
+            if (o.precision == Precision::Precise) {
+                CHECK(e.max_rel <= kPreciseRel);
+                o.aovs = req;
+                std::vector<Layer> layers;
+                Image beauty;
+                engine().shade(g, s, beauty, layers, o);
+                REQUIRE(layers.size() == 1);
+                CHECK(compare(layers[0].image, want_layers[0].image).max_rel <= kPreciseRel);
+                CHECK(beauty.rgb == got.rgb);
+            }
+        } else if (built) {
+            CHECK(st.shadow_rays < expected);
+        }
+        std::size_t wrong = 0;
+        for (std::size_t i = 0; i < g.pixel_count(); ++i)
+            for (int c = 0; c < 3; ++c) wrong += idle[i] && got.rgb[3 * i + std::size_t(c)] != ambient.rgb[3 * i + std::size_t(c)];
+        CHECK(wrong == 0);
+    }
+}
+
+} // namespace
+
+TEST_CASE("no shadow rays where the light adds nothing: a sphere lit from behind", "[shadows]") {
+    // The unit sphere seen from +z, lit from behind and to the side: the dark side (n.L
+    // <= 0) takes no rays, and a cube beside it shadows part of the lit crescent.
+    const GBuffer g = sphere_gbuffer(64, 64);
+    Scene s = dark_scene();
+    s.eye = {0, 0, 6};
+    s.ambient = {0.05, 0.05, 0.05};
+    s.occluders = {uv_sphere(1.0, 64, 32), moved(cube(0.5), {1.6, 0.2, -0.4})};
+    s.lights = {Light::point({3.0, 0.5, -2.0}, {9, 9, 9})};
+    check_skip(g, s);
+}
+
+TEST_CASE("no shadow rays outside a spot's cone, nor beyond a light's range", "[shadows]") {
+    const GBuffer g = plane_gbuffer(64, 64, 2.0);
+    Scene s = dark_scene();
+    s.ambient = {0.05, 0.05, 0.05};
+    s.occluders = {moved(icosphere(0.3, 2), {0.2, 1.0, 0.1})};
+    // A hard edge, then a soft one. (Soft edges here are 0.9-1.03e-4 off the reference
+    // in precise mode, shadows or not: the kernel's own error, at the 1e-4 the checks
+    // allow; inner 0 is 9.1e-5, inner 18 1.03e-4.)
+    for (double inner : {25.0, 0.0}) {
+        s.lights = {Light::spot({0.3, 3.0, 0.2}, {0.1, -1, 0}, {9, 9, 9}, 25, inner, 1)};
+        INFO("spot, inner angle " << inner);
+        check_skip(g, s);
+    }
+    s.lights = {Light::point({-0.3, 1.6, 0.2}, {4, 4, 4})};
+    s.lights[0].range = 2.2;
+    INFO("point light of range 2.2");
+    check_skip(g, s);
+}
+
+TEST_CASE("no shadow rays from area-light samples that add nothing: below the plane, behind the emitter", "[shadows]") {
+    // A vertical rectangle standing through the plane y = 0, facing +z: its samples
+    // below the plane add nothing to it (n.L < 0), nor does any sample behind it (z < -1).
+    const GBuffer g = plane_gbuffer(64, 64, 2.0);
+    Scene s = dark_scene();
+    s.ambient = {0.05, 0.05, 0.05};
+    s.occluders = {moved(icosphere(0.3, 2), {0.2, 0.5, 0.1})};
+    s.lights = {Light::area({0.0, 0.2, -1.0}, {2.0, 0, 0}, {0, 1.2, 0}, {6, 6, 6}, 4)};
+    check_skip(g, s);
+}
+
+TEST_CASE("a frame id stands for the G-buffer's points: same id, nothing rebuilt; new id, new points", "[shadows]") {
+    GBuffer g = plane_gbuffer(32, 32, 2.0);
+    Scene s = dark_scene();
+    s.occluders = {moved(icosphere(0.5, 1), {0, 1, 0})};
+    s.lights = {Light::point({0.3, 3.0, 0.2}, {4, 4, 4}), Light::point({-1, 2, 0}, {2, 2, 2})};
+    ShadeOptions o;
+    o.frame_id = 7;
+    ShadeStats a, b, c;
+    const Image first = engine().shade(g, s, o, &a);
+    engine().shade(g, s, o, &b);
+    CHECK(a.shadow_planes_built == 2);
+    CHECK(b.shadow_planes_built == 0);
+    for (std::size_t i = 0; i < g.pixel_count(); ++i) g.px[i] += 0.5f; // the plane moved under the sphere
+    o.frame_id = 8;
+    const Image moved_img = engine().shade(g, s, o, &c);
+    CHECK(c.shadow_planes_built == 2);
+    CHECK(moved_img.rgb != first.rgb);
+    CHECK(moved_img.rgb == engine().shade(g, s).rgb); // no id: compared, and the same result
+    CHECK(compare(moved_img, reference::shade_image<double>(g, s)).max_rel <= kPreciseRel);
 }

@@ -25,7 +25,7 @@ struct CommonOptions {
     std::string kernel = "specialised";   ///< --kernel specialised|generic
     bool no_cull = false;                 ///< --no-cull
     std::string shadows = "exact";        ///< --shadows exact|fast
-    int shadow_stride = 4;                ///< --shadow-stride (fast)
+    int shadow_stride = 16;                ///< --shadow-stride (fast)
     bool quiet = false;                   ///< --quiet: errors only
     bool json = false;                    ///< --json: machine-readable summary on stdout
 

@@ -45,7 +45,7 @@ void add_common(CLI::App* sub, CommonOptions& c, bool shading = true) {
         sub->add_flag("--no-cull", c.no_cull, "no tiled culling of ranged lights");
         sub->add_option("--shadows", c.shadows,
                         "exact (default: a ray per pixel and light) or fast (rays on a grid, refined at edges)");
-        sub->add_option("--shadow-stride", c.shadow_stride, "fast shadows: the grid step in pixels, 2..64 (default 4)");
+        sub->add_option("--shadow-stride", c.shadow_stride, "fast shadows: the grid step in pixels, 2..64 (default 16)");
         sub->add_flag("-q,--quiet", c.quiet, "print errors only");
     }
     sub->add_flag("--json", c.json, "a machine-readable summary on stdout");

@@ -90,7 +90,13 @@ struct ShadeOptions {
     /// occluders stay the same (a relighting batch recomputes only what changed).
     ShadowMode shadows = ShadowMode::Exact;
     /// ShadowMode::Fast: the grid step in pixels, 2..64.
-    int shadow_stride = 4;
+    int shadow_stride = 16;
+    /// The G-buffer's identity, so that reusing visibility needs no comparison of its
+    /// points: calls with the same non-zero value promise the same positions, normals
+    /// and background (give a new value to a changed G-buffer); 0: the points are
+    /// compared with the last call's (some 40 MB read at 1080p). An EncodedGBuffer has
+    /// an identity of its own and ignores it; so do vertex and facet shading.
+    std::uint64_t frame_id = 0;
     /// With a G-buffer that has alpha: a premultiplied RGBA image (Image::alpha filled)
     /// or one composited over the scene's background (RGB, no alpha). Without alpha
     /// it changes nothing.

@@ -225,7 +225,7 @@ ShadeStats prepare(Engine& engine, const G& g, const py::object& scene_obj, cons
 const char* const kShadeDoc = R"doc(
 shade(gbuffer, scene, *, precision=None, kernel="specialised", cull=True,
       cull_threshold=0.0, mask_invalid=False, cull_stats=False, shadows="exact",
-      shadow_stride=4, alpha="premultiplied", out=None, return_stats=False,
+      shadow_stride=16, alpha="premultiplied", out=None, return_stats=False,
       aov=None, aov_lights=None, aov_half=False)
 
 Deferred shading of every pixel of `gbuffer` (a GBuffer or an EncodedGBuffer) under

@@ -54,6 +54,23 @@ void scan_materials(const std::uint32_t* mat, std::size_t npix, int width, std::
     in.material = mat;
 }
 
+/// 1 where g's pixel is shaded, 0 for background (GBuffer::is_background), in loops the
+/// compiler vectorises: per plane, not per pixel.
+void lit_mask(const GBuffer& g, std::vector<std::uint8_t>& lit) {
+    const std::size_t n = g.pixel_count();
+    lit.resize(n);
+    std::uint8_t* __restrict l = lit.data();
+    const float* __restrict x = g.nx.data();
+    const float* __restrict y = g.ny.data();
+    const float* __restrict z = g.nz.data();
+    for (std::size_t i = 0; i < n; ++i) l[i] = std::uint8_t((x[i] != 0.0f) | (y[i] != 0.0f) | (z[i] != 0.0f));
+    for (const AlignedVector<float>* m : {&g.alpha, &g.coverage}) {
+        if (m->empty()) continue;
+        const float* __restrict c = m->data();
+        for (std::size_t i = 0; i < n; ++i) l[i] = std::uint8_t(l[i] & (c[i] > 0.0f)); // NaN: background
+    }
+}
+
 } // namespace
 
 Dispatcher::Dispatcher(SelectedDevice device, const EngineOptions& options)
@@ -64,16 +81,17 @@ Dispatcher::Dispatcher(SelectedDevice device, const EngineOptions& options)
       cache_(context_, sel_.device, sel_.info.name, options.build_options, options.dump_dir,
              options.program_cache_capacity) {}
 
-FrameInputs Dispatcher::inputs_of(const GBuffer& g, const Scene& scene, Precision p) {
+FrameInputs Dispatcher::inputs_of(const GBuffer& g, const Scene& scene, Precision p, std::uint64_t frame) {
     const std::size_t npix = g.pixel_count();
     const std::size_t padded = padded_pixels(npix);
     FrameInputs in;
     in.width = g.width;
     in.height = g.height;
     if (any_shadowed(scene)) { // the points of shadow rays: the input's positions
-        lit_plane_.resize(npix);
-        for (std::size_t i = 0; i < npix; ++i) lit_plane_[i] = g.is_background(i) ? 0 : 1;
-        in.shadow_points = ShadowPoints{g.width, g.height, {g.px.data(), g.py.data(), g.pz.data()}, lit_plane_.data(), 0};
+        if (frame == 0 || frame != lit_frame_ || lit_plane_.size() != npix) lit_mask(g, lit_plane_);
+        lit_frame_ = frame;
+        in.shadow_points = ShadowPoints{g.width, g.height, {g.px.data(), g.py.data(), g.pz.data()},
+                                        {g.nx.data(), g.ny.data(), g.nz.data()}, lit_plane_.data(), 0, frame};
         if (g.has_alpha()) { // rays start at P / c, the point that is shaded
             unpremultiplied_positions(g, shadow_positions_);
             for (int c = 0; c < 3; ++c) in.shadow_points.p[c] = shadow_positions_[std::size_t(c)].data();
@@ -137,7 +155,9 @@ FrameInputs Dispatcher::inputs_of(const EncodedGBuffer::Data& e, const Scene& sc
     const bool half = in.gb_format == CLS_GB_HALF;
     const bool own = half || !e.alpha.empty(); // with alpha: unpremultiplied copies
     auto pos = [&](std::size_t c) { return own ? e.shadow_positions[c].data() : e.float_planes[c].data(); };
-    in.shadow_points = ShadowPoints{e.width, e.height, {pos(0), pos(1), pos(2)}, e.lit.data(), e.shadow_id};
+    in.shadow_points = ShadowPoints{e.width, e.height, {pos(0), pos(1), pos(2)}, {}, e.lit.data(), e.shadow_id};
+    if (!half && in.gb_format != CLS_GB_OCT16) // float normals (half and oct16 keep only their encoding)
+        for (int c = 0; c < 3; ++c) in.shadow_points.n[c] = e.float_planes[std::size_t(3 + c)].data();
     return in;
 }
 
@@ -184,16 +204,20 @@ FrameInputs Dispatcher::facet_inputs(const Mesh& mesh, const Scene& scene, const
     in.allow_cull = false;
     if (any_shadowed(scene)) { // centroids on the host too, for the shadow rays
         for (auto& c : facet_centroids_) c.assign(nt, 0.0f);
+        for (auto& c : facet_normals_) c.assign(nt, 0.0f);
         lit_plane_.assign(nt, 1);
+        lit_frame_ = 0;
         for (std::size_t t = 0; t < nt; ++t) {
             glm::vec3 v[3];
             for (int c = 0; c < 3; ++c) v[c] = mesh.positions[mesh.indices[3 * t + std::size_t(c)]];
             for (int c = 0; c < 3; ++c) facet_centroids_[std::size_t(c)][t] = (v[0][c] + v[1][c] + v[2][c]) / 3.0f;
             const glm::vec3 n = glm::cross(v[1] - v[0], v[2] - v[0]);
+            for (int c = 0; c < 3; ++c) facet_normals_[std::size_t(c)][t] = n[c];
             lit_plane_[t] = n.x != 0 || n.y != 0 || n.z != 0;
         }
         in.shadow_points = ShadowPoints{int(nt), 1,
                                         {facet_centroids_[0].data(), facet_centroids_[1].data(), facet_centroids_[2].data()},
+                                        {facet_normals_[0].data(), facet_normals_[1].data(), facet_normals_[2].data()},
                                         lit_plane_.data(), 0};
     }
     facet_material_.assign(padded, 0u);

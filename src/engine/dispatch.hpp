@@ -59,8 +59,9 @@ public:
 
     /// The inputs of a G-buffer (validated by check_gbuffer) in `p`'s storage format;
     /// scans material indices (throws ValidationError for one out of range at a lit
-    /// pixel). Half and oct16 are converted into the dispatcher's planes.
-    FrameInputs inputs_of(const GBuffer& g, const Scene& scene, Precision p);
+    /// pixel). Half and oct16 are converted into the dispatcher's planes. `frame`: the
+    /// G-buffer's identity for shadow reuse (ShadeOptions::frame_id; 0: none).
+    FrameInputs inputs_of(const GBuffer& g, const Scene& scene, Precision p, std::uint64_t frame = 0);
     /// The same from an encoded G-buffer: nothing is scanned or converted.
     FrameInputs inputs_of(const EncodedGBuffer::Data& e, const Scene& scene, const ShadeOptions& o);
     /// Facet centroids and normals computed on the device into the dispatcher's planes
@@ -115,7 +116,9 @@ private:
     HostBuffer vis_input_;
     std::array<AlignedVector<float>, 3> shadow_positions_; ///< a GBuffer's with alpha, unpremultiplied
     std::vector<std::uint8_t> lit_plane_;               ///< ShadowPoints::lit of a GBuffer
+    std::uint64_t lit_frame_ = 0;                       ///< the frame id lit_plane_ was made for (0: none)
     std::array<std::vector<float>, 3> facet_centroids_; ///< facets' positions for their shadow rays
+    std::array<std::vector<float>, 3> facet_normals_;   ///< their normals (where a light adds nothing: no ray)
 };
 
 } // namespace clshade::detail

@@ -298,7 +298,7 @@ ShadeStats Engine::shade(const GBuffer& gbuffer, const Scene& scene, Image& out,
                                      gbuffer.display);
         im.prepare_layers(scene, options, gbuffer.width, gbuffer.height);
         if (gbuffer.pixel_count() == 0) return im.fill_layers(scene, options, out, aovs);
-        const detail::FrameInputs in = im.dispatcher.inputs_of(gbuffer, scene, options.precision);
+        const detail::FrameInputs in = im.dispatcher.inputs_of(gbuffer, scene, options.precision, options.frame_id);
         const bool layers = options.aovs.any();
         const std::size_t invalid =
             im.dispatcher.run(in, scene, options, out.rgb.data(), out.rgb.size(), st, alpha,

@@ -163,9 +163,26 @@ SceneRecords pack_records(const Scene& scene, const ShadeOptions& o, bool unifor
         pack_light(l, origin, o, at == asked.end() ? -1.0f : float(at - asked.begin()), pk);
         if (!scene.shadowed(i)) continue;
         // Each record this light added gets a visibility plane (an area light one per sample).
+        ShadowTarget region; // where this light can add something (ShadowTarget)
+        if (l.range && l.type != LightType::Directional) region.range = *l.range; // attenuation: positional lights only
+        if (l.type == LightType::Spot) {
+            const SpotCone cone = spot_cone(l);
+            region.spot = true;
+            region.axis = unit_direction(l.direction);
+            region.cos_outer = cone.cos_outer;
+            region.cos_inner = cone.cos_inner;
+            region.exponent = l.exponent;
+        }
+        if (l.type == LightType::Area) {
+            region.emitter = true;
+            region.emitter_normal = area_emitter_normal<double>(l);
+        }
         auto plane = [&](cls_uint& vis_plane, bool directional, const glm::dvec3& target) {
             vis_plane = cls_uint(pk.shadow_targets.size());
-            pk.shadow_targets.push_back({directional, target});
+            ShadowTarget t = region;
+            t.directional = directional;
+            t.target = target;
+            pk.shadow_targets.push_back(t);
         };
         if (pk.dirs.size() > nd) plane(pk.dirs[nd].vis_plane, true, -unit_direction(l.direction));
         if (pk.points.size() > np) plane(pk.points[np].vis_plane, false, l.position);

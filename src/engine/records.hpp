@@ -14,9 +14,19 @@ namespace clshade::detail {
 /// What one plane of the visibility input (kernels/shadow.cl) tests: rays from every
 /// point towards `target` (a point light's, spot's or area sample's position, world
 /// space), or along `target` without end (a directional light: the unit vector towards it).
+///
+/// Where the light adds nothing whatever the visibility (docs/model.md section 7: n.L <= 0,
+/// outside a spot's cone, beyond the range, behind an area light's emitter) the plane's
+/// value does not matter: no ray is cast there. The fields below describe that region.
 struct ShadowTarget {
     bool directional = false;
     glm::dvec3 target{0.0};
+    double range = 0;              ///< > 0: nothing at distances d with window(d) = 0
+    bool spot = false;             ///< a spot: nothing where its factor is 0
+    glm::dvec3 axis{0.0};          ///< spot: unit cone axis
+    double cos_outer = -1, cos_inner = -1, exponent = 0; ///< spot: as reference::spot_factor
+    bool emitter = false;          ///< an area sample: nothing where m . (-L) <= 0
+    glm::dvec3 emitter_normal{0.0};///< area: m
 };
 
 /// The light, material and frame records of one dispatch. The frame's size, tile and

@@ -44,6 +44,9 @@ using Clock = std::chrono::steady_clock;
 constexpr std::uint8_t kVisible = 255, kHidden = 0;
 /// States of a fast plane's pixel while it is built: not yet known, its ray queued.
 constexpr std::uint8_t kUnknown = 1, kQueued = 2;
+/// A point where the light adds nothing whatever the visibility (ShadowTarget): no ray.
+/// Its low bit is 0, so packing (pack8) settles it, and every pixel of its cell, as hidden.
+constexpr std::uint8_t kIdle = 4;
 
 /// A cell of the fast grid's quadtree: corners (x0, y0) and (x1, y1), inclusive; the
 /// value its corners agree on once it is uniform.
@@ -94,20 +97,45 @@ const std::uint64_t* unpack_table() {
     return table.data();
 }
 
-void pack_plane(const std::uint8_t* in, std::size_t n, std::vector<std::uint8_t>& out) {
-    out.resize((n + 7) / 8);
-    const std::size_t full = n / 8;
-    for (std::size_t w = 0; w < full; ++w) {
+/// Packs words [w0, w1) of a plane of n points (word w: points 8w .. 8w + 7) into
+/// out[w0, w1), and settles them: a byte other than 0 and 255 (kIdle) becomes what its
+/// low bit packs to, so the plane the kernel reads holds only 0 and 255.
+void pack_words(std::uint8_t* in, std::size_t n, std::uint8_t* out, std::size_t w0, std::size_t w1) {
+    const std::uint64_t* table = unpack_table();
+    const std::size_t full = std::min(w1, n / 8);
+    for (std::size_t w = w0; w < full; ++w) {
         std::uint64_t bytes;
         std::memcpy(&bytes, in + 8 * w, 8);
-        out[w] = pack8(bytes);
+        const std::uint8_t b = pack8(bytes);
+        out[w] = b;
+        if (bytes != table[b]) std::memcpy(in + 8 * w, &table[b], 8);
     }
-    if (full < out.size()) {
+    if (full < w1 && 8 * full < n) { // the last, partial word
         std::uint64_t bytes = 0;
         std::memcpy(&bytes, in + 8 * full, n - 8 * full);
-        out[full] = pack8(bytes);
+        const std::uint8_t b = pack8(bytes);
+        out[full] = b;
+        std::memcpy(in + 8 * full, &table[b], n - 8 * full);
     }
 }
+
+/// Packs a plane as it is finished, front to back (pack_words): each pixel once, while
+/// its rows are still in cache.
+struct Packer {
+    std::uint8_t* plane;
+    std::size_t n;
+    std::vector<std::uint8_t>& out;
+    std::size_t done = 0; ///< words packed
+    Packer(std::uint8_t* p, std::size_t points, std::vector<std::uint8_t>& o) : plane(p), n(points), out(o) {
+        out.resize((n + 7) / 8);
+    }
+    /// Points [0, end) are final.
+    void upto(std::size_t end) {
+        const std::size_t w1 = end >= n ? out.size() : end / 8;
+        if (w1 > done) pack_words(plane, n, out.data(), done, w1);
+        done = std::max(done, w1);
+    }
+};
 
 void unpack_plane(const std::vector<std::uint8_t>& in, std::size_t n, std::uint8_t* out) {
     const std::uint64_t* table = unpack_table();
@@ -117,12 +145,16 @@ void unpack_plane(const std::vector<std::uint8_t>& in, std::size_t n, std::uint8
 }
 
 /// A plane's identity besides the points and occluders: its target and the mode.
+/// The region where the light adds something (ShadowTarget) is part of it: a change of a
+/// spot's cone or of a range rebuilds the plane, one of colour or attenuation does not.
 struct PlaneKey {
     bool directional;
     double x, y, z;
     int mode, stride;
+    std::array<double, 10> region; ///< range, spot (axis, cosines, exponent), emitter normal
     bool operator<(const PlaneKey& o) const {
-        return std::tie(directional, x, y, z, mode, stride) < std::tie(o.directional, o.x, o.y, o.z, o.mode, o.stride);
+        return std::tie(directional, x, y, z, mode, stride, region) <
+               std::tie(o.directional, o.x, o.y, o.z, o.mode, o.stride, o.region);
     }
     bool operator==(const PlaneKey& o) const { return !(*this < o) && !(o < *this); }
 };
@@ -147,11 +179,12 @@ struct ShadowBuilder::Impl {
     glm::dvec3 centre{0.0};
     bool have_scene = false;
 
-    // The points of the last frame.
-    std::uint64_t points_id = 0;
+    // The points of the last frame, x y z interleaved (one cache line per ray): also what
+    // the next frame's points are compared with when they come without an id.
+    std::uint64_t points_id = 0, points_frame = 0; ///< ShadowPoints::id and frame
     int width = 0, height = 0;
-    std::vector<float> px, py, pz; ///< the points, to compare the next frame's with
-    std::vector<float> xyz;        ///< the same, x y z interleaved: one cache line per ray (12 bytes a point more)
+    std::vector<float> xyz;
+    std::vector<float> nxyz;       ///< the normals, interleaved; empty: not known (every lit point cast)
     std::vector<std::uint8_t> lit;
     std::uint64_t generation = 0; ///< bumped when points or occluders change: planes expire
 
@@ -227,28 +260,88 @@ struct ShadowBuilder::Impl {
         ++generation;
     }
 
+    /// Whether planes a, b, c (n floats each) interleaved are `abc`, bit for bit.
+    static bool same_interleaved(const float* const src[3], const std::vector<float>& abc, std::size_t n) {
+        if (abc.size() != 3 * n) return false;
+        constexpr std::size_t kBlock = 1024;
+        float block[3 * kBlock];
+        for (std::size_t i0 = 0; i0 < n; i0 += kBlock) {
+            const std::size_t m = std::min(kBlock, n - i0);
+            interleave(src, i0, m, block);
+            if (std::memcmp(block, abc.data() + 3 * i0, m * 3 * sizeof(float)) != 0) return false;
+        }
+        return true;
+    }
+    static void interleave(const float* const src[3], std::size_t i0, std::size_t m, float* out) {
+        const float* __restrict a = src[0] + i0;
+        const float* __restrict b = src[1] + i0;
+        const float* __restrict c = src[2] + i0;
+        for (std::size_t i = 0; i < m; ++i) {
+            out[3 * i] = a[i];
+            out[3 * i + 1] = b[i];
+            out[3 * i + 2] = c[i];
+        }
+    }
+
+    /// The frame's points: kept as they are while their id (or, without one, their
+    /// values) stay the same; otherwise copied, and every plane expires.
     void set_points(const ShadowPoints& p) {
         const std::size_t n = std::size_t(p.width) * std::size_t(p.height);
-        if (p.id != 0 && p.id == points_id && p.width == width && p.height == height) return;
-        const bool same = p.id == 0 && points_id == 0 && p.width == width && p.height == height &&
-                          std::memcmp(px.data(), p.p[0], n * 4) == 0 &&
-                          std::memcmp(py.data(), p.p[1], n * 4) == 0 && std::memcmp(pz.data(), p.p[2], n * 4) == 0 &&
-                          std::memcmp(lit.data(), p.lit, n) == 0;
-        if (same) return;
+        const bool normals = p.n[0] != nullptr && p.n[1] != nullptr && p.n[2] != nullptr;
+        const bool same_shape = p.width == width && p.height == height && normals == !nxyz.empty();
+        const bool known = p.id != 0 || p.frame != 0;
+        if (known && p.id == points_id && p.frame == points_frame && same_shape) return;
+        if (!known && same_shape && std::memcmp(lit.data(), p.lit, n) == 0 &&
+            same_interleaved(p.p, xyz, n) && (!normals || same_interleaved(p.n, nxyz, n)))
+            return;
         points_id = p.id;
+        points_frame = p.frame;
         width = p.width;
         height = p.height;
-        px.assign(p.p[0], p.p[0] + n);
-        py.assign(p.p[1], p.p[1] + n);
-        pz.assign(p.p[2], p.p[2] + n);
         xyz.resize(3 * n);
-        for (std::size_t i = 0; i < n; ++i) {
-            xyz[3 * i] = px[i];
-            xyz[3 * i + 1] = py[i];
-            xyz[3 * i + 2] = pz[i];
-        }
+        interleave(p.p, 0, n, xyz.data());
+        nxyz.resize(normals ? 3 * n : 0);
+        if (normals) interleave(p.n, 0, n, nxyz.data());
         lit.assign(p.lit, p.lit + n);
         ++generation;
+    }
+
+    /// Whether light t adds nothing at point i whatever the visibility (ShadowTarget):
+    /// the reference's own zero tests (reference::add_positional, add_light, spot_factor,
+    /// emitter_factor, the range window), from the same double values. Far from a test's
+    /// boundary its sign decides; near it the value is formed as the reference forms it.
+    /// False where the normals are not known, or not finite.
+    bool idle(std::size_t i, const ShadowTarget& t) const {
+        if (nxyz.empty()) return false;
+        const glm::dvec3 P(xyz[3 * i], xyz[3 * i + 1], xyz[3 * i + 2]);
+        const glm::dvec3 N(nxyz[3 * i], nxyz[3 * i + 1], nxyz[3 * i + 2]);
+        const glm::dvec3 D = t.directional ? t.target : t.target - P; // directional: L itself
+        const double d2 = glm::dot(D, D), n2 = glm::dot(N, N), nd = glm::dot(N, D);
+        if (!std::isfinite(d2) || !std::isfinite(n2) || !std::isfinite(nd) || n2 == 0) return false;
+        if (d2 == 0) return true; // the light on the point: it adds nothing
+        constexpr double kBand = 1e-24; // (1e-12)^2: a sign this far from 0 is the reference's
+        auto clear = [&](double v, double scale2) { return v * v > kBand * scale2; };
+        // n.L <= 0: a back-facing light.
+        if (clear(nd, n2 * d2) ? nd < 0
+                               : glm::dot(glm::normalize(N), t.directional ? D : D / glm::length(D)) <= 0)
+            return true;
+        if (t.directional) return false;
+        double d = -1; // |D|, as the reference forms it, when needed
+        auto length = [&] { return d >= 0 ? d : (d = glm::length(D)); };
+        if (t.range > 0 && d2 >= 0.25 * t.range * t.range) { // the window reaches 0 at the range
+            const double q = length() / t.range;
+            const double w = std::clamp(1.0 - q * q * q * q, 0.0, 1.0);
+            if (w * w == 0) return true;
+        }
+        if (t.spot) { // c = -L . axis: nothing where c <= cos theta_o, or c <= 0 with an exponent
+            const double c = -glm::dot(D / length(), t.axis);
+            if (c <= t.cos_outer || (t.exponent != 0 && c <= 0)) return true;
+        }
+        if (t.emitter) { // behind the emitter: m . (-L) <= 0
+            const double e = -glm::dot(t.emitter_normal, D);
+            if (clear(e, d2) ? e < 0 : glm::dot(t.emitter_normal, -(D / length())) <= 0) return true;
+        }
+        return false;
     }
 
     /// The shadow ray of point i towards target t, in the occluders' frame; false where
@@ -321,10 +414,13 @@ struct ShadowBuilder::Impl {
 
     /// One plane: a ray per lit point (exact), or the fast grid (docs/model.md section 7,
     /// README "Shadows").
-    std::size_t compute(const ShadowTarget& t, const ShadeOptions& o, std::uint8_t* out, int threads) const {
+    std::size_t compute(const ShadowTarget& t, const ShadeOptions& o, std::uint8_t* out, int threads,
+                        std::vector<std::uint8_t>& packed) const {
+        Packer pack(out, std::size_t(width) * std::size_t(height), packed);
         const std::size_t n = std::size_t(width) * std::size_t(height);
         std::atomic<std::size_t> rays{0};
         const int s = o.shadow_stride;
+        const bool skip = !nxyz.empty();
         if (o.shadows == ShadowMode::Exact || height < 2 || width < 2) {
             // Rows of an image; a one-row dispatch (vertices, facets) in chunks.
             const std::size_t per_row = height > 1 ? std::size_t(width) : 4096;
@@ -333,11 +429,15 @@ struct ShadowBuilder::Impl {
                 std::vector<std::size_t> idx;
                 for (std::size_t i = std::size_t(y) * per_row, e = std::min(n, i + per_row); i < e; ++i) {
                     out[i] = kVisible;
-                    if (lit[i]) idx.push_back(i);
+                    if (!lit[i]) continue;
+                    if (skip && idle(i, t)) out[i] = kHidden; // the kernel multiplies it by 0 anyway
+                    else idx.push_back(i);
                 }
                 cast(idx.data(), idx.size(), t, out);
                 rays += idx.size();
+                if (threads <= 1) pack.upto(std::min(n, std::size_t(y + 1) * per_row)); // rows in order
             });
+            pack.upto(n);
             return rays;
         }
         // Fast: rays at the grid points (x, y multiples of s, and the last row/column),
@@ -362,7 +462,9 @@ struct ShadowBuilder::Impl {
             idx.clear();
             for (int kx = 0; kx < gw; ++kx) {
                 const std::size_t i = std::size_t(gy(ky)) * W + std::size_t(gx(kx));
-                if (lit[i]) idx.push_back(i);
+                if (!lit[i]) continue;
+                if (skip && idle(i, t)) out[i] = kIdle;
+                else idx.push_back(i);
             }
             cast(idx.data(), idx.size(), t, out);
             return idx.size();
@@ -394,7 +496,10 @@ struct ShadowBuilder::Impl {
                 leaves.clear();
                 r += refine_band(t, gw, ky, gx, gy, out, leaves);
                 fill(leaves);
+                // The band's rows are final (the next band starts at its last row).
+                pack.upto(ky + 2 < gh ? std::size_t(gy(ky + 1)) * W : n);
             }
+            pack.upto(n);
             return r;
         }
         parallel_rows(height, threads, [&](int y) { init_rows(y, y + 1); });
@@ -412,6 +517,7 @@ struct ShadowBuilder::Impl {
                 rays += refine_band(t, gw, ky, gx, gy, out, leaves[std::size_t(ky)]);
             });
         parallel_rows(int(leaves.size()), threads, [&](int ky) { fill(leaves[std::size_t(ky)]); });
+        pack.upto(n);
         return rays;
     }
 
@@ -421,6 +527,7 @@ struct ShadowBuilder::Impl {
     template <class GX, class GY>
     std::size_t refine_band(const ShadowTarget& t, int gw, int ky, const GX& gx, const GY& gy, std::uint8_t* out,
                             std::vector<Cell>& leaves) const {
+        const bool skip = !nxyz.empty();
         std::vector<Cell> cells, next;
         std::vector<std::size_t> pending;
         for (int kx = 0; kx + 1 < gw; ++kx) cells.push_back(Cell{gx(kx), gy(ky), gx(kx + 1), gy(ky + 1), 0});
@@ -439,10 +546,18 @@ struct ShadowBuilder::Impl {
             pending.clear();
             for (Cell c : cells) {
                 const std::size_t i00 = at(c.x0, c.y0), i10 = at(c.x1, c.y0), i01 = at(c.x0, c.y1), i11 = at(c.x1, c.y1);
-                // Uniform: the lit corners (one at least) agree. Unlit pixels keep their
-                // value (visible), lit ones take the corners'.
-                const std::uint8_t l00 = lit[i00], l10 = lit[i10], l01 = lit[i01], l11 = lit[i11];
+                // Uniform: the lit corners where the light adds something (one at least)
+                // agree. Unlit pixels keep their value (visible), lit ones take the
+                // corners'. A cell whose lit corners are all idle is idle throughout.
+                const std::uint8_t a00 = lit[i00], a10 = lit[i10], a01 = lit[i01], a11 = lit[i11];
+                const std::uint8_t l00 = a00 && out[i00] != kIdle, l10 = a10 && out[i10] != kIdle,
+                                   l01 = a01 && out[i01] != kIdle, l11 = a11 && out[i11] != kIdle;
                 const int nlit = l00 + l10 + l01 + l11;
+                if (nlit == 0 && a00 + a10 + a01 + a11 > 0) { // lit corners, all idle
+                    c.value = kIdle;
+                    leaves.push_back(c);
+                    continue;
+                }
                 if (nlit > 0) {
                     const std::uint8_t v = l00 ? out[i00] : l10 ? out[i10] : l01 ? out[i01] : out[i11];
                     if ((!l00 || out[i00] == v) && (!l10 || out[i10] == v) && (!l01 || out[i01] == v) &&
@@ -483,11 +598,13 @@ struct ShadowBuilder::Impl {
                     next.push_back(Cell{c.x0, ym, c.x1, c.y1, 0});
                 }
             }
-            // Unlit new corners need no ray (they stay visible, and are never uniform).
+            // Unlit new corners need no ray (they stay visible, and are never uniform),
+            // nor do idle ones.
             std::size_t k = 0;
             for (std::size_t i : pending)
-                if (lit[i]) pending[k++] = i;
-                else out[i] = kVisible;
+                if (!lit[i]) out[i] = kVisible;
+                else if (skip && idle(i, t)) out[i] = kIdle;
+                else pending[k++] = i;
             pending.resize(k);
             cast(pending.data(), pending.size(), t, out);
             rays += pending.size();
@@ -559,7 +676,9 @@ const std::uint8_t* ShadowBuilder::build(const std::vector<Mesh>& occluders, con
     std::vector<PlaneKey> keys(targets.size());
     for (std::size_t j = 0; j < targets.size(); ++j) {
         const ShadowTarget& t = targets[j];
-        const PlaneKey key{t.directional, t.target.x, t.target.y, t.target.z, mode, fast_stride};
+        const PlaneKey key{t.directional, t.target.x, t.target.y, t.target.z, mode, fast_stride,
+                           {t.range, t.spot ? t.axis.x : 0.0, t.axis.y, t.axis.z, t.cos_outer, t.exponent,
+                            t.emitter ? 1.0 : 0.0, t.emitter_normal.x, t.emitter_normal.y, t.emitter_normal.z}};
         keys[j] = key;
         if (j < im.slot_keys.size() && im.slot_keys[j] == key) continue; // already in place
         std::uint8_t* dst = im.assembled.data() + j * stride;
@@ -574,14 +693,13 @@ const std::uint8_t* ShadowBuilder::build(const std::vector<Mesh>& occluders, con
     std::vector<std::vector<std::uint8_t>> packed(todo.size());
     auto one = [&](std::size_t q, int plane_threads) {
         std::uint8_t* plane = im.assembled.data() + todo[q] * stride;
-        rays += im.compute(targets[todo[q]], o, plane, plane_threads);
-        pack_plane(plane, n, packed[q]);
+        rays += im.compute(targets[todo[q]], o, plane, plane_threads, packed[q]);
     };
     parallel_rows(int(whole), threads, [&](int q) { one(std::size_t(q), 1); });
     for (std::size_t q = whole; q < todo.size(); ++q) one(q, threads);
     for (std::size_t q = 0; q < todo.size(); ++q) im.keep(keys[todo[q]], std::move(packed[q]));
     built = todo.size();
-    if (im.slot_keys.size() < targets.size()) im.slot_keys.resize(targets.size(), PlaneKey{false, 0.0, 0.0, 0.0, -1, -1});
+    if (im.slot_keys.size() < targets.size()) im.slot_keys.resize(targets.size(), PlaneKey{false, 0.0, 0.0, 0.0, -1, -1, {}});
     for (std::size_t j = 0; j < targets.size(); ++j) im.slot_keys[j] = keys[j];
     st.shadow_planes += targets.size();
     st.shadow_planes_built += built;

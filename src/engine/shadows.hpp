@@ -17,10 +17,15 @@ namespace clshade::detail {
 struct ShadowPoints {
     int width = 0, height = 0;      ///< a 2-D image when height > 1 (the fast grid needs one)
     const float* p[3] = {};         ///< x, y, z planes, width * height each
+    /// The normals (any non-zero length), x, y, z planes; null: not known, so every lit
+    /// point gets its rays (with them, points where a light adds nothing get none).
+    const float* n[3] = {};
     const std::uint8_t* lit = nullptr; ///< 1 where the point is shaded, else 0
     /// Non-zero: the points never change under this id (an EncodedGBuffer), so they are
     /// not compared; 0: they are compared with the last frame's to reuse visibility.
     std::uint64_t id = 0;
+    /// Non-zero: the caller's identity of the points (ShadeOptions::frame_id), as `id`.
+    std::uint64_t frame = 0;
 };
 
 /// Builds and keeps the visibility planes: one byte per point (0 hidden, 255 visible)
