@@ -37,6 +37,7 @@
 
 #include "bench_util.hpp"
 #include "engine/opencl.hpp"
+#include "io/kernel_gate.hpp"
 
 using namespace clshade;
 using namespace clshade::bench;
@@ -105,32 +106,6 @@ struct Config {
     OutputOptions output;
     bool blender = false; ///< the 20-channel Blender-style inputs (alpha, DiffCol, GlossCol)
     bool keep = false;
-};
-
-/// Closed while a kernel runs: the reader waits at it between strips (as `clshade
-/// shade` does unless --read-during-kernel).
-class Gate {
-public:
-    void close() {
-        std::lock_guard<std::mutex> l(m_);
-        closed_ = true;
-    }
-    void open() {
-        {
-            std::lock_guard<std::mutex> l(m_);
-            closed_ = false;
-        }
-        cv_.notify_all();
-    }
-    void pass() {
-        std::unique_lock<std::mutex> l(m_);
-        cv_.wait(l, [&] { return !closed_; });
-    }
-
-private:
-    std::mutex m_;
-    std::condition_variable cv_;
-    bool closed_ = false;
 };
 
 /// Time spent per stage, summed over the frames (the stages overlap: read runs beside
@@ -246,7 +221,7 @@ Measured measure(const Config& cf, const std::vector<std::string>& inputs, const
         GBuffer g;
         std::shared_ptr<const InputChannels> kept;
     };
-    Gate gate;
+    clshade::detail::KernelGate gate; // as `clshade shade` (unless --read-during-kernel)
     Stages bs, fs;
     GBufferReadOptions ro;
     ro.between_strips = [&] { gate.pass(); };
@@ -256,6 +231,7 @@ Measured measure(const Config& cf, const std::vector<std::string>& inputs, const
             const auto t0 = Clock::now();
             Read r;
             r.g = read_gbuffer_exr(p, ro, nullptr, cf.keep ? &r.kept : nullptr);
+            gate.idle();
             bs.add(bs.read, ms_since(t0));
             return r;
         },

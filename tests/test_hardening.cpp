@@ -455,6 +455,61 @@ TEST_CASE("hardening: tiled and scanline files read alike (reading in strips of 
     }
 }
 
+TEST_CASE("hardening: every codec reads in strips of whole chunks as a whole-image read gives", "[hardening][io]") {
+    // Strips are 64 rows, or whole chunks (DWAB's are 256 rows): a strip that cut a
+    // chunk would decode it twice; each strip reads what OpenImageIO's whole-image read
+    // of the same file gives, lossy codecs included.
+    test::TempDir dir;
+    const int w = 70, h = 133;
+    GBuffer g(w, h, true, true);
+    for (std::size_t i = 0; i < g.pixel_count(); ++i) {
+        g.px[i] = float(i) * 0.37f, g.py[i] = float(i % 7), g.pz[i] = -float(i);
+        g.nx[i] = 0.5f, g.ny[i] = float(i % 3), g.nz[i] = 1.0f;
+        g.material[i] = std::uint32_t(i % 5);
+        g.coverage[i] = 1.0f;
+    }
+    write_gbuffer_exr(dir.file("src.exr"), g);
+    auto in = OIIO::ImageInput::open(dir.file("src.exr"));
+    REQUIRE(in);
+    const OIIO::ImageSpec src_spec = in->spec();
+    std::vector<unsigned char> data(src_spec.image_bytes(true));
+    REQUIRE(in->read_image(0, 0, 0, src_spec.nchannels, TypeDesc::UNKNOWN, data.data()));
+    in->close();
+    const std::pair<const char*, int> codecs[] = {{"none", 3}, {"rle", 3},  {"zips", 3}, {"zip", 3},  {"piz", 3},
+                                                  {"pxr24", 3}, {"b44", 3}, {"b44a", 3}, {"dwaa", 3}, {"dwab", 1}};
+    for (const auto& [codec, strips] : codecs) {
+        INFO(codec);
+        const std::string path = dir.file(std::string(codec) + ".exr");
+        OIIO::ImageSpec spec = src_spec;
+        spec.attribute("compression", codec);
+        auto out = OIIO::ImageOutput::create(path);
+        REQUIRE(out->open(path, spec));
+        REQUIRE(out->write_image(TypeDesc::UNKNOWN, data.data()));
+        REQUIRE(out->close());
+        // What the file holds, read whole.
+        auto whole_in = OIIO::ImageInput::open(path);
+        REQUIRE(whole_in);
+        const OIIO::ImageSpec& ws = whole_in->spec();
+        std::vector<float> whole(std::size_t(ws.width) * std::size_t(ws.height) * std::size_t(ws.nchannels));
+        REQUIRE(whole_in->read_image(0, 0, 0, ws.nchannels, TypeDesc::FLOAT, whole.data()));
+        const int px_channel = ws.channelindex("P.X") >= 0 ? ws.channelindex("P.X") : ws.channelindex("P.x");
+        const int nz_channel = ws.channelindex("N.Z") >= 0 ? ws.channelindex("N.Z") : ws.channelindex("N.z");
+        REQUIRE(px_channel >= 0);
+        REQUIRE(nz_channel >= 0);
+        whole_in->close();
+        GBufferReadOptions options{5};
+        int calls = 0;
+        options.between_strips = [&] { ++calls; };
+        const GBuffer r = read_gbuffer_exr(path, options);
+        CHECK(calls == strips);
+        bool same = true;
+        for (std::size_t i = 0; i < r.pixel_count(); ++i)
+            same = same && r.px[i] == whole[i * std::size_t(ws.nchannels) + std::size_t(px_channel)] &&
+                   r.nz[i] == whole[i * std::size_t(ws.nchannels) + std::size_t(nz_channel)];
+        CHECK(same);
+    }
+}
+
 TEST_CASE("hardening: an EXR header attribute that claims more bytes than the file holds is rejected before OpenEXR allocates", "[hardening][io]") {
     // OpenEXR 3.1 allocates an attribute's declared size before reading it: this 16-byte
     // file (magic, version 2, attribute "a" of type "x" claiming 0x70000000 bytes) made it

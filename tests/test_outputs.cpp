@@ -309,7 +309,7 @@ TEST_CASE("kept channels: bit-identical, header attributes and windows kept; mul
 TEST_CASE("one decode: read_gbuffer_exr keeping the channels gives read_input_channels' and the same G-buffer",
           "[outputs][gbuffer_io]") {
     test::TempDir dir;
-    const int w = 23, h = 300; // more than one strip of rows
+    const int w = 23, h = 300; // more than one strip of rows (64 rows, whole chunks)
     for (bool two_parts : {false, true}) {
         INFO((two_parts ? "two parts" : "one part"));
         const std::string in = write_blender_like(dir, two_parts ? "mp.exr" : "sp.exr", w, h, two_parts);
@@ -323,7 +323,7 @@ TEST_CASE("one decode: read_gbuffer_exr keeping the channels gives read_input_ch
         o.between_strips = [&] { ++strips; };
         const GBuffer g = read_gbuffer_exr(in, o, &kept_rep, &kept);
         REQUIRE(kept);
-        CHECK(strips == (two_parts ? 4 : 2));
+        CHECK(strips == (two_parts ? 10 : 5)); // each part once per strip: 5 strips of 64 rows
         CHECK(announced > gbuffer_bytes(w, h, true, false, 7));
         // The G-buffer: bit for bit the one read without keeping.
         REQUIRE(g.has_alpha());

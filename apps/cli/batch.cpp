@@ -39,6 +39,7 @@
 #include "commands.hpp"
 #include "outputs.hpp"
 #include "progress.hpp"
+#include "io/kernel_gate.hpp"
 
 namespace clshade::cli {
 
@@ -90,36 +91,6 @@ const char* to_string(Status s) {
 /// Thrown from before_allocate when the batch stops while the reader waits for memory.
 struct StopReading {};
 
-/// Closed while a kernel runs: the reader waits at it between strips of rows, so that
-/// OpenEXR's decoding threads do not take the kernel's cores (the kernel ran 54.6 ms a
-/// 1080p frame at 64 lights in a batch against 38-41 ms alone, on 2 cores). The reader
-/// then decodes while the frame is written and the next one uploaded.
-class KernelGate {
-public:
-    void close() {
-        std::lock_guard<std::mutex> lock(mutex_);
-        closed_ = true;
-    }
-    void open() {
-        {
-            std::lock_guard<std::mutex> lock(mutex_);
-            closed_ = false;
-        }
-        cv_.notify_all();
-    }
-    /// Waits while closed; false when `stopping` was set meanwhile.
-    bool pass(const std::atomic<bool>& stopping) {
-        std::unique_lock<std::mutex> lock(mutex_);
-        while (closed_ && !stopping) cv_.wait_for(lock, std::chrono::milliseconds(50));
-        return !stopping;
-    }
-
-private:
-    std::mutex mutex_;
-    std::condition_variable cv_;
-    bool closed_ = false;
-};
-
 /// Runs the reader thread. Its state is shared with the thread, so that a thread stuck
 /// in a read that never returns (a hung network file system) can be left behind.
 class Reader {
@@ -134,7 +105,8 @@ public:
     }
 
     /// While one of these lives, the reader pauses between strips (unless
-    /// --read-during-kernel).
+    /// --read-during-kernel); it is made after the strip under way (a 1080p float strip
+    /// of 64 rows decodes in about 15 ms), so the kernel runs alone.
     class KernelRunning {
     public:
         explicit KernelRunning(Reader& r) : st_(*r.state_) {
@@ -193,7 +165,7 @@ private:
         std::condition_variable finished_cv;
         bool finished = false;
         bool pause_for_kernel = true;
-        KernelGate gate;
+        detail::KernelGate gate;
     };
 
     static void run(State& st, GBufferReadOptions options, bool keep_channels) {
@@ -219,6 +191,7 @@ private:
             } catch (const std::exception& e) {
                 d.error = e.what();
             }
+            st.gate.idle();
             if (!d.error.empty()) d.gbuffer.reset(), d.kept.reset();
             if (!d.gbuffer && reserved) st.budget.release(reserved), reserved = 0;
             d.reserved = reserved;

@@ -60,9 +60,10 @@ struct GBufferReadOptions {
     /// allocated, with their size in bytes (gbuffer_bytes). A batch reader may wait
     /// here for memory, or throw to refuse the frame.
     std::function<void(int width, int height, std::size_t bytes)> before_allocate;
-    /// Called before each strip of rows (256, or whole tile rows) is decoded. A batch
-    /// reader may wait here while a kernel runs, so that the decode (OpenEXR's threads)
-    /// does not take the kernel's cores; or throw to stop the read.
+    /// Called before each strip of rows is decoded (64 rows, or the whole chunks or tile
+    /// rows nearest it: 256 for DWAB). A batch reader may wait here while a kernel runs,
+    /// so that the decode (OpenEXR's threads) does not take the kernel's cores; or throw
+    /// to stop the read.
     std::function<void()> between_strips;
 };
 

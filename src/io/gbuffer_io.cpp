@@ -416,12 +416,25 @@ GBuffer read_gbuffer_exr(const std::string& path, const GBufferReadOptions& opti
     std::sort(targets.begin(), targets.end(), [](const Target& a, const Target& b) {
         return a.part != b.part ? a.part < b.part : a.channel < b.channel;
     });
-    // In strips of rows: the decoding buffers stay a few MB whatever the image size
-    // (whole-image reads took another G-buffer's worth, twice, while reading), and a
-    // strip holds enough chunks (16 to 32 rows each) for OpenEXR's threads to decode
-    // in parallel.
+    // In strips of rows: the decoding buffers stay small whatever the image size
+    // (whole-image reads took another G-buffer's worth, twice, while reading), a strip
+    // holds a few chunks for OpenEXR's threads to decode in parallel, and it is short
+    // (a 1080p float strip of 64 rows decodes in ~15 ms), since a batch's kernel waits
+    // for the strip under way (between_strips). Always whole chunks: a chunk cut by a
+    // strip would be decompressed once per strip.
     auto strip_of = [](const OIIO::ImageSpec& si) {
-        return si.tile_width > 0 ? std::max(si.tile_height, 1) * std::max(1, 256 / std::max(si.tile_height, 1)) : 256;
+        constexpr int kRows = 64;
+        int chunk = 1;
+        if (si.tile_width > 0) {
+            chunk = std::max(si.tile_height, 1);
+        } else {
+            std::string c = si.get_string_attribute("compression", "none");
+            c = c.substr(0, c.find(':')); // "dwaa:45": the codec and its level
+            if (c == "zip" || c == "pxr24") chunk = 16;
+            else if (c == "piz" || c == "b44" || c == "b44a" || c == "dwaa") chunk = 32;
+            else if (c == "dwab") chunk = 256;
+        }
+        return chunk * std::max(1, kRows / chunk);
     };
     auto between_strips = [&] {
         if (options.between_strips) options.between_strips();

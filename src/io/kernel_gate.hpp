@@ -1,0 +1,64 @@
+// kernel_gate.hpp - keeps a reader thread's decoding off the cores while a kernel runs.
+//
+// The reader decodes in strips of rows (GBufferReadOptions::between_strips) and calls
+// pass() before each; the shading thread closes the gate before its kernel and opens it
+// after. close() waits for the strip under way, so the kernel runs alone: the decode
+// resumes after it, and a batch that is bound by its I/O loses nothing. Used by
+// `clshade shade` and by bench_outputs, which times it. Internal: not installed.
+#pragma once
+
+#include <atomic>
+#include <chrono>
+#include <condition_variable>
+#include <mutex>
+
+namespace clshade::detail {
+
+class KernelGate {
+public:
+    /// From the return on, no strip is decoded until open(). Waits for the strip under
+    /// way, at most `max_wait` (a read stuck on a hung file system must not stop the
+    /// batch); true when the reader is paused.
+    bool close(std::chrono::milliseconds max_wait = std::chrono::milliseconds(2000)) {
+        std::unique_lock<std::mutex> lock(mutex_);
+        closed_ = true;
+        return idle_cv_.wait_for(lock, max_wait, [&] { return !in_strip_; });
+    }
+    void open() {
+        {
+            std::lock_guard<std::mutex> lock(mutex_);
+            closed_ = false;
+        }
+        cv_.notify_all();
+    }
+    /// The reader, before each strip: the previous strip is done; waits while closed.
+    /// False when `stopping` was set meanwhile (no strip is then under way).
+    bool pass(const std::atomic<bool>& stopping) {
+        std::unique_lock<std::mutex> lock(mutex_);
+        in_strip_ = false;
+        idle_cv_.notify_all();
+        while (closed_ && !stopping) cv_.wait_for(lock, std::chrono::milliseconds(50));
+        in_strip_ = !stopping;
+        return !stopping;
+    }
+    bool pass() {
+        static const std::atomic<bool> never{false};
+        return pass(never);
+    }
+    /// The reader has decoded its last strip of a frame (or given up on the frame).
+    void idle() {
+        {
+            std::lock_guard<std::mutex> lock(mutex_);
+            in_strip_ = false;
+        }
+        idle_cv_.notify_all();
+    }
+
+private:
+    std::mutex mutex_;
+    std::condition_variable cv_, idle_cv_;
+    bool closed_ = false;
+    bool in_strip_ = false;
+};
+
+} // namespace clshade::detail
