@@ -401,9 +401,11 @@ int run_shade(const ShadeArgs& a) {
                 OutputOptions out = plan.output;
                 out.keep = std::move(d->kept);
                 ShadeStats stats;
+                ShadeOptions shade = plan.shade;
+                shade.frame_id = d->slot + 1; // a G-buffer of its own: no compare of its points with the last
                 {
                     const Reader::KernelRunning running(reader);
-                    stats = engine.shade(g, scene, image, out.layers, plan.shade);
+                    stats = engine.shade(g, scene, image, out.layers, shade);
                 }
                 r.shade_ms = ms_since(t0);
                 r.kernel_ms = stats.kernel_ms;

@@ -51,6 +51,10 @@ ShadeOptions shade_options(const py::kwargs& kw, const EncodedGBuffer* encoded) 
             o.shadows = parse_shadow_mode(v.cast<std::string>());
         } else if (key == "shadow_stride") {
             o.shadow_stride = v.cast<int>();
+        } else if (key == "frame_id") {
+            const long long id = v.cast<long long>();
+            if (id < 0) throw ValidationError("frame_id", "is " + std::to_string(id) + "; expected 0 or more");
+            o.frame_id = std::uint64_t(id);
         } else if (key == "alpha") {
             const std::string a = v.cast<std::string>();
             if (a == "premultiplied") o.alpha = AlphaOutput::Premultiplied;
@@ -60,7 +64,7 @@ ShadeOptions shade_options(const py::kwargs& kw, const EncodedGBuffer* encoded) 
                    key != "aov_half") {
             throw py::type_error("unexpected keyword '" + key +
                                  "' (shade options: precision, kernel, cull, cull_threshold, mask_invalid, "
-                                 "cull_stats, shadows, shadow_stride, alpha; shade() also takes out, return_stats, "
+                                 "cull_stats, shadows, shadow_stride, frame_id, alpha; shade() also takes out, return_stats, "
                                  "aov, aov_lights and aov_half)");
         }
     }
@@ -225,8 +229,8 @@ ShadeStats prepare(Engine& engine, const G& g, const py::object& scene_obj, cons
 const char* const kShadeDoc = R"doc(
 shade(gbuffer, scene, *, precision=None, kernel="specialised", cull=True,
       cull_threshold=0.0, mask_invalid=False, cull_stats=False, shadows="exact",
-      shadow_stride=16, alpha="premultiplied", out=None, return_stats=False,
-      aov=None, aov_lights=None, aov_half=False)
+      shadow_stride=16, frame_id=0, alpha="premultiplied", out=None,
+      return_stats=False, aov=None, aov_lights=None, aov_half=False)
 
 Deferred shading of every pixel of `gbuffer` (a GBuffer or an EncodedGBuffer) under
 `scene` (a Scene or a dict). Returns an H x W x 3 float32 array (linear RGB) that views
@@ -234,7 +238,10 @@ the engine's output in place; with out= (an array an earlier shade() returned, s
 size) the pixels are written into it and it is returned. return_stats=True returns
 (array, ShadeStats). precision: "precise" (default; an EncodedGBuffer's own mode),
 "native", "fast", "half", "oct16". shadows: "exact" or "fast" (rays every
-shadow_stride-th pixel) for scenes with occluders. With a G-buffer that has alpha the
+shadow_stride-th pixel) for scenes with occluders; frame_id= a non-zero number
+promises that calls with the same number shade the same positions, normals and
+background, so reusing their visibility compares nothing (0: the points are compared
+with the last call's). With a G-buffer that has alpha the
 result is H x W x 4, premultiplied RGBA; alpha="composite" gives H x W x 3 composited
 over the scene's background instead. The GIL is released while the kernel runs.
 

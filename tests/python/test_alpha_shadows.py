@@ -81,3 +81,20 @@ def test_shadows_exact_and_fast_match_the_reference(engine):
     # Reused: the same G-buffer and lights build nothing the second time.
     _, again = engine.shade(g, scene, shadows="exact", return_stats=True)
     assert again.shadow_planes_built == 0
+
+
+def test_frame_id_reuses_visibility_without_comparing_and_a_new_id_rebuilds(engine):
+    P, N, material, mask = sphere_on_plane()
+    g = clshade.GBuffer(P, N, material=material, mask=mask)
+    scene = clshade.Scene(shadow_scene())
+    first, s1 = engine.shade(g, scene, frame_id=7, return_stats=True)
+    assert s1.shadow_planes_built == 1
+    same, s2 = engine.shade(g, scene, frame_id=7, return_stats=True)
+    assert s2.shadow_planes_built == 0 and s2.shadow_rays == 0
+    np.testing.assert_array_equal(same, first)
+    # A new id is a new G-buffer: the plane is built again, to the same image.
+    again, s3 = engine.shade(g, scene, frame_id=8, return_stats=True)
+    assert s3.shadow_planes_built == 1 and s3.shadow_rays > 0
+    np.testing.assert_array_equal(again, first)
+    with pytest.raises(ValueError, match="frame_id"):
+        engine.shade(g, scene, frame_id=-1)
