@@ -116,6 +116,23 @@ CLS_INLINE cls_vec3V cls_rescaled(cls_vec3V v, floatV m, floatV* sc) {
 /* |v| from w = v * sc: w2 = |w|^2, inv = 1 / |w| (may be denormal). */
 CLS_INLINE floatV cls_length_rescaled(floatV w2, floatV inv, floatV sc) { return (w2 * inv) * cls_unscale(sc); }
 
+/* The Cephes logf polynomial's part of ln(1 + f) beyond f - f^2/2, for the reduced
+ * argument f in [sqrt(1/2) - 1, sqrt(2) - 1): f^3 p(f), |rel. error| < 2e-7 on that
+ * range. Both logs below take it (the same operations, so the same bits). */
+CLS_INLINE floatV cls_log_poly(floatV f) {
+    floatV z = f * f;
+    floatV p = 7.0376836292e-2f;
+    p = fma(p, f, -1.1514610310e-1f);
+    p = fma(p, f, 1.1676998740e-1f);
+    p = fma(p, f, -1.2420140846e-1f);
+    p = fma(p, f, 1.4249322787e-1f);
+    p = fma(p, f, -1.6668057665e-1f);
+    p = fma(p, f, 2.0000714765e-1f);
+    p = fma(p, f, -2.4999993993e-1f);
+    p = fma(p, f, 3.3333331174e-1f);
+    return f * z * p;
+}
+
 /* ln(x) for x = 1 - t in (0, 1], given t exactly: for x >= sqrt(1/2) the reduced
  * argument x - 1 is -t itself, so ln(1 - t) keeps full relative accuracy when t is
  * tiny (a cosine near 1 at shininess 1e6: 1 - cos = |R - V|^2 / 2, no cancellation).
@@ -133,16 +150,7 @@ CLS_INLINE floatV cls_log1m(floatV t, floatV x) {
     e = select(e, (intV)0, near1);
     floatV fe = convert_floatV(e);
     floatV z = f * f;
-    floatV p = 7.0376836292e-2f;
-    p = fma(p, f, -1.1514610310e-1f);
-    p = fma(p, f, 1.1676998740e-1f);
-    p = fma(p, f, -1.2420140846e-1f);
-    p = fma(p, f, 1.4249322787e-1f);
-    p = fma(p, f, -1.6668057665e-1f);
-    p = fma(p, f, 2.0000714765e-1f);
-    p = fma(p, f, -2.4999993993e-1f);
-    p = fma(p, f, 3.3333331174e-1f);
-    floatV y = f * z * p;
+    floatV y = cls_log_poly(f);
     y = fma(fe, LN2_LO, y);
     y = fma(-0.5f, z, y);
     return f + y + fe * LN2_HI;
@@ -222,16 +230,7 @@ CLS_INLINE floatV cls_pow_cos(floatV x, floatV t, floatV s) {
 CLS_INLINE floatV cls_log1m_near1(floatV t) {
     floatV f = -t;
     floatV z = f * f;
-    floatV p = 7.0376836292e-2f;
-    p = fma(p, f, -1.1514610310e-1f);
-    p = fma(p, f, 1.1676998740e-1f);
-    p = fma(p, f, -1.2420140846e-1f);
-    p = fma(p, f, 1.4249322787e-1f);
-    p = fma(p, f, -1.6668057665e-1f);
-    p = fma(p, f, 2.0000714765e-1f);
-    p = fma(p, f, -2.4999993993e-1f);
-    p = fma(p, f, 3.3333331174e-1f);
-    floatV y = f * z * p;
+    floatV y = cls_log_poly(f);
     y = fma(-0.5f, z, y);
     return f + y;
 }
