@@ -9,13 +9,33 @@
 #include "aov.cl"
 #include "shadow.cl"
 
+/* One material at every pixel (UNIFORM_MATERIAL, no colour planes) and no split outputs:
+ * kd and ks are then the same scalars for every pixel, and the light loop folds them
+ * into each light's colour, kd I_j and ks I_j, accumulating one RGB sum
+ *   sum_j w_j (kd I_j max(n.L_j, 0) + ks I_j spec_j)
+ * instead of two. The same six FMAs per light, but three sums fewer per group of
+ * pixels to keep in registers (with PIXVEC 3 groups, 18 sums did not fit: the loop
+ * loaded and stored each of them at every light). */
+#define CLS_FOLD_MATERIAL (UNIFORM_MATERIAL && !KD_PLANE && !KS_PLANE && AOV_COUNT == 0)
+
 typedef struct {
-    cls_rgbV diffuse;  /* sum of w I max(n.L, 0) */
-    cls_rgbV specular; /* sum of w I spec */
+    cls_rgbV diffuse;  /* sum of w I max(n.L, 0); CLS_FOLD_MATERIAL: the whole sum, kd and ks folded in */
+    cls_rgbV specular; /* sum of w I spec (not with CLS_FOLD_MATERIAL) */
 #if AOV_LIGHTS > 0
     cls_aov_lights split; /* aov.cl: the per-light layers asked for */
 #endif
 } cls_sums;
+
+#if CLS_FOLD_MATERIAL
+/* acc + x * kc for one channel, kc = k * c the material coefficient times the light's
+ * colour (the record's kd_*, ks_*: src/engine/records.cpp). `finite` (a constant): x is
+ * known finite; otherwise x may be +Inf (a light at 1e-20) and kc = 0 must add nothing,
+ * as cls_scale gives k * sum = 0 for k = 0 without folding. */
+CLS_INLINE floatV cls_fold_fma(floatV x, float kc, floatV acc, const int finite) {
+    if (!finite && kc == 0.0f) return acc;
+    return fma(x, kc, acc);
+}
+#endif
 
 /* Surface set-up: unit normal and view vector by the robust normalisation (mathlib.cl:
  * any finite length, denormals included), and the eye distance. nm = max |N_i|.
@@ -70,6 +90,9 @@ CLS_INLINE void cls_prepare_surfaces(cls_surface* s) {
     if (ALL(all_lit)) return;
     /* Rare (image edges, holes): the last group's first lit lane, or an earlier group's. */
     float px = 0.0f, py = 0.0f, pz = 0.0f;
+    /* Unrolled over the groups (constant indices), or s[] would have to live in
+     * memory on the common path too (measured: every surface stored each chunk). */
+    #pragma unroll
     for (int h = 0; h < PIXVEC; ++h) {
         floatV_lanes x, y, z;
         intV_lanes l;
@@ -82,21 +105,30 @@ CLS_INLINE void cls_prepare_surfaces(cls_surface* s) {
         s[h].p = cls_select3(cls_vec3((floatV)px, (floatV)py, (floatV)pz), s[h].p, s[h].lit);
 }
 
-/* One light's terms (docs/model.md section 2): adds w I max(n.L, 0) and w I spec to the sums,
- * for the direction L = D * inv_d to the light (D any length, inv_d = 1/|D|; a unit D
+/* One light's terms (docs/model.md section 2): adds w I max(n.L, 0) and w I spec to the sums
+ * (CLS_FOLD_MATERIAL: w (kd I) max(n.L, 0) + w (ks I) spec to the one sum, kd I and ks I
+ * from `fold`, the record's kd_r .. ks_b), for the direction L = D * inv_d to the light (D any length, inv_d = 1/|D|; a unit D
  * with inv_d = 1 for directional lights and the rare path), weight w = att * spot and
  * colour I = (r, g, b); with split outputs, also to the light's layer `slot` (aov.cl).
  * L itself is formed only where a formula needs it: n.L = (n.D) inv_d and, for an
  * integer shininess, R.V = (D . rv) inv_d. `w_finite` (a constant): w is
  * known to be finite, so a zero specular factor needs no select of its own. */
 CLS_INLINE void cls_add_light(const cls_surface* s, cls_vec3V D, floatV inv_d, floatV w, float r, float g, float b,
-                              float slot, cls_sums* acc, const int w_finite) {
+                              __global const float* fold, float slot, cls_sums* acc, const int w_finite) {
     floatV nd = cls_dot3(s->n, D);
     floatV ndl = nd * inv_d;
     /* w may be +Inf (a light at 1e-20): multiply only where the factor is positive. */
     intV front = MASK(nd > 0.0f);
     floatV a = select((floatV)0.0f, w * ndl, front);
+#if CLS_FOLD_MATERIAL
+    (void)fold;
+    acc->diffuse = cls_rgb(cls_fold_fma(a, fold[0], acc->diffuse.r, w_finite),
+                           cls_fold_fma(a, fold[1], acc->diffuse.g, w_finite),
+                           cls_fold_fma(a, fold[2], acc->diffuse.b, w_finite));
+#else
+    (void)fold;
     acc->diffuse = cls_rgb_fma(a, r, g, b, acc->diffuse);
+#endif
 #if HAS_SPECULAR
 #if SPEC_BLINN
     cls_vec3V L = cls_scale3(D, inv_d);
@@ -135,7 +167,13 @@ CLS_INLINE void cls_add_light(const cls_surface* s, cls_vec3V D, floatV inv_d, f
 #endif
     intV spec_on = w_finite ? front : front & MASK(sp > 0.0f);
     floatV bw = select((floatV)0.0f, w * sp, spec_on); /* back-facing: nothing */
+#if CLS_FOLD_MATERIAL
+    acc->diffuse = cls_rgb(cls_fold_fma(bw, fold[3], acc->diffuse.r, w_finite),
+                           cls_fold_fma(bw, fold[4], acc->diffuse.g, w_finite),
+                           cls_fold_fma(bw, fold[5], acc->diffuse.b, w_finite));
+#else
     acc->specular = cls_rgb_fma(bw, r, g, b, acc->specular);
+#endif
 #else
     const floatV bw = (floatV)0.0f;
 #endif
@@ -164,7 +202,7 @@ CLS_INLINE void cls_add_positional_terms(const cls_surface* s, __global const cl
         w = select((floatV)0.0f, w * c, MASK(c > 0.0f));
     }
     w = CLS_SHADOWED(s, l->vis_plane, w); /* vis_j */
-    cls_add_light(s, D, inv_d, w, l->r, l->g, l->b, l->aov_slot, acc, w_finite);
+    cls_add_light(s, D, inv_d, w, l->r, l->g, l->b, &l->kd_r, l->aov_slot, acc, w_finite);
 }
 
 /* A point light, spot or area sample at all PIXVEC groups: D = S - P and |D|^2 for
@@ -257,7 +295,7 @@ CLS_INLINE void cls_light_sums(const cls_surface* s, cls_sums* acc, const cls_fr
         #pragma unroll
         for (int h = 0; h < PIXVEC; ++h)
             cls_add_light(s + h, cls_vec3((floatV)l->lx, (floatV)l->ly, (floatV)l->lz), (floatV)1.0f,
-                          CLS_SHADOWED(s + h, l->vis_plane, (floatV)1.0f), l->r, l->g, l->b, l->aov_slot,
+                          CLS_SHADOWED(s + h, l->vis_plane, (floatV)1.0f), l->r, l->g, l->b, &l->kd_r, l->aov_slot,
                           acc + h, 1);
     }
 #endif
@@ -304,9 +342,13 @@ CLS_INLINE floatV cls_blend(floatV fo, floatV go, floatV i, float far) { return 
  * (f I + (1 - f) far_colour, saturated). */
 CLS_INLINE cls_rgbV cls_compose(const cls_sums* acc, const cls_surface* s, const cls_frame* f,
                                 const cls_materialV* m) {
+#if CLS_FOLD_MATERIAL
+    cls_rgbV I = cls_rgb_add(m->ka, acc->diffuse); /* kd and ks are in the sum */
+#else
     cls_rgbV I = cls_add_scaled(m->ka, m->kd, acc->diffuse);
 #if HAS_SPECULAR
     I = cls_add_scaled(I, m->ks, acc->specular);
+#endif
 #endif
     I = cls_rgb_min(I, FLT_BIG);
 #if FOG_MODE != CLS_FOG_NONE

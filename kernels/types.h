@@ -43,15 +43,18 @@ typedef std::uint32_t cls_uint;
 #define CLS_FOG_EXP 2
 #define CLS_FOG_EXP2 3
 
-/* A directional light: L = -normalize(D), colour. 8 floats. */
+/* A directional light: L = -normalize(D), colour. 16 floats. */
 typedef struct {
     float lx, ly, lz; /* unit vector towards the light */
     float r, g, b;    /* colour */
     cls_uint vis_plane; /* its plane of the visibility input (shadow.cl); CLS_NO_SHADOW: unshadowed */
     float aov_slot;     /* its split-output layer among the lights asked for (aov.cl); -1: none */
+    float kd_r, kd_g, kd_b; /* colour times the uniform material's kd, ks (illumination.cl */
+    float ks_r, ks_g, ks_b; /* CLS_FOLD_MATERIAL; 0 without one uniform material) */
+    float pad2, pad3;
 } cls_dir_light;
 
-/* A positional light: point, spot, or one area-light sample. 24 floats.
+/* A positional light: point, spot, or one area-light sample. 32 floats.
  * att(d) = window(d) / (kc + kl de + kq de^2), de = max(d, radius);
  * window = clamp(1 - (d^2 inv_range2)^2, 0, 1)^2, inv_range2 = 0: no range. */
 typedef struct {
@@ -69,6 +72,9 @@ typedef struct {
     cls_uint vis_plane;        /* its plane of the visibility input (shadow.cl); CLS_NO_SHADOW: unshadowed */
     float pad1;
     float aov_slot;            /* its split-output layer among the lights asked for (aov.cl); -1: none */
+    float kd_r, kd_g, kd_b;    /* colour times the uniform material's kd, ks (illumination.cl */
+    float ks_r, ks_g, ks_b;    /* CLS_FOLD_MATERIAL; 0 without one uniform material) */
+    float pad2, pad3;
 } cls_pos_light;
 
 /* One material, ka premultiplied by the total ambient Ia (in double, on the host).

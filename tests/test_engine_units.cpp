@@ -95,6 +95,32 @@ TEST_CASE("packing: directional and point lights", "[units][records]") {
     CHECK(r.frame.n_spot == 0);
 }
 
+TEST_CASE("packing: one uniform material is folded into each light's colour", "[units][records]") {
+    Scene s;
+    s.materials = {Material{dvec3(0.1), dvec3(0.7, 0.6, 0.5), dvec3(0.3, 0.2, 0.0), 32}};
+    s.lights = {Light::directional({0, 0, -1}, {0.5, 0.25, 1.0}), Light::point({1, 2, 3}, {1, 2, 3}),
+                Light::spot({0, 0, 5}, {0, 0, -1}, {0.1, 0.2, 0.3}, 30, 20)};
+    const SceneRecords r = pack_records(s, {}, true, 0, glm::dvec3(0.0));
+    REQUIRE(r.materials.size() == 1);
+    const cls_material& m = r.materials[0];
+    // The float product of the float kd (ks) and colour (illumination.cl, CLS_FOLD_MATERIAL).
+    auto check = [&m](const auto& l) {
+        CHECK(l.kd_r == m.kd_r * l.r);
+        CHECK(l.kd_g == m.kd_g * l.g);
+        CHECK(l.kd_b == m.kd_b * l.b);
+        CHECK(l.ks_r == m.ks_r * l.r);
+        CHECK(l.ks_g == m.ks_g * l.g);
+        CHECK(l.ks_b == 0.0f);
+    };
+    REQUIRE(r.dirs.size() == 1);
+    REQUIRE(r.points.size() == 1);
+    REQUIRE(r.spots.size() == 1);
+    check(r.dirs[0]);
+    check(r.points[0]);
+    check(r.spots[0]);
+    CHECK(r.points[0].kd_g == 0.6f * 2.0f);
+}
+
 TEST_CASE("packing: positions relative to the origin", "[units][records]") {
     Scene s;
     s.eye = {10, 20, 30};

@@ -14,8 +14,10 @@
 namespace clshade::detail {
 
 // The records crossing to the kernels: one definition (kernels/types.h), checked here.
-static_assert(sizeof(cls_dir_light) == 8 * 4);
-static_assert(sizeof(cls_pos_light) == 24 * 4);
+static_assert(sizeof(cls_dir_light) == 16 * 4);
+static_assert(offsetof(cls_dir_light, kd_r) == 8 * 4);
+static_assert(sizeof(cls_pos_light) == 32 * 4);
+static_assert(offsetof(cls_pos_light, kd_r) == 24 * 4);
 static_assert(offsetof(cls_pos_light, ax) == 14 * 4);
 static_assert(offsetof(cls_pos_light, cull_radius) == 20 * 4);
 static_assert(sizeof(cls_material) == 12 * 4);
@@ -177,8 +179,22 @@ SceneRecords pack_records(const Scene& scene, const ShadeOptions& o, bool unifor
     }
 
     const glm::dvec3 Ia = scene.total_ambient();
-    if (uniform_material) pk.materials.push_back(pack_material(scene.materials.at(uniform_index), Ia, per_pixel_kd));
-    else
+    if (uniform_material) {
+        pk.materials.push_back(pack_material(scene.materials.at(uniform_index), Ia, per_pixel_kd));
+        // The material folded into each light's colour (illumination.cl, CLS_FOLD_MATERIAL):
+        // the float product of the float kd (ks) and colour, rounded once.
+        const cls_material& m = pk.materials.back();
+        auto fold = [&m](auto& r) {
+            r.kd_r = float(double(m.kd_r) * double(r.r)); r.kd_g = float(double(m.kd_g) * double(r.g));
+            r.kd_b = float(double(m.kd_b) * double(r.b));
+            r.ks_r = float(double(m.ks_r) * double(r.r)); r.ks_g = float(double(m.ks_g) * double(r.g));
+            r.ks_b = float(double(m.ks_b) * double(r.b));
+        };
+        for (auto& r : pk.dirs) fold(r);
+        for (auto& r : pk.points) fold(r);
+        for (auto& r : pk.spots) fold(r);
+        for (auto& r : pk.areas) fold(r);
+    } else
         for (const Material& m : scene.materials) pk.materials.push_back(pack_material(m, Ia, per_pixel_kd));
 
     cls_frame& f = pk.frame;
