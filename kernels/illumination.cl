@@ -15,7 +15,7 @@
  *   sum_j w_j (kd I_j max(n.L_j, 0) + ks I_j spec_j)
  * instead of two. The same six FMAs per light, but three sums fewer per group of
  * pixels to keep in registers (with PIXVEC 3 groups, 18 sums did not fit: the loop
- * loaded and stored each of them at every light). */
+ * stored and reloaded most of them at every light). */
 #define CLS_FOLD_MATERIAL (UNIFORM_MATERIAL && !KD_PLANE && !KS_PLANE && AOV_COUNT == 0)
 
 typedef struct {
@@ -107,12 +107,12 @@ CLS_INLINE void cls_prepare_surfaces(cls_surface* s) {
 
 /* One light's terms (docs/model.md section 2): adds w I max(n.L, 0) and w I spec to the sums
  * (CLS_FOLD_MATERIAL: w (kd I) max(n.L, 0) + w (ks I) spec to the one sum, kd I and ks I
- * from `fold`, the record's kd_r .. ks_b), for the direction L = D * inv_d to the light (D any length, inv_d = 1/|D|; a unit D
- * with inv_d = 1 for directional lights and the rare path), weight w = att * spot and
- * colour I = (r, g, b); with split outputs, also to the light's layer `slot` (aov.cl).
- * L itself is formed only where a formula needs it: n.L = (n.D) inv_d and, for an
- * integer shininess, R.V = (D . rv) inv_d. `w_finite` (a constant): w is
- * known to be finite, so a zero specular factor needs no select of its own. */
+ * from `fold`, the record's kd_r .. ks_b), for the direction L = D * inv_d to the light
+ * (D any length, inv_d = 1/|D|; a unit D with inv_d = 1 for directional lights and the
+ * rare path), weight w = att * spot and colour I = (r, g, b); with split outputs, also to
+ * the light's layer `slot` (aov.cl). L itself is formed only where a formula needs it:
+ * n.L = (n.D) inv_d and, for an integer shininess, R.V = (D . rv) inv_d. `w_finite` (a
+ * constant): w is known to be finite, so a zero specular factor needs no select of its own. */
 CLS_INLINE void cls_add_light(const cls_surface* s, cls_vec3V D, floatV inv_d, floatV w, float r, float g, float b,
                               __global const float* fold, float slot, cls_sums* acc, const int w_finite) {
     floatV nd = cls_dot3(s->n, D);
@@ -121,7 +121,6 @@ CLS_INLINE void cls_add_light(const cls_surface* s, cls_vec3V D, floatV inv_d, f
     intV front = MASK(nd > 0.0f);
     floatV a = select((floatV)0.0f, w * ndl, front);
 #if CLS_FOLD_MATERIAL
-    (void)fold;
     acc->diffuse = cls_rgb(cls_fold_fma(a, fold[0], acc->diffuse.r, w_finite),
                            cls_fold_fma(a, fold[1], acc->diffuse.g, w_finite),
                            cls_fold_fma(a, fold[2], acc->diffuse.b, w_finite));
