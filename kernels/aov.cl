@@ -22,22 +22,57 @@
 
 /* AOV_AMBIENT, AOV_DIFFUSE, AOV_SPECULAR, AOV_LIGHTS: defaults in common.cl. */
 #define AOV_COUNT (AOV_AMBIENT + AOV_DIFFUSE + AOV_SPECULAR + AOV_LIGHTS)
+/* The layers kept to the end of the pass and stored with the beauty: the per-light
+ * layers are stored from the light loop instead with AOV_DIRECT. */
+#if AOV_DIRECT && AOV_LIGHTS > 0
+#define AOV_KEPT (AOV_AMBIENT + AOV_DIFFUSE + AOV_SPECULAR)
+#else
+#define AOV_KEPT AOV_COUNT
+#endif
 
 #if AOV_COUNT > 0
 /* k * x, 0 where k = 0 (a weight may be +Inf: no NaN from 0 * Inf), as cls_scale. */
 CLS_INLINE floatV cls_aov_scale(floatV k, floatV x) { return select(k * x, (floatV)0.0f, MASK(k == 0.0f)); }
 #endif
 
+#if AOV_LIGHTS > 0 && AOV_DIRECT
+/* The stores of a layer (deferred.cl; below for half). */
+CLS_INLINE void cls_store_rgb(__global float* out, size_t first, cls_rgbV c, int count);
+#if AOV_HALF
+CLS_INLINE void cls_store_rgb_half(__global ushort* out, size_t first, cls_rgbV c, int count);
+#endif
+#endif
+
 #if AOV_LIGHTS > 0
-/* The per-light layers of VW pixels, and the material they are taken through. */
+/* The per-light layers of VW pixels, and the material they are taken through.
+ * AOV_DIRECT (the host sets it where every layer asked for is exactly one light record
+ * and no light is culled): a light's layer is its own terms alone, so it is saturated
+ * and stored as soon as that light is done, and nothing is kept across the light loop
+ * (an accumulator per layer is 3 x PIXVEC vectors: 72 for 8 lights, more than the
+ * registers). Otherwise the layers are accumulated and stored with the others. */
 typedef struct {
     cls_rgbV kd, ks;
+#if AOV_DIRECT
+    __global float* out; /* the first per-light layer (ushort bits with AOV_HALF) */
+    size_t first;
+    uint stride;
+    int count;
+    intV lit;
+#if HAS_ALPHA
+    floatV cv; /* the coverage of lit lanes: layers are premultiplied as the beauty */
+#endif
+#else
     cls_rgbV light[AOV_LIGHTS];
+#endif
 } cls_aov_lights;
 
 CLS_INLINE void cls_aov_clear(cls_aov_lights* a) {
+#if AOV_DIRECT
+    (void)a;
+#else
     #pragma unroll
     for (int j = 0; j < AOV_LIGHTS; ++j) a->light[j] = cls_rgb((floatV)0.0f, (floatV)0.0f, (floatV)0.0f);
+#endif
 }
 
 /* One light's part of its layer: kd (a I) + ks (bw I), a = w max(n.L, 0) and
@@ -48,11 +83,25 @@ CLS_INLINE void cls_aov_add_light(cls_aov_lights* a, float slot, floatV dw, floa
     cls_rgbV t = cls_rgb(cls_aov_scale(a->kd.r, dw * r) + cls_aov_scale(a->ks.r, sw * r),
                          cls_aov_scale(a->kd.g, dw * g) + cls_aov_scale(a->ks.g, sw * g),
                          cls_aov_scale(a->kd.b, dw * b) + cls_aov_scale(a->ks.b, sw * b));
+#if AOV_DIRECT
+    /* What cls_aov_layers makes of an accumulated layer: saturated, 0 where unlit. */
+    const cls_rgbV zero = cls_rgb((floatV)0.0f, (floatV)0.0f, (floatV)0.0f);
+    t = cls_rgb_select(zero, cls_rgb_min(t, FLT_BIG), a->lit);
+#if HAS_ALPHA
+    t = cls_rgb(a->cv * t.r, a->cv * t.g, a->cv * t.b);
+#endif
+#if AOV_HALF
+    cls_store_rgb_half((__global ushort*)a->out + (size_t)j * a->stride, a->first, t, a->count);
+#else
+    cls_store_rgb(a->out + (size_t)j * a->stride, a->first, t, a->count);
+#endif
+#else
     /* Constant indices (a branch per layer, the same for every lane): the layers can
      * stay in registers, where a computed index would put them all in memory. */
     #pragma unroll
     for (int k = 0; k < AOV_LIGHTS; ++k)
         if (k == j) a->light[k] = cls_rgb_add(a->light[k], t);
+#endif
 }
 #endif
 
@@ -86,9 +135,12 @@ CLS_INLINE void cls_aov_layers(cls_rgbV* layer, const cls_materialV* m, cls_rgbV
     layer[k++] = zero;
 #endif
 #endif
-#if AOV_LIGHTS > 0
+#if AOV_LIGHTS > 0 && !AOV_DIRECT
     #pragma unroll
     for (int j = 0; j < AOV_LIGHTS; ++j) layer[k++] = cls_rgb_select(zero, cls_rgb_min(split->light[j], FLT_BIG), lit);
+#endif
+#if AOV_LIGHTS > 0
+    (void)split;
 #endif
     (void)m; (void)lit; (void)k;
 }

@@ -113,6 +113,10 @@
 #ifndef AOV_LIGHTS
 #define AOV_LIGHTS 0
 #endif
+/* AOV_DIRECT: each per-light layer is one light record, none culled (aov.cl). */
+#ifndef AOV_DIRECT
+#define AOV_DIRECT 0
+#endif
 #ifndef AOV_HALF
 #define AOV_HALF 0
 #endif

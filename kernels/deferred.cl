@@ -93,12 +93,12 @@ CLS_INLINE void cls_shade_groups(cls_group* q, const cls_frame* fp, __global con
     cls_rgbV c[PIXVEC];
     #pragma unroll
     for (int h = 0; h < PIXVEC; ++h) c[h] = cls_background(&f);
-#if AOV_COUNT > 0
-    cls_rgbV layers[PIXVEC][AOV_COUNT]; /* aov.cl: 0 where nothing is lit */
+#if AOV_KEPT > 0
+    cls_rgbV layers[PIXVEC][AOV_KEPT]; /* aov.cl: 0 where nothing is lit */
     #pragma unroll
     for (int h = 0; h < PIXVEC; ++h)
         #pragma unroll
-        for (int k = 0; k < AOV_COUNT; ++k) layers[h][k] = cls_rgb((floatV)0.0f, (floatV)0.0f, (floatV)0.0f);
+        for (int k = 0; k < AOV_KEPT; ++k) layers[h][k] = cls_rgb((floatV)0.0f, (floatV)0.0f, (floatV)0.0f);
 #else
     (void)aov_out; (void)aov_stride;
 #endif
@@ -155,11 +155,23 @@ CLS_INLINE void cls_shade_groups(cls_group* q, const cls_frame* fp, __global con
         for (int h = 0; h < PIXVEC; ++h) {
             acc[h].split.kd = m[h].kd;
             acc[h].split.ks = m[h].ks;
+#if AOV_DIRECT
+            /* The per-light layers are stored from the light loop (aov.cl). */
+            acc[h].split.out = AOV_HALF ? (__global float*)((__global ushort*)aov_out + (size_t)AOV_KEPT * aov_stride)
+                                        : aov_out + (size_t)AOV_KEPT * aov_stride;
+            acc[h].split.first = q[h].first;
+            acc[h].split.stride = aov_stride;
+            acc[h].split.count = q[h].count;
+            acc[h].split.lit = q[h].lit;
+#if HAS_ALPHA
+            acc[h].split.cv = select((floatV)0.0f, q[h].c, q[h].lit);
+#endif
+#endif
         }
 #endif
         cls_prepare_surfaces(s);
         cls_light_sums(s, acc, &f, dirs, points, spots, areas, tile_mask);
-#if AOV_COUNT > 0
+#if AOV_KEPT > 0
         #pragma unroll
         for (int h = 0; h < PIXVEC; ++h) {
             cls_aov_layers(layers[h], m + h, acc[h].diffuse, acc[h].specular, q[h].lit
@@ -171,7 +183,7 @@ CLS_INLINE void cls_shade_groups(cls_group* q, const cls_frame* fp, __global con
             /* Premultiplied by the coverage like the beauty (docs/model.md, split outputs). */
             const floatV cv = select((floatV)0.0f, q[h].c, q[h].lit);
             #pragma unroll
-            for (int k = 0; k < AOV_COUNT; ++k)
+            for (int k = 0; k < AOV_KEPT; ++k)
                 layers[h][k] = cls_rgb(cv * layers[h][k].r, cv * layers[h][k].g, cv * layers[h][k].b);
 #endif
         }
@@ -193,10 +205,10 @@ CLS_INLINE void cls_shade_groups(cls_group* q, const cls_frame* fp, __global con
 #endif
     }
     (void)out_alpha;
-#if AOV_COUNT > 0
+#if AOV_KEPT > 0
     /* Layer after layer (each layer's PIXVEC groups are one run of memory); aov.cl. */
     #pragma unroll
-    for (int k = 0; k < AOV_COUNT; ++k)
+    for (int k = 0; k < AOV_KEPT; ++k)
         #pragma unroll
         for (int h = 0; h < PIXVEC; ++h)
 #if AOV_HALF
@@ -205,6 +217,21 @@ CLS_INLINE void cls_shade_groups(cls_group* q, const cls_frame* fp, __global con
 #else
             cls_store_rgb(aov_out + (size_t)k * aov_stride, q[h].first, layers[h][k], q[h].count);
 #endif
+#endif
+#if AOV_DIRECT && AOV_LIGHTS > 0
+    /* Nothing lit: the light loop did not run, and its layers are 0 here. */
+    if (!ANY(any_lit)) {
+        const cls_rgbV zero = cls_rgb((floatV)0.0f, (floatV)0.0f, (floatV)0.0f);
+        #pragma unroll
+        for (int k = AOV_KEPT; k < AOV_COUNT; ++k)
+            #pragma unroll
+            for (int h = 0; h < PIXVEC; ++h)
+#if AOV_HALF
+                cls_store_rgb_half((__global ushort*)aov_out + (size_t)k * aov_stride, q[h].first, zero, q[h].count);
+#else
+                cls_store_rgb(aov_out + (size_t)k * aov_stride, q[h].first, zero, q[h].count);
+#endif
+    }
 #endif
 }
 

@@ -47,6 +47,15 @@ Scene aov_scene() {
     return s;
 }
 
+/// The same without the area light: every per-light layer is one light record, so the
+/// kernel stores each from the light loop (AOV_DIRECT); an area light's samples share
+/// their layer, which is then accumulated.
+Scene one_record_scene() {
+    Scene s = aov_scene();
+    s.lights.erase(s.lights.begin() + 3);
+    return s;
+}
+
 GBuffer two_material_sphere(int w, int h) {
     GBuffer g = sphere_gbuffer(w, h);
     for (int y = 0; y < h; ++y)
@@ -68,15 +77,20 @@ double mode_tolerance(Precision p) {
 } // namespace
 
 TEST_CASE("every split output matches the reference split, in every precision mode and VW=1", "[aov]") {
+    // The specialised kernels shade the scene of one record a layer (per-light layers
+    // stored from the light loop), the generic ones the scene with an area light
+    // (accumulated): both ways in every mode, without building twice the programs.
     const GBuffer g = two_material_sphere(53, 37);
-    const Scene s = aov_scene();
-    const AovRequest req = everything(s);
-    const std::vector<Layer> want = reference::shade_layers<double>(g, s, req);
-    REQUIRE(want.size() == 3 + 4);
-    CHECK(want[3].name == "light.sun");
-    CHECK(want[4].name == "light.key");
-    CHECK(want[5].name == "light.2"); // unnamed: its index
-    CHECK(want[6].name == "light.rim");
+    const Scene with_area = aov_scene(), direct = one_record_scene();
+    const AovRequest req_area = everything(with_area), req_direct = everything(direct);
+    const std::vector<Layer> want_area = reference::shade_layers<double>(g, with_area, req_area);
+    const std::vector<Layer> want_direct = reference::shade_layers<double>(g, direct, req_direct);
+    REQUIRE(want_area.size() == 3 + 4);
+    CHECK(want_area[3].name == "light.sun");
+    CHECK(want_area[4].name == "light.key");
+    CHECK(want_area[5].name == "light.2"); // unnamed: its index
+    CHECK(want_area[6].name == "light.rim");
+    REQUIRE(want_direct.size() == 3 + 3);
     EngineOptions eo;
     eo.vector_width = 1;
     Engine scalar(eo);
@@ -84,6 +98,10 @@ TEST_CASE("every split output matches the reference split, in every precision mo
         for (Precision p : all_precisions())
             for (KernelKind kind : {KernelKind::Specialised, KernelKind::Generic}) {
                 if (e == &scalar && p != Precision::Precise && p != Precision::Fast) continue;
+                const bool one_record = kind == KernelKind::Specialised;
+                const Scene& s = one_record ? direct : with_area;
+                const AovRequest& req = one_record ? req_direct : req_area;
+                const std::vector<Layer>& want = one_record ? want_direct : want_area;
                 ShadeOptions o;
                 o.precision = p;
                 o.kernel = kind;
@@ -91,7 +109,10 @@ TEST_CASE("every split output matches the reference split, in every precision mo
                 Image beauty;
                 std::vector<Layer> got;
                 const ShadeStats st = e->shade(g, s, beauty, got, o);
-                CHECK_THAT(st.build_options, Catch::Matchers::Contains("#define AOV_LIGHTS 4"));
+                CHECK_THAT(st.build_options, Catch::Matchers::Contains(one_record ? "#define AOV_LIGHTS 3"
+                                                                                  : "#define AOV_LIGHTS 4"));
+                CHECK_THAT(st.build_options, Catch::Matchers::Contains(one_record ? "#define AOV_DIRECT 1"
+                                                                                  : "#define AOV_DIRECT 0"));
                 REQUIRE(got.size() == want.size());
                 // Half and oct16 store the G-buffer coarsely: at grazing light a layer is
                 // off by what the input's rounding makes of it, as the beauty is. There
@@ -166,6 +187,9 @@ TEST_CASE("one light's layer equals the scene with only that light", "[aov]") {
         const ShadeStats st = engine().shade(g, s, beauty, layers, o);
         CHECK_THAT(st.build_options, Catch::Matchers::Contains("#define AOV_LIGHTS 1"));
         CHECK_THAT(st.build_options, Catch::Matchers::Contains("#define AOV_DIFFUSE 0"));
+        // The point light is one record (stored from the light loop), the area light
+        // several samples (accumulated).
+        CHECK_THAT(st.build_options, Catch::Matchers::Contains(j == 1 ? "#define AOV_DIRECT 1" : "#define AOV_DIRECT 0"));
         REQUIRE(layers.size() == 1);
         CHECK(layers[0].name == "light." + light_name(s, j));
         Scene alone = s;
@@ -223,10 +247,12 @@ TEST_CASE("split outputs with alpha coverage, colour passes and shadows: premult
         for (auto* a : {&g.px, &g.py, &g.pz, &g.nx, &g.ny, &g.nz}) (*a)[i] *= c;
         g.kd_r[i] = c * u(rng), g.kd_g[i] = c * u(rng), g.kd_b[i] = c * u(rng);
     }
-    Scene s = aov_scene();
-    s.occluders = {icosphere(0.4, 1)};
-    for (glm::vec3& p : s.occluders[0].positions) p += glm::vec3(0.3f, 1.2f, 0.8f);
+    // Premultiplied: the scene of one record a layer (stored from the light loop);
+    // composite: with the area light (accumulated).
     for (AlphaOutput mode : {AlphaOutput::Premultiplied, AlphaOutput::Composite}) {
+        Scene s = mode == AlphaOutput::Premultiplied ? one_record_scene() : aov_scene();
+        s.occluders = {icosphere(0.4, 1)};
+        for (glm::vec3& p : s.occluders[0].positions) p += glm::vec3(0.3f, 1.2f, 0.8f);
         ShadeOptions o;
         o.aovs = everything(s);
         o.alpha = mode;
@@ -235,6 +261,8 @@ TEST_CASE("split outputs with alpha coverage, colour passes and shadows: premult
         const ShadeStats st = engine().shade(g, s, beauty, layers, o);
         CHECK_THAT(st.build_options, Catch::Matchers::Contains("#define HAS_SHADOWS 1"));
         CHECK_THAT(st.build_options, Catch::Matchers::Contains("#define HAS_ALPHA 1"));
+        CHECK_THAT(st.build_options, Catch::Matchers::Contains(mode == AlphaOutput::Premultiplied ? "#define AOV_DIRECT 1"
+                                                                                                  : "#define AOV_DIRECT 0"));
         {
             const ErrorMetrics m = compare(beauty, reference::shade_image<double>(g, s, mode));
             INFO("beauty: " << m.describe());
@@ -263,11 +291,14 @@ TEST_CASE("split outputs with alpha coverage, colour passes and shadows: premult
 TEST_CASE("half split outputs are the float ones rounded to nearest even, bit for bit", "[aov][half]") {
     // 53 x 37: full 16-pixel groups and a partial one per row end (the per-lane path);
     // a bright light takes some values past half's range (65504: Inf in both).
+    // Specialised: one record a layer (stored from the light loop); generic: with the
+    // area light (accumulated).
     const GBuffer g = two_material_sphere(53, 37);
-    Scene s = aov_scene();
-    s.lights.push_back(Light::point({0.5, 0.5, 1.6}, {2e5, 2e5, 2e5}));
-    s.lights.back().name = "hot";
-    const AovRequest req = everything(s);
+    Scene with_area = aov_scene(), direct = one_record_scene();
+    for (Scene* sc : {&with_area, &direct}) {
+        sc->lights.push_back(Light::point({0.5, 0.5, 1.6}, {2e5, 2e5, 2e5}));
+        sc->lights.back().name = "hot";
+    }
     EngineOptions eo;
     eo.vector_width = 1;
     Engine scalar(eo);
@@ -276,16 +307,20 @@ TEST_CASE("half split outputs are the float ones rounded to nearest even, bit fo
         for (Precision p : {Precision::Precise, Precision::Fast, Precision::Half})
             for (KernelKind kind : {KernelKind::Specialised, KernelKind::Generic}) {
                 if (e == &scalar && p == Precision::Half) continue;
+                const bool one_record = kind == KernelKind::Specialised;
+                const Scene& s = one_record ? direct : with_area;
                 ShadeOptions o;
                 o.precision = p;
                 o.kernel = kind;
-                o.aovs = req;
+                o.aovs = everything(s);
                 Image beauty, beauty_h;
                 std::vector<Layer> f, h;
                 e->shade(g, s, beauty, f, o);
                 o.aovs.half = true;
                 const ShadeStats st = e->shade(g, s, beauty_h, h, o);
                 CHECK_THAT(st.build_options, Catch::Matchers::Contains("#define AOV_HALF 1"));
+                CHECK_THAT(st.build_options,
+                           Catch::Matchers::Contains(one_record ? "#define AOV_DIRECT 1" : "#define AOV_DIRECT 0"));
                 REQUIRE(h.size() == f.size());
                 CHECK(std::memcmp(beauty.rgb.data(), beauty_h.rgb.data(), beauty.rgb.size() * sizeof(float)) == 0);
                 for (std::size_t k = 0; k < f.size(); ++k) {

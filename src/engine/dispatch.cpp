@@ -154,6 +154,7 @@ FrameInputs Dispatcher::facet_inputs(const Mesh& mesh, const Scene& scene, const
     Packed pk = pack(scene, o, SurfaceTraits{false, true, false, 0, false});
     pk.features.vw = vector_width_;
     pk.features.pixvec = vector_width_ >= 16 ? kPixvecCpu : 1;
+    apply_aov_tuning(pk.features);
     const ProgramCache::Lookup look = cache_.get(pk.features);
     st.build_ms += look.build_ms;
 
@@ -232,6 +233,7 @@ Packed Dispatcher::plan(const FrameInputs& in, const Scene& scene, const ShadeOp
     Packed pk = pack(scene, o, s, in.origin);
     pk.features.vw = vector_width_;
     pk.features.pixvec = vector_width_ >= 16 ? kPixvecCpu : 1;
+    apply_aov_tuning(pk.features);
     cls_frame& f = pk.records.frame;
     f.width = cls_uint(in.width);
     f.height = cls_uint(in.height);

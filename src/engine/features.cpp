@@ -2,6 +2,7 @@
 
 #include <cmath>
 #include <sstream>
+#include <vector>
 
 namespace clshade::detail {
 
@@ -40,6 +41,7 @@ std::string Features::defines() const {
     def("AOV_SPECULAR", aov_specular);
     def("AOV_LIGHTS", aov_lights);
     def("AOV_HALF", aov_half);
+    def("AOV_DIRECT", aov_direct);
     return o.str();
 }
 
@@ -139,7 +141,31 @@ Features derive_features(const Scene& scene, const SceneRecords& r, const ShadeO
         ft.n_point = -1;
         ft.n_spot = -1;
     }
+    if (ft.aov_lights > 0 && !ft.cull) {
+        // One record a layer (an area light's samples share theirs): stored as computed.
+        std::vector<int> records(std::size_t(ft.aov_lights), 0);
+        auto tally = [&](float slot) {
+            if (slot >= 0 && slot < float(ft.aov_lights)) ++records[std::size_t(slot)];
+        };
+        for (const cls_dir_light& l : r.dirs) tally(l.aov_slot);
+        for (const auto* v : {&r.points, &r.spots, &r.areas})
+            for (const cls_pos_light& l : *v) tally(l.aov_slot);
+        ft.aov_direct = std::all_of(records.begin(), records.end(), [](int n) { return n == 1; });
+    }
     return ft;
+}
+
+AovTuning& aov_tuning() {
+    static AovTuning t;
+    return t;
+}
+
+void apply_aov_tuning(Features& ft) {
+    const AovTuning& t = aov_tuning();
+    const bool aovs = ft.aov_ambient || ft.aov_diffuse || ft.aov_specular || ft.aov_lights > 0;
+    if (!aovs) return;
+    if (t.pixvec > 0 && ft.vw >= 16) ft.pixvec = t.pixvec;
+    if (t.direct == 0) ft.aov_direct = false;
 }
 
 Packed pack(const Scene& scene, const ShadeOptions& o, const SurfaceTraits& s, const glm::dvec3& origin) {

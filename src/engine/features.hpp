@@ -8,6 +8,7 @@
 #include <clshade/engine.hpp>
 #include <clshade/scene.hpp>
 
+#include "engine/aov_tuning.hpp"
 #include "engine/records.hpp"
 #include "types.h"
 
@@ -38,6 +39,9 @@ struct Features {
     bool aov_ambient = false, aov_diffuse = false, aov_specular = false;
     int aov_lights = 0; ///< per-light layers
     bool aov_half = false; ///< the layers stored as half (AovRequest::half)
+    /// Every per-light layer is one light record and none is culled: each is stored from
+    /// the light loop, with no accumulator kept across it (aov.cl).
+    bool aov_direct = false;
 
     /// The #define prolog, one per line, in a fixed order (part of the cache key).
     std::string defines() const;
@@ -48,6 +52,9 @@ struct Features {
     int chunks() const { return vw > 1 ? CLS_CHUNKS_CPU : 1; }
     static constexpr int tile_h = CLS_TILE_H;
 };
+
+/// The tuning applied to a program's features (after vw and pixvec are set).
+void apply_aov_tuning(Features& ft);
 
 /// Counts up to this are compiled in (constant trip counts; larger ones are read from the frame).
 inline constexpr int kMaxCompiledCount = 16;
