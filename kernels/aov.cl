@@ -43,6 +43,9 @@ CLS_INLINE void cls_store_rgb_half(__global ushort* out, size_t first, cls_rgbV 
 #endif
 #endif
 
+/* One material for every lane, no colour planes: kd I and ks I are scalars of the light. */
+#define CLS_AOV_UNIFORM (UNIFORM_MATERIAL && !KD_PLANE && !KS_PLANE)
+
 #if AOV_LIGHTS > 0
 /* The per-light layers of VW pixels, and the material they are taken through.
  * AOV_DIRECT (the host sets it where every layer asked for is exactly one light record
@@ -52,6 +55,9 @@ CLS_INLINE void cls_store_rgb_half(__global ushort* out, size_t first, cls_rgbV 
  * registers). Otherwise the layers are accumulated and stored with the others. */
 typedef struct {
     cls_rgbV kd, ks;
+#if AOV_DIRECT && CLS_AOV_UNIFORM
+    float kd1[3], ks1[3]; /* the material's kd and ks (every lane's) */
+#endif
 #if AOV_DIRECT
     __global float* out; /* the first per-light layer (ushort bits with AOV_HALF) */
     size_t first;
@@ -80,13 +86,43 @@ CLS_INLINE void cls_aov_clear(cls_aov_lights* a) {
 CLS_INLINE void cls_aov_add_light(cls_aov_lights* a, float slot, floatV dw, floatV sw, float r, float g, float b) {
     const int j = (int)slot;
     if (j < 0 || j >= AOV_LIGHTS) return;
-    cls_rgbV t = cls_rgb(cls_aov_scale(a->kd.r, dw * r) + cls_aov_scale(a->ks.r, sw * r),
-                         cls_aov_scale(a->kd.g, dw * g) + cls_aov_scale(a->ks.g, sw * g),
-                         cls_aov_scale(a->kd.b, dw * b) + cls_aov_scale(a->ks.b, sw * b));
-#if AOV_DIRECT
-    /* What cls_aov_layers makes of an accumulated layer: saturated, 0 where unlit. */
     const cls_rgbV zero = cls_rgb((floatV)0.0f, (floatV)0.0f, (floatV)0.0f);
-    t = cls_rgb_select(zero, cls_rgb_min(t, FLT_BIG), a->lit);
+    cls_rgbV t;
+#if AOV_DIRECT && CLS_AOV_UNIFORM
+    /* dw (kd I) + sw (ks I) with the products of the light and the material taken once:
+     * two vector operations a channel where kd (dw I) + ks (sw I) takes four and two
+     * selects. A zero product gives 0 (w may be +Inf: no 0 x Inf); one past float's
+     * range (kd I = Inf) takes the general formula below, as it rounds differently. */
+    const float kr = a->kd1[0] * r, kg = a->kd1[1] * g, kb = a->kd1[2] * b;
+    const float sr = a->ks1[0] * r, sg = a->ks1[1] * g, sb = a->ks1[2] * b;
+    if (isfinite(kr + kg + kb + sr + sg + sb)) {
+        const floatV d = select((floatV)0.0f, dw, a->lit), e = select((floatV)0.0f, sw, a->lit);
+        /* Explicit fmas: the same rounding in every program (a float and a half build
+         * must give the same layer before its store, whatever fast math contracts). */
+        t = cls_rgb(fma(kr != 0.0f ? d : (floatV)0.0f, kr, (sr != 0.0f ? e : (floatV)0.0f) * sr),
+                    fma(kg != 0.0f ? d : (floatV)0.0f, kg, (sg != 0.0f ? e : (floatV)0.0f) * sg),
+                    fma(kb != 0.0f ? d : (floatV)0.0f, kb, (sb != 0.0f ? e : (floatV)0.0f) * sb));
+        t = cls_rgb_min(t, FLT_BIG);
+    } else
+#endif
+    {
+#if AOV_DIRECT
+        /* kd (dw I) + ks (sw I), 0 where k = 0, by explicit fmas (as above). */
+        t = cls_rgb(fma(a->kd.r, select(dw * r, (floatV)0.0f, MASK(a->kd.r == 0.0f)), cls_aov_scale(a->ks.r, sw * r)),
+                    fma(a->kd.g, select(dw * g, (floatV)0.0f, MASK(a->kd.g == 0.0f)), cls_aov_scale(a->ks.g, sw * g)),
+                    fma(a->kd.b, select(dw * b, (floatV)0.0f, MASK(a->kd.b == 0.0f)), cls_aov_scale(a->ks.b, sw * b)));
+#else
+        t = cls_rgb(cls_aov_scale(a->kd.r, dw * r) + cls_aov_scale(a->ks.r, sw * r),
+                    cls_aov_scale(a->kd.g, dw * g) + cls_aov_scale(a->ks.g, sw * g),
+                    cls_aov_scale(a->kd.b, dw * b) + cls_aov_scale(a->ks.b, sw * b));
+#endif
+#if AOV_DIRECT
+        /* What cls_aov_layers makes of an accumulated layer: saturated, 0 where unlit. */
+        t = cls_rgb_select(zero, cls_rgb_min(t, FLT_BIG), a->lit);
+#endif
+    }
+    (void)zero;
+#if AOV_DIRECT
 #if HAS_ALPHA
     t = cls_rgb(a->cv * t.r, a->cv * t.g, a->cv * t.b);
 #endif
