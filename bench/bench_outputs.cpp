@@ -411,17 +411,20 @@ void aov_variant_table(Engine& engine, const GBuffer& g, const Scene& scene, con
                        const std::string& out_dir) {
     struct Variant {
         std::string name;
-        int kind; // 0 beauty, 1 float layers, 2 half layers, 3-5 probe: beauty / float / half
+        int kind; // 0 beauty, 1 float layers, 2 half layers, 3-5 probe: beauty / float / half, 6 untuned float
         int pixvec, direct;
         std::vector<double> k, cpu;
     };
     std::vector<Variant> vs;
     vs.push_back({"beauty alone (PIXVEC 3)", 0, 0, -1, {}, {}});
+    vs.push_back({"default AovRequest, no tuning (the engine's choice, float)", 6, 0, -1, {}, {}});
     for (int kind : {1, 2}) {
         const std::string t = kind == 1 ? "float" : "half";
         vs.push_back({t + " layers, accumulated (before), PIXVEC 3", kind, 3, 0, {}, {}});
         for (int pv : {3, 2, 1})
-            vs.push_back({t + " layers, stored from the light loop, PIXVEC " + std::to_string(pv), kind, pv, -1, {}, {}});
+            vs.push_back({t + " layers, stored from the light loop, PIXVEC " + std::to_string(pv) +
+                              (pv == 1 ? " (the engine's choice)" : ""),
+                          kind, pv, -1, {}, {}});
     }
     vs.push_back({"store probe: the beauty's bytes", 3, 0, -1, {}, {}});
     vs.push_back({"store probe: + 10 float layers", 4, 0, -1, {}, {}});
@@ -431,10 +434,11 @@ void aov_variant_table(Engine& engine, const GBuffer& g, const Scene& scene, con
     std::vector<Layer> layers;
     std::string defines_seen;
     auto run = [&](Variant& v, bool timed) {
-        detail::aov_tuning() = detail::AovTuning{v.pixvec, v.direct};
+        detail::aov_tuning() = v.kind == 6 ? detail::AovTuning{} : detail::AovTuning{v.pixvec, v.direct};
         const double c0 = worker_cpu_ms();
         double k = 0;
         if (v.kind == 0) k = engine.shade(g, scene, img, beauty).kernel_ms;
+        else if (v.kind == 6) k = engine.shade(g, scene, img, layers, split).kernel_ms; // tuning cleared below
         else if (v.kind <= 2) {
             const ShadeStats st = engine.shade(g, scene, img, layers, v.kind == 1 ? split : split_half);
             k = st.kernel_ms;
@@ -460,7 +464,7 @@ void aov_variant_table(Engine& engine, const GBuffer& g, const Scene& scene, con
     json rows = json::array();
     for (const Variant& v : vs) {
         const Stats k = stats_of(v.k), c = stats_of(v.cpu);
-        const bool probe_row = v.kind >= 3;
+        const bool probe_row = v.kind >= 3 && v.kind <= 5;
         md << "| " << v.name << " | " << bench::fmt(k.median, 3) << " (" << bench::fmt(k.min, 3) << ") | "
            << (probe_row ? std::string() : bench::fmt(k.median / base, 2)) << " | " << bench::fmt(c.median, 1) << " ("
            << bench::fmt(c.min, 1) << ") | " << (probe_row ? std::string() : bench::fmt(c.median / base_cpu, 2))

@@ -16,6 +16,13 @@ namespace {
 /// its Newton step, the power). Measured at 1080p against two (README, Throughput):
 /// 107.6 against 117.8 ms at 256 lights, 5.6 against 6.0 ms at 8.
 constexpr int kPixvecCpu = 3;
+/// Split outputs stored from the light loop (AOV_DIRECT): one group. Each light then
+/// stores its layer of one group as soon as it is done, with 1/3 of the live state of
+/// PIXVEC 3 (whose kernel spilled ~1100 vectors to the stack, against ~50). Measured at
+/// 1080p, 8 lights, 10 layers (bench_outputs --aov-variants, PoCL workers' CPU time a
+/// call, 74% other load): float layers 16.1 ms against 20.0 at PIXVEC 3, half 16.3
+/// against 19.8; the beauty alone 9.0.
+constexpr int kPixvecAovDirect = 1;
 
 /// Whether some light of the scene is shadowed (its points then need shadow rays).
 bool any_shadowed(const Scene& scene) {
@@ -153,7 +160,7 @@ FrameInputs Dispatcher::facet_inputs(const Mesh& mesh, const Scene& scene, const
     // The facet program: compiled as the vertex program would be, without a uniform material.
     Packed pk = pack(scene, o, SurfaceTraits{false, true, false, 0, false});
     pk.features.vw = vector_width_;
-    pk.features.pixvec = vector_width_ >= 16 ? kPixvecCpu : 1;
+    pk.features.pixvec = vector_width_ >= 16 ? (pk.features.aov_direct ? kPixvecAovDirect : kPixvecCpu) : 1;
     apply_aov_tuning(pk.features);
     const ProgramCache::Lookup look = cache_.get(pk.features);
     st.build_ms += look.build_ms;
@@ -232,7 +239,7 @@ Packed Dispatcher::plan(const FrameInputs& in, const Scene& scene, const ShadeOp
     s.allow_cull = in.allow_cull;
     Packed pk = pack(scene, o, s, in.origin);
     pk.features.vw = vector_width_;
-    pk.features.pixvec = vector_width_ >= 16 ? kPixvecCpu : 1;
+    pk.features.pixvec = vector_width_ >= 16 ? (pk.features.aov_direct ? kPixvecAovDirect : kPixvecCpu) : 1;
     apply_aov_tuning(pk.features);
     cls_frame& f = pk.records.frame;
     f.width = cls_uint(in.width);
