@@ -232,6 +232,7 @@ Measured measure(const Config& cf, const std::vector<std::string>& inputs, const
         [&](const std::string& p) {
             const auto t0 = Clock::now();
             Read r;
+            gate.pass(); // the whole read is work the kernel waits for, as in `clshade shade`
             r.g = read_gbuffer_exr(p, ro, nullptr, cf.keep ? &r.kept : nullptr);
             gate.idle();
             bs.add(bs.read, ms_since(t0));

@@ -174,7 +174,8 @@ private:
             d.slot = k;
             std::size_t reserved = 0;
             options.before_allocate = [&](int, int, std::size_t bytes) {
-                if (!st.budget.acquire(bytes)) throw StopReading{};
+                st.gate.idle(); // waiting for memory takes no core: a kernel need not wait for it
+                if (!st.budget.acquire(bytes) || !st.gate.pass(st.stopping)) throw StopReading{};
                 reserved = bytes;
             };
             options.between_strips = [&] {
@@ -182,6 +183,10 @@ private:
             };
             const auto t0 = Clock::now();
             try {
+                // The whole read is work a kernel waits for (opening, the header, the last
+                // chunk's check, allocating and clearing the planes, each strip), except
+                // the waits at the gate and for memory.
+                if (!st.gate.pass(st.stopping)) throw StopReading{};
                 // With --keep-channels one decode gives both (each chunk decompressed once).
                 d.gbuffer = read_gbuffer_exr(st.frames[k].input, options, &d.report, keep_channels ? &d.kept : nullptr);
             } catch (const StopReading&) {

@@ -1,10 +1,11 @@
 // kernel_gate.hpp - keeps a reader thread's decoding off the cores while a kernel runs.
 //
-// The reader decodes in strips of rows (GBufferReadOptions::between_strips) and calls
-// pass() before each; the shading thread closes the gate before its kernel and opens it
-// after. close() waits for the strip under way, so the kernel runs alone: the decode
-// resumes after it, and a batch that is bound by its I/O loses nothing. Used by
-// `clshade shade` and by bench_outputs, which times it. Internal: not installed.
+// The reader calls pass() before a frame's read and before each strip of rows
+// (GBufferReadOptions::between_strips), and idle() when the frame is read or while it
+// waits for something that takes no core; the shading thread closes the gate before its
+// kernel and opens it after. close() waits for the work under way (a strip, or opening
+// a file and allocating its planes), so the kernel runs alone. Used by `clshade shade`
+// and by bench_outputs, which times it. Internal: not installed.
 #pragma once
 
 #include <atomic>
@@ -31,7 +32,8 @@ public:
         }
         cv_.notify_all();
     }
-    /// The reader, before each strip: the previous strip is done; waits while closed.
+    /// The reader, before a frame and before each strip: what it did since the last
+    /// call is done; waits while closed.
     /// False when `stopping` was set meanwhile (no strip is then under way).
     bool pass(const std::atomic<bool>& stopping) {
         std::unique_lock<std::mutex> lock(mutex_);
@@ -45,7 +47,7 @@ public:
         static const std::atomic<bool> never{false};
         return pass(never);
     }
-    /// The reader has decoded its last strip of a frame (or given up on the frame).
+    /// The reader has read its frame (or given up on it), or waits for memory.
     void idle() {
         {
             std::lock_guard<std::mutex> lock(mutex_);
