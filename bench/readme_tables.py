@@ -111,7 +111,7 @@ lines.append(
     "runs at %s Mpl/s at 64 lights. Against the OpenMP + GLM loop a user would write (measured in the same "
     "run, `-march=native`): %s faster at 8 lights, %s at 64, %s at 256."
     % (" / ".join(rp[k][4] for k in ("1280x720", "1920x1080", "3840x2160")), fit,
-       get[("2000", "64", "precise")][6], cmp["8"][7], cmp["64"][7], cmp["256"][7]))
+       get[("2000", "64", "precise")][6], cmp["8"][6], cmp["64"][6], cmp["256"][6]))
 text = readme.read_text()
 text = replace(text, "throughput", "\n".join(lines) + "\n")
 
