@@ -328,7 +328,7 @@ TEST_CASE("the define prolog: every feature, in order, with the shared constants
                                            "FOG_MODE", "UNIFORM_MATERIAL", "HAS_COVERAGE", "HAS_ALPHA",
                                            "ALPHA_COMPOSITE", "KD_PLANE", "KS_PLANE", "CULL", "HAS_SHADOWS",
                                            "AOV_AMBIENT", "AOV_DIFFUSE", "AOV_SPECULAR", "AOV_LIGHTS",
-                                           "AOV_HALF"};
+                                           "AOV_HALF", "AOV_DIRECT"};
     CHECK(defined_names(d) == want);
     CHECK_THAT(d, Catch::Matchers::Contains("#define TILE_W 32\n"));
     CHECK_THAT(d, Catch::Matchers::Contains("#define TILE_H " + std::to_string(CLS_TILE_H) + "\n"));

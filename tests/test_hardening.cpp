@@ -417,16 +417,24 @@ TEST_CASE("hardening: the engine lights with a directional light of 1e-320", "[h
     CHECK(area_got.rgb[0] == Approx(area_want.rgb[0]).epsilon(0.05));
 }
 
-TEST_CASE("hardening: tiled and scanline files read alike (reading in strips of rows)", "[hardening]") {
-    test::TempDir dir;
-    const int w = 150, h = 133; // neither a multiple of the tile size nor of the strip height
+namespace {
+/// A G-buffer whose every pixel differs, for the strip tests: position x = i * scale.
+GBuffer strip_test_gbuffer(int w, int h, float scale) {
     GBuffer g(w, h, true, true);
     for (std::size_t i = 0; i < g.pixel_count(); ++i) {
-        g.px[i] = float(i), g.py[i] = float(i % 7), g.pz[i] = -float(i);
+        g.px[i] = float(i) * scale, g.py[i] = float(i % 7), g.pz[i] = -float(i);
         g.nx[i] = 0.5f, g.ny[i] = float(i % 3), g.nz[i] = 1.0f;
         g.material[i] = std::uint32_t(i % 5);
         g.coverage[i] = 1.0f;
     }
+    return g;
+}
+} // namespace
+
+TEST_CASE("hardening: tiled and scanline files read alike (reading in strips of rows)", "[hardening]") {
+    test::TempDir dir;
+    const int w = 150, h = 133; // neither a multiple of the tile size nor of the strip height
+    const GBuffer g = strip_test_gbuffer(w, h, 1.0f);
     write_gbuffer_exr(dir.file("scan.exr"), g);
     {
         auto in = OIIO::ImageInput::open(dir.file("scan.exr"));
@@ -461,13 +469,7 @@ TEST_CASE("hardening: every codec reads in strips of whole chunks as a whole-ima
     // of the same file gives, lossy codecs included.
     test::TempDir dir;
     const int w = 70, h = 133;
-    GBuffer g(w, h, true, true);
-    for (std::size_t i = 0; i < g.pixel_count(); ++i) {
-        g.px[i] = float(i) * 0.37f, g.py[i] = float(i % 7), g.pz[i] = -float(i);
-        g.nx[i] = 0.5f, g.ny[i] = float(i % 3), g.nz[i] = 1.0f;
-        g.material[i] = std::uint32_t(i % 5);
-        g.coverage[i] = 1.0f;
-    }
+    const GBuffer g = strip_test_gbuffer(w, h, 0.37f);
     write_gbuffer_exr(dir.file("src.exr"), g);
     auto in = OIIO::ImageInput::open(dir.file("src.exr"));
     REQUIRE(in);

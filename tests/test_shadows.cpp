@@ -594,7 +594,9 @@ void check_skip(const GBuffer& g, const Scene& s) {
                 engine().shade(g, s, beauty, layers, o);
                 REQUIRE(layers.size() == 1);
                 CHECK(compare(layers[0].image, want_layers[0].image).max_rel <= kPreciseRel);
-                CHECK(beauty.rgb == got.rgb);
+                // With one material and no split outputs the kernel folds kd and ks into
+                // the light colours (rounded once more): the same to 1e-6, not bit for bit.
+                CHECK(compare(beauty, got).max_rel <= 1e-6);
             }
         } else if (built) {
             CHECK(st.shadow_rays < expected);
