@@ -10,5 +10,5 @@ set ylabel 'kernel ms per frame (median)'
 set y2label 'Mpl/s'
 set y2tics
 set ytics nomirror
-set title 'clshade: time and throughput against light count' noenhanced
-plot 'throughput_lights.dat' using 1:2 with linespoints pt 7 title 'precise ms', '' using 1:3 axes x1y2 with lines dt 2 title 'precise Mpl/s'
+set title 'clshade and the hand-vectorised loop: time and throughput against light count' noenhanced
+plot 'throughput_lights.dat' using 1:2 with linespoints pt 7 title 'precise ms', '' using 1:4 with linespoints pt 9 title 'hand-vectorised C++ ms', '' using 1:3 axes x1y2 with lines dt 2 title 'precise Mpl/s', '' using 1:5 axes x1y2 with lines dt 4 title 'hand-vectorised Mpl/s'
