@@ -55,9 +55,6 @@ CLS_INLINE void cls_store_rgb_half(__global ushort* out, size_t first, cls_rgbV 
  * registers). Otherwise the layers are accumulated and stored with the others. */
 typedef struct {
     cls_rgbV kd, ks;
-#if AOV_DIRECT && CLS_AOV_UNIFORM
-    float kd1[3], ks1[3]; /* the material's kd and ks (every lane's) */
-#endif
 #if AOV_DIRECT
     __global float* out; /* the first per-light layer (ushort bits with AOV_HALF) */
     size_t first;
@@ -83,18 +80,24 @@ CLS_INLINE void cls_aov_clear(cls_aov_lights* a) {
 
 /* One light's part of its layer: kd (a I) + ks (bw I), a = w max(n.L, 0) and
  * bw = w spec the light's diffuse and specular weights (cls_add_light). */
-CLS_INLINE void cls_aov_add_light(cls_aov_lights* a, float slot, floatV dw, floatV sw, float r, float g, float b) {
+CLS_INLINE void cls_aov_add_light(cls_aov_lights* a, float slot, floatV dw, floatV sw, float r, float g, float b,
+                                  __global const float* fold) {
     const int j = (int)slot;
     if (j < 0 || j >= AOV_LIGHTS) return;
     const cls_rgbV zero = cls_rgb((floatV)0.0f, (floatV)0.0f, (floatV)0.0f);
     cls_rgbV t;
+#if !(AOV_DIRECT && CLS_AOV_UNIFORM)
+    (void)fold;
+#endif
 #if AOV_DIRECT && CLS_AOV_UNIFORM
-    /* dw (kd I) + sw (ks I) with the products of the light and the material taken once:
-     * two vector operations a channel where kd (dw I) + ks (sw I) takes four and two
-     * selects. A zero product gives 0 (w may be +Inf: no 0 x Inf); one past float's
-     * range (kd I = Inf) takes the general formula below, as it rounds differently. */
-    const float kr = a->kd1[0] * r, kg = a->kd1[1] * g, kb = a->kd1[2] * b;
-    const float sr = a->ks1[0] * r, sg = a->ks1[1] * g, sb = a->ks1[2] * b;
+    /* dw (kd I) + sw (ks I) with the products of the light and the material from its
+     * record (`fold`: kd_r .. ks_b, each float product rounded once on the host, as
+     * CLS_FOLD_MATERIAL uses them): two vector operations a channel where kd (dw I) +
+     * ks (sw I) takes four and two selects. A zero product gives 0 (w may be +Inf: no
+     * 0 x Inf); one past float's range (kd I = Inf) takes the general formula below, as
+     * it rounds differently. */
+    const float kr = fold[0], kg = fold[1], kb = fold[2];
+    const float sr = fold[3], sg = fold[4], sb = fold[5];
     if (isfinite(kr + kg + kb + sr + sg + sb)) {
         const floatV d = select((floatV)0.0f, dw, a->lit), e = select((floatV)0.0f, sw, a->lit);
         /* Explicit fmas: the same rounding in every program (a float and a half build

@@ -163,10 +163,6 @@ CLS_INLINE void cls_shade_groups(cls_group* q, const cls_frame* fp, __global con
             acc[h].split.stride = aov_stride;
             acc[h].split.count = q[h].count;
             acc[h].split.lit = q[h].lit;
-#if CLS_AOV_UNIFORM
-            acc[h].split.kd1[0] = mats[0].kd_r; acc[h].split.kd1[1] = mats[0].kd_g; acc[h].split.kd1[2] = mats[0].kd_b;
-            acc[h].split.ks1[0] = mats[0].ks_r; acc[h].split.ks1[1] = mats[0].ks_g; acc[h].split.ks1[2] = mats[0].ks_b;
-#endif
 #if HAS_ALPHA
             acc[h].split.cv = select((floatV)0.0f, q[h].c, q[h].lit);
 #endif
