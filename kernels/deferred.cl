@@ -109,7 +109,8 @@ CLS_INLINE void cls_shade_groups(cls_group* q, const cls_frame* fp, __global con
         for (int h = 0; h < PIXVEC; ++h) {
             s[h] = cls_make_surface(q[h].p, q[h].n, q[h].nm, q[h].lit, &f);
 #if HAS_SHADOWS
-            s[h].vis = vis + q[h].first;
+            s[h].vis = vis;
+            s[h].vis_first = q[h].first;
             s[h].vis_stride = f.vis_stride;
 #else
             (void)vis;

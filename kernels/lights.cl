@@ -20,7 +20,8 @@ typedef struct {
     floatV spec_min;    /* cosines below this give x^s = 0 exactly (cls_spec_skip_below) */
     intV lit;           /* lanes that are shaded (not background) */
 #if HAS_SHADOWS
-    __global const uchar* vis; /* the visibility input at this group's first pixel (shadow.cl) */
+    __global const uchar* vis; /* the visibility input (shadow.cl) */
+    size_t vis_first;          /* this group's first pixel in it */
     uint vis_stride;           /* bytes between its planes */
 #endif
 } cls_surface;

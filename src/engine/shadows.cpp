@@ -16,12 +16,20 @@
 #include <atomic>
 #include <chrono>
 #include <cmath>
+#include <cstdlib>
 #include <cstring>
 #include <limits>
 #include <list>
 #include <map>
+#include <memory>
+#include <new>
+
+#if defined(__SSE2__)
+#include <emmintrin.h>
+#endif
 #include <thread>
 #include <tuple>
+
 
 #include <glm/geometric.hpp>
 
@@ -55,8 +63,16 @@ struct Cell {
     std::uint8_t value;
 };
 /// Planes kept for reuse, in bytes of their bit-packed form (beyond this the least
-/// recently used go first): 256 planes at 1920 x 1080.
-constexpr std::size_t kPlaneBudget = std::size_t(64) << 20;
+/// recently used go first): the planes of the last two builds, at least kMinBudget
+/// (16 planes at 1920 x 1080) and at most kMaxBudget (256 of them). A budget far
+/// above what is reused only grows: every build's planes in fresh pages.
+constexpr std::size_t kMinBudget = std::size_t(4) << 20, kMaxBudget = std::size_t(64) << 20;
+/// One allocation holding the bit-packed planes of one build (Kept refers into it).
+/// Blocks are recycled (ShadowBuilder::Impl::spare): a fresh page costs a fault, dear
+/// in a VM (a build's 8 fresh planes at 1080p, 512 faults, took longer than the rays).
+using PlaneBlock = std::vector<std::uint8_t>;
+/// Blocks of planes let go, kept for the next builds.
+constexpr std::size_t kSpareBlocks = 4;
 
 /// The threads a build may use: the machine's cores.
 int hardware_threads() { return std::max(1, int(std::thread::hardware_concurrency())); }
@@ -75,73 +91,36 @@ void parallel_rows(int n, int threads, F&& f) {
     for (std::thread& t : pool) t.join();
 }
 
-/// A kept plane, one bit per point (planes hold only 0 and 255): 8x less memory to
-/// keep, to touch and to copy than the bytes. Eight bytes go to one by a multiply
-/// that gathers their low bits (a bijection on the 256 patterns; unpacking inverts it
-/// by table).
+/// The low bits of eight state bytes as one byte, byte k to bit k: a multiply that
+/// gathers them (the plane the kernel reads: a bit per point, 1 visible; docs/model.md
+/// section 7). Of the build's states, kVisible (and kUnknown: an unlit pixel) packs to
+/// 1, kHidden and kIdle to 0.
 inline std::uint8_t pack8(std::uint64_t bytes) {
     return std::uint8_t(((bytes & 0x0101010101010101ull) * 0x0102040810204080ull) >> 56);
 }
 
-const std::uint64_t* unpack_table() {
-    static const auto table = [] {
-        std::array<std::uint64_t, 256> t{};
-        for (unsigned m = 0; m < 256; ++m) {
-            std::uint64_t bytes = 0;
-            for (int k = 0; k < 8; ++k)
-                if ((m >> k) & 1) bytes |= std::uint64_t(0xff) << (8 * k);
-            t[pack8(bytes)] = bytes;
-        }
-        return t;
-    }();
-    return table.data();
-}
-
-/// Packs words [w0, w1) of a plane of n points (word w: points 8w .. 8w + 7) into
-/// out[w0, w1), and settles them: a byte other than 0 and 255 (kIdle) becomes what its
-/// low bit packs to, so the plane the kernel reads holds only 0 and 255.
-void pack_words(std::uint8_t* in, std::size_t n, std::uint8_t* out, std::size_t w0, std::size_t w1) {
-    const std::uint64_t* table = unpack_table();
+/// Packs words [w0, w1) of n state bytes (word w: points 8w .. 8w + 7) into bits[w0, w1).
+void pack_words(const std::uint8_t* in, std::size_t n, std::uint8_t* bits, std::size_t w0, std::size_t w1) {
     const std::size_t full = std::min(w1, n / 8);
-    for (std::size_t w = w0; w < full; ++w) {
+    std::size_t w = w0;
+#if defined(__SSE2__)
+    for (; w + 2 <= full; w += 2) { // 16 states at a time: each low bit to the sign bit, gathered
+        const __m128i v = _mm_loadu_si128(reinterpret_cast<const __m128i*>(in + 8 * w));
+        const int m = _mm_movemask_epi8(_mm_slli_epi16(v, 7));
+        bits[w] = std::uint8_t(m);
+        bits[w + 1] = std::uint8_t(m >> 8);
+    }
+#endif
+    for (; w < full; ++w) {
         std::uint64_t bytes;
         std::memcpy(&bytes, in + 8 * w, 8);
-        const std::uint8_t b = pack8(bytes);
-        out[w] = b;
-        if (bytes != table[b]) std::memcpy(in + 8 * w, &table[b], 8);
+        bits[w] = pack8(bytes);
     }
     if (full < w1 && 8 * full < n) { // the last, partial word
         std::uint64_t bytes = 0;
         std::memcpy(&bytes, in + 8 * full, n - 8 * full);
-        const std::uint8_t b = pack8(bytes);
-        out[full] = b;
-        std::memcpy(in + 8 * full, &table[b], n - 8 * full);
+        bits[full] = pack8(bytes);
     }
-}
-
-/// Packs a plane as it is finished, front to back (pack_words): each pixel once, while
-/// its rows are still in cache.
-struct Packer {
-    std::uint8_t* plane;
-    std::size_t n;
-    std::vector<std::uint8_t>& out;
-    std::size_t done = 0; ///< words packed
-    Packer(std::uint8_t* p, std::size_t points, std::vector<std::uint8_t>& o) : plane(p), n(points), out(o) {
-        out.resize((n + 7) / 8);
-    }
-    /// Points [0, end) are final.
-    void upto(std::size_t end) {
-        const std::size_t w1 = end >= n ? out.size() : end / 8;
-        if (w1 > done) pack_words(plane, n, out.data(), done, w1);
-        done = std::max(done, w1);
-    }
-};
-
-void unpack_plane(const std::vector<std::uint8_t>& in, std::size_t n, std::uint8_t* out) {
-    const std::uint64_t* table = unpack_table();
-    const std::size_t full = n / 8;
-    for (std::size_t w = 0; w < full; ++w) std::memcpy(out + 8 * w, &table[in[w]], 8);
-    if (full < in.size()) std::memcpy(out + 8 * full, &table[in[full]], n - 8 * full);
 }
 
 /// A plane's identity besides the points and occluders: its target and the mode.
@@ -183,8 +162,10 @@ struct ShadowBuilder::Impl {
     // the next frame's points are compared with when they come without an id.
     std::uint64_t points_id = 0, points_frame = 0; ///< ShadowPoints::id and frame
     int width = 0, height = 0;
-    std::vector<float> xyz;
-    std::vector<float> nxyz;       ///< the normals, interleaved; empty: not known (every lit point cast)
+    /// Per point P x y z and N x y z, side by side (a shadow ray's point and the test
+    /// whether it needs one read one cache line, not two).
+    std::vector<float> pn;
+    bool normals = false; ///< N known (without, every lit point is cast)
     std::vector<std::uint8_t> lit;
     std::uint64_t generation = 0; ///< bumped when points or occluders change: planes expire
 
@@ -192,13 +173,17 @@ struct ShadowBuilder::Impl {
     struct Kept {
         PlaneKey key;
         std::uint64_t generation;
-        std::vector<std::uint8_t> bits; ///< pack_plane
+        std::shared_ptr<PlaneBlock> block; ///< the build's planes, bit-packed (pack_words)
+        std::size_t offset, bytes;              ///< this one's, in block
+        const std::uint8_t* bits() const { return block->data() + offset; }
     };
     std::list<Kept> kept;
     std::size_t kept_bytes = 0;
+    std::vector<std::shared_ptr<PlaneBlock>> spare; ///< blocks no plane refers to any more
 
-    // The assembled input: slot i holds the plane of slot_keys[i].
+    // The assembled input: slot i holds the plane of slot_keys[i], a bit per point.
     std::vector<std::uint8_t> assembled;
+    std::vector<std::uint8_t> work; ///< the fast grid's state planes, a byte per point (compute_fast)
     std::vector<PlaneKey> slot_keys;
     std::uint64_t assembled_generation = ~std::uint64_t(0);
     std::size_t assembled_stride = 0;
@@ -260,48 +245,59 @@ struct ShadowBuilder::Impl {
         ++generation;
     }
 
-    /// Whether planes a, b, c (n floats each) interleaved are `abc`, bit for bit.
-    static bool same_interleaved(const float* const src[3], const std::vector<float>& abc, std::size_t n) {
-        if (abc.size() != 3 * n) return false;
+    /// Points [i0, i0 + m) of p's position and normal planes as pn holds them.
+    static void interleave(const ShadowPoints& p, std::size_t i0, std::size_t m, float* __restrict out) {
+        const float* __restrict px = p.p[0] + i0;
+        const float* __restrict py = p.p[1] + i0;
+        const float* __restrict pz = p.p[2] + i0;
+        if (p.n[0] && p.n[1] && p.n[2]) {
+            const float* __restrict nx = p.n[0] + i0;
+            const float* __restrict ny = p.n[1] + i0;
+            const float* __restrict nz = p.n[2] + i0;
+            for (std::size_t i = 0; i < m; ++i) {
+                out[6 * i] = px[i], out[6 * i + 1] = py[i], out[6 * i + 2] = pz[i];
+                out[6 * i + 3] = nx[i], out[6 * i + 4] = ny[i], out[6 * i + 5] = nz[i];
+            }
+        } else {
+            for (std::size_t i = 0; i < m; ++i) {
+                out[6 * i] = px[i], out[6 * i + 1] = py[i], out[6 * i + 2] = pz[i];
+                out[6 * i + 3] = out[6 * i + 4] = out[6 * i + 5] = 0.0f;
+            }
+        }
+    }
+    /// Whether p's points are pn, bit for bit (an early exit at the first difference).
+    bool same_points(const ShadowPoints& p, std::size_t n) const {
+        if (pn.size() != 6 * n) return false;
         constexpr std::size_t kBlock = 1024;
-        float block[3 * kBlock];
+        float block[6 * kBlock];
         for (std::size_t i0 = 0; i0 < n; i0 += kBlock) {
             const std::size_t m = std::min(kBlock, n - i0);
-            interleave(src, i0, m, block);
-            if (std::memcmp(block, abc.data() + 3 * i0, m * 3 * sizeof(float)) != 0) return false;
+            interleave(p, i0, m, block);
+            if (std::memcmp(block, pn.data() + 6 * i0, m * 6 * sizeof(float)) != 0) return false;
         }
         return true;
-    }
-    static void interleave(const float* const src[3], std::size_t i0, std::size_t m, float* out) {
-        const float* __restrict a = src[0] + i0;
-        const float* __restrict b = src[1] + i0;
-        const float* __restrict c = src[2] + i0;
-        for (std::size_t i = 0; i < m; ++i) {
-            out[3 * i] = a[i];
-            out[3 * i + 1] = b[i];
-            out[3 * i + 2] = c[i];
-        }
     }
 
     /// The frame's points: kept as they are while their id (or, without one, their
     /// values) stay the same; otherwise copied, and every plane expires.
     void set_points(const ShadowPoints& p) {
         const std::size_t n = std::size_t(p.width) * std::size_t(p.height);
-        const bool normals = p.n[0] != nullptr && p.n[1] != nullptr && p.n[2] != nullptr;
-        const bool same_shape = p.width == width && p.height == height && normals == !nxyz.empty();
+        const bool with_normals = p.n[0] != nullptr && p.n[1] != nullptr && p.n[2] != nullptr;
+        const bool same_shape = p.width == width && p.height == height && with_normals == normals;
         const bool known = p.id != 0 || p.frame != 0;
         if (known && p.id == points_id && p.frame == points_frame && same_shape) return;
         if (!known && same_shape && std::memcmp(lit.data(), p.lit, n) == 0 &&
-            same_interleaved(p.p, xyz, n) && (!normals || same_interleaved(p.n, nxyz, n)))
+            same_points(p, n))
             return;
         points_id = p.id;
         points_frame = p.frame;
         width = p.width;
         height = p.height;
-        xyz.resize(3 * n);
-        interleave(p.p, 0, n, xyz.data());
-        nxyz.resize(normals ? 3 * n : 0);
-        if (normals) interleave(p.n, 0, n, nxyz.data());
+        normals = with_normals;
+        ShadowPoints q = p;
+        if (!normals) q.n[0] = q.n[1] = q.n[2] = nullptr;
+        pn.resize(6 * n);
+        interleave(q, 0, n, pn.data());
         lit.assign(p.lit, p.lit + n);
         ++generation;
     }
@@ -312,9 +308,10 @@ struct ShadowBuilder::Impl {
     /// boundary its sign decides; near it the value is formed as the reference forms it.
     /// False where the normals are not known, or not finite.
     bool idle(std::size_t i, const ShadowTarget& t) const {
-        if (nxyz.empty()) return false;
-        const glm::dvec3 P(xyz[3 * i], xyz[3 * i + 1], xyz[3 * i + 2]);
-        const glm::dvec3 N(nxyz[3 * i], nxyz[3 * i + 1], nxyz[3 * i + 2]);
+        if (!normals) return false;
+        const float* r = pn.data() + 6 * i;
+        const glm::dvec3 P(r[0], r[1], r[2]);
+        const glm::dvec3 N(r[3], r[4], r[5]);
         const glm::dvec3 D = t.directional ? t.target : t.target - P; // directional: L itself
         const double d2 = glm::dot(D, D), n2 = glm::dot(N, N), nd = glm::dot(N, D);
         if (!std::isfinite(d2) || !std::isfinite(n2) || !std::isfinite(nd) || n2 == 0) return false;
@@ -347,7 +344,8 @@ struct ShadowBuilder::Impl {
     /// The shadow ray of point i towards target t, in the occluders' frame; false where
     /// none is needed (the point is not finite, or the light within delta of it).
     bool ray_of(std::size_t i, const ShadowTarget& t, float org[3], float dir[3], float& tnear, float& tfar) const {
-        const glm::dvec3 P(xyz[3 * i], xyz[3 * i + 1], xyz[3 * i + 2]);
+        const float* r = pn.data() + 6 * i;
+        const glm::dvec3 P(r[0], r[1], r[2]);
         if (!std::isfinite(P.x) || !std::isfinite(P.y) || !std::isfinite(P.z)) return false;
         const double delta = reference::shadow_offset(P);
         glm::dvec3 D;
@@ -380,7 +378,7 @@ struct ShadowBuilder::Impl {
         return true;
     }
 
-    /// The visibility of points idx[0..n) towards t into out[idx[k]], 16 rays a packet
+    /// The visibility of points idx[0..n) towards t into out[k] (kVisible or kHidden), 16 rays a packet
     /// (neighbouring pixels' rays to one light are coherent).
     void cast(const std::size_t* idx, std::size_t n, const ShadowTarget& t, std::uint8_t* out) const {
         RTCIntersectContext ctx;
@@ -408,128 +406,201 @@ struct ShadowBuilder::Impl {
             }
             rtcOccluded16(valid, scene, &ctx, &r);
             for (std::size_t k = 0; k < m; ++k) // Embree sets tfar to -inf on a hit
-                out[idx[k0 + k]] = valid[k] && r.tfar[k] < 0 ? kHidden : kVisible;
+                out[k0 + k] = valid[k] && r.tfar[k] < 0 ? kHidden : kVisible;
         }
     }
 
-    /// One plane: a ray per lit point (exact), or the fast grid (docs/model.md section 7,
-    /// README "Shadows").
-    std::size_t compute(const ShadowTarget& t, const ShadeOptions& o, std::uint8_t* out, int threads,
-                        std::vector<std::uint8_t>& packed) const {
-        Packer pack(out, std::size_t(width) * std::size_t(height), packed);
+    /// cast, with the results put at plane[idx[k]].
+    void cast_at(const std::size_t* idx, std::size_t n, const ShadowTarget& t, std::uint8_t* plane) const {
+        constexpr std::size_t kBatch = 256;
+        std::uint8_t hit[kBatch];
+        for (std::size_t k0 = 0; k0 < n; k0 += kBatch) {
+            const std::size_t m = std::min(kBatch, n - k0);
+            cast(idx + k0, m, t, hit);
+            for (std::size_t k = 0; k < m; ++k) plane[idx[k0 + k]] = hit[k];
+        }
+    }
+
+    /// Whether a build of width x height points in mode o uses the fast grid (it needs
+    /// an image: a one-row dispatch of vertices or facets gets a ray per point).
+    bool grid(const ShadeOptions& o) const { return o.shadows == ShadowMode::Fast && height >= 2 && width >= 2; }
+
+    /// One plane, a ray per lit point (the exact mode, and any one-row dispatch), into
+    /// bits: chunks of whole bytes, so threads never share one.
+    std::size_t compute(const ShadowTarget& t, std::uint8_t* bits, int threads) const {
         const std::size_t n = std::size_t(width) * std::size_t(height);
         std::atomic<std::size_t> rays{0};
-        const int s = o.shadow_stride;
-        const bool skip = !nxyz.empty();
-        if (o.shadows == ShadowMode::Exact || height < 2 || width < 2) {
-            // Rows of an image; a one-row dispatch (vertices, facets) in chunks.
-            const std::size_t per_row = height > 1 ? std::size_t(width) : 4096;
-            const int rows = int((n + per_row - 1) / per_row);
-            parallel_rows(rows, threads, [&](int y) {
-                std::vector<std::size_t> idx;
-                for (std::size_t i = std::size_t(y) * per_row, e = std::min(n, i + per_row); i < e; ++i) {
-                    out[i] = kVisible;
-                    if (!lit[i]) continue;
-                    if (skip && idle(i, t)) out[i] = kHidden; // the kernel multiplies it by 0 anyway
-                    else idx.push_back(i);
-                }
-                cast(idx.data(), idx.size(), t, out);
-                rays += idx.size();
-                if (threads <= 1) pack.upto(std::min(n, std::size_t(y + 1) * per_row)); // rows in order
-            });
-            pack.upto(n);
-            return rays;
-        }
-        // Fast: rays at the grid points (x, y multiples of s, and the last row/column),
-        // then a quadtree per grid cell: a cell whose lit corners agree (one at least)
-        // takes their value; any other cell is split at its midpoints, rays are cast at
-        // the new corners, and so on down to single pixels. The rays follow the
-        // visibility edges: their number grows with the edges' length, not with the
-        // stride times it.
-        const int gw = (width - 1 + s - 1) / s + 1, gh = (height - 1 + s - 1) / s + 1;
-        auto gx = [&](int k) { return std::min(k * s, width - 1); };
-        auto gy = [&](int k) { return std::min(k * s, height - 1); };
-        const std::size_t W = std::size_t(width);
-        const std::uint8_t* const lit_of = lit.data();
-        // Every lit pixel starts unknown, every other one visible (it gets no ray).
-        auto init_rows = [out, lit_of, W](int y0, int y1) {
-            std::uint8_t* __restrict dst = out;
-            const std::uint8_t* __restrict l = lit_of;
-            const std::size_t i0 = std::size_t(y0) * W, e = std::size_t(y1) * W;
-            for (std::size_t i = i0; i < e; ++i) dst[i] = std::uint8_t(kVisible - (kVisible - kUnknown) * l[i]); // lit is 0 or 1
-        };
-        auto grid_row = [&](int ky, std::vector<std::size_t>& idx) {
-            idx.clear();
-            for (int kx = 0; kx < gw; ++kx) {
-                const std::size_t i = std::size_t(gy(ky)) * W + std::size_t(gx(kx));
+        const bool skip = normals;
+        constexpr std::size_t kChunk = 4096;
+        const int chunks = int((n + kChunk - 1) / kChunk);
+        parallel_rows(chunks, threads, [&](int c) {
+            std::vector<std::size_t> idx;
+            std::uint8_t state[kChunk];
+            std::uint8_t hit[kChunk];
+            const std::size_t i0 = std::size_t(c) * kChunk, m = std::min(n - i0, kChunk);
+            for (std::size_t k = 0; k < m; ++k) {
+                const std::size_t i = i0 + k;
+                state[k] = kVisible;
                 if (!lit[i]) continue;
-                if (skip && idle(i, t)) out[i] = kIdle;
+                if (skip && idle(i, t)) state[k] = kHidden; // the kernel multiplies it by 0 anyway
                 else idx.push_back(i);
             }
-            cast(idx.data(), idx.size(), t, out);
-            return idx.size();
-        };
-        // Uniform cells take their corners' value: each fills the pixels it owns, its
-        // half-open rectangle (and the image's last row and column).
-        auto fill = [&](const std::vector<Cell>& leaves) {
-            for (const Cell& c : leaves) {
-                const int xe = c.x1 == width - 1 ? width : c.x1, ye = c.y1 == height - 1 ? height : c.y1;
-                const std::uint8_t v = c.value;
-                for (int y = c.y0; y < ye; ++y) {
-                    std::uint8_t* __restrict row = out + std::size_t(y) * W;
-                    for (int x = c.x0; x < xe; ++x) {
-                        const std::uint8_t m = std::uint8_t(-std::uint8_t(row[x] == kUnknown)); // 0xff where unknown
-                        row[x] = std::uint8_t((row[x] & ~m) | (v & m));
-                    }
-                }
-            }
-        };
-        if (threads <= 1) {
-            // One thread: a sweep down the image, band by band, while its rows are in cache.
-            std::vector<std::size_t> idx;
-            std::vector<Cell> leaves;
-            init_rows(0, 1);
-            std::size_t r = grid_row(0, idx);
-            for (int ky = 0; ky + 1 < gh; ++ky) {
-                init_rows(gy(ky) + 1, gy(ky + 1) + 1);
-                r += grid_row(ky + 1, idx);
-                leaves.clear();
-                r += refine_band(t, gw, ky, gx, gy, out, leaves);
-                fill(leaves);
-                // The band's rows are final (the next band starts at its last row).
-                pack.upto(ky + 2 < gh ? std::size_t(gy(ky + 1)) * W : n);
-            }
-            pack.upto(n);
-            return r;
-        }
-        parallel_rows(height, threads, [&](int y) { init_rows(y, y + 1); });
-        parallel_rows(gh, threads, [&](int ky) {
-            std::vector<std::size_t> idx;
-            rays += grid_row(ky, idx);
+            cast(idx.data(), idx.size(), t, hit);
+            for (std::size_t k = 0; k < idx.size(); ++k) state[idx[k] - i0] = hit[k];
+            rays += idx.size();
+            pack_words(state, m, bits + i0 / 8, 0, (m + 7) / 8);
         });
-        // One band per row of grid cells; neighbouring bands share the grid row between
-        // them (its midpoints), so the even bands are refined first, then the odd ones.
-        std::vector<std::vector<Cell>> leaves(std::size_t(gh - 1));
-        for (int parity = 0; parity < 2; ++parity)
-            parallel_rows(gh / 2, threads, [&](int b) {
-                const int ky = 2 * b + parity;
-                if (ky + 1 >= gh) return;
-                rays += refine_band(t, gw, ky, gx, gy, out, leaves[std::size_t(ky)]);
-            });
-        parallel_rows(int(leaves.size()), threads, [&](int ky) { fill(leaves[std::size_t(ky)]); });
-        pack.upto(n);
         return rays;
     }
 
-    /// The quadtree refinement of grid cell row ky (docs above), breadth first so that
-    /// each level's new corners are cast together in packets. Returns the rays cast; the
-    /// uniform cells go to `leaves`.
-    template <class GX, class GY>
-    std::size_t refine_band(const ShadowTarget& t, int gw, int ky, const GX& gx, const GY& gy, std::uint8_t* out,
-                            std::vector<Cell>& leaves) const {
-        const bool skip = !nxyz.empty();
+    /// The fast grid (docs/model.md section 7, README "Shadows") of several planes at
+    /// once: rays at the grid points (x, y multiples of s, and the last row/column),
+    /// then a quadtree per grid cell: a cell whose lit corners agree (one at least)
+    /// takes their value; any other cell is split at its midpoints, rays are cast at
+    /// the new corners, and so on down to single pixels. The rays follow the
+    /// visibility edges: their number grows with the edges' length, not with the
+    /// stride times it.
+    ///
+    /// The work goes band by band (a row of grid cells), every plane's band in turn,
+    /// so the band's points and normals, which every plane reads, stay in cache; the
+    /// bands are shared out among the threads as they come (planes differ in work, so
+    /// a plane per thread balances badly). Neighbouring bands share the grid row
+    /// between them (its midpoints), so the even bands are refined first, then the odd
+    /// ones; the cells are filled and the planes packed after both. Every order gives
+    /// the same planes: a point is cast once, when it is first wanted, and each band
+    /// decides its splits from its own corners' rays.
+    ///
+    /// outs: a state plane per target (n bytes each, the build's work); bits: the
+    /// planes the kernel reads.
+    std::size_t compute_fast(const std::vector<const ShadowTarget*>& ts, int s, const std::vector<std::uint8_t*>& outs,
+                             const std::vector<std::uint8_t*>& bits, int threads) const {
+        const std::size_t planes = ts.size(), n = std::size_t(width) * std::size_t(height);
+        const std::size_t W = std::size_t(width);
+        std::atomic<std::size_t> rays{0};
+        const int gw = (width - 1 + s - 1) / s + 1, gh = (height - 1 + s - 1) / s + 1;
+        auto gx = [&](int k) { return std::min(k * s, width - 1); };
+        auto gy = [&](int k) { return std::min(k * s, height - 1); };
+        const bool skip = normals;
+        const std::uint8_t* const lit_of = lit.data();
+        // Rows [y0, y1) of every plane: every lit pixel starts unknown, every other one
+        // visible (it gets no ray).
+        auto init_rows = [&](std::uint8_t* plane, int y0, int y1) {
+            std::uint8_t* __restrict dst = plane;
+            const std::uint8_t* __restrict l = lit_of;
+            for (std::size_t i = std::size_t(y0) * W, e = std::size_t(y1) * W; i < e; ++i)
+                dst[i] = l[i] ? kUnknown : kVisible;
+        };
+        for (std::uint8_t* b : bits) std::memset(b, 0, (n + 7) / 8); // pack_rows ORs shared bytes in
+        // The grid rows, then their grid points' rays, in blocks of kBlock x kBlock grid
+        // points (a packet's rays start close together: coherent traversal). The rows
+        // between grid rows are a band's, set up when it is refined: each pixel is then
+        // touched while it is in cache.
+        constexpr int kBlock = 4;
+        parallel_rows((gh + kBlock - 1) / kBlock, threads, [&](int by) {
+            const int ky0 = by * kBlock, ky1 = std::min(gh, ky0 + kBlock);
+            std::vector<std::size_t> idx;
+            for (std::size_t q = 0; q < planes; ++q) {
+                std::uint8_t* dst = outs[q];
+                for (int ky = ky0; ky < ky1; ++ky) init_rows(dst, gy(ky), gy(ky) + 1);
+                idx.clear();
+                for (int kx0 = 0; kx0 < gw; kx0 += kBlock)
+                    for (int ky = ky0; ky < ky1; ++ky)
+                        for (int kx = kx0; kx < std::min(gw, kx0 + kBlock); ++kx) {
+                            const std::size_t i = std::size_t(gy(ky)) * W + std::size_t(gx(kx));
+                            if (!lit_of[i]) continue;
+                            if (skip && idle(i, *ts[q])) dst[i] = kIdle;
+                            else idx.push_back(i);
+                        }
+                cast_at(idx.data(), idx.size(), *ts[q], dst);
+                rays += idx.size();
+            }
+        });
+        // The bands: a band's rows between its grid rows are its own (set up, refined,
+        // filled and packed here, in cache); its grid rows are shared with the
+        // neighbouring bands (their midpoints), so the even bands are refined first,
+        // then the odd ones, and the grid rows are filled and packed last.
+        // leaves[band * planes + q]: plane q's uniform cells of that band.
+        std::vector<std::vector<Cell>> leaves(std::size_t(gh - 1) * planes);
+        for (int parity = 0; parity < 2; ++parity)
+            parallel_rows((gh - parity) / 2, threads, [&](int b) {
+                const int ky = 2 * b + parity;
+                if (ky + 1 >= gh) return;
+                const int y0 = gy(ky), y1 = gy(ky + 1); // its grid rows
+                Scratch scratch;
+                for (std::size_t q = 0; q < planes; ++q) {
+                    std::vector<Cell>& lv = leaves[std::size_t(ky) * planes + q];
+                    init_rows(outs[q], y0 + 1, y1);
+                    rays += refine_band(*ts[q], gw, ky, gx, gy, outs[q], lv, scratch);
+                    fill(lv, outs[q], y0 + 1, y1);
+                    pack_rows(outs[q], y0 + 1, y1, bits[q]);
+                }
+            });
+        // The grid rows, final now: each takes the uniform cells of the band that owns
+        // it (the band below; the last row, the last band).
+        parallel_rows(gh, threads, [&](int ky) {
+            const int y = gy(ky), band = ky + 1 < gh ? ky : ky - 1;
+            for (std::size_t q = 0; q < planes; ++q) {
+                if (band >= 0) fill(leaves[std::size_t(band) * planes + q], outs[q], y, y + 1);
+                pack_rows(outs[q], y, y + 1, bits[q]);
+            }
+        });
+        return rays;
+    }
+
+    /// Fills the uniform cells `leaves` into rows [r0, r1) of plane out: each cell's
+    /// value goes to the pixels it owns (its half-open rectangle, and the image's last
+    /// row and column) that are still unknown.
+    void fill(const std::vector<Cell>& leaves, std::uint8_t* out, int r0, int r1) const {
+        const std::size_t W = std::size_t(width);
+        for (const Cell& c : leaves) {
+            const int xe = c.x1 == width - 1 ? width : c.x1;
+            const int ya = std::max(c.y0, r0), yb = std::min(c.y1 == height - 1 ? height : c.y1, r1);
+            const std::uint8_t v = c.value;
+            for (int y = ya; y < yb; ++y) {
+                std::uint8_t* __restrict row = out + std::size_t(y) * W;
+                for (int x = c.x0; x < xe; ++x) {
+                    const std::uint8_t m = std::uint8_t(-std::uint8_t(row[x] == kUnknown)); // 0xff where unknown
+                    row[x] = std::uint8_t((row[x] & ~m) | (v & m));
+                }
+            }
+        }
+    }
+
+    /// Packs the states of rows [y0, y1) into their bits (pack8); a byte shared with
+    /// other rows (widths not a multiple of 8) is ORed in atomically, so bands packed at
+    /// the same time never lose each other's bits (bits starts zeroed).
+    void pack_rows(const std::uint8_t* states, int y0, int y1, std::uint8_t* bits) const {
+        if (y1 <= y0) return;
+        const std::size_t i0 = std::size_t(y0) * std::size_t(width), i1 = std::size_t(y1) * std::size_t(width);
+        auto partial = [&](std::size_t a, std::size_t b) { // points [a, b) within one byte
+            std::uint8_t v = 0;
+            for (std::size_t i = a; i < b; ++i) v = std::uint8_t(v | ((states[i] & 1u) << (i % 8)));
+            if (v) __atomic_fetch_or(bits + a / 8, v, __ATOMIC_RELAXED);
+        };
+        const std::size_t w0 = (i0 + 7) / 8, w1 = i1 / 8; // the whole bytes
+        if (w0 > w1) return partial(i0, i1);                // all in one byte
+        if (i0 % 8) partial(i0, 8 * w0);
+        pack_words(states, i1, bits, w0, w1);
+        if (i1 % 8) partial(8 * w1, i1);
+    }
+
+    /// refine_band's working lists, kept across bands.
+    struct Scratch {
         std::vector<Cell> cells, next;
         std::vector<std::size_t> pending;
+    };
+
+    /// The quadtree refinement of grid cell row ky (compute_fast), breadth first so
+    /// that each level's new corners are cast together in packets. Returns the rays
+    /// cast; the uniform cells go to `leaves`.
+    template <class GX, class GY>
+    std::size_t refine_band(const ShadowTarget& t, int gw, int ky, const GX& gx, const GY& gy, std::uint8_t* out,
+                            std::vector<Cell>& leaves, Scratch& scratch) const {
+        const bool skip = normals;
+        std::vector<Cell>& cells = scratch.cells;
+        std::vector<Cell>& next = scratch.next;
+        std::vector<std::size_t>& pending = scratch.pending;
+        cells.clear();
         for (int kx = 0; kx + 1 < gw; ++kx) cells.push_back(Cell{gx(kx), gy(ky), gx(kx + 1), gy(ky + 1), 0});
         std::size_t rays = 0;
         const std::size_t W = std::size_t(width);
@@ -539,6 +610,7 @@ struct ShadowBuilder::Impl {
             if (out[i] == kUnknown) {
                 out[i] = kQueued;
                 pending.push_back(i);
+                __builtin_prefetch(pn.data() + 6 * i); // its point: read when the level's rays are cast
             }
         };
         while (!cells.empty()) {
@@ -606,7 +678,7 @@ struct ShadowBuilder::Impl {
                 else if (skip && idle(i, t)) out[i] = kIdle;
                 else pending[k++] = i;
             pending.resize(k);
-            cast(pending.data(), pending.size(), t, out);
+            cast_at(pending.data(), pending.size(), t, out);
             rays += pending.size();
             cells.swap(next);
         }
@@ -635,15 +707,29 @@ struct ShadowBuilder::Impl {
         return nullptr;
     }
 
-    /// Keeps a plane under k, packed (pack_plane, n points).
-    void keep(const PlaneKey& k, std::vector<std::uint8_t> bits) {
-        const std::size_t add = bits.size();
-        while (!kept.empty() && (kept_bytes + add > kPlaneBudget || kept.front().generation != generation)) {
-            kept_bytes -= kept.front().bits.size();
+    /// Keeps a plane under k: `bytes` bytes at `offset` in block (pack_words), within
+    /// `budget` bytes of kept planes.
+    void keep(const PlaneKey& k, const std::shared_ptr<PlaneBlock>& block, std::size_t offset, std::size_t bytes,
+              std::size_t budget) {
+        while (!kept.empty() && (kept_bytes + bytes > budget || kept.front().generation != generation)) {
+            kept_bytes -= kept.front().bytes;
+            std::shared_ptr<PlaneBlock> b = std::move(kept.front().block);
             kept.pop_front();
+            if (b.use_count() == 1 && spare.size() < kSpareBlocks) spare.push_back(std::move(b)); // its last plane
         }
-        kept_bytes += add;
-        kept.push_back({k, generation, std::move(bits)});
+        kept_bytes += bytes;
+        kept.push_back({k, generation, block, offset, bytes});
+    }
+
+    /// A block of at least `bytes`, recycled where one is spare.
+    std::shared_ptr<PlaneBlock> block_of(std::size_t bytes) {
+        for (std::size_t i = 0; i < spare.size(); ++i)
+            if (spare[i]->size() >= bytes) {
+                std::shared_ptr<PlaneBlock> b = std::move(spare[i]);
+                spare.erase(spare.begin() + std::ptrdiff_t(i));
+                return b;
+            }
+        return std::make_shared<PlaneBlock>(bytes);
     }
 };
 
@@ -660,14 +746,15 @@ const std::uint8_t* ShadowBuilder::build(const std::vector<Mesh>& occluders, con
     im.set_occluders(occluders);
     im.set_points(pts);
     const std::size_t n = std::size_t(pts.width) * std::size_t(pts.height);
-    stride = (n + CLS_PIXEL_PADDING - 1) / CLS_PIXEL_PADDING * CLS_PIXEL_PADDING + CLS_VIS_PAD;
+    const std::size_t words = (n + 7) / 8; // a plane's bytes: a bit per point
+    stride = (n + CLS_PIXEL_PADDING - 1) / CLS_PIXEL_PADDING * CLS_PIXEL_PADDING / 8 + CLS_VIS_PAD;
     bytes = std::max<std::size_t>(targets.size(), 1) * stride;
     if (im.assembled_generation != im.generation || im.assembled_stride != stride) {
         im.slot_keys.clear();
         im.assembled_generation = im.generation;
         im.assembled_stride = stride;
     }
-    if (im.assembled.size() < bytes) im.assembled.resize(bytes, kVisible);
+    if (im.assembled.size() < bytes) im.assembled.resize(bytes, 0xff);
     const int mode = o.shadows == ShadowMode::Exact ? 0 : 1;
     const int fast_stride = mode == 0 ? 0 : o.shadow_stride;
     std::size_t built = 0;
@@ -682,22 +769,40 @@ const std::uint8_t* ShadowBuilder::build(const std::vector<Mesh>& occluders, con
         keys[j] = key;
         if (j < im.slot_keys.size() && im.slot_keys[j] == key) continue; // already in place
         std::uint8_t* dst = im.assembled.data() + j * stride;
-        if (const Impl::Kept* k = im.find(key)) unpack_plane(k->bits, n, dst);
+        if (const Impl::Kept* k = im.find(key)) std::memcpy(dst, k->bits(), words);
         else todo.push_back(j);
-        std::memset(dst + n, kVisible, stride - n);
+        std::memset(dst + words, 0xff, stride - words); // past the points: visible
     }
-    // Planes in whole rounds of the threads: one per thread at a time (each cast by one
-    // thread, nothing to synchronise within it); the rest: all threads on each.
     const int threads = hardware_threads();
-    const std::size_t whole = todo.size() / std::size_t(threads) * std::size_t(threads);
-    std::vector<std::vector<std::uint8_t>> packed(todo.size());
-    auto one = [&](std::size_t q, int plane_threads) {
-        std::uint8_t* plane = im.assembled.data() + todo[q] * stride;
-        rays += im.compute(targets[todo[q]], o, plane, plane_threads, packed[q]);
-    };
-    parallel_rows(int(whole), threads, [&](int q) { one(std::size_t(q), 1); });
-    for (std::size_t q = whole; q < todo.size(); ++q) one(q, threads);
-    for (std::size_t q = 0; q < todo.size(); ++q) im.keep(keys[todo[q]], std::move(packed[q]));
+    // The planes cast now, one block (compute and compute_fast write every byte), then
+    // copied into their slots.
+    const std::shared_ptr<PlaneBlock> block = todo.empty() ? nullptr : im.block_of(todo.size() * words);
+    std::vector<std::uint8_t*> packed(todo.size());
+    for (std::size_t q = 0; q < todo.size(); ++q) packed[q] = block->data() + q * words;
+    if (im.grid(o)) {
+        // The fast grid: every plane together, band by band (Impl::compute_fast).
+        std::vector<const ShadowTarget*> ts;
+        std::vector<std::uint8_t*> outs; // their state planes
+        if (im.work.size() < todo.size() * n) im.work.resize(todo.size() * n);
+        for (std::size_t q = 0; q < todo.size(); ++q) {
+            ts.push_back(&targets[todo[q]]);
+            outs.push_back(im.work.data() + q * n);
+        }
+        if (!todo.empty()) rays += im.compute_fast(ts, o.shadow_stride, outs, packed, threads);
+    } else {
+        // A ray per point: planes in whole rounds of the threads, one per thread at a
+        // time (each cast by one thread, nothing to synchronise within it); the rest:
+        // all threads on each.
+        const std::size_t whole = todo.size() / std::size_t(threads) * std::size_t(threads);
+        auto one = [&](std::size_t q, int plane_threads) {
+            rays += im.compute(targets[todo[q]], packed[q], plane_threads);
+        };
+        parallel_rows(int(whole), threads, [&](int q) { one(std::size_t(q), 1); });
+        for (std::size_t q = whole; q < todo.size(); ++q) one(q, threads);
+    }
+    for (std::size_t q = 0; q < todo.size(); ++q) std::memcpy(im.assembled.data() + todo[q] * stride, packed[q], words);
+    const std::size_t budget = std::clamp(2 * targets.size() * words, kMinBudget, kMaxBudget);
+    for (std::size_t q = 0; q < todo.size(); ++q) im.keep(keys[todo[q]], block, q * words, words, budget);
     built = todo.size();
     if (im.slot_keys.size() < targets.size()) im.slot_keys.resize(targets.size(), PlaneKey{false, 0.0, 0.0, 0.0, -1, -1, {}});
     for (std::size_t j = 0; j < targets.size(); ++j) im.slot_keys[j] = keys[j];

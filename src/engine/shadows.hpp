@@ -28,10 +28,10 @@ struct ShadowPoints {
     std::uint64_t frame = 0;
 };
 
-/// Builds and keeps the visibility planes: one byte per point (0 hidden, 255 visible)
-/// per shadow target, planes `stride` bytes apart. The occluders' BVH is rebuilt only
-/// when they change; each plane is kept (up to a memory budget) and reused while the
-/// points, its target, the occluders and the mode stay.
+/// Builds and keeps the visibility planes: one bit per point (bit k of byte j: point
+/// 8 j + k; 1 visible, 0 hidden) per shadow target, planes `stride` bytes apart. The
+/// occluders' BVH is rebuilt only when they change; each plane is kept (up to a memory
+/// budget) and reused while the points, its target, the occluders and the mode stay.
 class ShadowBuilder {
 public:
     ShadowBuilder();
