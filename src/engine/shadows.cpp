@@ -183,7 +183,8 @@ struct ShadowBuilder::Impl {
 
     // The assembled input: slot i holds the plane of slot_keys[i], a bit per point.
     std::vector<std::uint8_t> assembled;
-    std::vector<std::uint8_t> work; ///< the fast grid's state planes, a byte per point (compute_fast)
+    mutable std::vector<std::uint8_t> edges_; ///< compute_fast's states of the grid rows, per plane
+    mutable std::vector<std::vector<Cell>> leaves_; ///< compute_fast's uniform cells, band by plane
     std::vector<PlaneKey> slot_keys;
     std::uint64_t assembled_generation = ~std::uint64_t(0);
     std::size_t assembled_stride = 0;
@@ -410,14 +411,14 @@ struct ShadowBuilder::Impl {
         }
     }
 
-    /// cast, with the results put at plane[idx[k]].
-    void cast_at(const std::size_t* idx, std::size_t n, const ShadowTarget& t, std::uint8_t* plane) const {
+    /// cast, with the results put at *at[k].
+    void cast_to(const std::size_t* idx, std::uint8_t* const* at, std::size_t n, const ShadowTarget& t) const {
         constexpr std::size_t kBatch = 256;
         std::uint8_t hit[kBatch];
         for (std::size_t k0 = 0; k0 < n; k0 += kBatch) {
             const std::size_t m = std::min(kBatch, n - k0);
             cast(idx + k0, m, t, hit);
-            for (std::size_t k = 0; k < m; ++k) plane[idx[k0 + k]] = hit[k];
+            for (std::size_t k = 0; k < m; ++k) *at[k0 + k] = hit[k];
         }
     }
 
@@ -462,18 +463,17 @@ struct ShadowBuilder::Impl {
     /// stride times it.
     ///
     /// The work goes band by band (a row of grid cells), every plane's band in turn,
-    /// so the band's points and normals, which every plane reads, stay in cache; the
-    /// bands are shared out among the threads as they come (planes differ in work, so
-    /// a plane per thread balances badly). Neighbouring bands share the grid row
-    /// between them (its midpoints), so the even bands are refined first, then the odd
-    /// ones; the cells are filled and the planes packed after both. Every order gives
-    /// the same planes: a point is cast once, when it is first wanted, and each band
-    /// decides its splits from its own corners' rays.
-    ///
-    /// outs: a state plane per target (n bytes each, the build's work); bits: the
-    /// planes the kernel reads.
-    std::size_t compute_fast(const std::vector<const ShadowTarget*>& ts, int s, const std::vector<std::uint8_t*>& outs,
-                             const std::vector<std::uint8_t*>& bits, int threads) const {
+    /// so the band's points and normals, which every plane reads, stay in cache, and
+    /// so do the states of its rows (a buffer of the thread's, refined, filled and
+    /// packed in one go). The bands are shared out among the threads as they come
+    /// (planes differ in work: a plane per thread balances badly). Neighbouring bands
+    /// share the grid row between them (its midpoints), so the even bands are refined
+    /// first, then the odd ones, and the grid rows are filled and packed after both.
+    /// Every order gives the same planes: a point is cast once, when it is first
+    /// wanted, and each band decides its splits from its own corners' rays. Writes the
+    /// planes of ts into bits (a bit per point); returns the rays cast.
+    std::size_t compute_fast(const std::vector<const ShadowTarget*>& ts, int s, const std::vector<std::uint8_t*>& bits,
+                             int threads) const {
         const std::size_t planes = ts.size(), n = std::size_t(width) * std::size_t(height);
         const std::size_t W = std::size_t(width);
         std::atomic<std::size_t> rays{0};
@@ -482,57 +482,73 @@ struct ShadowBuilder::Impl {
         auto gy = [&](int k) { return std::min(k * s, height - 1); };
         const bool skip = normals;
         const std::uint8_t* const lit_of = lit.data();
-        // Rows [y0, y1) of every plane: every lit pixel starts unknown, every other one
-        // visible (it gets no ray).
-        auto init_rows = [&](std::uint8_t* plane, int y0, int y1) {
-            std::uint8_t* __restrict dst = plane;
-            const std::uint8_t* __restrict l = lit_of;
-            for (std::size_t i = std::size_t(y0) * W, e = std::size_t(y1) * W; i < e; ++i)
-                dst[i] = l[i] ? kUnknown : kVisible;
+        // States of row y: every lit pixel starts unknown, every other one visible (it
+        // gets no ray).
+        auto init_row = [&](std::uint8_t* __restrict dst, int y) {
+            const std::uint8_t* __restrict l = lit_of + std::size_t(y) * W;
+            for (std::size_t x = 0; x < W; ++x) dst[x] = l[x] ? kUnknown : kVisible;
         };
+        // The states: the grid rows', per plane, for the whole build (edge(q, ky)); the
+        // rows between two grid rows are a band's, in a buffer of its thread while the
+        // band is refined, filled and packed (in cache throughout).
+        if (edges_.size() < planes * std::size_t(gh) * W) edges_.resize(planes * std::size_t(gh) * W);
+        auto edge = [&](std::size_t q, int ky) { return edges_.data() + (q * std::size_t(gh) + std::size_t(ky)) * W; };
         for (std::uint8_t* b : bits) std::memset(b, 0, (n + 7) / 8); // pack_rows ORs shared bytes in
         // The grid rows, then their grid points' rays, in blocks of kBlock x kBlock grid
-        // points (a packet's rays start close together: coherent traversal). The rows
-        // between grid rows are a band's, set up when it is refined: each pixel is then
-        // touched while it is in cache.
+        // points (a packet's rays start close together: coherent traversal).
         constexpr int kBlock = 4;
         parallel_rows((gh + kBlock - 1) / kBlock, threads, [&](int by) {
             const int ky0 = by * kBlock, ky1 = std::min(gh, ky0 + kBlock);
             std::vector<std::size_t> idx;
+            std::vector<std::uint8_t*> at;
             for (std::size_t q = 0; q < planes; ++q) {
-                std::uint8_t* dst = outs[q];
-                for (int ky = ky0; ky < ky1; ++ky) init_rows(dst, gy(ky), gy(ky) + 1);
+                for (int ky = ky0; ky < ky1; ++ky) init_row(edge(q, ky), gy(ky));
                 idx.clear();
+                at.clear();
                 for (int kx0 = 0; kx0 < gw; kx0 += kBlock)
                     for (int ky = ky0; ky < ky1; ++ky)
                         for (int kx = kx0; kx < std::min(gw, kx0 + kBlock); ++kx) {
                             const std::size_t i = std::size_t(gy(ky)) * W + std::size_t(gx(kx));
                             if (!lit_of[i]) continue;
-                            if (skip && idle(i, *ts[q])) dst[i] = kIdle;
-                            else idx.push_back(i);
+                            std::uint8_t* st = edge(q, ky) + gx(kx);
+                            if (skip && idle(i, *ts[q])) *st = kIdle;
+                            else idx.push_back(i), at.push_back(st);
                         }
-                cast_at(idx.data(), idx.size(), *ts[q], dst);
+                cast_to(idx.data(), at.data(), idx.size(), *ts[q]);
                 rays += idx.size();
             }
         });
-        // The bands: a band's rows between its grid rows are its own (set up, refined,
-        // filled and packed here, in cache); its grid rows are shared with the
-        // neighbouring bands (their midpoints), so the even bands are refined first,
-        // then the odd ones, and the grid rows are filled and packed last.
+        // The bands; a band's grid rows are shared with its neighbours (their
+        // midpoints), so the even bands are refined first, then the odd ones, and the
+        // grid rows are filled and packed last.
         // leaves[band * planes + q]: plane q's uniform cells of that band.
-        std::vector<std::vector<Cell>> leaves(std::size_t(gh - 1) * planes);
+        std::vector<std::vector<Cell>>& leaves = leaves_; // kept across builds: no allocation once grown
+        if (leaves.size() < std::size_t(gh - 1) * planes) leaves.resize(std::size_t(gh - 1) * planes);
+        for (auto& l : leaves) l.clear();
         for (int parity = 0; parity < 2; ++parity)
             parallel_rows((gh - parity) / 2, threads, [&](int b) {
                 const int ky = 2 * b + parity;
                 if (ky + 1 >= gh) return;
                 const int y0 = gy(ky), y1 = gy(ky + 1); // its grid rows
                 Scratch scratch;
+                scratch.inner.resize(std::size_t(std::max(y1 - y0 - 1, 0)) * W);
+                scratch.rows.resize(std::size_t(y1 - y0 + 1));
+                // Whether each grid cell of the band owns a lit pixel: the same for every plane.
+                scratch.top_lit.resize(std::size_t(gw - 1));
+                for (int kx = 0; kx + 1 < gw; ++kx)
+                    scratch.top_lit[std::size_t(kx)] = any_lit(Cell{gx(kx), y0, gx(kx + 1), y1, 0});
                 for (std::size_t q = 0; q < planes; ++q) {
                     std::vector<Cell>& lv = leaves[std::size_t(ky) * planes + q];
-                    init_rows(outs[q], y0 + 1, y1);
-                    rays += refine_band(*ts[q], gw, ky, gx, gy, outs[q], lv, scratch);
-                    fill(lv, outs[q], y0 + 1, y1);
-                    pack_rows(outs[q], y0 + 1, y1, bits[q]);
+                    std::uint8_t** rows = scratch.rows.data(); // rows[y - y0]: row y's states
+                    rows[0] = edge(q, ky);
+                    rows[y1 - y0] = edge(q, ky + 1);
+                    for (int y = y0 + 1; y < y1; ++y) {
+                        rows[y - y0] = scratch.inner.data() + std::size_t(y - y0 - 1) * W;
+                        init_row(rows[y - y0], y);
+                    }
+                    rays += refine_band(*ts[q], gw, ky, gx, gy, rows, lv, scratch);
+                    fill(lv, rows, y0, y0 + 1, y1);
+                    if (y1 > y0 + 1) pack_rows(rows[1], y0 + 1, y1, bits[q]);
                 }
             });
         // The grid rows, final now: each takes the uniform cells of the band that owns
@@ -540,24 +556,24 @@ struct ShadowBuilder::Impl {
         parallel_rows(gh, threads, [&](int ky) {
             const int y = gy(ky), band = ky + 1 < gh ? ky : ky - 1;
             for (std::size_t q = 0; q < planes; ++q) {
-                if (band >= 0) fill(leaves[std::size_t(band) * planes + q], outs[q], y, y + 1);
-                pack_rows(outs[q], y, y + 1, bits[q]);
+                std::uint8_t* row = edge(q, ky);
+                if (band >= 0) fill(leaves[std::size_t(band) * planes + q], &row, y, y, y + 1);
+                pack_rows(row, y, y + 1, bits[q]);
             }
         });
         return rays;
     }
 
-    /// Fills the uniform cells `leaves` into rows [r0, r1) of plane out: each cell's
-    /// value goes to the pixels it owns (its half-open rectangle, and the image's last
-    /// row and column) that are still unknown.
-    void fill(const std::vector<Cell>& leaves, std::uint8_t* out, int r0, int r1) const {
-        const std::size_t W = std::size_t(width);
+    /// Fills the uniform cells `leaves` into rows [r0, r1), row y's states at
+    /// rows[y - y0]: each cell's value goes to the pixels it owns (its half-open
+    /// rectangle, and the image's last row and column) that are still unknown.
+    void fill(const std::vector<Cell>& leaves, std::uint8_t* const* rows, int y0, int r0, int r1) const {
         for (const Cell& c : leaves) {
             const int xe = c.x1 == width - 1 ? width : c.x1;
             const int ya = std::max(c.y0, r0), yb = std::min(c.y1 == height - 1 ? height : c.y1, r1);
             const std::uint8_t v = c.value;
             for (int y = ya; y < yb; ++y) {
-                std::uint8_t* __restrict row = out + std::size_t(y) * W;
+                std::uint8_t* __restrict row = rows[y - y0];
                 for (int x = c.x0; x < xe; ++x) {
                     const std::uint8_t m = std::uint8_t(-std::uint8_t(row[x] == kUnknown)); // 0xff where unknown
                     row[x] = std::uint8_t((row[x] & ~m) | (v & m));
@@ -566,64 +582,79 @@ struct ShadowBuilder::Impl {
         }
     }
 
-    /// Packs the states of rows [y0, y1) into their bits (pack8); a byte shared with
-    /// other rows (widths not a multiple of 8) is ORed in atomically, so bands packed at
-    /// the same time never lose each other's bits (bits starts zeroed).
+    /// Packs the states of rows [y0, y1) (contiguous, from `states`) into their bits
+    /// (pack8); a byte shared with other rows (widths not a multiple of 8) is ORed in
+    /// atomically, so bands packed at the same time never lose each other's bits (bits
+    /// starts zeroed).
     void pack_rows(const std::uint8_t* states, int y0, int y1, std::uint8_t* bits) const {
         if (y1 <= y0) return;
         const std::size_t i0 = std::size_t(y0) * std::size_t(width), i1 = std::size_t(y1) * std::size_t(width);
         auto partial = [&](std::size_t a, std::size_t b) { // points [a, b) within one byte
             std::uint8_t v = 0;
-            for (std::size_t i = a; i < b; ++i) v = std::uint8_t(v | ((states[i] & 1u) << (i % 8)));
+            for (std::size_t i = a; i < b; ++i) v = std::uint8_t(v | ((states[i - i0] & 1u) << (i % 8)));
             if (v) __atomic_fetch_or(bits + a / 8, v, __ATOMIC_RELAXED);
         };
         const std::size_t w0 = (i0 + 7) / 8, w1 = i1 / 8; // the whole bytes
         if (w0 > w1) return partial(i0, i1);                // all in one byte
         if (i0 % 8) partial(i0, 8 * w0);
-        pack_words(states, i1, bits, w0, w1);
+        pack_words(states + (8 * w0 - i0), 8 * (w1 - w0), bits + w0, 0, w1 - w0);
         if (i1 % 8) partial(8 * w1, i1);
     }
 
     /// refine_band's working lists, kept across bands.
     struct Scratch {
         std::vector<Cell> cells, next;
-        std::vector<std::size_t> pending;
+        std::vector<std::size_t> pending;       ///< the level's new corners: their points
+        std::vector<std::uint8_t*> pending_at;  ///< and their states
+        std::vector<std::uint8_t> top_lit;      ///< any_lit of the band's grid cells, in order
+        std::vector<std::uint8_t> inner;        ///< the states of the rows between its grid rows
+        std::vector<std::uint8_t*> rows;        ///< row y0 + r's states: rows[r]
     };
 
     /// The quadtree refinement of grid cell row ky (compute_fast), breadth first so
     /// that each level's new corners are cast together in packets. Returns the rays
     /// cast; the uniform cells go to `leaves`.
     template <class GX, class GY>
-    std::size_t refine_band(const ShadowTarget& t, int gw, int ky, const GX& gx, const GY& gy, std::uint8_t* out,
-                            std::vector<Cell>& leaves, Scratch& scratch) const {
+    std::size_t refine_band(const ShadowTarget& t, int gw, int ky, const GX& gx, const GY& gy,
+                            std::uint8_t* const* rows, std::vector<Cell>& leaves, Scratch& scratch) const {
         const bool skip = normals;
         std::vector<Cell>& cells = scratch.cells;
         std::vector<Cell>& next = scratch.next;
         std::vector<std::size_t>& pending = scratch.pending;
+        std::vector<std::uint8_t*>& pending_at = scratch.pending_at;
+        const int y0 = gy(ky);
         cells.clear();
         for (int kx = 0; kx + 1 < gw; ++kx) cells.push_back(Cell{gx(kx), gy(ky), gx(kx + 1), gy(ky + 1), 0});
         std::size_t rays = 0;
         const std::size_t W = std::size_t(width);
         auto at = [&](int x, int y) { return std::size_t(y) * W + std::size_t(x); };
+        auto state = [&](int x, int y) -> std::uint8_t& { return rows[y - y0][x]; };
         auto want = [&](int x, int y) { // a new corner: cast unless known or queued
-            const std::size_t i = at(x, y);
-            if (out[i] == kUnknown) {
-                out[i] = kQueued;
+            std::uint8_t& st = state(x, y);
+            if (st == kUnknown) {
+                st = kQueued;
+                const std::size_t i = at(x, y);
                 pending.push_back(i);
+                pending_at.push_back(&st);
                 __builtin_prefetch(pn.data() + 6 * i); // its point: read when the level's rays are cast
             }
         };
-        while (!cells.empty()) {
+        for (bool top = true; !cells.empty(); top = false) {
             next.clear();
             pending.clear();
+            pending_at.clear();
+            std::size_t place = 0; // the cell's place in `cells` (top level: its grid column)
             for (Cell c : cells) {
+                const std::size_t ck = place++;
                 const std::size_t i00 = at(c.x0, c.y0), i10 = at(c.x1, c.y0), i01 = at(c.x0, c.y1), i11 = at(c.x1, c.y1);
                 // Uniform: the lit corners where the light adds something (one at least)
                 // agree. Unlit pixels keep their value (visible), lit ones take the
                 // corners'. A cell whose lit corners are all idle is idle throughout.
                 const std::uint8_t a00 = lit[i00], a10 = lit[i10], a01 = lit[i01], a11 = lit[i11];
-                const std::uint8_t l00 = a00 && out[i00] != kIdle, l10 = a10 && out[i10] != kIdle,
-                                   l01 = a01 && out[i01] != kIdle, l11 = a11 && out[i11] != kIdle;
+                const std::uint8_t s00 = state(c.x0, c.y0), s10 = state(c.x1, c.y0), s01 = state(c.x0, c.y1),
+                                   s11 = state(c.x1, c.y1);
+                const std::uint8_t l00 = a00 && s00 != kIdle, l10 = a10 && s10 != kIdle, l01 = a01 && s01 != kIdle,
+                                   l11 = a11 && s11 != kIdle;
                 const int nlit = l00 + l10 + l01 + l11;
                 if (nlit == 0 && a00 + a10 + a01 + a11 > 0) { // lit corners, all idle
                     c.value = kIdle;
@@ -631,9 +662,8 @@ struct ShadowBuilder::Impl {
                     continue;
                 }
                 if (nlit > 0) {
-                    const std::uint8_t v = l00 ? out[i00] : l10 ? out[i10] : l01 ? out[i01] : out[i11];
-                    if ((!l00 || out[i00] == v) && (!l10 || out[i10] == v) && (!l01 || out[i01] == v) &&
-                        (!l11 || out[i11] == v)) {
+                    const std::uint8_t v = l00 ? s00 : l10 ? s10 : l01 ? s01 : s11;
+                    if ((!l00 || s00 == v) && (!l10 || s10 == v) && (!l01 || s01 == v) && (!l11 || s11 == v)) {
                         c.value = v;
                         // A run along the row: the fill's loops get long.
                         Cell* last = leaves.empty() ? nullptr : &leaves.back();
@@ -646,7 +676,7 @@ struct ShadowBuilder::Impl {
                 }
                 const int w = c.x1 - c.x0, h = c.y1 - c.y0;
                 if (w <= 1 && h <= 1) continue; // every pixel it owns is a corner, cast
-                if (nlit == 0 && !any_lit(c)) continue;
+                if (nlit == 0 && !(top ? scratch.top_lit[ck] != 0 : any_lit(c))) continue;
                 const int xm = w > 1 ? c.x0 + w / 2 : c.x0, ym = h > 1 ? c.y0 + h / 2 : c.y0;
                 if (w > 1) {
                     want(xm, c.y0);
@@ -673,12 +703,15 @@ struct ShadowBuilder::Impl {
             // Unlit new corners need no ray (they stay visible, and are never uniform),
             // nor do idle ones.
             std::size_t k = 0;
-            for (std::size_t i : pending)
-                if (!lit[i]) out[i] = kVisible;
-                else if (skip && idle(i, t)) out[i] = kIdle;
-                else pending[k++] = i;
+            for (std::size_t j = 0; j < pending.size(); ++j) {
+                const std::size_t i = pending[j];
+                if (!lit[i]) *pending_at[j] = kVisible;
+                else if (skip && idle(i, t)) *pending_at[j] = kIdle;
+                else pending[k] = i, pending_at[k++] = pending_at[j];
+            }
             pending.resize(k);
-            cast_at(pending.data(), pending.size(), t, out);
+            pending_at.resize(k);
+            cast_to(pending.data(), pending_at.data(), pending.size(), t);
             rays += pending.size();
             cells.swap(next);
         }
@@ -782,13 +815,8 @@ const std::uint8_t* ShadowBuilder::build(const std::vector<Mesh>& occluders, con
     if (im.grid(o)) {
         // The fast grid: every plane together, band by band (Impl::compute_fast).
         std::vector<const ShadowTarget*> ts;
-        std::vector<std::uint8_t*> outs; // their state planes
-        if (im.work.size() < todo.size() * n) im.work.resize(todo.size() * n);
-        for (std::size_t q = 0; q < todo.size(); ++q) {
-            ts.push_back(&targets[todo[q]]);
-            outs.push_back(im.work.data() + q * n);
-        }
-        if (!todo.empty()) rays += im.compute_fast(ts, o.shadow_stride, outs, packed, threads);
+        for (std::size_t j : todo) ts.push_back(&targets[j]);
+        if (!todo.empty()) rays += im.compute_fast(ts, o.shadow_stride, packed, threads);
     } else {
         // A ray per point: planes in whole rounds of the threads, one per thread at a
         // time (each cast by one thread, nothing to synchronise within it); the rest:
