@@ -494,11 +494,11 @@ struct ShadowBuilder::Impl {
         if (edges_.size() < planes * std::size_t(gh) * W) edges_.resize(planes * std::size_t(gh) * W);
         auto edge = [&](std::size_t q, int ky) { return edges_.data() + (q * std::size_t(gh) + std::size_t(ky)) * W; };
         for (std::uint8_t* b : bits) std::memset(b, 0, (n + 7) / 8); // pack_rows ORs shared bytes in
-        // The grid rows, then their grid points' rays, in blocks of kBlock x kBlock grid
-        // points (a packet's rays start close together: coherent traversal).
-        constexpr int kBlock = 4;
-        parallel_rows((gh + kBlock - 1) / kBlock, threads, [&](int by) {
-            const int ky0 = by * kBlock, ky1 = std::min(gh, ky0 + kBlock);
+        // Grid rows [ky0, ky1) of every plane: their states, then their grid points'
+        // rays, in columns of kBlock grid points (a packet's rays start close together:
+        // coherent traversal).
+        constexpr int kBlock = 8;
+        auto grid_rows = [&](int ky0, int ky1) {
             std::vector<std::size_t> idx;
             std::vector<std::uint8_t*> at;
             for (std::size_t q = 0; q < planes; ++q) {
@@ -517,10 +517,12 @@ struct ShadowBuilder::Impl {
                 cast_to(idx.data(), at.data(), idx.size(), *ts[q]);
                 rays += idx.size();
             }
-        });
+        };
         // The bands; a band's grid rows are shared with its neighbours (their
         // midpoints), so the even bands are refined first, then the odd ones, and the
-        // grid rows are filled and packed last.
+        // grid rows are filled and packed last. An even band casts its grid rows' rays
+        // first (every grid row is an even band's; the last may be left over: the last
+        // even band's then), just before it refines, while their points are in cache.
         // leaves[band * planes + q]: plane q's uniform cells of that band.
         std::vector<std::vector<Cell>>& leaves = leaves_; // kept across builds: no allocation once grown
         if (leaves.size() < std::size_t(gh - 1) * planes) leaves.resize(std::size_t(gh - 1) * planes);
@@ -530,6 +532,7 @@ struct ShadowBuilder::Impl {
                 const int ky = 2 * b + parity;
                 if (ky + 1 >= gh) return;
                 const int y0 = gy(ky), y1 = gy(ky + 1); // its grid rows
+                if (parity == 0) grid_rows(ky, ky + 3 == gh ? gh : ky + 2);
                 Scratch scratch;
                 scratch.inner.resize(std::size_t(std::max(y1 - y0 - 1, 0)) * W);
                 scratch.rows.resize(std::size_t(y1 - y0 + 1));
