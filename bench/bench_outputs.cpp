@@ -25,6 +25,7 @@
 #include <atomic>
 #include <condition_variable>
 #include <cstdio>
+#include <functional>
 #include <future>
 #include <memory>
 #include <mutex>
@@ -295,13 +296,18 @@ public:
         aov_b_ = cl::Buffer(ctx_, CL_MEM_WRITE_ONLY | CL_MEM_USE_HOST_PTR, aov_.size() * 4, aov_.data());
     }
 
-    /// Kernel ms of one run writing `layers` layers besides the image.
-    double run(int layers, bool half) {
-        const std::string key = std::to_string(layers) + (half ? "h" : "f");
+    /// Kernel ms of one run writing `layers` layers besides the image; `blocked`: the
+    /// layers in one stream (per 16 pixels, every layer's 48 channels in turn), else each
+    /// layer a stream of its own.
+    double run(int layers, bool half, int blocked = 0, bool groupwise = false) {
+        groupwise = groupwise || blocked > 0;
+        const std::string key = std::to_string(layers) + (half ? "h" : "f") + std::to_string(blocked) + (groupwise ? "g" : "");
         auto it = kernels_.find(key);
         if (it == kernels_.end()) {
             cl::Program p(ctx_, source());
-            p.build({device_}, ("-DLAYERS=" + std::to_string(layers) + " -DHALF=" + (half ? "1" : "0")).c_str());
+            p.build({device_}, ("-DLAYERS=" + std::to_string(layers) + " -DHALF=" + (half ? "1" : "0") +
+                                " -DBLOCKED=" + std::to_string(blocked) + " -DGROUPWISE=" + (groupwise ? "1" : "0"))
+                                   .c_str());
             it = kernels_.emplace(key, cl::Kernel(p, "store_probe")).first;
         }
         cl::Kernel& k = it->second;
@@ -340,18 +346,37 @@ __kernel void store_probe(__global const float* px, __global const float* py, __
             __global floatV* d = (__global floatV*)(out + 3 * f);
             NT(r[h], d); NT(g[h], d + 1); NT(b[h], d + 2);
         }
+#if GROUPWISE
+        /* Group after group (as the split kernel at PIXVEC 1): a group's every layer,
+         * then the next group's. */
+        #pragma unroll
+        for (int h = 0; h < 2; ++h)
+            #pragma unroll
+            for (int k = 0; k < LAYERS; ++k) {
+#else
+        /* Layer after layer: a layer's 32 pixels (both groups) together. */
         #pragma unroll
         for (int k = 0; k < LAYERS; ++k)
             #pragma unroll
             for (int h = 0; h < 2; ++h) {
+#endif
                 const size_t f = first + (size_t)(16 * h);
+#if BLOCKED
+                /* BLOCKED layers to a stream: a stream's layers of 16 pixels, one after
+                 * the other (the last stream holds what is left). */
+                const int s = k / BLOCKED, in_s = k % BLOCKED;
+                const int gs = min(BLOCKED, LAYERS - s * BLOCKED);
+                const size_t at = (size_t)s * BLOCKED * stride + (f / 16) * (size_t)(48 * gs) + (size_t)(48 * in_s);
+#else
+                const size_t at = (size_t)k * stride + 3 * f;
+#endif
 #if HALF
-                __global ushortV* d = (__global ushortV*)((__global ushort*)aov + (size_t)k * stride + 3 * f);
+                __global ushortV* d = (__global ushortV*)((__global ushort*)aov + at);
                 NT(convert_ushort16(as_uint16(r[h]) >> 16), d);
                 NT(convert_ushort16(as_uint16(g[h]) >> 16), d + 1);
                 NT(convert_ushort16(as_uint16(b[h]) >> 16), d + 2);
 #else
-                __global floatV* d = (__global floatV*)(aov + (size_t)k * stride + 3 * f);
+                __global floatV* d = (__global floatV*)(aov + at);
                 NT(r[h], d); NT(g[h], d + 1); NT(b[h], d + 2);
 #endif
             }
@@ -644,12 +669,12 @@ int main(int argc, char** argv) {
     Image img;
     std::vector<Layer> layers;
     const int areps = args.reps > 0 ? args.reps : args.quick ? 7 : 15;
-    std::vector<double> kb, ks, kh, pb, ps, ph;
     for (int r = 0; r < 2; ++r) { // warm-up: program builds, first touch of every buffer
         engine.shade(g, scene, img, beauty);
         engine.shade(g, scene, img, layers, split);
         engine.shade(g, scene, img, layers, split_half);
         probe.run(0, false), probe.run(n_layers, false), probe.run(n_layers, true);
+        for (int b : {0, 2, 5, 10}) probe.run(n_layers, false, b, true), probe.run(n_layers, true, b, true);
     }
     if (aov_variants) {
         aov_variant_table(engine, g, scene, split, split_half, probe, n_layers, areps, args.out);
@@ -657,63 +682,90 @@ int main(int argc, char** argv) {
         std::filesystem::remove_all(dir, ec);
         return 0;
     }
-    ForeignLoad load;
-    for (int r = 0; r < areps; ++r) {
-        kb.push_back(engine.shade(g, scene, img, beauty).kernel_ms);
-        ks.push_back(engine.shade(g, scene, img, layers, split).kernel_ms);
-        kh.push_back(engine.shade(g, scene, img, layers, split_half).kernel_ms);
-        pb.push_back(probe.run(0, false));
-        ps.push_back(probe.run(n_layers, false));
-        ph.push_back(probe.run(n_layers, true));
-    }
-    const double foreign = load.fraction();
-    const Stats sb = stats_of(kb), ss = stats_of(ks), sh = stats_of(kh), qb = stats_of(pb), qs = stats_of(ps),
-                qh = stats_of(ph);
+    // Every row runs once a round, interleaved; kernel time and the CPU time of PoCL's
+    // worker threads a call (the host's copy of the layers left out), which the other
+    // engineers' load sways much less than the kernel's wall time.
+    struct Row {
+        std::string name;
+        std::function<double()> fn;
+        double mb;
+        int ratio_to; // -1 none, else the row whose median this one is divided by
+        std::vector<double> k, cpu;
+    };
     const double px = double(g.pixel_count()), mb = 1e-6;
     const double beauty_mb = px * (6 * 4 + 3 * 4) * mb; // 6 float planes read, RGB float written
     const double float_mb = beauty_mb + px * n_layers * 3 * 4 * mb, half_mb = beauty_mb + px * n_layers * 3 * 2 * mb;
-    // The floor of the split kernel: the beauty kernel plus what the probe says the
-    // layers' stores cost (their traffic not hidden under the shading at all), and,
-    // lower still, the probe alone (all of the shading hidden under the traffic).
-    auto floor_of = [&](const Stats& q) { return sb.median + (q.median - qb.median); };
-    auto row = [&](const std::string& name, const Stats& k, double bytes_mb, double ratio_of) {
-        json j{{"output", name}, {"kernel_ms", to_json(k)}, {"mb", bytes_mb}, {"gb_per_s", bytes_mb / k.median}};
-        if (ratio_of > 0) j["ratio"] = k.median / ratio_of;
-        table.rows.push_back(j);
-    };
-    row("kernel: beauty alone", sb, beauty_mb, 0);
-    row("kernel: diffuse + specular + 8 lights", ss, float_mb, sb.median);
-    row("kernel: diffuse + specular + 8 lights, half layers", sh, half_mb, sb.median);
-    row("store probe: beauty bytes", qb, beauty_mb, 0);
-    row("store probe: + 10 float layers", qs, float_mb, qb.median);
-    row("store probe: + 10 half layers", qh, half_mb, qb.median);
-    table.rows.push_back(json{{"output", "floor: beauty + probe's extra stores"},
-                              {"float_ms", floor_of(qs)}, {"half_ms", floor_of(qh)},
-                              {"float_ratio", floor_of(qs) / sb.median}, {"half_ratio", floor_of(qh) / sb.median},
-                              {"foreign_load", foreign}});
-    auto line = [&](const std::string& name, const Stats& k, double bytes_mb, const std::string& ratio,
-                    const std::string& goal) {
-        md << "| " << name << " | " << bench::fmt(k.min, 3) << " | " << bench::fmt(k.median, 3) << " | "
-           << bench::fmt(bytes_mb, 0) << " | " << bench::fmt(bytes_mb / k.median, 1) << " | " << ratio << " | " << goal
-           << " |\n";
-    };
+    std::vector<Row> rows_;
+    rows_.push_back({"beauty alone", [&] { return engine.shade(g, scene, img, beauty).kernel_ms; }, beauty_mb, -1, {}, {}});
+    rows_.push_back({"+ diffuse, specular, 8 per-light layers (float)",
+                     [&] { return engine.shade(g, scene, img, layers, split).kernel_ms; }, float_mb, 0, {}, {}});
+    rows_.push_back({"+ the same layers stored as half (AovRequest::half, `--half`)",
+                     [&] { return engine.shade(g, scene, img, layers, split_half).kernel_ms; }, half_mb, 0, {}, {}});
+    const int pb0 = int(rows_.size());
+    rows_.push_back({"store probe: the beauty's bytes, no shading", [&] { return probe.run(0, false); }, beauty_mb, -1, {}, {}});
+    rows_.push_back({"store probe: + 10 float layers, a stream each, layer by layer",
+                     [&] { return probe.run(n_layers, false); }, float_mb, pb0, {}, {}});
+    rows_.push_back({"store probe: + 10 half layers, a stream each, layer by layer",
+                     [&] { return probe.run(n_layers, true); }, half_mb, pb0, {}, {}});
+    for (int b : {0, 2, 5, 10})
+        for (bool hf : {false, true}) {
+            const std::string what = std::string(hf ? "half" : "float") + " layers, ";
+            const std::string how = b == 0 ? "a stream each, group by group"
+                                  : b == n_layers ? "one stream (blocked: a group's every layer in turn)"
+                                                  : std::to_string((n_layers + b - 1) / b) + " streams of " +
+                                                        std::to_string(b) + " layers (blocked)";
+            rows_.push_back({"store probe: + 10 " + what + how,
+                             [&probe, n_layers, hf, b] { return probe.run(n_layers, hf, b, true); },
+                             hf ? half_mb : float_mb, pb0, {}, {}});
+        }
+    ForeignLoad load;
+    for (int r = 0; r < areps; ++r)
+        for (Row& row : rows_) {
+            const double c0 = worker_cpu_ms();
+            row.k.push_back(row.fn());
+            row.cpu.push_back(worker_cpu_ms() - c0);
+        }
+    const double foreign = load.fraction();
     md << "\n| kernel at 1080p, 8 point lights (" << areps << " runs each, interleaved; other load "
-       << load_pct(foreign) << ") | min ms | median ms | MB moved | GB/s | ratio (median) | goal |\n"
-       << "|---|---|---|---|---|---|---|\n";
-    line("beauty alone", sb, beauty_mb, "1", "");
-    line("+ diffuse, specular, 8 per-light layers (float)", ss, float_mb, bench::fmt(ss.median / sb.median, 2),
-         "<= 1.5");
-    line("+ the same layers stored as half (AovRequest::half, `--half`)", sh, half_mb,
-         bench::fmt(sh.median / sb.median, 2), "<= 1.5");
-    line("store probe: the beauty's bytes, no shading", qb, beauty_mb, "", "");
-    line("store probe: + 10 float layers", qs, float_mb, bench::fmt(qs.median / qb.median, 2) + " of the probe", "");
-    line("store probe: + 10 half layers", qh, half_mb, bench::fmt(qh.median / qb.median, 2) + " of the probe", "");
-    md << "\nFloor of the split kernel (the beauty kernel + the probe's extra store time): float "
-       << bench::fmt(floor_of(qs), 3) << " ms = " << bench::fmt(floor_of(qs) / sb.median, 2) << "x the beauty, half "
-       << bench::fmt(floor_of(qh), 3) << " ms = " << bench::fmt(floor_of(qh) / sb.median, 2) << "x.\n";
-    std::cerr << "aov: beauty " << sb.median << " ms, float layers " << ss.median << ", half layers " << sh.median
-              << "; probe " << qb.median << " / " << qs.median << " / " << qh.median << " ms; load "
-              << load_pct(foreign) << "\n";
+       << load_pct(foreign) << ") | min ms | median ms | MB moved | GB/s | ratio (median) | PoCL workers' CPU ms a call, median | CPU ratio | goal |\n"
+       << "|---|---|---|---|---|---|---|---|---|\n";
+    for (std::size_t i = 0; i < rows_.size(); ++i) {
+        const Row& row = rows_[i];
+        const Stats k = stats_of(row.k), c = stats_of(row.cpu);
+        const bool split_row = i > 0 && int(i) < pb0, probe_row = int(i) > pb0;
+        std::string ratio = i == 0 ? "1" : "", cratio = i == 0 ? "1" : "";
+        if (row.ratio_to >= 0) {
+            const Row& base = rows_[std::size_t(row.ratio_to)];
+            ratio = bench::fmt(k.median / stats_of(base.k).median, 2) + (probe_row ? " of the probe" : "");
+            cratio = bench::fmt(c.median / stats_of(base.cpu).median, 2) + (probe_row ? " of the probe" : "");
+        }
+        md << "| " << row.name << " | " << bench::fmt(k.min, 3) << " | " << bench::fmt(k.median, 3) << " | "
+           << bench::fmt(row.mb, 0) << " | " << bench::fmt(row.mb / k.median, 1) << " | " << ratio << " | "
+           << bench::fmt(c.median, 1) << " | " << cratio << " | " << (split_row ? "<= 1.5" : "") << " |\n";
+        json j{{"output", (int(i) < pb0 ? "kernel: " : "") + row.name}, {"kernel_ms", to_json(k)},
+               {"cpu_ms_per_call", to_json(c)}, {"mb", row.mb}, {"gb_per_s", row.mb / k.median},
+               {"foreign_load", foreign}};
+        if (row.ratio_to >= 0) j["ratio"] = k.median / stats_of(rows_[std::size_t(row.ratio_to)].k).median;
+        table.rows.push_back(j);
+    }
+    // The floor of the split kernel: the beauty kernel plus what the probe says the
+    // layers' stores cost (their traffic not hidden under the shading at all).
+    md << "\nFloor of the split kernel (the beauty kernel + the probe's extra store time, by kernel time; by CPU "
+          "time in brackets):";
+    const Stats sb = stats_of(rows_[0].k), sbc = stats_of(rows_[0].cpu);
+    const Stats qb = stats_of(rows_[std::size_t(pb0)].k), qbc = stats_of(rows_[std::size_t(pb0)].cpu);
+    json floors = json::array();
+    for (std::size_t i = std::size_t(pb0) + 1; i < rows_.size(); ++i) {
+        const double fk = (sb.median + stats_of(rows_[i].k).median - qb.median) / sb.median;
+        const double fc = (sbc.median + stats_of(rows_[i].cpu).median - qbc.median) / sbc.median;
+        md << (i == std::size_t(pb0) + 1 ? " " : "; ") << rows_[i].name.substr(std::string("store probe: + ").size())
+           << " " << bench::fmt(fk, 2) << "x (" << bench::fmt(fc, 2) << "x)";
+        floors.push_back(json{{"layout", rows_[i].name}, {"kernel_ratio", fk}, {"cpu_ratio", fc}});
+    }
+    md << ".\n";
+    table.rows.push_back(json{{"output", "floor: beauty + probe's extra stores"}, {"floors", floors}, {"foreign_load", foreign}});
+    std::cerr << "aov: beauty " << sb.median << " ms, float layers " << stats_of(rows_[1].k).median << ", half layers "
+              << stats_of(rows_[2].k).median << "; load " << load_pct(foreign) << "\n";
 
     Environment env = environment_of(engine, "");
     env.note = std::to_string(frames) + " frames of 1920x1080 a measurement, " + std::to_string(reps) +

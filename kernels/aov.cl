@@ -14,7 +14,17 @@
  *
  * AOV_HALF (AovRequest::half): the layers are stored as IEEE half (the bits, ushort),
  * rounded to nearest even as OpenEXR's float-to-half conversion does, aov_stride
- * halves apart: half the bytes of float layers. */
+ * halves apart: half the bytes of float layers.
+ *
+ * AOV_PAIRED (derived below; the host's aov_paired() in dispatch.hpp is the same test):
+ * half layers in the flat dispatch of VW 16 are stored two to a region (layers 2i and
+ * 2i+1 from 2i x aov_stride), group by group: for every VW pixels, layer 2i's 3 x VW
+ * halves, then layer 2i+1's (an odd last layer alone). A group of one half layer is 96
+ * bytes, a line and a half: stored layer by layer, every layer kept a line half written
+ * across the shading of the next group, and those partial lines cost as much as the
+ * float layers' whole ones (bench_outputs' store probe); paired, a group's two layers
+ * fill three whole lines. Float layers stay one region each (a group is 3 lines; fewer,
+ * longer streams measured slower). */
 #ifndef CLSHADE_AOV_CL
 #define CLSHADE_AOV_CL
 
@@ -30,17 +40,29 @@
 #define AOV_KEPT AOV_COUNT
 #endif
 
+#define AOV_PAIRED (AOV_HALF && !CULL && VW == 16)
+
 #if AOV_COUNT > 0
+/* Where layer k's channels of the VW pixels from `first` begin in the layer buffer,
+ * in floats (halves with AOV_HALF): pixel first + i's channel c lies 3 i + c further. */
+CLS_INLINE size_t cls_aov_at(int k, size_t first, uint stride) {
+#if AOV_PAIRED
+    const int pair = k >> 1, in_pair = (2 * pair + 1 < AOV_COUNT) ? 2 : 1;
+    return (size_t)(2 * pair) * stride + (first / VW) * (size_t)(3 * VW * in_pair) + (size_t)((k & 1) * 3 * VW);
+#else
+    return (size_t)k * stride + 3 * first;
+#endif
+}
+
 /* k * x, 0 where k = 0 (a weight may be +Inf: no NaN from 0 * Inf), as cls_scale. */
 CLS_INLINE floatV cls_aov_scale(floatV k, floatV x) { return select(k * x, (floatV)0.0f, MASK(k == 0.0f)); }
 #endif
 
-#if AOV_LIGHTS > 0 && AOV_DIRECT
-/* The stores of a layer (deferred.cl; below for half). */
+#if AOV_COUNT > 0
+/* The store of a float RGB group (deferred.cl). */
 CLS_INLINE void cls_store_rgb(__global float* out, size_t first, cls_rgbV c, int count);
-#if AOV_HALF
-CLS_INLINE void cls_store_rgb_half(__global ushort* out, size_t first, cls_rgbV c, int count);
-#endif
+/* Stores layer k of the VW pixels from `first` (below). */
+CLS_INLINE void cls_aov_store(__global float* aov, uint stride, int k, size_t first, cls_rgbV c, int count);
 #endif
 
 /* One material for every lane, no colour planes: kd I and ks I are scalars of the light. */
@@ -56,7 +78,7 @@ CLS_INLINE void cls_store_rgb_half(__global ushort* out, size_t first, cls_rgbV 
 typedef struct {
     cls_rgbV kd, ks;
 #if AOV_DIRECT
-    __global float* out; /* the first per-light layer (ushort bits with AOV_HALF) */
+    __global float* out; /* the layer buffer (ushort bits with AOV_HALF) */
     size_t first;
     uint stride;
     int count;
@@ -129,11 +151,7 @@ CLS_INLINE void cls_aov_add_light(cls_aov_lights* a, float slot, floatV dw, floa
 #if HAS_ALPHA
     t = cls_rgb(a->cv * t.r, a->cv * t.g, a->cv * t.b);
 #endif
-#if AOV_HALF
-    cls_store_rgb_half((__global ushort*)a->out + (size_t)j * a->stride, a->first, t, a->count);
-#else
-    cls_store_rgb(a->out + (size_t)j * a->stride, a->first, t, a->count);
-#endif
+    cls_aov_store(a->out, a->stride, AOV_KEPT + j, a->first, t, a->count);
 #else
     /* Constant indices (a branch per layer, the same for every lane): the layers can
      * stay in registers, where a computed index would put them all in memory. */
@@ -186,9 +204,9 @@ CLS_INLINE void cls_aov_layers(cls_rgbV* layer, const cls_materialV* m, cls_rgbV
 #endif
 
 #if AOV_COUNT > 0 && AOV_HALF
-/* Stores `count` pixels of c at pixel `first` of an interleaved half RGB layer, rounded
- * to nearest even (vstore_half's and OpenEXR's rounding; overflow gives Inf). */
-CLS_INLINE void cls_store_rgb_half(__global ushort* out, size_t first, cls_rgbV c, int count) {
+/* Stores `count` pixels of c as interleaved half RGB from dst, rounded to nearest even
+ * (vstore_half's and OpenEXR's rounding; overflow gives Inf). */
+CLS_INLINE void cls_store_rgb_half(__global ushort* dst, cls_rgbV c, int count) {
 #if VW == 16 && defined(__clang__)
     if (count == VW) {
         /* One conversion instruction a vector (F16C's vcvtps2ph on x86), then the RGB
@@ -203,12 +221,11 @@ CLS_INLINE void cls_store_rgb_half(__global ushort* out, size_t first, cls_rgbV 
         o1 = __builtin_shufflevector(o1, hb, 0, 21, 2, 3, 22, 5, 6, 23, 8, 9, 24, 11, 12, 25, 14, 15);
         ushort16 o2 = __builtin_shufflevector(hr, hg, -1, 11, 27, -1, 12, 28, -1, 13, 29, -1, 14, 30, -1, 15, 31, -1);
         o2 = __builtin_shufflevector(o2, hb, 26, 1, 2, 27, 4, 5, 28, 7, 8, 29, 10, 11, 30, 13, 14, 31);
-        __global ushort* dst = out + 3 * first;
 #if !CULL && NT_STORE
-        /* Flat dispatch: 3 * first halves is a multiple of 96 bytes and every layer
-         * starts on a cache line (the host's stride), so these 32-byte streaming stores
-         * are aligned and fill whole lines. */
-        if ((((size_t)out) & 63u) == 0u) {
+        /* Flat dispatch: every region starts on a cache line (the host's stride) and a
+         * group on a multiple of 96 bytes, so these 32-byte streaming stores are aligned;
+         * paired (AOV_PAIRED), a group's two layers fill whole lines. */
+        if ((((size_t)dst) & 31u) == 0u) {
             __builtin_nontemporal_store(o0, (__global ushort16*)dst);
             __builtin_nontemporal_store(o1, (__global ushort16*)(dst + VW));
             __builtin_nontemporal_store(o2, (__global ushort16*)(dst + 2 * VW));
@@ -220,12 +237,23 @@ CLS_INLINE void cls_store_rgb_half(__global ushort* out, size_t first, cls_rgbV 
     }
 #endif
 #if VW == 1
-    if (count > 0) vstore_half3((float3)(c.r, c.g, c.b), first, (__global half*)out);
+    if (count > 0) vstore_half3((float3)(c.r, c.g, c.b), 0, (__global half*)dst);
 #else
     floatV_lanes lr, lg, lb;
     lr.v = c.r; lg.v = c.g; lb.v = c.b;
     for (int k = 0; k < count; ++k)
-        vstore_half3((float3)(lr.s[k], lg.s[k], lb.s[k]), first + (size_t)k, (__global half*)out);
+        vstore_half3((float3)(lr.s[k], lg.s[k], lb.s[k]), (size_t)k, (__global half*)dst);
+#endif
+}
+#endif
+
+#if AOV_COUNT > 0
+/* Layer k of the VW pixels from `first` (cls_aov_at), `count` of them. */
+CLS_INLINE void cls_aov_store(__global float* aov, uint stride, int k, size_t first, cls_rgbV c, int count) {
+#if AOV_HALF
+    cls_store_rgb_half((__global ushort*)aov + cls_aov_at(k, first, stride), c, count);
+#else
+    cls_store_rgb(aov + (size_t)k * stride, first, c, count); /* deferred.cl */
 #endif
 }
 #endif

@@ -157,8 +157,7 @@ CLS_INLINE void cls_shade_groups(cls_group* q, const cls_frame* fp, __global con
             acc[h].split.ks = m[h].ks;
 #if AOV_DIRECT
             /* The per-light layers are stored from the light loop (aov.cl). */
-            acc[h].split.out = AOV_HALF ? (__global float*)((__global ushort*)aov_out + (size_t)AOV_KEPT * aov_stride)
-                                        : aov_out + (size_t)AOV_KEPT * aov_stride;
+            acc[h].split.out = aov_out;
             acc[h].split.first = q[h].first;
             acc[h].split.stride = aov_stride;
             acc[h].split.count = q[h].count;
@@ -210,13 +209,7 @@ CLS_INLINE void cls_shade_groups(cls_group* q, const cls_frame* fp, __global con
     #pragma unroll
     for (int k = 0; k < AOV_KEPT; ++k)
         #pragma unroll
-        for (int h = 0; h < PIXVEC; ++h)
-#if AOV_HALF
-            cls_store_rgb_half((__global ushort*)aov_out + (size_t)k * aov_stride, q[h].first, layers[h][k],
-                               q[h].count);
-#else
-            cls_store_rgb(aov_out + (size_t)k * aov_stride, q[h].first, layers[h][k], q[h].count);
-#endif
+        for (int h = 0; h < PIXVEC; ++h) cls_aov_store(aov_out, aov_stride, k, q[h].first, layers[h][k], q[h].count);
 #endif
 #if AOV_DIRECT && AOV_LIGHTS > 0
     /* Nothing lit: the light loop did not run, and its layers are 0 here. */
@@ -225,12 +218,7 @@ CLS_INLINE void cls_shade_groups(cls_group* q, const cls_frame* fp, __global con
         #pragma unroll
         for (int k = AOV_KEPT; k < AOV_COUNT; ++k)
             #pragma unroll
-            for (int h = 0; h < PIXVEC; ++h)
-#if AOV_HALF
-                cls_store_rgb_half((__global ushort*)aov_out + (size_t)k * aov_stride, q[h].first, zero, q[h].count);
-#else
-                cls_store_rgb(aov_out + (size_t)k * aov_stride, q[h].first, zero, q[h].count);
-#endif
+            for (int h = 0; h < PIXVEC; ++h) cls_aov_store(aov_out, aov_stride, k, q[h].first, zero, q[h].count);
     }
 #endif
 }

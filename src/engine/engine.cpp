@@ -98,6 +98,7 @@ struct Engine::Impl {
     /// Split outputs land here (one buffer: one kernel argument), then are copied
     /// into the caller's layers.
     AlignedVector<float> aov_storage;
+    bool aov_paired = false; ///< the last dispatch stored its half layers paired (dispatch.hpp)
     void prepare_layers(const Scene& scene, const ShadeOptions& o, int width, int height);
     void fill_layers(const Scene& scene, const ShadeOptions& o, const Image& out, std::vector<Layer>& aovs);
 
@@ -252,7 +253,39 @@ __attribute__((target("avx,f16c"))) void halves_to_floats_f16c(const std::uint16
 }
 #endif
 
+/// One group of a paired layer: 3 x kPairGroup halves to floats.
+#if defined(__x86_64__) && (defined(__GNUC__) || defined(__clang__))
+__attribute__((target("avx,f16c"))) void unpack_paired_f16c(const std::uint16_t* src, std::size_t src_step,
+                                                             float* dst, std::size_t groups) {
+    constexpr std::size_t g = 3 * detail::kPairGroup;
+    static_assert(g % 8 == 0, "a group is whole 8-half vectors");
+    for (std::size_t b = 0; b < groups; ++b, src += src_step, dst += g)
+        for (std::size_t i = 0; i < g; i += 8)
+            _mm256_storeu_ps(dst + i, _mm256_cvtph_ps(_mm_loadu_si128(reinterpret_cast<const __m128i*>(src + i))));
+}
+#endif
+
 } // namespace
+
+void detail::unpack_paired_halves(const std::uint16_t* buffer, std::size_t stride, std::size_t layers, std::size_t k,
+                                  float* dst, std::size_t floats) {
+    constexpr std::size_t g = 3 * kPairGroup;
+    const std::size_t pair = k / 2, in_pair = 2 * pair + 1 < layers ? 2 : 1;
+    const std::uint16_t* src = buffer + 2 * pair * stride + (k % 2) * g;
+    const std::size_t groups = floats / g, step = g * in_pair;
+#if defined(__x86_64__) && (defined(__GNUC__) || defined(__clang__))
+    static const bool f16c = __builtin_cpu_supports("f16c") && __builtin_cpu_supports("avx");
+    if (f16c) {
+        unpack_paired_f16c(src, step, dst, groups);
+        src += groups * step;
+        dst += groups * g;
+        if (floats % g != 0) halves_to_floats(src, dst, floats % g);
+        return;
+    }
+#endif
+    for (std::size_t b = 0; b < groups; ++b) halves_to_floats(src + b * step, dst + b * g, g);
+    if (floats % g != 0) halves_to_floats(src + groups * step, dst + groups * g, floats % g);
+}
 
 void detail::halves_to_floats(const std::uint16_t* src, float* dst, std::size_t n, bool allow_f16c) {
 #if defined(__x86_64__) && (defined(__GNUC__) || defined(__clang__))
@@ -278,7 +311,10 @@ void Engine::Impl::fill_layers(const Scene& scene, const ShadeOptions& o, const 
         l.image.origin_y = out.origin_y;
         l.image.display = out.display;
         if (aov_storage.empty()) continue;
-        if (o.aovs.half)
+        if (o.aovs.half && aov_paired)
+            detail::unpack_paired_halves(reinterpret_cast<const std::uint16_t*>(aov_storage.data()), stride, names.size(),
+                                         k, l.image.rgb.data(), floats);
+        else if (o.aovs.half)
             detail::halves_to_floats(reinterpret_cast<const std::uint16_t*>(aov_storage.data()) + k * stride, l.image.rgb.data(),
                              floats);
         else
@@ -304,7 +340,8 @@ ShadeStats Engine::shade(const GBuffer& gbuffer, const Scene& scene, Image& out,
         const bool layers = options.aovs.any();
         const std::size_t invalid =
             im.dispatcher.run(in, scene, options, out.rgb.data(), out.rgb.size(), st, alpha,
-                              layers ? im.aov_storage.data() : nullptr, im.aov_storage.size() * sizeof(float));
+                              layers ? im.aov_storage.data() : nullptr, im.aov_storage.size() * sizeof(float),
+                              &im.aov_paired);
         im.fill_layers(scene, options, out, aovs);
         if (invalid > 0 && !options.mask_invalid) {
             std::string field, message;
@@ -343,7 +380,8 @@ ShadeStats Engine::shade(const EncodedGBuffer& gbuffer, const Scene& scene, Imag
         const bool layers = options.aovs.any();
         const std::size_t invalid =
             im.dispatcher.run(in, scene, options, out.rgb.data(), out.rgb.size(), st, alpha,
-                              layers ? im.aov_storage.data() : nullptr, im.aov_storage.size() * sizeof(float));
+                              layers ? im.aov_storage.data() : nullptr, im.aov_storage.size() * sizeof(float),
+                              &im.aov_paired);
         im.fill_layers(scene, options, out, aovs);
         if (invalid > 0 && !options.mask_invalid)
             throw ValidationError(e.invalid_field, e.invalid_message);
