@@ -16,15 +16,18 @@
  * rounded to nearest even as OpenEXR's float-to-half conversion does, aov_stride
  * halves apart: half the bytes of float layers.
  *
- * AOV_PAIRED (derived below; the host's aov_paired() in dispatch.hpp is the same test):
- * half layers in the flat dispatch of VW 16 are stored two to a region (layers 2i and
- * 2i+1 from 2i x aov_stride), group by group: for every VW pixels, layer 2i's 3 x VW
- * halves, then layer 2i+1's (an odd last layer alone). A group of one half layer is 96
- * bytes, a line and a half: stored layer by layer, every layer kept a line half written
- * across the shading of the next group, and those partial lines cost as much as the
- * float layers' whole ones (bench_outputs' store probe); paired, a group's two layers
- * fill three whole lines. Float layers stay one region each (a group is 3 lines; fewer,
- * longer streams measured slower). */
+ * AOV_GROUPED, AOV_PAIRED (derived below; the host's aov_grouped() in dispatch.hpp is
+ * the same test): in the flat dispatch of VW 16, whose groups start at
+ * multiples of 16 pixels, a layer's group of VW pixels is stored planar, its VW reds,
+ * VW greens, VW blues (three whole vectors, no interleave: the host interleaves them
+ * when it copies the layers out), and half layers two to a region (layers 2i and 2i+1
+ * from 2i x aov_stride, group after group: layer 2i's 3 x VW halves, then layer
+ * 2i+1's; an odd last layer alone). A group of one half layer is 96 bytes, a line and a
+ * half: one region a layer kept a line half written across the shading of the next
+ * group, and those partial lines cost as much as the float layers' whole ones
+ * (bench_outputs' store probe); paired, a group's two layers fill three whole lines.
+ * Float layers stay one region each (a group is 3 lines; fewer, longer streams
+ * measured slower). */
 #ifndef CLSHADE_AOV_CL
 #define CLSHADE_AOV_CL
 
@@ -40,11 +43,13 @@
 #define AOV_KEPT AOV_COUNT
 #endif
 
-#define AOV_PAIRED (AOV_HALF && !CULL && VW == 16)
+#define AOV_GROUPED (!CULL && VW == 16)
+#define AOV_PAIRED (AOV_GROUPED && AOV_HALF)
 
 #if AOV_COUNT > 0
 /* Where layer k's channels of the VW pixels from `first` begin in the layer buffer,
- * in floats (halves with AOV_HALF): pixel first + i's channel c lies 3 i + c further. */
+ * in floats (halves with AOV_HALF): pixel first + i's channel c lies 3 i + c further,
+ * or c VW + i with AOV_GROUPED. */
 CLS_INLINE size_t cls_aov_at(int k, size_t first, uint stride) {
 #if AOV_PAIRED
     const int pair = k >> 1, in_pair = (2 * pair + 1 < AOV_COUNT) ? 2 : 1;
@@ -205,7 +210,8 @@ CLS_INLINE void cls_aov_layers(cls_rgbV* layer, const cls_materialV* m, cls_rgbV
 
 #if AOV_COUNT > 0 && AOV_HALF
 /* Stores `count` pixels of c as interleaved half RGB from dst, rounded to nearest even
- * (vstore_half's and OpenEXR's rounding; overflow gives Inf). */
+ * (vstore_half's and OpenEXR's rounding; overflow gives Inf). Not AOV_GROUPED: the
+ * culled dispatch's groups start anywhere in a row. */
 CLS_INLINE void cls_store_rgb_half(__global ushort* dst, cls_rgbV c, int count) {
 #if VW == 16 && defined(__clang__)
     if (count == VW) {
@@ -221,17 +227,6 @@ CLS_INLINE void cls_store_rgb_half(__global ushort* dst, cls_rgbV c, int count) 
         o1 = __builtin_shufflevector(o1, hb, 0, 21, 2, 3, 22, 5, 6, 23, 8, 9, 24, 11, 12, 25, 14, 15);
         ushort16 o2 = __builtin_shufflevector(hr, hg, -1, 11, 27, -1, 12, 28, -1, 13, 29, -1, 14, 30, -1, 15, 31, -1);
         o2 = __builtin_shufflevector(o2, hb, 26, 1, 2, 27, 4, 5, 28, 7, 8, 29, 10, 11, 30, 13, 14, 31);
-#if !CULL && NT_STORE
-        /* Flat dispatch: every region starts on a cache line (the host's stride) and a
-         * group on a multiple of 96 bytes, so these 32-byte streaming stores are aligned;
-         * paired (AOV_PAIRED), a group's two layers fill whole lines. */
-        if ((((size_t)dst) & 31u) == 0u) {
-            __builtin_nontemporal_store(o0, (__global ushort16*)dst);
-            __builtin_nontemporal_store(o1, (__global ushort16*)(dst + VW));
-            __builtin_nontemporal_store(o2, (__global ushort16*)(dst + 2 * VW));
-            return;
-        }
-#endif
         vstore16(o0, 0, dst); vstore16(o1, 1, dst); vstore16(o2, 2, dst);
         return;
     }
@@ -250,7 +245,69 @@ CLS_INLINE void cls_store_rgb_half(__global ushort* dst, cls_rgbV c, int count) 
 #if AOV_COUNT > 0
 /* Layer k of the VW pixels from `first` (cls_aov_at), `count` of them. */
 CLS_INLINE void cls_aov_store(__global float* aov, uint stride, int k, size_t first, cls_rgbV c, int count) {
+#if AOV_GROUPED
+    /* Planar: three whole vectors, streamed (every region starts on a cache line and a
+     * group on a multiple of 96 bytes: 64-byte float and 32-byte half stores aligned). */
+    floatV_lanes lr, lg, lb;
 #if AOV_HALF
+    __global ushort* dst = (__global ushort*)aov + cls_aov_at(k, first, stride);
+#if defined(__clang__)
+    /* One conversion instruction a vector (F16C's vcvtps2ph on x86), whole or not: a
+     * short group (none in the flat dispatch, whose groups are whole or skipped) stores
+     * its lanes' bits, with no per-lane conversion code (vstore_half's is long, and
+     * its registers spilled the light loop's). */
+    typedef half cls_half16 __attribute__((ext_vector_type(16)));
+    const ushort16 hr = as_ushort16(__builtin_convertvector(c.r, cls_half16));
+    const ushort16 hg = as_ushort16(__builtin_convertvector(c.g, cls_half16));
+    const ushort16 hb = as_ushort16(__builtin_convertvector(c.b, cls_half16));
+    if (count == VW) {
+#if NT_STORE
+        if ((((size_t)dst) & 31u) == 0u) {
+            __builtin_nontemporal_store(hr, (__global ushort16*)dst);
+            __builtin_nontemporal_store(hg, (__global ushort16*)(dst + VW));
+            __builtin_nontemporal_store(hb, (__global ushort16*)(dst + 2 * VW));
+            return;
+        }
+#endif
+        vstore16(hr, 0, dst); vstore16(hg, 1, dst); vstore16(hb, 2, dst);
+        return;
+    }
+    for (int i = 0; i < count; ++i) {
+        dst[i] = hr[i];
+        dst[VW + i] = hg[i];
+        dst[2 * VW + i] = hb[i];
+    }
+    (void)lr; (void)lg; (void)lb;
+#else
+    lr.v = c.r; lg.v = c.g; lb.v = c.b;
+    for (int i = 0; i < count; ++i) {
+        vstore_half(lr.s[i], (size_t)i, (__global half*)dst);
+        vstore_half(lg.s[i], (size_t)(VW + i), (__global half*)dst);
+        vstore_half(lb.s[i], (size_t)(2 * VW + i), (__global half*)dst);
+    }
+#endif
+#else
+    __global float* dst = aov + cls_aov_at(k, first, stride);
+    if (count == VW) {
+#if NT_STORE
+        if ((((size_t)dst) & 63u) == 0u) {
+            __builtin_nontemporal_store(c.r, (__global floatV*)dst);
+            __builtin_nontemporal_store(c.g, (__global floatV*)(dst + VW));
+            __builtin_nontemporal_store(c.b, (__global floatV*)(dst + 2 * VW));
+            return;
+        }
+#endif
+        VSTORE(c.r, 0, dst); VSTORE(c.g, 1, dst); VSTORE(c.b, 2, dst);
+        return;
+    }
+    lr.v = c.r; lg.v = c.g; lb.v = c.b;
+    for (int i = 0; i < count; ++i) {
+        dst[i] = lr.s[i];
+        dst[VW + i] = lg.s[i];
+        dst[2 * VW + i] = lb.s[i];
+    }
+#endif
+#elif AOV_HALF
     cls_store_rgb_half((__global ushort*)aov + cls_aov_at(k, first, stride), c, count);
 #else
     cls_store_rgb(aov + (size_t)k * stride, first, c, count); /* deferred.cl */

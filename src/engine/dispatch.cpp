@@ -283,7 +283,7 @@ void Dispatcher::prepare(const FrameInputs& in, const Scene& scene, const ShadeO
 
 std::size_t Dispatcher::run(const FrameInputs& in, const Scene& scene, const ShadeOptions& o, float* out,
                             std::size_t out_floats, ShadeStats& st, float* out_alpha, void* aov_out,
-                            std::size_t aov_bytes, bool* paired) {
+                            std::size_t aov_bytes, bool* grouped) {
     const std::size_t npix = std::size_t(in.width) * std::size_t(in.height);
     const std::size_t padded = padded_pixels(npix);
     Packed pk = plan(in, scene, o);
@@ -297,7 +297,7 @@ std::size_t Dispatcher::run(const FrameInputs& in, const Scene& scene, const Sha
     st.build_ms += look.build_ms;
     st.cache_hit = look.hit;
     st.build_options = look.program->options + "\n" + ft.defines();
-    if (paired != nullptr) *paired = aov_paired(ft);
+    if (grouped != nullptr) *grouped = aov_grouped(ft);
 
     // Shadows: the visibility input, built (or reused) on the host.
     const std::uint8_t* vis = nullptr;

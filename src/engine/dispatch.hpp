@@ -25,17 +25,18 @@ inline std::size_t aov_layer_stride(std::size_t pixels, bool half) {
     return (3 * padded_pixels(pixels) + per_line - 1) / per_line * per_line;
 }
 
-/// Whether a program stores its half layers paired (aov.cl's AOV_PAIRED, the same test):
-/// layers 2i and 2i+1 share the region from 2i x aov_layer_stride(), group after group
-/// of kPairGroup pixels, layer 2i's 3 x kPairGroup halves then layer 2i+1's (an odd last
-/// layer alone). Only the flat dispatch of 16-wide vectors, whose groups start at
-/// multiples of 16 pixels.
-inline constexpr std::size_t kPairGroup = 16;
-inline bool aov_paired(const Features& ft) { return ft.aov_half && !ft.cull && ft.vw == int(kPairGroup); }
+/// Whether a program stores its layers grouped (aov.cl's AOV_GROUPED, the same test):
+/// each group of kGroup pixels of a layer planar (kGroup reds, greens, blues), and half
+/// layers paired (AOV_PAIRED): layers 2i and 2i+1 share the region from 2i x
+/// aov_layer_stride(), group after group, layer 2i's 3 x kGroup halves then layer
+/// 2i+1's (an odd last layer alone). Only the flat dispatch of 16-wide vectors, whose
+/// groups start at multiples of 16 pixels.
+inline constexpr std::size_t kGroup = 16;
+inline bool aov_grouped(const Features& ft) { return !ft.cull && ft.vw == int(kGroup); }
 
-/// Layer k of `layers` paired halves (aov_paired()) back to `floats` interleaved RGB
-/// floats (3 x padded pixels), exactly (engine.cpp).
-void unpack_paired_halves(const std::uint16_t* buffer, std::size_t stride, std::size_t layers, std::size_t k,
+/// Layer k of `layers` grouped ones (aov_grouped(); halves with `half`) to `floats`
+/// interleaved RGB floats (3 x padded pixels), exactly (engine.cpp).
+void unpack_grouped_layer(const void* buffer, bool half, std::size_t stride, std::size_t layers, std::size_t k,
                           float* dst, std::size_t floats);
 
 /// Half-stored layers (AovRequest::half) back to float, exactly: F16C where the CPU
@@ -91,11 +92,11 @@ public:
     /// caller reports them unless o.mask_invalid).
     /// `aov_out`: o.aovs' layers (aov.cl), 3 floats (halves with o.aovs.half) per pixel,
     /// one after the other, aov_layer_stride() elements apart (aov_bytes in all, 64-byte
-    /// aligned), or paired (*aov_paired set: aov_paired(), unpack_paired_halves());
+    /// aligned), or grouped (*aov_grouped set: aov_grouped(), unpack_grouped_layer());
     /// null when none are asked for.
     std::size_t run(const FrameInputs& in, const Scene& scene, const ShadeOptions& o, float* out,
                     std::size_t out_floats, ShadeStats& st, float* out_alpha = nullptr, void* aov_out = nullptr,
-                    std::size_t aov_bytes = 0, bool* aov_paired = nullptr);
+                    std::size_t aov_bytes = 0, bool* aov_grouped = nullptr);
 
 private:
     Packed plan(const FrameInputs& in, const Scene& scene, const ShadeOptions& o) const;

@@ -98,7 +98,7 @@ struct Engine::Impl {
     /// Split outputs land here (one buffer: one kernel argument), then are copied
     /// into the caller's layers.
     AlignedVector<float> aov_storage;
-    bool aov_paired = false; ///< the last dispatch stored its half layers paired (dispatch.hpp)
+    bool aov_grouped = false; ///< the last dispatch stored its layers grouped (dispatch.hpp)
     void prepare_layers(const Scene& scene, const ShadeOptions& o, int width, int height);
     void fill_layers(const Scene& scene, const ShadeOptions& o, const Image& out, std::vector<Layer>& aovs);
 
@@ -253,38 +253,70 @@ __attribute__((target("avx,f16c"))) void halves_to_floats_f16c(const std::uint16
 }
 #endif
 
-/// One group of a paired layer: 3 x kPairGroup halves to floats.
+/// One grouped group (dispatch.hpp): kGroup reds, greens and blues to interleaved RGB.
+void interleave_group(const float* src, float* dst) {
+    constexpr std::size_t g = detail::kGroup;
+    for (std::size_t i = 0; i < g; ++i) {
+        dst[3 * i] = src[i];
+        dst[3 * i + 1] = src[g + i];
+        dst[3 * i + 2] = src[2 * g + i];
+    }
+}
+
 #if defined(__x86_64__) && (defined(__GNUC__) || defined(__clang__))
-__attribute__((target("avx,f16c"))) void unpack_paired_f16c(const std::uint16_t* src, std::size_t src_step,
-                                                             float* dst, std::size_t groups) {
-    constexpr std::size_t g = 3 * detail::kPairGroup;
-    static_assert(g % 8 == 0, "a group is whole 8-half vectors");
-    for (std::size_t b = 0; b < groups; ++b, src += src_step, dst += g)
-        for (std::size_t i = 0; i < g; i += 8)
-            _mm256_storeu_ps(dst + i, _mm256_cvtph_ps(_mm_loadu_si128(reinterpret_cast<const __m128i*>(src + i))));
+/// The same with AVX-512: the kernel's interleave (deferred.cl cls_store_rgb), two
+/// two-source permutes a vector; halves converted on the way (F16C's AVX-512 form).
+__attribute__((target("avx512f"))) void unpack_grouped_avx512(const void* src, bool half, std::size_t step,
+                                                               float* dst, std::size_t groups) {
+    static_assert(detail::kGroup == 16, "a group is one 16-float vector a channel");
+    const __m512i a0 = _mm512_setr_epi32(0, 16, 0, 1, 17, 0, 2, 18, 0, 3, 19, 0, 4, 20, 0, 5);
+    const __m512i b0 = _mm512_setr_epi32(0, 1, 16, 3, 4, 17, 6, 7, 18, 9, 10, 19, 12, 13, 20, 15);
+    const __m512i a1 = _mm512_setr_epi32(21, 0, 6, 22, 0, 7, 23, 0, 8, 24, 0, 9, 25, 0, 10, 26);
+    const __m512i b1 = _mm512_setr_epi32(0, 21, 2, 3, 22, 5, 6, 23, 8, 9, 24, 11, 12, 25, 14, 15);
+    const __m512i a2 = _mm512_setr_epi32(0, 11, 27, 0, 12, 28, 0, 13, 29, 0, 14, 30, 0, 15, 31, 0);
+    const __m512i b2 = _mm512_setr_epi32(26, 1, 2, 27, 4, 5, 28, 7, 8, 29, 10, 11, 30, 13, 14, 31);
+    for (std::size_t b = 0; b < groups; ++b, dst += 48) {
+        __m512 r, g, bl;
+        if (half) { // (the masked form: GCC 12 warns of the plain one's undefined source)
+            const auto* h = static_cast<const std::uint16_t*>(src) + b * step;
+            r = _mm512_mask_cvtph_ps(_mm512_setzero_ps(), __mmask16(0xFFFF), _mm256_loadu_si256(reinterpret_cast<const __m256i*>(h)));
+            g = _mm512_mask_cvtph_ps(_mm512_setzero_ps(), __mmask16(0xFFFF), _mm256_loadu_si256(reinterpret_cast<const __m256i*>(h + 16)));
+            bl = _mm512_mask_cvtph_ps(_mm512_setzero_ps(), __mmask16(0xFFFF), _mm256_loadu_si256(reinterpret_cast<const __m256i*>(h + 32)));
+        } else {
+            const float* f = static_cast<const float*>(src) + b * step;
+            r = _mm512_loadu_ps(f);
+            g = _mm512_loadu_ps(f + 16);
+            bl = _mm512_loadu_ps(f + 32);
+        }
+        _mm512_storeu_ps(dst, _mm512_permutex2var_ps(_mm512_permutex2var_ps(r, a0, g), b0, bl));
+        _mm512_storeu_ps(dst + 16, _mm512_permutex2var_ps(_mm512_permutex2var_ps(r, a1, g), b1, bl));
+        _mm512_storeu_ps(dst + 32, _mm512_permutex2var_ps(_mm512_permutex2var_ps(r, a2, g), b2, bl));
+    }
 }
 #endif
 
 } // namespace
 
-void detail::unpack_paired_halves(const std::uint16_t* buffer, std::size_t stride, std::size_t layers, std::size_t k,
-                                  float* dst, std::size_t floats) {
-    constexpr std::size_t g = 3 * kPairGroup;
-    const std::size_t pair = k / 2, in_pair = 2 * pair + 1 < layers ? 2 : 1;
-    const std::uint16_t* src = buffer + 2 * pair * stride + (k % 2) * g;
-    const std::size_t groups = floats / g, step = g * in_pair;
+void detail::unpack_grouped_layer(const void* buffer, bool half, std::size_t stride, std::size_t layers,
+                                  std::size_t k, float* dst, std::size_t floats) {
+    constexpr std::size_t g = 3 * kGroup;
+    // Halves: layers paired (k's group after its partner's, or before); floats: a
+    // region a layer. `step` is the distance between a layer's groups, in elements.
+    const std::size_t pair = k / 2, in_pair = half && 2 * pair + 1 < layers ? 2 : 1;
+    const std::size_t first = half ? 2 * pair * stride + (k % 2) * g : k * stride, step = g * in_pair;
+    const std::size_t groups = floats / g; // floats: 3 x padded pixels, whole groups
+    const auto* h = static_cast<const std::uint16_t*>(buffer) + first;
+    const float* f = static_cast<const float*>(buffer) + first;
 #if defined(__x86_64__) && (defined(__GNUC__) || defined(__clang__))
-    static const bool f16c = __builtin_cpu_supports("f16c") && __builtin_cpu_supports("avx");
-    if (f16c) {
-        unpack_paired_f16c(src, step, dst, groups);
-        src += groups * step;
-        dst += groups * g;
-        if (floats % g != 0) halves_to_floats(src, dst, floats % g);
-        return;
-    }
+    static const bool avx512 = __builtin_cpu_supports("avx512f");
+    if (avx512) return unpack_grouped_avx512(half ? static_cast<const void*>(h) : f, half, step, dst, groups);
 #endif
-    for (std::size_t b = 0; b < groups; ++b) halves_to_floats(src + b * step, dst + b * g, g);
-    if (floats % g != 0) halves_to_floats(src + groups * step, dst + groups * g, floats % g);
+    float tmp[g];
+    for (std::size_t b = 0; b < groups; ++b, dst += g) {
+        if (half) halves_to_floats(h + b * step, tmp, g);
+        else std::copy_n(f + b * step, g, tmp);
+        interleave_group(tmp, dst);
+    }
 }
 
 void detail::halves_to_floats(const std::uint16_t* src, float* dst, std::size_t n, bool allow_f16c) {
@@ -311,9 +343,9 @@ void Engine::Impl::fill_layers(const Scene& scene, const ShadeOptions& o, const 
         l.image.origin_y = out.origin_y;
         l.image.display = out.display;
         if (aov_storage.empty()) continue;
-        if (o.aovs.half && aov_paired)
-            detail::unpack_paired_halves(reinterpret_cast<const std::uint16_t*>(aov_storage.data()), stride, names.size(),
-                                         k, l.image.rgb.data(), floats);
+        if (aov_grouped)
+            detail::unpack_grouped_layer(aov_storage.data(), o.aovs.half, stride, names.size(), k, l.image.rgb.data(),
+                                         floats);
         else if (o.aovs.half)
             detail::halves_to_floats(reinterpret_cast<const std::uint16_t*>(aov_storage.data()) + k * stride, l.image.rgb.data(),
                              floats);
@@ -341,7 +373,7 @@ ShadeStats Engine::shade(const GBuffer& gbuffer, const Scene& scene, Image& out,
         const std::size_t invalid =
             im.dispatcher.run(in, scene, options, out.rgb.data(), out.rgb.size(), st, alpha,
                               layers ? im.aov_storage.data() : nullptr, im.aov_storage.size() * sizeof(float),
-                              &im.aov_paired);
+                              &im.aov_grouped);
         im.fill_layers(scene, options, out, aovs);
         if (invalid > 0 && !options.mask_invalid) {
             std::string field, message;
@@ -381,7 +413,7 @@ ShadeStats Engine::shade(const EncodedGBuffer& gbuffer, const Scene& scene, Imag
         const std::size_t invalid =
             im.dispatcher.run(in, scene, options, out.rgb.data(), out.rgb.size(), st, alpha,
                               layers ? im.aov_storage.data() : nullptr, im.aov_storage.size() * sizeof(float),
-                              &im.aov_paired);
+                              &im.aov_grouped);
         im.fill_layers(scene, options, out, aovs);
         if (invalid > 0 && !options.mask_invalid)
             throw ValidationError(e.invalid_field, e.invalid_message);
