@@ -17,8 +17,10 @@
 // beside the floor's for the same files.
 // AOVs: kernel ms at 1080p, 8 point lights, beauty alone vs diffuse + specular + 8
 // per-light layers (goal: within 1.5x), the layers in float and in half
-// (AovRequest::half), beside a pure-store probe of the same bytes (StoreProbe) and the
-// floor it gives.
+// (AovRequest::half), beside a pure-store probe of the same bytes (StoreProbe) in
+// several layouts of the layers (a stream each, written layer by layer or group by
+// group; 5, 2 and 1 streams of layers blocked by group) and the floor each gives; kernel
+// time and PoCL's worker threads' CPU time a call.
 //
 //   bench_outputs [--quick] [--out DIR] [--aov-only | --aov-variants]
 // --aov-variants: the split-output kernel's variants side by side (aov_variant_table).
