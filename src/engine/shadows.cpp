@@ -62,6 +62,18 @@ struct Cell {
     int x0, y0, x1, y1;
     std::uint8_t value;
 };
+
+/// The fast grid's working lists (ShadowBuilder::Impl::refine_band), one per thread,
+/// kept across bands and builds.
+struct Scratch {
+    std::vector<Cell> cells, next;
+    std::vector<std::size_t> pending;       ///< the level's new corners: their points
+    std::vector<std::uint8_t*> pending_at;  ///< and their states
+    std::vector<std::uint8_t> top_lit;      ///< any_lit of the band's grid cells, in order
+    std::vector<std::uint8_t> inner;        ///< the states of the rows between its grid rows
+    std::vector<std::uint8_t*> rows;        ///< row y0 + r's states: rows[r]
+};
+
 /// Planes kept for reuse, in bytes of their bit-packed form (beyond this the least
 /// recently used go first): the planes of the last two builds, at least kMinBudget
 /// (16 planes at 1920 x 1080) and at most kMaxBudget (256 of them). A budget far
@@ -77,18 +89,25 @@ constexpr std::size_t kSpareBlocks = 4;
 /// The threads a build may use: the machine's cores.
 int hardware_threads() { return std::max(1, int(std::thread::hardware_concurrency())); }
 
+/// Runs f(row, worker) for rows [0, n) on up to `threads` threads (1: inline, nothing
+/// started); worker in [0, threads) names the thread running the row.
+template <class F>
+void parallel_rows_by(int n, int threads, F&& f) {
+    threads = std::max(1, std::min(threads, n));
+    std::atomic<int> next{0};
+    auto work = [&](int worker) {
+        for (int r = next++; r < n; r = next++) f(r, worker);
+    };
+    std::vector<std::thread> pool;
+    for (int t = 1; t < threads; ++t) pool.emplace_back(work, t);
+    work(0);
+    for (std::thread& t : pool) t.join();
+}
+
 /// Runs f(row) for rows [0, n) on up to `threads` threads (1: inline, nothing started).
 template <class F>
 void parallel_rows(int n, int threads, F&& f) {
-    threads = std::max(1, std::min(threads, n));
-    std::atomic<int> next{0};
-    auto work = [&] {
-        for (int r = next++; r < n; r = next++) f(r);
-    };
-    std::vector<std::thread> pool;
-    for (int t = 1; t < threads; ++t) pool.emplace_back(work);
-    work();
-    for (std::thread& t : pool) t.join();
+    parallel_rows_by(n, threads, [&](int r, int) { f(r); });
 }
 
 /// The low bits of eight state bytes as one byte, byte k to bit k: a multiply that
@@ -185,6 +204,7 @@ struct ShadowBuilder::Impl {
     std::vector<std::uint8_t> assembled;
     mutable std::vector<std::uint8_t> edges_; ///< compute_fast's states of the grid rows, per plane
     mutable std::vector<std::vector<Cell>> leaves_; ///< compute_fast's uniform cells, band by plane
+    mutable std::vector<Scratch> scratch_;          ///< compute_fast's working lists, one per thread
     std::vector<PlaneKey> slot_keys;
     std::uint64_t assembled_generation = ~std::uint64_t(0);
     std::size_t assembled_stride = 0;
@@ -498,9 +518,10 @@ struct ShadowBuilder::Impl {
         // rays, in columns of kBlock grid points (a packet's rays start close together:
         // coherent traversal).
         constexpr int kBlock = 8;
-        auto grid_rows = [&](int ky0, int ky1) {
-            std::vector<std::size_t> idx;
-            std::vector<std::uint8_t*> at;
+        if (scratch_.size() < std::size_t(threads)) scratch_.resize(std::size_t(threads));
+        auto grid_rows = [&](int ky0, int ky1, Scratch& scratch) {
+            std::vector<std::size_t>& idx = scratch.pending;
+            std::vector<std::uint8_t*>& at = scratch.pending_at;
             for (std::size_t q = 0; q < planes; ++q) {
                 for (int ky = ky0; ky < ky1; ++ky) init_row(edge(q, ky), gy(ky));
                 idx.clear();
@@ -528,12 +549,12 @@ struct ShadowBuilder::Impl {
         if (leaves.size() < std::size_t(gh - 1) * planes) leaves.resize(std::size_t(gh - 1) * planes);
         for (auto& l : leaves) l.clear();
         for (int parity = 0; parity < 2; ++parity)
-            parallel_rows((gh - parity) / 2, threads, [&](int b) {
+            parallel_rows_by((gh - parity) / 2, threads, [&](int b, int worker) {
                 const int ky = 2 * b + parity;
                 if (ky + 1 >= gh) return;
                 const int y0 = gy(ky), y1 = gy(ky + 1); // its grid rows
-                if (parity == 0) grid_rows(ky, ky + 3 == gh ? gh : ky + 2);
-                Scratch scratch;
+                Scratch& scratch = scratch_[std::size_t(worker)];
+                if (parity == 0) grid_rows(ky, ky + 3 == gh ? gh : ky + 2, scratch);
                 scratch.inner.resize(std::size_t(std::max(y1 - y0 - 1, 0)) * W);
                 scratch.rows.resize(std::size_t(y1 - y0 + 1));
                 // Whether each grid cell of the band owns a lit pixel: the same for every plane.
@@ -604,15 +625,6 @@ struct ShadowBuilder::Impl {
         if (i1 % 8) partial(8 * w1, i1);
     }
 
-    /// refine_band's working lists, kept across bands.
-    struct Scratch {
-        std::vector<Cell> cells, next;
-        std::vector<std::size_t> pending;       ///< the level's new corners: their points
-        std::vector<std::uint8_t*> pending_at;  ///< and their states
-        std::vector<std::uint8_t> top_lit;      ///< any_lit of the band's grid cells, in order
-        std::vector<std::uint8_t> inner;        ///< the states of the rows between its grid rows
-        std::vector<std::uint8_t*> rows;        ///< row y0 + r's states: rows[r]
-    };
 
     /// The quadtree refinement of grid cell row ky (compute_fast), breadth first so
     /// that each level's new corners are cast together in packets. Returns the rays
