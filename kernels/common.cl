@@ -120,9 +120,15 @@
 #ifndef AOV_HALF
 #define AOV_HALF 0
 #endif
-/* Streaming (non-temporal) stores of the output image in the flat dispatch. */
+/* Streaming (non-temporal) stores in the flat dispatch: NT_STORE for the split-output
+ * layers (aov.cl), NT_BEAUTY for the shaded image. The image is stored the ordinary way:
+ * with the 1080p throughput workload streaming its stores made the kernel slower (one
+ * PoCL thread: 3.9 against 3.1 ms at 1 light, 9.4 against 8.7 at 8; README, Throughput). */
 #ifndef NT_STORE
 #define NT_STORE 1
+#endif
+#ifndef NT_BEAUTY
+#define NT_BEAUTY 0
 #endif
 /* Culling tiles of TILE_W x TILE_H pixels, one work-group each: a work-group is
  * TILE_W / (VW * PIXVEC) x TILE_H work-items. */

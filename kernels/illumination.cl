@@ -212,14 +212,14 @@ CLS_INLINE void cls_add_positional(const cls_surface* s, __global const cls_pos_
                                    cls_sums* acc) {
     cls_vec3V D[PIXVEC];
     floatV d2[PIXVEC];
-    intV ordinary = cls_ordinary_d2((floatV)1.0f);
+    cls_odd_mask odd = CLS_NO_ODD;
     #pragma unroll
     for (int h = 0; h < PIXVEC; ++h) {
         D[h] = CLS_HILO_MINUS(l->sx, l->sy, l->sz, l->slx, l->sly, l->slz, s[h].p);
         d2[h] = cls_dot3(D[h], D[h]);
-        ordinary &= cls_ordinary_d2(d2[h]);
+        odd |= cls_odd_d2(d2[h]);
     }
-    if (ALL(ordinary)) {
+    if (cls_none_odd(odd)) {
         #pragma unroll
         for (int h = 0; h < PIXVEC; ++h) {
             floatV inv_d = cls_rsqrt_light(d2[h]);
