@@ -123,7 +123,7 @@
 /* Streaming (non-temporal) stores in the flat dispatch: NT_STORE for the split-output
  * layers (aov.cl), NT_BEAUTY for the shaded image. The image is stored the ordinary way:
  * with the 1080p throughput workload streaming its stores made the kernel slower (one
- * PoCL thread: 3.9 against 3.1 ms at 1 light, 9.4 against 8.7 at 8; README, Throughput). */
+ * PoCL thread: 4.87 against 4.37 ms at 1 light, 9.44 against 8.65 at 8; README, Throughput). */
 #ifndef NT_STORE
 #define NT_STORE 1
 #endif
