@@ -271,9 +271,16 @@ TEST_CASE("fast shadows differ from exact ones only within their stride of an ed
                 Light::area({-0.2, 2.5, 0.1}, {1.0, 0, 0}, {0, 0, -1.0}, {6, 6, 6}, 3)};
     // The whole plane, and the plane with holes of background (a disc, a diagonal
     // stripe, scattered single pixels) at an odd size: a cell's corners may then be
-    // unlit, or its lit pixels cut off from its corners.
-    for (bool holes : {false, true}) {
-        const int w = holes ? 83 : 80, h = holes ? 61 : 72;
+    // unlit, or its lit pixels cut off from its corners. And narrow planes: 5 pixels
+    // wide (a byte of the visibility bits spans rows of neighbouring bands, refined by
+    // different threads at once), 2 x 2 (one cell).
+    struct Size {
+        int w, h;
+        bool holes;
+    };
+    for (const Size& size : {Size{80, 72, false}, Size{83, 61, true}, Size{5, 257, false}, Size{2, 2, false}}) {
+        const int w = size.w, h = size.h;
+        const bool holes = size.holes;
         GBuffer g = plane_gbuffer(w, h, 2.0);
         if (holes)
             for (int y = 0; y < h; ++y)
@@ -287,13 +294,12 @@ TEST_CASE("fast shadows differ from exact ones only within their stride of an ed
         ShadeStats exact_st;
         const Image want = engine().shade(g, s, exact, &exact_st);
         for (int stride : {2, 3, 4, 8, 16, 33}) {
-            if (w < 60) continue;
             ShadeOptions fast;
             fast.shadows = ShadowMode::Fast;
             fast.shadow_stride = stride;
             ShadeStats st;
             const Image got = engine().shade(g, s, fast, &st);
-            CHECK(st.shadow_rays < exact_st.shadow_rays);
+            if (w * h > 4) CHECK(st.shadow_rays < exact_st.shadow_rays);
             // A pixel farther than stride * sqrt(2) from every pixel of another value
             // (and from the background) has the corners of its cell on its own side:
             // it is exact.
@@ -314,7 +320,7 @@ TEST_CASE("fast shadows differ from exact ones only within their stride of an ed
                         }
                     far_wrong += !edge;
                 }
-            INFO((holes ? "with background, " : "") << "stride " << stride << ": " << wrong << " pixels differ, "
+            INFO(w << " x " << h << (holes ? " with background, " : ", ") << "stride " << stride << ": " << wrong << " pixels differ, "
                                                     << st.shadow_rays << " rays (exact " << exact_st.shadow_rays << ")");
             CHECK(far_wrong == 0);
             // The background stays background, whatever the visibility next to it.

@@ -135,7 +135,7 @@ void pack_words(const std::uint8_t* in, std::size_t n, std::uint8_t* bits, std::
         std::memcpy(&bytes, in + 8 * w, 8);
         bits[w] = pack8(bytes);
     }
-    if (full < w1 && 8 * full < n) { // the last, partial word
+    if (full < w1 && full >= w0 && 8 * full < n) { // the last, partial word
         std::uint64_t bytes = 0;
         std::memcpy(&bytes, in + 8 * full, n - 8 * full);
         bits[full] = pack8(bytes);
@@ -769,15 +769,15 @@ struct ShadowBuilder::Impl {
         kept.push_back({k, generation, block, offset, bytes});
     }
 
-    /// A block of at least `bytes`, recycled where one is spare.
+    /// A block of at least `bytes`: the smallest spare one that fits, else a new one.
     std::shared_ptr<PlaneBlock> block_of(std::size_t bytes) {
+        std::size_t best = spare.size();
         for (std::size_t i = 0; i < spare.size(); ++i)
-            if (spare[i]->size() >= bytes) {
-                std::shared_ptr<PlaneBlock> b = std::move(spare[i]);
-                spare.erase(spare.begin() + std::ptrdiff_t(i));
-                return b;
-            }
-        return std::make_shared<PlaneBlock>(bytes);
+            if (spare[i]->size() >= bytes && (best == spare.size() || spare[i]->size() < spare[best]->size())) best = i;
+        if (best == spare.size()) return std::make_shared<PlaneBlock>(bytes);
+        std::shared_ptr<PlaneBlock> b = std::move(spare[best]);
+        spare.erase(spare.begin() + std::ptrdiff_t(best));
+        return b;
     }
 };
 
