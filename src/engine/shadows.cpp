@@ -202,9 +202,9 @@ struct ShadowBuilder::Impl {
 
     // The assembled input: slot i holds the plane of slot_keys[i], a bit per point.
     std::vector<std::uint8_t> assembled;
-    mutable std::vector<std::uint8_t> edges_; ///< compute_fast's states of the grid rows, per plane
-    mutable std::vector<std::vector<Cell>> leaves_; ///< compute_fast's uniform cells, band by plane
-    mutable std::vector<Scratch> scratch_;          ///< compute_fast's working lists, one per thread
+    std::vector<std::uint8_t> edges_; ///< compute_fast's states of the grid rows, per plane
+    std::vector<std::vector<Cell>> leaves_; ///< compute_fast's uniform cells, band by plane
+    std::vector<Scratch> scratch_;          ///< compute_fast's working lists, one per thread
     std::vector<PlaneKey> slot_keys;
     std::uint64_t assembled_generation = ~std::uint64_t(0);
     std::size_t assembled_stride = 0;
@@ -493,7 +493,7 @@ struct ShadowBuilder::Impl {
     /// wanted, and each band decides its splits from its own corners' rays. Writes the
     /// planes of ts into bits (a bit per point); returns the rays cast.
     std::size_t compute_fast(const std::vector<const ShadowTarget*>& ts, int s, const std::vector<std::uint8_t*>& bits,
-                             int threads) const {
+                             int threads) {
         const std::size_t planes = ts.size(), n = std::size_t(width) * std::size_t(height);
         const std::size_t W = std::size_t(width);
         std::atomic<std::size_t> rays{0};
