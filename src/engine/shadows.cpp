@@ -16,20 +16,23 @@
 #include <atomic>
 #include <chrono>
 #include <cmath>
+#include <condition_variable>
 #include <cstdlib>
 #include <cstring>
+#include <exception>
+#include <functional>
 #include <limits>
 #include <list>
 #include <map>
 #include <memory>
+#include <mutex>
 #include <new>
+#include <thread>
+#include <tuple>
 
 #if defined(__SSE2__)
 #include <emmintrin.h>
 #endif
-#include <thread>
-#include <tuple>
-
 
 #include <glm/geometric.hpp>
 
@@ -89,26 +92,91 @@ constexpr std::size_t kSpareBlocks = 4;
 /// The threads a build may use: the machine's cores.
 int hardware_threads() { return std::max(1, int(std::thread::hardware_concurrency())); }
 
-/// Runs f(row, worker) for rows [0, n) on up to `threads` threads (1: inline, nothing
-/// started); worker in [0, threads) names the thread running the row.
-template <class F>
-void parallel_rows_by(int n, int threads, F&& f) {
-    threads = std::max(1, std::min(threads, n));
-    std::atomic<int> next{0};
-    auto work = [&](int worker) {
-        for (int r = next++; r < n; r = next++) f(r, worker);
-    };
-    std::vector<std::thread> pool;
-    for (int t = 1; t < threads; ++t) pool.emplace_back(work, t);
-    work(0);
-    for (std::thread& t : pool) t.join();
-}
+/// Threads kept from build to build (starting one took about 0.2 ms in a VM here, 2%
+/// of a fast build): run(n, threads, f) runs f(row, worker) for rows [0, n) on up to
+/// `threads` threads, the caller's among them (worker 0; 1 thread: inline, nothing
+/// woken), rows shared out as they come; worker in [0, threads) names the thread
+/// running the row. The first exception a row throws is rethrown, once every row has
+/// run or been given up.
+class Workers {
+public:
+    Workers() = default;
+    Workers(const Workers&) = delete;
+    Workers& operator=(const Workers&) = delete;
+    ~Workers() {
+        {
+            std::lock_guard<std::mutex> lock(mutex_);
+            stop_ = true;
+        }
+        wake_.notify_all();
+        for (std::thread& t : pool_) t.join();
+    }
 
-/// Runs f(row) for rows [0, n) on up to `threads` threads (1: inline, nothing started).
-template <class F>
-void parallel_rows(int n, int threads, F&& f) {
-    parallel_rows_by(n, threads, [&](int r, int) { f(r); });
-}
+    template <class F>
+    void run(int n, int threads, F&& f) {
+        threads = std::max(1, std::min(threads, n));
+        if (threads == 1) {
+            for (int r = 0; r < n; ++r) f(r, 0);
+            return;
+        }
+        std::atomic<int> next{0};
+        std::atomic<bool> failed{false};
+        std::exception_ptr error;
+        std::mutex error_mutex;
+        const std::function<void(int)> work = [&](int worker) {
+            try {
+                for (int r = next++; r < n && !failed.load(std::memory_order_relaxed); r = next++) f(r, worker);
+            } catch (...) {
+                std::lock_guard<std::mutex> lock(error_mutex);
+                if (!error) error = std::current_exception();
+                failed = true;
+            }
+        };
+        while (int(pool_.size()) < threads - 1) {
+            const int index = int(pool_.size()) + 1;
+            pool_.emplace_back([this, index] { serve(index); });
+        }
+        {
+            std::lock_guard<std::mutex> lock(mutex_);
+            job_ = &work;
+            helpers_ = threads - 1;
+            running_ = threads - 1;
+            ++round_;
+        }
+        wake_.notify_all();
+        work(0);
+        {
+            std::unique_lock<std::mutex> lock(mutex_);
+            done_.wait(lock, [&] { return running_ == 0; });
+            job_ = nullptr;
+        }
+        if (error) std::rethrow_exception(error);
+    }
+
+private:
+    void serve(int index) {
+        std::uint64_t seen = 0;
+        std::unique_lock<std::mutex> lock(mutex_);
+        for (;;) {
+            wake_.wait(lock, [&] { return stop_ || (round_ != seen && index <= helpers_); });
+            if (stop_) return;
+            seen = round_;
+            const std::function<void(int)>* job = job_;
+            lock.unlock();
+            (*job)(index);
+            lock.lock();
+            if (--running_ == 0) done_.notify_one();
+        }
+    }
+
+    std::vector<std::thread> pool_;
+    std::mutex mutex_;
+    std::condition_variable wake_, done_;
+    const std::function<void(int)>* job_ = nullptr;
+    std::uint64_t round_ = 0;
+    int helpers_ = 0, running_ = 0;
+    bool stop_ = false;
+};
 
 /// The low bits of eight state bytes as one byte, byte k to bit k: a multiply that
 /// gathers them (the plane the kernel reads: a bit per point, 1 visible; docs/model.md
@@ -206,6 +274,7 @@ struct ShadowBuilder::Impl {
     std::vector<std::vector<Cell>> leaves_; ///< compute_fast's uniform cells, band by plane
     std::vector<Scratch> scratch_;          ///< compute_fast's working lists, one per thread
     std::vector<PlaneKey> slot_keys;
+    Workers workers_; ///< the builds' threads besides the caller's
     std::uint64_t assembled_generation = ~std::uint64_t(0);
     std::size_t assembled_stride = 0;
 
@@ -448,13 +517,13 @@ struct ShadowBuilder::Impl {
 
     /// One plane, a ray per lit point (the exact mode, and any one-row dispatch), into
     /// bits: chunks of whole bytes, so threads never share one.
-    std::size_t compute(const ShadowTarget& t, std::uint8_t* bits, int threads) const {
+    std::size_t compute(const ShadowTarget& t, std::uint8_t* bits, int threads) {
         const std::size_t n = std::size_t(width) * std::size_t(height);
         std::atomic<std::size_t> rays{0};
         const bool skip = normals;
         constexpr std::size_t kChunk = 4096;
         const int chunks = int((n + kChunk - 1) / kChunk);
-        parallel_rows(chunks, threads, [&](int c) {
+        workers_.run(chunks, threads, [&](int c, int) {
             std::vector<std::size_t> idx;
             std::uint8_t state[kChunk];
             std::uint8_t hit[kChunk];
@@ -491,10 +560,10 @@ struct ShadowBuilder::Impl {
     /// first, then the odd ones, and the grid rows are filled and packed after both.
     /// Every order gives the same planes: a point is cast once, when it is first
     /// wanted, and each band decides its splits from its own corners' rays. Writes the
-    /// planes of ts into bits (a bit per point); returns the rays cast.
+    /// planes of ts into bits and into copies (a bit per point); returns the rays cast.
     std::size_t compute_fast(const std::vector<const ShadowTarget*>& ts, int s, const std::vector<std::uint8_t*>& bits,
-                             int threads) {
-        const std::size_t planes = ts.size(), n = std::size_t(width) * std::size_t(height);
+                             const std::vector<std::uint8_t*>& copies, int threads) {
+        const std::size_t planes = ts.size();
         const std::size_t W = std::size_t(width);
         std::atomic<std::size_t> rays{0};
         const int gw = (width - 1 + s - 1) / s + 1, gh = (height - 1 + s - 1) / s + 1;
@@ -513,7 +582,7 @@ struct ShadowBuilder::Impl {
         // band is refined, filled and packed (in cache throughout).
         if (edges_.size() < planes * std::size_t(gh) * W) edges_.resize(planes * std::size_t(gh) * W);
         auto edge = [&](std::size_t q, int ky) { return edges_.data() + (q * std::size_t(gh) + std::size_t(ky)) * W; };
-        for (std::uint8_t* b : bits) std::memset(b, 0, (n + 7) / 8); // pack_rows ORs shared bytes in
+        for (std::size_t q = 0; q < planes; ++q) zero_shared(bits[q]), zero_shared(copies[q]);
         // Grid rows [ky0, ky1) of every plane: their states, then their grid points'
         // rays, in columns of kBlock grid points (a packet's rays start close together:
         // coherent traversal).
@@ -539,53 +608,85 @@ struct ShadowBuilder::Impl {
                 rays += idx.size();
             }
         };
-        // The bands; a band's grid rows are shared with its neighbours (their
-        // midpoints), so the even bands are refined first, then the odd ones, and the
-        // grid rows are filled and packed last. An even band casts its grid rows' rays
-        // first (every grid row is an even band's; the last may be left over: the last
-        // even band's then), just before it refines, while their points are in cache.
+        // The bands. A band's grid rows are shared with its neighbours (their midpoints),
+        // so an odd band is refined only once the even bands on either side are done,
+        // and a grid row is filled and packed once every band it borders is. An even
+        // band casts its grid rows' rays first (every grid row is an even band's; the
+        // last may be left over: the last even band's then), just before it refines,
+        // while their points are in cache. The bands go out in one pass, in the order
+        // E0 E2 E4 O1 E6 O3 E8 O5 ...: an odd band comes two even bands after those it
+        // waits for, which are done by then but for a rare straggler.
         // leaves[band * planes + q]: plane q's uniform cells of that band.
         std::vector<std::vector<Cell>>& leaves = leaves_; // kept across builds: no allocation once grown
-        if (leaves.size() < std::size_t(gh - 1) * planes) leaves.resize(std::size_t(gh - 1) * planes);
+        const int bands = gh - 1;
+        if (leaves.size() < std::size_t(bands) * planes) leaves.resize(std::size_t(bands) * planes);
         for (auto& l : leaves) l.clear();
-        for (int parity = 0; parity < 2; ++parity)
-            parallel_rows_by((gh - parity) / 2, threads, [&](int b, int worker) {
-                const int ky = 2 * b + parity;
-                if (ky + 1 >= gh) return;
-                const int y0 = gy(ky), y1 = gy(ky + 1); // its grid rows
-                Scratch& scratch = scratch_[std::size_t(worker)];
-                if (parity == 0) grid_rows(ky, ky + 3 == gh ? gh : ky + 2, scratch);
-                scratch.inner.resize(std::size_t(std::max(y1 - y0 - 1, 0)) * W);
-                scratch.rows.resize(std::size_t(y1 - y0 + 1));
-                // Whether each grid cell of the band owns a lit pixel: the same for every plane.
-                scratch.top_lit.resize(std::size_t(gw - 1));
-                for (int kx = 0; kx + 1 < gw; ++kx)
-                    scratch.top_lit[std::size_t(kx)] = any_lit(Cell{gx(kx), y0, gx(kx + 1), y1, 0});
-                for (std::size_t q = 0; q < planes; ++q) {
-                    std::vector<Cell>& lv = leaves[std::size_t(ky) * planes + q];
-                    std::uint8_t** rows = scratch.rows.data(); // rows[y - y0]: row y's states
-                    rows[0] = edge(q, ky);
-                    rows[y1 - y0] = edge(q, ky + 1);
-                    for (int y = y0 + 1; y < y1; ++y) {
-                        rows[y - y0] = scratch.inner.data() + std::size_t(y - y0 - 1) * W;
-                        init_row(rows[y - y0], y);
-                    }
-                    rays += refine_band(*ts[q], gw, ky, gx, gy, rows, lv, scratch);
-                    fill(lv, rows, y0, y0 + 1, y1);
-                    if (y1 > y0 + 1) pack_rows(rows[1], y0 + 1, y1, bits[q]);
-                }
-            });
-        // The grid rows, final now: each takes the uniform cells of the band that owns
-        // it (the band below; the last row, the last band).
-        parallel_rows(gh, threads, [&](int ky) {
+        std::vector<int> order;
+        order.reserve(std::size_t(std::max(bands, 0)));
+        for (int e = 0, o = 1; e < bands || o < bands;) { // e, o: the next even and odd band
+            if (o < bands && (e > o + 3 || e >= bands)) order.push_back(o), o += 2;
+            else order.push_back(e), e += 2;
+        }
+        std::unique_ptr<std::atomic<int>[]> band_done(new std::atomic<int>[std::size_t(std::max(bands, 1))]);
+        std::unique_ptr<std::atomic<int>[]> row_done(new std::atomic<int>[std::size_t(gh)]);
+        for (int b = 0; b < bands; ++b) band_done[std::size_t(b)].store(0, std::memory_order_relaxed);
+        for (int ky = 0; ky < gh; ++ky) row_done[std::size_t(ky)].store(0, std::memory_order_relaxed);
+        auto wait_for = [&](int b) {
+            if (b < 0 || b >= bands) return;
+            while (!band_done[std::size_t(b)].load(std::memory_order_acquire)) std::this_thread::yield();
+        };
+        // Grid row ky, final once every band it borders is done: it takes the uniform
+        // cells of the band that owns it (the band below; the last row, the last band).
+        auto finish_row = [&](int ky) {
             const int y = gy(ky), band = ky + 1 < gh ? ky : ky - 1;
             for (std::size_t q = 0; q < planes; ++q) {
                 std::uint8_t* row = edge(q, ky);
                 if (band >= 0) fill(leaves[std::size_t(band) * planes + q], &row, y, y, y + 1);
-                pack_rows(row, y, y + 1, bits[q]);
+                pack_rows(row, y, y + 1, bits[q], copies[q]);
             }
+        };
+        auto bordered = [&](int ky) { return (ky > 0 ? 1 : 0) + (ky + 1 < gh ? 1 : 0); }; // bands row ky borders
+        workers_.run(bands, threads, [&](int k, int worker) {
+            const int ky = order[std::size_t(k)];
+            const int y0 = gy(ky), y1 = gy(ky + 1); // its grid rows
+            Scratch& scratch = scratch_[std::size_t(worker)];
+            if (ky % 2 == 0) grid_rows(ky, ky + 3 == gh ? gh : ky + 2, scratch);
+            else wait_for(ky - 1), wait_for(ky + 1);
+            scratch.inner.resize(std::size_t(std::max(y1 - y0 - 1, 0)) * W);
+            scratch.rows.resize(std::size_t(y1 - y0 + 1));
+            // Whether each grid cell of the band owns a lit pixel: the same for every plane.
+            scratch.top_lit.resize(std::size_t(gw - 1));
+            for (int kx = 0; kx + 1 < gw; ++kx)
+                scratch.top_lit[std::size_t(kx)] = any_lit(Cell{gx(kx), y0, gx(kx + 1), y1, 0});
+            for (std::size_t q = 0; q < planes; ++q) {
+                std::vector<Cell>& lv = leaves[std::size_t(ky) * planes + q];
+                std::uint8_t** rows = scratch.rows.data(); // rows[y - y0]: row y's states
+                rows[0] = edge(q, ky);
+                rows[y1 - y0] = edge(q, ky + 1);
+                for (int y = y0 + 1; y < y1; ++y) {
+                    rows[y - y0] = scratch.inner.data() + std::size_t(y - y0 - 1) * W;
+                    init_row(rows[y - y0], y);
+                }
+                rays += refine_band(*ts[q], gw, ky, gx, gy, rows, lv, scratch);
+                fill(lv, rows, y0, y0 + 1, y1);
+                if (y1 > y0 + 1) pack_rows(rows[1], y0 + 1, y1, bits[q], copies[q]);
+            }
+            band_done[std::size_t(ky)].store(1, std::memory_order_release);
+            for (int r = ky; r <= ky + 1; ++r)
+                if (row_done[std::size_t(r)].fetch_add(1, std::memory_order_acq_rel) + 1 == bordered(r)) finish_row(r);
         });
         return rays;
+    }
+
+    /// Zeroes the bytes of a plane's bits that pack_rows ORs into: those shared by two
+    /// rows (widths not a multiple of 8), and a last, partial one. pack_rows writes every
+    /// other byte whole.
+    void zero_shared(std::uint8_t* bits) const {
+        const std::size_t W = std::size_t(width), n = W * std::size_t(height);
+        if (W % 8)
+            for (std::size_t i = W; i < n; i += W)
+                if (i % 8) bits[i / 8] = 0;
+        if (n % 8) bits[n / 8] = 0;
     }
 
     /// Fills the uniform cells `leaves` into rows [r0, r1), row y's states at
@@ -607,21 +708,25 @@ struct ShadowBuilder::Impl {
     }
 
     /// Packs the states of rows [y0, y1) (contiguous, from `states`) into their bits
-    /// (pack8); a byte shared with other rows (widths not a multiple of 8) is ORed in
-    /// atomically, so bands packed at the same time never lose each other's bits (bits
-    /// starts zeroed).
-    void pack_rows(const std::uint8_t* states, int y0, int y1, std::uint8_t* bits) const {
+    /// (pack8), in bits and in copy; a byte shared with other rows (widths not a
+    /// multiple of 8) is ORed in atomically, so bands packed at the same time never lose
+    /// each other's bits (zero_shared zeroed those bytes).
+    void pack_rows(const std::uint8_t* states, int y0, int y1, std::uint8_t* bits, std::uint8_t* copy) const {
         if (y1 <= y0) return;
         const std::size_t i0 = std::size_t(y0) * std::size_t(width), i1 = std::size_t(y1) * std::size_t(width);
         auto partial = [&](std::size_t a, std::size_t b) { // points [a, b) within one byte
             std::uint8_t v = 0;
             for (std::size_t i = a; i < b; ++i) v = std::uint8_t(v | ((states[i - i0] & 1u) << (i % 8)));
-            if (v) __atomic_fetch_or(bits + a / 8, v, __ATOMIC_RELAXED);
+            if (v) {
+                __atomic_fetch_or(bits + a / 8, v, __ATOMIC_RELAXED);
+                __atomic_fetch_or(copy + a / 8, v, __ATOMIC_RELAXED);
+            }
         };
         const std::size_t w0 = (i0 + 7) / 8, w1 = i1 / 8; // the whole bytes
         if (w0 > w1) return partial(i0, i1);                // all in one byte
         if (i0 % 8) partial(i0, 8 * w0);
         pack_words(states + (8 * w0 - i0), 8 * (w1 - w0), bits + w0, 0, w1 - w0);
+        std::memcpy(copy + w0, bits + w0, w1 - w0);
         if (i1 % 8) partial(8 * w1, i1);
     }
 
@@ -702,6 +807,9 @@ struct ShadowBuilder::Impl {
                     want(c.x1, ym);
                 }
                 if (w > 1 && h > 1) want(xm, ym);
+                // Its halves or quarters are single pixels, every pixel they own a corner
+                // now queued: nothing of them to test or fill.
+                if (w <= 2 && h <= 2) continue;
                 if (w > 1 && h > 1) {
                     next.push_back(Cell{c.x0, c.y0, xm, ym, 0});
                     next.push_back(Cell{xm, c.y0, c.x1, ym, 0});
@@ -822,8 +930,8 @@ const std::uint8_t* ShadowBuilder::build(const std::vector<Mesh>& occluders, con
         std::memset(dst + words, 0xff, stride - words); // past the points: visible
     }
     const int threads = hardware_threads();
-    // The planes cast now, one block (compute and compute_fast write every byte), then
-    // copied into their slots.
+    // The planes cast now, one block (compute and compute_fast write every byte), and
+    // their slots (compute_fast writes both as it goes; compute's are copied after).
     const std::shared_ptr<PlaneBlock> block = todo.empty() ? nullptr : im.block_of(todo.size() * words);
     std::vector<std::uint8_t*> packed(todo.size());
     for (std::size_t q = 0; q < todo.size(); ++q) packed[q] = block->data() + q * words;
@@ -831,7 +939,9 @@ const std::uint8_t* ShadowBuilder::build(const std::vector<Mesh>& occluders, con
         // The fast grid: every plane together, band by band (Impl::compute_fast).
         std::vector<const ShadowTarget*> ts;
         for (std::size_t j : todo) ts.push_back(&targets[j]);
-        if (!todo.empty()) rays += im.compute_fast(ts, o.shadow_stride, packed, threads);
+        std::vector<std::uint8_t*> slots;
+        for (std::size_t j : todo) slots.push_back(im.assembled.data() + j * stride);
+        if (!todo.empty()) rays += im.compute_fast(ts, o.shadow_stride, packed, slots, threads);
     } else {
         // A ray per point: planes in whole rounds of the threads, one per thread at a
         // time (each cast by one thread, nothing to synchronise within it); the rest:
@@ -840,10 +950,10 @@ const std::uint8_t* ShadowBuilder::build(const std::vector<Mesh>& occluders, con
         auto one = [&](std::size_t q, int plane_threads) {
             rays += im.compute(targets[todo[q]], packed[q], plane_threads);
         };
-        parallel_rows(int(whole), threads, [&](int q) { one(std::size_t(q), 1); });
+        im.workers_.run(int(whole), threads, [&](int q, int) { one(std::size_t(q), 1); });
         for (std::size_t q = whole; q < todo.size(); ++q) one(q, threads);
+        for (std::size_t q = 0; q < todo.size(); ++q) std::memcpy(im.assembled.data() + todo[q] * stride, packed[q], words);
     }
-    for (std::size_t q = 0; q < todo.size(); ++q) std::memcpy(im.assembled.data() + todo[q] * stride, packed[q], words);
     const std::size_t budget = std::clamp(2 * targets.size() * words, kMinBudget, kMaxBudget);
     for (std::size_t q = 0; q < todo.size(); ++q) im.keep(keys[todo[q]], block, q * words, words, budget);
     built = todo.size();
