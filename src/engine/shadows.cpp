@@ -180,8 +180,8 @@ private:
 
 /// The low bits of eight state bytes as one byte, byte k to bit k: a multiply that
 /// gathers them (the plane the kernel reads: a bit per point, 1 visible; docs/model.md
-/// section 7). Of the build's states, kVisible (and kUnknown: an unlit pixel) packs to
-/// 1, kHidden and kIdle to 0.
+/// section 7). Of the build's states, kVisible and kUnknown (an unlit pixel, or one of
+/// a visible uniform cell) pack to 1, kHidden and kIdle to 0.
 inline std::uint8_t pack8(std::uint64_t bytes) {
     return std::uint8_t(((bytes & 0x0101010101010101ull) * 0x0102040810204080ull) >> 56);
 }
@@ -271,7 +271,7 @@ struct ShadowBuilder::Impl {
     // The assembled input: slot i holds the plane of slot_keys[i], a bit per point.
     std::vector<std::uint8_t> assembled;
     std::vector<std::uint8_t> edges_; ///< compute_fast's states of the grid rows, per plane
-    std::vector<std::vector<Cell>> leaves_; ///< compute_fast's uniform cells, band by plane
+    std::vector<std::vector<Cell>> leaves_; ///< compute_fast's hidden and idle uniform cells, band by plane
     std::vector<Scratch> scratch_;          ///< compute_fast's working lists, one per thread
     std::vector<PlaneKey> slot_keys;
     Workers workers_; ///< the builds' threads besides the caller's
@@ -571,12 +571,11 @@ struct ShadowBuilder::Impl {
         auto gy = [&](int k) { return std::min(k * s, height - 1); };
         const bool skip = normals;
         const std::uint8_t* const lit_of = lit.data();
-        // States of row y: every lit pixel starts unknown, every other one visible (it
-        // gets no ray).
-        auto init_row = [&](std::uint8_t* __restrict dst, int y) {
-            const std::uint8_t* __restrict l = lit_of + std::size_t(y) * W;
-            for (std::size_t x = 0; x < W; ++x) dst[x] = l[x] ? kUnknown : kVisible;
-        };
+        // States of row y: every pixel starts unknown. An unknown pixel packs visible,
+        // and those left unknown are the visible ones: unlit pixels (a corner among them
+        // is settled visible, with no ray) and the pixels of visible uniform cells, which
+        // are therefore never filled.
+        auto init_row = [&](std::uint8_t* dst, int) { std::memset(dst, kUnknown, W); };
         // The states: the grid rows', per plane, for the whole build (edge(q, ky)); the
         // rows between two grid rows are a band's, in a buffer of its thread while the
         // band is refined, filled and packed (in cache throughout).
@@ -591,6 +590,14 @@ struct ShadowBuilder::Impl {
         auto grid_rows = [&](int ky0, int ky1, Scratch& scratch) {
             std::vector<std::size_t>& idx = scratch.pending;
             std::vector<std::uint8_t*>& at = scratch.pending_at;
+            // Their points, from memory once (every plane reads them; the first would
+            // wait on each in turn). A point's 24 bytes can straddle two lines.
+            for (int ky = ky0; ky < ky1; ++ky)
+                for (int kx = 0; kx < gw; ++kx) {
+                    const float* r = pn.data() + 6 * (std::size_t(gy(ky)) * W + std::size_t(gx(kx)));
+                    __builtin_prefetch(r);
+                    __builtin_prefetch(r + 5);
+                }
             for (std::size_t q = 0; q < planes; ++q) {
                 for (int ky = ky0; ky < ky1; ++ky) init_row(edge(q, ky), gy(ky));
                 idx.clear();
@@ -616,7 +623,7 @@ struct ShadowBuilder::Impl {
         // while their points are in cache. The bands go out in one pass, in the order
         // E0 E2 E4 O1 E6 O3 E8 O5 ...: an odd band comes two even bands after those it
         // waits for, which are done by then but for a rare straggler.
-        // leaves[band * planes + q]: plane q's uniform cells of that band.
+        // leaves[band * planes + q]: plane q's hidden and idle uniform cells of that band.
         std::vector<std::vector<Cell>>& leaves = leaves_; // kept across builds: no allocation once grown
         const int bands = gh - 1;
         if (leaves.size() < std::size_t(bands) * planes) leaves.resize(std::size_t(bands) * planes);
@@ -689,9 +696,10 @@ struct ShadowBuilder::Impl {
         if (n % 8) bits[n / 8] = 0;
     }
 
-    /// Fills the uniform cells `leaves` into rows [r0, r1), row y's states at
-    /// rows[y - y0]: each cell's value goes to the pixels it owns (its half-open
-    /// rectangle, and the image's last row and column) that are still unknown.
+    /// Fills the uniform cells `leaves` (hidden or idle ones: unknown pixels pack
+    /// visible) into rows [r0, r1), row y's states at rows[y - y0]: each cell's value
+    /// goes to the lit pixels it owns (its half-open rectangle, and the image's last row
+    /// and column) that are still unknown.
     void fill(const std::vector<Cell>& leaves, std::uint8_t* const* rows, int y0, int r0, int r1) const {
         for (const Cell& c : leaves) {
             const int xe = c.x1 == width - 1 ? width : c.x1;
@@ -699,9 +707,10 @@ struct ShadowBuilder::Impl {
             const std::uint8_t v = c.value;
             for (int y = ya; y < yb; ++y) {
                 std::uint8_t* __restrict row = rows[y - y0];
+                const std::uint8_t* __restrict l = lit.data() + std::size_t(y) * std::size_t(width);
                 for (int x = c.x0; x < xe; ++x) {
-                    const std::uint8_t m = std::uint8_t(-std::uint8_t(row[x] == kUnknown)); // 0xff where unknown
-                    row[x] = std::uint8_t((row[x] & ~m) | (v & m));
+                    const std::uint8_t m = std::uint8_t(-std::uint8_t((row[x] == kUnknown) & (l[x] != 0)));
+                    row[x] = std::uint8_t((row[x] & ~m) | (v & m)); // v where unknown and lit
                 }
             }
         }
@@ -733,7 +742,7 @@ struct ShadowBuilder::Impl {
 
     /// The quadtree refinement of grid cell row ky (compute_fast), breadth first so
     /// that each level's new corners are cast together in packets. Returns the rays
-    /// cast; the uniform cells go to `leaves`.
+    /// cast; the hidden and idle uniform cells go to `leaves` (fill).
     template <class GX, class GY>
     std::size_t refine_band(const ShadowTarget& t, int gw, int ky, const GX& gx, const GY& gy,
                             std::uint8_t* const* rows, std::vector<Cell>& leaves, Scratch& scratch) const {
@@ -757,6 +766,7 @@ struct ShadowBuilder::Impl {
                 pending.push_back(i);
                 pending_at.push_back(&st);
                 __builtin_prefetch(pn.data() + 6 * i); // its point: read when the level's rays are cast
+                __builtin_prefetch(pn.data() + 6 * i + 5); // (its 24 bytes can straddle two lines)
             }
         };
         for (bool top = true; !cells.empty(); top = false) {
@@ -784,6 +794,7 @@ struct ShadowBuilder::Impl {
                 if (nlit > 0) {
                     const std::uint8_t v = l00 ? s00 : l10 ? s10 : l01 ? s01 : s11;
                     if ((!l00 || s00 == v) && (!l10 || s10 == v) && (!l01 || s01 == v) && (!l11 || s11 == v)) {
+                        if (v == kVisible) continue; // its unknown pixels pack visible: nothing to fill
                         c.value = v;
                         // A run along the row: the fill's loops get long.
                         Cell* last = leaves.empty() ? nullptr : &leaves.back();
