@@ -23,18 +23,6 @@ namespace {
 
 constexpr int W = 1920, H = 1080;
 
-Scene eight_lights(double jitter) {
-    Scene s = default_scene();
-    s.lights.clear();
-    s.fog = Fog{};
-    for (int k = 0; k < 8; ++k) {
-        const double a = 6.2831853071795862 * k / 8 + 0.3;
-        const dvec3 p(2.8 * std::cos(a), 2.2 + 0.6 * std::sin(3 * a) + jitter, 2.8 * std::sin(a));
-        s.lights.push_back(Light::point(p, dvec3(1.2 + 0.1 * k, 1.1, 1.0 - 0.05 * k)));
-    }
-    return s;
-}
-
 struct Row {
     std::string mode;
     int stride = 0;
@@ -65,7 +53,7 @@ int main(int argc, char** argv) {
         o.shadows = m;
         o.shadow_stride = std::max(stride, 2);
         o.frame_id = 1; // the one G-buffer of this bench
-        Scene base = eight_lights(0);
+        Scene base = default_scene_eight_lights(0);
         if (!shadows)
             for (Light& l : base.lights) l.shadows = false;
         ShadeStats st;
@@ -77,7 +65,7 @@ int main(int argc, char** argv) {
             kernel.push_back(st.kernel_ms);
             reuse.push_back(st.shadow_ms);
             if (!shadows) continue;
-            Scene moved = eight_lights(1e-7 * (rep + 1)); // every light moved: every plane rebuilt
+            Scene moved = default_scene_eight_lights(1e-7 * (rep + 1)); // every light moved: every plane rebuilt
             Image tmp(W, H);
             const ShadeStats sb = engine.shade(g, moved, tmp, o);
             build.push_back(sb.shadow_ms);
@@ -123,7 +111,7 @@ int main(int argc, char** argv) {
     {
         ShadeOptions o;
         o.shadows = ShadowMode::Fast;
-        Scene base = eight_lights(0);
+        Scene base = default_scene_eight_lights(0);
         engine.shade(g, base, fast, o);
         std::vector<double> v;
         for (int rep = 0; rep < args.reps; ++rep) v.push_back(engine.shade(g, base, fast, o).shadow_ms);

@@ -28,6 +28,7 @@
 #include <omp.h>
 #endif
 
+#include <clshade/defaults.hpp>
 #include <clshade/engine.hpp>
 #include <clshade/gbuffer.hpp>
 #include <clshade/image.hpp>
@@ -82,6 +83,22 @@ inline Args parse_args(int argc, char** argv) {
 /// Sets variables that must be in place before OpenMP or PoCL start: OpenMP threads
 /// sleep when idle, so they do not steal the 2 cores from PoCL's threads.
 inline void early_environment() { ::setenv("OMP_WAIT_POLICY", "PASSIVE", 0); }
+
+/// The default scene's geometry and materials (ray_cast_gbuffer of default_shapes()) lit
+/// by 8 point lights in a ring above it, no fog: bench_shadows' workload, and
+/// bench_outputs' second one for the split outputs. `jitter` raises every light (a
+/// moved light: its shadow plane is rebuilt).
+inline Scene default_scene_eight_lights(double jitter = 0) {
+    Scene s = default_scene();
+    s.lights.clear();
+    s.fog = Fog{};
+    for (int k = 0; k < 8; ++k) {
+        const double a = 6.2831853071795862 * k / 8 + 0.3;
+        const dvec3 p(2.8 * std::cos(a), 2.2 + 0.6 * std::sin(3 * a) + jitter, 2.8 * std::sin(a));
+        s.lights.push_back(Light::point(p, dvec3(1.2 + 0.1 * k, 1.1, 1.0 - 0.05 * k)));
+    }
+    return s;
+}
 
 inline int omp_threads() {
 #ifdef _OPENMP
