@@ -17,7 +17,8 @@
 // beside the floor's for the same files.
 // AOVs: kernel ms at 1080p, 8 point lights, beauty alone vs diffuse + specular + 8
 // per-light layers (goal: within 1.5x), the layers in float and in half
-// (AovRequest::half), beside a pure-store probe of the same bytes (StoreProbe) in
+// (AovRequest::half), on a synthetic G-buffer of one material and on the default
+// scene's (bench_shadows' lights), beside a pure-store probe of the same bytes (StoreProbe) in
 // several layouts of the layers (a stream each, written layer by layer or group by
 // group; 5, 2 and 1 streams of layers blocked by group) and the floor each gives; kernel
 // time and PoCL's worker threads' CPU time a call.
@@ -703,6 +704,19 @@ int main(int argc, char** argv) {
                      [&] { return engine.shade(g, scene, img, layers, split).kernel_ms; }, float_mb, 0, {}, {}});
     rows_.push_back({"+ the same layers stored as half (AovRequest::half, `--half`)",
                      [&] { return engine.shade(g, scene, img, layers, split_half).kernel_ms; }, half_mb, 0, {}, {}});
+    // The same layers over the default scene's G-buffer (its spheres and floor, their
+    // materials a pixel each) and bench_shadows' 8 point lights: a beauty that costs
+    // more a pixel, the layers' bytes the same.
+    const GBuffer dg = ray_cast_gbuffer(default_shapes(), default_camera(), g.width, g.height);
+    const Scene dscene = default_scene_eight_lights();
+    const int db0 = int(rows_.size());
+    rows_.push_back({"default scene: beauty alone", [&] { return engine.shade(dg, dscene, img, beauty).kernel_ms; },
+                     beauty_mb, -1, {}, {}});
+    rows_.push_back({"default scene: + the 10 float layers",
+                     [&] { return engine.shade(dg, dscene, img, layers, split).kernel_ms; }, float_mb, db0, {}, {}});
+    rows_.push_back({"default scene: + the 10 half layers",
+                     [&] { return engine.shade(dg, dscene, img, layers, split_half).kernel_ms; }, half_mb, db0, {},
+                     {}});
     const int pb0 = int(rows_.size());
     rows_.push_back({"store probe: the beauty's bytes, no shading", [&] { return probe.run(0, false); }, beauty_mb, -1, {}, {}});
     rows_.push_back({"store probe: + 10 float layers, a stream each, layer by layer",
@@ -734,8 +748,9 @@ int main(int argc, char** argv) {
     for (std::size_t i = 0; i < rows_.size(); ++i) {
         const Row& row = rows_[i];
         const Stats k = stats_of(row.k), c = stats_of(row.cpu);
-        const bool split_row = i > 0 && int(i) < pb0, probe_row = int(i) > pb0;
-        std::string ratio = i == 0 ? "1" : "", cratio = i == 0 ? "1" : "";
+        const bool split_row = row.ratio_to >= 0 && int(i) < pb0, probe_row = int(i) > pb0;
+        const bool beauty_row = row.ratio_to < 0 && int(i) < pb0;
+        std::string ratio = beauty_row ? "1" : "", cratio = beauty_row ? "1" : "";
         if (row.ratio_to >= 0) {
             const Row& base = rows_[std::size_t(row.ratio_to)];
             ratio = bench::fmt(k.median / stats_of(base.k).median, 2) + (probe_row ? " of the probe" : "");
@@ -767,7 +782,9 @@ int main(int argc, char** argv) {
     md << ".\n";
     table.rows.push_back(json{{"output", "floor: beauty + probe's extra stores"}, {"floors", floors}, {"foreign_load", foreign}});
     std::cerr << "aov: beauty " << sb.median << " ms, float layers " << stats_of(rows_[1].k).median << ", half layers "
-              << stats_of(rows_[2].k).median << "; load " << load_pct(foreign) << "\n";
+              << stats_of(rows_[2].k).median << "; default scene: beauty " << stats_of(rows_[3].k).median
+              << ", float " << stats_of(rows_[4].k).median << ", half " << stats_of(rows_[5].k).median << "; load "
+              << load_pct(foreign) << "\n";
 
     Environment env = environment_of(engine, "");
     env.note = std::to_string(frames) + " frames of 1920x1080 a measurement, " + std::to_string(reps) +
