@@ -242,6 +242,22 @@ CLS_INLINE void cls_store_rgb_half(__global ushort* dst, cls_rgbV c, int count) 
 }
 #endif
 
+#if AOV_COUNT > 0 && AOV_HALF && AOV_GROUPED && defined(__clang__)
+/* The half bits of 16 floats, rounded to nearest even: one conversion instruction
+ * (F16C's vcvtps2ph). With AVX-512 by its intrinsic, whose result is a vector of
+ * integers: LLVM 15 (PoCL 3.1) drops the streaming hint of a store of the converted
+ * `half` vector (__builtin_convertvector's fptrunc, whatever it is cast to) and stores
+ * it the ordinary way, with a read for ownership of every line. */
+CLS_INLINE ushort16 cls_half_bits16(floatV x) {
+#if defined(__AVX512F__)
+    return as_ushort16(__builtin_ia32_vcvtps2ph512_mask(x, 0 /* nearest even */, (short16)0, (ushort)0xffffu));
+#else
+    typedef half cls_half16 __attribute__((ext_vector_type(16)));
+    return as_ushort16(__builtin_convertvector(x, cls_half16));
+#endif
+}
+#endif
+
 #if AOV_COUNT > 0
 /* Layer k of the VW pixels from `first` (cls_aov_at), `count` of them. */
 CLS_INLINE void cls_aov_store(__global float* aov, uint stride, int k, size_t first, cls_rgbV c, int count) {
@@ -256,10 +272,7 @@ CLS_INLINE void cls_aov_store(__global float* aov, uint stride, int k, size_t fi
      * short group (none in the flat dispatch, whose groups are whole or skipped) stores
      * its lanes' bits, with no per-lane conversion code (vstore_half's is long, and
      * its registers spilled the light loop's). */
-    typedef half cls_half16 __attribute__((ext_vector_type(16)));
-    const ushort16 hr = as_ushort16(__builtin_convertvector(c.r, cls_half16));
-    const ushort16 hg = as_ushort16(__builtin_convertvector(c.g, cls_half16));
-    const ushort16 hb = as_ushort16(__builtin_convertvector(c.b, cls_half16));
+    const ushort16 hr = cls_half_bits16(c.r), hg = cls_half_bits16(c.g), hb = cls_half_bits16(c.b);
     if (count == VW) {
 #if NT_STORE
         if ((((size_t)dst) & 31u) == 0u) {
