@@ -108,7 +108,7 @@ CLS_INLINE void cls_aov_clear(cls_aov_lights* a) {
 /* One light's part of its layer: kd (a I) + ks (bw I), a = w max(n.L, 0) and
  * bw = w spec the light's diffuse and specular weights (cls_add_light). */
 CLS_INLINE void cls_aov_add_light(cls_aov_lights* a, float slot, floatV dw, floatV sw, float r, float g, float b,
-                                  __global const float* fold) {
+                                  __global const float* fold, const int w_finite) {
     const int j = (int)slot;
     if (j < 0 || j >= AOV_LIGHTS) return;
     const cls_rgbV zero = cls_rgb((floatV)0.0f, (floatV)0.0f, (floatV)0.0f);
@@ -116,6 +116,7 @@ CLS_INLINE void cls_aov_add_light(cls_aov_lights* a, float slot, floatV dw, floa
 #if !(AOV_DIRECT && CLS_AOV_UNIFORM)
     (void)fold;
 #endif
+    (void)w_finite;
 #if AOV_DIRECT && CLS_AOV_UNIFORM
     /* dw (kd I) + sw (ks I) with the products of the light and the material from its
      * record (`fold`: kd_r .. ks_b, each float product rounded once on the host, as
@@ -133,6 +134,19 @@ CLS_INLINE void cls_aov_add_light(cls_aov_lights* a, float slot, floatV dw, floa
                     fma(kg != 0.0f ? d : (floatV)0.0f, kg, (sg != 0.0f ? e : (floatV)0.0f) * sg),
                     fma(kb != 0.0f ? d : (floatV)0.0f, kb, (sb != 0.0f ? e : (floatV)0.0f) * sb));
         t = cls_rgb_min(t, FLT_BIG);
+    } else
+#endif
+#if AOV_DIRECT && !KD_PLANE && !KS_PLANE
+    if (w_finite) {
+        /* dw (kd I) + sw (ks I) by explicit fmas (as above), with no test for zeros: a
+         * material's kd, ks lie in [0, 1] (scene validation) and a light's colour is a
+         * finite float (records.cpp saturates it), so kd I and ks I are finite and 0
+         * where k = 0, and with dw, sw finite (`w_finite`, a constant) no 0 x Inf can
+         * arise. Two products a channel and an fma, where the general formula below
+         * takes three and two zero tests. Unlit lanes (any inputs) are 0 by the select. */
+        t = cls_rgb(fma(dw, a->kd.r * r, sw * (a->ks.r * r)), fma(dw, a->kd.g * g, sw * (a->ks.g * g)),
+                    fma(dw, a->kd.b * b, sw * (a->ks.b * b)));
+        t = cls_rgb_select(zero, cls_rgb_min(t, FLT_BIG), a->lit);
     } else
 #endif
     {

@@ -177,7 +177,7 @@ CLS_INLINE void cls_add_light(const cls_surface* s, cls_vec3V D, floatV inv_d, f
     const floatV bw = (floatV)0.0f;
 #endif
 #if AOV_LIGHTS > 0
-    cls_aov_add_light(&acc->split, slot, a, bw, r, g, b, fold);
+    cls_aov_add_light(&acc->split, slot, a, bw, r, g, b, fold, w_finite);
 #else
     (void)slot; (void)bw;
 #endif
