@@ -126,7 +126,13 @@ CLS_INLINE void cls_aov_add_light(cls_aov_lights* a, float slot, floatV dw, floa
      * it rounds differently. */
     const float kr = fold[0], kg = fold[1], kb = fold[2];
     const float sr = fold[3], sg = fold[4], sb = fold[5];
-    if (isfinite(kr + kg + kb + sr + sg + sb)) {
+    if (w_finite) {
+        /* dw, sw finite (`w_finite`, a constant) and the products finite (kd, ks in
+         * [0, 1] times a finite colour): no 0 x Inf, so no zero tests, and the lanes'
+         * lit select once, on the saturated sum. The same bits as below where lit. */
+        t = cls_rgb(fma(dw, kr, sw * sr), fma(dw, kg, sw * sg), fma(dw, kb, sw * sb));
+        t = cls_rgb_select(zero, cls_rgb_min(t, FLT_BIG), a->lit);
+    } else if (isfinite(kr + kg + kb + sr + sg + sb)) {
         const floatV d = select((floatV)0.0f, dw, a->lit), e = select((floatV)0.0f, sw, a->lit);
         /* Explicit fmas: the same rounding in every program (a float and a half build
          * must give the same layer before its store, whatever fast math contracts). */
