@@ -5,7 +5,9 @@
 // plane is rebuilt) and to reuse it (nothing changed), all in the same run, and the
 // fast modes' error against the exact one: share of pixels whose visibility differs,
 // max and mean absolute image error. The goal (the issue): the fast build within one
-// frame's kernel, the same lights unshadowed. The G-buffer is one frame with an
+// frame's kernel, the same lights unshadowed; every row times that kernel in its own
+// loop, a call beside each of its calls, and takes its ratios from it (the machine's
+// speed drifts over a run: a baseline measured once, first, skewed the later rows). The G-buffer is one frame with an
 // identity (ShadeOptions::frame_id), as a relighting batch's is; one more line
 // measures the reuse without it (the points compared with the last call's).
 //
@@ -27,6 +29,7 @@ struct Row {
     std::string mode;
     int stride = 0;
     Stats kernel, build, reuse;
+    Stats unshadowed; ///< the same lights unshadowed, measured in this row's own loop
     double rays = 0;
     double differ = 0, max_abs = 0, mean_abs = 0;
 };
@@ -58,20 +61,25 @@ int main(int argc, char** argv) {
             for (Light& l : base.lights) l.shadows = false;
         ShadeStats st;
         engine.shade(g, base, out, o); // warm-up: program built, visibility built
-        std::vector<double> kernel, build, reuse, rays;
+        Scene off = base; // the baseline: the same lights unshadowed, in the same loop
+        for (Light& l : off.lights) l.shadows = false;
+        Image tmp(W, H);
+        engine.shade(g, off, tmp, o);
+        std::vector<double> kernel, build, reuse, rays, unshadowed;
         ForeignLoad load;
         for (int rep = 0; rep < args.reps; ++rep) {
             st = engine.shade(g, base, out, o); // everything reused
             kernel.push_back(st.kernel_ms);
             reuse.push_back(st.shadow_ms);
+            unshadowed.push_back(shadows ? engine.shade(g, off, tmp, o).kernel_ms : st.kernel_ms);
             if (!shadows) continue;
             Scene moved = default_scene_eight_lights(1e-7 * (rep + 1)); // every light moved: every plane rebuilt
-            Image tmp(W, H);
             const ShadeStats sb = engine.shade(g, moved, tmp, o);
             build.push_back(sb.shadow_ms);
             rays.push_back(double(sb.shadow_rays));
         }
         r.kernel = stats_of(kernel);
+        r.unshadowed = stats_of(unshadowed);
         r.kernel.foreign = load.fraction();
         r.reuse = stats_of(reuse);
         r.build = stats_of(build);
@@ -121,11 +129,12 @@ int main(int argc, char** argv) {
     // Tables: stdout, CSV, JSON, Markdown.
     std::filesystem::create_directories(args.out);
     std::ofstream csv(args.out + "/shadows.csv"), md(args.out + "/shadows.md");
-    csv << "mode,stride,kernel_ms_median,kernel_ms_min,kernel_ms_max,build_ms_median,build_ms_min,reuse_ms_median,rays,"
+    csv << "mode,stride,kernel_ms_median,kernel_ms_min,kernel_ms_max,unshadowed_kernel_ms_median,build_ms_median,"
+           "build_ms_min,reuse_ms_median,rays,"
            "pixels_differ_share,max_abs_error,mean_abs_error,foreign_load\n";
-    md << "| shadows | kernel ms median (min) | x unshadowed | build ms median (min), all 8 planes | build / unshadowed "
-          "kernel | reuse ms | rays | pixels whose visibility differs | max abs error | mean abs error | other load "
-          "|\n|---|---|---|---|---|---|---|---|---|---|---|\n";
+    md << "| shadows | kernel ms median (min) | unshadowed kernel ms, same loop (median) | x unshadowed | build ms "
+          "median (min), all 8 planes | build / unshadowed kernel | reuse ms | rays | pixels whose visibility differs | "
+          "max abs error | mean abs error | other load |\n|---|---|---|---|---|---|---|---|---|---|---|---|\n";
     json j{{"bench", "shadows"}, {"width", W}, {"height", H}, {"lit_pixels", lit},
            {"device", dev.platform + " / " + dev.name}, {"reps", args.reps}, {"rows", json::array()}};
     const double base_ms = rows[0].kernel.median;
@@ -144,22 +153,25 @@ int main(int argc, char** argv) {
                                                         (r.stride == ShadeOptions{}.shadow_stride ? " (default)" : "")
                                                   : r.mode;
         const bool shadowed = r.mode != "unshadowed", is_fast = r.mode == "fast";
-        std::printf("%-18s kernel %7.2f ms (min %7.2f, %5.2fx)  build %8.2f ms (min %8.2f, %5.2fx the unshadowed kernel)  "
-                    "reuse %6.2f ms  rays %9.0f  differ %8.4f%%  max %.4g  mean %.3g  (other load %s)\n",
-                    name.c_str(), r.kernel.median, r.kernel.min, r.kernel.median / base_ms, r.build.median, r.build.min,
-                    r.build.median / base_ms, r.reuse.median, r.rays, 100 * r.differ, r.max_abs, r.mean_abs,
+        const double row_base = r.unshadowed.median; // the row's own unshadowed kernel
+        std::printf("%-18s kernel %7.2f ms (min %7.2f, %5.2fx)  build %8.2f ms (min %8.2f, %5.2fx the unshadowed kernel, "
+                    "%.2f ms in the same loop)  reuse %6.2f ms  rays %9.0f  differ %8.4f%%  max %.4g  mean %.3g  (other "
+                    "load %s)\n",
+                    name.c_str(), r.kernel.median, r.kernel.min, r.kernel.median / row_base, r.build.median, r.build.min,
+                    r.build.median / row_base, row_base, r.reuse.median, r.rays, 100 * r.differ, r.max_abs, r.mean_abs,
                     load_pct(r.kernel.foreign).c_str());
         csv << r.mode << ',' << r.stride << ',' << r.kernel.median << ',' << r.kernel.min << ',' << r.kernel.max << ','
-            << r.build.median << ',' << r.build.min << ',' << r.reuse.median << ',' << r.rays << ',' << r.differ << ','
+            << r.unshadowed.median << ',' << r.build.median << ',' << r.build.min << ',' << r.reuse.median << ',' << r.rays << ',' << r.differ << ','
             << r.max_abs << ',' << r.mean_abs << ',' << r.kernel.foreign << '\n';
         md << "| " << name << " | " << fmt2(r.kernel.median) << " (" << fmt2(r.kernel.min) << ") | "
-           << fmt2(r.kernel.median / base_ms) << " | "
+           << fmt2(row_base) << " | " << fmt2(r.kernel.median / row_base) << " | "
            << (shadowed ? fmt2(r.build.median) + " (" + fmt2(r.build.min) + ")" : "-") << " | "
-           << (shadowed ? fmt2(r.build.median / base_ms) : "-") << " | " << fmt2(r.reuse.median) << " | "
+           << (shadowed ? fmt2(r.build.median / row_base) : "-") << " | " << fmt2(r.reuse.median) << " | "
            << (shadowed ? std::to_string(std::llround(r.rays)) : "-") << " | "
            << (is_fast ? fmt_g(100 * r.differ) + "%" : "-") << " | " << (is_fast ? fmt_g(r.max_abs) : "-") << " | "
            << (is_fast ? fmt_g(r.mean_abs) : "-") << " | " << load_pct(r.kernel.foreign) << " |\n";
         j["rows"].push_back(json{{"mode", r.mode}, {"stride", r.stride}, {"kernel_ms", to_json(r.kernel)},
+                                 {"unshadowed_kernel_ms", to_json(r.unshadowed)},
                                  {"build_ms", to_json(r.build)}, {"reuse_ms", to_json(r.reuse)}, {"rays", r.rays},
                                  {"pixels_differ_share", r.differ}, {"max_abs_error", r.max_abs},
                                  {"mean_abs_error", r.mean_abs}});
