@@ -672,6 +672,7 @@ int main(int argc, char** argv) {
     Image img;
     std::vector<Layer> layers;
     const int areps = args.reps > 0 ? args.reps : args.quick ? 7 : 15;
+    const GBuffer dg = ray_cast_gbuffer(default_shapes(), default_camera(), g.width, g.height);
     for (int r = 0; r < 2; ++r) { // warm-up: program builds, first touch of every buffer
         engine.shade(g, scene, img, beauty);
         engine.shade(g, scene, img, layers, split);
@@ -705,10 +706,16 @@ int main(int argc, char** argv) {
     rows_.push_back({"+ the same layers stored as half (AovRequest::half, `--half`)",
                      [&] { return engine.shade(g, scene, img, layers, split_half).kernel_ms; }, half_mb, 0, {}, {}});
     // The same layers over the default scene's G-buffer (its spheres and floor, their
-    // materials a pixel each) and bench_shadows' 8 point lights: a beauty that costs
-    // more a pixel, the layers' bytes the same.
-    const GBuffer dg = ray_cast_gbuffer(default_shapes(), default_camera(), g.width, g.height);
-    const Scene dscene = default_scene_eight_lights();
+    // materials a pixel each) and bench_shadows' 8 point lights, unshadowed (no
+    // occluders): a beauty that costs more a pixel, the layers' bytes the same (MB
+    // moved: the synthetic frame's, the material plane left out).
+    Scene dscene = default_scene_eight_lights();
+    dscene.occluders.clear();
+    for (int r = 0; r < 2; ++r) { // warm-up, as above
+        engine.shade(dg, dscene, img, beauty);
+        engine.shade(dg, dscene, img, layers, split);
+        engine.shade(dg, dscene, img, layers, split_half);
+    }
     const int db0 = int(rows_.size());
     rows_.push_back({"default scene: beauty alone", [&] { return engine.shade(dg, dscene, img, beauty).kernel_ms; },
                      beauty_mb, -1, {}, {}});

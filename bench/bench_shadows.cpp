@@ -137,7 +137,10 @@ int main(int argc, char** argv) {
           "max abs error | mean abs error | other load |\n|---|---|---|---|---|---|---|---|---|---|---|---|\n";
     json j{{"bench", "shadows"}, {"width", W}, {"height", H}, {"lit_pixels", lit},
            {"device", dev.platform + " / " + dev.name}, {"reps", args.reps}, {"rows", json::array()}};
-    const double base_ms = rows[0].kernel.median;
+    // The plot's dashed line: the unshadowed kernel timed in the default stride's loop.
+    double base_ms = rows[0].kernel.median;
+    for (const Row& r : rows)
+        if (r.mode == "fast" && r.stride == ShadeOptions{}.shadow_stride) base_ms = r.unshadowed.median;
     auto fmt2 = [](double v) {
         char b[32];
         std::snprintf(b, sizeof b, "%.2f", v);
@@ -206,8 +209,8 @@ int main(int argc, char** argv) {
            << "set xrange [" << lo / 1.5 << ":" << hi * 1.5 << "]\n"
            << "set xlabel 'ms to build the visibility of 8 point lights at 1920x1080 (median; s = fast grid stride)'\n"
            << "set ylabel 'error against exact visibility (0 drawn at 1e-9)'\n"
-           << "set title 'clshade shadows: error against build time (the unshadowed kernel: " << fmt2(base_ms)
-           << " ms, dashed)'\n"
+           << "set title 'clshade shadows: error against build time (the unshadowed kernel beside the default stride: "
+           << fmt2(base_ms) << " ms, dashed)'\n"
            << "set key top right\n"
            << "set arrow from " << base_ms << ", graph 0 to " << base_ms << ", graph 1 nohead dt 2 lc rgb 'gray40'\n"
            << "plot 'shadows_points.dat' using 1:2 with linespoints pt 7 ps 1.3 lc 1 title 'share of pixels whose "

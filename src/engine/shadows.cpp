@@ -225,6 +225,9 @@ struct PlaneKey {
     bool operator==(const PlaneKey& o) const { return !(*this < o) && !(o < *this); }
 };
 
+/// A slot's key while it holds no plane (no mode is -1).
+const PlaneKey kNoPlane{false, 0.0, 0.0, 0.0, -1, -1, {}};
+
 struct OccluderCopy {
     std::vector<std::vector<glm::vec3>> positions;
     std::vector<std::vector<std::uint32_t>> indices;
@@ -638,9 +641,17 @@ struct ShadowBuilder::Impl {
         std::unique_ptr<std::atomic<int>[]> row_done(new std::atomic<int>[std::size_t(gh)]);
         for (int b = 0; b < bands; ++b) band_done[std::size_t(b)].store(0, std::memory_order_relaxed);
         for (int ky = 0; ky < gh; ++ky) row_done[std::size_t(ky)].store(0, std::memory_order_relaxed);
+        // A band that throws (an allocation) sets failed: a band waiting on it gives up
+        // instead of waiting for ever (wait_for is false), and Workers::run rethrows the
+        // failed band's exception.
+        std::atomic<bool> failed{false};
         auto wait_for = [&](int b) {
-            if (b < 0 || b >= bands) return;
-            while (!band_done[std::size_t(b)].load(std::memory_order_acquire)) std::this_thread::yield();
+            if (b < 0 || b >= bands) return true;
+            while (!band_done[std::size_t(b)].load(std::memory_order_acquire)) {
+                if (failed.load(std::memory_order_relaxed)) return false;
+                std::this_thread::yield();
+            }
+            return true;
         };
         // Grid row ky, final once every band it borders is done: it takes the uniform
         // cells of the band that owns it (the band below; the last row, the last band).
@@ -653,12 +664,12 @@ struct ShadowBuilder::Impl {
             }
         };
         auto bordered = [&](int ky) { return (ky > 0 ? 1 : 0) + (ky + 1 < gh ? 1 : 0); }; // bands row ky borders
-        workers_.run(bands, threads, [&](int k, int worker) {
+        auto band = [&](int k, int worker) {
             const int ky = order[std::size_t(k)];
             const int y0 = gy(ky), y1 = gy(ky + 1); // its grid rows
             Scratch& scratch = scratch_[std::size_t(worker)];
             if (ky % 2 == 0) grid_rows(ky, ky + 3 == gh ? gh : ky + 2, scratch);
-            else wait_for(ky - 1), wait_for(ky + 1);
+            else if (!wait_for(ky - 1) || !wait_for(ky + 1)) return; // the build has failed
             scratch.inner.resize(std::size_t(std::max(y1 - y0 - 1, 0)) * W);
             scratch.rows.resize(std::size_t(y1 - y0 + 1));
             // Whether each grid cell of the band owns a lit pixel: the same for every plane.
@@ -681,6 +692,14 @@ struct ShadowBuilder::Impl {
             band_done[std::size_t(ky)].store(1, std::memory_order_release);
             for (int r = ky; r <= ky + 1; ++r)
                 if (row_done[std::size_t(r)].fetch_add(1, std::memory_order_acq_rel) + 1 == bordered(r)) finish_row(r);
+        };
+        workers_.run(bands, threads, [&](int k, int worker) {
+            try {
+                band(k, worker);
+            } catch (...) {
+                failed = true;
+                throw;
+            }
         });
         return rays;
     }
@@ -935,6 +954,9 @@ const std::uint8_t* ShadowBuilder::build(const std::vector<Mesh>& occluders, con
                             t.emitter ? 1.0 : 0.0, t.emitter_normal.x, t.emitter_normal.y, t.emitter_normal.z}};
         keys[j] = key;
         if (j < im.slot_keys.size() && im.slot_keys[j] == key) continue; // already in place
+        // About to be overwritten: it names no plane until the build has succeeded (a
+        // build that throws part way leaves no slot claiming a plane it half holds).
+        if (j < im.slot_keys.size()) im.slot_keys[j] = kNoPlane;
         std::uint8_t* dst = im.assembled.data() + j * stride;
         if (const Impl::Kept* k = im.find(key)) std::memcpy(dst, k->bits(), words);
         else todo.push_back(j);
@@ -968,7 +990,7 @@ const std::uint8_t* ShadowBuilder::build(const std::vector<Mesh>& occluders, con
     const std::size_t budget = std::clamp(2 * targets.size() * words, kMinBudget, kMaxBudget);
     for (std::size_t q = 0; q < todo.size(); ++q) im.keep(keys[todo[q]], block, q * words, words, budget);
     built = todo.size();
-    if (im.slot_keys.size() < targets.size()) im.slot_keys.resize(targets.size(), PlaneKey{false, 0.0, 0.0, 0.0, -1, -1, {}});
+    if (im.slot_keys.size() < targets.size()) im.slot_keys.resize(targets.size(), kNoPlane);
     for (std::size_t j = 0; j < targets.size(); ++j) im.slot_keys[j] = keys[j];
     st.shadow_planes += targets.size();
     st.shadow_planes_built += built;
