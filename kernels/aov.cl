@@ -126,10 +126,13 @@ CLS_INLINE void cls_aov_add_light(cls_aov_lights* a, float slot, floatV dw, floa
      * it rounds differently. */
     const float kr = fold[0], kg = fold[1], kb = fold[2];
     const float sr = fold[3], sg = fold[4], sb = fold[5];
-    if (w_finite) {
-        /* dw, sw finite (`w_finite`, a constant) and the products finite (kd, ks in
-         * [0, 1] times a finite colour): no 0 x Inf, so no zero tests, and the lanes'
-         * lit select once, on the saturated sum. The same bits as below where lit. */
+    if (w_finite || (isfinite(kr + kg + kb + sr + sg + sb) && ALL(isfinite(dw + sw)))) {
+        /* dw, sw finite (`w_finite`, a constant; or tested for the group: dw + sw is
+         * finite only where both are, so general attenuation, whose w may be +Inf, takes
+         * this path for every group whose weights are finite) and the products finite (kd,
+         * ks in [0, 1] times a finite colour, or tested): no 0 x Inf, so no zero tests,
+         * and the lanes' lit select once, on the saturated sum. The same bits as below
+         * where lit (a zero kd I or ks I gives +0 either way). */
         t = cls_rgb(fma(dw, kr, sw * sr), fma(dw, kg, sw * sg), fma(dw, kb, sw * sb));
         t = cls_rgb_select(zero, cls_rgb_min(t, FLT_BIG), a->lit);
     } else if (isfinite(kr + kg + kb + sr + sg + sb)) {
