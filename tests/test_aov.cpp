@@ -332,3 +332,44 @@ TEST_CASE("half split outputs are the float ones rounded to nearest even, bit fo
     CHECK(some_inf);     // the overflow case was met
     CHECK(some_rounded); // and the comparison can tell half from float
 }
+
+TEST_CASE("split outputs stay finite with an unbounded light weight, one material", "[aov]") {
+    // One material (the one-material per-light formula, stored from the light loop) and
+    // general attenuation: a light 1e-20 from the first 16 pixels has w = +Inf there (the
+    // formula with zero tests), the next 16 pixels see finite weights (the one without).
+    GBuffer g(32, 1);
+    for (std::size_t i = 0; i < 32; ++i) {
+        g.nz[i] = 1;
+        g.px[i] = i < 16 ? 0.0f : 1.0f;
+    }
+    Scene s;
+    s.eye = {0, 0, 3};
+    s.ambient = {0.02, 0.02, 0.02};
+    s.materials = {Material{{0.2, 0.2, 0.2}, {0.6, 0.5, 0.4}, {0.5, 0.5, 0.5}, 32}};
+    s.lights = {Light::point({1e-20, 0, 1e-20}, {1, 1, 1}), Light::point({0.3, 0.1, 2}, {2, 2, 2})};
+    s.lights[0].radius = 1e-3;
+    for (bool half : {false, true}) {
+        ShadeOptions o;
+        o.aovs = everything(s);
+        o.aovs.half = half;
+        Image beauty;
+        std::vector<Layer> layers;
+        const ShadeStats st = engine().shade(g, s, beauty, layers, o);
+        CHECK_THAT(st.build_options, Catch::Matchers::Contains("#define AOV_DIRECT 1"));
+        CHECK_THAT(st.build_options, Catch::Matchers::Contains("#define UNIFORM_MATERIAL 1"));
+        const std::vector<Layer> want = reference::shade_layers<double>(g, s, o.aovs);
+        REQUIRE(layers.size() == want.size());
+        for (std::size_t k = 0; k < layers.size(); ++k) {
+            const ErrorMetrics m = compare(layers[k].image, want[k].image);
+            INFO((half ? "half " : "float ") << layers[k].name << ": " << m.describe());
+            CHECK(m.negative == 0);
+            for (float v : layers[k].image.rgb) CHECK(!std::isnan(v));
+            if (!half) {
+                CHECK(m.nonfinite == 0);
+                // The pixels of finite weights match the reference split.
+                for (std::size_t i = 3 * 16; i < 3 * 32; ++i)
+                    CHECK(layers[k].image.rgb[i] == Approx(want[k].image.rgb[i]).epsilon(kPreciseRel).margin(1e-30));
+            }
+        }
+    }
+}
