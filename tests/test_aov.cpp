@@ -335,8 +335,9 @@ TEST_CASE("half split outputs are the float ones rounded to nearest even, bit fo
 
 TEST_CASE("split outputs stay finite with an unbounded light weight, one material", "[aov]") {
     // One material (the one-material per-light formula, stored from the light loop) and
-    // general attenuation: a light 1e-20 from the first 16 pixels has w = +Inf there (the
-    // formula with zero tests), the next 16 pixels see finite weights (the one without).
+    // general attenuation 1 / (1e-30 d^2): a light 1e-5 above the first 16 pixels has
+    // w = +Inf there (the formula with zero tests: kd's green is 0, and 0 x Inf must give
+    // 0), the next 16 pixels, at distance 1, see w = 1e30 (the formula without).
     GBuffer g(32, 1);
     for (std::size_t i = 0; i < 32; ++i) {
         g.nz[i] = 1;
@@ -345,9 +346,9 @@ TEST_CASE("split outputs stay finite with an unbounded light weight, one materia
     Scene s;
     s.eye = {0, 0, 3};
     s.ambient = {0.02, 0.02, 0.02};
-    s.materials = {Material{{0.2, 0.2, 0.2}, {0.6, 0.5, 0.4}, {0.5, 0.5, 0.5}, 32}};
-    s.lights = {Light::point({1e-20, 0, 1e-20}, {1, 1, 1}), Light::point({0.3, 0.1, 2}, {2, 2, 2})};
-    s.lights[0].radius = 1e-3;
+    s.materials = {Material{{0.2, 0.2, 0.2}, {0.6, 0.0, 0.4}, {0.5, 0.0, 0.5}, 32}};
+    s.lights = {Light::point({0, 0, 1e-5}, {1, 1, 1}), Light::point({0.3, 0.1, 2}, {2, 2, 2})};
+    s.lights[0].attenuation.kq = 1e-30;
     for (bool half : {false, true}) {
         ShadeOptions o;
         o.aovs = everything(s);
@@ -364,11 +365,15 @@ TEST_CASE("split outputs stay finite with an unbounded light weight, one materia
             INFO((half ? "half " : "float ") << layers[k].name << ": " << m.describe());
             CHECK(m.negative == 0);
             for (float v : layers[k].image.rgb) CHECK(!std::isnan(v));
-            if (!half) {
-                CHECK(m.nonfinite == 0);
-                // The pixels of finite weights match the reference split.
-                for (std::size_t i = 3 * 16; i < 3 * 32; ++i)
-                    CHECK(layers[k].image.rgb[i] == Approx(want[k].image.rgb[i]).epsilon(kPreciseRel).margin(1e-30));
+            if (!half) CHECK(m.nonfinite == 0);
+            // Every pixel as the reference split (saturated where w = +Inf; 0 x Inf is 0),
+            // half where it is 0, and beyond half's range Inf.
+            for (std::size_t i = 0; i < layers[k].image.rgb.size(); ++i) {
+                const float got = layers[k].image.rgb[i], ref = want[k].image.rgb[i];
+                INFO("value " << i);
+                if (!half) CHECK(got == Approx(ref).epsilon(kPreciseRel).margin(1e-30));
+                else if (ref == 0.0f) CHECK(got == 0.0f);
+                else if (ref > 65520.0f) CHECK(std::isinf(got));
             }
         }
     }
