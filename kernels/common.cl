@@ -121,14 +121,16 @@
 #define AOV_HALF 0
 #endif
 /* Streaming (non-temporal) stores in the flat dispatch: NT_STORE for the split-output
- * layers (aov.cl), NT_BEAUTY for the shaded image. The image is stored the ordinary way:
- * with the 1080p throughput workload streaming its stores made the kernel slower (one
- * PoCL thread: 4.87 against 4.37 ms at 1 light, 9.44 against 8.65 at 8; README, Throughput). */
+ * layers (aov.cl), NT_BEAUTY for the shaded image. The image alone is stored the ordinary
+ * way: with the 1080p throughput workload streaming its stores made the kernel slower (one
+ * PoCL thread: 4.87 against 4.37 ms at 1 light, 9.44 against 8.65 at 8; README, Throughput).
+ * Beside split-output layers, which stream anyway, it streams too (1080p, 8 lights, 10
+ * layers, in one process: 2-3% faster in half, 1-2% in float; README, Output formats). */
 #ifndef NT_STORE
 #define NT_STORE 1
 #endif
 #ifndef NT_BEAUTY
-#define NT_BEAUTY 0
+#define NT_BEAUTY (AOV_AMBIENT + AOV_DIFFUSE + AOV_SPECULAR + AOV_LIGHTS > 0)
 #endif
 /* Culling tiles of TILE_W x TILE_H pixels, one work-group each: a work-group is
  * TILE_W / (VW * PIXVEC) x TILE_H work-items. */
