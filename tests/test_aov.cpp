@@ -349,10 +349,10 @@ TEST_CASE("split outputs stay finite with an unbounded light weight, one materia
     s.materials = {Material{{0.2, 0.2, 0.2}, {0.6, 0.0, 0.4}, {0.5, 0.0, 0.5}, 32}};
     s.lights = {Light::point({0, 0, 1e-5}, {1, 1, 1}), Light::point({0.3, 0.1, 2}, {2, 2, 2})};
     s.lights[0].attenuation.kq = 1e-30;
-    for (bool half : {false, true}) {
+    for (bool as_half : {false, true}) {
         ShadeOptions o;
         o.aovs = everything(s);
-        o.aovs.half = half;
+        o.aovs.half = as_half;
         Image beauty;
         std::vector<Layer> layers;
         const ShadeStats st = engine().shade(g, s, beauty, layers, o);
@@ -362,16 +362,16 @@ TEST_CASE("split outputs stay finite with an unbounded light weight, one materia
         REQUIRE(layers.size() == want.size());
         for (std::size_t k = 0; k < layers.size(); ++k) {
             const ErrorMetrics m = compare(layers[k].image, want[k].image);
-            INFO((half ? "half " : "float ") << layers[k].name << ": " << m.describe());
+            INFO((as_half ? "half " : "float ") << layers[k].name << ": " << m.describe());
             CHECK(m.negative == 0);
             for (float v : layers[k].image.rgb) CHECK(!std::isnan(v));
-            if (!half) CHECK(m.nonfinite == 0);
+            if (!as_half) CHECK(m.nonfinite == 0);
             // Every pixel as the reference split (saturated where w = +Inf; 0 x Inf is 0),
             // half where it is 0, and beyond half's range Inf.
             for (std::size_t i = 0; i < layers[k].image.rgb.size(); ++i) {
                 const float got = layers[k].image.rgb[i], ref = want[k].image.rgb[i];
                 INFO("value " << i);
-                if (!half) CHECK(got == Approx(ref).epsilon(kPreciseRel).margin(1e-30));
+                if (!as_half) CHECK(got == Approx(ref).epsilon(kPreciseRel).margin(1e-30));
                 else if (ref == 0.0f) CHECK(got == 0.0f);
                 else if (ref > 65520.0f) CHECK(std::isinf(got));
             }
