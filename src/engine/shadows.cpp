@@ -115,21 +115,21 @@ public:
     template <class F>
     void run(int n, int threads, F&& f) {
         threads = std::max(1, std::min(threads, n));
+        failed_ = false;
         if (threads == 1) {
             for (int r = 0; r < n; ++r) f(r, 0);
             return;
         }
         std::atomic<int> next{0};
-        std::atomic<bool> failed{false};
         std::exception_ptr error;
         std::mutex error_mutex;
         const std::function<void(int)> work = [&](int worker) {
             try {
-                for (int r = next++; r < n && !failed.load(std::memory_order_relaxed); r = next++) f(r, worker);
+                for (int r = next++; r < n && !failing(); r = next++) f(r, worker);
             } catch (...) {
                 std::lock_guard<std::mutex> lock(error_mutex);
                 if (!error) error = std::current_exception();
-                failed = true;
+                failed_ = true;
             }
         };
         while (int(pool_.size()) < threads - 1) {
@@ -152,6 +152,10 @@ public:
         }
         if (error) std::rethrow_exception(error);
     }
+
+    /// Whether a row of the run under way has thrown (a row waiting on another row can
+    /// give up: the run rethrows that row's exception).
+    bool failing() const { return failed_.load(std::memory_order_relaxed); }
 
 private:
     void serve(int index) {
@@ -176,6 +180,7 @@ private:
     std::uint64_t round_ = 0;
     int helpers_ = 0, running_ = 0;
     bool stop_ = false;
+    std::atomic<bool> failed_{false};
 };
 
 /// The low bits of eight state bytes as one byte, byte k to bit k: a multiply that
@@ -574,11 +579,11 @@ struct ShadowBuilder::Impl {
         auto gy = [&](int k) { return std::min(k * s, height - 1); };
         const bool skip = normals;
         const std::uint8_t* const lit_of = lit.data();
-        // States of row y: every pixel starts unknown. An unknown pixel packs visible,
+        // A row's states: every pixel starts unknown. An unknown pixel packs visible,
         // and those left unknown are the visible ones: unlit pixels (a corner among them
         // is settled visible, with no ray) and the pixels of visible uniform cells, which
         // are therefore never filled.
-        auto init_row = [&](std::uint8_t* dst, int) { std::memset(dst, kUnknown, W); };
+        auto init_row = [&](std::uint8_t* dst) { std::memset(dst, kUnknown, W); };
         // The states: the grid rows', per plane, for the whole build (edge(q, ky)); the
         // rows between two grid rows are a band's, in a buffer of its thread while the
         // band is refined, filled and packed (in cache throughout).
@@ -602,7 +607,7 @@ struct ShadowBuilder::Impl {
                     __builtin_prefetch(r + 5);
                 }
             for (std::size_t q = 0; q < planes; ++q) {
-                for (int ky = ky0; ky < ky1; ++ky) init_row(edge(q, ky), gy(ky));
+                for (int ky = ky0; ky < ky1; ++ky) init_row(edge(q, ky));
                 idx.clear();
                 at.clear();
                 for (int kx0 = 0; kx0 < gw; kx0 += kBlock)
@@ -641,14 +646,13 @@ struct ShadowBuilder::Impl {
         std::unique_ptr<std::atomic<int>[]> row_done(new std::atomic<int>[std::size_t(gh)]);
         for (int b = 0; b < bands; ++b) band_done[std::size_t(b)].store(0, std::memory_order_relaxed);
         for (int ky = 0; ky < gh; ++ky) row_done[std::size_t(ky)].store(0, std::memory_order_relaxed);
-        // A band that throws (an allocation) sets failed: a band waiting on it gives up
-        // instead of waiting for ever (wait_for is false), and Workers::run rethrows the
-        // failed band's exception.
-        std::atomic<bool> failed{false};
+        // A band that throws (an allocation): a band waiting on it gives up instead of
+        // waiting for ever (wait_for is false), and Workers::run rethrows the failed
+        // band's exception.
         auto wait_for = [&](int b) {
             if (b < 0 || b >= bands) return true;
             while (!band_done[std::size_t(b)].load(std::memory_order_acquire)) {
-                if (failed.load(std::memory_order_relaxed)) return false;
+                if (workers_.failing()) return false;
                 std::this_thread::yield();
             }
             return true;
@@ -664,7 +668,7 @@ struct ShadowBuilder::Impl {
             }
         };
         auto bordered = [&](int ky) { return (ky > 0 ? 1 : 0) + (ky + 1 < gh ? 1 : 0); }; // bands row ky borders
-        auto band = [&](int k, int worker) {
+        workers_.run(bands, threads, [&](int k, int worker) {
             const int ky = order[std::size_t(k)];
             const int y0 = gy(ky), y1 = gy(ky + 1); // its grid rows
             Scratch& scratch = scratch_[std::size_t(worker)];
@@ -683,7 +687,7 @@ struct ShadowBuilder::Impl {
                 rows[y1 - y0] = edge(q, ky + 1);
                 for (int y = y0 + 1; y < y1; ++y) {
                     rows[y - y0] = scratch.inner.data() + std::size_t(y - y0 - 1) * W;
-                    init_row(rows[y - y0], y);
+                    init_row(rows[y - y0]);
                 }
                 rays += refine_band(*ts[q], gw, ky, gx, gy, rows, lv, scratch);
                 fill(lv, rows, y0, y0 + 1, y1);
@@ -692,14 +696,6 @@ struct ShadowBuilder::Impl {
             band_done[std::size_t(ky)].store(1, std::memory_order_release);
             for (int r = ky; r <= ky + 1; ++r)
                 if (row_done[std::size_t(r)].fetch_add(1, std::memory_order_acq_rel) + 1 == bordered(r)) finish_row(r);
-        };
-        workers_.run(bands, threads, [&](int k, int worker) {
-            try {
-                band(k, worker);
-            } catch (...) {
-                failed = true;
-                throw;
-            }
         });
         return rays;
     }
