@@ -59,6 +59,12 @@
 #ifndef ATT_GENERAL
 #define ATT_GENERAL 1
 #endif
+/* Every positional record's attenuation denominator kc + kl de + kq de^2 is at least
+ * FLT_MIN at de = radius (derive_features), so att <= 2^126: finite (1/d^2 attenuation
+ * is on its direct path anyway). */
+#ifndef ATT_BOUNDED
+#define ATT_BOUNDED 0
+#endif
 #ifndef HAS_RANGE
 #define HAS_RANGE 1
 #endif

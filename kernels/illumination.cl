@@ -224,7 +224,7 @@ CLS_INLINE void cls_add_positional(const cls_surface* s, __global const cls_pos_
         for (int h = 0; h < PIXVEC; ++h) {
             floatV inv_d = cls_rsqrt_light(d2[h]);
             floatV w = cls_attenuation(l, d2[h] * inv_d, d2[h], inv_d, 0);
-            cls_add_positional_terms(s + h, l, kind, D[h], inv_d, w, acc + h, !ATT_GENERAL);
+            cls_add_positional_terms(s + h, l, kind, D[h], inv_d, w, acc + h, !ATT_GENERAL || ATT_BOUNDED);
         }
     } else {
         #pragma unroll

@@ -378,3 +378,53 @@ TEST_CASE("split outputs stay finite with an unbounded light weight, one materia
         }
     }
 }
+
+TEST_CASE("a bounded attenuation compiles the finite-weight formulas and keeps overflow saturated", "[aov]") {
+    // kc = 1.2e-38 (just above FLT_MIN): every weight is at most 1/kc, so the program is
+    // built with ATT_BOUNDED and takes the per-light formulas without zero tests. A light
+    // 2e-19 above the first 16 pixels (|D|^2 = 4e-38, still a normal float: the direct
+    // path) has w = 1.9e37 there, and its colour 1e3 takes kd I w past float's range: the
+    // products overflow to +Inf, which must saturate (never NaN, even where kd is 0). The
+    // next 16 pixels, at distance 1, see w = 1.
+    GBuffer g(32, 1);
+    for (std::size_t i = 0; i < 32; ++i) {
+        g.nz[i] = 1;
+        g.px[i] = i < 16 ? 0.0f : 1.0f;
+    }
+    Scene s;
+    s.eye = {0, 0, 3};
+    s.ambient = {0.02, 0.02, 0.02};
+    s.materials = {Material{{0.2, 0.2, 0.2}, {0.6, 0.0, 0.4}, {0.5, 0.0, 0.5}, 32}};
+    s.lights = {Light::point({0, 0, 2e-19}, {1e3, 1e3, 1e3}), Light::point({0.3, 0.1, 2}, {2, 2, 2})};
+    s.lights[0].attenuation = Attenuation{1.2e-38, 0, 1};
+    s.lights[1].attenuation = Attenuation{1, 0.5, 0.25};
+    for (bool as_half : {false, true}) {
+        ShadeOptions o;
+        o.aovs = everything(s);
+        o.aovs.half = as_half;
+        Image beauty;
+        std::vector<Layer> layers;
+        const ShadeStats st = engine().shade(g, s, beauty, layers, o);
+        CHECK_THAT(st.build_options, Catch::Matchers::Contains("#define ATT_BOUNDED 1"));
+        CHECK_THAT(st.build_options, Catch::Matchers::Contains("#define AOV_DIRECT 1"));
+        const Image want_beauty = reference::shade_image<double>(g, s);
+        const ErrorMetrics bm = compare(beauty, want_beauty);
+        INFO("beauty: " << bm.describe());
+        CHECK(bm.nonfinite == 0);
+        CHECK(bm.max_rel <= kPreciseRel);
+        const std::vector<Layer> want = reference::shade_layers<double>(g, s, o.aovs);
+        REQUIRE(layers.size() == want.size());
+        for (std::size_t k = 0; k < layers.size(); ++k) {
+            INFO((as_half ? "half " : "float ") << layers[k].name);
+            for (std::size_t i = 0; i < layers[k].image.rgb.size(); ++i) {
+                const float got = layers[k].image.rgb[i], ref = want[k].image.rgb[i];
+                INFO("value " << i << " = " << got << ", reference " << ref);
+                CHECK(!std::isnan(got));
+                CHECK(got >= 0.0f);
+                if (!as_half) CHECK(got == Approx(ref).epsilon(kPreciseRel).margin(1e-30));
+                else if (ref == 0.0f) CHECK(got == 0.0f);
+                else if (ref > 65520.0f) CHECK(std::isinf(got));
+            }
+        }
+    }
+}

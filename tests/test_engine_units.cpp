@@ -277,11 +277,28 @@ TEST_CASE("features: attenuation, range, spot shape, fog, coverage, culling", "[
     CHECK_FALSE(f.cull);
     CHECK(f.fog_mode == CLS_FOG_NONE);
     CHECK_FALSE(f.has_coverage);
+    CHECK_FALSE(f.att_bounded); // kc = 0, r = 0: 1/d^2 unbounded at d = 0
     s.lights[0].attenuation = Attenuation{1, 0, 1};
-    CHECK(features_of(s).att_general);
+    f = features_of(s);
+    CHECK(f.att_general);
+    CHECK(f.att_bounded); // w <= 1/kc
+    // The denominator's least value, fma(r, fma(r, kq, kl), kc) in float, against FLT_MIN.
+    s.lights[0].attenuation = Attenuation{1.2e-38, 0, 1}; // kc just above FLT_MIN (1.1755e-38)
+    CHECK(features_of(s).att_bounded);
+    s.lights[0].attenuation = Attenuation{1e-39, 0, 1}; // a denormal kc: 1/kc overflows
+    CHECK_FALSE(features_of(s).att_bounded);
+    s.lights.push_back(Light::point({1, 0, 2}, {1, 1, 1}));
+    s.lights[0].attenuation = Attenuation{1, 0, 1};
+    CHECK_FALSE(features_of(s).att_bounded); // the second light's 1/d^2: every record counts
+    s.lights.pop_back();
     s.lights[0].attenuation = Attenuation{};
     s.lights[0].radius = 0.1;
-    CHECK(features_of(s).att_general);
+    f = features_of(s);
+    CHECK(f.att_general);
+    CHECK(f.att_bounded); // de >= 0.1: w <= 100
+    s.lights[0].radius = 1e-20; // kq r^2 = 1e-40 < FLT_MIN
+    CHECK_FALSE(features_of(s).att_bounded);
+    s.lights[0].radius = 0.1;
     s.lights[0].range = 3.0;
     f = features_of(s);
     CHECK(f.has_range);
@@ -324,7 +341,7 @@ TEST_CASE("the define prolog: every feature, in order, with the shared constants
     const std::string d = f.defines();
     const std::vector<std::string> want = {"VW", "PIXVEC", "TILE_W", "TILE_H", "CHUNKS", "MATH_MODE", "GB_FORMAT",
                                            "N_DIR", "N_POINT", "N_SPOT", "N_AREA", "HAS_SPECULAR", "SPEC_INT",
-                                           "SPEC_BLINN", "ATT_GENERAL", "HAS_RANGE", "SPOT_SOFT", "SPOT_EXPONENT",
+                                           "SPEC_BLINN", "ATT_GENERAL", "ATT_BOUNDED", "HAS_RANGE", "SPOT_SOFT", "SPOT_EXPONENT",
                                            "FOG_MODE", "UNIFORM_MATERIAL", "HAS_COVERAGE", "HAS_ALPHA",
                                            "ALPHA_COMPOSITE", "KD_PLANE", "KS_PLANE", "CULL", "HAS_SHADOWS",
                                            "AOV_AMBIENT", "AOV_DIFFUSE", "AOV_SPECULAR", "AOV_LIGHTS",

@@ -1,5 +1,6 @@
 #include "engine/features.hpp"
 
+#include <cfloat>
 #include <cmath>
 #include <sstream>
 #include <vector>
@@ -24,6 +25,7 @@ std::string Features::defines() const {
     def("SPEC_INT", spec_int);
     def("SPEC_BLINN", spec_blinn);
     def("ATT_GENERAL", att_general);
+    def("ATT_BOUNDED", att_bounded);
     def("HAS_RANGE", has_range);
     def("SPOT_SOFT", spot_soft);
     def("SPOT_EXPONENT", spot_exponent);
@@ -122,6 +124,14 @@ Features derive_features(const Scene& scene, const SceneRecords& r, const ShadeO
                 ft.spot_exponent = ft.spot_exponent || l.exponent != 0;
             }
         }
+        // The denominator fma(de, fma(de, kq, kl), kc) of lights.cl grows with de >= radius
+        // (every term >= 0, rounding monotone): its value at the radius, in the kernel's
+        // float operations, bounds it below.
+        ft.att_bounded = true;
+        for (const auto* v : {&r.points, &r.spots, &r.areas})
+            for (const cls_pos_light& l : *v)
+                ft.att_bounded = ft.att_bounded &&
+                                 std::fma(l.radius, std::fma(l.radius, l.kq, l.kl), l.kc) >= FLT_MIN;
         ft.fog_mode = fog_code(scene.fog.mode);
         ft.has_shadows = !r.shadow_targets.empty();
     }

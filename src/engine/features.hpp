@@ -26,6 +26,9 @@ struct Features {
     bool has_specular = true;
     int spec_int = 0;               ///< uniform integer shininess 1..64 compiled in (binary powering); 0 off
     bool spec_blinn = false, att_general = true, has_range = true;
+    /// Every positional record's attenuation denominator is >= FLT_MIN (at de = radius, so
+    /// everywhere): the direct path's weight is finite, a constant of the program.
+    bool att_bounded = false;
     bool spot_soft = true, spot_exponent = true;
     int fog_mode = CLS_FOG_RUNTIME; ///< CLS_FOG_*; CLS_FOG_RUNTIME: the frame's, read at run time
     bool uniform_material = false;
