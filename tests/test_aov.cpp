@@ -333,71 +333,34 @@ TEST_CASE("half split outputs are the float ones rounded to nearest even, bit fo
     CHECK(some_rounded); // and the comparison can tell half from float
 }
 
-TEST_CASE("split outputs stay finite with an unbounded light weight, one material", "[aov]") {
-    // One material (the one-material per-light formula, stored from the light loop) and
-    // general attenuation 1 / (1e-30 d^2): a light 1e-5 above the first 16 pixels has
-    // w = +Inf there (the formula with zero tests: kd's green is 0, and 0 x Inf must give
-    // 0), the next 16 pixels, at distance 1, see w = 1e30 (the formula without).
+namespace {
+
+/// 32 pixels facing +z in two groups of 16, the first at x = 0, the next at x = 1.
+GBuffer two_group_line() {
     GBuffer g(32, 1);
     for (std::size_t i = 0; i < 32; ++i) {
         g.nz[i] = 1;
         g.px[i] = i < 16 ? 0.0f : 1.0f;
     }
+    return g;
+}
+/// One material whose kd and ks have a green of 0 (0 x a huge weight must stay 0), and
+/// two point lights: `near` (above two_group_line's first group) of colour `near_colour`,
+/// and a moderate one. The caller sets their attenuations.
+Scene near_light_scene(dvec3 near, dvec3 near_colour) {
     Scene s;
     s.eye = {0, 0, 3};
     s.ambient = {0.02, 0.02, 0.02};
     s.materials = {Material{{0.2, 0.2, 0.2}, {0.6, 0.0, 0.4}, {0.5, 0.0, 0.5}, 32}};
-    s.lights = {Light::point({0, 0, 1e-5}, {1, 1, 1}), Light::point({0.3, 0.1, 2}, {2, 2, 2})};
-    s.lights[0].attenuation.kq = 1e-30;
-    for (bool as_half : {false, true}) {
-        ShadeOptions o;
-        o.aovs = everything(s);
-        o.aovs.half = as_half;
-        Image beauty;
-        std::vector<Layer> layers;
-        const ShadeStats st = engine().shade(g, s, beauty, layers, o);
-        CHECK_THAT(st.build_options, Catch::Matchers::Contains("#define AOV_DIRECT 1"));
-        CHECK_THAT(st.build_options, Catch::Matchers::Contains("#define UNIFORM_MATERIAL 1"));
-        const std::vector<Layer> want = reference::shade_layers<double>(g, s, o.aovs);
-        REQUIRE(layers.size() == want.size());
-        for (std::size_t k = 0; k < layers.size(); ++k) {
-            const ErrorMetrics m = compare(layers[k].image, want[k].image);
-            INFO((as_half ? "half " : "float ") << layers[k].name << ": " << m.describe());
-            CHECK(m.negative == 0);
-            for (float v : layers[k].image.rgb) CHECK(!std::isnan(v));
-            if (!as_half) CHECK(m.nonfinite == 0);
-            // Every pixel as the reference split (saturated where w = +Inf; 0 x Inf is 0),
-            // half where it is 0, and beyond half's range Inf.
-            for (std::size_t i = 0; i < layers[k].image.rgb.size(); ++i) {
-                const float got = layers[k].image.rgb[i], ref = want[k].image.rgb[i];
-                INFO("value " << i);
-                if (!as_half) CHECK(got == Approx(ref).epsilon(kPreciseRel).margin(1e-30));
-                else if (ref == 0.0f) CHECK(got == 0.0f);
-                else if (ref > 65520.0f) CHECK(std::isinf(got));
-            }
-        }
-    }
+    s.lights = {Light::point(near, near_colour), Light::point({0.3, 0.1, 2}, {2, 2, 2})};
+    return s;
 }
 
-TEST_CASE("a bounded attenuation compiles the finite-weight formulas and keeps overflow saturated", "[aov]") {
-    // kc = 1.2e-38 (just above FLT_MIN): every weight is at most 1/kc, so the program is
-    // built with ATT_BOUNDED and takes the per-light formulas without zero tests. A light
-    // 2e-19 above the first 16 pixels (|D|^2 = 4e-38, still a normal float: the direct
-    // path) has w = 1.9e37 there, and its colour 1e3 takes kd I w past float's range: the
-    // products overflow to +Inf, which must saturate (never NaN, even where kd is 0). The
-    // next 16 pixels, at distance 1, see w = 1.
-    GBuffer g(32, 1);
-    for (std::size_t i = 0; i < 32; ++i) {
-        g.nz[i] = 1;
-        g.px[i] = i < 16 ? 0.0f : 1.0f;
-    }
-    Scene s;
-    s.eye = {0, 0, 3};
-    s.ambient = {0.02, 0.02, 0.02};
-    s.materials = {Material{{0.2, 0.2, 0.2}, {0.6, 0.0, 0.4}, {0.5, 0.0, 0.5}, 32}};
-    s.lights = {Light::point({0, 0, 2e-19}, {1e3, 1e3, 1e3}), Light::point({0.3, 0.1, 2}, {2, 2, 2})};
-    s.lights[0].attenuation = Attenuation{1.2e-38, 0, 1};
-    s.lights[1].attenuation = Attenuation{1, 0.5, 0.25};
+/// Shades `s` over `g` with every split output, float and half, in a program built with
+/// each of `defines`, and checks every layer value against the reference split: never
+/// NaN or negative; float within kPreciseRel (saturated where the reference is); half 0
+/// where the reference is 0 and +Inf beyond half's range. `beauty_too`: the beauty too.
+void check_stiff_layers(const GBuffer& g, const Scene& s, const std::vector<std::string>& defines, bool beauty_too) {
     for (bool as_half : {false, true}) {
         ShadeOptions o;
         o.aovs = everything(s);
@@ -405,13 +368,13 @@ TEST_CASE("a bounded attenuation compiles the finite-weight formulas and keeps o
         Image beauty;
         std::vector<Layer> layers;
         const ShadeStats st = engine().shade(g, s, beauty, layers, o);
-        CHECK_THAT(st.build_options, Catch::Matchers::Contains("#define ATT_BOUNDED 1"));
-        CHECK_THAT(st.build_options, Catch::Matchers::Contains("#define AOV_DIRECT 1"));
-        const Image want_beauty = reference::shade_image<double>(g, s);
-        const ErrorMetrics bm = compare(beauty, want_beauty);
-        INFO("beauty: " << bm.describe());
-        CHECK(bm.nonfinite == 0);
-        CHECK(bm.max_rel <= kPreciseRel);
+        for (const std::string& d : defines) CHECK_THAT(st.build_options, Catch::Matchers::Contains(d));
+        if (beauty_too) {
+            const ErrorMetrics bm = compare(beauty, reference::shade_image<double>(g, s));
+            INFO("beauty: " << bm.describe());
+            CHECK(bm.nonfinite == 0);
+            CHECK(bm.max_rel <= kPreciseRel);
+        }
         const std::vector<Layer> want = reference::shade_layers<double>(g, s, o.aovs);
         REQUIRE(layers.size() == want.size());
         for (std::size_t k = 0; k < layers.size(); ++k) {
@@ -427,4 +390,31 @@ TEST_CASE("a bounded attenuation compiles the finite-weight formulas and keeps o
             }
         }
     }
+}
+
+} // namespace
+
+TEST_CASE("split outputs stay finite with an unbounded light weight, one material", "[aov]") {
+    // One material (the one-material per-light formula, stored from the light loop) and
+    // general attenuation 1 / (1e-30 d^2): a light 1e-5 above the first 16 pixels has
+    // w = +Inf there (the formula with zero tests: kd's green is 0, and 0 x Inf must give
+    // 0), the next 16 pixels, at distance 1, see w = 1e30 (the formula without).
+    Scene s = near_light_scene({0, 0, 1e-5}, {1, 1, 1});
+    s.lights[0].attenuation.kq = 1e-30;
+    check_stiff_layers(two_group_line(), s, {"#define AOV_DIRECT 1", "#define UNIFORM_MATERIAL 1", "#define ATT_BOUNDED 0"},
+                       false);
+}
+
+TEST_CASE("a bounded attenuation compiles the finite-weight formulas and keeps overflow saturated", "[aov]") {
+    // kc = 1.2e-38 (just above FLT_MIN): every weight is at most 1/kc, so the program is
+    // built with ATT_BOUNDED and takes the per-light formulas without zero tests. A light
+    // 2e-19 above the first 16 pixels (|D|^2 = 4e-38, still a normal float: the direct
+    // path) has w = 1.9e37 there, and its colour 1e3 takes kd I w past float's range: the
+    // products overflow to +Inf, which must saturate (never NaN, even where kd is 0). The
+    // next 16 pixels, at distance 1, see w = 1.
+    Scene s = near_light_scene({0, 0, 2e-19}, {1e3, 1e3, 1e3});
+    s.lights[0].attenuation = Attenuation{1.2e-38, 0, 1};
+    s.lights[1].attenuation = Attenuation{1, 0.5, 0.25};
+    check_stiff_layers(two_group_line(), s, {"#define AOV_DIRECT 1", "#define UNIFORM_MATERIAL 1", "#define ATT_BOUNDED 1"},
+                       true);
 }
