@@ -20,8 +20,8 @@ int main(int argc, char** argv) {
     ensure_dir(args.out);
     const int W = 1920, H = 1080, reps = args.reps, warmup = 2;
     const GBuffer plain = height_field(W, H);
-    // The same surface with alpha (every 7th pixel at coverage 0.5, its passes
-    // premultiplied; the rest 1) and per-pixel colours.
+    // The same surface with alpha (every 7th pixel at coverage 0.5, its normal and
+    // colour passes premultiplied; the rest 1) and per-pixel colours.
     GBuffer full = plain;
     full.add_alpha();
     full.add_kd();
@@ -29,7 +29,7 @@ int main(int argc, char** argv) {
     for (std::size_t i = 0; i < full.pixel_count(); ++i) {
         const float c = plain.is_background(i) ? 0.0f : (i % 7 == 0 ? 0.5f : 1.0f);
         full.alpha[i] = c;
-        for (auto* a : {&full.px, &full.py, &full.pz, &full.nx, &full.ny, &full.nz}) (*a)[i] *= c;
+        for (auto* a : {&full.nx, &full.ny, &full.nz}) (*a)[i] *= c; // positions as stored
         full.kd_r[i] = 0.7f * c, full.kd_g[i] = 0.5f * c, full.kd_b[i] = float(i % 5) * 0.1f * c;
         full.ks_r[i] = full.ks_g[i] = full.ks_b[i] = 0.3f * c;
     }

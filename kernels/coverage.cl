@@ -1,11 +1,11 @@
 /* coverage.cl - alpha coverage and per-pixel colour passes (docs/model.md sections 9, 10).
  *
- * HAS_ALPHA: the G-buffer carries a coverage c = min(alpha, 1) per pixel and its
- * position and colour passes are premultiplied by c (a renderer's pixel filter). The
- * loader (gbuffer.cl) makes c <= 0 background and divides P by c (half positions come
- * unpremultiplied from the host, which converts them anyway); the shading divides the
- * colour passes by c and writes c I and c (ALPHA_COMPOSITE: c I + (1 - c) background,
- * no alpha plane).
+ * HAS_ALPHA: the G-buffer carries a coverage c = min(alpha, 1) per pixel. Its colour
+ * passes are premultiplied by c (a renderer's pixel filter averages them); its
+ * positions are not (renderers write them from one sample) and are taken as stored.
+ * The loader (gbuffer.cl) makes c <= 0 background; the shading divides the colour
+ * passes by c and writes c I and c (ALPHA_COMPOSITE: c I + (1 - c) background, no
+ * alpha plane).
  * KD_PLANE / KS_PLANE: kd / ks per pixel from three float planes each. A scene whose
  * G-buffer has none of these compiles none of this. */
 #ifndef CLSHADE_COVERAGE_CL
@@ -52,11 +52,6 @@ CLS_INLINE floatV cls_coverage(floatV alpha) { return min(alpha, 1.0f); }
 CLS_INLINE floatV cls_inv_coverage(floatV c) {
     intV covered = MASK(c > 0.0f);
     return select((floatV)1.0f, 1.0f / select((floatV)1.0f, c, covered), covered);
-}
-
-/* x / c as x * (1 / c), kept finite (a tiny c could push a position beyond float). */
-CLS_INLINE floatV cls_unpremultiply(floatV x, floatV inv_c) {
-    return clamp(x * inv_c, -FLT_BIG, FLT_BIG);
 }
 
 /* The output of lit lanes from the lit colour I: c I (premultiplied) or

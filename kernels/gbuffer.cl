@@ -99,17 +99,6 @@ CLS_INLINE void cls_mask_lit(cls_group* q, intV cov) {
     }
 }
 
-/* Alpha: the position of covered lanes divided by c (half positions arrive divided:
- * the host's conversion to camera-relative half does it). */
-CLS_INLINE void cls_unpremultiply_group(cls_group* q) {
-#if HAS_ALPHA && GB_FORMAT != CLS_GB_HALF
-    q->p = cls_vec3(cls_unpremultiply(q->p.x, q->inv_c), cls_unpremultiply(q->p.y, q->inv_c),
-                    cls_unpremultiply(q->p.z, q->inv_c));
-#else
-    (void)q;
-#endif
-}
-
 /* The group of `count` pixels from index `first` (count <= 0: an empty group). A
  * partial group (0 < count < VW) is loaded lane by lane, clamped to its last pixel, so
  * nothing past first + count is read. */
@@ -132,7 +121,8 @@ CLS_INLINE cls_group cls_load_group(__global const GB_POS_T* gpx, __global const
         return q;
     }
 #if HAS_ALPHA
-    /* Alpha decides background (c <= 0, NaN); edge positions are divided by c below. */
+    /* Alpha decides background (c <= 0, NaN); positions are taken as stored (the host
+     * resolved unwritten and filtered ones when it read them). */
     q.c = cls_coverage(cls_load_plane(galpha, first, count));
     const intV covered = MASK(q.c > 0.0f);
     q.inv_c = cls_inv_coverage(q.c);
@@ -170,7 +160,6 @@ CLS_INLINE cls_group cls_load_group(__global const GB_POS_T* gpx, __global const
         lane.v &= MASK(cv.v > 0.0f);
 #endif
         cls_mask_lit(&q, lane.v & covered);
-        cls_unpremultiply_group(&q);
         return q;
     }
 #endif
@@ -189,7 +178,6 @@ CLS_INLINE cls_group cls_load_group(__global const GB_POS_T* gpx, __global const
     (void)gcov;
     cls_mask_lit(&q, covered);
 #endif
-    cls_unpremultiply_group(&q);
     return q;
 }
 

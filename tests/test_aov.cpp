@@ -223,8 +223,8 @@ TEST_CASE("no AOV code without split outputs; bad requests are errors", "[aov][s
 }
 
 TEST_CASE("split outputs with alpha coverage, colour passes and shadows: premultiplied like the beauty", "[aov][coverage][shadows]") {
-    // Coverage in (0, 1], positions and colour passes premultiplied by it (a renderer's
-    // pixel filter), and an occluder shadowing every light: each layer against the
+    // Coverage in (0, 1], normals and colour passes premultiplied by it (a renderer's
+    // pixel filter; positions as stored), and an occluder shadowing every light: each layer against the
     // reference split, and the layers adding up to the premultiplied beauty.
     GBuffer g = random_gbuffer(77, 47, 31, 2);
     g.add_alpha();
@@ -236,7 +236,7 @@ TEST_CASE("split outputs with alpha coverage, colour passes and shadows: premult
         const float c = r < 0.15f ? 0.0f : r < 0.6f ? 1.0f : 0.05f + 0.95f * u(rng);
         g.alpha[i] = c;
         if (c == 0.0f) continue;
-        for (auto* a : {&g.px, &g.py, &g.pz, &g.nx, &g.ny, &g.nz}) (*a)[i] *= c;
+        for (auto* a : {&g.nx, &g.ny, &g.nz}) (*a)[i] *= c; // positions as stored
         g.kd_r[i] = c * u(rng), g.kd_g[i] = c * u(rng), g.kd_b[i] = c * u(rng);
     }
     // Premultiplied: the scene of one record a layer (stored from the light loop);

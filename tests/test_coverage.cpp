@@ -33,8 +33,8 @@ double tolerance(Precision p) {
     return 0;
 }
 
-/// A random G-buffer with alpha: coverage in (0, 1] (some 0, some tiny), positions,
-/// normals and colours premultiplied by it; per-pixel kd and ks.
+/// A random G-buffer with alpha: coverage in (0, 1] (some 0, some tiny), normals and
+/// colours premultiplied by it, positions as stored (not); per-pixel kd and ks.
 GBuffer covered_gbuffer(std::uint32_t seed, int w, int h, bool kd, bool ks) {
     GBuffer g = random_gbuffer(seed, w, h, 3);
     g.add_alpha();
@@ -50,14 +50,15 @@ GBuffer covered_gbuffer(std::uint32_t seed, int w, int h, bool kd, bool ks) {
             g.nx[i] = -6e-8f;
             continue;
         }
-        for (auto* a : {&g.px, &g.py, &g.pz, &g.nx, &g.ny, &g.nz}) (*a)[i] *= c;
+        for (auto* a : {&g.nx, &g.ny, &g.nz}) (*a)[i] *= c;
         if (kd) g.kd_r[i] = c * u(rng), g.kd_g[i] = c * u(rng), g.kd_b[i] = c * u(rng);
         if (ks) g.ks_r[i] = c * u(rng), g.ks_g[i] = c * u(rng), g.ks_b[i] = c * u(rng);
     }
     return g;
 }
 
-/// The same surface without alpha: passes divided by c, background a zero normal.
+/// The same surface without alpha: colour passes divided by c (positions as they are,
+/// normals keep their direction), background a zero normal.
 GBuffer unpremultiplied(const GBuffer& g) {
     GBuffer u = g;
     u.alpha = AlignedVector<float>();
@@ -67,7 +68,6 @@ GBuffer unpremultiplied(const GBuffer& g) {
             u.nx[i] = u.ny[i] = u.nz[i] = 0.0f;
             continue;
         }
-        for (auto* a : {&u.px, &u.py, &u.pz}) (*a)[i] = float(double((*a)[i]) / c);
         if (u.has_kd()) for (auto* a : {&u.kd_r, &u.kd_g, &u.kd_b}) (*a)[i] = float(double((*a)[i]) / c);
         if (u.has_ks()) for (auto* a : {&u.ks_r, &u.ks_g, &u.ks_b}) (*a)[i] = float(double((*a)[i]) / c);
     }
@@ -138,10 +138,124 @@ TEST_CASE("fractional coverage and per-pixel colours match the reference in ever
     }
 }
 
+TEST_CASE("with alpha, positions are shaded as stored (never divided by the coverage)", "[coverage][positions]") {
+    // The same surface with and without alpha: c times the shade of the unpremultiplied
+    // colours at the same P, in every mode and through EncodedGBuffer. Dividing P by c
+    // (the old reading) moves edge pixels along their eye ray, far off this.
+    const Scene s = coverage_scene();
+    const GBuffer g = covered_gbuffer(41, 29, 11, true, true);
+    const GBuffer u = unpremultiplied(g);
+    std::size_t edges = 0;
+    for (Precision p : all_precisions()) {
+        ShadeOptions o;
+        o.precision = p;
+        for (int encoded = 0; encoded < 2; ++encoded) {
+            INFO(to_string(p) << (encoded ? " encoded" : ""));
+            const Image got = encoded ? engine().shade(EncodedGBuffer(g, p, s.eye), s, o) : engine().shade(g, s, o);
+            const Image want = encoded ? engine().shade(EncodedGBuffer(u, p, s.eye), s, o) : engine().shade(u, s, o);
+            std::size_t bad = 0;
+            for (std::size_t i = 0; i < g.pixel_count(); ++i) {
+                if (g.is_background(i)) continue;
+                const double c = g.coverage_at(i);
+                edges += c < 1.0;
+                for (int k = 0; k < 3; ++k) {
+                    const double w = c * want.rgb[3 * i + std::size_t(k)], x = got.rgb[3 * i + std::size_t(k)];
+                    if (std::fabs(x - w) > 2e-3 * std::max(std::fabs(w), 1e-3)) ++bad;
+                }
+            }
+            CHECK(bad == 0);
+        }
+    }
+    CHECK(edges > 0);
+}
+
+TEST_CASE("resolve_positions: unwritten edge positions from the closest normal, else left out; filtered",
+          "[coverage][positions]") {
+    GBuffer g(9, 5, true, false);
+    g.add_alpha();
+    auto set = [&g](int x, int y, float c, glm::vec3 P, glm::vec3 N) {
+        const std::size_t i = g.index(x, y);
+        g.alpha[i] = c;
+        g.px[i] = P.x, g.py[i] = P.y, g.pz[i] = P.z;
+        g.nx[i] = c * N.x, g.ny[i] = c * N.y, g.nz[i] = c * N.z; // premultiplied
+    };
+    const glm::vec3 up(0, 0, 1);
+    set(2, 1, 0.5f, {0, 0, 0}, up);                   // unwritten: (3, 1) has the closest normal
+    set(1, 1, 1.0f, {1, 2, 3}, {0, 0.6f, 0.8f});
+    set(3, 1, 0.75f, {4, 5, 6}, {0, 0.1f, 1});
+    set(2, 2, 0.25f, {0, 0, 0}, {0, 0.6f, 0.8f});     // unwritten: never a source; (1, 1) is closest
+    set(2, 0, 0.0f, {7, 7, 7}, up);                   // background: never a source
+    set(8, 4, 0.5f, {0, 0, 0}, up);                   // unwritten, no neighbour with a position in 5 x 5
+    set(0, 3, 1.0f, {0, 0, 0}, up);                   // fully covered: (0, 0, 0) is a real position
+    set(6, 1, 1.0f, {9, 9, 9}, up);
+    set(6, 3, 0.5f, {0, 0, 0}, up);                   // unwritten: none in 3 x 3, (6, 1) in 5 x 5
+    GBuffer r = g;
+    const PositionRepair rep = resolve_positions(r, Positions::Stored);
+    CHECK(rep.estimated == 3);
+    CHECK(rep.left_out == 1);
+    auto P = [&r](int x, int y) { const std::size_t i = r.index(x, y); return glm::vec3(r.px[i], r.py[i], r.pz[i]); };
+    CHECK(P(2, 1) == glm::vec3(4, 5, 6));
+    CHECK(P(2, 2) == glm::vec3(1, 2, 3));
+    CHECK(P(0, 3) == glm::vec3(0, 0, 0));
+    CHECK(P(6, 3) == glm::vec3(9, 9, 9));
+    CHECK(!r.is_background(r.index(0, 3)));
+    const std::size_t out = r.index(8, 4);
+    CHECK(r.is_background(out));
+    CHECK(r.alpha[out] == 0.5f); // alpha kept
+    CHECK(r.nx[out] == 0.0f);
+    CHECK(r.nz[out] == 0.0f);
+    for (std::size_t i = 0; i < g.pixel_count(); ++i) // nothing else changed
+        if (i != g.index(2, 1) && i != g.index(2, 2) && i != g.index(6, 3) && i != out) {
+            REQUIRE(r.px[i] == g.px[i]);
+            REQUIRE(r.nz[i] == g.nz[i]);
+        }
+    // Without alpha nothing is touched.
+    GBuffer plain = g;
+    plain.alpha = AlignedVector<float>();
+    CHECK(resolve_positions(plain).estimated == 0);
+    CHECK(plain.px == g.px);
+    // Filtered: every covered position divided by its coverage, nothing estimated.
+    GBuffer f = g;
+    const PositionRepair none = resolve_positions(f, Positions::Filtered);
+    CHECK(none.estimated == 0);
+    CHECK(none.left_out == 0);
+    CHECK(f.px[f.index(3, 1)] == float(4.0 / 0.75));
+    CHECK(f.pz[f.index(1, 1)] == 3.0f);
+    CHECK(f.px[f.index(2, 0)] == 7.0f); // background
+    CHECK(parse_positions("filtered") == Positions::Filtered);
+    CHECK(std::string(to_string(Positions::Stored)) == "stored");
+    CHECK_THROWS_AS(parse_positions("premultiplied"), ValidationError);
+
+    // Through a file: the reader resolves them and reports it.
+    test::TempDir dir;
+    write_gbuffer_exr(dir.file("g.exr"), g);
+    GBufferReadReport report;
+    const GBuffer read = read_gbuffer_exr(dir.file("g.exr"), {}, &report);
+    CHECK(report.positions == Positions::Stored);
+    CHECK(report.repair.estimated == 3);
+    CHECK(report.repair.left_out == 1);
+    CHECK(read.px == r.px);
+    CHECK(read.nx == r.nx);
+    // Shaded: the estimated pixel at its neighbour's point; the left-out one background.
+    const Scene s = coverage_scene();
+    const Image img = engine().shade(read, s);
+    const std::size_t i = read.index(2, 1);
+    const auto want = reference::shade_gbuffer_pixel<double>(read, i, s);
+    for (int k = 0; k < 3; ++k)
+        CHECK(img.rgb[3 * i + std::size_t(k)] == Approx(want[k]).epsilon(kPreciseRel).margin(1e-6));
+    CHECK(img.alpha[out] == 0.0f);
+    GBufferReadOptions filtered;
+    filtered.positions = Positions::Filtered;
+    const GBuffer rf = read_gbuffer_exr(dir.file("g.exr"), filtered, &report);
+    CHECK(report.positions == Positions::Filtered);
+    CHECK(report.repair.estimated == 0);
+    CHECK(rf.px == f.px);
+}
+
 TEST_CASE("coverage in the GPU-style and generic kernels and with culling", "[coverage][vw1]") {
     Scene s = coverage_scene();
     for (Light& l : s.lights)
-        if (l.type == LightType::Point) l.range = 2.5; // the culled dispatch bounds unpremultiplied positions
+        if (l.type == LightType::Point) l.range = 2.5; // the culled dispatch bounds the positions as stored
     const GBuffer g = covered_gbuffer(21, 45, 23, true, true);
     EngineOptions eo;
     eo.vector_width = 1;
@@ -203,20 +317,33 @@ namespace {
 struct EdgeStats {
     std::size_t background = 0, interior = 0, edge = 0, edge_outside = 0, mixed = 0, mixed_outside = 0;
     double interior_rel = 0, edge_excess = 0;
+    /// Against the supersampled truth c mean_s I_s, over the image's peak: the median
+    /// of the edge pixels, and of those whose first sample missed (estimated).
+    double edge_median = 0, unwritten_median = 0;
+    std::size_t unwritten = 0;
 };
+
+double median(std::vector<double> v) {
+    if (v.empty()) return 0.0;
+    std::nth_element(v.begin(), v.begin() + std::ptrdiff_t(v.size() / 2), v.end());
+    return v[v.size() / 2];
+}
 
 /// Shades the file's G-buffer and holds it to the render's per-sample G-buffer:
 /// background exactly 0 with alpha 0; interior pixels (4 hits on one object) against
 /// the reference on the exact filtered inputs at `interior_tol`; edge pixels within the
 /// bound of the averaging (see docs/model.md section 9): per channel, the premultiplied
-/// output lies within c [min_s I_s, max_s I_s] of the pixel's hit samples' shades I_s,
-/// widened by half that range and by `interior_tol` relative.
+/// output lies within c [min_s I_s, max_s I_s] of the shades I_s of the pixel's hit
+/// samples' normals and colours at the point shaded (the first sample's, or the
+/// neighbour's the reader gave it), widened by half that range and by `interior_tol`
+/// relative; and the edge pixels' median error against the supersampled truth.
 EdgeStats check_render(const GBuffer& read, const BlenderRender& r, const Scene& s, double interior_tol) {
     EdgeStats st;
     const Image img = engine().shade(read, s);
     REQUIRE(img.alpha.size() >= img.pixel_count());
     const GBuffer& f = r.filtered;
     const GBuffer& smp = r.samples;
+    std::vector<double> edge_err, unwritten_err;
     for (int y = 0; y < f.height; ++y)
         for (int x = 0; x < f.width; ++x) {
             const std::size_t i = f.index(x, y);
@@ -259,7 +386,7 @@ EdgeStats check_render(const GBuffer& read, const BlenderRender& r, const Scene&
                     // ka Ia + sum_j att_j I_j (kd + ks) (n.L <= 1, spec <= 1).
                     ++st.mixed;
                     const Material m = reference::pixel_material(f, i, s, c);
-                    const glm::dvec3 P = glm::dvec3(f.px[i], f.py[i], f.pz[i]) / c;
+                    const glm::dvec3 P(read.px[i], read.py[i], read.pz[i]); // as shaded (estimated or not)
                     glm::dvec3 top = m.ka * s.total_ambient();
                     for (const Light& l : s.lights) {
                         if (l.type == LightType::Ambient) continue;
@@ -274,15 +401,28 @@ EdgeStats check_render(const GBuffer& read, const BlenderRender& r, const Scene&
                 }
             }
             ++st.edge;
-            glm::dvec3 lo(1e300), hi(-1e300);
+            glm::dvec3 lo(1e300), hi(-1e300), truth(0.0);
+            GBuffer at(1, 1); // a hit sample moved to the point shaded
+            at.add_kd();
+            at.add_ks();
+            at.px[0] = read.px[i], at.py[0] = read.py[i], at.pz[0] = read.pz[i];
             for (int sy = 0; sy < 2; ++sy)
                 for (int sx = 0; sx < 2; ++sx) {
                     const std::size_t j = smp.index(2 * x + sx, 2 * y + sy);
                     if (smp.is_background(j)) continue;
-                    const auto I = reference::shade_gbuffer_point<double>(smp, j, s);
+                    truth += reference::shade_gbuffer_point<double>(smp, j, s) / 4.0;
+                    at.nx[0] = smp.nx[j], at.ny[0] = smp.ny[j], at.nz[0] = smp.nz[j];
+                    at.material[0] = smp.material[j];
+                    at.kd_r[0] = smp.kd_r[j], at.kd_g[0] = smp.kd_g[j], at.kd_b[0] = smp.kd_b[j];
+                    at.ks_r[0] = smp.ks_r[j], at.ks_g[0] = smp.ks_g[j], at.ks_b[0] = smp.ks_b[j];
+                    const auto I = reference::shade_gbuffer_point<double>(at, 0, s);
                     lo = glm::min(lo, I);
                     hi = glm::max(hi, I);
                 }
+            const double e = (std::fabs(got[0] - truth[0]) + std::fabs(got[1] - truth[1]) +
+                              std::fabs(got[2] - truth[2])) / 3.0;
+            edge_err.push_back(e);
+            if (smp.is_background(smp.index(2 * x, 2 * y))) unwritten_err.push_back(e); // the first sample missed
             for (int k = 0; k < 3; ++k) {
                 const double margin = 0.5 * (hi[k] - lo[k]) + interior_tol * std::max(hi[k], 1e-3);
                 const double a = c * (lo[k] - margin), b = c * (hi[k] + margin);
@@ -293,6 +433,11 @@ EdgeStats check_render(const GBuffer& read, const BlenderRender& r, const Scene&
                 }
             }
         }
+    float peak = 0;
+    for (std::size_t k = 0; k < 3 * img.pixel_count(); ++k) peak = std::max(peak, img.rgb[k]);
+    st.edge_median = median(edge_err) / double(peak);
+    st.unwritten_median = median(unwritten_err) / double(peak);
+    st.unwritten = unwritten_err.size();
     return st;
 }
 
@@ -337,12 +482,26 @@ TEST_CASE("Blender-style renders relight: alpha, edges, windows, layouts", "[cov
         REQUIRE(g.has_ks());
         CHECK(g.coverage.empty());
         for (std::size_t i = 0; i < g.pixel_count(); ++i) REQUIRE(g.alpha[i] == r.filtered.alpha[i]);
+        // Edge pixels whose first sample missed: estimated from a neighbour (or left out).
+        std::size_t unwritten = 0;
+        for (std::size_t i = 0; i < g.pixel_count(); ++i)
+            unwritten += r.hits[i] > 0 && r.hits[i] < 4 && r.filtered.px[i] == 0.0f && r.filtered.pz[i] == 0.0f;
+        INFO("unwritten " << unwritten << ": estimated " << rep.repair.estimated << ", left out " << rep.repair.left_out);
+        CHECK(unwritten > 10);
+        CHECK(rep.repair.estimated + rep.repair.left_out == unwritten);
+        CHECK(rep.lossy.empty() == (c.layout.compression != "dwaa"));
         const EdgeStats st = check_render(g, r, s, c.tol);
         INFO("background " << st.background << ", interior " << st.interior << " (max rel " << st.interior_rel
                            << "), edge " << st.edge << " (outside the bound: " << st.edge_outside
                            << ", by up to " << st.edge_excess << "), on two objects " << st.mixed << " (outside: "
-                           << st.mixed_outside << ")");
+                           << st.mixed_outside << "); against the supersampled truth: edge median "
+                           << st.edge_median << ", first sample missed (" << st.unwritten << ") median "
+                           << st.unwritten_median << " of the peak");
         CHECK(st.background > 0);
+        // Measured: 2.1e-4 to 3.8e-4 (DWAA 1.2e-3); the estimated pixels 1.5e-3 to 1.7e-3
+        // (DWAA 2.1e-3).
+        CHECK(st.edge_median <= 2.5e-3);
+        CHECK(st.unwritten_median <= 5e-3);
         CHECK(st.edge > 0);
         CHECK(st.interior_rel <= c.tol);
         CHECK(st.edge_outside == 0);
@@ -454,6 +613,75 @@ TEST_CASE("clshade shade --layer, and --json says which channels were taken for 
     CHECK(!f["channels"].contains("mask"));
     CHECK(test::run(dir, base + " --layer Layer2 --alpha composite").code == 0);
     CHECK(test::run(dir, base + " --layer Layer2 --alpha bogus").code == 2);
+    // Positions as stored, the unwritten ones estimated; nothing lossy in a zip file.
+    CHECK(f["positions"]["mode"] == "stored");
+    CHECK(f["positions"]["estimated"].get<std::size_t>() > 0);
+    CHECK(f["positions"]["left_out"].is_number());
+    CHECK(f["lossy"].empty());
+    CHECK(test::run(dir, base + " --layer Layer2 --positions bogus").code == 2);
+}
+
+TEST_CASE("clshade shade: --positions filtered, and a warning for DWAA data passes", "[coverage][cli][lossy]") {
+    test::TempDir dir;
+    const BlenderRender r = testsupport::blender_render(32, 18, Window{0, 0, 32, 18});
+    testsupport::write_blender_exr(dir.file("dwaa.exr"), r, BlenderLayout{"dwaa", false});
+    test::write_file(dir.file("scene.json"), scene_to_json(testsupport::blender_scene()));
+    const std::string base = "shade --json --scene " + test::q(dir.file("scene.json")) + " " +
+                             test::q(dir.file("dwaa.exr")) + " -o " + test::q(dir.file("out.exr"));
+    const test::Result res = test::run(dir, base);
+    INFO(res.err);
+    REQUIRE(res.code == 0);
+    CHECK_THAT(res.err, Catch::Matchers::Contains("ViewLayer.Position.Y, ViewLayer.Normal.Y") &&
+                            Catch::Matchers::Contains("lossy dwaa codec"));
+    const nlohmann::json j = nlohmann::json::parse(res.out);
+    const auto& lossy = j["frames"][0]["lossy"];
+    REQUIRE(lossy.size() == 1);
+    CHECK(lossy[0]["codec"] == "dwaa");
+    CHECK(lossy[0]["channels"] == nlohmann::json({"ViewLayer.Position.Y", "ViewLayer.Normal.Y", "ViewLayer.DiffCol.R",
+                                                 "ViewLayer.DiffCol.G", "ViewLayer.DiffCol.B", "ViewLayer.GlossCol.R",
+                                                 "ViewLayer.GlossCol.G", "ViewLayer.GlossCol.B"}));
+    CHECK_THAT(lossy[0]["warning"].get<std::string>(), Catch::Matchers::Contains("lossy dwaa codec"));
+    // The unwritten positions came back as (0, y, 0) with DWAA's y: still estimated.
+    CHECK(j["frames"][0]["positions"]["estimated"].get<std::size_t>() > 0);
+    const test::Result q = test::run(dir, base + " --quiet");
+    CHECK(q.code == 0);
+    CHECK(q.err.empty()); // --quiet: errors only
+
+    // A renderer that filters its positions: --positions filtered divides them by alpha.
+    GBuffer f = r.filtered;
+    for (int y = 0; y < f.height; ++y)
+        for (int x = 0; x < f.width; ++x) { // the box filter's sum over the hit samples / 4
+            glm::dvec3 P(0.0);
+            for (int k = 0; k < 4; ++k) {
+                const std::size_t s = r.samples.index(2 * x + k % 2, 2 * y + k / 2);
+                if (!r.samples.is_background(s)) P += glm::dvec3(r.samples.px[s], r.samples.py[s], r.samples.pz[s]);
+            }
+            const std::size_t i = f.index(x, y);
+            f.px[i] = float(P.x / 4), f.py[i] = float(P.y / 4), f.pz[i] = float(P.z / 4);
+        }
+    write_gbuffer_exr(dir.file("filtered.exr"), f);
+    const std::string fb = "shade --json --quiet --scene " + test::q(dir.file("scene.json")) + " " +
+                           test::q(dir.file("filtered.exr")) + " -o ";
+    const test::Result fr = test::run(dir, fb + test::q(dir.file("f.exr")) + " --positions filtered");
+    INFO(fr.err);
+    REQUIRE(fr.code == 0);
+    const nlohmann::json fj = nlohmann::json::parse(fr.out);
+    CHECK(fj["frames"][0]["positions"]["mode"] == "filtered");
+    CHECK(fj["frames"][0]["positions"]["estimated"] == 0);
+    GBufferReadOptions o;
+    o.positions = Positions::Filtered;
+    const Image want = engine().shade(read_gbuffer_exr(dir.file("filtered.exr"), o), testsupport::blender_scene());
+    const Image got = read_image(dir.file("f.exr"));
+    const Image stored = [&] {
+        REQUIRE(test::run(dir, fb + test::q(dir.file("s.exr"))).code == 0);
+        return read_image(dir.file("s.exr"));
+    }();
+    std::size_t differ = 0;
+    for (std::size_t i = 0; i < want.pixel_count() * 3; ++i) {
+        REQUIRE(got.rgb[i] == Approx(want.rgb[i]).epsilon(1e-6).margin(1e-7));
+        differ += stored.rgb[i] != want.rgb[i];
+    }
+    CHECK(differ > 0); // read as stored, the premultiplied edges shade elsewhere
 }
 
 #include <future>

@@ -38,9 +38,12 @@ struct Chan {
     std::vector<double> values;
 };
 
-/// Writes an EXR with exactly these channels (any names, per-channel types).
-void write_exr(const std::string& path, int w, int h, const std::vector<Chan>& chans) {
+/// Writes an EXR with exactly these channels (any names, per-channel types), with
+/// `compression` (empty: OpenImageIO's default).
+void write_exr(const std::string& path, int w, int h, const std::vector<Chan>& chans,
+               const std::string& compression = "") {
     OIIO::ImageSpec spec(w, h, 0, TypeDesc::FLOAT);
+    if (!compression.empty()) spec.attribute("compression", compression);
     for (const Chan& c : chans) {
         spec.channelnames.push_back(c.name);
         spec.channelformats.push_back(c.type);
@@ -520,4 +523,50 @@ TEST_CASE("write_image is atomic: a failed write keeps the old file, leaves no t
     std::vector<std::string> entries = dir.entries();
     entries.erase(std::remove(entries.begin(), entries.end(), "sub.png"), entries.end());
     CHECK(entries == std::vector<std::string>{"out.exr"}); // no temporary left behind
+}
+
+TEST_CASE("lossy codecs on data passes: the read names the channels and the codec", "[gbuffer_io][lossy]") {
+    test::TempDir dir;
+    const GBuffer g = sample_gbuffer(40, 36, false, false);
+    const std::size_t n = g.pixel_count();
+    std::vector<Chan> chans = pn_channels(g, "P", "N", kXYZ, TypeDesc::FLOAT);
+    chans.push_back({"A", TypeDesc::FLOAT, std::vector<double>(n, 1.0)});
+    chans.push_back({"kd.R", TypeDesc::FLOAT, std::vector<double>(n, 0.5)});
+    chans.push_back({"kd.G", TypeDesc::FLOAT, std::vector<double>(n, 0.5)});
+    chans.push_back({"kd.B", TypeDesc::FLOAT, std::vector<double>(n, 0.5)});
+    struct Case {
+        const char* codec;
+        TypeDesc type;
+        std::vector<std::string> lossy; ///< the data channels it quantises
+    };
+    const Case cases[] = {
+        // DWA: *.R/G/B/Y, float too (not X, Z, nor alpha).
+        {"dwaa", TypeDesc::FLOAT, {"P.Y", "N.Y", "kd.R", "kd.G", "kd.B"}},
+        {"dwab", TypeDesc::HALF, {"P.Y", "N.Y", "kd.R", "kd.G", "kd.B"}},
+        // B44: every half channel, float ones stored exactly.
+        {"b44", TypeDesc::HALF, {"P.X", "P.Y", "P.Z", "N.X", "N.Y", "N.Z", "kd.R", "kd.G", "kd.B"}},
+        {"b44a", TypeDesc::FLOAT, {}},
+        {"zip", TypeDesc::HALF, {}},
+        {"piz", TypeDesc::FLOAT, {}},
+    };
+    for (const Case& c : cases) {
+        INFO(c.codec << " " << c.type.c_str());
+        std::vector<Chan> typed = chans;
+        for (Chan& ch : typed) ch.type = c.type;
+        const std::string path = dir.file(std::string("g_") + c.codec + ".exr");
+        write_exr(path, g.width, g.height, typed, c.codec);
+        GBufferReadReport rep;
+        read_gbuffer_exr(path, {}, &rep);
+        if (c.lossy.empty()) {
+            CHECK(rep.lossy.empty());
+            continue;
+        }
+        REQUIRE(rep.lossy.size() == 1);
+        CHECK(rep.lossy[0].codec == c.codec);
+        CHECK(rep.lossy[0].part == 0);
+        CHECK_THAT(rep.lossy[0].channels, Equals(c.lossy));
+        const std::string w = rep.lossy[0].warning(path);
+        CHECK_THAT(w, StartsWith(path + ": " + c.lossy[0] + ", ") && Contains(std::string("lossy ") + c.codec + " codec") &&
+                          Contains("kd.B"));
+    }
 }

@@ -111,8 +111,8 @@ std::vector<Case> cases() {
                      lit({Light::directional({-sz, 0, -gz}, {1, 1, 1})}, 10, {0, 0.5, 2})});
     }
     {
-        // Alpha coverage (docs/model.md section 9): positions, normals and colour passes
-        // premultiplied by c; c = 1e-30 divides by 1e-30, c = 1 by 1; a diffuse colour
+        // Alpha coverage (docs/model.md section 9): normals and colour passes premultiplied
+        // by c, positions as stored; c = 1e-30 divides the colours by 1e-30, c = 1 by 1; a diffuse colour
         // pass of 0 (ka follows it: only the specular pass is left).
         for (float c : {1e-30f, 1.0f}) {
             GBuffer g = patch({0, 0, 0}, 0.01, up);
@@ -121,7 +121,7 @@ std::vector<Case> cases() {
             g.add_ks();
             for (std::size_t i = 0; i < g.pixel_count(); ++i) {
                 g.alpha[i] = c;
-                for (auto* a : {&g.px, &g.py, &g.pz, &g.nx, &g.ny, &g.nz}) (*a)[i] *= c;
+                for (auto* a : {&g.nx, &g.ny, &g.nz}) (*a)[i] *= c;
                 g.kd_r[i] = 0.6f * c, g.kd_g[i] = 0.5f * c, g.kd_b[i] = 0.4f * c;
                 g.ks_r[i] = g.ks_g[i] = g.ks_b[i] = 0.5f * c;
             }
@@ -133,7 +133,7 @@ std::vector<Case> cases() {
         g.add_ks();
         for (std::size_t i = 0; i < g.pixel_count(); ++i) {
             g.alpha[i] = 0.5f;
-            for (auto* a : {&g.px, &g.py, &g.pz, &g.nx, &g.ny, &g.nz}) (*a)[i] *= 0.5f;
+            for (auto* a : {&g.nx, &g.ny, &g.nz}) (*a)[i] *= 0.5f;
             g.ks_r[i] = g.ks_g[i] = g.ks_b[i] = 0.25f;
         }
         Scene s = lit({Light::point({0.3, 0.1, 2}, {2, 2, 2})});

@@ -74,6 +74,9 @@ struct Record {
     std::string layer;                    ///< the layer read
     std::vector<GBufferChannelUse> taken; ///< the channels read, and what for
     bool alpha = false;
+    Positions positions = Positions::Stored;
+    PositionRepair repair;                    ///< with alpha: positions estimated, left out
+    std::vector<GBufferLossyChannels> lossy;  ///< data channels a lossy codec quantised
     double read_ms = 0, kernel_ms = 0, shade_ms = 0, write_ms = 0;
     double done_ms = 0; ///< since the command started, when the frame was done
 };
@@ -243,6 +246,13 @@ nlohmann::ordered_json record_json(const Record& r) {
         auto& ch = j["channels"] = nlohmann::ordered_json::object();
         for (const GBufferChannelUse& u : r.taken)
             ch[u.role] = {{"channel", u.channel}, {"part", u.part}, {"type", u.type}};
+        if (r.alpha)
+            j["positions"] = {{"mode", to_string(r.positions)}, {"estimated", r.repair.estimated},
+                              {"left_out", r.repair.left_out}};
+        auto& lossy = j["lossy"] = nlohmann::ordered_json::array();
+        for (const GBufferLossyChannels& l : r.lossy)
+            lossy.push_back({{"codec", l.codec}, {"part", l.part}, {"channels", l.channels},
+                             {"warning", l.warning(r.frame.input)}});
     }
     if (!r.issues.empty()) {
         auto& list = j["bad_pixel_list"] = nlohmann::ordered_json::array();
@@ -366,6 +376,7 @@ int run_shade(const ShadeArgs& a) {
     read_options.material_count = scene.materials.size();
     read_options.lenient = a.lenient;
     read_options.layer = a.layer;
+    read_options.positions = parse_positions(a.positions);
     read_options.max_pixels = a.max_pixels;
     read_options.max_side = a.max_side;
     // Starts reading while the device initialises.
@@ -396,6 +407,10 @@ int run_shade(const ShadeArgs& a) {
             r.layer = d->report.layer;
             r.taken = d->report.taken;
             r.alpha = g.has_alpha();
+            r.positions = d->report.positions;
+            r.repair = d->report.repair;
+            r.lossy = d->report.lossy;
+            for (const GBufferLossyChannels& l : r.lossy) progress.warning(l.warning(r.frame.input));
             if (r.bad_pixels)
                 progress.warning(r.frame.input + ": " + std::to_string(r.bad_pixels) +
                                  " bad pixel(s) shaded as background (first: " +

@@ -32,6 +32,7 @@ struct ShadeArgs {
     std::string aov;                   ///< --aov: ambient,diffuse,specular,lights
     std::string aov_lights;            ///< --aov-lights: names or indices; empty: all
     std::string layer;                  ///< --layer: the G-buffer layer to read
+    std::string positions = "stored";   ///< --positions: stored (one sample) or filtered (premultiplied)
     std::string alpha = "premultiplied"; ///< --alpha: premultiplied (RGBA) or composite (RGB over the background)
     // Limits (README "Reliability"; flags and CLSHADE_* environment variables).
     std::uint64_t max_pixels = GBufferReadOptions::kDefaultMaxPixels; ///< --max-pixels

@@ -124,6 +124,10 @@ int main(int argc, char** argv) {
     s->add_option("--shard", shade.shard, "I/N: shade every N-th input starting at I (0-based)");
     s->add_option("--layer", shade.layer,
                   "the layer to read (ViewLayer for ViewLayer.Position.X) when the file has several");
+    s->add_option("--positions", shade.positions,
+                  "with alpha in the input: stored (default; positions from one sample, as Cycles, Arnold, "
+                  "RenderMan and V-Ray write them) or filtered (premultiplied by alpha: divided by it)")
+        ->check(CLI::IsMember({"stored", "filtered"}));
     s->add_option("--alpha", shade.alpha,
                   "with alpha in the input: premultiplied (default; RGBA output, c I) or composite "
                   "(RGB, c I + (1 - c) background)")

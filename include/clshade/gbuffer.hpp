@@ -2,6 +2,7 @@
 #pragma once
 #include <cstddef>
 #include <cstdint>
+#include <string>
 
 #include <clshade/aligned.hpp>
 #include <clshade/window.hpp>
@@ -21,9 +22,12 @@ struct GBuffer {
     AlignedVector<std::uint32_t> material; ///< index into Scene::materials; empty = all 0
     AlignedVector<float> coverage;   ///< a mask; empty = no mask; 0 = background, > 0 = shaded in full
     /// Alpha: the pixel's coverage c (docs/model.md section 9); empty = none. Where
-    /// 0 < c < 1 the position and colour passes are premultiplied by c (a renderer's
-    /// pixel filter): shading divides them by c and multiplies the result by c. Values
-    /// above 1 count as 1; c <= 0 (or NaN) is background.
+    /// 0 < c < 1 the colour passes and the normal are premultiplied by c (a renderer's
+    /// pixel filter averages them): shading divides the colours by c (the normal's
+    /// direction is unchanged) and multiplies the result by c. Positions are not
+    /// premultiplied: they are shaded as they are (resolve_positions makes a renderer's
+    /// unwritten or filtered positions so). Values above 1 count as 1; c <= 0 (or NaN)
+    /// is background.
     AlignedVector<float> alpha;
     /// Per-pixel diffuse and specular colours (kd, ks; premultiplied by alpha where
     /// there is alpha); each triple empty = the indexed material's. ka follows a
@@ -57,5 +61,36 @@ struct GBuffer {
     Window data_window() const { return {origin_x, origin_y, width, height}; }
     Window display_window() const { return display.empty() ? data_window() : display; }
 };
+
+/// How a renderer wrote the positions of a G-buffer with alpha (docs/model.md section 9).
+enum class Positions {
+    /// From one sample of the pixel, unfiltered (Cycles, Arnold, RenderMan, V-Ray): taken
+    /// as stored; a covered edge pixel whose sample missed holds exactly (0, 0, 0).
+    Stored,
+    /// Filtered like the colour passes, so premultiplied by the coverage: divided by it.
+    Filtered,
+};
+
+/// What resolve_positions did.
+struct PositionRepair {
+    std::size_t estimated = 0; ///< covered pixels without a position, given a neighbour's
+    std::size_t left_out = 0;  ///< covered pixels without a position nor a neighbour with one: background
+};
+
+/// Makes the positions of a G-buffer with alpha the points to shade (a G-buffer
+/// without alpha is left as it is). Stored: a pixel that is not background, with
+/// coverage below 1 and a position of exactly (0, 0, 0) (its first sample missed the
+/// surface that later samples hit) takes the position of the neighbour whose normal is
+/// closest to its own, among the pixels of its 3 x 3 window that are not background and
+/// have a position of their own (else of its 5 x 5 window); with none, it is left out:
+/// its normal is set to zero, so it is background, and its alpha is kept. Filtered:
+/// every covered pixel's position is divided by its coverage min(alpha, 1) (in double,
+/// saturated to float's range). read_gbuffer_exr calls it (GBufferReadOptions::positions).
+PositionRepair resolve_positions(GBuffer& g, Positions positions = Positions::Stored);
+
+/// "stored", "filtered"; parse_positions throws ValidationError("positions", ...) for
+/// anything else.
+const char* to_string(Positions p);
+Positions parse_positions(const std::string& name);
 
 } // namespace clshade

@@ -46,6 +46,10 @@ struct GBufferReadOptions {
     /// part name can be the layer). Empty: the only layer that holds a position; with
     /// more than one the read fails, listing them.
     std::string layer;
+    /// How the renderer wrote the positions of a G-buffer with alpha (resolve_positions):
+    /// Stored (from one sample: Cycles, Arnold, RenderMan, V-Ray) or Filtered
+    /// (premultiplied by the coverage like the colour passes).
+    Positions positions = Positions::Stored;
 
     /// Defaults of the size limits: 16384 pixels a side (as `clshade render`), 2^26
     /// pixels in all (8192 x 8192, about 2.3 GB while read).
@@ -88,6 +92,18 @@ struct GBufferChannelUse {
     std::string type;    ///< "half", "float", "uint"
 };
 
+/// Data channels of one part that its codec compresses lossily: OpenEXR's DWAA and DWAB
+/// quantise channels named `*.R`, `*.G`, `*.B` or `*.Y` (half or float), B44 and B44A
+/// every half channel. Position, normal and colour channels only.
+struct GBufferLossyChannels {
+    std::string codec;                 ///< "dwaa", "dwab", "b44", "b44a"
+    int part = 0;                      ///< the part (subimage)
+    std::vector<std::string> channels; ///< as named in the file (GBufferChannelUse::channel)
+    /// "<file>: ViewLayer.Position.Y, ViewLayer.Normal.Y come through the lossy dwaa
+    /// codec: ..." (what `clshade shade` prints).
+    std::string warning(const std::string& file) const;
+};
+
 struct GBufferReadReport {
     /// The file's channels that were used, in the order P.xyz, N.xyz, material, mask,
     /// alpha (the last three empty when absent).
@@ -100,6 +116,12 @@ struct GBufferReadReport {
     std::size_t bad_pixels = 0;   ///< lenient mode: how many pixels were made background
     std::vector<GBufferIssue> issues; ///< the first kMaxIssues of them, scanline order
     static constexpr std::size_t kMaxIssues = 100;
+    /// With alpha: how the positions were read (GBufferReadOptions::positions) and
+    /// what resolve_positions did (estimated, left out); all 0 without alpha.
+    Positions positions = Positions::Stored;
+    PositionRepair repair;
+    /// Parts whose codec is lossy for some position, normal or colour channel.
+    std::vector<GBufferLossyChannels> lossy;
 };
 
 /// Reads a G-buffer from an OpenEXR file (half or float channels; see docs/formats.md for the
@@ -115,7 +137,10 @@ struct GBufferReadReport {
 /// a name with a layer already, `ViewLayer.Position.X`, is kept). When more than one
 /// layer holds a position and options.layer is empty, the error lists the layers; a
 /// missing channel's error lists every part's channels. Only the channels used are
-/// decoded. An image above options' size limits, or whose last chunk is missing
+/// decoded. With alpha, the positions are then resolved (resolve_positions with
+/// options.positions; the report says how many were estimated or left out), and parts
+/// whose codec is lossy for the data channels taken are listed (report->lossy; not an
+/// error). An image above options' size limits, or whose last chunk is missing
 /// (truncated), fails before its buffers are allocated; the limits apply to every
 /// part's data window, checked on the headers before OpenEXR opens the file.
 ///

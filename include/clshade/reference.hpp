@@ -322,15 +322,14 @@ inline Material pixel_material(const GBuffer& g, std::size_t i, const Scene& sce
     return m;
 }
 
-/// The lit colour of pixel i (not background), unpremultiplied: with alpha, P and the
-/// colour passes divided by c = min(alpha, 1) first (docs/model.md section 9).
+/// The lit colour of pixel i (not background), unpremultiplied: with alpha, the colour
+/// passes divided by c = min(alpha, 1) first; P as stored (docs/model.md section 9).
 template <class T>
 vec3<T> shade_gbuffer_point(const GBuffer& g, std::size_t i, const Scene& scene,
                             const OccluderBounds* bounds = nullptr) {
     const double c = double(g.coverage_at(i));
     const Material m = pixel_material(g, i, scene, c);
-    vec3<T> P(T(g.px[i]), T(g.py[i]), T(g.pz[i]));
-    if (g.has_alpha()) P = vec3<T>(T(double(g.px[i]) / c), T(double(g.py[i]) / c), T(double(g.pz[i]) / c));
+    const vec3<T> P(T(g.px[i]), T(g.py[i]), T(g.pz[i]));
     const vec3<T> N(T(g.nx[i]), T(g.ny[i]), T(g.nz[i]));
     Surface<T> s = make_surface(scene, P, N, T(m.shininess));
     s.bounds = bounds;
@@ -417,7 +416,7 @@ Split<T> split_point(const Scene& scene, const vec3<T>& P, const vec3<T>& N, std
 }
 
 /// Reference split outputs of a whole G-buffer, as Engine::shade returns them (names
-/// from aov_layer_names; background pixels 0). With alpha the point is unpremultiplied
+/// from aov_layer_names; background pixels 0). With alpha the colours are unpremultiplied
 /// as in shade_gbuffer_point and every layer premultiplied by the coverage c, as the
 /// beauty is (whatever the AlphaOutput: layers are never composited). Runs in T,
 /// rounds to float at the end. The windows are carried to the layers.
@@ -438,8 +437,7 @@ std::vector<Layer> shade_layers(const GBuffer& g, const Scene& scene, const AovR
         if (g.is_background(i)) continue;
         const double cov = double(g.coverage_at(i));
         const Material m = pixel_material(g, i, scene, cov);
-        vec3<T> P(T(g.px[i]), T(g.py[i]), T(g.pz[i]));
-        if (g.has_alpha()) P = vec3<T>(T(double(g.px[i]) / cov), T(double(g.py[i]) / cov), T(double(g.pz[i]) / cov));
+        const vec3<T> P(T(g.px[i]), T(g.py[i]), T(g.pz[i]));
         const vec3<T> N(T(g.nx[i]), T(g.ny[i]), T(g.nz[i]));
         Split<T> sp = split_point<T>(scene, P, N, m, request, &bounds);
         if (g.has_alpha()) {

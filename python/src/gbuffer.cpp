@@ -166,9 +166,9 @@ void bind_gbuffer(py::module_& m) {
 The per-pixel input of deferred shading: positions P and normals N (H x W x 3, float32
 or float64, any strides), optional material indices (H x W, any integer dtype) and a
 mask (H x W: 0 = background, > 0 = shaded), or instead an alpha (H x W coverage, with
-P, kd and ks premultiplied by it as a renderer's pixel filter leaves them: shading
-unpremultiplies them and returns an H x W x 4 premultiplied RGBA image; docs/model.md
-section 9), and per-pixel colours kd and ks (H x W x 3, replacing the material's). A
+kd and ks premultiplied by it as a renderer's pixel filter leaves them, P as stored:
+shading unpremultiplies the colours and returns an H x W x 4 premultiplied RGBA image;
+docs/model.md section 9), and per-pixel colours kd and ks (H x W x 3, replacing the material's). A
 pixel whose normal is (0, 0, 0) is background too. The arrays are read in place and written once into the engine's padded
 structure-of-arrays planes (the one copy: the layouts differ); the GBuffer is immutable
 and shading it copies nothing more. float16 or non-native byte orders are cast by numpy

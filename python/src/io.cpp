@@ -24,8 +24,13 @@ py::dict report_dict(const GBufferReadReport& r) {
     for (const GBufferIssue& i : r.issues)
         issues.append(py::dict(py::arg("x") = i.x, py::arg("y") = i.y, py::arg("channel") = i.channel,
                                py::arg("what") = i.what));
+    py::list lossy;
+    for (const GBufferLossyChannels& l : r.lossy)
+        lossy.append(py::dict(py::arg("codec") = l.codec, py::arg("part") = l.part, py::arg("channels") = l.channels));
     return py::dict(py::arg("channels") = r.channels, py::arg("half") = r.half, py::arg("bad_pixels") = r.bad_pixels,
-                    py::arg("issues") = issues);
+                    py::arg("issues") = issues, py::arg("positions") = to_string(r.positions),
+                    py::arg("positions_estimated") = r.repair.estimated,
+                    py::arg("positions_left_out") = r.repair.left_out, py::arg("lossy") = lossy);
 }
 
 /// The Image to write for `rgb`: an array shade() returned is copied with its windows
@@ -170,10 +175,11 @@ For checking what write_image (or `clshade shade --aov`) wrote.)doc");
     m.def(
         "read_gbuffer",
         [](const std::string& path, std::size_t material_count, bool lenient, int max_side, std::uint64_t max_pixels,
-           bool return_report) -> py::object {
+           bool return_report, const std::string& positions) -> py::object {
             GBufferReadOptions o;
             o.material_count = material_count;
             o.lenient = lenient;
+            o.positions = parse_positions(positions);
             o.max_side = max_side;
             o.max_pixels = max_pixels;
             GBufferReadReport report;
@@ -188,10 +194,15 @@ For checking what write_image (or `clshade shade --aov`) wrote.)doc");
         py::arg("path"), py::kw_only(), py::arg("material_count") = 0, py::arg("lenient") = false,
         py::arg("max_side") = GBufferReadOptions::kDefaultMaxSide,
         py::arg("max_pixels") = GBufferReadOptions::kDefaultMaxPixels, py::arg("return_report") = false,
+        py::arg("positions") = "stored",
         R"doc(Reads an OpenEXR G-buffer (docs/formats.md's channels) as `clshade shade` does:
 lenient=True (--lenient) makes bad pixels background instead of an error; max_side and
-max_pixels are --max-side and --max-pixels; material_count checks material indices.
-return_report=True returns (GBuffer, report dict: channels, half, bad_pixels, issues).)doc");
+max_pixels are --max-side and --max-pixels; material_count checks material indices;
+positions="stored" (default: from one sample, as Cycles writes them; unwritten edge
+positions estimated from a neighbour) or "filtered" (premultiplied by alpha) is
+--positions. return_report=True returns (GBuffer, report dict: channels, half,
+bad_pixels, issues, positions, positions_estimated, positions_left_out, lossy: the
+parts whose lossy codec quantised position, normal or colour channels).)doc");
     m.def(
         "write_gbuffer",
         [](const std::string& path, const GBuffer& g, bool half) {

@@ -99,10 +99,6 @@ FrameInputs Dispatcher::inputs_of(const GBuffer& g, const Scene& scene, Precisio
         lit_frame_ = frame;
         in.shadow_points = ShadowPoints{g.width, g.height, {g.px.data(), g.py.data(), g.pz.data()},
                                         {g.nx.data(), g.ny.data(), g.nz.data()}, lit_plane_.data(), 0, frame};
-        if (g.has_alpha()) { // rays start at P / c, the point that is shaded
-            unpremultiplied_positions(g, shadow_positions_);
-            for (int c = 0; c < 3; ++c) in.shadow_points.p[c] = shadow_positions_[std::size_t(c)].data();
-        }
     }
     in.gb_format = gb_code(p);
     if (!g.material.empty() && npix > 0)
@@ -160,8 +156,7 @@ FrameInputs Dispatcher::inputs_of(const EncodedGBuffer::Data& e, const Scene& sc
     }
     in.host_invalid = e.host_invalid;
     const bool half = in.gb_format == CLS_GB_HALF;
-    const bool own = half || !e.alpha.empty(); // with alpha: unpremultiplied copies
-    auto pos = [&](std::size_t c) { return own ? e.shadow_positions[c].data() : e.float_planes[c].data(); };
+    auto pos = [&](std::size_t c) { return half ? e.shadow_positions[c].data() : e.float_planes[c].data(); };
     in.shadow_points = ShadowPoints{e.width, e.height, {pos(0), pos(1), pos(2)}, {}, e.lit.data(), e.shadow_id};
     if (!half && in.gb_format != CLS_GB_OCT16) // float normals (half and oct16 keep only their encoding)
         for (int c = 0; c < 3; ++c) in.shadow_points.n[c] = e.float_planes[std::size_t(3 + c)].data();

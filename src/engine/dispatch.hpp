@@ -129,7 +129,6 @@ private:
     // Shadows: the visibility input (built on the host, read by shadow.cl).
     ShadowBuilder shadows_;
     HostBuffer vis_input_;
-    std::array<AlignedVector<float>, 3> shadow_positions_; ///< a GBuffer's with alpha, unpremultiplied
     std::vector<std::uint8_t> lit_plane_;               ///< ShadowPoints::lit of a GBuffer
     std::uint64_t lit_frame_ = 0;                       ///< the frame id lit_plane_ was made for (0: none)
     std::array<std::vector<float>, 3> facet_centroids_; ///< facets' positions for their shadow rays

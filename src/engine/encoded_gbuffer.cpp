@@ -46,11 +46,9 @@ EncodedGBuffer::EncodedGBuffer(const GBuffer& g, Precision precision, const dvec
     d->display = g.display;
     d->invalid_pixels = detail::find_invalid(g, d->invalid_field, d->invalid_message, false);
     const AlignedVector<float>* src[6] = {&g.px, &g.py, &g.pz, &g.nx, &g.ny, &g.nz};
-    if (g.has_alpha()) detail::unpremultiplied_positions(g, d->shadow_positions); // shadow rays start at P / c
     if (gbf == CLS_GB_HALF) {
         detail::encode_half(g, d->origin, padded, d->half_planes);
-        if (!g.has_alpha())
-            for (int c = 0; c < 3; ++c) copy(*src[c], d->shadow_positions[std::size_t(c)]);
+        for (int c = 0; c < 3; ++c) copy(*src[c], d->shadow_positions[std::size_t(c)]);
     } else {
         const int n = gbf == CLS_GB_OCT16 ? 3 : 6; // oct16: positions only, normals packed
         for (int c = 0; c < n; ++c) copy(*src[c], d->float_planes[std::size_t(c)]);

@@ -158,7 +158,6 @@ std::uint32_t oct_encode(float x, float y, float z) {
 void encode_half(const GBuffer& g, const glm::dvec3& eye, std::size_t padded,
                  std::array<AlignedVector<std::uint16_t>, 6>& half_planes) {
     for (auto& h : half_planes) h.resize(padded);
-    const float* alpha = g.alpha.empty() ? nullptr : g.alpha.data();
     parallel_for(padded, [&](std::size_t lo, std::size_t hi) {
         constexpr std::size_t kBlock = 1024;
         alignas(64) float tmp[6][kBlock];
@@ -166,13 +165,10 @@ void encode_half(const GBuffer& g, const glm::dvec3& eye, std::size_t padded,
             const std::size_t n = std::min(kBlock, hi - b);
             for (std::size_t i = 0; i < n; ++i) { // vectorised by the compiler
                 const std::size_t j = b + i;
-                // Alpha: the premultiplied position divided by c in double, before it is
-                // made camera-relative (docs/model.md section 9).
-                const double c = alpha ? double(std::min(alpha[j], 1.0f)) : 1.0;
-                const double k = alpha && c > 0 ? 1.0 / c : 1.0;
-                tmp[0][i] = float(double(g.px[j]) * k - eye.x);
-                tmp[1][i] = float(double(g.py[j]) * k - eye.y);
-                tmp[2][i] = float(double(g.pz[j]) * k - eye.z);
+                // Positions as stored, with or without alpha (docs/model.md section 9).
+                tmp[0][i] = float(double(g.px[j]) - eye.x);
+                tmp[1][i] = float(double(g.py[j]) - eye.y);
+                tmp[2][i] = float(double(g.pz[j]) - eye.z);
                 const double x = g.nx[j], y = g.ny[j], z = g.nz[j];
                 const double m = std::max(std::fabs(x), std::max(std::fabs(y), std::fabs(z)));
                 // In double, dividing by the largest component first: any length,

@@ -21,29 +21,13 @@ std::uint16_t float_to_half(float f);
 /// The same for n values (F16C where the CPU has it); clamps `in` beyond 65504 first.
 void floats_to_halves(float* in, std::uint16_t* out, std::size_t n);
 
-/// The points of shadow rays of a G-buffer with alpha: its premultiplied positions
-/// divided by the coverage c where c > 0 (as the kernel and the reference shade them),
-/// as they are elsewhere.
-inline void unpremultiplied_positions(const GBuffer& g, std::array<AlignedVector<float>, 3>& out) {
-    const AlignedVector<float>* src[3] = {&g.px, &g.py, &g.pz};
-    const std::size_t n = g.pixel_count();
-    for (std::size_t c = 0; c < 3; ++c) {
-        out[c].resize(src[c]->size());
-        for (std::size_t i = 0; i < src[c]->size(); ++i) {
-            const float p = (*src[c])[i];
-            const double cov = i < n ? double(g.coverage_at(i)) : 1.0;
-            out[c][i] = cov > 0.0 ? float(double(p) / cov) : p;
-        }
-    }
-}
-
 /// Octahedral encoding of a normal (any non-zero finite length) into 2 x 16 bits: u in
 /// the low half, v in the high half, each round((t + 1) / 2 * 65535). A vector without a
 /// direction (zero, or a component NaN/Inf) encodes as 0, what background pixels hold.
 std::uint32_t oct_encode(float x, float y, float z);
 
-/// Half G-buffer: positions relative to `eye` and unit normals, `padded` pixels. With
-/// alpha, positions are unpremultiplied (P / c where c > 0) on the way.
+/// Half G-buffer: positions relative to `eye` (as stored, alpha or not: positions are
+/// never premultiplied) and unit normals, `padded` pixels.
 void encode_half(const GBuffer& g, const glm::dvec3& eye, std::size_t padded,
                  std::array<AlignedVector<std::uint16_t>, 6>& half_planes);
 /// Octahedral normals and an explicit coverage plane; returns how many lit pixels had
@@ -66,7 +50,7 @@ struct EncodedGBuffer::Data {
     std::array<AlignedVector<std::uint16_t>, 6> half_planes;   ///< half
     AlignedVector<std::uint32_t> oct_plane;                    ///< oct16 normals
     AlignedVector<float> coverage;                             ///< oct16: always; else as given
-    AlignedVector<float> alpha;                                ///< as given (half: positions divided by it)
+    AlignedVector<float> alpha;                                ///< as given
     std::array<AlignedVector<float>, 6> colour;                ///< kd r g b, ks r g b; empty: none
     int origin_x = 0, origin_y = 0;                            ///< the G-buffer's windows
     Window display;
@@ -81,7 +65,7 @@ struct EncodedGBuffer::Data {
     std::string invalid_field, invalid_message; ///< the first of them, as an error
     // For shadow rays (src/engine/shadows.cpp): world positions (half: a float copy of the
     // input's, since the half planes are rounded and eye-relative) and the lit pixels.
-    std::array<AlignedVector<float>, 3> shadow_positions; ///< half, or with alpha (unpremultiplied); else float_planes[0..2]
+    std::array<AlignedVector<float>, 3> shadow_positions; ///< half only; else float_planes[0..2]
     std::vector<std::uint8_t> lit;
     std::uint64_t shadow_id = 0; ///< identifies these points to the shadow cache
 };

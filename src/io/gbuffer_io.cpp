@@ -4,6 +4,7 @@
 
 #include <algorithm>
 #include <array>
+#include <cctype>
 #include <cmath>
 #include <cstdio>
 #include <cstring>
@@ -539,6 +540,30 @@ GBuffer read_gbuffer_exr(const std::string& path, const GBufferReadOptions& opti
         rep.half = rep.half || format_of(P[c]).basetype == TypeDesc::HALF ||
                    format_of(N[c]).basetype == TypeDesc::HALF;
 
+    // Data channels that a lossy codec quantised (docs/model.md section 9): a warning.
+    for (int p : used) {
+        const OIIO::ImageSpec& si = parts[std::size_t(p)];
+        std::string codec = si.get_string_attribute("compression", "none");
+        codec = codec.substr(0, codec.find(':'));
+        const bool dwa = codec == "dwaa" || codec == "dwab", b44 = codec == "b44" || codec == "b44a";
+        if (!dwa && !b44) continue;
+        GBufferLossyChannels lossy{codec, p, {}};
+        for (const Use& u : uses) {
+            const std::string role = u.role;
+            if (u.ch.part != p || role == "material" || role == "mask" || role == "alpha") continue;
+            const TypeDesc t = format_of(u.ch);
+            const std::string& name = si.channelnames[std::size_t(u.ch.index)];
+            std::string last = name.substr(name.rfind('.') == std::string::npos ? 0 : name.rfind('.') + 1);
+            for (char& ch : last) ch = char(std::toupper(static_cast<unsigned char>(ch)));
+            const bool quantised =
+                dwa ? (last == "R" || last == "G" || last == "B" || last == "Y") &&
+                          (t.basetype == TypeDesc::HALF || t.basetype == TypeDesc::FLOAT)
+                    : t.basetype == TypeDesc::HALF;
+            if (quantised) lossy.channels.push_back(u.ch.name);
+        }
+        if (!lossy.channels.empty()) rep.lossy.push_back(std::move(lossy));
+    }
+
     const float* const colour[6] = {g.kd_r.data(), g.kd_g.data(), g.kd_b.data(),
                                     g.ks_r.data(), g.ks_g.data(), g.ks_b.data()};
     const Channel* colour_ch[6] = {};
@@ -612,7 +637,33 @@ GBuffer read_gbuffer_exr(const std::string& path, const GBufferReadOptions& opti
         if (bad > 1) what += " (first of " + std::to_string(bad) + " bad pixels in scanline order)";
         throw FileValidationError(path, first->channel, what);
     }
+    // Positions as the renderer wrote them (one sample, or filtered) made the points to shade.
+    if (alpha) {
+        // DWAA/DWAB quantise `*.Y` but not `*.X`, `*.Z`: an unwritten position (0, 0, 0)
+        // comes back as (0, y, 0) with a small y. Such pixels are unwritten again.
+        auto quantised = [&](const Channel& c) {
+            for (const GBufferLossyChannels& l : rep.lossy)
+                if (std::find(l.channels.begin(), l.channels.end(), c.name) != l.channels.end()) return true;
+            return false;
+        };
+        if (options.positions == Positions::Stored && quantised(P[1]) && !quantised(P[0]) && !quantised(P[2]))
+            for (std::size_t i = 0; i < n; ++i)
+                if (g.px[i] == 0.0f && g.pz[i] == 0.0f && !g.is_background(i) && g.coverage_at(i) < 1.0f)
+                    g.py[i] = 0.0f;
+        rep.positions = options.positions;
+        rep.repair = resolve_positions(g, options.positions);
+    }
     return g;
+}
+
+std::string GBufferLossyChannels::warning(const std::string& file) const {
+    std::string list;
+    for (const std::string& c : channels) list += (list.empty() ? "" : ", ") + c;
+    return file + ": " + list + (channels.size() == 1 ? " comes" : " come") + " through the lossy " + codec +
+           " codec (part " + std::to_string(part) + "), which quantises " +
+           (channels.size() == 1 ? "it" : "them") +
+           " (errors of 1e-2 in positions and normals are common); write data passes with a lossless codec "
+           "(zip, piz) to relight them exactly";
 }
 
 std::size_t gbuffer_bytes(int width, int height, bool with_material, bool with_coverage, int extra_planes) {

@@ -9,12 +9,13 @@ from conftest import SCENE, sphere_on_plane
 
 def covered(dtype=np.float64):
     """The sphere-on-plane arrays with an alpha that falls to 0.3 at the right edge:
-    P and the colours premultiplied by it, as a renderer's pixel filter leaves them."""
+    the colours premultiplied by it, as a renderer's pixel filter leaves them, and P as
+    stored (renderers write it from one sample)."""
     P, N, material, mask = sphere_on_plane(dtype=dtype)
     h, w = mask.shape
     alpha = np.tile(np.linspace(1.0, 0.3, w, dtype=np.float32), (h, 1)) * mask
     kd = np.broadcast_to(np.array([0.2, 0.7, 0.4]), P.shape) * alpha[..., None]
-    return (P * alpha[..., None]).astype(dtype), N, material, alpha, kd.astype(np.float32)
+    return P.astype(dtype), N, material, alpha, kd.astype(np.float32)
 
 
 def test_alpha_gives_premultiplied_rgba_matching_the_reference(engine, scene):
@@ -98,3 +99,22 @@ def test_frame_id_reuses_visibility_without_comparing_and_a_new_id_rebuilds(engi
     np.testing.assert_array_equal(again, first)
     with pytest.raises(ValueError, match="frame_id"):
         engine.shade(g, scene, frame_id=-1)
+
+
+def test_read_gbuffer_positions_and_its_report(tmp_path):
+    """Positions with alpha are read as stored (a covered edge pixel at (0, 0, 0) takes a
+    neighbour's) or, with positions="filtered", divided by alpha; the report says so."""
+    P, N, material, alpha, kd = covered(np.float32)
+    P[20, 63] = 0  # an edge pixel (alpha 0.3) whose first sample missed
+    path = str(tmp_path / "a.exr")
+    clshade.write_gbuffer(path, clshade.GBuffer(P, N, material=material, alpha=alpha, kd=kd))
+    g, report = clshade.read_gbuffer(path, return_report=True)
+    assert report["positions"] == "stored"
+    assert report["positions_estimated"] == 1 and report["positions_left_out"] == 0
+    assert report["lossy"] == []
+    assert np.any(g.P[20, 63] != 0) and np.array_equal(g.P[21, 63], P[21, 63])
+    f, report = clshade.read_gbuffer(path, positions="filtered", return_report=True)
+    assert report["positions"] == "filtered" and report["positions_estimated"] == 0
+    np.testing.assert_allclose(f.P[21, 63], P[21, 63] / alpha[21, 63], rtol=1e-6)
+    with pytest.raises(clshade.ValidationError):
+        clshade.read_gbuffer(path, positions="premultiplied")

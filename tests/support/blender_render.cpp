@@ -110,7 +110,7 @@ BlenderRender blender_render(int frame_w, int frame_h, const Window& window) {
     for (int y = 0; y < h; ++y)
         for (int x = 0; x < w; ++x) {
             const std::size_t i = f.index(x, y);
-            glm::dvec3 P(0.0), N(0.0), kd(0.0), ks(0.0);
+            glm::dvec3 N(0.0), kd(0.0), ks(0.0);
             int hits = 0;
             int first_material = -1;
             for (int sy = 0; sy < 2; ++sy)
@@ -129,8 +129,8 @@ BlenderRender blender_render(int frame_w, int frame_h, const Window& window) {
                     s.ks_r[j] = float(hit.ks.x); s.ks_g[j] = float(hit.ks.y); s.ks_b[j] = float(hit.ks.z);
                     if (first_material < 0) first_material = int(hit.material);
                     else if (int(hit.material) != first_material) r.one_object[i] = false;
-                    // The filter sums what the samples hold, in float as a renderer's does.
-                    P += glm::dvec3(s.px[j], s.py[j], s.pz[j]);
+                    // The filter sums what the samples hold, in float as a renderer's does;
+                    // the position is the first sample's, unfiltered (as Cycles writes it).
                     N += glm::dvec3(s.nx[j], s.ny[j], s.nz[j]);
                     kd += glm::dvec3(s.kd_r[j], s.kd_g[j], s.kd_b[j]);
                     ks += glm::dvec3(s.ks_r[j], s.ks_g[j], s.ks_b[j]);
@@ -138,8 +138,10 @@ BlenderRender blender_render(int frame_w, int frame_h, const Window& window) {
                 }
             r.hits[i] = hits;
             f.alpha[i] = float(hits) / 4.0f;
-            P /= 4.0; N /= 4.0; kd /= 4.0; ks /= 4.0;
-            f.px[i] = float(P.x); f.py[i] = float(P.y); f.pz[i] = float(P.z);
+            N /= 4.0; kd /= 4.0; ks /= 4.0;
+            // The first sample's position: (0, 0, 0) where it missed, whatever the others hit.
+            const std::size_t first = s.index(2 * x, 2 * y);
+            f.px[i] = s.px[first]; f.py[i] = s.py[first]; f.pz[i] = s.pz[first];
             f.nx[i] = float(N.x); f.ny[i] = float(N.y); f.nz[i] = float(N.z);
             f.kd_r[i] = float(kd.x); f.kd_g[i] = float(kd.y); f.kd_b[i] = float(kd.z);
             f.ks_r[i] = float(ks.x); f.ks_g[i] = float(ks.y); f.ks_b[i] = float(ks.z);
@@ -168,7 +170,8 @@ std::vector<Plane> planes_of(const BlenderRender& r, bool half, double kd_scale)
     std::vector<float> depth(n), index(n);
     for (std::size_t i = 0; i < n; ++i) {
         const glm::dvec3 P(g.px[i], g.py[i], g.pz[i]);
-        depth[i] = g.alpha[i] > 0 ? float(glm::length(P / double(g.alpha[i]) - kEye)) : 0.0f;
+        const bool written = P != glm::dvec3(0.0); // depth, like the position, from the first sample
+        depth[i] = written ? float(glm::length(P - kEye)) : 0.0f;
         index[i] = float(g.material[i]);
     }
     const OIIO::TypeDesc h = OIIO::TypeDesc::HALF, fl = OIIO::TypeDesc::FLOAT;

@@ -1,6 +1,7 @@
 // support/blender_render.hpp - renders as a lighting artist gets them from Blender: two
-// ray-cast spheres over a plane, 2 x 2 samples per pixel box-filtered (every pass
-// premultiplied by the coverage, background samples zero), written as multilayer
+// ray-cast spheres over a plane, 2 x 2 samples per pixel, the normal and colour passes
+// box-filtered (premultiplied by the coverage, background samples zero), the position
+// and depth from the first sample as Cycles writes them, written as multilayer
 // OpenEXR files in the layouts renderers use (compression, half or float, cropped and
 // negative data windows, multi-part with full or short names, two view layers).
 //
@@ -23,8 +24,9 @@ struct BlenderRender {
     /// sy) of pixel (x, y) at (2x + sx, 2y + sy) of the window), zero normal where the ray
     /// misses, per-sample material index and kd/ks planes.
     GBuffer samples;
-    /// The box-filtered G-buffer the renderer writes: alpha = hits / 4, P, N, kd, ks
-    /// the sums over hits / 4 (premultiplied), material of the first hit sample.
+    /// The G-buffer the renderer writes: alpha = hits / 4; N, kd, ks the sums over hits
+    /// / 4 (premultiplied); P the first sample's ((0, 0, 0) where it missed: about half
+    /// of the edge pixels), material of the first hit sample.
     GBuffer filtered;
     /// Per pixel: how many of its samples hit, and whether they hit one object.
     std::vector<int> hits;
