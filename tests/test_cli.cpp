@@ -466,7 +466,7 @@ TEST_CASE("shade: frame numbers, folders made, codecs, kept channels and split o
     }
     // # is the frame number, %04d the index; missing folders are made.
     Result r = run(dir, "shade --scene " + q(scene) + join(in) + " -o " + q(dir.file("new/deep/relit.####.exr")) +
-                            " --half --compression piz --aov diffuse,specular,lights --aov-lights key,0");
+                            " --half --compression piz --aov diffuse,specular,lights --aov-lights key,0 --layer-model flat");
     INFO(r.err);
     REQUIRE(r.code == 0);
     for (const char* f : {"new/deep/relit.0101.exr", "new/deep/relit.0102.exr"}) {
@@ -586,6 +586,6 @@ TEST_CASE("shade: the reader paused for the kernel or not, kept or not, gives th
             CHECK(kept.channel(index(kept, n)) == input.channel(index(input, n)));
         }
         for (const char* c : {"R", "G", "B"})
-            CHECK(kept.channel(index(kept, std::string("relit.") + c)) == plain.channel(index(plain, c)));
+            CHECK(kept.channel(index(kept, std::string("Relit.") + c)) == plain.channel(index(plain, c)));
     }
 }

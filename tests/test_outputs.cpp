@@ -12,6 +12,7 @@
 #include <clshade/io.hpp>
 #include <clshade/output.hpp>
 
+#include "cli_test_util.hpp"
 #include "io_test_util.hpp"
 
 using namespace clshade;
@@ -185,6 +186,7 @@ TEST_CASE("layers are written beside R,G,B; PNG and bad names are errors", "[out
     test::TempDir dir;
     const Image img = test_image(9, 7, false);
     OutputOptions o;
+    o.layer_model = LayerModel::Flat;
     o.layers = {{"diffuse", test_image(9, 7, false)}, {"light.key", test_image(9, 7, false)}};
     o.layers[1].image.rgb[5] = 42.0f;
     write_image(dir.file("l.exr"), img, o);
@@ -193,6 +195,14 @@ TEST_CASE("layers are written beside R,G,B; PNG and bad names are errors", "[out
     const int k = r.parts[0].channelindex("light.key.B");
     REQUIRE(k >= 0);
     CHECK(r.pixels[0][std::size_t(9 + k)] == 42.0f); // pixel 1, channel B of layer light.key
+    // The default model: passes beside R G B (Blender: the unnamed layer's Combined).
+    o.layer_model.reset();
+    write_image(dir.file("v.exr"), img, o);
+    const ReadBack v = read_all(dir.file("v.exr"));
+    CHECK(v.parts[0].channelnames == std::vector<std::string>{"R", "G", "B", "Relit_diffuse.R", "Relit_diffuse.G",
+                                                              "Relit_diffuse.B", "Relit_key.R", "Relit_key.G",
+                                                              "Relit_key.B"});
+    CHECK(v.pixels[0][std::size_t(9 + v.parts[0].channelindex("Relit_key.B"))] == 42.0f);
     CHECK_THROWS_WITH(write_image(dir.file("l.png"), img, o), Contains("layers and kept channels need .exr"));
     CHECK_THROWS_WITH(parse_compression("lzw"),
                       "compression: unknown OpenEXR compression 'lzw' (expected one of none, rle, zips, zip, piz, "
@@ -259,7 +269,7 @@ TEST_CASE("kept channels: bit-identical, header attributes and windows kept; mul
                 write_image(out, img, o);
                 INFO(out);
                 const ReadBack r = read_all(out);
-                REQUIRE(int(r.parts.size()) == (two_parts ? 3 : 1));
+                REQUIRE(int(r.parts.size()) == (two_parts ? 3 : c == Compression::Dwaa ? 2 : 1));
                 const OIIO::ImageSpec& s0 = r.parts[0];
                 CHECK(s0.get_string_attribute("renderer") == "Blender 4.1");
                 CHECK(s0.get_int_attribute("frame") == 101);
@@ -268,29 +278,29 @@ TEST_CASE("kept channels: bit-identical, header attributes and windows kept; mul
                 CHECK(static_cast<const float*>(m->data())[13] == -2.0f);
                 CHECK((s0.x == 4 && s0.y == -2 && s0.width == w && s0.height == h));
                 CHECK((s0.full_x == 0 && s0.full_y == -6 && s0.full_width == w + 10 && s0.full_height == h + 8));
-                CHECK(s0.get_string_attribute("compression") == to_string(c));
-                // Every input channel as it was (lossless codecs), types included.
+                // Every input channel as it was, types included: with a lossy codec too
+                // (the kept parts are then written with zip).
                 for (const std::string& name : kept->channel_names()) {
                     const int part = name.rfind("Shadow", 0) == 0 ? 1 : 0;
-                    if (!is_lossless(c, true) && !is_lossless(c, false)) continue;
-                    const auto& spec = read_all(in).parts[std::size_t(part)];
-                    const bool is_half = spec.channelformat(spec.channelindex(name)) == TypeDesc::HALF;
-                    if (!is_lossless(c, is_half)) continue;
                     INFO(name);
                     CHECK(channel_bytes(out, part, name) == channel_bytes(in, part, name));
                 }
-                // The result: in the same part (single-part) or a part of its own.
-                const int rp = two_parts ? 2 : 0;
+                // The result: in the same part (single-part, lossless) or a part of its
+                // own, as passes of the input's view layer.
+                const bool own_part = two_parts || c == Compression::Dwaa;
+                const int rp = two_parts ? 2 : c == Compression::Dwaa ? 1 : 0;
                 const OIIO::ImageSpec& sr = r.parts[std::size_t(rp)];
-                if (two_parts) {
-                    CHECK(sr.get_string_attribute("oiio:subimagename") == "relit");
+                if (own_part) {
+                    CHECK(sr.get_string_attribute("oiio:subimagename") == "ViewLayer.Relit");
                     CHECK((sr.x == 4 && sr.y == -2 && sr.full_width == w + 10));
                     CHECK(sr.get_int_attribute("frame") == 101);
+                    CHECK(sr.get_string_attribute("compression") == to_string(c));
+                    CHECK(r.parts[0].get_string_attribute("compression") == (c == Compression::Dwaa ? "zip" : to_string(c)));
                 } else {
                     CHECK(sr.nchannels == 20 + 4 + 3);
                 }
-                const int a = sr.channelindex("relit.A"), g = sr.channelindex("relit.G");
-                REQUIRE((a >= 0 && g >= 0 && sr.channelindex("diffuse.B") >= 0));
+                const int a = sr.channelindex("ViewLayer.Relit.A"), g = sr.channelindex("ViewLayer.Relit.G");
+                REQUIRE((a >= 0 && g >= 0 && sr.channelindex("ViewLayer.Relit_diffuse.B") >= 0));
                 CHECK(sr.channelformat(a) == (as_half ? TypeDesc::HALF : TypeDesc::FLOAT));
                 if (is_lossless(c, as_half)) {
                     const std::size_t i = 17;
@@ -365,3 +375,332 @@ TEST_CASE("one decode: read_gbuffer_exr keeping the channels gives read_input_ch
         }
     }
 }
+
+namespace {
+
+/// Channel names of every part of `path`, part by part.
+std::vector<std::vector<std::string>> part_channels(const std::string& path) {
+    std::vector<std::vector<std::string>> v;
+    for (const OIIO::ImageSpec& s : read_all(path).parts) v.push_back(s.channelnames);
+    return v;
+}
+
+bool has(const std::vector<std::string>& v, const std::string& x) { return std::find(v.begin(), v.end(), x) != v.end(); }
+
+} // namespace
+
+TEST_CASE("layer models: the result and split outputs as passes of the input's view layer, or flat",
+          "[outputs][layers]") {
+    test::TempDir dir;
+    const int w = 23, h = 13;
+    const std::vector<std::string> aovs = {"diffuse", "light.key"};
+    // The names, without writing: kept (view layer given, or found in the input) and not.
+    OutputOptions o;
+    CHECK(output_channel_names(o, true, aovs) ==
+          std::vector<std::string>{"R", "G", "B", "A", "Relit_diffuse.R", "Relit_diffuse.G", "Relit_diffuse.B",
+                                   "Relit_key.R", "Relit_key.G", "Relit_key.B"});
+    o.layer_model = LayerModel::Flat;
+    CHECK(output_channel_names(o, false, aovs) == std::vector<std::string>{"R", "G", "B", "diffuse.R", "diffuse.G",
+                                                                           "diffuse.B", "light.key.R", "light.key.G",
+                                                                           "light.key.B"});
+    for (bool two_parts : {false, true}) {
+        INFO((two_parts ? "two parts" : "one part"));
+        const std::string in = write_blender_like(dir, two_parts ? "mp.exr" : "sp.exr", w, h, two_parts);
+        const Image img = test_image(w, h, true);
+        OutputOptions k;
+        k.keep = read_input_channels(in); // the view layer: the one holding Position
+        k.layers = {{"diffuse", test_image(w, h, false)}, {"light.key", test_image(w, h, false)}};
+        CHECK(output_channel_names(k, true, aovs) ==
+              std::vector<std::string>{"ViewLayer.Relit.R", "ViewLayer.Relit.G", "ViewLayer.Relit.B",
+                                       "ViewLayer.Relit.A", "ViewLayer.Relit_diffuse.R", "ViewLayer.Relit_diffuse.G",
+                                       "ViewLayer.Relit_diffuse.B", "ViewLayer.Relit_key.R", "ViewLayer.Relit_key.G",
+                                       "ViewLayer.Relit_key.B"});
+        write_image(dir.file("vl.exr"), img, k);
+        const auto parts = part_channels(dir.file("vl.exr"));
+        REQUIRE(parts.size() == (two_parts ? 3u : 1u));
+        const std::vector<std::string>& result = parts.back();
+        for (const char* c : {"ViewLayer.Relit.R", "ViewLayer.Relit.A", "ViewLayer.Relit_diffuse.G", "ViewLayer.Relit_key.B"})
+            CHECK(has(result, c));
+        CHECK_FALSE(has(result, "relit.R"));
+        if (two_parts) CHECK(read_all(dir.file("vl.exr")).parts[2].get_string_attribute("oiio:subimagename") ==
+                             "ViewLayer.Relit");
+        // A view layer named by the caller (the reader's report), and a result name.
+        k.view_layer = "";
+        k.layer_name = "Lit";
+        write_image(dir.file("named.exr"), img, k);
+        CHECK(has(part_channels(dir.file("named.exr")).back(), "Lit_key.R"));
+        CHECK(has(part_channels(dir.file("named.exr")).back(), "Lit.A"));
+        // Flat: the layers of their own, as before.
+        k.view_layer.reset();
+        k.layer_name.clear();
+        k.layer_model = LayerModel::Flat;
+        write_image(dir.file("flat.exr"), img, k);
+        for (const char* c : {"relit.R", "relit.A", "diffuse.G", "light.key.B"})
+            CHECK(has(part_channels(dir.file("flat.exr")).back(), c));
+    }
+    // Two names that would be one pass, and a pass name Blender would drop: errors that
+    // name the field, nothing written.
+    OutputOptions bad;
+    CHECK_THROWS_WITH(validate(bad, dir.file("x.exr"), {"diffuse", "light.diffuse"}, false),
+                      Contains("layers[1]: ") && Contains("both be written as layer Relit_diffuse"));
+    bad.layer_name = std::string(60, 'a');
+    CHECK_THROWS_WITH(validate(bad, dir.file("x.exr"), {"light.key"}, false),
+                      Contains("layers[0]: ") && Contains("Blender drops a pass name longer than 63"));
+    bad.layer_name = "a.b";
+    CHECK_THROWS_WITH(validate(bad, dir.file("x.exr"), {}, true), Contains("layer_name: 'a.b' must be 1 to 63"));
+    CHECK_THROWS_WITH(parse_layer_model("nuke"), Contains("expected view-layer or flat"));
+}
+
+TEST_CASE("the input's header attributes are kept in every EXR output", "[outputs][layers]") {
+    test::TempDir dir;
+    const int w = 23, h = 13;
+    for (bool two_parts : {false, true}) {
+        INFO((two_parts ? "two parts" : "one part"));
+        const std::string in = write_blender_like(dir, two_parts ? "mp.exr" : "sp.exr", w, h, two_parts);
+        GBufferReadReport rep;
+        read_gbuffer_exr(in, {}, &rep);
+        REQUIRE(rep.header);
+        const std::vector<std::string> names = rep.header->names();
+        CHECK(has(names, "frame"));
+        CHECK(has(names, "worldToCamera"));
+        CHECK_FALSE(has(names, "compression")); // the output's own
+        CHECK_FALSE(has(names, "oiio:subimages"));
+        CHECK(rep.layer == "ViewLayer");
+        OutputOptions o;
+        o.header = rep.header;
+        o.compression = Compression::Piz;
+        o.layers = {{"diffuse", test_image(w, h, false)}};
+        for (const char* out : {"plain.exr", "half.exr"}) {
+            o.half = std::string(out) == "half.exr";
+            write_image(dir.file(out), test_image(w, h, true), o);
+            const ReadBack r = read_all(dir.file(out));
+            REQUIRE(r.parts.size() == 1);
+            const OIIO::ImageSpec& s = r.parts[0];
+            CHECK(s.get_string_attribute("renderer") == "Blender 4.1");
+            CHECK(s.get_int_attribute("frame") == 101);
+            const OIIO::ParamValue* m = s.find_attribute("worldToCamera");
+            REQUIRE(m);
+            CHECK(static_cast<const float*>(m->data())[14] == 7.0f);
+            CHECK(s.get_string_attribute("compression") == "piz");
+            CHECK((s.x == -3 && s.y == 5 && s.width == w)); // the image's windows, not the input's
+            CHECK(s.channelnames[3] == "A");
+        }
+        // read_input_header gives the same attributes.
+        CHECK(read_input_header(in)->names() == names);
+    }
+    CHECK_THROWS_WITH(read_input_header(dir.file("sp.exr"), 3), Contains("no part 3"));
+}
+
+TEST_CASE("kept data passes are not re-encoded lossily unless asked", "[outputs][layers]") {
+    test::TempDir dir;
+    const int w = 40, h = 36;
+    const std::string in = write_blender_like(dir, "sp.exr", w, h, false);
+    const auto kept = read_input_channels(in);
+    const Image img = test_image(w, h, true);
+    for (Compression c : {Compression::Dwaa, Compression::Dwab, Compression::B44, Compression::B44a,
+                          Compression::Pxr24}) {
+        INFO(to_string(c));
+        OutputOptions o;
+        o.keep = kept;
+        o.compression = c;
+        o.layers = {{"diffuse", test_image(w, h, false)}};
+        write_image(dir.file("k.exr"), img, o);
+        const ReadBack r = read_all(dir.file("k.exr"));
+        // The kept channels: a zip part of their own, bit for bit (Position.Y is what
+        // DWAA quantises even in float); the result: the codec asked for.
+        REQUIRE(r.parts.size() == 2);
+        CHECK(r.parts[0].get_string_attribute("compression") == "zip");
+        CHECK(r.parts[0].get_string_attribute("oiio:subimagename") == "ViewLayer");
+        CHECK(r.parts[0].get_int_attribute("frame") == 101);
+        CHECK(r.parts[1].get_string_attribute("compression") == to_string(c));
+        CHECK(r.parts[1].get_int_attribute("frame") == 101);
+        CHECK(r.parts[1].channelnames[0] == "ViewLayer.Relit.R");
+        for (const std::string& name : kept->channel_names()) {
+            INFO(name);
+            CHECK(channel_bytes(dir.file("k.exr"), 0, name) == channel_bytes(in, 0, name));
+        }
+    }
+    // Asked for (--lossy-data): one part, every channel through DWAA: Position.Y changes.
+    OutputOptions o;
+    o.keep = kept;
+    o.compression = Compression::Dwaa;
+    o.lossy_data = true;
+    write_image(dir.file("lossy.exr"), img, o);
+    REQUIRE(read_all(dir.file("lossy.exr")).parts.size() == 1);
+    CHECK(channel_bytes(dir.file("lossy.exr"), 0, "ViewLayer.Position.Y") != channel_bytes(in, 0, "ViewLayer.Position.Y"));
+    CHECK(channel_bytes(dir.file("lossy.exr"), 0, "ViewLayer.Position.X") == channel_bytes(in, 0, "ViewLayer.Position.X"));
+    // A lossless codec: one part, as before.
+    o.lossy_data = false;
+    o.compression = Compression::Zip;
+    write_image(dir.file("zip.exr"), img, o);
+    CHECK(read_all(dir.file("zip.exr")).parts.size() == 1);
+    o.keep.reset();
+    o.lossy_data = true;
+    CHECK_THROWS_WITH(write_image(dir.file("no.exr"), img, o), Contains("--lossy-data needs --keep-channels"));
+}
+
+TEST_CASE("options that apply to the other format are errors; a used layer name is an error (issue 28 items 12, 19)",
+          "[outputs][layers]") {
+    test::TempDir dir;
+    const Image img = test_image(5, 4, false);
+    const std::string png = dir.file("x.png"), exr = dir.file("x.exr");
+    auto with = [](auto set) {
+        OutputOptions o;
+        set(o);
+        return o;
+    };
+    CHECK_THROWS_WITH(write_image(png, img, with([](OutputOptions& o) { o.compression = Compression::Zip; })),
+                      Contains("compression: ") && Contains("--compression needs an .exr output"));
+    CHECK_THROWS_WITH(write_image(png, img, with([](OutputOptions& o) { o.half = true; })), Contains("half: "));
+    CHECK_THROWS_WITH(write_image(png, img, with([](OutputOptions& o) { o.layer_model = LayerModel::Flat; })),
+                      Contains("layer_model: "));
+    CHECK_THROWS_WITH(write_image(png, img, with([](OutputOptions& o) { o.layer_name = "Lit"; })),
+                      Contains("layer_name: "));
+    CHECK_THROWS_WITH(write_image(exr, img, with([](OutputOptions& o) { o.exposure = 1; })),
+                      Contains("exposure: ") && Contains("--exposure applies to .png outputs only"));
+    CHECK_THROWS_WITH(write_image(png, img, with([](OutputOptions& o) { o.exposure = 100; })),
+                      Contains("exposure: must be a number of stops in [-64, 64], got 100"));
+    CHECK_THROWS_WITH(write_image(exr, img, with([](OutputOptions& o) { o.layer_name = "Lit"; })),
+                      Contains("--layer-name 'Lit' names nothing"));
+    CHECK_FALSE(std::filesystem::exists(png));
+    CHECK_FALSE(std::filesystem::exists(exr));
+    // Each where it belongs.
+    write_image(png, img, with([](OutputOptions& o) { o.exposure = 1; }));
+    write_image(exr, img, with([](OutputOptions& o) { o.compression = Compression::Piz; }));
+
+    // Item 12: `--layer-name P` beside P.X P.Y P.Z would merge the result into the position.
+    const std::string g = dir.file("g.exr");
+    GBuffer gb(5, 4);
+    write_gbuffer_exr(g, gb);
+    for (LayerModel m : {LayerModel::Flat, LayerModel::ViewLayer}) {
+        const std::string k = dir.file(std::string("k_") + to_string(m) + ".exr");
+        OutputOptions o;
+        o.keep = read_input_channels(g);
+        o.layer_model = m;
+        o.layer_name = "P";
+        CHECK_THROWS_WITH(write_image(k, img, o),
+                          Contains("layer_name: ") && Contains("would be written as layer P, which") &&
+                              Contains("(P.X, P.Y, P.Z)"));
+        CHECK_THROWS_WITH(validate(o, k, {}, true), Contains("(P.X, P.Y, P.Z)"));
+        CHECK_FALSE(std::filesystem::exists(k));
+        o.layer_name = "N";
+        o.layers = {{"diffuse", test_image(5, 4, false)}};
+        CHECK_THROWS_WITH(write_image(k, img, o), Contains("(N.X, N.Y, N.Z)"));
+        o.layer_name.clear();
+        o.layers.clear();
+        write_image(k, img, o);
+    }
+}
+
+#ifdef CLSHADE_CLI_PATH
+
+namespace {
+
+const char* const kLayerScene = R"({
+  "eye": [0, 0, 5],
+  "lights": [
+    {"type": "point", "name": "key", "position": [1, 2, 4], "color": [5, 5, 5]},
+    {"type": "directional", "name": "diffuse", "direction": [0, 0, -1], "color": [0.3, 0.3, 0.3]}
+  ],
+  "materials": [{"ka": [0.1, 0.1, 0.1], "kd": [0.7, 0.6, 0.5], "ks": [0.3, 0.3, 0.3], "shininess": 20}]
+})";
+
+/// A small render as Blender writes it: one part, layer ViewLayer, a frame and a camera.
+void write_view_layer_gbuffer(const std::string& path, int w, int h) {
+    const std::vector<std::string> names = {"ViewLayer.Combined.R", "ViewLayer.Combined.G", "ViewLayer.Combined.B",
+                                            "ViewLayer.Combined.A", "ViewLayer.Normal.X",   "ViewLayer.Normal.Y",
+                                            "ViewLayer.Normal.Z",   "ViewLayer.Position.X", "ViewLayer.Position.Y",
+                                            "ViewLayer.Position.Z"};
+    OIIO::ImageSpec spec(w, h, int(names.size()), TypeDesc::FLOAT);
+    spec.channelnames = names;
+    spec.attribute("Camera", "Camera.001");
+    spec.attribute("frame", 7);
+    const float m[16] = {1, 0, 0, 0, 0, 1, 0, 0, 0, 0, 1, 0, 0, 0, -5, 1};
+    spec.attribute("worldToCamera", TypeDesc::TypeMatrix44, m);
+    std::vector<float> px(std::size_t(w) * std::size_t(h) * names.size());
+    for (int y = 0; y < h; ++y)
+        for (int x = 0; x < w; ++x) {
+            float* p = &px[(std::size_t(y) * std::size_t(w) + std::size_t(x)) * names.size()];
+            p[0] = p[1] = p[2] = 0.5f, p[3] = 1;
+            p[4] = 0, p[5] = 0.3f, p[6] = 1;
+            p[7] = float(x) / float(w) - 0.5f, p[8] = 0.5f - float(y) / float(h), p[9] = 0;
+        }
+    auto out = OIIO::ImageOutput::create(path);
+    REQUIRE(out);
+    REQUIRE(out->open(path, spec));
+    REQUIRE(out->write_image(TypeDesc::FLOAT, px.data()));
+    REQUIRE(out->close());
+}
+
+} // namespace
+
+TEST_CASE("shade: outputs in the view layer, header kept, lossless kept data, options checked before shading",
+          "[cli][outputs][layers]") {
+    using test::q;
+    test::TempDir dir;
+    test::write_file(dir.file("scene.json"), kLayerScene);
+    const std::string in = dir.file("render_0007.exr");
+    write_view_layer_gbuffer(in, 16, 12);
+    const std::string base = "shade -q --scene " + q(dir.file("scene.json")) + " " + q(in) + " -o ";
+    // Errors before anything is shaded (exit 2, no output, no frame line).
+    struct Bad {
+        std::string args, message;
+    };
+    const std::vector<Bad> bad = {
+        // issue 28 item 23: a --layer-name that an --aov layer takes
+        {q(dir.file("b1.exr")) + " --keep-channels --layer-model flat --layer-name diffuse --aov diffuse",
+         "layer_name: " + dir.file("b1.exr") + ": split output 'diffuse' and the result (--layer-name diffuse) would "
+                                               "both be written as layer diffuse"},
+        // ... and a light whose pass another split output takes
+        {q(dir.file("b2.exr")) + " --aov diffuse,lights", "would both be written as layer Relit_diffuse"},
+        // item 19: an option of the other format
+        {q(dir.file("b3.png")) + " --compression dwaa", "--compression needs an .exr output"},
+        {q(dir.file("b4.exr")) + " --exposure 1", "--exposure applies to .png outputs only"},
+        {q(dir.file("b5.png")) + " --layer-name Lit", "--layer-name needs an .exr output"},
+        {q(dir.file("b6.exr")) + " --lossy-data --compression dwaa", "--lossy-data needs --keep-channels"},
+    };
+    for (const Bad& b : bad) {
+        INFO(b.args);
+        const test::Result e = test::run(dir, base + b.args);
+        CHECK(e.code == 2);
+        CHECK_THAT(e.err, Contains(b.message));
+    }
+    for (const char* f : {"b1.exr", "b2.exr", "b3.png", "b4.exr", "b5.png", "b6.exr"})
+        CHECK_FALSE(std::filesystem::exists(dir.file(f)));
+    // item 12, through the CLI: the frame fails, nothing written.
+    const test::Result e = test::run(dir, base + q(dir.file("b7.exr")) + " --keep-channels --layer-name Position");
+    CHECK(e.code == 1);
+    CHECK_THAT(e.err, Contains("which " + in + " has already (ViewLayer.Position.X, ViewLayer.Position.Y, "
+                                               "ViewLayer.Position.Z)"));
+    CHECK_FALSE(std::filesystem::exists(dir.file("b7.exr")));
+    // The default: passes of ViewLayer beside the render's (Blender's Image node shows
+    // them as sockets beside Combined), the header kept; DWAA for the result only.
+    test::Result r = test::run(dir, base + q(dir.file("kept.exr")) + " --keep-channels --aov lights --aov-lights key "
+                                           "--compression dwaa");
+    INFO(r.err);
+    REQUIRE(r.code == 0);
+    const ReadBack k = read_all(dir.file("kept.exr"));
+    REQUIRE(k.parts.size() == 2);
+    CHECK(k.parts[1].channelnames == std::vector<std::string>{"ViewLayer.Relit.R", "ViewLayer.Relit.G",
+                                                              "ViewLayer.Relit.B", "ViewLayer.Relit.A",
+                                                              "ViewLayer.Relit_key.R", "ViewLayer.Relit_key.G",
+                                                              "ViewLayer.Relit_key.B"});
+    CHECK(channel_bytes(dir.file("kept.exr"), 0, "ViewLayer.Position.Y") == channel_bytes(in, 0, "ViewLayer.Position.Y"));
+    // Without --keep-channels: R G B A and the passes beside them, and the header.
+    r = test::run(dir, base + q(dir.file("plain.exr")) + " --aov diffuse,lights --aov-lights key");
+    REQUIRE(r.code == 0);
+    const ReadBack p = read_all(dir.file("plain.exr"));
+    CHECK(p.parts[0].channelnames ==
+          std::vector<std::string>{"R", "G", "B", "A", "Relit_diffuse.R", "Relit_diffuse.G", "Relit_diffuse.B",
+                                   "Relit_key.R", "Relit_key.G", "Relit_key.B"}); // light "diffuse" not asked for
+    CHECK(p.parts[0].get_int_attribute("frame") == 7);
+    CHECK(p.parts[0].get_string_attribute("Camera") == "Camera.001");
+    CHECK(p.parts[0].find_attribute("worldToCamera"));
+    // Flat, as before.
+    r = test::run(dir, base + q(dir.file("flat.exr")) + " --keep-channels --layer-model flat --aov diffuse");
+    REQUIRE(r.code == 0);
+    CHECK(has(read_all(dir.file("flat.exr")).parts[0].channelnames, "relit.A"));
+    CHECK(has(read_all(dir.file("flat.exr")).parts[0].channelnames, "diffuse.R"));
+
+}
+#endif

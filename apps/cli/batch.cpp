@@ -286,17 +286,15 @@ OutputPlan plan_output_options(const ShadeArgs& a, const ShadeOptions& base, con
     OutputPlan p;
     p.shade = base; // --alpha and the common options
     try {
-        p.output.compression = parse_compression(a.compression);
+        if (!a.compression.empty()) p.output.compression = parse_compression(a.compression);
     } catch (const ValidationError& e) {
         throw UsageError("--compression: " + std::string(e.what()).substr(std::string("compression: ").size()));
     }
     p.output.half = a.half;
     p.output.exposure = a.exposure;
-    if (!std::isfinite(a.exposure) || std::fabs(a.exposure) > 64)
-        throw UsageError("--exposure: must be a number of stops in [-64, 64], got " + std::to_string(a.exposure));
     p.output.layer_name = a.layer_name;
-    if (a.layer_name.empty() || a.layer_name.find_first_of(". \t") != std::string::npos)
-        throw UsageError("--layer-name: must be a non-empty name without dots or spaces, got \"" + a.layer_name + "\"");
+    if (!a.layer_model.empty()) p.output.layer_model = parse_layer_model(a.layer_model);
+    p.output.lossy_data = a.lossy_data;
     AovRequest& aov = p.shade.aovs;
     bool lights = false;
     for (const std::string& item : split_list(a.aov)) {
@@ -325,15 +323,9 @@ OutputPlan plan_output_options(const ShadeArgs& a, const ShadeOptions& base, con
     // Half outputs: the kernel stores the layers as half already (the same file, half
     // the bytes written by the kernel; AovRequest::half).
     aov.half = a.half;
-    const bool exr_only = a.keep_channels || aov.any() || a.half;
-    for (const Frame& f : frames) {
-        std::string ext = std::filesystem::path(f.output).extension().string();
-        for (char& c : ext) c = char(std::tolower(static_cast<unsigned char>(c)));
-        if (exr_only && ext != ".exr")
-            throw UsageError(f.output + ": " +
-                             std::string(a.keep_channels ? "--keep-channels" : aov.any() ? "--aov" : "--half") +
-                             " needs an .exr output");
-    }
+    // Every output checked once, before anything is shaded (OutputOptions' rules).
+    const std::vector<std::string> layers = aov_layer_names(scene, aov);
+    for (const Frame& f : frames) validate(p.output, f.output, layers, a.keep_channels);
     return p;
 }
 
@@ -405,6 +397,9 @@ int run_shade(const ShadeArgs& a) {
                 Image image;
                 OutputOptions out = plan.output;
                 out.keep = std::move(d->kept);
+                out.view_layer = d->report.layer; // the result's passes go beside the G-buffer's
+                out.header = d->report.header;    // frame, camera, renderer metadata
+                validate(out, r.frame.output, aov_layer_names(scene, plan.shade.aovs), a.keep_channels); // this input's layers
                 ShadeStats stats;
                 ShadeOptions shade = plan.shade;
                 shade.frame_id = d->slot + 1; // a G-buffer of its own: no compare of its points with the last

@@ -25,10 +25,12 @@ struct ShadeArgs {
     bool fail_fast = false;
     // What each output holds (OutputOptions).
     bool half = false;                 ///< --half
-    std::string compression = "zip";   ///< --compression
+    std::string compression;           ///< --compression; empty: not given (zip)
     double exposure = 0.0;             ///< --exposure (PNG)
     bool keep_channels = false;        ///< --keep-channels
-    std::string layer_name = "relit";  ///< --layer-name
+    std::string layer_name;            ///< --layer-name; empty: not given (Relit, or relit with --layer-model flat)
+    std::string layer_model;           ///< --layer-model view-layer|flat; empty: not given (view-layer)
+    bool lossy_data = false;           ///< --lossy-data
     std::string aov;                   ///< --aov: ambient,diffuse,specular,lights
     std::string aov_lights;            ///< --aov-lights: names or indices; empty: all
     std::string layer;                  ///< --layer: the G-buffer layer to read

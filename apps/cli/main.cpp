@@ -110,15 +110,24 @@ int main(int argc, char** argv) {
     s->add_option("--format", shade.format, "png (default) or exr, for a directory output");
     s->add_flag("--half", shade.half, "EXR: write the result (and its layers) as half float instead of float");
     s->add_option("--compression", shade.compression,
-                  "EXR codec: none, rle, zips, zip (default), piz, pxr24, b44, b44a, dwaa or dwab");
-    s->add_option("--exposure", shade.exposure, "PNG: scale by 2^STOPS before the sRGB encode (default 0)");
+                  "EXR codec: none, rle, zips, zip (default), piz, pxr24, b44, b44a, dwaa or dwab (an error with .png)");
+    s->add_option("--exposure", shade.exposure, "PNG: scale by 2^STOPS before the sRGB encode (default 0; an error with .exr)");
     s->add_flag("--keep-channels", shade.keep_channels,
                 "EXR: keep every channel, part and header attribute of the input and add the result as a "
                 "layer (--layer-name)");
-    s->add_option("--layer-name", shade.layer_name, "the result's layer with --keep-channels (default relit)");
+    s->add_option("--layer-name", shade.layer_name,
+                  "EXR: the result's pass with --keep-channels (<view layer>.Relit.*) and the prefix of the split "
+                  "outputs' passes (Relit_diffuse); with --layer-model flat its layer (relit.*)");
+    s->add_option("--layer-model", shade.layer_model,
+                  "EXR: view-layer (default: the result and split outputs as passes of the input's view layer, as "
+                  "Blender and Nuke read them) or flat (layers relit.*, diffuse.*, light.<name>.*)")
+        ->check(CLI::IsMember({"view-layer", "flat"}));
+    s->add_flag("--lossy-data", shade.lossy_data,
+                "with --keep-channels and a lossy --compression: re-encode the kept channels with it too (by "
+                "default they go to a zip part of their own)");
     s->add_option("--aov", shade.aov,
-                  "EXR: split outputs, any of ambient,diffuse,specular,lights (layers ambient.*, diffuse.*, "
-                  "specular.*, light.<name>.*)");
+                  "EXR: split outputs, any of ambient,diffuse,specular,lights (passes Relit_ambient, Relit_diffuse, "
+                  "Relit_specular, Relit_<light>; with --layer-model flat layers diffuse.*, light.<name>.*)");
     s->add_option("--aov-lights", shade.aov_lights,
                   "with --aov lights: the lights to split out, by name or index (default: all)");
     s->add_option("--shard", shade.shard, "I/N: shade every N-th input starting at I (0-based)");

@@ -100,6 +100,9 @@ struct GBufferReadReport {
     std::size_t bad_pixels = 0;   ///< lenient mode: how many pixels were made background
     std::vector<GBufferIssue> issues; ///< the first kMaxIssues of them, scanline order
     static constexpr std::size_t kMaxIssues = 100;
+    /// The header attributes of the part holding the position (frame, camera matrices,
+    /// renderer metadata), for OutputOptions::header: every EXR output keeps them.
+    std::shared_ptr<const InputHeader> header;
 };
 
 /// Reads a G-buffer from an OpenEXR file (half or float channels; see docs/formats.md for the

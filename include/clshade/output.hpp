@@ -2,10 +2,12 @@
 // extra layers (split outputs), and the input's channels kept beside the result.
 //
 // write_image (io.hpp) takes an OutputOptions; `clshade shade`'s output flags map
-// one to one onto it (--half, --compression, --exposure, --keep-channels, --layer-name).
+// one to one onto it (--half, --compression, --exposure, --keep-channels, --layer-name,
+// --layer-model, --lossy-data). validate(OutputOptions, ...) checks them before shading.
 #pragma once
 #include <cstddef>
 #include <memory>
+#include <optional>
 #include <string>
 #include <vector>
 
@@ -89,23 +91,102 @@ private:
 /// or non-EXR file (it names the file); the same size limits as the G-buffer reader.
 std::shared_ptr<const InputChannels> read_input_channels(const std::string& path);
 
+/// The header attributes of an input that an output keeps (OutputOptions::header):
+/// every attribute of the part the G-buffer was read from but those derived from the
+/// file's layout or codec (compression, part name and type, tiles, line order, chunk
+/// count, version, views, OpenImageIO's own `oiio:*`). Opaque, like InputChannels.
+class InputHeader {
+public:
+    struct Data;
+    explicit InputHeader(std::shared_ptr<const Data> d) : d_(std::move(d)) {}
+    /// The names of the attributes kept, in file order.
+    std::vector<std::string> names() const;
+    const Data& data() const { return *d_; }
+
+private:
+    std::shared_ptr<const Data> d_;
+};
+
+/// The header attributes kept from part `part` of the OpenEXR file `path` (what
+/// read_gbuffer_exr gives in GBufferReadReport::header for the part holding the
+/// position). IoError for a missing or unreadable file or a part it does not have.
+std::shared_ptr<const InputHeader> read_input_header(const std::string& path, int part = 0);
+
+/// How an EXR names the result and its layers (docs/formats.md "Layers and passes").
+/// Blender reads a channel `A.B.C` as layer A, pass B, channel C; Nuke takes what is
+/// before the last dot as the layer.
+enum class LayerModel {
+    /// Passes of the input's view layer (the default): with kept channels the result is
+    /// `<view>.Relit.R/G/B(/A)` and each layer `<view>.Relit_<pass>.R/G/B` (`Relit_diffuse`,
+    /// `Relit_key` for light "key", as Cycles names its light groups `Combined_<group>`),
+    /// where `<view>` is the view layer the G-buffer was read from (none: no prefix);
+    /// without kept channels the result is `R G B (A)` (Blender: the Combined pass of the
+    /// unnamed layer) and each layer `Relit_<pass>.R/G/B` beside it.
+    ViewLayer,
+    /// Layers of their own: the result `relit.R/G/B(/A)` (kept channels; else `R G B (A)`),
+    /// the layers under their own names (`diffuse.R/G/B`, `light.key.R/G/B`).
+    Flat,
+};
+/// "view-layer", "flat".
+const char* to_string(LayerModel m) noexcept;
+/// The model named `name`; ValidationError (field "layer_model") listing the names otherwise.
+LayerModel parse_layer_model(const std::string& name);
+
 struct OutputOptions {
     /// EXR: the result and its layers as half instead of float (kept channels keep
-    /// their own types).
+    /// their own types). An error with a PNG output.
     bool half = false;
-    Compression compression = Compression::Zip; ///< EXR codec of every part written
-    /// PNG: the image is scaled by 2^exposure (stops) before the sRGB encode; EXR
-    /// ignores it (linear data is written as shaded).
+    /// EXR codec of every part written; unset: zip. Kept channels are never re-encoded
+    /// lossily (see lossy_data). Set with a PNG output: an error.
+    std::optional<Compression> compression;
+    /// PNG: the image is scaled by 2^exposure (stops, in [-64, 64]) before the sRGB
+    /// encode. Non-zero with an EXR output: an error (EXR holds the linear values as shaded).
     double exposure = 0.0;
-    /// EXR only: extra layers (split outputs), beside R,G,B(,A).
+    /// EXR only: extra layers (split outputs), beside R,G,B(,A), named as layer_model says.
     std::vector<Layer> layers;
     /// EXR only: when set, the output holds every channel and header attribute of this
-    /// input, its windows, and the result as layer `layer_name` (`relit.R/G/B(/A)`,
-    /// plus `layers`). A single-part input gives one part; a multi-part input keeps its
-    /// parts and gains one named `layer_name`. The result must have the size of the
-    /// input's (first part's) data window.
+    /// input, its windows, and the result (layer_model). A single-part input gives one
+    /// part; a multi-part input keeps its parts and gains one for the result. With a
+    /// codec that is lossy for some kept channel (is_lossless) and without lossy_data,
+    /// the kept parts are written with zip and the result in a part of its own with the
+    /// codec. The result must have the size of the input's (first part's) data window.
     std::shared_ptr<const InputChannels> keep;
-    std::string layer_name = "relit";
+    /// The result's name: with LayerModel::ViewLayer its pass (and the prefix of its
+    /// layers' passes), default "Relit"; with Flat its layer (kept channels only),
+    /// default "relit". Letters, digits, `_` and `-`, at most 63 (Blender's longest pass
+    /// name); empty: the default.
+    std::string layer_name;
+    std::optional<LayerModel> layer_model; ///< unset: LayerModel::ViewLayer
+    /// The view layer the G-buffer was read from (GBufferReadReport::layer; "" for none),
+    /// the prefix of the result's passes with kept channels. Unset: the one layer of
+    /// `keep` that holds a position (`<view>.Position.X` or `<view>.P.X`).
+    std::optional<std::string> view_layer;
+    /// The input's header attributes (GBufferReadReport::header), written into an EXR
+    /// output without kept channels (kept channels bring their own).
+    std::shared_ptr<const InputHeader> header;
+    /// With kept channels and a codec lossy for some of them: every part takes the
+    /// codec, the kept data passes included (--lossy-data).
+    bool lossy_data = false;
 };
+
+/// The channels of the result and of layers named `layer_names`, as an EXR written with
+/// `options` holds them (in that order: R, G, B, A when `alpha`, then each layer's R, G,
+/// B). ValidationError where the names cannot be made (see validate).
+std::vector<std::string> output_channel_names(const OutputOptions& options, bool alpha,
+                                              const std::vector<std::string>& layer_names);
+
+/// Checks before anything is shaded that `options` fit an output at `path` (by its
+/// extension) whose split outputs are `layer_names` (aov_layer_names) and that keeps the
+/// input's channels when `keeps_channels`: an option that applies only to the other
+/// format is an error (half, compression, layers, kept channels, layer_name,
+/// layer_model and lossy_data with .png; a non-zero exposure with .exr); exposure in
+/// [-64, 64]; layer_name's characters and length; the output's channel names distinct
+/// (a layer_name or light whose name another output takes) and valid Blender passes
+/// (63 characters at most); with options.keep, no result channel in a layer or pass the
+/// input has already (`--layer-name P` beside `P.X`). ValidationError naming the field.
+void validate(const OutputOptions& options, const std::string& path, const std::vector<std::string>& layer_names,
+              bool keeps_channels);
+/// The same for options.layers and options.keep as they are (write_image calls it).
+void validate(const OutputOptions& options, const std::string& path);
 
 } // namespace clshade

@@ -25,7 +25,8 @@ py::dict report_dict(const GBufferReadReport& r) {
         issues.append(py::dict(py::arg("x") = i.x, py::arg("y") = i.y, py::arg("channel") = i.channel,
                                py::arg("what") = i.what));
     return py::dict(py::arg("channels") = r.channels, py::arg("half") = r.half, py::arg("bad_pixels") = r.bad_pixels,
-                    py::arg("issues") = issues);
+                    py::arg("issues") = issues, py::arg("layer") = r.layer,
+                    py::arg("header") = r.header ? r.header->names() : std::vector<std::string>{});
 }
 
 /// The Image to write for `rgb`: an array shade() returned is copied with its windows
@@ -39,13 +40,22 @@ const Image& image_for(const py::handle& rgb, const char* name, Image& held) {
 
 /// OutputOptions from write_image's keywords (the CLI's --half, --compression,
 /// --exposure, --aov layers, --keep-channels, --layer-name).
-OutputOptions output_options(bool half, const std::string& compression, double exposure, const py::object& layers,
-                             const py::object& keep, const std::string& layer_name) {
+OutputOptions output_options(bool half, const py::object& compression, double exposure, const py::object& layers,
+                             const py::object& keep, const std::string& layer_name, const py::object& layer_model,
+                             const py::object& view_layer, const py::object& header, bool lossy_data) {
     OutputOptions o;
     o.half = half;
-    o.compression = parse_compression(compression);
+    if (!compression.is_none()) o.compression = parse_compression(compression.cast<std::string>());
     o.exposure = exposure;
     o.layer_name = layer_name;
+    if (!layer_model.is_none()) o.layer_model = parse_layer_model(layer_model.cast<std::string>());
+    if (!view_layer.is_none()) o.view_layer = view_layer.cast<std::string>();
+    o.lossy_data = lossy_data;
+    if (!header.is_none()) {
+        const std::string path = header.cast<std::string>();
+        py::gil_scoped_release release;
+        o.header = read_input_header(path);
+    }
     if (!layers.is_none()) {
         std::vector<std::pair<py::object, py::object>> items;
         if (py::isinstance<py::dict>(layers)) {
@@ -191,7 +201,8 @@ For checking what write_image (or `clshade shade --aov`) wrote.)doc");
         R"doc(Reads an OpenEXR G-buffer (docs/formats.md's channels) as `clshade shade` does:
 lenient=True (--lenient) makes bad pixels background instead of an error; max_side and
 max_pixels are --max-side and --max-pixels; material_count checks material indices.
-return_report=True returns (GBuffer, report dict: channels, half, bad_pixels, issues).)doc");
+return_report=True returns (GBuffer, report dict: channels, half, bad_pixels, issues,
+layer: the view layer read, header: the header attributes an output keeps).)doc");
     m.def(
         "write_gbuffer",
         [](const std::string& path, const GBuffer& g, bool half) {
@@ -204,27 +215,38 @@ return_report=True returns (GBuffer, report dict: channels, half, bad_pixels, is
         "Writes P, N (float, or half with half=True), material and mask channels; whole or not at all.");
     m.def(
         "write_image",
-        [](const std::string& path, const py::object& rgb, bool half, const std::string& compression,
-           double exposure, const py::object& layers, const py::object& keep, const std::string& layer_name) {
-            const OutputOptions o = output_options(half, compression, exposure, layers, keep, layer_name);
+        [](const std::string& path, const py::object& rgb, bool half, const py::object& compression,
+           double exposure, const py::object& layers, const py::object& keep, const std::string& layer_name,
+           const py::object& layer_model, const py::object& view_layer, const py::object& header, bool lossy_data) {
+            const OutputOptions o = output_options(half, compression, exposure, layers, keep, layer_name, layer_model,
+                                                   view_layer, header, lossy_data);
             Image held;
             const Image& image = image_for(rgb, "rgb", held); // an array shade() returned: no copy
             py::gil_scoped_release release;
             write_image(path, image, o);
         },
-        py::arg("path"), py::arg("rgb"), py::kw_only(), py::arg("half") = false, py::arg("compression") = "zip",
+        py::arg("path"), py::arg("rgb"), py::kw_only(), py::arg("half") = false, py::arg("compression") = py::none(),
         py::arg("exposure") = 0.0, py::arg("layers") = py::none(), py::arg("keep") = py::none(),
-        py::arg("layer_name") = "relit",
+        py::arg("layer_name") = "", py::arg("layer_model") = py::none(), py::arg("view_layer") = py::none(),
+        py::arg("header") = py::none(), py::arg("lossy_data") = false,
         R"doc(Writes an H x W x 3 linear RGB array, or H x W x 4 (RGB premultiplied, then alpha, as
 shade() returns with alpha), with the options of `clshade shade` (OutputOptions):
 .exr linear float (half=True: half, --half), compression one of COMPRESSIONS
-(--compression, default "zip"), layers a dict name -> H x W x 3 array (shade()'s split
-outputs: channels <name>.R/G/B, --aov), keep an input EXR's path or InputChannels
-(every channel and attribute of the input, the result as layer `layer_name`:
-relit.R/G/B(/A), --keep-channels, --layer-name); .png clamped, sRGB encoded, 8-bit
-after scaling by 2^exposure (--exposure), RGBA where there is alpha. By the extension.
-An array shade() returned is written in place (with its windows); any other (float or
-integer dtype, any strides) is copied once, as are the layers. Whole or not at all.
+(--compression; None: "zip"), layers a dict name -> H x W x 3 array (shade()'s split
+outputs, --aov), keep an input EXR's path or InputChannels (every channel and attribute
+of the input beside the result, --keep-channels), layer_model "view-layer" (None, the
+default: the result and layers as passes of the input's view layer, <view>.Relit.R/G/B(/A)
+and <view>.Relit_diffuse.R/G/B, Relit_key for light.key; without keep R,G,B(,A) and
+Relit_diffuse.R/G/B) or "flat" (relit.R/G/B(/A), diffuse.R/G/B, light.key.R/G/B;
+--layer-model), layer_name the result's name (--layer-name; "": Relit, or relit when
+flat), view_layer the input's view layer (the read report's "layer"; None: the layer of
+keep holding a position), header an input EXR's path whose header attributes (frame,
+camera, renderer metadata) the output keeps, lossy_data=True lets a lossy codec
+re-encode the kept channels (--lossy-data); .png clamped, sRGB encoded, 8-bit after
+scaling by 2^exposure (--exposure), RGBA where there is alpha. By the extension; an
+option of the other format is an error. An array shade() returned is written in place
+(with its windows); any other (float or integer dtype, any strides) is copied once, as
+are the layers. Whole or not at all.
 A bad option is a ValidationError naming it (compression: the value and the codecs).)doc");
     m.def(
         "read_image",

@@ -530,6 +530,7 @@ GBuffer read_gbuffer_exr(const std::string& path, const GBufferReadOptions& opti
     rep.channels.push_back(alpha.name);
     rep.layer = layer_name(layer) == "(no layer)" ? "" : layer_name(layer);
     rep.parts = int(parts.size());
+    rep.header = detail::input_header(parts[std::size_t(P[0].part)]);
     for (const Use& u : uses) {
         const TypeDesc t = format_of(u.ch);
         rep.taken.push_back({u.role, u.ch.name, u.ch.part,

@@ -74,4 +74,15 @@ struct InputChannels::Data {
     std::vector<Part> parts;
 };
 
+/// The header attributes an output keeps (InputHeader): those of one part, less the
+/// ones derived from the file's layout or codec.
+struct InputHeader::Data {
+    OIIO::ParamValueList attributes;
+};
+
+namespace detail {
+/// `spec`'s attributes that an output keeps (read_gbuffer_exr's report, read_input_header).
+std::shared_ptr<const InputHeader> input_header(const OIIO::ImageSpec& spec);
+} // namespace detail
+
 } // namespace clshade

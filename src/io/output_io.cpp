@@ -6,8 +6,8 @@
 
 #include <algorithm>
 #include <cmath>
+#include <cstdio>
 #include <cstring>
-#include <set>
 #include <string>
 #include <vector>
 
@@ -52,6 +52,19 @@ void prepare_kept_spec(OIIO::ImageSpec& s, Compression c) {
     s.attribute("compression", to_string(c));
 }
 
+/// Attributes that describe the file rather than the picture: its codec, part, tiles,
+/// line order, views, chunk table, and what OpenImageIO itself derives (`oiio:*`).
+bool derived_attribute(const std::string& name) {
+    static const char* const kDerived[] = {
+        "compression", "name", "type", "view", "multiView", "tiles", "lineOrder", "chunkCount", "version",
+        "openexr:chunkCount", "openexr:version", "openexr:lineOrder", "openexr:levelmode", "openexr:roundingmode",
+        "openexr:dwaCompressionLevel", "openexr:compressionlevel", "planarconfig"};
+    if (name.rfind("oiio:", 0) == 0) return true;
+    for (const char* d : kDerived)
+        if (name == d) return true;
+    return false;
+}
+
 void check_image(const std::string& path, const Image& image, const char* what) {
     if (image.width <= 0 || image.height <= 0 || image.rgb.size() < 3 * image.pixel_count())
         throw ValidationError(what, "cannot write an empty or inconsistent image (" + std::to_string(image.width) +
@@ -61,26 +74,113 @@ void check_image(const std::string& path, const Image& image, const char* what) 
                                         std::to_string(image.pixel_count()) + " pixels (writing " + path + ")");
 }
 
-/// The names of the result's channels and its layers' in the order they are
-/// interleaved: prefix R, G, B, (A), then each layer's R, G, B.
-std::vector<std::string> result_channel_names(const Image& image, const OutputOptions& o, const std::string& prefix) {
-    std::vector<std::string> names = {prefix + "R", prefix + "G", prefix + "B"};
-    if (!image.alpha.empty()) names.push_back(prefix + "A");
-    for (const Layer& l : o.layers)
-        for (const char* c : {"R", "G", "B"}) names.push_back(l.name + "." + c);
+constexpr std::size_t kMaxPassName = 63; // Blender drops a pass whose name is longer
+
+LayerModel model_of(const OutputOptions& o) { return o.layer_model.value_or(LayerModel::ViewLayer); }
+Compression codec_of(const OutputOptions& o) { return o.compression.value_or(Compression::Zip); }
+
+/// The result's pass (view-layer model) or layer (flat model).
+std::string result_name(const OutputOptions& o) {
+    if (!o.layer_name.empty()) return o.layer_name;
+    return model_of(o) == LayerModel::ViewLayer ? "Relit" : "relit";
+}
+
+/// A layer's pass in the view-layer model, after the result's name and '_':
+/// "light.key" -> "key", "diffuse" -> "diffuse", any other dot -> '_'.
+std::string pass_of(const std::string& layer) {
+    std::string p = layer.rfind("light.", 0) == 0 && layer.size() > 6 ? layer.substr(6) : layer;
+    std::replace(p.begin(), p.end(), '.', '_');
+    return p;
+}
+
+/// What a channel name is before its last dot: its layer as Nuke and OpenImageIO see it
+/// (`ViewLayer.Position` for `ViewLayer.Position.X`), "" for a name without a dot.
+std::string group_of(const std::string& name) {
+    const std::size_t dot = name.rfind('.');
+    return dot == std::string::npos ? "" : name.substr(0, dot);
+}
+
+std::string joined(const std::vector<std::string>& v, std::size_t most = 8) {
+    std::string s;
+    for (std::size_t i = 0; i < v.size() && i < most; ++i) s += (i ? ", " : "") + v[i];
+    if (v.size() > most) s += ", ... (" + std::to_string(v.size()) + " in all)";
+    return s;
+}
+
+/// The view layer the result's passes go into beside kept channels: the one given, or
+/// the one layer of the kept input that holds a position (`<view>.Position.X`, `<view>.P.X`).
+std::string view_layer_of(const OutputOptions& o) {
+    if (o.view_layer) return *o.view_layer;
+    if (!o.keep) return "";
+    std::vector<std::string> found;
+    for (const std::string& name : o.keep->channel_names()) {
+        const std::string g = group_of(name);
+        const std::size_t dot = g.rfind('.');
+        const std::string pass = dot == std::string::npos ? g : g.substr(dot + 1);
+        if (pass != "Position" && pass != "P") continue;
+        const std::string layer = dot == std::string::npos ? "" : g.substr(0, dot);
+        if (std::find(found.begin(), found.end(), layer) == found.end()) found.push_back(layer);
+    }
+    if (found.size() > 1) {
+        for (std::string& l : found) l = l.empty() ? "(no layer)" : l;
+        throw ValidationError("view_layer", o.keep->path() + " holds a position in " + std::to_string(found.size()) +
+                                                " layers (" + joined(found) +
+                                                "): name the view layer the result belongs to (view_layer)");
+    }
+    return found.empty() ? "" : found[0];
+}
+
+/// The groups (what is before the channel's last dot) the result and each layer are
+/// written as: [0] the result ("" for R G B A), then one per layer.
+std::vector<std::string> output_groups(const OutputOptions& o, const std::vector<std::string>& layers, bool kept) {
+    std::vector<std::string> g;
+    if (model_of(o) == LayerModel::ViewLayer) {
+        const std::string view = kept ? view_layer_of(o) : "";
+        const std::string v = view.empty() ? "" : view + ".", base = result_name(o);
+        g.push_back(kept ? v + base : "");
+        for (const std::string& l : layers) g.push_back(v + base + "_" + pass_of(l));
+    } else {
+        g.push_back(kept ? result_name(o) : "");
+        for (const std::string& l : layers) g.push_back(l);
+    }
+    return g;
+}
+
+/// Channel names from output_groups: the result's R, G, B (A), then each layer's R, G, B.
+std::vector<std::string> names_of_groups(const std::vector<std::string>& groups, bool alpha) {
+    std::vector<std::string> names;
+    const std::string p = groups[0].empty() ? "" : groups[0] + ".";
+    for (const char* c : {"R", "G", "B"}) names.push_back(p + c);
+    if (alpha) names.push_back(p + "A");
+    for (std::size_t k = 1; k < groups.size(); ++k)
+        for (const char* c : {"R", "G", "B"}) names.push_back(groups[k] + "." + c);
     return names;
 }
 
-void check_layers(const std::string& path, const Image& image, const OutputOptions& o) {
-    std::set<std::string> seen;
+std::vector<std::string> layer_names_of(const OutputOptions& o) {
+    std::vector<std::string> v;
+    for (const Layer& l : o.layers) v.push_back(l.name);
+    return v;
+}
+
+std::string stops_text(double v) {
+    char buf[64];
+    std::snprintf(buf, sizeof buf, "%g", v);
+    return buf;
+}
+
+/// A kept input's channels that lie in `group` (Nuke's layer of theirs is `group`).
+std::vector<std::string> channels_in_group(const InputChannels& in, const std::string& group) {
+    std::vector<std::string> v;
+    for (const std::string& n : in.channel_names())
+        if (group_of(n) == group) v.push_back(n);
+    return v;
+}
+
+void check_layer_images(const std::string& path, const Image& image, const OutputOptions& o) {
     for (std::size_t i = 0; i < o.layers.size(); ++i) {
         const Layer& l = o.layers[i];
         const std::string field = "layers[" + std::to_string(i) + "]";
-        if (l.name.empty() || l.name.find_first_of(" \t\n") != std::string::npos)
-            throw ValidationError(field, "layer name '" + l.name + "' must be non-empty, without spaces (writing " +
-                                             path + ")");
-        if (!seen.insert(l.name).second || l.name == o.layer_name)
-            throw ValidationError(field, "layer name '" + l.name + "' is used twice (writing " + path + ")");
         check_image(path, l.image, field.c_str());
         if (l.image.width != image.width || l.image.height != image.height)
             throw ValidationError(field, "layer '" + l.name + "' is " + std::to_string(l.image.width) + " x " +
@@ -117,16 +217,19 @@ detail::ByteBuffer interleave_result(const Image& image, const OutputOptions& o,
 }
 
 void write_exr_plain(const std::string& path, const Image& image, const OutputOptions& o) {
-    const std::vector<std::string> names = result_channel_names(image, o, "");
+    const std::vector<std::string> names =
+        names_of_groups(output_groups(o, layer_names_of(o), false), !image.alpha.empty());
     const TypeDesc type = o.half ? TypeDesc::HALF : TypeDesc::FLOAT;
     OIIO::ImageSpec spec(image.width, image.height, int(names.size()), type);
+    if (o.header) // the input's header attributes first: what follows is this file's own
+        for (const OIIO::ParamValue& p : o.header->data().attributes) spec.extra_attribs.add_or_replace(p);
     spec.channelnames = names;
     spec.alpha_channel = image.alpha.empty() ? -1 : 3;
     spec.x = image.origin_x;
     spec.y = image.origin_y;
     const Window d = image.display_window();
     spec.full_x = d.x, spec.full_y = d.y, spec.full_width = d.width, spec.full_height = d.height;
-    spec.attribute("compression", to_string(o.compression));
+    spec.attribute("compression", to_string(codec_of(o)));
     if (names.size() == 3 && !o.half) { // as shaded: no copy
         detail::write_image_atomic(path, spec, TypeDesc::FLOAT, image.rgb.data());
         return;
@@ -136,10 +239,15 @@ void write_exr_plain(const std::string& path, const Image& image, const OutputOp
     detail::write_image_atomic(path, spec, type, buf.data());
 }
 
+/// Whether `codec` keeps every channel of `spec` bit for bit.
+bool keeps_every_bit(Compression codec, const OIIO::ImageSpec& spec) {
+    for (const TypeDesc& f : channel_formats(spec))
+        if (!is_lossless(codec, f.basetype == TypeDesc::HALF)) return false;
+    return true;
+}
+
 void write_exr_kept(const std::string& path, const Image& image, const OutputOptions& o) {
     const InputChannels::Data& in = o.keep->data();
-    if (o.layer_name.empty() || o.layer_name.find_first_of(". \t\n") != std::string::npos)
-        throw ValidationError("layer_name", "'" + o.layer_name + "' must be non-empty, without dots or spaces");
     // The part the result lines up with: the only one, or the first of the image's size.
     std::size_t target = in.parts.size();
     for (std::size_t p = 0; p < in.parts.size() && target == in.parts.size(); ++p)
@@ -148,21 +256,21 @@ void write_exr_kept(const std::string& path, const Image& image, const OutputOpt
         throw ValidationError("keep", path + ": the result is " + std::to_string(image.width) + " x " +
                                           std::to_string(image.height) + " but the data window of " + in.path +
                                           " is " + window_text(data_window_of(in.parts[0].spec)));
-    const std::string prefix = o.layer_name + ".";
-    const std::vector<std::string> names = result_channel_names(image, o, prefix);
+    const Compression codec = codec_of(o);
+    const std::vector<std::string> groups = output_groups(o, layer_names_of(o), true);
+    const std::vector<std::string> names = names_of_groups(groups, !image.alpha.empty());
     const TypeDesc type = o.half ? TypeDesc::HALF : TypeDesc::FLOAT;
     const std::size_t npix = image.pixel_count(), res_bytes = names.size() * type.size();
+    // Kept channels are not re-encoded lossily unless asked: a part the codec would
+    // change is written with zip, and the result goes to a part of its own.
+    std::vector<Compression> kept_codec;
     for (const InputChannels::Data::Part& part : in.parts)
-        for (const std::string& c : part.spec.channelnames)
-            for (const std::string& n : names)
-                if (c == n)
-                    throw ValidationError("layer_name", path + ": channel " + n + " is already in " + in.path +
-                                                            " (choose another layer name)");
+        kept_codec.push_back(o.lossy_data || keeps_every_bit(codec, part.spec) ? codec : Compression::Zip);
 
-    if (in.parts.size() == 1) { // one part: the input's channels, then the result's
+    if (in.parts.size() == 1 && kept_codec[0] == codec) { // one part: the input's channels, then the result's
         const InputChannels::Data::Part& part = in.parts[0];
         OIIO::ImageSpec spec = part.spec;
-        prepare_kept_spec(spec, o.compression);
+        prepare_kept_spec(spec, codec);
         std::vector<TypeDesc> formats = channel_formats(spec);
         for (const std::string& n : names) {
             spec.channelnames.push_back(n);
@@ -182,22 +290,33 @@ void write_exr_kept(const std::string& path, const Image& image, const OutputOpt
         return;
     }
 
-    // Several parts: every one as it was, and one more, named after the layer, with the
-    // target part's windows and header attributes.
+    // Several parts: every one as it was, and one more for the result, named after its
+    // layer (`ViewLayer.Relit`, `relit`), with the target part's windows and header
+    // attributes. A single-part input's part is named after its view layer ("input"
+    // without one).
+    const std::string result_part = groups[0];
     std::vector<OIIO::ImageSpec> specs;
     std::vector<TypeDesc> formats;
     std::vector<const void*> data;
-    for (const InputChannels::Data::Part& part : in.parts) {
-        specs.push_back(part.spec);
-        prepare_kept_spec(specs.back(), o.compression);
-        if (specs.back().get_string_attribute("oiio:subimagename") == o.layer_name)
-            throw ValidationError("layer_name", path + ": " + in.path + " already has a part named '" +
-                                                    o.layer_name + "' (choose another layer name)");
+    for (std::size_t p = 0; p < in.parts.size(); ++p) {
+        specs.push_back(in.parts[p].spec);
+        OIIO::ImageSpec& s = specs.back();
+        prepare_kept_spec(s, kept_codec[p]);
+        std::string name = s.get_string_attribute("oiio:subimagename");
+        if (name.empty() && in.parts.size() == 1) {
+            const std::string view = view_layer_of(o);
+            name = view.empty() || view == result_part ? "input" : view;
+            s.attribute("oiio:subimagename", name);
+            s.attribute("name", name);
+        }
+        if (name == result_part)
+            throw ValidationError("layer_name", path + ": " + in.path + " already has a part named '" + result_part +
+                                                    "' (choose another --layer-name)");
         formats.push_back(TypeDesc::UNKNOWN);
-        data.push_back(part.pixels.data());
+        data.push_back(in.parts[p].pixels.data());
     }
     OIIO::ImageSpec spec = in.parts[target].spec; // windows and attributes
-    prepare_kept_spec(spec, o.compression);
+    prepare_kept_spec(spec, codec);
     spec.nchannels = int(names.size());
     spec.channelnames = names;
     spec.channelformats.clear();
@@ -207,8 +326,8 @@ void write_exr_kept(const std::string& path, const Image& image, const OutputOpt
     spec.tile_width = spec.tile_height = spec.tile_depth = 0;
     spec.erase_attribute("openexr:levelmode");
     spec.erase_attribute("openexr:roundingmode");
-    spec.attribute("oiio:subimagename", o.layer_name);
-    spec.attribute("name", o.layer_name);
+    spec.attribute("oiio:subimagename", result_part);
+    spec.attribute("name", result_part);
     const detail::ByteBuffer buf =
         o.half ? interleave_result<Imath::half>(image, o, names.size()) : interleave_result<float>(image, o, names.size());
     specs.push_back(spec);
@@ -218,8 +337,6 @@ void write_exr_kept(const std::string& path, const Image& image, const OutputOpt
 }
 
 void write_png(const std::string& path, const Image& image, const OutputOptions& o) {
-    if (!o.layers.empty() || o.keep)
-        throw ValidationError("output", path + ": a PNG holds one RGB(A) image: layers and kept channels need .exr");
     const Window d = image.display_window(), w = image.data_window();
     if (d.width > GBufferReadOptions::kDefaultMaxSide || d.height > GBufferReadOptions::kDefaultMaxSide)
         throw ValidationError("display", path + ": a display window of " + window_text(d) +
@@ -318,18 +435,136 @@ std::shared_ptr<const InputChannels> read_input_channels(const std::string& path
     return std::make_shared<const InputChannels>(std::move(d));
 }
 
+namespace detail {
+std::shared_ptr<const InputHeader> input_header(const OIIO::ImageSpec& spec) {
+    auto d = std::make_shared<InputHeader::Data>();
+    for (const OIIO::ParamValue& p : spec.extra_attribs)
+        if (!derived_attribute(p.name().string())) d->attributes.push_back(p);
+    return std::make_shared<const InputHeader>(std::move(d));
+}
+} // namespace detail
+
+std::vector<std::string> InputHeader::names() const {
+    std::vector<std::string> v;
+    for (const OIIO::ParamValue& p : d_->attributes) v.push_back(p.name().string());
+    return v;
+}
+
+std::shared_ptr<const InputHeader> read_input_header(const std::string& path, int part) {
+    auto in = detail::open_image(path, "openexr");
+    if (part < 0 || !in->seek_subimage(part, 0))
+        throw IoError(path + ": no part " + std::to_string(part) + " to take the header attributes from");
+    return detail::input_header(in->spec());
+}
+
+const char* to_string(LayerModel m) noexcept { return m == LayerModel::Flat ? "flat" : "view-layer"; }
+
+LayerModel parse_layer_model(const std::string& name) {
+    if (name == "view-layer") return LayerModel::ViewLayer;
+    if (name == "flat") return LayerModel::Flat;
+    throw ValidationError("layer_model", "unknown layer model '" + name + "' (expected view-layer or flat)");
+}
+
+std::vector<std::string> output_channel_names(const OutputOptions& options, bool alpha,
+                                              const std::vector<std::string>& layer_names) {
+    return names_of_groups(output_groups(options, layer_names, bool(options.keep)), alpha);
+}
+
+void validate(const OutputOptions& o, const std::string& path, const std::vector<std::string>& layer_names,
+              bool keeps_channels) {
+    const std::string ext = detail::lower_extension(path);
+    if (ext != ".exr" && ext != ".png")
+        throw ValidationError("output", path + ": unsupported image format \"" + ext +
+                                            "\" (use .exr for linear float or .png for sRGB 8-bit)");
+    if (!std::isfinite(o.exposure) || std::fabs(o.exposure) > 64)
+        throw ValidationError("exposure", "must be a number of stops in [-64, 64], got " + stops_text(o.exposure) +
+                                              " (writing " + path + ")");
+    // An option that applies to the other format only is an error, never ignored.
+    const bool keeps = keeps_channels || o.keep;
+    if (ext == ".png") {
+        const char* why = "a PNG holds one 8-bit RGB(A) image";
+        if (keeps) throw ValidationError("output", path + ": --keep-channels needs an .exr output (" + why + ")");
+        if (!layer_names.empty())
+            throw ValidationError("output", path + ": --aov needs an .exr output (" + why + ": layers and kept channels need .exr)");
+        if (o.half) throw ValidationError("half", path + ": --half needs an .exr output (" + why + ")");
+        if (o.compression)
+            throw ValidationError("compression", path + ": --compression needs an .exr output (a PNG has no OpenEXR codec)");
+        if (o.layer_model) throw ValidationError("layer_model", path + ": --layer-model needs an .exr output (" + why + ")");
+        if (!o.layer_name.empty())
+            throw ValidationError("layer_name", path + ": --layer-name needs an .exr output (" + why + ")");
+        if (o.lossy_data) throw ValidationError("lossy_data", path + ": --lossy-data needs an .exr output (" + why + ")");
+        return;
+    }
+    if (o.exposure != 0)
+        throw ValidationError("exposure", path + ": --exposure applies to .png outputs only (an EXR holds the linear "
+                                                 "values as shaded; got " + stops_text(o.exposure) + ")");
+    if (o.lossy_data && !keeps)
+        throw ValidationError("lossy_data", path + ": --lossy-data needs --keep-channels (it lets a lossy codec "
+                                                   "re-encode the kept channels)");
+    const bool view_layer = model_of(o) == LayerModel::ViewLayer;
+    if (!o.layer_name.empty()) {
+        const bool ok = o.layer_name.size() <= kMaxPassName &&
+                        o.layer_name.find_first_not_of("abcdefghijklmnopqrstuvwxyzABCDEFGHIJKLMNOPQRSTUVWXYZ0123456789_-") ==
+                            std::string::npos;
+        if (!ok)
+            throw ValidationError("layer_name", "'" + o.layer_name + "' must be 1 to 63 letters, digits, '_' or '-' "
+                                                "(writing " + path + ")");
+        if (!keeps && (!view_layer || layer_names.empty()))
+            throw ValidationError("layer_name", path + ": --layer-name '" + o.layer_name + "' names nothing: it is the "
+                                                "result's layer with --keep-channels" +
+                                                (view_layer ? " and the prefix of the split outputs' passes (--aov)" : ""));
+    }
+    for (std::size_t i = 0; i < layer_names.size(); ++i)
+        if (layer_names[i].empty() || layer_names[i].find_first_of(" \t\n") != std::string::npos)
+            throw ValidationError("layers[" + std::to_string(i) + "]", "layer name '" + layer_names[i] +
+                                                                       "' must be non-empty, without spaces (writing " +
+                                                                       path + ")");
+    // Every output a layer of its own (what Blender and Nuke tell apart), each a valid
+    // Blender pass name.
+    const std::vector<std::string> groups = output_groups(o, layer_names, keeps);
+    auto field = [&](std::size_t k) { return k == 0 ? std::string("layer_name") : "layers[" + std::to_string(k - 1) + "]"; };
+    auto what = [&](std::size_t k) {
+        return k == 0 ? "the result (--layer-name " + result_name(o) + ")" : "split output '" + layer_names[k - 1] + "'";
+    };
+    for (std::size_t k = 0; k < groups.size(); ++k) {
+        for (std::size_t j = 0; j < k; ++j)
+            if (groups[j] == groups[k])
+                throw ValidationError(field(j == 0 ? 0 : k), path + ": " + what(k) + " and " + what(j) +
+                                                                 " would both be written as layer " + groups[k] +
+                                                                 " (choose another --layer-name, or rename the light)");
+        const std::string pass = groups[k].substr(groups[k].rfind('.') + 1);
+        if (view_layer && pass.size() > kMaxPassName)
+            throw ValidationError(field(k), path + ": " + what(k) + " would be pass " + pass + " (" +
+                                                std::to_string(pass.size()) +
+                                                " characters): Blender drops a pass name longer than 63 (choose a "
+                                                "shorter --layer-name, or rename the light)");
+    }
+    // Beside kept channels: no output in a layer the input has (`--layer-name P` would
+    // merge the result into P.X P.Y P.Z).
+    if (o.keep)
+        for (std::size_t k = 0; k < groups.size(); ++k) {
+            const std::vector<std::string> taken = channels_in_group(*o.keep, groups[k]);
+            if (!taken.empty())
+                throw ValidationError(field(k), path + ": " + what(k) + " would be written as layer " + groups[k] +
+                                                    ", which " + o.keep->path() + " has already (" + joined(taken) +
+                                                    "): choose another --layer-name");
+        }
+}
+
+void validate(const OutputOptions& options, const std::string& path) {
+    validate(options, path, layer_names_of(options), bool(options.keep));
+}
+
 void write_image(const std::string& path, const Image& image, const OutputOptions& options) {
     check_image(path, image, "image");
-    check_layers(path, image, options);
+    validate(options, path);
+    check_layer_images(path, image, options);
     const std::string ext = detail::lower_extension(path);
     if (ext == ".exr") {
         if (options.keep) write_exr_kept(path, image, options);
         else write_exr_plain(path, image, options);
-    } else if (ext == ".png") {
-        write_png(path, image, options);
     } else {
-        throw ValidationError("output", path + ": unsupported image format \"" + ext +
-                                            "\" (use .exr for linear float or .png for sRGB 8-bit)");
+        write_png(path, image, options);
     }
 }
 

@@ -15,6 +15,11 @@ NO_FOG = {k: v for k, v in SCENE.items() if k != "fog"}
 NO_FOG["lights"] = [dict(l, name=n) for l, n in zip(SCENE["lights"], ["key", "sky", "rim"])]
 
 
+def pass_name(layer):
+    """The pass a split output is written as by default (layer_model "view-layer")."""
+    return "Relit_" + (layer[len("light."):] if layer.startswith("light.") else layer)
+
+
 def run_cli(cli, *args):
     r = subprocess.run([cli, "shade", "-q", *args], capture_output=True, text=True, timeout=240)
     assert r.returncode == 0, r.stderr
@@ -36,11 +41,11 @@ def test_layers_equal_the_cli_bit_for_bit(files, cli, engine, gbuffer):
     rgb, layers = engine.shade(gbuffer, NO_FOG, aov="ambient,diffuse,specular,lights", aov_lights=["key", "rim"])
     assert list(layers) == ["ambient", "diffuse", "specular", "light.key", "light.rim"]
     back = clshade.read_layers(str(d / "cli.exr"))
-    assert set(back) == {""} | set(layers)
+    assert set(back) == {""} | {pass_name(n) for n in layers}
     np.testing.assert_array_equal(back[""], rgb)
     for name, a in layers.items():
         assert a.shape == (gbuffer.height, gbuffer.width, 3) and a.dtype == np.float32, name
-        np.testing.assert_array_equal(back[name], a, err_msg=name)
+        np.testing.assert_array_equal(back[pass_name(name)], a, err_msg=name)
     # The same from a sequence, by index and as light.<name>; an EncodedGBuffer too.
     _, again = engine.shade(gbuffer, NO_FOG, aov=["lights"], aov_lights=[0, 2])
     assert list(again) == ["light.key", "light.rim"]
@@ -88,7 +93,7 @@ def test_write_image_options_equal_the_cli(files, cli, engine, gbuffer):
             clshade.write_image(path, rgb, half=True, compression=codec, layers=layers)
             a, b = clshade.read_layers(path), clshade.read_layers(str(d / f"cli_{codec}.exr"))
             # (OpenEXR stores channels sorted by name: light.rim before light.sky)
-            assert sorted(a) == sorted(b) == ["", "diffuse", "light.key", "light.rim", "light.sky"]
+            assert sorted(a) == sorted(b) == ["", "Relit_diffuse", "Relit_key", "Relit_rim", "Relit_sky"]
             for name in a:
                 np.testing.assert_array_equal(a[name], b[name], err_msg=f"{codec} {aov_half} {name}")
     # --keep-channels / keep=: the input's channels as stored, the result as layer "relit".
@@ -125,7 +130,7 @@ def test_rgba_is_written_with_its_alpha(tmp_path, engine, arrays):
     clshade.write_image(path, rgba, layers=layers)
     back = clshade.read_layers(path)
     np.testing.assert_array_equal(back[""], rgba)
-    np.testing.assert_array_equal(back["diffuse"], layers["diffuse"])
+    np.testing.assert_array_equal(back["Relit_diffuse"], layers["diffuse"])
     # A copy of the array (not the engine's) writes the same pixels.
     clshade.write_image(str(tmp_path / "copy.exr"), np.array(rgba))
     np.testing.assert_array_equal(clshade.read_layers(str(tmp_path / "copy.exr"))[""], rgba)
@@ -169,3 +174,40 @@ def test_errors_name_the_field_and_value(tmp_path, engine, gbuffer):
     with pytest.raises(TypeError):
         engine.shade(gbuffer, NO_FOG, aovs=["diffuse"])
     assert set(clshade.COMPRESSIONS) == {"none", "rle", "zips", "zip", "piz", "pxr24", "b44", "b44a", "dwaa", "dwab"}
+
+
+def test_layer_models_header_and_lossless_kept_data(files, engine, gbuffer):
+    """The result and split outputs as passes of the input's view layer (or flat), the
+    input's header attributes, kept data never re-encoded lossily unless asked."""
+    d = files
+    g, report = clshade.read_gbuffer(str(d / "g.exr"), return_report=True)
+    assert report["layer"] == "" and isinstance(report["header"], list)
+    rgb, layers = engine.shade(gbuffer, NO_FOG, aov="diffuse,lights", aov_lights=["key"])
+    out = str(d / "vl.exr")
+    clshade.write_image(out, rgb, keep=str(d / "g.exr"), layers=layers, view_layer="ViewLayer",
+                        header=str(d / "g.exr"))
+    names = clshade.read_input_channels(out).channel_names
+    assert {"ViewLayer.Relit.R", "ViewLayer.Relit_diffuse.G", "ViewLayer.Relit_key.B", "P.X"} <= set(names)
+    clshade.write_image(out, rgb, keep=str(d / "g.exr"), layers=layers, layer_model="flat")
+    assert {"relit.R", "diffuse.G", "light.key.B"} <= set(clshade.read_input_channels(out).channel_names)
+    # DWAA: the kept channels in a zip part of their own (P.Y bit for bit), the result DWAA.
+    clshade.write_image(out, rgb, keep=str(d / "g.exr"), compression="dwaa")
+    kept = clshade.read_input_channels(out)
+    assert kept.parts == 2 and "Relit.R" in kept.channel_names
+    p_in = clshade.read_gbuffer(str(d / "g.exr")).P
+    p_out = clshade.read_gbuffer(out).P
+    np.testing.assert_array_equal(p_out, p_in)
+    clshade.write_image(out, rgb, keep=str(d / "g.exr"), compression="dwaa", lossy_data=True)
+    assert clshade.read_input_channels(out).parts == 1
+    # An option of the other format is an error naming it; nothing written.
+    for path, kw, field in [("x.png", dict(compression="zip"), "compression"), ("x.exr", dict(exposure=1.0), "exposure"),
+                            ("x.png", dict(layer_model="flat"), "layer_model"),
+                            ("x.exr", dict(lossy_data=True), "lossy_data"),
+                            ("x.exr", dict(keep=str(d / "g.exr"), layer_name="P"), "layer_name"),
+                            ("x.exr", dict(layer_model="nuke"), "layer_model")]:
+        with pytest.raises(clshade.ValidationError) as e:
+            clshade.write_image(str(d / path), rgb, **kw)
+        assert e.value.path == field, (path, kw, str(e.value))
+        assert not (d / path).exists()
+    with pytest.raises(clshade.IoError):
+        clshade.write_image(str(d / "x.exr"), rgb, header=str(d / "missing.exr"))
