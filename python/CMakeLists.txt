@@ -63,15 +63,15 @@ set(_pkg ${CMAKE_CURRENT_BINARY_DIR}/clshade)
 file(GLOB CLSHADE_PY_SOURCES CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/src/*.cpp)
 pybind11_add_module(clshade_python MODULE ${CLSHADE_PY_SOURCES})
 set_target_properties(clshade_python PROPERTIES OUTPUT_NAME _clshade
-  LIBRARY_OUTPUT_DIRECTORY ${_pkg}
-  # An installed shared build finds libclshade in the install prefix's lib directory.
-  INSTALL_RPATH "${CMAKE_INSTALL_FULL_LIBDIR}")
+  LIBRARY_OUTPUT_DIRECTORY ${_pkg})
 # OpenImageIO: read_layers (the layers of an EXR read back, for checking outputs).
 target_link_libraries(clshade_python PRIVATE clshade clshade_warnings clshade_sanitize OpenImageIO::OpenImageIO)
 target_compile_definitions(clshade_python PRIVATE CLSHADE_PY_VERSION="${PROJECT_VERSION}")
 
-# The pure-Python part, copied next to the extension (and again whenever it changes).
-file(GLOB CLSHADE_PY_FILES CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/clshade/*.py)
+# The pure-Python part, its type stubs and py.typed, copied next to the extension (and
+# again whenever they change).
+file(GLOB CLSHADE_PY_FILES CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/clshade/*.py
+     ${CMAKE_CURRENT_SOURCE_DIR}/clshade/*.pyi ${CMAKE_CURRENT_SOURCE_DIR}/clshade/py.typed)
 set(_copied "")
 foreach(f IN LISTS CLSHADE_PY_FILES)
   get_filename_component(n ${f} NAME)
@@ -96,6 +96,16 @@ else()
 endif()
 set(CLSHADE_PYTHON_INSTALL_DIR "${_site_rel}" CACHE STRING
     "Where the Python package is installed, relative to CMAKE_INSTALL_PREFIX")
+# An installed shared build finds libclshade in the prefix's lib directory, relative to
+# the module ($ORIGIN), so the RUNPATH follows the prefix (`cmake --install --prefix`
+# included); an absolute CLSHADE_PYTHON_INSTALL_DIR gets the absolute lib directory.
+if(IS_ABSOLUTE "${CLSHADE_PYTHON_INSTALL_DIR}")
+  set(_py_rpath "${CMAKE_INSTALL_FULL_LIBDIR}")
+else()
+  file(RELATIVE_PATH _py_to_lib "/p/${CLSHADE_PYTHON_INSTALL_DIR}/clshade" "/p/${CMAKE_INSTALL_LIBDIR}")
+  set(_py_rpath "$ORIGIN/${_py_to_lib}")
+endif()
+set_target_properties(clshade_python PROPERTIES INSTALL_RPATH "${_py_rpath}")
 install(TARGETS clshade_python LIBRARY DESTINATION ${CLSHADE_PYTHON_INSTALL_DIR}/clshade)
 install(FILES ${CLSHADE_PY_FILES} DESTINATION ${CLSHADE_PYTHON_INSTALL_DIR}/clshade)
 
@@ -117,7 +127,7 @@ if(CLSHADE_BUILD_TESTS)
                COMMAND ${Python3_EXECUTABLE} -m pytest -q -p no:cacheprovider ${t}
                WORKING_DIRECTORY ${CMAKE_CURRENT_BINARY_DIR})
       set_tests_properties(python_${n} PROPERTIES TIMEOUT 300
-        ENVIRONMENT "PYTHONPATH=${CMAKE_CURRENT_BINARY_DIR};CLSHADE_CLI=${_cli};CLSHADE_SOURCE_DIR=${PROJECT_SOURCE_DIR}")
+        ENVIRONMENT "PYTHONPATH=${CMAKE_CURRENT_BINARY_DIR};CLSHADE_CLI=${_cli};CLSHADE_SOURCE_DIR=${PROJECT_SOURCE_DIR};CLSHADE_BUILD_DIR=${PROJECT_BINARY_DIR}")
     endforeach()
   endif()
 endif()

@@ -12,6 +12,7 @@ packages=(
   libglm-dev libopenimageio-dev openimageio-tools catch2 nlohmann-json3-dev libcli11-dev libfmt-dev
   libbenchmark-dev libtinyobjloader-dev gnuplot-nox libembree-dev
   python3-dev pybind11-dev python3-numpy python3-pytest pkg-config
+  python3-setuptools python3-wheel python3-build python3-pip
 )
 missing=()
 for p in "${packages[@]}"; do

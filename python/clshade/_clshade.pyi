@@ -1,0 +1,280 @@
+# Type stubs for clshade's native module (python/src/*.cpp, pybind11). The functions and
+# classes are documented in their docstrings (help(clshade)) and docs/python.md.
+from typing import Any, Dict, List, Literal, Mapping, Optional, Sequence, Tuple, Union, overload
+
+import numpy as np
+import numpy.typing as npt
+
+__version__: str
+PRECISIONS: Tuple[str, ...]
+COMPRESSIONS: Tuple[str, ...]
+
+_Float32Array = npt.NDArray[np.float32]
+_SceneLike = Union["Scene", Mapping[str, Any]]
+_Vec3 = Union[Sequence[float], npt.ArrayLike]
+_Precision = Literal["precise", "native", "half", "oct16"]
+_AovNames = Union[str, Sequence[str]]
+_AovLights = Union[str, Sequence[Union[str, int]]]
+
+class Scene:
+    def __init__(self, d: Optional[Mapping[str, Any]] = ...) -> None: ...
+    @staticmethod
+    def from_json(text: str, source_name: str = ..., base_dir: str = ...) -> Scene: ...
+    @staticmethod
+    def load(path: str, max_file_bytes: int = ...) -> Scene: ...
+    def to_json(self, indent: int = ...) -> str: ...
+    def to_dict(self) -> Dict[str, Any]: ...
+    @property
+    def eye(self) -> Tuple[float, float, float]: ...
+    @property
+    def light_count(self) -> int: ...
+    @property
+    def material_count(self) -> int: ...
+    def __eq__(self, other: object) -> bool: ...
+
+class GBuffer:
+    def __init__(
+        self,
+        P: npt.ArrayLike,
+        N: npt.ArrayLike,
+        material: Optional[npt.ArrayLike] = ...,
+        mask: Optional[npt.ArrayLike] = ...,
+        alpha: Optional[npt.ArrayLike] = ...,
+        kd: Optional[npt.ArrayLike] = ...,
+        ks: Optional[npt.ArrayLike] = ...,
+    ) -> None: ...
+    @property
+    def width(self) -> int: ...
+    @property
+    def height(self) -> int: ...
+    @property
+    def shape(self) -> Tuple[int, int]: ...
+    @property
+    def P(self) -> _Float32Array: ...
+    @property
+    def N(self) -> _Float32Array: ...
+    @property
+    def material(self) -> Optional[npt.NDArray[np.uint32]]: ...
+    @property
+    def mask(self) -> Optional[_Float32Array]: ...
+    @property
+    def alpha(self) -> Optional[_Float32Array]: ...
+    @property
+    def kd(self) -> Optional[_Float32Array]: ...
+    @property
+    def ks(self) -> Optional[_Float32Array]: ...
+
+class EncodedGBuffer:
+    def __init__(self, gbuffer: GBuffer, precision: Union[_Precision, str] = ..., origin: Optional[_Vec3] = ...) -> None: ...
+    @property
+    def width(self) -> int: ...
+    @property
+    def height(self) -> int: ...
+    @property
+    def shape(self) -> Tuple[int, int]: ...
+    @property
+    def precision(self) -> str: ...
+    @property
+    def origin(self) -> Tuple[float, float, float]: ...
+    @property
+    def invalid_pixels(self) -> int: ...
+
+class ShadeStats:
+    @property
+    def kernel_ms(self) -> float: ...
+    @property
+    def total_ms(self) -> float: ...
+    @property
+    def build_ms(self) -> float: ...
+    @property
+    def cache_hit(self) -> bool: ...
+    @property
+    def lights_per_pixel(self) -> float: ...
+    @property
+    def invalid_pixels(self) -> int: ...
+    @property
+    def build_options(self) -> str: ...
+    @property
+    def shadow_ms(self) -> float: ...
+    @property
+    def shadow_planes(self) -> int: ...
+    @property
+    def shadow_planes_built(self) -> int: ...
+    @property
+    def shadow_rays(self) -> int: ...
+    @property
+    def precision(self) -> str: ...
+    def to_dict(self) -> Dict[str, Any]: ...
+
+class Engine:
+    def __init__(
+        self,
+        device: str = ...,
+        build_options: str = ...,
+        dump_dir: str = ...,
+        vector_width: int = ...,
+        program_cache_capacity: int = ...,
+    ) -> None: ...
+    @staticmethod
+    def list_devices() -> List[Dict[str, Any]]: ...
+    @property
+    def device(self) -> Dict[str, Any]: ...
+    # shade(): the image; with return_stats=True also the ShadeStats; with aov= also the
+    # layers (a dict name -> H x W x 3 float32 array), before the stats.
+    @overload
+    def shade(
+        self,
+        gbuffer: Union[GBuffer, EncodedGBuffer],
+        scene: _SceneLike,
+        *,
+        precision: Optional[Union[_Precision, str]] = ...,
+        kernel: str = ...,
+        cull: bool = ...,
+        cull_threshold: float = ...,
+        mask_invalid: bool = ...,
+        cull_stats: bool = ...,
+        shadows: str = ...,
+        shadow_stride: int = ...,
+        frame_id: int = ...,
+        alpha: str = ...,
+        out: Optional[_Float32Array] = ...,
+        return_stats: Literal[False] = ...,
+        aov: None = ...,
+        aov_lights: None = ...,
+        aov_half: bool = ...,
+    ) -> _Float32Array: ...
+    @overload
+    def shade(
+        self,
+        gbuffer: Union[GBuffer, EncodedGBuffer],
+        scene: _SceneLike,
+        *,
+        precision: Optional[Union[_Precision, str]] = ...,
+        kernel: str = ...,
+        cull: bool = ...,
+        cull_threshold: float = ...,
+        mask_invalid: bool = ...,
+        cull_stats: bool = ...,
+        shadows: str = ...,
+        shadow_stride: int = ...,
+        frame_id: int = ...,
+        alpha: str = ...,
+        out: Optional[_Float32Array] = ...,
+        return_stats: Literal[True],
+        aov: None = ...,
+        aov_lights: None = ...,
+        aov_half: bool = ...,
+    ) -> Tuple[_Float32Array, ShadeStats]: ...
+    @overload
+    def shade(
+        self,
+        gbuffer: Union[GBuffer, EncodedGBuffer],
+        scene: _SceneLike,
+        *,
+        precision: Optional[Union[_Precision, str]] = ...,
+        kernel: str = ...,
+        cull: bool = ...,
+        cull_threshold: float = ...,
+        mask_invalid: bool = ...,
+        cull_stats: bool = ...,
+        shadows: str = ...,
+        shadow_stride: int = ...,
+        frame_id: int = ...,
+        alpha: str = ...,
+        out: Optional[_Float32Array] = ...,
+        return_stats: Literal[False] = ...,
+        aov: _AovNames,
+        aov_lights: Optional[_AovLights] = ...,
+        aov_half: bool = ...,
+    ) -> Tuple[_Float32Array, Dict[str, _Float32Array]]: ...
+    @overload
+    def shade(
+        self,
+        gbuffer: Union[GBuffer, EncodedGBuffer],
+        scene: _SceneLike,
+        *,
+        precision: Optional[Union[_Precision, str]] = ...,
+        kernel: str = ...,
+        cull: bool = ...,
+        cull_threshold: float = ...,
+        mask_invalid: bool = ...,
+        cull_stats: bool = ...,
+        shadows: str = ...,
+        shadow_stride: int = ...,
+        frame_id: int = ...,
+        alpha: str = ...,
+        out: Optional[_Float32Array] = ...,
+        return_stats: Literal[True],
+        aov: _AovNames,
+        aov_lights: Optional[_AovLights] = ...,
+        aov_half: bool = ...,
+    ) -> Tuple[_Float32Array, Dict[str, _Float32Array], ShadeStats]: ...
+    def prepare(
+        self,
+        gbuffer: Union[GBuffer, EncodedGBuffer],
+        scene: _SceneLike,
+        *,
+        precision: Optional[Union[_Precision, str]] = ...,
+        kernel: str = ...,
+        cull: bool = ...,
+        cull_threshold: float = ...,
+        mask_invalid: bool = ...,
+        cull_stats: bool = ...,
+        shadows: str = ...,
+        shadow_stride: int = ...,
+        frame_id: int = ...,
+        alpha: str = ...,
+    ) -> ShadeStats: ...
+    def last_stats(self) -> ShadeStats: ...
+    def cache_stats(self) -> Dict[str, Any]: ...
+
+class InputChannels:
+    @property
+    def path(self) -> str: ...
+    @property
+    def parts(self) -> int: ...
+    @property
+    def channel_names(self) -> List[str]: ...
+    def data_window(self, part: int = ...) -> Tuple[int, int, int, int]: ...
+    def display_window(self, part: int = ...) -> Tuple[int, int, int, int]: ...
+
+def read_input_channels(path: str) -> InputChannels: ...
+def read_layers(path: str) -> Dict[str, _Float32Array]: ...
+@overload
+def read_gbuffer(
+    path: str,
+    *,
+    material_count: int = ...,
+    lenient: bool = ...,
+    max_side: int = ...,
+    max_pixels: int = ...,
+    return_report: Literal[False] = ...,
+) -> GBuffer: ...
+@overload
+def read_gbuffer(
+    path: str,
+    *,
+    material_count: int = ...,
+    lenient: bool = ...,
+    max_side: int = ...,
+    max_pixels: int = ...,
+    return_report: Literal[True],
+) -> Tuple[GBuffer, Dict[str, Any]]: ...
+def write_gbuffer(path: str, gbuffer: GBuffer, *, half: bool = ...) -> None: ...
+def write_image(
+    path: str,
+    rgb: npt.ArrayLike,
+    *,
+    half: bool = ...,
+    compression: str = ...,
+    exposure: float = ...,
+    layers: Optional[Mapping[str, npt.ArrayLike]] = ...,
+    keep: Optional[Union[str, InputChannels]] = ...,
+    layer_name: str = ...,
+) -> None: ...
+def read_image(path: str) -> _Float32Array: ...
+def to_srgb8(rgb: npt.ArrayLike) -> npt.NDArray[np.uint8]: ...
+def reference_shade(gbuffer: GBuffer, scene: _SceneLike, dtype: str = ...) -> _Float32Array: ...
+def reference_shade_point(
+    scene: _SceneLike, P: Sequence[float], N: Sequence[float], material: int = ...
+) -> Tuple[float, float, float]: ...
