@@ -182,17 +182,24 @@ install(TARGETS clshade clshade_content clshade_warnings clshade_sanitize EXPORT
 install(DIRECTORY include/clshade DESTINATION ${CMAKE_INSTALL_INCLUDEDIR} PATTERN "*.in" EXCLUDE)
 install(FILES ${CMAKE_CURRENT_BINARY_DIR}/generated/include/clshade/version.hpp
         DESTINATION ${CMAKE_INSTALL_INCLUDEDIR}/clshade)
-# pkg-config: `pkg-config --cflags --libs clshade` (a static build adds its private
-# dependencies under --static: Requires.private and Libs.private).
+# pkg-config: `pkg-config --cflags --libs clshade` links the library as built. A static
+# archive carries none of its dependencies, so a static build's .pc names them in
+# Requires and Libs (not only under --static: a plain `--libs` must link it); a shared
+# build's library links them itself, so its .pc names glm only (the public headers'
+# one dependency: a consumer needs no other -dev package).
+# Imath: the reader's Imath::half (its conversion table lives in libImath); Embree 3
+# ships no .pc file.
+set(CLSHADE_PC_DEPS "OpenCL OpenImageIO Imath")
+if(tinyobjloader_FOUND)
+  string(APPEND CLSHADE_PC_DEPS " tinyobjloader")
+endif()
+set(CLSHADE_PC_DEP_LIBS "-lembree3 -pthread")
 if(BUILD_SHARED_LIBS)
-  set(CLSHADE_PC_REQUIRES_PRIVATE "")
-  set(CLSHADE_PC_LIBS_PRIVATE "")
+  set(CLSHADE_PC_REQUIRES "glm")
+  set(CLSHADE_PC_LIBS "")
 else()
-  set(CLSHADE_PC_REQUIRES_PRIVATE "OpenCL OpenImageIO")
-  if(tinyobjloader_FOUND)
-    string(APPEND CLSHADE_PC_REQUIRES_PRIVATE " tinyobjloader")
-  endif()
-  set(CLSHADE_PC_LIBS_PRIVATE "-lembree3 -pthread") # Embree 3 ships no .pc file
+  set(CLSHADE_PC_REQUIRES "glm ${CLSHADE_PC_DEPS}")
+  set(CLSHADE_PC_LIBS " ${CLSHADE_PC_DEP_LIBS}")
 endif()
 # Relocatable: the prefix is found from the .pc file's own directory.
 file(RELATIVE_PATH CLSHADE_PC_TO_PREFIX "/p/${CMAKE_INSTALL_LIBDIR}/pkgconfig" "/p")

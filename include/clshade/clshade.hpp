@@ -15,3 +15,4 @@
 #include <clshade/scene.hpp>
 #include <clshade/scene_io.hpp>
 #include <clshade/shapes.hpp>
+#include <clshade/version.hpp>
