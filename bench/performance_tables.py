@@ -94,7 +94,7 @@ def date_of(path):
 def stamp(path):
     text = path.read_text()
     date, how = date_of(path)
-    day = date[:10]
+    day = date[:16].replace("T", " ") + " UTC"
     s = "*Machine: %s. Date: %s (%s). Source: [bench/results/%s](../bench/results/%s).*" % (
         machine(env_line(text), path), day, how, path.name, path.name)
     load = stamps.get(path.name, {}).get("load")
@@ -103,7 +103,7 @@ def stamp(path):
     if path.name in KERNEL_TABLES and date < KERNEL_CHANGED:
         s += ("\n\n*Taken before the kernel of %s (PIXVEC 3, the material folded into the light "
               "records, ordinary image stores): its times are an older kernel's; rerun to refresh.*"
-              % KERNEL_CHANGED[:10])
+              % (KERNEL_CHANGED[:16].replace("T", " ") + " UTC"))
     return s
 
 
