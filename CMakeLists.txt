@@ -93,11 +93,13 @@ add_custom_command(
 
 # --- The library -------------------------------------------------------------------
 # One folder a layer: model (scene, G-buffer, image, camera), engine (OpenCL), geometry
-# (rasterizer, shapes, OBJ, render), io (scene JSON, EXR, images). src/content (the
+# (rasterizer, shapes, OBJ, render), io (scene JSON, EXR, images), batch (the frame
+# pipeline: reader, queue, kernel gate). src/content (the
 # built-in scene and the lecture's figures) is a library of its own, clshade::content.
 file(GLOB CLSHADE_HOST_SOURCES CONFIGURE_DEPENDS
   ${CMAKE_CURRENT_SOURCE_DIR}/src/model/*.cpp ${CMAKE_CURRENT_SOURCE_DIR}/src/engine/*.cpp
-  ${CMAKE_CURRENT_SOURCE_DIR}/src/geometry/*.cpp ${CMAKE_CURRENT_SOURCE_DIR}/src/io/*.cpp)
+  ${CMAKE_CURRENT_SOURCE_DIR}/src/geometry/*.cpp ${CMAKE_CURRENT_SOURCE_DIR}/src/io/*.cpp
+  ${CMAKE_CURRENT_SOURCE_DIR}/src/batch/*.cpp)
 # The version, for clshade::version() and `clshade --version` (include/clshade/version.hpp.in).
 configure_file(include/clshade/version.hpp.in ${CMAKE_CURRENT_BINARY_DIR}/generated/include/clshade/version.hpp @ONLY)
 add_library(clshade ${CLSHADE_HOST_SOURCES} ${CLSHADE_EMBEDDED})

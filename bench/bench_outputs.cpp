@@ -43,7 +43,7 @@
 #include "bench_util.hpp"
 #include "engine/aov_tuning.hpp"
 #include "engine/opencl.hpp"
-#include "io/kernel_gate.hpp"
+#include "batch/kernel_gate.hpp"
 
 using namespace clshade;
 using namespace clshade::bench;

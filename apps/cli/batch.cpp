@@ -35,11 +35,11 @@
 #include <clshade/output.hpp>
 #include <clshade/scene_io.hpp>
 
-#include "bounded_queue.hpp"
+#include "batch/bounded_queue.hpp"
 #include "commands.hpp"
 #include "outputs.hpp"
 #include "progress.hpp"
-#include "io/kernel_gate.hpp"
+#include "batch/kernel_gate.hpp"
 
 namespace clshade::cli {
 
