@@ -4,15 +4,13 @@
 #include <string>
 #include <vector>
 
+#include <clshade/batch.hpp>
+
 namespace clshade::cli {
 
 /// One input G-buffer and its output image; `index` is its place in the whole input
 /// list (the pattern's %d), whatever the shard.
-struct Frame {
-    std::size_t index = 0;
-    std::string input;
-    std::string output;
-};
+using Frame = BatchFrame;
 
 /// True when `pattern` holds one printf-style integer conversion (%d, %4d, %04d: the
 /// input's index in the list) or one run of '#' (the frame number from the input's

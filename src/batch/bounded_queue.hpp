@@ -1,4 +1,5 @@
-// A small blocking queue between the frame reader thread and the shading loop.
+// bounded_queue.hpp - a small blocking queue between the batch's reader thread and its
+// shading loop, and the memory budget of the frames read ahead. Internal: not installed.
 #pragma once
 #include <condition_variable>
 #include <cstddef>
@@ -6,7 +7,7 @@
 #include <mutex>
 #include <optional>
 
-namespace clshade::cli {
+namespace clshade::detail {
 
 /// Bytes that frames in memory may take together: acquire() waits while others hold
 /// some and this one would go past the limit, so one frame larger than the limit
@@ -99,4 +100,4 @@ private:
     bool closed_ = false;
 };
 
-} // namespace clshade::cli
+} // namespace clshade::detail

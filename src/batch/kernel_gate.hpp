@@ -4,8 +4,8 @@
 // (GBufferReadOptions::between_strips), and idle() when the frame is read or while it
 // waits for something that takes no core; the shading thread closes the gate before its
 // kernel and opens it after. close() waits for the work under way (a strip, or opening
-// a file and allocating its planes), so the kernel runs alone. Used by `clshade shade`
-// and by bench_outputs, which times it. Internal: not installed.
+// a file and allocating its planes), so the kernel runs alone. Used by clshade::Batch
+// (src/batch/batch.cpp). Internal: not installed.
 #pragma once
 
 #include <atomic>

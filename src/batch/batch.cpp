@@ -1,0 +1,160 @@
+// clshade::Batch: the shading loop on the calling thread, fed by the reader thread
+// (reader.cpp).
+#include <clshade/batch.hpp>
+
+#include <chrono>
+#include <memory>
+#include <optional>
+#include <string>
+#include <utility>
+
+#include <clshade/error.hpp>
+
+#include "batch/reader.hpp"
+
+namespace clshade {
+
+namespace {
+
+using Clock = std::chrono::steady_clock;
+
+double ms_since(Clock::time_point t0) {
+    return std::chrono::duration<double, std::milli>(Clock::now() - t0).count();
+}
+
+std::string describe_issue(const GBufferIssue& i) {
+    return i.channel + " " + i.what + " at pixel (" + std::to_string(i.x) + ", " + std::to_string(i.y) + ")";
+}
+
+/// The G-buffer's report in its record.
+void take_report(FrameRecord& r, const GBuffer& g, const GBufferReadReport& report) {
+    r.width = g.width;
+    r.height = g.height;
+    r.bad_pixels = report.bad_pixels;
+    r.issues = report.issues;
+    r.layer = report.layer;
+    r.taken = report.taken;
+    r.alpha = g.has_alpha();
+}
+
+} // namespace
+
+const char* to_string(FrameStatus s) noexcept {
+    switch (s) {
+    case FrameStatus::Ok: return "ok";
+    case FrameStatus::Failed: return "failed";
+    case FrameStatus::Skipped: return "skipped";
+    case FrameStatus::Pending: break;
+    }
+    return "pending";
+}
+
+Batch::Batch(std::vector<BatchFrame> frames, std::vector<BatchScene> scenes, BatchOptions options)
+    : frames_(std::move(frames)), scenes_(std::move(scenes)), options_(std::move(options)) {
+    for (std::size_t k = 0; k < frames_.size(); ++k)
+        if (frames_[k].scene >= scenes_.size())
+            throw ValidationError("frames[" + std::to_string(k) + "].scene",
+                                  "scene " + std::to_string(frames_[k].scene) + " is out of range (the batch has " +
+                                      std::to_string(scenes_.size()) + " scene(s))");
+    for (const BatchScene& s : scenes_) validate(s.aovs, s.scene);
+}
+
+BatchResult Batch::run(Engine& engine, const BatchCallbacks& callbacks) const {
+    return run_with(&engine, nullptr, callbacks);
+}
+
+BatchResult Batch::run(const EngineOptions& engine_options, const BatchCallbacks& callbacks) const {
+    return run_with(nullptr, &engine_options, callbacks);
+}
+
+BatchResult Batch::run_with(Engine* given, const EngineOptions* engine_options, const BatchCallbacks& cb) const {
+    const Clock::time_point t_start = options_.started ? *options_.started : Clock::now();
+    auto stop_requested = [&] { return cb.stop && cb.stop(); };
+    BatchResult result;
+    result.records.resize(frames_.size());
+    for (std::size_t k = 0; k < frames_.size(); ++k) result.records[k].frame = frames_[k];
+
+    std::vector<std::size_t> material_counts;
+    for (const BatchFrame& f : frames_) material_counts.push_back(scenes_[f.scene].scene.materials.size());
+    // Starts reading while the device initialises.
+    detail::Reader reader(frames_, std::move(material_counts), options_.read, options_.read_ahead,
+                          options_.read_ahead_bytes, options_.keep_channels, !options_.read_during_kernel);
+    std::optional<Engine> own;
+    if (!given) own.emplace(*engine_options); // DeviceError: to the caller (the reader stops)
+    Engine& engine = given ? *given : *own;
+    if (cb.engine_ready) cb.engine_ready(engine.device());
+
+    bool stopped = false;
+    while (!stopped && !stop_requested()) {
+        std::optional<detail::Decoded> d = reader.next(cb.stop);
+        if (!d) break;
+        FrameRecord& r = result.records[d->slot];
+        const BatchScene& scene = scenes_[r.frame.scene];
+        r.read_ms = d->read_ms;
+        if (cb.frame_started) cb.frame_started(r);
+        if (!d->error.empty()) {
+            r.status = FrameStatus::Failed;
+            r.error = d->error;
+        } else {
+            const GBuffer& g = *d->gbuffer;
+            take_report(r, g, d->report);
+            if (r.bad_pixels && cb.warning)
+                cb.warning(r.frame.input + ": " + std::to_string(r.bad_pixels) +
+                           " bad pixel(s) shaded as background (first: " + describe_issue(d->report.issues.front()) +
+                           ")");
+            try {
+                const auto t0 = Clock::now();
+                Image image;
+                OutputOptions out = options_.output;
+                out.keep = std::move(d->kept);
+                ShadeStats stats;
+                ShadeOptions shade = options_.shade;
+                shade.aovs = scene.aovs;
+                shade.frame_id = d->slot + 1; // a G-buffer of its own: no compare of its points with the last
+                {
+                    const detail::Reader::KernelRunning running(reader);
+                    stats = engine.shade(g, scene.scene, image, out.layers, shade);
+                }
+                r.shade_ms = ms_since(t0);
+                r.kernel_ms = stats.kernel_ms;
+                d->gbuffer.reset(); // free it before writing
+                const auto t1 = Clock::now();
+                write_image(r.frame.output, image, out);
+                r.write_ms = ms_since(t1);
+                r.status = FrameStatus::Ok;
+            } catch (const DeviceError& e) {
+                r.status = FrameStatus::Failed;
+                r.error = r.frame.input + ": " + e.what();
+                result.device_failed = true; // the device is gone or cannot build: no point going on
+            } catch (const IoError& e) {
+                r.status = FrameStatus::Failed;
+                r.error = e.what(); // names the output
+            } catch (const std::exception& e) {
+                r.status = FrameStatus::Failed;
+                r.error = r.frame.input + ": " + e.what();
+            }
+        }
+        d->gbuffer.reset();
+        d->kept.reset();
+        reader.done_with(*d);
+        r.done_ms = ms_since(t_start);
+        if (cb.frame_done) cb.frame_done(r);
+        if ((r.status == FrameStatus::Failed && options_.fail_fast) || result.device_failed || stop_requested())
+            stopped = true;
+    }
+    // A reader stuck in a read is left behind after a grace period: the batch ends now.
+    result.reader_stuck = !reader.stop(std::chrono::seconds(2));
+    result.stopped = stopped || stop_requested();
+
+    for (FrameRecord& r : result.records) {
+        if (r.status == FrameStatus::Pending) r.status = FrameStatus::Skipped;
+        result.ok += r.status == FrameStatus::Ok;
+        result.failed += r.status == FrameStatus::Failed;
+        result.skipped += r.status == FrameStatus::Skipped;
+        if (r.status == FrameStatus::Ok) result.pixels += std::size_t(r.width) * std::size_t(r.height);
+        result.kernel_ms += r.kernel_ms;
+    }
+    return result;
+}
+
+} // namespace clshade
