@@ -36,6 +36,7 @@
 #include <Imath/half.h>
 #include <OpenImageIO/imageio.h>
 
+#include <clshade/batch.hpp>
 #include <clshade/io.hpp>
 #include <clshade/output.hpp>
 #include <clshade/scene_io.hpp>
@@ -43,7 +44,6 @@
 #include "bench_util.hpp"
 #include "engine/aov_tuning.hpp"
 #include "engine/opencl.hpp"
-#include "batch/kernel_gate.hpp"
 
 using namespace clshade;
 using namespace clshade::bench;
@@ -217,42 +217,29 @@ struct Measured {
     double read_ms, work_ms, floor_read_ms, floor_work_ms; // per frame, summed stages
 };
 
-/// One alternation: the batch (as `clshade shade` does it: one decode per frame, the
-/// reader paused while the kernel runs), then the floor on the same inputs writing the
-/// same outputs.
+/// One alternation: the batch (clshade::Batch, what `clshade shade` runs: one decode per
+/// frame, the reader paused while the kernel runs), then the floor on the same inputs
+/// writing the same outputs.
 Measured measure(const Config& cf, const std::vector<std::string>& inputs, const std::vector<std::vector<float>>& results,
                  int result_ch, Engine& engine, const Scene& scene, const std::string& dir) {
     const double frames = double(inputs.size());
-    struct Read {
-        GBuffer g;
-        std::shared_ptr<const InputChannels> kept;
-    };
-    clshade::detail::KernelGate gate; // as `clshade shade` (unless --read-during-kernel)
     Stages bs, fs;
-    GBufferReadOptions ro;
-    ro.between_strips = [&] { gate.pass(); };
-    const double batch_s = pipelined_seconds(
-        inputs,
-        [&](const std::string& p) {
-            const auto t0 = Clock::now();
-            Read r;
-            gate.pass(); // the whole read is work the kernel waits for, as in `clshade shade`
-            r.g = read_gbuffer_exr(p, ro, nullptr, cf.keep ? &r.kept : nullptr);
-            gate.idle();
-            bs.add(bs.read, ms_since(t0));
-            return r;
-        },
-        [&](std::size_t k, Read& r) {
-            const auto t0 = Clock::now();
-            Image img;
-            gate.close();
-            engine.shade(r.g, scene, img);
-            gate.open();
-            OutputOptions o = cf.output;
-            o.keep = r.kept;
-            write_image(dir + "/out_" + std::to_string(k) + ".exr", img, o);
-            bs.add(bs.work, ms_since(t0));
-        });
+    std::vector<BatchFrame> list;
+    for (std::size_t k = 0; k < inputs.size(); ++k)
+        list.push_back({k, inputs[k], dir + "/out_" + std::to_string(k) + ".exr", 0});
+    BatchOptions bo;
+    bo.output = cf.output;
+    bo.keep_channels = cf.keep;
+    const Batch batch(std::move(list), {BatchScene{scene, {}}}, bo);
+    const auto t_batch = Clock::now();
+    const BatchResult br = batch.run(engine);
+    const double batch_s = ms_since(t_batch) / 1e3;
+    for (const FrameRecord& r : br.records)
+        if (r.status != FrameStatus::Ok) throw std::runtime_error("batch: " + r.error);
+    for (const FrameRecord& r : br.records) {
+        bs.add(bs.read, r.read_ms);
+        bs.add(bs.work, r.shade_ms + r.write_ms);
+    }
     const double floor_s = pipelined_seconds(
         inputs,
         [&](const std::string& p) {
