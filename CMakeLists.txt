@@ -93,11 +93,13 @@ add_custom_command(
 
 # --- The library -------------------------------------------------------------------
 # One folder a layer: model (scene, G-buffer, image, camera), engine (OpenCL), geometry
-# (rasterizer, shapes, OBJ, render), io (scene JSON, EXR, images). src/content (the
+# (rasterizer, shapes, OBJ, render), io (scene JSON, EXR, images), batch (the frame
+# pipeline: reader, queue, kernel gate). src/content (the
 # built-in scene and the lecture's figures) is a library of its own, clshade::content.
 file(GLOB CLSHADE_HOST_SOURCES CONFIGURE_DEPENDS
   ${CMAKE_CURRENT_SOURCE_DIR}/src/model/*.cpp ${CMAKE_CURRENT_SOURCE_DIR}/src/engine/*.cpp
-  ${CMAKE_CURRENT_SOURCE_DIR}/src/geometry/*.cpp ${CMAKE_CURRENT_SOURCE_DIR}/src/io/*.cpp)
+  ${CMAKE_CURRENT_SOURCE_DIR}/src/geometry/*.cpp ${CMAKE_CURRENT_SOURCE_DIR}/src/io/*.cpp
+  ${CMAKE_CURRENT_SOURCE_DIR}/src/batch/*.cpp)
 # The version, for clshade::version() and `clshade --version` (include/clshade/version.hpp.in).
 configure_file(include/clshade/version.hpp.in ${CMAKE_CURRENT_BINARY_DIR}/generated/include/clshade/version.hpp @ONLY)
 add_library(clshade ${CLSHADE_HOST_SOURCES} ${CLSHADE_EMBEDDED})
@@ -182,24 +184,32 @@ install(TARGETS clshade clshade_content clshade_warnings clshade_sanitize EXPORT
 install(DIRECTORY include/clshade DESTINATION ${CMAKE_INSTALL_INCLUDEDIR} PATTERN "*.in" EXCLUDE)
 install(FILES ${CMAKE_CURRENT_BINARY_DIR}/generated/include/clshade/version.hpp
         DESTINATION ${CMAKE_INSTALL_INCLUDEDIR}/clshade)
-# pkg-config: `pkg-config --cflags --libs clshade` (a static build adds its private
-# dependencies under --static: Requires.private and Libs.private).
+# pkg-config: `pkg-config --cflags --libs clshade` links the library as built. A static
+# archive carries none of its dependencies, so a static build's .pc names them in
+# Requires and Libs (not only under --static: a plain `--libs` must link it); a shared
+# build's library links them itself, so its .pc names glm only (the public headers'
+# one dependency: a consumer needs no other -dev package).
+# Imath: the reader's Imath::half (its conversion table lives in libImath); Embree 3
+# ships no .pc file.
+set(CLSHADE_PC_DEPS "OpenCL OpenImageIO Imath")
+if(tinyobjloader_FOUND)
+  string(APPEND CLSHADE_PC_DEPS " tinyobjloader")
+endif()
+set(CLSHADE_PC_DEP_LIBS "-lembree3 -pthread")
 if(BUILD_SHARED_LIBS)
-  set(CLSHADE_PC_REQUIRES_PRIVATE "")
-  set(CLSHADE_PC_LIBS_PRIVATE "")
+  set(CLSHADE_PC_REQUIRES "glm")
+  set(CLSHADE_PC_LIBS "")
 else()
-  set(CLSHADE_PC_REQUIRES_PRIVATE "OpenCL OpenImageIO")
-  if(tinyobjloader_FOUND)
-    string(APPEND CLSHADE_PC_REQUIRES_PRIVATE " tinyobjloader")
-  endif()
-  set(CLSHADE_PC_LIBS_PRIVATE "-lembree3 -pthread") # Embree 3 ships no .pc file
+  set(CLSHADE_PC_REQUIRES "glm ${CLSHADE_PC_DEPS}")
+  set(CLSHADE_PC_LIBS " ${CLSHADE_PC_DEP_LIBS}")
 endif()
 # Relocatable: the prefix is found from the .pc file's own directory.
 file(RELATIVE_PATH CLSHADE_PC_TO_PREFIX "/p/${CMAKE_INSTALL_LIBDIR}/pkgconfig" "/p")
 configure_file(cmake/clshade.pc.in ${CMAKE_CURRENT_BINARY_DIR}/clshade.pc @ONLY)
 install(FILES ${CMAKE_CURRENT_BINARY_DIR}/clshade.pc DESTINATION ${CMAKE_INSTALL_LIBDIR}/pkgconfig)
 # The documents the headers and `clshade --help` point to: share/doc/clshade/.
-install(FILES README.md LICENSE docs/model.md docs/formats.md DESTINATION ${CMAKE_INSTALL_DOCDIR})
+install(FILES README.md LICENSE CHANGES.md docs/model.md docs/formats.md docs/cli.md docs/python.md docs/cpp.md
+              docs/performance.md docs/development.md DESTINATION ${CMAKE_INSTALL_DOCDIR})
 install(EXPORT clshadeTargets NAMESPACE clshade:: DESTINATION ${CMAKE_INSTALL_LIBDIR}/cmake/clshade)
 include(CMakePackageConfigHelpers)
 configure_package_config_file(cmake/clshadeConfig.cmake.in

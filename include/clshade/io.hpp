@@ -122,6 +122,9 @@ struct GBufferReadReport {
     PositionRepair repair;
     /// Parts whose codec is lossy for some position, normal or colour channel.
     std::vector<GBufferLossyChannels> lossy;
+    /// The header attributes of the part holding the position (frame, camera matrices,
+    /// renderer metadata), for OutputOptions::header: every EXR output keeps them.
+    std::shared_ptr<const InputHeader> header;
 };
 
 /// Reads a G-buffer from an OpenEXR file (half or float channels; see docs/formats.md for the
