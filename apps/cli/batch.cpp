@@ -70,29 +70,17 @@ nlohmann::ordered_json record_json(const FrameRecord& r) {
     return j;
 }
 
-/// What every frame's shading and output take from the flags.
+/// What every frame's shading and output take from the flags, and the batch's scenes
+/// with their split outputs.
 struct OutputPlan {
     ShadeOptions shade;
     OutputOptions output;
+    std::vector<BatchScene> scenes;
 };
 
-std::vector<std::string> split_list(const std::string& text) {
-    std::vector<std::string> out;
-    std::size_t at = 0;
-    while (at <= text.size()) {
-        const std::size_t comma = std::min(text.find(',', at), text.size());
-        std::string item = text.substr(at, comma - at);
-        while (!item.empty() && item.back() == ' ') item.pop_back();
-        while (!item.empty() && item.front() == ' ') item.erase(0, 1);
-        if (!item.empty()) out.push_back(item);
-        at = comma + 1;
-    }
-    return out;
-}
-
-/// The output and AOV flags, checked against the outputs and the scene before anything
-/// is shaded.
-OutputPlan plan_output_options(const ShadeArgs& a, const ShadeOptions& base, const Scene& scene,
+/// The output and AOV flags, checked against the outputs and every scene of the shot
+/// before anything is shaded.
+OutputPlan plan_output_options(const ShadeArgs& a, const ShadeOptions& base, ShotScenes& shot,
                                const std::vector<Frame>& frames) {
     OutputPlan p;
     p.shade = base; // --alpha and the common options
@@ -108,44 +96,46 @@ OutputPlan plan_output_options(const ShadeArgs& a, const ShadeOptions& base, con
     p.output.layer_name = a.layer_name;
     if (a.layer_name.empty() || a.layer_name.find_first_of(". \t") != std::string::npos)
         throw UsageError("--layer-name: must be a non-empty name without dots or spaces, got \"" + a.layer_name + "\"");
-    AovRequest& aov = p.shade.aovs;
-    bool lights = false;
-    for (const std::string& item : split_list(a.aov)) {
-        if (item == "ambient") aov.ambient = true;
-        else if (item == "diffuse") aov.diffuse = true;
-        else if (item == "specular") aov.specular = true;
-        else if (item == "lights") lights = true;
-        else throw UsageError("--aov: unknown split output \"" + item + "\" (expected ambient, diffuse, specular or lights)");
+    const std::vector<std::string> items = split_list(a.aov), names = split_list(a.aov_lights);
+    bool any = false;
+    for (std::size_t s = 0; s < shot.scenes.size(); ++s) {
+        // Messages name the scene file (the first frame's that has this scene).
+        const std::size_t k = std::size_t(std::find(shot.of_frame.begin(), shot.of_frame.end(), s) - shot.of_frame.begin());
+        AovRequest aov = as_flag(parse_aov_request, items, a.aov_lights.empty() ? nullptr : &names, shot.scenes[s],
+                                 k < shot.files.size() ? shot.files[k] : a.scene);
+        // Half outputs: the kernel stores the layers as half already (the same file, half
+        // the bytes written by the kernel; AovRequest::half).
+        aov.half = a.half;
+        any = any || aov.any();
+        p.scenes.push_back({std::move(shot.scenes[s]), aov});
     }
-    if (!a.aov_lights.empty() && !lights)
-        throw UsageError("--aov-lights needs --aov lights");
-    if (lights) {
-        const std::vector<std::string> names = split_list(a.aov_lights);
-        if (names.empty()) {
-            for (std::size_t i = 0; i < scene.lights.size(); ++i)
-                if (scene.lights[i].type != LightType::Ambient) aov.lights.push_back(i);
-        }
-        for (const std::string& n : names) {
-            const std::optional<std::size_t> i = find_light(scene, n);
-            if (!i) throw UsageError("--aov-lights: " + a.scene + " has no light named \"" + n + "\"");
-            if (scene.lights[*i].type == LightType::Ambient)
-                throw UsageError("--aov-lights: light \"" + n + "\" is ambient (its part is the ambient layer)");
-            if (std::find(aov.lights.begin(), aov.lights.end(), *i) == aov.lights.end()) aov.lights.push_back(*i);
-        }
-    }
-    // Half outputs: the kernel stores the layers as half already (the same file, half
-    // the bytes written by the kernel; AovRequest::half).
-    aov.half = a.half;
-    const bool exr_only = a.keep_channels || aov.any() || a.half;
+    const bool exr_only = a.keep_channels || any || a.half;
     for (const Frame& f : frames) {
         std::string ext = std::filesystem::path(f.output).extension().string();
         for (char& c : ext) c = char(std::tolower(static_cast<unsigned char>(c)));
         if (exr_only && ext != ".exr")
             throw UsageError(f.output + ": " +
-                             std::string(a.keep_channels ? "--keep-channels" : aov.any() ? "--aov" : "--half") +
+                             std::string(a.keep_channels ? "--keep-channels" : any ? "--aov" : "--half") +
                              " needs an .exr output");
     }
     return p;
+}
+
+/// Each frame's scene: the --scene file, or with a `#` run the file of the frame's own
+/// number (from the input's name, as for -o); all read and checked before shading.
+ShotScenes load_scenes(const ShadeArgs& a, std::vector<Frame>& frames) {
+    SceneReadOptions scene_options;
+    scene_options.max_file_bytes = a.max_scene_mb << 20;
+    std::vector<std::string> numbers;
+    for (const Frame& f : frames) {
+        numbers.push_back(frame_number(f.input));
+        if (is_frame_pattern(a.scene) && numbers.back().empty())
+            throw UsageError("--scene " + a.scene + ": " + f.input +
+                             " has no frame number (digits) in its file name for the pattern's #");
+    }
+    ShotScenes shot = load_shot_scenes(a.scene, numbers, scene_options);
+    for (std::size_t k = 0; k < frames.size(); ++k) frames[k].scene = shot.of_frame[k];
+    return shot;
 }
 
 } // namespace
@@ -154,14 +144,12 @@ int run_shade(const ShadeArgs& a) {
     const auto t_start = Clock::now();
     // Everything that can be checked before shading is: options, outputs, the scene.
     ShadeOptions shade_options = a.common.shade_options(); // reported in --json
-    shade_options.alpha = a.alpha == "composite" ? AlphaOutput::Composite : AlphaOutput::Premultiplied;
+    shade_options.alpha = as_flag(parse_alpha_output, a.alpha);
     const Shard shard = parse_shard(a.shard);
     const std::vector<Frame> all = plan_outputs(a.inputs, a.output, a.format);
-    SceneReadOptions scene_options;
-    scene_options.max_file_bytes = a.max_scene_mb << 20;
-    const Scene scene = load_scene(a.scene, scene_options);
-    const std::vector<Frame> frames = select_shard(all, shard);
-    const OutputPlan plan = plan_output_options(a, shade_options, scene, frames);
+    std::vector<Frame> frames = select_shard(all, shard);
+    ShotScenes shot = load_scenes(a, frames);
+    OutputPlan plan = plan_output_options(a, shade_options, shot, frames);
     make_output_directories(frames, a.output);
 
     // Temporaries that an earlier run killed mid-write left next to these outputs.
@@ -183,7 +171,7 @@ int run_shade(const ShadeArgs& a) {
     options.read_during_kernel = a.read_during_kernel;
     options.fail_fast = a.fail_fast;
     options.started = t_start;
-    const Batch batch(frames, {BatchScene{scene, plan.shade.aovs}}, options);
+    const Batch batch(frames, std::move(plan.scenes), options);
 
     std::optional<Progress> progress;
     BatchCallbacks callbacks;

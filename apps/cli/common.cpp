@@ -16,16 +16,24 @@ namespace clshade::cli {
 ShadeOptions CommonOptions::shade_options() const {
     ShadeOptions o;
     o.precision = parse_precision(precision);
-    if (kernel == "specialised" || kernel == "specialized") o.kernel = KernelKind::Specialised;
-    else if (kernel == "generic") o.kernel = KernelKind::Generic;
-    else
-        throw ValidationError("--kernel", "must be \"specialised\" or \"generic\", got \"" + kernel + "\"");
+    o.kernel = as_flag(parse_kernel_kind, kernel);
     o.cull = !no_cull;
     o.shadows = parse_shadow_mode(shadows);
     if (shadow_stride < 2 || shadow_stride > 64)
         throw ValidationError("--shadow-stride", "must be in [2, 64] pixels, got " + std::to_string(shadow_stride));
     o.shadow_stride = shadow_stride;
     return o;
+}
+
+ValidationError as_flag_error(const ValidationError& e) {
+    std::string field = e.path();
+    const std::string prefix = field + ": ";
+    std::string what = e.what();
+    if (!field.empty() && what.compare(0, prefix.size(), prefix) == 0) what = what.substr(prefix.size());
+    field = field.substr(0, field.find('['));
+    for (char& c : field)
+        if (c == '_') c = '-';
+    return ValidationError(field.empty() ? field : "--" + field, what);
 }
 
 EngineOptions CommonOptions::engine_options() const {

@@ -2,10 +2,12 @@
 #pragma once
 #include <stdexcept>
 #include <string>
+#include <utility>
 
 #include <nlohmann/json.hpp>
 
 #include <clshade/engine.hpp>
+#include <clshade/error.hpp>
 
 namespace clshade::cli {
 
@@ -38,6 +40,18 @@ struct CommonOptions {
 struct UsageError : std::runtime_error {
     using std::runtime_error::runtime_error;
 };
+
+/// parse(text), its ValidationError's field named as the flag ("kernel" -> "--kernel",
+/// "aov[1]" -> "--aov", "aov_lights[0]" -> "--aov-lights").
+ValidationError as_flag_error(const ValidationError& e);
+template <class Parse, class... Args>
+auto as_flag(Parse&& parse, Args&&... args) {
+    try {
+        return parse(std::forward<Args>(args)...);
+    } catch (const ValidationError& e) {
+        throw as_flag_error(e);
+    }
+}
 
 /// Prints "clshade: error: <message>" (one line; newlines in the message folded).
 void print_error(const std::string& message);

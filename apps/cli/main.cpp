@@ -117,7 +117,7 @@ int main(int argc, char** argv) {
                 "layer (--layer-name)");
     s->add_option("--layer-name", shade.layer_name, "the result's layer with --keep-channels (default relit)");
     s->add_option("--aov", shade.aov,
-                  "EXR: split outputs, any of ambient,diffuse,specular,lights (layers ambient.*, diffuse.*, "
+                  "EXR: split outputs, any of ambient,diffuse,specular,lights,light.<name> (layers ambient.*, diffuse.*, "
                   "specular.*, light.<name>.*)");
     s->add_option("--aov-lights", shade.aov_lights,
                   "with --aov lights: the lights to split out, by name or index (default: all)");

@@ -46,6 +46,27 @@ enum class KernelKind : std::uint8_t {
     Specialised, ///< compiled for the scene's features and light counts (default)
     Generic,     ///< every feature compiled in, counts at run time
 };
+const char* to_string(KernelKind k) noexcept;
+/// "specialised" (or "specialized"), "generic"; throws ValidationError (field "kernel")
+/// otherwise.
+KernelKind parse_kernel_kind(const std::string& name);
+
+/// "premultiplied", "composite" (to_string, image.hpp); throws ValidationError (field "alpha") otherwise.
+AlphaOutput parse_alpha_output(const std::string& name);
+
+/// The items of a comma-separated list, spaces around each trimmed, empty ones dropped
+/// ("diffuse, lights" -> {"diffuse", "lights"}).
+std::vector<std::string> split_list(const std::string& text);
+/// The split outputs (AovRequest, output.hpp) that `items` name: "ambient", "diffuse",
+/// "specular", "light.<name>" (one light) and "lights": every light but the ambient
+/// ones, or with `lights` given (and not empty), those it names. A light is named by its name
+/// (light_name: an unnamed one by its index), or by its index in the scene's lights.
+/// Each light is split out once, in the order first named. Throws ValidationError
+/// naming the item ("aov[1]", "aov_lights[0]", "aov_lights") and the value: an unknown
+/// item, a light `scene_name` (in messages) does not have, an ambient light, `lights`
+/// without "lights" among the items. AovRequest::half is left false.
+AovRequest parse_aov_request(const std::vector<std::string>& items, const std::vector<std::string>* lights,
+                             const Scene& scene, const std::string& scene_name = "the scene");
 
 struct EngineOptions {
     /// Case-insensitive substring of "platform name / device name". Empty: the

@@ -86,6 +86,15 @@ T emitter_factor(const vec3<T>& m, const vec3<T>& L) {
 inline double shadow_offset(const glm::dvec3& P) {
     return 1e-4 * (1.0 + std::max({std::abs(P.x), std::abs(P.y), std::abs(P.z)}));
 }
+/// With a scene's shadow_bias b > 0 (section 7): delta = b, and the ray starts at
+/// P + b n (n the unit normal, where it is known and finite), off a proxy that only
+/// approximates the surface; b = 0: shadow_offset(P) from P itself.
+inline glm::dvec3 shadow_origin(const glm::dvec3& P, const glm::dvec3& n, double bias) {
+    if (!(bias > 0)) return P;
+    const double len = glm::length(n);
+    if (!(len > 0) || !std::isfinite(len)) return P;
+    return P + (bias / len) * n;
+}
 
 /// Whether the ray O + t D (D unit) meets triangle (a, b, c) at some t in (tmin, tmax):
 /// Moller-Trumbore in double, two-sided, edges and corners included.
@@ -131,11 +140,12 @@ inline OccluderBounds occluder_bounds(const Scene& scene) {
 
 /// Visibility from P along the unit direction D up to distance `dist` (the light's
 /// distance; +Inf for a directional light): 1 where the ray (delta, dist) meets no
-/// occluder triangle, else 0 (docs/model.md section 7). Exact, in double, brute force
+/// occluder triangle, else 0 (docs/model.md section 7; delta is the scene's shadow_bias
+/// where set, and P then its shadow_origin). Exact, in double, brute force
 /// (with `bounds`, meshes whose bounding sphere the ray misses are skipped).
 inline double visible(const Scene& scene, const glm::dvec3& P, const glm::dvec3& D, double dist,
                       const OccluderBounds* bounds = nullptr) {
-    const double delta = shadow_offset(P);
+    const double delta = scene.shadow_bias > 0 ? scene.shadow_bias : shadow_offset(P);
     if (!(dist > delta)) return 1.0; // nothing fits between P and the light
     for (std::size_t k = 0; k < scene.occluders.size(); ++k) {
         const Mesh& m = scene.occluders[k];
@@ -214,7 +224,8 @@ void add_positional(const Scene& scene, const Surface<T>& s, const Light& light,
     const T w = attenuation(light, d) * factor(L);
     if (!(w > T(0))) return;
     if (shadowed) {
-        const glm::dvec3 Pd(s.P), Dd = glm::dvec3(S) - Pd;
+        const glm::dvec3 Pd = shadow_origin(glm::dvec3(s.P), glm::dvec3(s.n), scene.shadow_bias);
+        const glm::dvec3 Dd = glm::dvec3(S) - Pd;
         const double dd = glm::length(Dd);
         if (visible(scene, Pd, Dd / dd, dd, s.bounds) == 0.0) return;
     }
@@ -231,8 +242,8 @@ void add_scene_light(const Scene& scene, const Surface<T>& s, const Light& light
     case LightType::Ambient: break; // counted once, in compose
     case LightType::Directional: {
         const glm::dvec3 toward = -unit_direction(light.direction);
-        if (shadowed &&
-            visible(scene, glm::dvec3(s.P), toward, std::numeric_limits<double>::infinity(), s.bounds) == 0.0)
+        if (shadowed && visible(scene, shadow_origin(glm::dvec3(s.P), glm::dvec3(s.n), scene.shadow_bias), toward,
+                                std::numeric_limits<double>::infinity(), s.bounds) == 0.0)
             break;
         add_light(scene, s, vec3<T>(toward), T(1), color, acc);
         break;

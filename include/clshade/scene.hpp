@@ -119,6 +119,10 @@ struct Scene {
     /// the positions shaded: opaque and two-sided, normals and materials unused. Empty:
     /// nothing is shadowed.
     std::vector<Mesh> occluders;
+    /// The self-intersection offset of shadow rays (docs/model.md section 7), a distance
+    /// along the ray from the shaded point: > 0 replaces the default 1e-4 (1 + max |P_i|),
+    /// e.g. where occluder proxies only approximate the rendered surfaces; 0: the default.
+    double shadow_bias = 0.0;
 
     /// Whether light `i` is shadowed: it is not ambient, has shadows on, and the scene
     /// has an occluder triangle.

@@ -37,7 +37,11 @@
 // `camera.position` default to each other and must agree when both are given.
 #pragma once
 #include <cstdint>
+#include <functional>
+#include <map>
+#include <memory>
 #include <string>
+#include <vector>
 
 #include <clshade/io.hpp>
 #include <clshade/render.hpp>
@@ -45,13 +49,35 @@
 
 namespace clshade {
 
-/// Limits on reading a scene file.
+/// Meshes built from scene files' "obj" and "shape" entries, kept by what made them
+/// (the resolved OBJ path or the shape and its parameters, with the transform): the
+/// scenes of a shot that name the same mesh share one build, an OBJ file read once.
+/// Not thread-safe.
+class MeshCache {
+public:
+    /// The mesh kept under `key`, else build() kept under it.
+    std::shared_ptr<const Mesh> get(const std::string& key, const std::function<Mesh()>& build);
+    std::size_t built() const { return built_; }   ///< meshes built (OBJ files read, shapes made)
+    std::size_t reused() const { return reused_; } ///< entries that found theirs kept
+
+private:
+    std::map<std::string, std::shared_ptr<const Mesh>> meshes_;
+    std::size_t built_ = 0, reused_ = 0;
+};
+
+/// How to read a scene file.
 struct SceneReadOptions {
     /// Default of max_file_bytes: 64 MiB, about 1.2 million point lights. Parsing
     /// takes about 17 times the file's size in memory (the JSON tree), ~1.1 GB here.
     static constexpr std::uint64_t kDefaultMaxFileBytes = std::uint64_t(64) << 20;
     /// A larger file is an IoError before it is read.
     std::uint64_t max_file_bytes = kDefaultMaxFileBytes;
+    /// The frame number a run of `#` in an "obj" path stands for, zero-padded to the
+    /// run's length ("7": "proxy/set.####.obj" is "proxy/set.0007.obj"); empty: a `#`
+    /// in an "obj" path is a plain character.
+    std::string frame;
+    /// Meshes already built, shared by the scenes read with it (null: none kept).
+    std::shared_ptr<MeshCache> meshes;
 };
 
 /// Reads and parses a scene file (lighting and `occluders`, built in world space with
@@ -77,6 +103,28 @@ RenderScene parse_render_scene(const std::string& text, const std::string& sourc
 /// `occluders`: built meshes are not written back). Optional keys at
 /// their defaults are omitted; numbers are written with round-trip precision.
 std::string scene_to_json(const Scene& scene, int indent = 2);
+
+/// The scenes of a shot: frame k's scene file is `pattern` with its run of `#` replaced
+/// by frame_numbers[k], zero-padded to the run's length (as `clshade shade -o` does);
+/// without a `#` every frame takes `pattern`. Each distinct file is read once; its
+/// "obj" paths with a `#` take the frame's number (SceneReadOptions::frame), so such a
+/// file gives a scene per frame, one without gives one scene for all its frames. Meshes
+/// are built once per distinct mesh (options.meshes, or a cache of its own). Every
+/// frame's file is checked to exist before any is parsed: a missing one is an IoError
+/// naming the file and the frame.
+struct ShotScenes {
+    std::vector<Scene> scenes;         ///< the distinct scenes
+    std::vector<std::size_t> of_frame; ///< frame k's scene: scenes[of_frame[k]]
+    std::vector<std::string> files;    ///< frame k's scene file
+    std::size_t files_read = 0;        ///< scene files read (once each)
+    std::size_t meshes_built = 0, meshes_reused = 0;
+};
+ShotScenes load_shot_scenes(const std::string& pattern, const std::vector<std::string>& frame_numbers,
+                            const SceneReadOptions& options = {});
+/// Whether `path` holds a `#` (a frame pattern).
+bool is_frame_pattern(const std::string& path);
+/// `path` with its last run of `#` replaced by `frame` zero-padded to the run's length.
+std::string frame_path(const std::string& path, const std::string& frame);
 
 /// Field-by-field equality of two scenes (round-trip tests); NaN equals nothing.
 bool scenes_equal(const Scene& a, const Scene& b);

@@ -21,12 +21,6 @@ py::dict device_dict(const DeviceInfo& d) {
                     py::arg("compute_units") = d.compute_units, py::arg("is_cpu") = d.is_cpu);
 }
 
-KernelKind kernel_from(const std::string& name) {
-    if (name == "specialised" || name == "specialized") return KernelKind::Specialised;
-    if (name == "generic") return KernelKind::Generic;
-    throw ValidationError("kernel", "unknown kernel kind '" + name + "' (expected specialised or generic)");
-}
-
 /// The ShadeOptions named by shade()'s and prepare()'s keywords; `encoded` (may be
 /// null) supplies the default precision. Unknown keywords are a TypeError.
 ShadeOptions shade_options(const py::kwargs& kw, const EncodedGBuffer* encoded) {
@@ -38,7 +32,7 @@ ShadeOptions shade_options(const py::kwargs& kw, const EncodedGBuffer* encoded) 
         if (key == "precision") {
             if (!v.is_none()) o.precision = precision_from(v);
         } else if (key == "kernel") {
-            o.kernel = kernel_from(v.cast<std::string>());
+            o.kernel = parse_kernel_kind(v.cast<std::string>());
         } else if (key == "cull") {
             o.cull = v.cast<bool>();
         } else if (key == "cull_threshold") {
@@ -56,10 +50,7 @@ ShadeOptions shade_options(const py::kwargs& kw, const EncodedGBuffer* encoded) 
             if (id < 0) throw ValidationError("frame_id", "is " + std::to_string(id) + "; expected 0 or more");
             o.frame_id = std::uint64_t(id);
         } else if (key == "alpha") {
-            const std::string a = v.cast<std::string>();
-            if (a == "premultiplied") o.alpha = AlphaOutput::Premultiplied;
-            else if (a == "composite") o.alpha = AlphaOutput::Composite;
-            else throw ValidationError("alpha", "is '" + a + "'; expected premultiplied or composite");
+            o.alpha = parse_alpha_output(v.cast<std::string>());
         } else if (key != "out" && key != "return_stats" && key != "aov" && key != "aov_lights" &&
                    key != "aov_half") {
             throw py::type_error("unexpected keyword '" + key +
@@ -71,83 +62,40 @@ ShadeOptions shade_options(const py::kwargs& kw, const EncodedGBuffer* encoded) 
     return o;
 }
 
-/// The items of a comma-separated string or a sequence of strings / ints, as objects.
-std::vector<py::object> list_items(const py::handle& v) {
-    std::vector<py::object> items;
-    if (py::isinstance<py::str>(v)) {
-        const std::string s = v.cast<std::string>();
-        std::size_t start = 0;
-        while (start <= s.size()) {
-            const std::size_t end = std::min(s.find(',', start), s.size());
-            const std::string item = s.substr(start, end - start);
-            if (!item.empty()) items.push_back(py::str(item));
-            start = end + 1;
+/// The items of a comma-separated string (split_list) or of a sequence: strings, and
+/// with `ints` light indices (written as decimal strings, which parse_aov_request reads
+/// as indices); `field` names the sequence in a TypeError.
+std::vector<std::string> list_items(const py::handle& v, const std::string& field, bool ints) {
+    if (py::isinstance<py::str>(v)) return split_list(v.cast<std::string>());
+    std::vector<std::string> items;
+    for (py::handle item : py::iter(v)) {
+        const std::string at = field + "[" + std::to_string(items.size()) + "]";
+        if (ints && py::isinstance<py::int_>(item) && !py::isinstance<py::bool_>(item)) {
+            const long long i = item.cast<long long>();
+            if (i < 0) throw ValidationError(at, "light index " + std::to_string(i) + " is out of range");
+            items.push_back(std::to_string(i));
+        } else if (py::isinstance<py::str>(item)) {
+            items.push_back(item.cast<std::string>());
+        } else {
+            throw py::type_error(at + (ints ? ": expected a light name or index" : ": expected a layer name (a string)"));
         }
-        return items;
     }
-    for (py::handle item : py::iter(v)) items.push_back(py::reinterpret_borrow<py::object>(item));
     return items;
 }
 
-/// The split outputs (AovRequest) asked for by aov= (names "ambient", "diffuse",
-/// "specular", "lights" for every non-ambient light, "light.<name>" for one light; a
+/// The split outputs (AovRequest) asked for by aov= (parse_aov_request's items: a
 /// sequence or a comma-separated string, as `--aov`), aov_lights= (with "lights": the
 /// lights to split out, by name or index, as `--aov-lights`) and aov_half=.
 AovRequest aov_request(const py::kwargs& kw, const Scene& scene) {
-    AovRequest r;
     const py::object aov = kw.contains("aov") ? py::object(kw["aov"]) : py::object(py::none());
     const py::object which = kw.contains("aov_lights") ? py::object(kw["aov_lights"]) : py::object(py::none());
+    std::vector<std::string> lights;
+    if (!which.is_none()) lights = list_items(which, "aov_lights", true);
+    AovRequest r;
+    if (!aov.is_none() || !which.is_none())
+        r = parse_aov_request(aov.is_none() ? std::vector<std::string>() : list_items(aov, "aov", false),
+                              which.is_none() ? nullptr : &lights, scene);
     if (kw.contains("aov_half")) r.half = py::cast<bool>(kw["aov_half"]);
-    if (aov.is_none()) {
-        if (!which.is_none()) throw ValidationError("aov_lights", "needs \"lights\" in aov");
-        return r;
-    }
-    auto add_light = [&](std::size_t i, const std::string& field, const std::string& shown) {
-        if (scene.lights[i].type == LightType::Ambient)
-            throw ValidationError(field, "light " + shown + " is ambient (its part is the ambient layer)");
-        if (std::find(r.lights.begin(), r.lights.end(), i) == r.lights.end()) r.lights.push_back(i);
-    };
-    auto light_of = [&](const py::handle& v, const std::string& field) {
-        if (py::isinstance<py::int_>(v) && !py::isinstance<py::bool_>(v)) {
-            const long long i = v.cast<long long>();
-            if (i < 0 || std::size_t(i) >= scene.lights.size())
-                throw ValidationError(field, "light index " + std::to_string(i) + " is out of range (the scene has " +
-                                                 std::to_string(scene.lights.size()) + " lights)");
-            add_light(std::size_t(i), field, std::to_string(i));
-            return;
-        }
-        if (!py::isinstance<py::str>(v)) throw py::type_error(field + ": expected a light name or index");
-        const std::string n = v.cast<std::string>();
-        const std::optional<std::size_t> i = find_light(scene, n);
-        if (!i) throw ValidationError(field, "the scene has no light named '" + n + "'");
-        add_light(*i, field, "'" + n + "'");
-    };
-    bool lights = false;
-    const std::vector<py::object> items = list_items(aov);
-    for (std::size_t k = 0; k < items.size(); ++k) {
-        const std::string field = "aov[" + std::to_string(k) + "]";
-        if (!py::isinstance<py::str>(items[k])) throw py::type_error(field + ": expected a layer name (a string)");
-        const std::string item = items[k].cast<std::string>();
-        if (item == "ambient") r.ambient = true;
-        else if (item == "diffuse") r.diffuse = true;
-        else if (item == "specular") r.specular = true;
-        else if (item == "lights") lights = true;
-        else if (item.rfind("light.", 0) == 0) light_of(py::str(item.substr(6)), field);
-        else
-            throw ValidationError(field, "unknown split output '" + item +
-                                             "' (expected ambient, diffuse, specular, lights or light.<name>)");
-    }
-    if (!which.is_none() && !lights) throw ValidationError("aov_lights", "needs \"lights\" in aov");
-    if (lights) {
-        if (which.is_none()) {
-            for (std::size_t i = 0; i < scene.lights.size(); ++i)
-                if (scene.lights[i].type != LightType::Ambient && std::find(r.lights.begin(), r.lights.end(), i) == r.lights.end())
-                    r.lights.push_back(i);
-        } else {
-            const std::vector<py::object> names = list_items(which);
-            for (std::size_t k = 0; k < names.size(); ++k) light_of(names[k], "aov_lights[" + std::to_string(k) + "]");
-        }
-    }
     return r;
 }
 

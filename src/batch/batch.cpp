@@ -110,7 +110,10 @@ BatchResult Batch::run_with(Engine* given, const EngineOptions* engine_options, 
                 ShadeStats stats;
                 ShadeOptions shade = options_.shade;
                 shade.aovs = scene.aovs;
-                shade.frame_id = d->slot + 1; // a G-buffer of its own: no compare of its points with the last
+                // No id: the shadow planes compare this frame's points with the last
+                // frame's, so a still camera's frames keep the planes of lights that did
+                // not move (a moving camera's differ at once: the compare stops there).
+                shade.frame_id = 0;
                 {
                     const detail::Reader::KernelRunning running(reader);
                     stats = engine.shade(g, scene.scene, image, out.layers, shade);

@@ -304,7 +304,7 @@ std::size_t Dispatcher::run(const FrameInputs& in, const Scene& scene, const Sha
     std::size_t vis_bytes = 0;
     if (!rec.shadow_targets.empty()) {
         std::size_t stride = 0;
-        vis = shadows_.build(scene.occluders, in.shadow_points, rec.shadow_targets, o, st, stride, vis_bytes);
+        vis = shadows_.build(scene.occluders, scene.shadow_bias, in.shadow_points, rec.shadow_targets, o, st, stride, vis_bytes);
         pk.records.frame.vis_stride = cls_uint(stride);
     }
 

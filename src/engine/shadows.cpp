@@ -1,8 +1,8 @@
 // The visibility input of kernels/shadow.cl: shadow rays cast with Embree 3.
 //
 // docs/model.md section 7 defines vis by exact ray casting in double: the open segment
-// from P (starting delta = 1e-4 (1 + max |P_i|) away) to the light, against two-sided
-// triangles. Here the occluders and the ray origins are taken relative to the
+// from P (starting delta = 1e-4 (1 + max |P_i|) away; with a scene's shadow_bias b, from
+// P + b n starting b away) to the light, against two-sided triangles. Here the occluders and the ray origins are taken relative to the
 // occluders' bounding-box centre in double and then rounded to float, so positions at
 // 1e6 from the origin keep their relative precision; delta is far larger than that
 // rounding. Embree's robust mode is watertight: a ray through a shared edge of a closed
@@ -223,15 +223,16 @@ struct PlaneKey {
     double x, y, z;
     int mode, stride;
     std::array<double, 10> region; ///< range, spot (axis, cosines, exponent), emitter normal
+    double bias;                   ///< the scene's shadow_bias
     bool operator<(const PlaneKey& o) const {
-        return std::tie(directional, x, y, z, mode, stride, region) <
-               std::tie(o.directional, o.x, o.y, o.z, o.mode, o.stride, o.region);
+        return std::tie(directional, x, y, z, mode, stride, region, bias) <
+               std::tie(o.directional, o.x, o.y, o.z, o.mode, o.stride, o.region, o.bias);
     }
     bool operator==(const PlaneKey& o) const { return !(*this < o) && !(o < *this); }
 };
 
 /// A slot's key while it holds no plane (no mode is -1).
-const PlaneKey kNoPlane{false, 0.0, 0.0, 0.0, -1, -1, {}};
+const PlaneKey kNoPlane{false, 0.0, 0.0, 0.0, -1, -1, {}, 0.0};
 
 struct OccluderCopy {
     std::vector<std::vector<glm::vec3>> positions;
@@ -251,6 +252,7 @@ struct ShadowBuilder::Impl {
     RTCScene scene = nullptr;
     OccluderCopy occluders;
     glm::dvec3 centre{0.0};
+    double bias = 0; ///< the scene's shadow_bias (0: the default offset)
     bool have_scene = false;
 
     // The points of the last frame, x y z interleaved (one cache line per ray): also what
@@ -443,9 +445,12 @@ struct ShadowBuilder::Impl {
     /// none is needed (the point is not finite, or the light within delta of it).
     bool ray_of(std::size_t i, const ShadowTarget& t, float org[3], float dir[3], float& tnear, float& tfar) const {
         const float* r = pn.data() + 6 * i;
-        const glm::dvec3 P(r[0], r[1], r[2]);
+        glm::dvec3 P(r[0], r[1], r[2]);
         if (!std::isfinite(P.x) || !std::isfinite(P.y) || !std::isfinite(P.z)) return false;
-        const double delta = reference::shadow_offset(P);
+        // A scene's shadow_bias: the ray starts that far along the normal, and skips
+        // that much (reference::shadow_origin); else the default offset from P.
+        const double delta = bias > 0 ? bias : reference::shadow_offset(P);
+        if (bias > 0 && normals) P = reference::shadow_origin(P, glm::dvec3(r[3], r[4], r[5]), bias);
         glm::dvec3 D;
         double dist;
         if (t.directional) {
@@ -463,7 +468,7 @@ struct ShadowBuilder::Impl {
         }
         tnear = float(delta);
         // The open segment: the light's own position is not part of it.
-        // (float(dist) >= 1e-4 > 0: the next float towards 0 is one ulp down.)
+        // (float(dist) >= delta > 0: the next float towards 0 is one ulp down.)
         if (std::isfinite(dist)) {
             std::uint32_t u;
             const float fd = float(dist);
@@ -918,7 +923,7 @@ struct ShadowBuilder::Impl {
 ShadowBuilder::ShadowBuilder() : impl_(std::make_unique<Impl>()) {}
 ShadowBuilder::~ShadowBuilder() = default;
 
-const std::uint8_t* ShadowBuilder::build(const std::vector<Mesh>& occluders, const ShadowPoints& pts,
+const std::uint8_t* ShadowBuilder::build(const std::vector<Mesh>& occluders, double bias, const ShadowPoints& pts,
                                          const std::vector<ShadowTarget>& targets, const ShadeOptions& o,
                                          ShadeStats& st, std::size_t& stride, std::size_t& bytes) {
     const auto t0 = Clock::now();
@@ -927,6 +932,7 @@ const std::uint8_t* ShadowBuilder::build(const std::vector<Mesh>& occluders, con
     Impl& im = *impl_;
     im.set_occluders(occluders);
     im.set_points(pts);
+    im.bias = bias;
     const std::size_t n = std::size_t(pts.width) * std::size_t(pts.height);
     const std::size_t words = (n + 7) / 8; // a plane's bytes: a bit per point
     stride = (n + CLS_PIXEL_PADDING - 1) / CLS_PIXEL_PADDING * CLS_PIXEL_PADDING / 8 + CLS_VIS_PAD;
@@ -947,7 +953,8 @@ const std::uint8_t* ShadowBuilder::build(const std::vector<Mesh>& occluders, con
         const ShadowTarget& t = targets[j];
         const PlaneKey key{t.directional, t.target.x, t.target.y, t.target.z, mode, fast_stride,
                            {t.range, t.spot ? t.axis.x : 0.0, t.axis.y, t.axis.z, t.cos_outer, t.exponent,
-                            t.emitter ? 1.0 : 0.0, t.emitter_normal.x, t.emitter_normal.y, t.emitter_normal.z}};
+                            t.emitter ? 1.0 : 0.0, t.emitter_normal.x, t.emitter_normal.y, t.emitter_normal.z},
+                           bias};
         keys[j] = key;
         if (j < im.slot_keys.size() && im.slot_keys[j] == key) continue; // already in place
         // About to be overwritten: it names no plane until the build has succeeded (a

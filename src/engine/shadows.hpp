@@ -42,7 +42,8 @@ public:
     /// The planes of `targets` at `pts`, in target order; adds to st's shadow_ms,
     /// shadow_planes, shadow_planes_built and shadow_rays. The memory stays valid until
     /// the next call.
-    const std::uint8_t* build(const std::vector<Mesh>& occluders, const ShadowPoints& pts,
+    /// `bias`: the scene's shadow_bias (0: the default offset).
+    const std::uint8_t* build(const std::vector<Mesh>& occluders, double bias, const ShadowPoints& pts,
                               const std::vector<ShadowTarget>& targets, const ShadeOptions& o,
                               ShadeStats& st, std::size_t& stride, std::size_t& bytes);
 

@@ -200,14 +200,18 @@ std::vector<Mesh> parse_meshes(const Context& ctx, const json& meshes, std::size
 
         Mesh mesh;
         try {
+            std::string file; // an OBJ file: its path, a `#` run taking the frame
             if (is_obj) {
-                fs::path p(obj_path);
+                fs::path p(frame_obj_path(ctx, obj_path));
                 if (p.is_relative()) p = fs::path(ctx.base_dir) / p;
-                mesh = load_obj(p.string());
-            } else {
-                mesh = build_shape(kind->name, o);
+                file = p.string();
             }
-            apply_transform(mesh, transform.worldFromObject());
+            // Built once for every scene that names the same file or shape (a shot).
+            mesh = cached_mesh(ctx, file + "\n" + j.dump(), [&] {
+                Mesh m = is_obj ? load_obj(file) : build_shape(kind->name, o);
+                apply_transform(m, transform.worldFromObject());
+                return m;
+            });
         } catch (const FileValidationError&) {
             throw;
         } catch (const ValidationError& e) {

@@ -2,6 +2,7 @@
 // access to the scene JSON.
 #pragma once
 #include <cstdint>
+#include <functional>
 #include <optional>
 #include <string>
 #include <vector>
@@ -10,6 +11,7 @@
 
 #include <clshade/render.hpp>
 #include <clshade/scene.hpp>
+#include <clshade/scene_io.hpp>
 
 namespace clshade::detail {
 
@@ -17,6 +19,9 @@ namespace clshade::detail {
 struct Context {
     std::string file;
     std::string base_dir;
+    std::string frame;            ///< SceneReadOptions::frame
+    MeshCache* meshes = nullptr;  ///< SceneReadOptions::meshes
+    mutable bool frame_used = false; ///< an "obj" path took the frame number
 
     /// Throws FileValidationError(file, path, message).
     [[noreturn]] void fail(const std::string& path, const std::string& message) const;
@@ -76,6 +81,19 @@ nlohmann::json parse_json(const std::string& text, const Context& ctx);
 std::string read_text_file(const std::string& path, std::uint64_t max_bytes);
 /// `text` cut to about `max_chars` bytes for a message, saying how long it was.
 std::string shorten(const std::string& text, std::size_t max_chars = 64);
+
+/// An "obj" path with its run of `#` replaced by ctx.frame (none: as it is).
+std::string frame_obj_path(const Context& ctx, const std::string& path);
+/// The mesh kept in ctx.meshes under `key`, else build()'s (kept there).
+Mesh cached_mesh(const Context& ctx, const std::string& key, const std::function<Mesh()>& build);
+/// The context of a scene file read with `options` (its directory for OBJ paths).
+Context file_context(const std::string& path, const SceneReadOptions& options);
+/// A scene file's text parsed as load_scene does; `frame_used` (may be null): whether an
+/// "obj" path took options.frame.
+Scene parse_scene_file(const std::string& text, const std::string& path, const SceneReadOptions& options,
+                       bool* frame_used);
+/// The shot keys of a scene file's top level ("shadow_bias") into `scene`.
+void parse_shot_keys(const Context& ctx, const Object& top, Scene& scene);
 
 /// The keys a scene file's top level may have.
 const std::vector<std::string>& top_level_keys();

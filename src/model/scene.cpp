@@ -167,6 +167,8 @@ std::optional<std::size_t> find_light(const Scene& scene, const std::string& nam
 
 void validate(const Scene& s) {
     finite("eye", s.eye);
+    finite("shadow_bias", s.shadow_bias);
+    if (s.shadow_bias < 0) fail("shadow_bias", "must be 0 (the default offset) or a positive distance, got " + fmt(s.shadow_bias));
     for (std::size_t i = 0; i < s.lights.size(); ++i) {
         const std::string& n = s.lights[i].name;
         const std::string p = "lights[" + std::to_string(i) + "].name";

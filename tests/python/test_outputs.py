@@ -150,9 +150,9 @@ def test_errors_name_the_field_and_value(tmp_path, engine, gbuffer):
     with pytest.raises(clshade.IoError):
         clshade.write_image(str(tmp_path / "x.exr"), rgb, keep=str(tmp_path / "missing.exr"))
     cases = [
-        (dict(aov=["difuse"]), "aov[0]", "'difuse'"),
-        (dict(aov="diffuse,light.nope"), "aov[1]", "'nope'"),
-        (dict(aov=["lights"], aov_lights=["key", "moon"]), "aov_lights[1]", "'moon'"),
+        (dict(aov=["difuse"]), "aov[0]", '"difuse"'),
+        (dict(aov="diffuse,light.nope"), "aov[1]", '"nope"'),
+        (dict(aov=["lights"], aov_lights=["key", "moon"]), "aov_lights[1]", '"moon"'),
         (dict(aov=["lights"], aov_lights=[7]), "aov_lights[0]", "7"),
         (dict(aov=["diffuse"], aov_lights=["key"]), "aov_lights", "lights"),
     ]
