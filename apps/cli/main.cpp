@@ -126,8 +126,8 @@ int main(int argc, char** argv) {
                 "with --keep-channels and a lossy --compression: re-encode the kept channels with it too (by "
                 "default they go to a zip part of their own)");
     s->add_option("--aov", shade.aov,
-                  "EXR: split outputs, any of ambient,diffuse,specular,lights (passes Relit_ambient, Relit_diffuse, "
-                  "Relit_specular, Relit_<light>; with --layer-model flat layers diffuse.*, light.<name>.*)");
+                  "EXR: split outputs, any of ambient,diffuse,specular,lights,light.<name> (passes Relit_ambient, "
+                  "Relit_diffuse, Relit_specular, Relit_<light>; with --layer-model flat layers diffuse.*, light.<name>.*)");
     s->add_option("--aov-lights", shade.aov_lights,
                   "with --aov lights: the lights to split out, by name or index (default: all)");
     s->add_option("--shard", shade.shard, "I/N: shade every N-th input starting at I (0-based)");
