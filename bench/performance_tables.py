@@ -83,7 +83,7 @@ def machine(env, path):
 def date_of(path):
     st = stamps.get(path.name, {})
     if st.get("date"):
-        return st["date"], "run"
+        return st["date"], st.get("how", "run")
     g = git_date(path)
     if g:
         return g, "committed"
