@@ -266,11 +266,15 @@ def write_image(
     rgb: npt.ArrayLike,
     *,
     half: bool = ...,
-    compression: str = ...,
+    compression: Optional[str] = ...,
     exposure: float = ...,
     layers: Optional[Mapping[str, npt.ArrayLike]] = ...,
     keep: Optional[Union[str, InputChannels]] = ...,
     layer_name: str = ...,
+    layer_model: Optional[str] = ...,
+    view_layer: Optional[str] = ...,
+    header: Optional[str] = ...,
+    lossy_data: bool = ...,
 ) -> None: ...
 def read_image(path: str) -> _Float32Array: ...
 def to_srgb8(rgb: npt.ArrayLike) -> npt.NDArray[np.uint8]: ...
