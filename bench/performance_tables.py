@@ -8,7 +8,7 @@ Run after bench/run_all.sh:
 
 The date comes from RESULTS_DIR/stamps.json (written by run_all.sh) where it has the
 file, else from the file's last commit (git), else from its modification time. A table
-older than the last change to the code it measures (KERNEL_CHANGED) is marked as such.
+older than the last change to the code it measures (CHANGED) is marked as such.
 """
 import datetime
 import json
@@ -21,11 +21,19 @@ root = Path(__file__).resolve().parent.parent
 results = Path(sys.argv[1]) if len(sys.argv) > 1 else root / "bench" / "results"
 target = Path(sys.argv[2]) if len(sys.argv) > 2 else root / "docs" / "performance.md"
 
-# The last change to the beauty kernel's code path (PIXVEC 3 and the material folded
-# into the light records, then the vfpclassps range test and ordinary image stores).
-# Tables of kernel times taken before it time an older kernel.
-KERNEL_CHANGED = "2026-12-15T13:01:00+00:00"
-KERNEL_TABLES = {"throughput.md", "precision.md", "specialise.md", "coverage.md", "python.md"}
+# The last change to the code each results file measures: a table taken before it
+# times older code. (date, what changed, the results files it concerns.)
+CHANGED = [
+    # The beauty kernel: PIXVEC 3, the material folded into the light records, then the
+    # vfpclassps range test and ordinary image stores.
+    ("2026-12-15T13:01:00+00:00", "the kernel of %s (PIXVEC 3, the material folded into the light records, "
+     "ordinary image stores): its times are an older kernel's",
+     {"throughput.md", "precision.md", "specialise.md", "coverage.md", "python.md"}),
+    # bench_outputs' batch rows: clshade::Batch itself instead of the bench's copy of the
+    # CLI's pipeline (the same steps).
+    ("2026-12-22T09:46:26+00:00", "bench_outputs timed clshade::Batch (%s): its batch rows time the "
+     "benchmark's own copy of the same pipeline", {"outputs.md"}),
+]
 
 stamps = {}
 if (results / "stamps.json").exists():
@@ -100,10 +108,9 @@ def stamp(path):
     load = stamps.get(path.name, {}).get("load")
     if load:
         s = s[:-1] + " Load average as it finished: %s.*" % load
-    if path.name in KERNEL_TABLES and date < KERNEL_CHANGED:
-        s += ("\n\n*Taken before the kernel of %s (PIXVEC 3, the material folded into the light "
-              "records, ordinary image stores): its times are an older kernel's; rerun to refresh.*"
-              % (KERNEL_CHANGED[:16].replace("T", " ") + " UTC"))
+    for when, what, files in CHANGED:
+        if path.name in files and date < when:
+            s += "\n\n*Taken before %s; rerun to refresh.*" % (what % (when[:16].replace("T", " ") + " UTC"))
     return s
 
 
