@@ -2,6 +2,7 @@
 // <clshade/defaults.hpp> and <clshade/figures.hpp>, is not included).
 #pragma once
 #include <clshade/aligned.hpp>
+#include <clshade/batch.hpp>
 #include <clshade/camera.hpp>
 #include <clshade/engine.hpp>
 #include <clshade/error.hpp>
