@@ -125,7 +125,8 @@ def world_mesh(obj, depsgraph):
         mesh.calc_loop_triangles()
         m = ev.matrix_world
         verts = [tuple(m @ v.co) for v in mesh.vertices]
-        tris = [tuple(t.vertices) for t in mesh.loop_triangles]
+        # Sorted: Blender's loop triangles come in no fixed order from run to run.
+        tris = sorted(tuple(t.vertices) for t in mesh.loop_triangles)
     finally:
         ev.to_mesh_clear()
     return verts, tris

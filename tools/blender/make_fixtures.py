@@ -1,6 +1,7 @@
 # Build the Blender fixtures of tests/test_blender_fixtures.cpp (runs inside Blender):
 #
 #   blender -b --factory-startup --python tools/blender/make_fixtures.py -- [OUT] [--only a,b]
+#       [--samples N] [--blend DIR]
 #
 # Each fixture is a small scene of its own (a shade-smooth sphere and a cube on a ground
 # plane, one light), rendered with Cycles on the CPU at 128 x 96, film transparent,
@@ -192,6 +193,7 @@ def main(argv):
     p.add_argument("out", nargs="?", default=os.path.join(REPO, "tests", "data", "blender"))
     p.add_argument("--only", help="comma-separated fixtures (default: all of %s)" % ", ".join(FIXTURES))
     p.add_argument("--samples", type=int, help="override the samples per pixel (quick trials)")
+    p.add_argument("--blend", help="also save each fixture's scene as DIR/<fixture>.blend (not needed by the tests)")
     a = p.parse_args(argv)
     names = a.only.split(",") if a.only else list(FIXTURES)
     for n in names:
@@ -204,6 +206,9 @@ def main(argv):
         try:
             blend = os.path.join(tmp, name + ".blend")
             bpy.ops.wm.save_as_mainfile(filepath=blend)
+            if a.blend:
+                os.makedirs(a.blend, exist_ok=True)
+                shutil.copyfile(blend, os.path.join(a.blend, name + ".blend"))
             stage = os.path.join(tmp, name)
             cmd = [bpy.app.binary_path, "-b", blend, "--python", os.path.join(HERE, "export.py"), "--",
                    stage, "--frames", "1-%d" % frames]
