@@ -107,7 +107,6 @@ bool smooth(const Image& got, const CyclesDiffuse& ref, std::size_t i, double pe
 Figures figures(const Image& got, const CyclesDiffuse& ref) {
     REQUIRE(got.width == ref.width);
     REQUIRE(got.height == ref.height);
-    REQUIRE(got.alpha.size() >= got.pixel_count());
     Figures f;
     for (std::size_t i = 0; i < got.pixel_count(); ++i)
         if (ref.alpha[i] > 0.0f)
@@ -168,7 +167,9 @@ Figures relight(const std::string& fixture, int frame) {
     GBufferReadOptions ro;
     ro.material_count = scene.materials.size();
     const GBuffer g = read_gbuffer_exr(exr, ro);
-    return figures(engine().shade(g, scene), read_cycles(exr));
+    const Image got = engine().shade(g, scene);
+    REQUIRE(got.alpha.size() >= got.pixel_count()); // premultiplied, as Cycles' passes
+    return figures(got, read_cycles(exr));
 }
 
 } // namespace
@@ -193,4 +194,36 @@ TEST_CASE("an animated Cycles shot (moving light, sphere and camera) relit frame
     CHECK(std::filesystem::exists(kFixtures + "/anim/proxy/Sphere.0002.obj"));
     CHECK(std::filesystem::exists(kFixtures + "/anim/proxy/Ground.obj"));
     CHECK_FALSE(std::filesystem::exists(kFixtures + "/anim/proxy/Ground.0002.obj"));
+}
+
+TEST_CASE("the animated Cycles shot shades in one batch with a scene per frame, each frame as its own run",
+          "[blender-fixtures][cli]") {
+    // The walkthrough's command (docs/relight-blender.md): `--scene anim/scene.####.json`,
+    // each frame taking its own eye, light and moving sphere proxy.
+    TempDir dir;
+    const std::string anim = kFixtures + "/anim";
+    std::string inputs;
+    for (int frame = 1; frame <= 3; ++frame) inputs += " " + q(frame_file("anim", "render", frame, "exr"));
+    const Result batch = run(dir, "shade --quiet --scene " + q(anim + "/scene.####.json") + inputs + " -o " +
+                                      q(dir.file("relit.####.exr")));
+    INFO(batch.err);
+    REQUIRE(batch.code == 0);
+    for (int frame = 1; frame <= 3; ++frame) {
+        char name[32];
+        std::snprintf(name, sizeof name, "relit.%04d.exr", frame);
+        const Image got = read_image(dir.file(name));
+        const std::string what = "batch." + std::to_string(frame);
+        const Figures f = figures(got, read_cycles(frame_file("anim", "render", frame, "exr")));
+        report(what, f);
+        check_bounds(what, f);
+        // The same pixels as a run of that frame alone with its own scene file.
+        const Result single = run(dir, "shade --quiet --scene " + q(frame_file("anim", "scene", frame, "json")) + " " +
+                                           q(frame_file("anim", "render", frame, "exr")) + " -o " +
+                                           q(dir.file("single.exr")));
+        INFO(single.err);
+        REQUIRE(single.code == 0);
+        const Image alone = read_image(dir.file("single.exr"));
+        REQUIRE(alone.rgb.size() == got.rgb.size());
+        CHECK(std::equal(got.rgb.begin(), got.rgb.end(), alone.rgb.begin()));
+    }
 }
