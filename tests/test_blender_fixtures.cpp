@@ -78,7 +78,7 @@ CyclesDiffuse read_cycles(const std::string& path) {
 /// cannot resolve, would bias the fit low (`scale_all`, over every covered pixel, is
 /// reported too); medians over pixels of the largest channel error.
 struct Figures {
-    double scale = 0, scale_all = 0, peak = 0, covered = 0, edge = 0;
+    double scale = 0, scale_all = 0, peak = 0, covered = 0, edge = 0, edge_written = 0;
     std::size_t fit_pixels = 0, covered_pixels = 0, edge_pixels = 0, edge_unwritten = 0;
 };
 
@@ -112,7 +112,7 @@ Figures figures(const Image& got, const CyclesDiffuse& ref) {
         if (ref.alpha[i] > 0.0f)
             for (std::size_t k = 0; k < 3; ++k) f.peak = std::max(f.peak, double(ref.rgb[3 * i + k]));
     double gg = 0, gr = 0, gg_all = 0, gr_all = 0;
-    std::vector<double> covered, edge;
+    std::vector<double> covered, edge, edge_written;
     for (std::size_t i = 0; i < got.pixel_count(); ++i) {
         const float c = ref.alpha[i];
         if (!(c > 0.0f)) continue;
@@ -127,6 +127,7 @@ Figures figures(const Image& got, const CyclesDiffuse& ref) {
         f.fit_pixels += fit;
         (interior ? covered : edge).push_back(err);
         if (!interior && ref.unwritten[i]) ++f.edge_unwritten;
+        if (!interior && !ref.unwritten[i]) edge_written.push_back(err);
     }
     f.scale = gg > 0 ? gr / gg : 0;
     f.scale_all = gg_all > 0 ? gr_all / gg_all : 0;
@@ -134,14 +135,15 @@ Figures figures(const Image& got, const CyclesDiffuse& ref) {
     f.edge_pixels = edge.size();
     f.covered = median(covered) / f.peak;
     f.edge = median(edge) / f.peak;
+    f.edge_written = median(edge_written) / f.peak;
     return f;
 }
 
 void report(const std::string& what, const Figures& f) {
     std::printf("blender fixture %-7s scale %.4f (%zu px; all covered %.4f)  covered median %.2e (%zu px)  "
-                "edge median %.2e (%zu px, %zu without a position)  peak %.4g\n",
+                "edge median %.2e (%zu px; %zu without a position; with one %.2e)  peak %.4g\n",
                 what.c_str(), f.scale, f.fit_pixels, f.scale_all, f.covered, f.covered_pixels, f.edge, f.edge_pixels,
-                f.edge_unwritten, f.peak);
+                f.edge_unwritten, f.edge_written, f.peak);
     std::fflush(stdout);
 }
 

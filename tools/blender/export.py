@@ -117,6 +117,13 @@ def export_light(obj, area_samples, used_names):
     return out
 
 
+def renders(obj):
+    """Neither the object nor every collection it is in is off for rendering."""
+    if obj.hide_render:
+        return False
+    return not obj.users_collection or any(not c.hide_render for c in obj.users_collection)
+
+
 def world_mesh(obj, depsgraph):
     """The evaluated mesh in world space: (vertices, triangles) as Cycles renders it."""
     ev = obj.evaluated_get(depsgraph)
@@ -168,11 +175,12 @@ def export(scene, out_dir, frames, proxies=None, area_samples=16, shadow_bias=No
     """Converts every frame first, then writes the files (nothing is written on error)."""
     if scene.camera is None:
         raise ExportError("scene %s has no camera" % scene.name)
-    meshes = [o for o in scene.objects if o.type == "MESH"]
+    layer_objects = scene.view_layers[0].objects  # collections excluded from the layer left out
+    meshes = [o for o in layer_objects if o.type == "MESH"]
     if proxies is None:
-        chosen = [o for o in meshes if not o.hide_render]
+        chosen = [o for o in meshes if renders(o)]
     else:
-        by_name = {o.name: o for o in scene.objects}
+        by_name = {o.name: o for o in layer_objects}
         chosen = []
         for n in proxies:
             if n not in by_name:
@@ -195,7 +203,7 @@ def export(scene, out_dir, frames, proxies=None, area_samples=16, shadow_bias=No
             depsgraph = bpy.context.evaluated_depsgraph_get()
             used = set()
             lights = [export_light(o.evaluated_get(depsgraph), area_samples, used)
-                      for o in scene.objects if o.type == "LIGHT" and not o.hide_render]
+                      for o in layer_objects if o.type == "LIGHT" and renders(o)]
             eye = vec(scene.camera.evaluated_get(depsgraph).matrix_world.translation)
             for o in chosen:
                 geometry[o.name][frame] = world_mesh(o, depsgraph)
