@@ -46,8 +46,14 @@ SUN_SCALE = 1.0 / math.pi
 AREA_SCALE = 1.0 / (4.0 * math.pi)
 
 
+_warned = set()
+
+
 def warn(msg):
-    print("export.py: warning: " + msg, file=sys.stderr)
+    """Once per message (not once per frame)."""
+    if msg not in _warned:
+        _warned.add(msg)
+        print("export.py: warning: " + msg, file=sys.stderr)
 
 
 def vec(v):
