@@ -18,6 +18,7 @@ import subprocess
 import sys
 import tempfile
 
+import bmesh
 import bpy
 from mathutils import Vector
 
@@ -53,52 +54,46 @@ def material(name, rgb):
     return m
 
 
-def add_object(scene, name, mesh, mat):
+def add_mesh(scene, name, make, rgb, smooth=False):
+    """An object of its own mesh (make(bm) fills a bmesh) and Diffuse material."""
+    bm = bmesh.new()
+    make(bm)
+    mesh = bpy.data.meshes.new(name)
+    bm.to_mesh(mesh)
+    bm.free()
+    for p in mesh.polygons:
+        p.use_smooth = smooth
+    mesh.materials.append(material(name.lower(), rgb))
     o = bpy.data.objects.new(name, mesh)
-    o.data.materials.append(mat)
     scene.collection.objects.link(o)
     return o
 
 
-def add_light(scene, name, kind, location, target):
-    data = bpy.data.lights.new(name, kind)
-    o = bpy.data.objects.new(name, data)
+def add_light(scene, kind, location, target, **settings):
+    """The light "Key" of type kind at location, its -Z towards target."""
+    data = bpy.data.lights.new("Key", kind)
+    for k, v in settings.items():
+        setattr(data, k, v)
+    o = bpy.data.objects.new("Key", data)
     scene.collection.objects.link(o)
     o.location = location
     look_at(o, target)
-    return o, data
+    return o
 
 
 def build(setup, frames, samples):
     bpy.ops.wm.read_factory_settings(use_empty=True)
     scene = bpy.context.scene
-    import bmesh
 
     # Ground: a 3 x 3 plane, small enough that its borders show against the
     # transparent film (edge pixels); the sphere and the cube stand above its far edge.
-    bm = bmesh.new()
-    bmesh.ops.create_grid(bm, x_segments=1, y_segments=1, size=1.5)
-    mesh = bpy.data.meshes.new("Ground")
-    bm.to_mesh(mesh)
-    bm.free()
-    add_object(scene, "Ground", mesh, material("ground", (0.7, 0.7, 0.7)))
-
-    bm = bmesh.new()
-    bmesh.ops.create_uvsphere(bm, u_segments=32, v_segments=16, radius=0.5)
-    mesh = bpy.data.meshes.new("Sphere")
-    bm.to_mesh(mesh)
-    bm.free()
-    for p in mesh.polygons:
-        p.use_smooth = True
-    sphere = add_object(scene, "Sphere", mesh, material("sphere", (0.8, 0.5, 0.3)))
+    add_mesh(scene, "Ground", lambda bm: bmesh.ops.create_grid(bm, x_segments=1, y_segments=1, size=1.5),
+             (0.7, 0.7, 0.7))
+    sphere = add_mesh(scene, "Sphere", lambda bm: bmesh.ops.create_uvsphere(bm, u_segments=32, v_segments=16,
+                                                                            radius=0.5),
+                      (0.8, 0.5, 0.3), smooth=True)
     sphere.location = (-0.55, 0.15, 0.5)
-
-    bm = bmesh.new()
-    bmesh.ops.create_cube(bm, size=0.6)
-    mesh = bpy.data.meshes.new("Cube")
-    bm.to_mesh(mesh)
-    bm.free()
-    cube = add_object(scene, "Cube", mesh, material("cube", (0.3, 0.6, 0.8)))
+    cube = add_mesh(scene, "Cube", lambda bm: bmesh.ops.create_cube(bm, size=0.6), (0.3, 0.6, 0.8))
     cube.location = (0.6, -0.1, 0.3)
     cube.rotation_euler = (0.0, 0.0, math.radians(25.0))
 
@@ -110,31 +105,20 @@ def build(setup, frames, samples):
     cam.location = (0.0, -4.6, 1.5)
     look_at(cam, (0.0, 0.0, 0.3))
 
+    # Hard lights (radius and angle 0): clshade does not model soft radii.
     if setup == "point":
-        _, l = add_light(scene, "Key", "POINT", (1.2, -1.0, 2.2), (0, 0, 0))
-        l.energy = 300.0
-        l.shadow_soft_size = 0.0
+        add_light(scene, "POINT", (1.2, -1.0, 2.2), (0, 0, 0), energy=300.0, shadow_soft_size=0.0)
     elif setup == "spot":
-        _, l = add_light(scene, "Key", "SPOT", (0.4, -1.6, 2.8), (0.0, 0.0, 0.2))
-        l.energy = 800.0
-        l.shadow_soft_size = 0.0
-        l.spot_size = math.radians(60.0)
-        l.spot_blend = 0.3
+        add_light(scene, "SPOT", (0.4, -1.6, 2.8), (0.0, 0.0, 0.2), energy=800.0, shadow_soft_size=0.0,
+                  spot_size=math.radians(60.0), spot_blend=0.3)
     elif setup == "sun":
-        _, l = add_light(scene, "Key", "SUN", (1.0, -0.6, 1.5), (0, 0, 0))
-        l.energy = 3.0
-        l.angle = 0.0
+        add_light(scene, "SUN", (1.0, -0.6, 1.5), (0, 0, 0), energy=3.0, angle=0.0)
     elif setup == "area":
-        o, l = add_light(scene, "Key", "AREA", (1.0, -1.2, 2.0), (0.0, 0.0, 0.3))
-        l.energy = 200.0
-        l.shape = "RECTANGLE"
-        l.size = 1.0
-        l.size_y = 0.6
+        o = add_light(scene, "AREA", (1.0, -1.2, 2.0), (0.0, 0.0, 0.3), energy=200.0, shape="RECTANGLE",
+                      size=1.0, size_y=0.6)
         o.visible_camera = False
     elif setup == "anim":
-        o, l = add_light(scene, "Key", "POINT", (-1.5, -1.0, 2.2), (0, 0, 0))
-        l.energy = 300.0
-        l.shadow_soft_size = 0.0
+        o = add_light(scene, "POINT", (-1.5, -1.0, 2.2), (0, 0, 0), energy=300.0, shadow_soft_size=0.0)
         for f, x in ((1, -1.5), (2, 0.0), (3, 1.5)):
             o.location = (x, -1.0, 2.2)
             o.keyframe_insert("location", frame=f)
