@@ -130,6 +130,32 @@ def renders(obj):
     return not obj.users_collection or any(not c.hide_render for c in obj.users_collection)
 
 
+class RenderResolution:
+    """Modifiers as Cycles renders them while exporting: a background Blender evaluates
+    the viewport's settings (Subdivision's viewport levels, modifiers shown in the
+    viewport only), which a render does not use. Restored on exit."""
+
+    def __init__(self, objects):
+        self.objects, self.saved = objects, []
+
+    def __enter__(self):
+        for o in self.objects:
+            for m in o.modifiers:
+                levels = getattr(m, "levels", None) if hasattr(m, "render_levels") else None
+                self.saved.append((m, m.show_viewport, levels))
+                m.show_viewport = m.show_render
+                if levels is not None:
+                    m.levels = m.render_levels
+        return self
+
+    def __exit__(self, *exc):
+        for m, shown, levels in self.saved:
+            m.show_viewport = shown
+            if levels is not None:
+                m.levels = levels
+        return False
+
+
 def world_mesh(obj, depsgraph):
     """The evaluated mesh in world space: (vertices, triangles) as Cycles renders it."""
     ev = obj.evaluated_get(depsgraph)
@@ -203,23 +229,26 @@ def export(scene, out_dir, frames, proxies=None, area_samples=16, shadow_bias=No
 
     scenes, geometry = {}, {o.name: {} for o in chosen}
     current = scene.frame_current
+    if scene.render.use_simplify:
+        warn("Simplify is on: proxies use its viewport subdivision limit, the render its render limit")
     try:
-        for frame in frames:
-            scene.frame_set(frame)
-            depsgraph = bpy.context.evaluated_depsgraph_get()
-            used = set()
-            lights = [export_light(o.evaluated_get(depsgraph), area_samples, used)
-                      for o in layer_objects if o.type == "LIGHT" and renders(o)]
-            eye = vec(scene.camera.evaluated_get(depsgraph).matrix_world.translation)
-            for o in chosen:
-                geometry[o.name][frame] = world_mesh(o, depsgraph)
-            s = {"eye": eye, "lights": lights,
-                 # kd and ks come from the DiffCol and GlossCol passes; the material only
-                 # gives the shininess.
-                 "materials": [{"ka": [0, 0, 0], "kd": [0.8, 0.8, 0.8], "ks": [0, 0, 0], "shininess": 32}]}
-            if shadow_bias is not None:
-                s["shadow_bias"] = shadow_bias
-            scenes[frame] = s
+        with RenderResolution(chosen):
+            for frame in frames:
+                scene.frame_set(frame)
+                depsgraph = bpy.context.evaluated_depsgraph_get()
+                used = set()
+                lights = [export_light(o.evaluated_get(depsgraph), area_samples, used)
+                          for o in layer_objects if o.type == "LIGHT" and renders(o)]
+                eye = vec(scene.camera.evaluated_get(depsgraph).matrix_world.translation)
+                for o in chosen:
+                    geometry[o.name][frame] = world_mesh(o, depsgraph)
+                s = {"eye": eye, "lights": lights,
+                     # kd and ks come from the DiffCol and GlossCol passes; the material only
+                     # gives the shininess.
+                     "materials": [{"ka": [0, 0, 0], "kd": [0.8, 0.8, 0.8], "ks": [0, 0, 0], "shininess": 32}]}
+                if shadow_bias is not None:
+                    s["shadow_bias"] = shadow_bias
+                scenes[frame] = s
     finally:
         scene.frame_set(current)
 
