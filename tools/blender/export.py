@@ -60,8 +60,12 @@ def vec(v):
     return [float(x) for x in v]
 
 
-def colour(light, scale):
-    return [float(c) * float(light.energy) * scale for c in light.color]
+def colour(obj, scale):
+    light = obj.data
+    rgb = [float(c) * float(light.energy) * scale for c in light.color]
+    if min(rgb) < 0.0:
+        raise ExportError("%s: negative light (power %g, colour %s)" % (obj.name, light.energy, tuple(light.color)))
+    return rgb
 
 
 def light_name(obj, used):
@@ -90,7 +94,7 @@ def export_light(obj, area_samples, used_names):
         if light.shadow_soft_size > 0.0:
             warn("%s: radius %g is not modelled (a hard %s light)" % (obj.name, light.shadow_soft_size,
                                                                       light.type.lower()))
-        out.update({"type": light.type.lower(), "position": pos, "color": colour(light, POINT_SCALE),
+        out.update({"type": light.type.lower(), "position": pos, "color": colour(obj, POINT_SCALE),
                     "attenuation": [0, 0, 1]})
         if light.type == "SPOT":
             cos_o = math.cos(light.spot_size / 2.0)
@@ -100,7 +104,7 @@ def export_light(obj, area_samples, used_names):
     elif light.type == "SUN":
         if light.angle > 0.0:
             warn("%s: sun angle %g is not modelled (a hard directional light)" % (obj.name, light.angle))
-        out.update({"type": "directional", "direction": axis, "color": colour(light, SUN_SCALE)})
+        out.update({"type": "directional", "direction": axis, "color": colour(obj, SUN_SCALE)})
     elif light.type == "AREA":
         if light.shape not in ("SQUARE", "RECTANGLE"):
             raise ExportError("%s: area light shape %s is not supported (SQUARE or RECTANGLE)"
@@ -112,8 +116,10 @@ def export_light(obj, area_samples, used_names):
         v = -m3.col[1] * sy  # u x v along local -Z, the side Cycles' area light emits to
         if u.cross(v).length == 0.0:
             raise ExportError("%s: area light of zero size (%g x %g)" % (obj.name, sx, sy))
+        if u.cross(v).dot(m3.col[2]) > 0.0:  # a mirroring transform
+            v = -v
         out.update({"type": "area", "center": pos, "u": vec(u), "v": vec(v),
-                    "color": colour(light, AREA_SCALE), "samples": area_samples, "attenuation": [0, 0, 1]})
+                    "color": colour(obj, AREA_SCALE), "samples": area_samples, "attenuation": [0, 0, 1]})
     else:
         raise ExportError("%s: light type %s is not supported" % (obj.name, light.type))
     if light.use_nodes:
