@@ -4,6 +4,7 @@
 #include <catch2/catch.hpp>
 
 #include <algorithm>
+#include <cmath>
 #include <cstdint>
 #include <cstdlib>
 #include <filesystem>
@@ -15,9 +16,13 @@
 #include <string>
 #include <vector>
 
+#include <glm/geometric.hpp>
+
 #include <clshade/error.hpp>
 #include <clshade/figures.hpp>
 #include <clshade/io.hpp>
+#include <clshade/render.hpp>
+#include <clshade/shapes.hpp>
 
 #include "fixtures.hpp"
 
@@ -252,4 +257,59 @@ TEST_CASE("figures: options are validated and the catalog is consistent", "[figu
     CHECK(r.height == 256);
     CHECK(r.x == 4 + 2 * (256 + 4));
     CHECK(figures_readme().find("fig5d_fog.png") != std::string::npos);
+}
+
+namespace {
+
+/// The shadow terminator: of the sphere pixels whose shading normal faces the light
+/// (lit on an analytic sphere, which never shadows itself there), the fraction that
+/// the coarse mesh's own shadow darkens. One directional light at a grazing angle from
+/// the side, a 32 x 16 uv sphere, one sample per pixel.
+double terminator_fraction(bool offset, ShadowMode mode, int width, int height) {
+    RenderScene rs;
+    rs.scene.background = {0, 0, 0};
+    rs.scene.ambient = {0, 0, 0};
+    const glm::dvec3 D = glm::normalize(glm::dvec3(-1.0, -0.25, 0.35));
+    rs.scene.lights = {Light::directional(D, {1, 1, 1})};
+    rs.scene.materials = {Material{{0, 0, 0}, {0.8, 0.8, 0.8}, {0, 0, 0}, 1}};
+    rs.meshes = {uv_sphere(1.0, 32, 16)};
+    rs.camera.position = {0, 0, 4};
+    rs.camera.target = {0, 0, 0};
+    rs.camera.fov_y = 35;
+    rs.scene.eye = rs.camera.position;
+    rs.width = width;
+    rs.height = height;
+    RenderOptions on, off;
+    on.samples = off.samples = 1;
+    on.terminator_offset = off.terminator_offset = offset;
+    on.shade.shadows = off.shade.shadows = mode;
+    off.mesh_shadows = false;
+    GBuffer g;
+    const Image a = render(test::engine(), rs, on, &g), b = render(test::engine(), rs, off);
+    std::size_t lit = 0, dark = 0;
+    for (int y = 0; y < height; ++y)
+        for (int x = 0; x < width; ++x) {
+            const std::size_t i = g.index(x, y);
+            if (g.is_background(i)) continue;
+            const glm::dvec3 N = glm::normalize(glm::dvec3(g.nx[i], g.ny[i], g.nz[i]));
+            if (!(glm::dot(N, -D) > 1e-3)) continue; // the light's side of the shading normal
+            ++lit;
+            const std::size_t o = std::size_t(y) * std::size_t(width) + std::size_t(x);
+            if (a.rgb[3 * o] < 0.999 * b.rgb[3 * o]) ++dark;
+        }
+    REQUIRE(lit > 0);
+    return double(dark) / double(lit);
+}
+
+} // namespace
+
+TEST_CASE("render: the terminator offset removes the coarse sphere's self-shadowing", "[figures][terminator]") {
+    for (ShadowMode mode : {ShadowMode::Exact, ShadowMode::Fast}) {
+        const double before = terminator_fraction(false, mode, 240, 180);
+        const double after = terminator_fraction(true, mode, 240, 180);
+        INFO(to_string(mode) << ": darkened fraction of lit sphere pixels " << before << " -> " << after);
+        CHECK(before > 0.01);   // the artifact is there without the offset
+        CHECK(after < 0.002);
+        CHECK(after < before / 10);
+    }
 }

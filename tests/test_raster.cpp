@@ -606,3 +606,72 @@ TEST_CASE("camera matrices follow OpenGL conventions", "[raster]") {
     CHECK_THAT(top_right.y, WithinAbs(1.0, 1e-12));
     CHECK(top_right.w == 1.0);
 }
+
+TEST_CASE("supersampled G-buffer: coverage, filtered normals, positions from one sample", "[raster][supersample]") {
+    const int W = 4, H = 2;
+    // World x in [0, 2.4] over the whole height: pixels 0 and 1 covered, pixel 2 partly.
+    const std::vector<Mesh> m = {quad({0, 0, 0}, {2.4, 0, 0}, {2.4, H, 0}, {0, H, 0})};
+    SECTION("3 x 3: a third of pixel 2, position from the covered sample nearest the centre") {
+        const RasterFrame frame(m, pixel_camera(W, H), 3 * W, 3 * H);
+        const GBuffer g = frame.resolve_gbuffer(3);
+        REQUIRE(g.width == W);
+        REQUIRE(g.height == H);
+        REQUIRE(g.has_alpha());
+        REQUIRE(g.coverage.empty());
+        for (int y = 0; y < H; ++y) {
+            const std::size_t i0 = g.index(0, y), i2 = g.index(2, y), i3 = g.index(3, y);
+            CHECK(g.alpha[i0] == 1.0f);
+            CHECK(g.nz[i0] == 1.0f);
+            // Pixel 0's centre sample is its centre: the one-sample position there.
+            CHECK_THAT(g.px[i0], WithinAbs(0.5, 1e-5));
+            CHECK_THAT(g.py[i0], WithinAbs(H - (y + 0.5), 1e-5));
+            // Samples at x = 2 + 1/6, 2.5, 2 + 5/6: only the first column is covered.
+            CHECK_THAT(g.alpha[i2], WithinAbs(1.0 / 3.0, 1e-7));
+            CHECK_THAT(g.nz[i2], WithinAbs(1.0 / 3.0, 1e-7)); // premultiplied by coverage
+            CHECK(g.nx[i2] == 0.0f);
+            // The centre sample (2.5) missed; the nearest covered one in scanline order is
+            // (0, 1): x = 2 + 1/6 at the pixel's middle row. Not divided by alpha.
+            CHECK_THAT(g.px[i2], WithinAbs(2.0 + 1.0 / 6.0, 1e-5));
+            CHECK_THAT(g.py[i2], WithinAbs(H - (y + 0.5), 1e-5));
+            CHECK(g.material[i2] == 0u);
+            CHECK(g.alpha[i3] == 0.0f);
+            CHECK(g.nz[i3] == 0.0f);
+            CHECK(std::isinf(g.px[i3]));
+            CHECK_FALSE(g.is_background(i2));
+            CHECK(g.is_background(i3));
+        }
+    }
+    SECTION("4 x 4: a half-covered pixel has alpha 1/2") {
+        const std::vector<Mesh> half = {quad({0, 0, 0}, {2.5, 0, 0}, {2.5, H, 0}, {0, H, 0})};
+        const RasterFrame frame(half, pixel_camera(W, H), 4 * W, 4 * H);
+        const GBuffer g = frame.resolve_gbuffer(4);
+        const std::size_t i2 = g.index(2, 0);
+        CHECK(g.alpha[i2] == 0.5f);
+        CHECK(g.nz[i2] == 0.5f);
+        // Sample (1, 1) at x = 2 + 1.5/4, y = 1.5/4: the first of the four central ones.
+        CHECK_THAT(g.px[i2], WithinAbs(2.375, 1e-5));
+        CHECK_THAT(g.py[i2], WithinAbs(H - 0.375, 1e-5));
+    }
+    SECTION("the size must be a multiple of the samples") {
+        const RasterFrame frame(m, pixel_camera(W, H), 3 * W + 1, 3 * H);
+        CHECK_THROWS_AS(frame.resolve_gbuffer(3), ValidationError);
+    }
+}
+
+TEST_CASE("terminator_point lifts points onto the curved patch", "[raster][terminator]") {
+    // A triangle inscribed in the unit sphere, its vertex normals the sphere's.
+    const std::array<glm::dvec3, 3> v = {glm::normalize(glm::dvec3(1, 0.1, 0.1)),
+                                          glm::normalize(glm::dvec3(0.1, 1, 0.1)),
+                                          glm::normalize(glm::dvec3(0.1, 0.1, 1))};
+    const std::array<double, 3> b = {1.0 / 3, 1.0 / 3, 1.0 / 3};
+    const glm::dvec3 P = b[0] * v[0] + b[1] * v[1] + b[2] * v[2];
+    const glm::dvec3 Q = terminator_point(P, b, v, v);
+    CHECK(glm::length(Q) > glm::length(P));                     // lifted outwards
+    CHECK(std::abs(glm::length(Q) - 1.0) < std::abs(glm::length(P) - 1.0)); // nearer the sphere
+    // At a vertex nothing moves; with the facet normal everywhere (flat) nothing moves.
+    CHECK(terminator_point(v[0], {1, 0, 0}, v, v) == v[0]);
+    const glm::dvec3 n = glm::normalize(glm::cross(v[1] - v[0], v[2] - v[0]));
+    const glm::dvec3 F = terminator_point(P, b, v, {n, n, n});
+    CHECK(glm::length(F - P) < 1e-12);
+    CHECK(terminator_point(P, b, v, {glm::dvec3(0), n, n}) == P); // a zero normal
+}

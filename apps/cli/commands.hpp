@@ -7,6 +7,7 @@
 #include <vector>
 
 #include <clshade/io.hpp>
+#include <clshade/render.hpp>
 #include <clshade/scene_io.hpp>
 
 #include "common.hpp"
@@ -53,6 +54,7 @@ struct RenderArgs {
     int width = 0, height = 0;  ///< > 0: override the scene's image size
     bool cull_backfaces = false;
     bool perspective_correct = false;
+    int samples = kDefaultRenderSamples; ///< --samples: anti-aliasing, per pixel edge
     std::uint64_t max_scene_mb = SceneReadOptions::kDefaultMaxFileBytes >> 20; ///< --max-scene-mb
 };
 int run_render(const RenderArgs& args);
@@ -73,6 +75,7 @@ struct DemoArgs {
     CommonOptions common;
     std::string output = "out";
     int width = 960, height = 540;
+    int samples = kDefaultRenderSamples; ///< --samples: anti-aliasing, per pixel edge
 };
 int run_demo(const DemoArgs& args);
 

@@ -31,6 +31,10 @@ int run_demo(const DemoArgs& a) {
     const RenderScene rs = default_render_scene(a.width, a.height);
     RenderOptions options;
     options.shade = a.common.shade_options();
+    if (a.samples < 1 || a.samples > kMaxRenderSamples)
+        throw UsageError("--samples: must be in [1, " + std::to_string(kMaxRenderSamples) + "], got " +
+                         std::to_string(a.samples));
+    options.samples = a.samples;
     Engine engine(a.common.engine_options());
     GBuffer gbuffer;
     render(engine, rs, options, &gbuffer); // warm-up: builds (or loads) the program
@@ -58,10 +62,15 @@ int run_demo(const DemoArgs& a) {
         for (int x = 0; x < gbuffer.width; x += kStep) {
             const std::size_t p = gbuffer.index(x, y);
             reference::vec3<double> want(lit.background);
-            if (!gbuffer.is_background(p))
-                want = reference::shade_point<double>(lit, {gbuffer.px[p], gbuffer.py[p], gbuffer.pz[p]},
-                                                      {gbuffer.nx[p], gbuffer.ny[p], gbuffer.nz[p]},
-                                                      gbuffer.material_at(p), &bounds);
+            if (!gbuffer.is_background(p)) {
+                // Edge pixels: the coverage c composited over the background.
+                const double c = gbuffer.coverage_at(p);
+                const reference::vec3<double> lit_colour =
+                    reference::shade_point<double>(lit, {gbuffer.px[p], gbuffer.py[p], gbuffer.pz[p]},
+                                                   {gbuffer.nx[p], gbuffer.ny[p], gbuffer.nz[p]},
+                                                   gbuffer.material_at(p), &bounds);
+                for (int ch = 0; ch < 3; ++ch) want[ch] = c * lit_colour[ch] + (1 - c) * lit.background[ch];
+            }
             for (int c = 0; c < 3; ++c) {
                 const double g = image.rgb[3 * p + std::size_t(c)], w = reference::saturate_to_float(want[c]);
                 max_abs = std::max(max_abs, std::fabs(g - w));
@@ -76,6 +85,7 @@ int run_demo(const DemoArgs& a) {
                                  {"precision", to_string(options.shade.precision)},
                                  {"width", a.width},
                                  {"height", a.height},
+                                 {"samples", options.samples},
                                  {"outputs", {png, exr}},
                                  {"kernel_ms", stats.kernel_ms},
                                  {"render_ms", render_ms},
@@ -86,7 +96,8 @@ int run_demo(const DemoArgs& a) {
         print_json(j);
     } else if (!a.common.quiet) {
         std::printf("clshade demo: the built-in scene (3 spheres on a plane; ambient, directional, point,\n"
-                    "  spot and 4x4 area lights; plastic and metal; exp2 fog), %d x %d, Phong shading\n"
+                    "  spot and 4x4 area lights; plastic and metal; exp2 fog), %d x %d, Phong shading,\n"
+                    "  %d x %d samples per pixel\n"
                     "device:        %s / %s\n"
                     "precision:     %s\n"
                     "kernel time:   %.3f ms (shading kernel, device time)\n"
@@ -95,7 +106,7 @@ int run_demo(const DemoArgs& a) {
                     "               against the double-precision reference on the same G-buffer\n"
                     "               (every 4th pixel of every 4th row; shadows by exact ray casting)\n"
                     "wrote:         %s and %s\n",
-                    a.width, a.height, dev.platform.c_str(), dev.name.c_str(), to_string(options.shade.precision),
+                    a.width, a.height, options.samples, options.samples, dev.platform.c_str(), dev.name.c_str(), to_string(options.shade.precision),
                     stats.kernel_ms, render_ms, max_rel, floor, max_abs, max_level, png.c_str(), exr.c_str());
     }
     return kExitOk;

@@ -155,6 +155,9 @@ int main(int argc, char** argv) {
     r->add_option("--gbuffer", render.gbuffer, "also write the rasterized G-buffer (.exr; `clshade shade` reads it)");
     r->add_option("--width", render.width, "image width (default: the scene's)");
     r->add_option("--height", render.height, "image height (default: the scene's)");
+    r->add_option("--samples", render.samples,
+                  "anti-aliasing: N x N samples per pixel, N in [1, 16] (default " +
+                      std::to_string(kDefaultRenderSamples) + "; 1: one sample, no edge coverage)");
     r->add_flag("--cull-backfaces", render.cull_backfaces, "skip back-facing triangles");
     r->add_flag("--perspective-correct", render.perspective_correct, "Gouraud: interpolate colours perspective-correct");
     r->add_option("--max-scene-mb", render.max_scene_mb, "refuse a scene file above this many MiB (default 64)")
@@ -177,6 +180,9 @@ int main(int argc, char** argv) {
     d->add_option("-o,--output", demo.output, "output directory (default: out)");
     d->add_option("--width", demo.width, "image width (default 960)");
     d->add_option("--height", demo.height, "image height (default 540)");
+    d->add_option("--samples", demo.samples,
+                  "anti-aliasing: N x N samples per pixel, N in [1, 16] (default " +
+                      std::to_string(kDefaultRenderSamples) + ")");
     add_common(d, demo.common);
 
     InfoArgs info;

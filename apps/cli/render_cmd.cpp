@@ -52,6 +52,10 @@ int run_render(const RenderArgs& a) {
     options.frequency = parse_shading_frequency(a.shading);
     options.cull_backfaces = a.cull_backfaces;
     options.perspective_correct_colors = a.perspective_correct;
+    if (a.samples < 1 || a.samples > kMaxRenderSamples)
+        throw UsageError("--samples: must be in [1, " + std::to_string(kMaxRenderSamples) + "], got " +
+                         std::to_string(a.samples));
+    options.samples = a.samples;
     if (a.output.empty()) throw UsageError("-o: an output image is required");
     check_output("-o", a.output, false);
     if (!a.gbuffer.empty()) check_output("--gbuffer", a.gbuffer, true);
@@ -91,6 +95,7 @@ int run_render(const RenderArgs& a) {
         j["scene"] = a.scene.empty() ? nlohmann::ordered_json("(built-in)") : nlohmann::ordered_json(a.scene);
         j["device"] = engine.device().platform + " / " + engine.device().name;
         j["shading"] = to_string(options.frequency);
+        j["samples"] = options.samples;
         j["precision"] = to_string(options.shade.precision);
         j["output"] = a.output;
         j["gbuffer"] = a.gbuffer.empty() ? nlohmann::ordered_json() : nlohmann::ordered_json(a.gbuffer);

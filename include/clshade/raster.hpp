@@ -20,6 +20,7 @@
 // Depth test: strictly nearer wins, so of two coincident surfaces the one submitted
 // first stays. Results are bit-identical for every thread count.
 #pragma once
+#include <array>
 #include <cstddef>
 #include <cstdint>
 #include <memory>
@@ -53,7 +54,20 @@ struct RasterOptions {
     /// Worker threads including the caller; 0: one per hardware thread for images of
     /// 256x256 pixels and more, else 1. The result does not depend on it.
     int threads = 0;
+    /// G-buffer positions on the triangle's curved patch (terminator_point) instead of
+    /// its plane, so that a coarse smooth mesh does not shadow itself where its
+    /// interpolated normal still faces the light (the shadow terminator). Only for
+    /// meshes with vertex normals; normals, coverage and materials are unchanged.
+    bool terminator_offset = false;
 };
+
+/// Hanika's shadow-terminator point ("Hacking the Shadow Terminator", Ray Tracing Gems
+/// II, 2021): P = sum b_i v_i on a triangle with vertices v_i and vertex normals n_i
+/// (any non-zero length) lifted onto the curved patch,
+/// p' = P + sum_i b_i max(0, (v_i - P) . n_i / |n_i|) n_i / |n_i|.
+/// A zero or non-finite normal gives P.
+glm::dvec3 terminator_point(const glm::dvec3& P, const std::array<double, 3>& b,
+                            const std::array<glm::dvec3, 3>& v, const std::array<glm::dvec3, 3>& normals);
 
 enum class ColorInterpolation {
     ScreenSpace,        ///< affine in screen space: classic Gouraud (perspective-"wrong")
@@ -96,6 +110,17 @@ public:
     /// cancel), the triangle's material, coverage 1. Background: coverage 0, normal
     /// exactly 0, position +Inf, material 0.
     GBuffer gbuffer() const;
+
+    /// The G-buffer of a frame rasterized at `samples` times the image size per edge
+    /// (an n x n supersampled frame; width and height multiples of n), resolved with a
+    /// box filter into (width / n) x (height / n) pixels with alpha (docs/model.md,
+    /// coverage): alpha = the covered fraction of the n^2 samples; the normal the mean
+    /// of the samples' unit normals, background samples counting as zero (premultiplied
+    /// by alpha); position and material unfiltered, from one sample: the covered sample
+    /// nearest the pixel centre (ties in scanline order; with odd n the centre sample is
+    /// the pixel centre). Positions are never divided by alpha. Uncovered pixels: alpha
+    /// 0, normal 0, position +Inf, material 0. No coverage mask plane.
+    GBuffer resolve_gbuffer(int samples) const;
 
     /// Gouraud: `colors[m]` holds 3 floats (linear RGB) per vertex of mesh m, as
     /// Engine::shade_vertices returns; interpolated (as a convex combination) at every

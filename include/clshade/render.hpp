@@ -20,6 +20,11 @@ struct RenderScene {
     int height = 480;
 };
 
+/// RenderOptions::samples' default: 3 x 3 per pixel, clean edges at 960 x 540 in a
+/// fraction of a second (docs/picture.md).
+inline constexpr int kDefaultRenderSamples = 3;
+inline constexpr int kMaxRenderSamples = 16;
+
 enum class ShadingFrequency { Flat, Gouraud, Phong };
 const char* to_string(ShadingFrequency f) noexcept;
 ShadingFrequency parse_shading_frequency(const std::string& name); ///< "flat", "gouraud", "phong"
@@ -31,6 +36,20 @@ struct RenderOptions {
     /// The meshes are occluders (docs/model.md section 7): they shadow every light that
     /// has shadows on, besides the scene's own `occluders`.
     bool mesh_shadows = true;
+    /// Anti-aliasing: samples per pixel edge, n x n per pixel on a regular grid, in
+    /// [1, 16]. Phong: the G-buffer is resolved from the n x n supersampled frame with
+    /// coverage (RasterFrame::resolve_gbuffer: box-filtered normals, positions and
+    /// materials from the sample nearest the pixel centre) and shaded once per pixel by
+    /// the coverage path; Gouraud and flat: the interpolated colours of every sample
+    /// averaged. 1: one sample at the pixel centre, no alpha (the G-buffer as before).
+    int samples = kDefaultRenderSamples;
+    /// Phong: positions on the meshes' curved patches (RasterOptions::terminator_offset),
+    /// so coarse smooth meshes do not shadow themselves near the terminator.
+    bool terminator_offset = true;
+    /// Phong with samples > 1: true composites the edges over the scene's background
+    /// (an opaque RGB image, what PNG and the figures want); false returns the
+    /// premultiplied RGBA image (Image::alpha). Overrides shade.alpha.
+    bool opaque = true;
     ShadeOptions shade;
 };
 

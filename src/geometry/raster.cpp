@@ -449,6 +449,35 @@ void check_colors(const std::vector<Mesh>& meshes, const std::vector<std::vector
 
 } // namespace
 
+/// Hanika, "Hacking the Shadow Terminator" (Ray Tracing Gems II, 2021): the point of the
+/// triangle's curved patch above P, p' = P + sum_i b_i max(0, (v_i - P) . n_i) n_i with
+/// the unit vertex normals n_i: P lifted onto each vertex's tangent plane where it lies
+/// below it, blended by the barycentrics. Without vertex normals (or a zero one): P.
+glm::dvec3 terminator_point(const glm::dvec3& P, const std::array<double, 3>& b,
+                            const std::array<glm::dvec3, 3>& v, const std::array<glm::dvec3, 3>& normals) {
+    glm::dvec3 lift(0.0);
+    for (std::size_t k = 0; k < 3; ++k) {
+        const glm::dvec3& n = normals[k];
+        const double len = glm::length(n);
+        if (!(len > 0.0) || !std::isfinite(len)) return P;
+        const glm::dvec3 u = n / len;
+        lift += b[k] * std::max(0.0, glm::dot(v[k] - P, u)) * u;
+    }
+    return P + lift;
+}
+
+namespace {
+
+/// The attributes of covered pixel (or sample) i at (x, y) of the frame: Phong's
+/// position and normal, and the material.
+struct SampleAttributes {
+    glm::dvec3 P;
+    glm::vec3 N;
+    std::uint32_t material;
+};
+
+} // namespace
+
 struct RasterFrame::Impl {
     Geometry geo;
     int threads = 1;
@@ -460,6 +489,7 @@ struct RasterFrame::Impl {
     std::vector<BarycentricPlanes> planes;
     std::vector<std::uint32_t> planes_of; ///< per global triangle: index into planes, or kNone
     std::size_t covered = 0;
+    bool terminator_offset = false; ///< RasterOptions::terminator_offset
 
     Impl(const std::vector<Mesh>& meshes, const Camera& camera, int width, int height, bool cull)
         : geo(meshes, camera, width, height, cull) {}
@@ -470,6 +500,29 @@ struct RasterFrame::Impl {
         const SubTriangle& s = chunks[c].subs[id - chunk_base[c]];
         *carried = s.carried == kNone ? nullptr : &chunks[c].carried[s.carried];
         return s;
+    }
+
+    SampleAttributes sample_attributes(std::size_t i, int x, int y) const {
+        const Impl& f = *this;
+        const std::uint32_t tri = f.triangle[i];
+        const std::uint32_t m = f.geo.mesh_of(tri);
+        const Mesh& mesh = (*f.geo.meshes)[m];
+        const std::uint32_t local = tri - f.geo.offsets[m];
+        const std::uint32_t* idx = &mesh.indices[3 * std::size_t(local)];
+        const auto b = perspective_barycentrics(f.planes[f.planes_of[tri]], x + 0.5, y + 0.5);
+        const glm::dvec3 p0(mesh.positions[idx[0]]), p1(mesh.positions[idx[1]]), p2(mesh.positions[idx[2]]);
+        glm::dvec3 P = b[0] * p0 + b[1] * p1 + b[2] * p2;
+        glm::vec3 N(0.0f);
+        if (!mesh.normals.empty())
+            N = glm::vec3(b[0] * glm::dvec3(mesh.normals[idx[0]]) + b[1] * glm::dvec3(mesh.normals[idx[1]]) +
+                          b[2] * glm::dvec3(mesh.normals[idx[2]]));
+        // Setup dropped zero-area triangles, so the facet normal exists.
+        if (N == glm::vec3(0.0f)) N = glm::vec3(glm::normalize(glm::cross(p1 - p0, p2 - p0)));
+        else if (f.terminator_offset)
+            P = terminator_point(P, b, {p0, p1, p2},
+                                 {glm::dvec3(mesh.normals[idx[0]]), glm::dvec3(mesh.normals[idx[1]]),
+                                  glm::dvec3(mesh.normals[idx[2]])});
+        return {P, N, mesh.material_of(local)};
     }
 
     Image background_image(const glm::dvec3& background) const {
@@ -486,6 +539,7 @@ RasterFrame::RasterFrame(const std::vector<Mesh>& meshes, const Camera& camera, 
     validate_inputs(meshes, camera, width, height);
     impl_ = std::make_unique<Impl>(meshes, camera, width, height, options.cull_backfaces);
     Impl& f = *impl_;
+    f.terminator_offset = options.terminator_offset;
     f.threads = thread_count(options, width, height);
     f.chunks = setup_all(f.geo, f.threads);
     f.chunk_base.clear();
@@ -554,29 +608,73 @@ GBuffer RasterFrame::gbuffer() const {
     for_rows(f.geo.height, f.threads, [&](int y) {
         for (int x = 0; x < f.geo.width; ++x) {
             const std::size_t i = g.index(x, y);
-            const std::uint32_t tri = f.triangle[i];
-            if (tri == kNone) continue;
-            const std::uint32_t m = f.geo.mesh_of(tri);
-            const Mesh& mesh = (*f.geo.meshes)[m];
-            const std::uint32_t local = tri - f.geo.offsets[m];
-            const std::uint32_t* idx = &mesh.indices[3 * std::size_t(local)];
-            const auto b = perspective_barycentrics(f.planes[f.planes_of[tri]], x + 0.5, y + 0.5);
-            const glm::dvec3 p0(mesh.positions[idx[0]]), p1(mesh.positions[idx[1]]), p2(mesh.positions[idx[2]]);
-            const glm::dvec3 P = b[0] * p0 + b[1] * p1 + b[2] * p2;
-            glm::vec3 N(0.0f);
-            if (!mesh.normals.empty())
-                N = glm::vec3(b[0] * glm::dvec3(mesh.normals[idx[0]]) + b[1] * glm::dvec3(mesh.normals[idx[1]]) +
-                              b[2] * glm::dvec3(mesh.normals[idx[2]]));
-            // Setup dropped zero-area triangles, so the facet normal exists.
-            if (N == glm::vec3(0.0f)) N = glm::vec3(glm::normalize(glm::cross(p1 - p0, p2 - p0)));
-            g.px[i] = float(P.x);
-            g.py[i] = float(P.y);
-            g.pz[i] = float(P.z);
-            g.nx[i] = N.x;
-            g.ny[i] = N.y;
-            g.nz[i] = N.z;
-            g.material[i] = mesh.material_of(local);
+            if (f.triangle[i] == kNone) continue;
+            const SampleAttributes a = f.sample_attributes(i, x, y);
+            g.px[i] = float(a.P.x);
+            g.py[i] = float(a.P.y);
+            g.pz[i] = float(a.P.z);
+            g.nx[i] = a.N.x;
+            g.ny[i] = a.N.y;
+            g.nz[i] = a.N.z;
+            g.material[i] = a.material;
             g.coverage[i] = 1.0f;
+        }
+    });
+    return g;
+}
+
+GBuffer RasterFrame::resolve_gbuffer(int samples) const {
+    const Impl& f = *impl_;
+    const int n = samples;
+    if (n < 1 || f.geo.width % n != 0 || f.geo.height % n != 0)
+        throw ValidationError("samples", "the frame's size " + std::to_string(f.geo.width) + "x" +
+                                             std::to_string(f.geo.height) + " is not a multiple of " +
+                                             std::to_string(n) + " samples per edge");
+    const int w = f.geo.width / n, h = f.geo.height / n;
+    GBuffer g(w, h, /*with_material=*/true, /*with_coverage=*/false);
+    g.add_alpha();
+    const float inf = std::numeric_limits<float>::infinity();
+    std::fill(g.px.begin(), g.px.end(), inf);
+    std::fill(g.py.begin(), g.py.end(), inf);
+    std::fill(g.pz.begin(), g.pz.end(), inf);
+    // The sample nearest the pixel centre first: (n - 1 - 2 s)^2 summed over the axes,
+    // ties in scanline order. With odd n the centre sample is the pixel centre itself.
+    std::vector<int> order(std::size_t(n) * std::size_t(n));
+    for (std::size_t k = 0; k < order.size(); ++k) order[k] = int(k);
+    auto dist2 = [n](int k) {
+        const int sx = k % n, sy = k / n;
+        return (n - 1 - 2 * sx) * (n - 1 - 2 * sx) + (n - 1 - 2 * sy) * (n - 1 - 2 * sy);
+    };
+    std::stable_sort(order.begin(), order.end(), [&](int a, int b) { return dist2(a) < dist2(b); });
+    const double inv = 1.0 / (double(n) * double(n));
+    for_rows(h, f.threads, [&](int y) {
+        for (int x = 0; x < w; ++x) {
+            glm::dvec3 nsum(0.0);
+            int covered = 0, first = -1;
+            for (int k : order) {
+                const int sx = n * x + k % n, sy = n * y + k / n;
+                const std::size_t i = std::size_t(sy) * std::size_t(f.geo.width) + std::size_t(sx);
+                if (f.triangle[i] == kNone) continue;
+                const SampleAttributes a = f.sample_attributes(i, sx, sy);
+                ++covered;
+                const glm::dvec3 N(a.N);
+                nsum += N / glm::length(N);
+                if (first < 0) {
+                    first = k;
+                    const std::size_t o = g.index(x, y);
+                    g.px[o] = float(a.P.x);
+                    g.py[o] = float(a.P.y);
+                    g.pz[o] = float(a.P.z);
+                    g.material[o] = a.material;
+                }
+            }
+            if (covered == 0) continue;
+            const std::size_t o = g.index(x, y);
+            nsum *= inv; // background samples count as zero: premultiplied by the coverage
+            g.nx[o] = float(nsum.x);
+            g.ny[o] = float(nsum.y);
+            g.nz[o] = float(nsum.z);
+            g.alpha[o] = float(double(covered) * inv);
         }
     });
     return g;
