@@ -90,24 +90,21 @@ std::vector<std::string> split_list(const std::string& text) {
     return out;
 }
 
-/// The output and AOV flags, checked against the outputs and the scene before anything
-/// is shaded.
-OutputPlan plan_output_options(const ShadeArgs& a, const ShadeOptions& base, const Scene& scene,
-                               const std::vector<Frame>& frames) {
+/// The output and AOV flags, checked against the scene (the outputs: Batch's constructor,
+/// with validate(OutputOptions, ...)) before anything is shaded.
+OutputPlan plan_output_options(const ShadeArgs& a, const ShadeOptions& base, const Scene& scene) {
     OutputPlan p;
     p.shade = base; // --alpha and the common options
     try {
-        p.output.compression = parse_compression(a.compression);
+        if (!a.compression.empty()) p.output.compression = parse_compression(a.compression);
     } catch (const ValidationError& e) {
         throw UsageError("--compression: " + std::string(e.what()).substr(std::string("compression: ").size()));
     }
     p.output.half = a.half;
     p.output.exposure = a.exposure;
-    if (!std::isfinite(a.exposure) || std::fabs(a.exposure) > 64)
-        throw UsageError("--exposure: must be a number of stops in [-64, 64], got " + std::to_string(a.exposure));
     p.output.layer_name = a.layer_name;
-    if (a.layer_name.empty() || a.layer_name.find_first_of(". \t") != std::string::npos)
-        throw UsageError("--layer-name: must be a non-empty name without dots or spaces, got \"" + a.layer_name + "\"");
+    if (!a.layer_model.empty()) p.output.layer_model = parse_layer_model(a.layer_model);
+    p.output.lossy_data = a.lossy_data;
     AovRequest& aov = p.shade.aovs;
     bool lights = false;
     for (const std::string& item : split_list(a.aov)) {
@@ -136,15 +133,6 @@ OutputPlan plan_output_options(const ShadeArgs& a, const ShadeOptions& base, con
     // Half outputs: the kernel stores the layers as half already (the same file, half
     // the bytes written by the kernel; AovRequest::half).
     aov.half = a.half;
-    const bool exr_only = a.keep_channels || aov.any() || a.half;
-    for (const Frame& f : frames) {
-        std::string ext = std::filesystem::path(f.output).extension().string();
-        for (char& c : ext) c = char(std::tolower(static_cast<unsigned char>(c)));
-        if (exr_only && ext != ".exr")
-            throw UsageError(f.output + ": " +
-                             std::string(a.keep_channels ? "--keep-channels" : aov.any() ? "--aov" : "--half") +
-                             " needs an .exr output");
-    }
     return p;
 }
 
@@ -161,8 +149,7 @@ int run_shade(const ShadeArgs& a) {
     scene_options.max_file_bytes = a.max_scene_mb << 20;
     const Scene scene = load_scene(a.scene, scene_options);
     const std::vector<Frame> frames = select_shard(all, shard);
-    const OutputPlan plan = plan_output_options(a, shade_options, scene, frames);
-    make_output_directories(frames, a.output);
+    const OutputPlan plan = plan_output_options(a, shade_options, scene);
 
     // Temporaries that an earlier run killed mid-write left next to these outputs.
     std::vector<std::string> outputs;
@@ -183,7 +170,8 @@ int run_shade(const ShadeArgs& a) {
     options.read_during_kernel = a.read_during_kernel;
     options.fail_fast = a.fail_fast;
     options.started = t_start;
-    const Batch batch(frames, {BatchScene{scene, plan.shade.aovs}}, options);
+    const Batch batch(frames, {BatchScene{scene, plan.shade.aovs}}, options); // checks every output's options
+    make_output_directories(frames, a.output);
 
     std::optional<Progress> progress;
     BatchCallbacks callbacks;

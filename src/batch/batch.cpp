@@ -57,6 +57,11 @@ Batch::Batch(std::vector<BatchFrame> frames, std::vector<BatchScene> scenes, Bat
                                   "scene " + std::to_string(frames_[k].scene) + " is out of range (the batch has " +
                                       std::to_string(scenes_.size()) + " scene(s))");
     for (const BatchScene& s : scenes_) validate(s.aovs, s.scene);
+    // Every output's options, before anything is shaded (a frame's own input is checked
+    // again, with its channels, before its kernel runs).
+    std::vector<std::vector<std::string>> layers;
+    for (const BatchScene& s : scenes_) layers.push_back(aov_layer_names(s.scene, s.aovs));
+    for (const BatchFrame& f : frames_) validate(options_.output, f.output, layers[f.scene], options_.keep_channels);
 }
 
 BatchResult Batch::run(Engine& engine, const BatchCallbacks& callbacks) const {
@@ -107,6 +112,9 @@ BatchResult Batch::run_with(Engine* given, const EngineOptions* engine_options, 
                 Image image;
                 OutputOptions out = options_.output;
                 out.keep = std::move(d->kept);
+                out.view_layer = d->report.layer; // the result's passes go beside the G-buffer's
+                out.header = d->report.header;    // frame, camera, renderer metadata
+                validate(out, r.frame.output, aov_layer_names(scene.scene, scene.aovs), options_.keep_channels);
                 ShadeStats stats;
                 ShadeOptions shade = options_.shade;
                 shade.aovs = scene.aovs;
