@@ -23,6 +23,9 @@ for f in 0001 0002 0003; do
     "$CLSHADE" shade --quiet --scene "$W/shot/scene.$f.json" "$W/render/render.$f.exr" -o "$W/relit/relit.$f.exr" \
         --keep-channels --aov lights
 done
+"$CLSHADE" shade --quiet --scene "$W/shot/scene.####.json" "$W/render/render.0001.exr" "$W/render/render.0002.exr" \
+    "$W/render/render.0003.exr" -o "$W/batch/relit.####.exr" --keep-channels --aov lights
+for f in 0001 0002 0003; do oiiotool "$W/batch/relit.$f.exr" "$W/relit/relit.$f.exr" --diff | tail -1; done
 # 5. What DWAA does to the data passes.
 oiiotool "$W/render/render.0001.exr" --compression dwaa -o "$W/dwaa.exr"
 for c in Position.X Position.Y Normal.Z Normal.Y; do
