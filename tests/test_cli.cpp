@@ -391,7 +391,7 @@ TEST_CASE("render --gbuffer then shade gives render --shading phong's image, and
                  {"shape": "cube", "size": 0.9, "material": 1, "transform": {"translate": [0.9, 0, 0], "rotate": [20, 30, 0]}}]
     })"); // render's meshes cast shadows; shade's come from `occluders`, the same meshes here
     const std::vector<Result> renders = run_all(dir, {
-        "render " + q(scene) + " -o " + q(dir.file("phong.exr")) + " --shading phong --gbuffer " + q(dir.file("g.exr")),
+        "render " + q(scene) + " -o " + q(dir.file("phong.exr")) + " --shading phong --samples 1 --gbuffer " + q(dir.file("g.exr")),
         "render " + q(scene) + " -o " + q(dir.file("flat.png")) + " --shading flat --quiet",
         "render " + q(scene) + " -o " + q(dir.file("x.png")) + " --shading toon",
         "render -o " + q(dir.file("x.jpg")),

@@ -18,6 +18,7 @@
 
 #include <glm/geometric.hpp>
 
+#include <clshade/defaults.hpp>
 #include <clshade/error.hpp>
 #include <clshade/figures.hpp>
 #include <clshade/io.hpp>
@@ -311,5 +312,44 @@ TEST_CASE("render: the terminator offset removes the coarse sphere's self-shadow
         CHECK(before > 0.01);   // the artifact is there without the offset
         CHECK(after < 0.002);
         CHECK(after < before / 10);
+    }
+}
+
+// A measurement, not a check (hidden; run with "[.][penumbra]"): the default scene lit by its
+// area light alone, the error of k x k samples against the converged penumbra (k = 64),
+// RMS of the linear red channel over the penumbra pixels (0.02 < vis < 0.98 at k = 64).
+TEST_CASE("measure: area-light penumbra error against k = 64", "[.][penumbra]") {
+    const int W = 240, H = 135;
+    RenderScene rs = default_render_scene(W, H);
+    Light area;
+    for (const Light& l : rs.scene.lights)
+        if (l.type == LightType::Area) area = l;
+    rs.scene.lights = {area};
+    rs.scene.ambient = {0, 0, 0};
+    rs.scene.fog = Fog{};
+    auto draw_k = [&](int k, bool shadows) {
+        RenderScene r = rs;
+        r.scene.lights[0].samples = k;
+        RenderOptions o;
+        o.samples = 1;
+        o.mesh_shadows = shadows;
+        if (!shadows) r.scene.occluders.clear();
+        return render(test::engine(), r, o);
+    };
+    const Image conv = draw_k(64, true), open = draw_k(64, false);
+    for (int k : {4, 8, 16}) {
+        const Image img = draw_k(k, true);
+        double sum = 0;
+        std::size_t n = 0;
+        for (std::size_t i = 0; i < std::size_t(W) * H; ++i) {
+            const double o = open.rgb[3 * i], c = conv.rgb[3 * i];
+            if (!(o > 1e-4)) continue;
+            const double vis = c / o;
+            if (vis < 0.02 || vis > 0.98) continue;
+            const double d = img.rgb[3 * i] - c;
+            sum += d * d;
+            ++n;
+        }
+        WARN("k = " << k << ": RMS " << std::sqrt(sum / double(n)) << " over " << n << " penumbra pixels");
     }
 }

@@ -81,6 +81,7 @@ TEST_CASE("a flat-shaded facet is one colour", "[frequency]") {
     rs.height = 120;
     RenderOptions o;
     o.frequency = ShadingFrequency::Flat;
+    o.samples = 1; // one sample per pixel, as the frame below
     const Image img = render(engine(), rs, o);
     const RasterFrame frame(rs.meshes, rs.camera, rs.width, rs.height);
     const auto& ids = frame.triangle_ids();
@@ -115,6 +116,7 @@ TEST_CASE("Phong shading through the rasterizer agrees with the ray-cast sphere"
     // behind a smooth normal, docs/model.md section 7) is not what is compared here.
     RenderOptions no_shadows;
     no_shadows.mesh_shadows = false;
+    no_shadows.samples = 1; // pixel centres, as the ray-cast G-buffer
     const Image a = render(engine(), rs, no_shadows, &raster);
     AnalyticScene exact;
     exact.spheres = {{{0, 0, 0}, 1.0, 0}};
