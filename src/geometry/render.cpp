@@ -52,22 +52,6 @@ Image downsample(const Image& big, int n) {
     return out;
 }
 
-/// The G-buffer as the engine reads it today: its coverage path divides positions by
-/// alpha, so the one-sample positions are handed over multiplied by it (the stored
-/// G-buffer keeps them undivided, as docs/model.md's coverage contract says).
-GBuffer engine_input(const GBuffer& g) {
-    GBuffer in = g;
-    for (std::size_t i = 0; i < in.pixel_count(); ++i) {
-        const float c = in.alpha[i];
-        if (c > 0.0f && c < 1.0f) {
-            in.px[i] *= c;
-            in.py[i] *= c;
-            in.pz[i] *= c;
-        }
-    }
-    return in;
-}
-
 } // namespace
 
 Image render(Engine& engine, const RenderScene& scene, const RenderOptions& options, GBuffer* gbuffer_out,
@@ -98,8 +82,7 @@ Image render(Engine& engine, const RenderScene& scene, const RenderOptions& opti
         GBuffer gbuffer = n == 1 ? frame.gbuffer() : frame.resolve_gbuffer(n);
         ShadeOptions shade = options.shade;
         if (n > 1) shade.alpha = options.opaque ? AlphaOutput::Composite : AlphaOutput::Premultiplied;
-        Image image = n == 1 ? engine.shade(gbuffer, *lit_scene, shade, stats)
-                             : engine.shade(engine_input(gbuffer), *lit_scene, shade, stats);
+        Image image = engine.shade(gbuffer, *lit_scene, shade, stats);
         if (gbuffer_out) *gbuffer_out = std::move(gbuffer);
         return image;
     }
