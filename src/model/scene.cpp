@@ -121,6 +121,19 @@ void finite(const std::string& path, const dvec3& v) {
         if (!std::isfinite(v[i])) fail(path, "must be finite, got " + fmt(v));
 }
 
+/// The largest |component| of a point the engine can shade with: it subtracts points in
+/// float (E - P, S - P, relative to the frame origin), so a point beyond float range
+/// has no float form, and one near it none for its difference from a G-buffer position.
+/// 1e38 leaves room for G-buffer positions up to 2.4e38 (docs/model.md section 11).
+constexpr double kMaxCoordinate = 1e38;
+
+void position(const std::string& path, const dvec3& v) {
+    finite(path, v);
+    for (int i = 0; i < 3; ++i)
+        if (std::fabs(v[i]) > kMaxCoordinate)
+            fail(path, "must be within +-1e38 per coordinate (the engine subtracts points in float), got " + fmt(v));
+}
+
 void nonneg_color(const std::string& path, const dvec3& c) {
     finite(path, c);
     if (c.x < 0 || c.y < 0 || c.z < 0) fail(path, "colour must be >= 0, got " + fmt(c));
@@ -166,7 +179,7 @@ std::optional<std::size_t> find_light(const Scene& scene, const std::string& nam
 }
 
 void validate(const Scene& s) {
-    finite("eye", s.eye);
+    position("eye", s.eye);
     for (std::size_t i = 0; i < s.lights.size(); ++i) {
         const std::string& n = s.lights[i].name;
         const std::string p = "lights[" + std::to_string(i) + "].name";
@@ -204,13 +217,13 @@ void validate(const Scene& s) {
             if (l.exponent < 0) fail(p + ".exponent", "must be >= 0, got " + fmt(l.exponent));
             [[fallthrough]];
         case LightType::Point:
-            finite(p + ".position", l.position);
+            position(p + ".position", l.position);
             validate_attenuation(p, l);
             break;
         case LightType::Area: {
-            finite(p + ".center", l.position);
-            finite(p + ".u", l.u);
-            finite(p + ".v", l.v);
+            position(p + ".center", l.position);
+            position(p + ".u", l.u);
+            position(p + ".v", l.v);
             validate_attenuation(p, l);
             if (l.samples < 1) fail(p + ".samples", "must be >= 1, got " + std::to_string(l.samples));
             if (l.samples > 64) fail(p + ".samples", "must be <= 64, got " + std::to_string(l.samples));
