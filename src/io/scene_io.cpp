@@ -470,6 +470,17 @@ void parse_point_like(const Object& o, Light& l) {
     l.range = o.optional_number("range");
 }
 
+/// A light's "name": absent is its index; given, 1 to 64 characters (clshade::validate
+/// checks the characters; an empty string would silently mean the index).
+std::string light_name_of(const Context& ctx, const Object& o) {
+    if (!o.has("name")) return {};
+    std::string name = o.string("name");
+    if (name.empty())
+        ctx.fail(o.sub("name"), "must be 1 to 64 letters, digits, '_' or '-' (leave the key out to name the "
+                                "light by its index), got \"\"");
+    return name;
+}
+
 Light parse_light(const Context& ctx, const json& j, const std::string& path) {
     // The type decides which keys are allowed: read it before checking the keys.
     if (!j.is_object())
@@ -487,12 +498,12 @@ Light parse_light(const Context& ctx, const json& j, const std::string& path) {
         Object o(ctx, j, path, {"type", "color", "direction", "shadows", "name"});
         l = Light::directional(o.vec3("direction"), o.vec3("color"));
         l.shadows = o.boolean("shadows", true);
-        if (o.has("name")) l.name = o.string("name");
+        l.name = light_name_of(ctx, o);
     } else if (type == "point") {
         Object o(ctx, j, path, {"type", "color", "position", "attenuation", "radius", "range", "shadows", "name"});
         l = Light::point(o.vec3("position"), o.vec3("color"));
         parse_point_like(o, l);
-        if (o.has("name")) l.name = o.string("name");
+        l.name = light_name_of(ctx, o);
     } else if (type == "spot") {
         Object o(ctx, j, path, {"type", "color", "position", "direction", "outer_angle",
                                 "inner_angle", "exponent", "attenuation", "radius", "range", "shadows", "name"});
@@ -500,14 +511,14 @@ Light parse_light(const Context& ctx, const json& j, const std::string& path) {
         l = Light::spot(o.vec3("position"), o.vec3("direction"), o.vec3("color"), outer,
                         o.number("inner_angle", outer), o.number("exponent", 0.0));
         parse_point_like(o, l);
-        if (o.has("name")) l.name = o.string("name");
+        l.name = light_name_of(ctx, o);
     } else {
         Object o(ctx, j, path, {"type", "color", "center", "u", "v", "samples", "attenuation",
                                 "radius", "range", "shadows", "name"});
         l = Light::area(o.vec3("center"), o.vec3("u"), o.vec3("v"), o.vec3("color"),
                         static_cast<int>(o.integer("samples", 4)));
         parse_point_like(o, l);
-        if (o.has("name")) l.name = o.string("name");
+        l.name = light_name_of(ctx, o);
     }
     return l;
 }
