@@ -153,6 +153,37 @@ void check_shape_parameters(const Object& o, const ShapeKind& kind) {
     }
 }
 
+/// Whether every vertex of `m` is finite as the float it is stored in (a parameter of
+/// 1e300, or a transform of 1e39, gives Inf: rejected with the scene, by its key).
+bool float_finite(const Mesh& m) {
+    for (const glm::vec3& p : m.positions)
+        if (!(std::isfinite(p.x) && std::isfinite(p.y) && std::isfinite(p.z))) return false;
+    return true;
+}
+
+/// The numeric shape parameter with the largest magnitude (the one that overflowed).
+std::string largest_parameter(const Object& o, const ShapeKind& kind) {
+    std::string best = kind.parameters.front();
+    double big = -1;
+    for (const std::string& p : kind.parameters)
+        if (const json* v = o.find(p); v && v->is_number() && std::fabs(v->get<double>()) > big)
+            big = std::fabs(v->get<double>()), best = p;
+    return best;
+}
+
+std::string beyond_float(const Object& o, const std::string& key) {
+    const json* v = o.find(key);
+    return "makes vertices beyond float range (meshes are float), got " + (v ? shortened(*v) : std::string("?"));
+}
+
+/// The transform key that takes a mesh beyond float range: a translate beyond it, else
+/// the scale.
+std::string transform_key(const Transform& t) {
+    for (int i = 0; i < 3; ++i)
+        if (!(std::fabs(t.translate[i]) < 1e38)) return "translate";
+    return "scale";
+}
+
 std::vector<Mesh> parse_meshes(const Context& ctx, const json& meshes, std::size_t material_count,
                                bool build, const char* list_key = "meshes") {
     std::vector<Mesh> out;
@@ -206,8 +237,16 @@ std::vector<Mesh> parse_meshes(const Context& ctx, const json& meshes, std::size
                 mesh = load_obj(p.string());
             } else {
                 mesh = build_shape(kind->name, o);
+                if (!float_finite(mesh)) ctx.fail(o.sub(largest_parameter(o, *kind)), beyond_float(o, largest_parameter(o, *kind)));
             }
             apply_transform(mesh, transform.worldFromObject());
+            if (!float_finite(mesh)) {
+                // The mesh fits float; its transform takes it out.
+                const std::string key = transform_key(transform);
+                ctx.fail(o.sub("transform") + "." + key,
+                         "takes the mesh beyond float range (its vertices are float), got " +
+                             shortened(o.required("transform").contains(key) ? o.required("transform")[key] : json(key)));
+            }
         } catch (const FileValidationError&) {
             throw;
         } catch (const ValidationError& e) {
