@@ -238,7 +238,10 @@ CLS_INLINE void cls_add_positional(const cls_surface* s, __global const cls_pos_
 
 /* Fog blend factor f(z) (docs/model.md, section 8). */
 CLS_INLINE floatV cls_fog_linear(floatV z, const cls_frame* f) {
-    /* fog_b2 = 1/(end-start), 0 for start = end: a step at end. */
+    /* fog_b2 = 1/(end-start), 0 for start = end: a step at end. Negative (or -0): the
+     * affine form f = fog_a + fog_b2 z of a fog whose end or 1/(end-start) float cannot
+     * hold (records.cpp). */
+    if (signbit(f->fog_b2)) return clamp(fma(z, (floatV)f->fog_b2, (floatV)f->fog_a), 0.0f, 1.0f);
     floatV lin = clamp((f->fog_a - z) * f->fog_b2, 0.0f, 1.0f);
     floatV step = select((floatV)0.0f, (floatV)1.0f, MASK(z < f->fog_a));
     return f->fog_b2 > 0.0f ? lin : step;

@@ -39,6 +39,14 @@ void split(double x, float& hi, float& lo) {
     lo = float(x - double(h));
 }
 
+/// An exponent (shininess, spot exponent) as the kernel's float: a positive one below
+/// FLT_MIN becomes FLT_MIN, not 0 (x^0 = 1 would light x <= 0) nor a denormal (which a
+/// flush-to-zero device reads as 0). For every float x > 0, x^s rounds to 1 either way.
+float exponent_to_float(double s) {
+    if (s > 0 && s < double(std::numeric_limits<float>::min())) return std::numeric_limits<float>::min();
+    return float(s);
+}
+
 float to_float_sat(double x) {
     const double big = std::numeric_limits<float>::max();
     if (!(x < big)) return std::numeric_limits<float>::max();
@@ -120,7 +128,7 @@ void pack_light(const Light& l, const glm::dvec3& origin, const ShadeOptions& o,
         r.cos_outer = float(co);
         const float span = float(ci) - float(co);
         r.inv_cos_span = (!cone.hard && span > 0) ? float(1.0 / (ci - co)) : 0.0f;
-        r.exponent = float(l.exponent);
+        r.exponent = exponent_to_float(l.exponent);
         pk.spots.push_back(r);
         break;
     }
@@ -147,7 +155,7 @@ cls_material pack_material(const Material& m, const glm::dvec3& Ia, bool per_pix
     r.ka_kd = follow ? 1.0f : 0.0f;
     r.kd_r = float(m.kd.x); r.kd_g = float(m.kd.y); r.kd_b = float(m.kd.z);
     r.ks_r = float(m.ks.x); r.ks_g = float(m.ks.y); r.ks_b = float(m.ks.z);
-    r.shininess = float(m.shininess);
+    r.shininess = exponent_to_float(m.shininess);
     return r;
 }
 
@@ -225,10 +233,24 @@ SceneRecords pack_records(const Scene& scene, const ShadeOptions& o, bool unifor
     f.fog_g = to_float_sat(scene.fog.color.y);
     f.fog_b = to_float_sat(scene.fog.color.z);
     if (scene.fog.mode == FogMode::Linear) {
-        f.fog_a = float(scene.fog.end);
-        const double span = scene.fog.end - scene.fog.start;
+        const double start = scene.fog.start, end = scene.fog.end;
+        const double span = end - start;
+        f.fog_a = float(end);
         f.fog_b2 = span > 0 ? float(1.0 / span) : 0.0f;
         if (!(f.fog_b2 < std::numeric_limits<float>::infinity())) f.fog_b2 = 0.0f;
+        const double inv_span = span > 0 ? 1.0 / span : 0.0;
+        if (span > 0 && inv_span < double(std::numeric_limits<float>::max()) &&
+            (std::fabs(end) > 1e38 || inv_span < double(std::numeric_limits<float>::min()))) {
+            // end or 1/(end - start) has no float form (fog from -1e300 to 1e300): the
+            // affine form f = A - B z, A = end/(end - start), B = 1/(end - start), with
+            // -B in fog_b2 (its sign marks the form; B may round to -0). Halved first:
+            // end - start may overflow double.
+            const double half_span = 0.5 * end - 0.5 * start;
+            const double A = std::clamp(0.5 * end / half_span, -double(std::numeric_limits<float>::max()),
+                                        double(std::numeric_limits<float>::max()));
+            f.fog_a = float(A);
+            f.fog_b2 = -float(0.5 / half_span);
+        }
     } else {
         f.fog_a = float(scene.fog.density);
     }
