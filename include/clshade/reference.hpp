@@ -39,6 +39,18 @@ T smoothstep(T e0, T e1, T x) {
     return t * t * (T(3) - T(2) * t);
 }
 
+/// |v| without overflow or underflow in its squares (hypot-style: scaled by the largest
+/// |component| outside the range where the plain formula is exact enough; the plain
+/// formula, and so its bits, inside it).
+template <class T>
+T safe_length(const vec3<T>& v) {
+    const T m = std::max({std::abs(v.x), std::abs(v.y), std::abs(v.z)});
+    const T hi = std::sqrt(std::numeric_limits<T>::max()) / T(4), lo = std::sqrt(std::numeric_limits<T>::min()) * T(4);
+    if (m > lo && m < hi) return glm::length(v);
+    if (!(m > T(0)) || !std::isfinite(m)) return glm::length(v);
+    return m * glm::length(v / m);
+}
+
 /// max(x, 0)^s with x^0 = 1 for every x >= 0 (docs/model.md).
 template <class T>
 T pow_clamped(T x, T s) {
@@ -168,7 +180,7 @@ Surface<T> make_surface(const Scene& scene, const vec3<T>& P, const vec3<T>& N, 
     s.P = P;
     s.n = glm::normalize(N);
     const vec3<T> toEye = vec3<T>(scene.eye) - P;
-    s.z = glm::length(toEye);
+    s.z = safe_length(toEye); // an eye at 1e308: |E - P|^2 would overflow
     s.V = s.z > T(0) ? toEye / s.z : s.n; // E = P: take V = n
     s.shininess = shininess;
     return s;
@@ -208,7 +220,7 @@ template <class T, class Factor>
 void add_positional(const Scene& scene, const Surface<T>& s, const Light& light, const vec3<T>& S,
                     const vec3<T>& color, Factor&& factor, bool shadowed, Sums<T>& acc) {
     const vec3<T> D = S - s.P;
-    const T d = glm::length(D);
+    const T d = safe_length(D);
     if (d == T(0)) return;
     const vec3<T> L = D / d;
     const T w = attenuation(light, d) * factor(L);
@@ -271,7 +283,9 @@ T fog_factor(const Fog& fog, T z) {
     switch (fog.mode) {
     case FogMode::Linear:
         if (fog.end <= fog.start) return z < T(fog.end) ? T(1) : T(0); // start = end: a step
-        return std::clamp((T(fog.end) - z) / (T(fog.end) - T(fog.start)), T(0), T(1));
+        // Halved (exact): end - start of -1e308 .. 1.7e308 would overflow.
+        return std::clamp((T(0.5) * T(fog.end) - T(0.5) * z) / (T(0.5) * T(fog.end) - T(0.5) * T(fog.start)), T(0),
+                          T(1));
     case FogMode::Exp: return std::exp(-T(fog.density) * z);
     case FogMode::Exp2: { const T x = T(fog.density) * z; return std::exp(-x * x); }
     case FogMode::None: break;
@@ -375,7 +389,7 @@ Image shade_image(const GBuffer& g, const Scene& scene, AlphaOutput mode = Alpha
         float* o = &out.rgb[3 * i];
         T a = T(1);
         const vec3<T> I = shade_gbuffer_pixel<T>(g, i, scene, mode, &a, &bounds);
-        for (int c = 0; c < 3; ++c) o[c] = g.is_background(i) && !g.has_alpha() ? float(scene.background[c])
+        for (int c = 0; c < 3; ++c) o[c] = g.is_background(i) && !g.has_alpha() ? saturate_to_float(scene.background[c])
                                                                                   : saturate_to_float(I[c]);
         if (alpha) out.alpha[i] = float(a);
     }
