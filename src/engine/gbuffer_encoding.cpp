@@ -82,6 +82,23 @@ void check_gbuffer(const GBuffer& g) {
     };
     triple("kd", g.kd_r, g.kd_g, g.kd_b);
     triple("ks", g.ks_r, g.ks_g, g.ks_b);
+    // The colour passes are material data: a value below 0, NaN or Inf at a lit pixel is
+    // an input error (docs/model.md section 10), the first named by channel and pixel.
+    const AlignedVector<float>* colour[6] = {&g.kd_r, &g.kd_g, &g.kd_b, &g.ks_r, &g.ks_g, &g.ks_b};
+    const char* names[6] = {"kd_r", "kd_g", "kd_b", "ks_r", "ks_g", "ks_b"};
+    if (g.kd_r.empty() && g.ks_r.empty()) return;
+    const std::size_t n = g.pixel_count();
+    for (std::size_t i = 0; i < n; ++i)
+        for (int c = 0; c < 6; ++c) {
+            if (colour[c]->empty()) continue;
+            const float v = (*colour[c])[i];
+            if (v >= 0 && v <= std::numeric_limits<float>::max()) continue;
+            if (g.is_background(i)) break;
+            std::ostringstream o;
+            o << "must be finite and >= 0 at lit pixels, got " << v << " at pixel (" << i % std::size_t(g.width)
+              << ", " << i / std::size_t(g.width) << ") (the first in scanline order)";
+            throw ValidationError(std::string("gbuffer.") + names[c], o.str());
+        }
 }
 
 std::uint16_t float_to_half(float f) {
