@@ -109,7 +109,14 @@ AovRequest aov_request(const py::kwargs& kw, const Scene& scene) {
     };
     auto light_of = [&](const py::handle& v, const std::string& field) {
         if (py::isinstance<py::int_>(v) && !py::isinstance<py::bool_>(v)) {
-            const long long i = v.cast<long long>();
+            int overflow = 0;
+            long long i = PyLong_AsLongLongAndOverflow(v.ptr(), &overflow);
+            if (overflow != 0 || (i == -1 && PyErr_Occurred())) {
+                PyErr_Clear();
+                throw ValidationError(field, "light index " + py::str(v).cast<std::string>() +
+                                                 " is out of range (the scene has " +
+                                                 std::to_string(scene.lights.size()) + " lights)");
+            }
             if (i < 0 || std::size_t(i) >= scene.lights.size())
                 throw ValidationError(field, "light index " + std::to_string(i) + " is out of range (the scene has " +
                                                  std::to_string(scene.lights.size()) + " lights)");

@@ -16,6 +16,7 @@
 
 #include <clshade/error.hpp>
 #include <clshade/gbuffer.hpp>
+#include <clshade/io.hpp>
 
 namespace clshade::py_binding {
 
@@ -83,7 +84,7 @@ void fill_mask(const Strided& a, GBuffer& g, AlignedVector<float>& plane, const 
 /// GBuffer(P, N, material=None, mask=None, alpha=None, kd=None, ks=None).
 std::shared_ptr<GBuffer> gbuffer_from_arrays(const py::object& P, const py::object& N, const py::object& material,
                                              const py::object& mask, const py::object& alpha,
-                                             const py::object& kd, const py::object& ks) {
+                                             const py::object& kd, const py::object& ks, std::uint64_t max_pixels) {
     const Strided p = strided(P, "P", 3, 3, "f");
     const Strided n = strided(N, "N", 3, 3, "f");
     auto same = [&](const Strided& a, const char* name, const char* what) {
@@ -95,6 +96,13 @@ std::shared_ptr<GBuffer> gbuffer_from_arrays(const py::object& P, const py::obje
     same(n, "N", "size");
     if (p.shape[0] > kMaxArraySide || p.shape[1] > kMaxArraySide)
         throw ValidationError("P", "side above 2^20 pixels");
+    // The planes are allocated and written in full (a broadcast 40000 x 40000 array is
+    // 24 GB of them): the pixel limit of read_gbuffer, checked before allocating.
+    if (std::uint64_t(p.shape[0]) * std::uint64_t(p.shape[1]) > max_pixels)
+        throw ValidationError("P", std::to_string(p.shape[1]) + " x " + std::to_string(p.shape[0]) + " = " +
+                                       std::to_string(std::uint64_t(p.shape[0]) * std::uint64_t(p.shape[1])) +
+                                       " pixels, above max_pixels = " + std::to_string(max_pixels) +
+                                       " (GBuffer(..., max_pixels=N) raises it)");
     Strided m, k, a, d, sp;
     if (!material.is_none()) {
         m = strided(material, "material", 2, 0, "iub");
@@ -172,10 +180,11 @@ section 9), and per-pixel colours kd and ks (H x W x 3, replacing the material's
 pixel whose normal is (0, 0, 0) is background too. The arrays are read in place and written once into the engine's padded
 structure-of-arrays planes (the one copy: the layouts differ); the GBuffer is immutable
 and shading it copies nothing more. float16 or non-native byte orders are cast by numpy
-first (one more copy).)doc")
+first (one more copy). max_pixels (default 2^26, read_gbuffer's) bounds H x W before
+anything is allocated.)doc")
         .def(py::init(&gbuffer_from_arrays), py::arg("P"), py::arg("N"), py::arg("material") = py::none(),
              py::arg("mask") = py::none(), py::arg("alpha") = py::none(), py::arg("kd") = py::none(),
-             py::arg("ks") = py::none())
+             py::arg("ks") = py::none(), py::arg("max_pixels") = GBufferReadOptions::kDefaultMaxPixels)
         .def_property_readonly("width", [](const GBuffer& g) { return g.width; })
         .def_property_readonly("height", [](const GBuffer& g) { return g.height; })
         .def_property_readonly("shape", [](const GBuffer& g) { return py::make_tuple(g.height, g.width); })

@@ -7,6 +7,9 @@
 
 #include "bindings.hpp"
 
+#include <cmath>
+#include <sstream>
+
 #include <pybind11/stl.h>
 
 #include <OpenImageIO/imageio.h>
@@ -39,11 +42,19 @@ const Image& image_for(const py::handle& rgb, const char* name, Image& held) {
 
 /// OutputOptions from write_image's keywords (the CLI's --half, --compression,
 /// --exposure, --aov layers, --keep-channels, --layer-name).
+std::string format_number(double x) {
+    std::ostringstream o;
+    o << x;
+    return o.str();
+}
+
 OutputOptions output_options(bool half, const std::string& compression, double exposure, const py::object& layers,
                              const py::object& keep, const std::string& layer_name) {
     OutputOptions o;
     o.half = half;
     o.compression = parse_compression(compression);
+    if (!std::isfinite(exposure) || std::fabs(exposure) > 64) // as the CLI's --exposure
+        throw ValidationError("exposure", "must be a number of stops in [-64, 64], got " + format_number(exposure));
     o.exposure = exposure;
     o.layer_name = layer_name;
     if (!layers.is_none()) {

@@ -6,6 +6,10 @@
 #include <clshade/error.hpp>
 #include <clshade/reference.hpp>
 
+#include <cmath>
+#include <sstream>
+#include <utility>
+
 namespace clshade::py_binding {
 
 namespace {
@@ -19,6 +23,12 @@ void check_materials(const GBuffer& g, const Scene& scene) {
                                                   std::to_string(scene.materials.size()) + ") at pixel (" +
                                                   std::to_string(i % std::size_t(g.width)) + ", " +
                                                   std::to_string(i / std::size_t(g.width)) + ")");
+}
+
+std::string shown(const std::vector<double>& v) {
+    std::ostringstream o;
+    o << "[" << v[0] << ", " << v[1] << ", " << v[2] << "]";
+    return o.str();
 }
 
 } // namespace
@@ -51,6 +61,11 @@ Slow (one pixel at a time); the GIL is released while it runs.)doc");
             validate(scene);
             if (P.size() != 3) throw ValidationError("P", "must have 3 components");
             if (N.size() != 3) throw ValidationError("N", "must have 3 components");
+            for (const auto& [v, name] : {std::pair{&P, "P"}, std::pair{&N, "N"}})
+                for (double x : *v)
+                    if (!std::isfinite(x)) throw ValidationError(name, "must be finite, got " + shown(*v));
+            if (N[0] == 0 && N[1] == 0 && N[2] == 0)
+                throw ValidationError("N", "must be non-zero (a zero normal is a background pixel), got [0, 0, 0]");
             if (material >= scene.materials.size())
                 throw ValidationError("material", "index " + std::to_string(material) + " out of range [0, " +
                                                       std::to_string(scene.materials.size()) + ")");

@@ -172,3 +172,64 @@ def test_bad_image_extension(tmp_path, engine, scene, gbuffer):
     with pytest.raises(clshade.IoError):
         clshade.write_image(str(tmp_path / "no" / "dir" / "x.png"), rgb)
     assert not (tmp_path / "no").exists()
+
+
+# --- Issue 28 (items 13, 14, 17) ---------------------------------------------------
+
+@pytest.mark.parametrize("exposure", [float("nan"), float("inf"), 1e300, -65, 64.5])
+def test_write_image_exposure_out_of_range_is_an_error(tmp_path, exposure):
+    rgb = np.full((4, 5, 3), 0.5, np.float32)
+    out = tmp_path / "x.png"
+    with pytest.raises(clshade.ValidationError) as e:
+        clshade.write_image(str(out), rgb, exposure=exposure)
+    assert e.value.path == "exposure"
+    assert "[-64, 64]" in e.value.message
+    assert not out.exists()
+    clshade.write_image(str(out), rgb, exposure=-64)
+    assert out.exists()
+
+
+def test_reference_shade_point_rejects_zero_and_nonfinite_vectors(scene):
+    for N in ([0, 0, 0], [float("nan"), 0, 1], [0, float("inf"), 1]):
+        with pytest.raises(clshade.ValidationError) as e:
+            clshade.reference_shade_point(scene, [0, 0, 0], N)
+        assert e.value.path == "N"
+    with pytest.raises(clshade.ValidationError) as e:
+        clshade.reference_shade_point(scene, [float("nan"), 0, 0], [0, 0, 1])
+    assert e.value.path == "P"
+
+
+def test_reference_background_beyond_float_saturates_like_the_engine(engine, arrays):
+    P, N, material, mask = arrays
+    s = json.loads(json.dumps(SCENE))
+    s["background"] = [1e300, 1e39, 0.5]
+    s["fog"] = {"mode": "none"}
+    scene = clshade.Scene(s)
+    g = clshade.GBuffer(P, N, material=material, mask=mask)
+    ref = clshade.reference_shade(g, scene)
+    got = engine.shade(g, scene)
+    bg = mask == 0
+    assert np.all(np.isfinite(ref))
+    fmax = np.finfo(np.float32).max
+    assert np.all(ref[bg][:, 0] == fmax) and np.all(ref[bg][:, 1] == fmax)
+    assert np.array_equal(got[bg], ref[bg])
+
+
+def test_gbuffer_from_arrays_has_a_pixel_limit_before_allocating():
+    z = np.broadcast_to(np.zeros(3, np.float32), (40000, 40000, 3))
+    with pytest.raises(clshade.ValidationError) as e:
+        clshade.GBuffer(z, z)
+    assert e.value.path == "P"
+    assert "pixels" in e.value.message and "1600000000" in e.value.message
+    # One side above the limit alone (a long strip) is refused too.
+    z = np.broadcast_to(np.zeros(3, np.float32), (1, 1 << 21, 3))
+    with pytest.raises(clshade.ValidationError):
+        clshade.GBuffer(z, z)
+
+
+@pytest.mark.parametrize("bad", [2**70, -2**70, 2**63])
+def test_aov_lights_index_beyond_64_bits_is_a_validation_error(engine, gbuffer, scene, bad):
+    with pytest.raises(clshade.ValidationError) as e:
+        engine.shade(gbuffer, scene, aov=["lights"], aov_lights=[bad])
+    assert e.value.path == "aov_lights[0]"
+    assert "out of range" in e.value.message
