@@ -10,6 +10,7 @@
 #include <clshade/io.hpp>
 #include <clshade/scene.hpp>
 #include <clshade/scene_io.hpp>
+#include <clshade/shapes.hpp>
 
 #include <chrono>
 #include <cmath>
@@ -591,4 +592,67 @@ TEST_CASE("hardening: the size limits apply to every part's header, before OpenI
     // The fuzz finding itself: refused on its header.
     const std::string wide = std::string(CLSHADE_TEST_DATA_DIR) + "/fuzz/regressions/fuzz_gbuffer/oom-wide-window-2097157x4.exr";
     CHECK_THAT(error_of([&] { read_gbuffer_exr(wide); }), Contains("image size 2097157 x 4"));
+}
+
+// --- Issue 28: inputs the parsers let through -----------------------------------
+
+namespace {
+
+/// The message of parsing `text` as a render scene (occluders and meshes built).
+std::string render_scene_error(const std::string& text, const std::string& base = ".") {
+    return error_of([&] { parse_render_scene(text, "s.json", base); });
+}
+
+} // namespace
+
+TEST_CASE("issue 28.10: an occluder beyond float range is rejected with the scene, by its key", "[hardening][issue28]") {
+    const std::string start = std::string(kSceneStart) + R"("lights": [{"type": "point", "position": [0, 2, 2], "color": [1, 1, 1]}], )";
+    CHECK_THAT(render_scene_error(start + R"("occluders": [{"shape": "sphere", "radius": 1e300}]})"),
+               StartsWith("s.json: occluders[0].radius: ") && Contains("1e+300"));
+    CHECK_THAT(render_scene_error(start + R"("occluders": [{"shape": "cube", "size": 1e39}]})"),
+               StartsWith("s.json: occluders[0].size: "));
+    CHECK_THAT(render_scene_error(start + R"("occluders": [{"shape": "sphere", "transform": {"translate": [1e39, 0, 0]}}]})"),
+               StartsWith("s.json: occluders[0].transform.translate: "));
+    CHECK_THAT(render_scene_error(start + R"("occluders": [{"shape": "sphere", "transform": {"scale": 1e38, "translate": [3e38, 0, 0]}}]})"),
+               StartsWith("s.json: occluders[0].transform"));
+    CHECK_THAT(render_scene_error(start + R"("meshes": [{"shape": "torus", "major_radius": 1e300}]})"),
+               StartsWith("s.json: meshes[0].major_radius: "));
+    // In range: fine.
+    CHECK(render_scene_error(start + R"("occluders": [{"shape": "sphere", "radius": 1e30}]})") == "(no error)");
+}
+
+TEST_CASE("issue 28.20: an empty light name is rejected (1 to 64 characters)", "[hardening][issue28]") {
+    const std::string text = std::string(kSceneStart) +
+                             R"("lights": [{"type": "point", "name": "", "position": [0, 2, 2], "color": [1, 1, 1]}]})";
+    CHECK_THAT(error_of([&] { parse_scene(text, "s.json"); }), StartsWith("s.json: lights[0].name: ") && Contains("1 to 64"));
+}
+
+TEST_CASE("issue 28.11: OBJ values tinyobjloader would misread are errors naming file and line", "[hardening][issue28]") {
+    test::TempDir dir;
+    auto obj_error = [&](const std::string& body) {
+        const std::string path = dir.file("m.obj");
+        test::write_file(path, body);
+        return error_of([&] { load_obj(path); });
+    };
+    const std::string tri = "v 0 0 0\nv 1 0 0\nv 0 1 0\n";
+    CHECK(obj_error(tri + "f 1 2 3\n") == "(no error)");
+    CHECK_THAT(obj_error(tri + "f 1 2 4294967299\n"), Contains("m.obj:4: ") && Contains("4294967299"));
+    CHECK_THAT(obj_error(tri + "f 1 2 -4294967299\n"), Contains("m.obj:4: "));
+    CHECK_THAT(obj_error("v nan -1 1.5\n" + tri + "f 2 3 4\n"), Contains("m.obj:1: ") && Contains("nan"));
+    CHECK_THAT(obj_error("v 0 inf 1.5\n" + tri + "f 2 3 4\n"), Contains("m.obj:1: ") && Contains("inf"));
+    CHECK_THAT(obj_error("v 0x10 0 0\n" + tri + "f 2 3 4\n"), Contains("m.obj:1: ") && Contains("0x10"));
+    CHECK_THAT(obj_error("v 1 2\n" + tri + "f 2 3 4\n"), Contains("m.obj:1: ") && Contains("coordinates, got 2"));
+    CHECK_THAT(obj_error("v 1e39 0 0\n" + tri + "f 2 3 4\n"), Contains("m.obj:1: ") && Contains("1e39"));
+    CHECK_THAT(obj_error(tri + "vn 0 0 abc\nf 1//1 2//1 3//1\n"), Contains("m.obj:4: "));
+    CHECK_THAT(obj_error(tri + "f 1 2 x\n"), Contains("m.obj:4: "));
+    CHECK_THAT(obj_error(tri + "f 1 2 9\n"), Contains("m.obj:4: ") && Contains("9"));
+    CHECK_THAT(obj_error(tri + "f 1 2 0\n"), Contains("m.obj:4: "));
+    // A fourth (w) coordinate, comments, CRLF and line continuations are fine.
+    CHECK(obj_error("# c\r\nv 0 0 0 1\r\nv 1 0 0\r\nv 0 1 0\r\nf 1 2 3\r\n") == "(no error)");
+    CHECK(obj_error(tri + "vt 0.5 0.5\nvn 0 0 1\nf 1/1/1 2/1/1 3/1/1\n") == "(no error)");
+    CHECK(obj_error(tri + "f -3 -2 -1\n") == "(no error)");
+}
+
+TEST_CASE("issue 28.22: a missing OBJ is 'no such file'", "[hardening][issue28]") {
+    CHECK_THAT(error_of([] { load_obj("/nonexistent-dir/m.obj"); }), Contains("no such file"));
 }

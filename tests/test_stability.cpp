@@ -307,3 +307,144 @@ TEST_CASE("NaN and Inf in lit G-buffer pixels are rejected or masked, never spre
         CHECK(engine().last_stats().invalid_pixels == 0);
     }
 }
+
+// --- Issue 28: the edges of float (items 4-9) ---------------------------------
+
+namespace {
+
+/// Engine (every mode that holds to precise's tolerance here: precise) against the
+/// double reference on `g`, `s`.
+ErrorMetrics engine_vs_reference(const GBuffer& g, const Scene& s) {
+    const Image want = reference::shade_image<double>(g, s);
+    return compare(engine().shade(g, s, ShadeOptions{}), want);
+}
+
+std::string validation_path(const Scene& s) {
+    try {
+        validate(s);
+    } catch (const ValidationError& e) {
+        return e.path() + " | " + e.what();
+    }
+    return "(valid)";
+}
+
+} // namespace
+
+TEST_CASE("issue 28.4: eye and light positions beyond float range are rejected by path and value", "[stability][issue28]") {
+    Scene s = lit({Light::point({0.3, 0.1, 2}, {2, 2, 2})}, 32, {1e39, 0, 3});
+    CHECK_THAT(validation_path(s), Catch::Matchers::StartsWith("eye | ") && Catch::Matchers::Contains("1e+39"));
+    s.eye = {0, 0, 3};
+    s.lights[0].position = {1e39, 0, 3};
+    CHECK_THAT(validation_path(s), Catch::Matchers::StartsWith("lights[0].position | "));
+    s.lights = {Light::area({0, 0, 1e39}, {1, 0, 0}, {0, 0, 1}, {1, 1, 1})};
+    CHECK_THAT(validation_path(s), Catch::Matchers::StartsWith("lights[0].center | "));
+    s.lights = {Light::area({0, 0, 2}, {1e39, 0, 0}, {0, 0, 1}, {1, 1, 1})};
+    CHECK_THAT(validation_path(s), Catch::Matchers::StartsWith("lights[0].u | "));
+    // At the bound itself the engine still agrees with the reference.
+    s.lights = {Light::point({0.3, 0.1, 2}, {2, 2, 2})};
+    s.eye = {0.6e38, 0, 0.8e38};
+    CHECK(validation_path(s) == "(valid)");
+    CHECK(engine_vs_reference(patch({0, 0, 0}, 0.01, {0, 0, 1}), s).max_rel <= 1e-3);
+}
+
+TEST_CASE("issue 28.5: a light colour beyond float range saturates on output, not on input", "[stability][issue28]") {
+    const GBuffer g = patch({0, 0, 0}, 0.01, {0, 0, 1});
+    for (double c : {4e38, 1e39, 1e100, 1e300}) {
+        INFO("colour " << c);
+        // A point light at distance ~2 (att ~1/4) and a directional one; and a dim
+        // light beside a huge one in another channel: each channel saturates alone.
+        for (const Scene& s : {lit({Light::point({0.3, 0.1, 2}, {c, c, c})}),
+                               lit({Light::directional({0.3, 0.1, -1}, {c, 0.5, 0})}),
+                               lit({Light::spot({0.3, 0.1, 2}, {0, 0, -1}, {c, 1, 2}, 30, 20, 2)}),
+                               lit({Light::point({0.3, 0.1, 2}, {1e-30 * c, 2, 2}),
+                                    Light::directional({0.3, 0.1, -1}, {c, 0, 0.25})})}) {
+            const Image want = reference::shade_image<double>(g, s);
+            const ErrorMetrics e = compare(engine().shade(g, s, ShadeOptions{}), want);
+            INFO(e.describe());
+            CHECK(e.max_rel <= 1e-3);
+            CHECK(e.nonfinite == 0);
+        }
+    }
+}
+
+TEST_CASE("issue 28.6: linear fog with start and end beyond float range", "[stability][issue28]") {
+    Scene s = lit({Light::point({0.3, 0.1, 2}, {2, 2, 2})});
+    s.fog = Fog{FogMode::Linear, -1e300, 1e300, 0, {0.3, 0.4, 0.5}};
+    CHECK(reference::fog_factor(s.fog, 3.0) == Approx(0.5));
+    const GBuffer g = patch({0, 0, 0}, 0.01, {0, 0, 1});
+    for (auto [a, b] : std::vector<std::pair<double, double>>{{-1e300, 1e300}, {-1e308, 1.7e308}, {-1e39, 1e39},
+                                                               {2.0, 1e39}, {-1e39, 4.0}, {1e-300, 5.0}}) {
+        s.fog.start = a, s.fog.end = b;
+        INFO("fog " << a << " .. " << b);
+        CHECK(engine_vs_reference(g, s).max_rel <= 1e-3);
+    }
+}
+
+TEST_CASE("issue 28.7: the double reference does not overflow |E - P|^2 or |S - P|^2", "[stability][issue28]") {
+    Scene s = lit({}, 8, {0.6e308, 0, 0.8e308});
+    const auto surf = reference::make_surface<double>(s, {0, 0, 0}, {0, 0, 1}, 8);
+    CHECK(surf.V.x == Approx(0.6));
+    CHECK(surf.V.z == Approx(0.8));
+    CHECK(surf.z == Approx(1e308));
+    // A light 1e308 away with constant attenuation lights the point fully.
+    Light far = Light::point({0.6e308, 0, 0.8e308}, {1, 1, 1}, Attenuation{1, 0, 0});
+    s.lights = {far};
+    s.eye = {0, 0, 3};
+    const glm::dvec3 I = reference::shade_point<double>(s, {0, 0, 0}, {0, 0, 1}, 0);
+    // ka Ia + kd n.L + ks (R.V)^8, L = (0.6, 0, 0.8), R = (-0.6, 0, 0.8), V = (0, 0, 1).
+    CHECK(I.x == Approx(0.2 * 0.02 + 0.6 * 0.8 + 0.5 * std::pow(0.8, 8)).epsilon(1e-9));
+    // The highlight of an eye far away (Phong and Blinn-Phong) matches that of a nearer
+    // eye in the same direction.
+    for (SpecularModel m : {SpecularModel::Phong, SpecularModel::BlinnPhong}) {
+        Scene a = lit({Light::directional({-0.6, 0, -0.8}, {1, 1, 1})}, 8, {0.6e308, 0, 0.8e308});
+        a.specular = m;
+        Scene b = a;
+        b.eye = {0.6e30, 0, 0.8e30};
+        const glm::dvec3 Ia = reference::shade_point<double>(a, {0, 0, 0}, {0, 0, 1}, 0);
+        const glm::dvec3 Ib = reference::shade_point<double>(b, {0, 0, 0}, {0, 0, 1}, 0);
+        CHECK(Ia.x == Approx(Ib.x).epsilon(1e-12));
+        CHECK(Ia.x > 0.4);
+    }
+}
+
+TEST_CASE("issue 28.8: shininess and spot exponents below float's smallest value", "[stability][issue28]") {
+    const GBuffer g = sphere_gbuffer(32, 32);
+    for (double sh : {1e-46, 5e-46, 7e-46, 1e-45, 1e-40, 1e-300}) {
+        INFO("shininess " << sh);
+        Scene s = lit({Light::point({2, 1, 2}, {2, 2, 2})}, sh, {-2, -1, 1});
+        CHECK(engine_vs_reference(g, s).max_rel <= 1e-3);
+        s.specular = SpecularModel::BlinnPhong;
+        CHECK(engine_vs_reference(g, s).max_rel <= 1e-3);
+        // A spot exponent that small: behind the spot (c <= 0) the factor is 0.
+        Scene t = lit({Light::spot({0, 0, 2}, {0, 0, 1}, {2, 2, 2}, 180, 180, sh)}, 8);
+        CHECK(engine_vs_reference(g, t).max_rel <= 1e-3);
+    }
+}
+
+TEST_CASE("issue 28.9: negative or non-finite per-pixel kd/ks are bad pixels, named", "[stability][issue28]") {
+    GBuffer g = patch({0, 0, 0}, 0.01, {0, 0, 1});
+    g.add_kd();
+    g.add_ks();
+    for (std::size_t i = 0; i < g.pixel_count(); ++i) g.kd_r[i] = g.kd_g[i] = g.kd_b[i] = g.ks_r[i] = g.ks_g[i] = g.ks_b[i] = 0.5f;
+    const Scene s = lit({Light::point({0.3, 0.1, 2}, {2, 2, 2})});
+    for (auto [plane, name] : std::vector<std::pair<AlignedVector<float>*, std::string>>{
+             {&g.kd_r, "kd_r"}, {&g.kd_b, "kd_b"}, {&g.ks_g, "ks_g"}}) {
+        for (float bad : {-1.0f, -1e-30f, std::numeric_limits<float>::quiet_NaN(), std::numeric_limits<float>::infinity()}) {
+            INFO(name << " = " << bad);
+            GBuffer h = g;
+            AlignedVector<float>* p = reinterpret_cast<AlignedVector<float>*>(
+                reinterpret_cast<char*>(&h) + (reinterpret_cast<char*>(plane) - reinterpret_cast<char*>(&g)));
+            (*p)[h.index(3, 2)] = bad;
+            try {
+                engine().shade(h, s, ShadeOptions{});
+                FAIL("accepted a bad colour pass value");
+            } catch (const ValidationError& e) {
+                CHECK(e.path() == "gbuffer." + name);
+                CHECK_THAT(std::string(e.what()), Catch::Matchers::Contains("(3, 2)"));
+            }
+            // At a background pixel the value is ignored.
+            h.nx[h.index(3, 2)] = h.ny[h.index(3, 2)] = h.nz[h.index(3, 2)] = 0;
+            CHECK_NOTHROW(engine().shade(h, s, ShadeOptions{}));
+        }
+    }
+}
