@@ -33,6 +33,19 @@
 
 #include "common.cl"
 
+/* COLOR_SCALE (defined by the host only where some light colour channel lies beyond
+ * float range, records.cpp): a record's r, g, b are c_hi and its kd_r, kd_g, kd_b the
+ * scales s, the colour c_hi s^2. CLS_CS(x, s) is x's product with s^2, rounded twice:
+ * exact below float range, +Inf (saturated at the end) beyond it, as the true value. */
+#ifndef COLOR_SCALE
+#define COLOR_SCALE 0
+#endif
+#if COLOR_SCALE
+#define CLS_CS(x, s) (((x) * (s)) * (s))
+#else
+#define CLS_CS(x, s) (x)
+#endif
+
 /* AOV_AMBIENT, AOV_DIFFUSE, AOV_SPECULAR, AOV_LIGHTS: defaults in common.cl. */
 #define AOV_COUNT (AOV_AMBIENT + AOV_DIFFUSE + AOV_SPECULAR + AOV_LIGHTS)
 /* The layers kept to the end of the pass and stored with the beauty: the per-light
@@ -113,11 +126,14 @@ CLS_INLINE void cls_aov_add_light(cls_aov_lights* a, float slot, floatV dw, floa
     if (j < 0 || j >= AOV_LIGHTS) return;
     const cls_rgbV zero = cls_rgb((floatV)0.0f, (floatV)0.0f, (floatV)0.0f);
     cls_rgbV t;
-#if !(AOV_DIRECT && CLS_AOV_UNIFORM)
+#if !(AOV_DIRECT && CLS_AOV_UNIFORM) && !COLOR_SCALE
     (void)fold;
 #endif
     (void)w_finite;
-#if AOV_DIRECT && CLS_AOV_UNIFORM
+#if COLOR_SCALE
+    const float csr = fold[0], csg = fold[1], csb = fold[2]; /* the colour's scales (records.cpp) */
+#endif
+#if AOV_DIRECT && CLS_AOV_UNIFORM && !COLOR_SCALE
     /* dw (kd I) + sw (ks I) with the products of the light and the material from its
      * record (`fold`: kd_r .. ks_b, each float product rounded once on the host, as
      * CLS_FOLD_MATERIAL uses them): two vector operations a channel where kd (dw I) +
@@ -145,7 +161,7 @@ CLS_INLINE void cls_aov_add_light(cls_aov_lights* a, float slot, floatV dw, floa
         t = cls_rgb_min(t, FLT_BIG);
     } else
 #endif
-#if AOV_DIRECT && !KD_PLANE && !KS_PLANE
+#if AOV_DIRECT && !KD_PLANE && !KS_PLANE && !COLOR_SCALE
     if (w_finite) {
         /* dw (kd I) + sw (ks I) by explicit fmas (as above), with no test for zeros: a
          * material's kd, ks lie in [0, 1] (scene validation) and a light's colour is a
@@ -159,7 +175,12 @@ CLS_INLINE void cls_aov_add_light(cls_aov_lights* a, float slot, floatV dw, floa
     } else
 #endif
     {
-#if AOV_DIRECT
+#if COLOR_SCALE
+        /* Each term scaled before kd (ks) multiplies it: kd (dw I) with I = c_hi s^2. */
+        t = cls_rgb(cls_aov_scale(a->kd.r, CLS_CS(dw * r, csr)) + cls_aov_scale(a->ks.r, CLS_CS(sw * r, csr)),
+                    cls_aov_scale(a->kd.g, CLS_CS(dw * g, csg)) + cls_aov_scale(a->ks.g, CLS_CS(sw * g, csg)),
+                    cls_aov_scale(a->kd.b, CLS_CS(dw * b, csb)) + cls_aov_scale(a->ks.b, CLS_CS(sw * b, csb)));
+#elif AOV_DIRECT
         /* kd (dw I) + ks (sw I), 0 where k = 0, by explicit fmas (as above). */
         t = cls_rgb(fma(a->kd.r, select(dw * r, (floatV)0.0f, MASK(a->kd.r == 0.0f)), cls_aov_scale(a->ks.r, sw * r)),
                     fma(a->kd.g, select(dw * g, (floatV)0.0f, MASK(a->kd.g == 0.0f)), cls_aov_scale(a->ks.g, sw * g)),

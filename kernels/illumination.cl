@@ -16,7 +16,7 @@
  * instead of two. The same six FMAs per light, but three sums fewer per group of
  * pixels to keep in registers (with PIXVEC 3 groups, 18 sums did not fit: the loop
  * stored and reloaded most of them at every light). */
-#define CLS_FOLD_MATERIAL (UNIFORM_MATERIAL && !KD_PLANE && !KS_PLANE && AOV_COUNT == 0)
+#define CLS_FOLD_MATERIAL (UNIFORM_MATERIAL && !KD_PLANE && !KS_PLANE && AOV_COUNT == 0 && !COLOR_SCALE)
 
 typedef struct {
     cls_rgbV diffuse;  /* sum of w I max(n.L, 0); CLS_FOLD_MATERIAL: the whole sum, kd and ks folded in */
@@ -124,6 +124,11 @@ CLS_INLINE void cls_add_light(const cls_surface* s, cls_vec3V D, floatV inv_d, f
     acc->diffuse = cls_rgb(cls_fold_fma(a, fold[0], acc->diffuse.r, w_finite),
                            cls_fold_fma(a, fold[1], acc->diffuse.g, w_finite),
                            cls_fold_fma(a, fold[2], acc->diffuse.b, w_finite));
+#elif COLOR_SCALE
+    /* A colour beyond float range: c_hi (r, g, b) times the record's scales s^2 (fold:
+     * kd_r .. kd_b), after the weight, so that the product saturates as the true one. */
+    acc->diffuse = cls_rgb(acc->diffuse.r + CLS_CS(a * r, fold[0]), acc->diffuse.g + CLS_CS(a * g, fold[1]),
+                           acc->diffuse.b + CLS_CS(a * b, fold[2]));
 #else
     (void)fold;
     acc->diffuse = cls_rgb_fma(a, r, g, b, acc->diffuse);
@@ -170,6 +175,9 @@ CLS_INLINE void cls_add_light(const cls_surface* s, cls_vec3V D, floatV inv_d, f
     acc->diffuse = cls_rgb(cls_fold_fma(bw, fold[3], acc->diffuse.r, w_finite),
                            cls_fold_fma(bw, fold[4], acc->diffuse.g, w_finite),
                            cls_fold_fma(bw, fold[5], acc->diffuse.b, w_finite));
+#elif COLOR_SCALE
+    acc->specular = cls_rgb(acc->specular.r + CLS_CS(bw * r, fold[0]), acc->specular.g + CLS_CS(bw * g, fold[1]),
+                            acc->specular.b + CLS_CS(bw * b, fold[2]));
 #else
     acc->specular = cls_rgb_fma(bw, r, g, b, acc->specular);
 #endif

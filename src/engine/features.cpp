@@ -44,6 +44,7 @@ std::string Features::defines() const {
     def("AOV_LIGHTS", aov_lights);
     def("AOV_HALF", aov_half);
     def("AOV_DIRECT", aov_direct);
+    if (color_scale) def("COLOR_SCALE", 1);
     return o.str();
 }
 
@@ -92,6 +93,7 @@ Features derive_features(const Scene& scene, const SceneRecords& r, const ShadeO
     ft.gb_format = gb_code(o.precision);
     ft.spec_blinn = scene.specular == SpecularModel::BlinnPhong; // a model, not a feature
     ft.uniform_material = uniform;
+    ft.color_scale = r.color_scale;
     ft.aov_ambient = o.aovs.ambient;
     ft.aov_diffuse = o.aovs.diffuse;
     ft.aov_specular = o.aovs.specular;

@@ -45,6 +45,7 @@ struct Features {
     /// Every per-light layer is one light record and none is culled: each is stored from
     /// the light loop, with no accumulator kept across it (aov.cl).
     bool aov_direct = false;
+    bool color_scale = false; ///< SceneRecords::color_scale (defined only when set: other programs unchanged)
 
     /// The #define prolog, one per line, in a fixed order (part of the cache key).
     std::string defines() const;

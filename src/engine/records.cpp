@@ -53,6 +53,18 @@ float to_float_sat(double x) {
     return float(std::max(x, 0.0));
 }
 
+void split_colour(double x, float& hi, float& s) {
+    s = 1.0f;
+    if (!(x > double(std::numeric_limits<float>::max()))) {
+        hi = to_float_sat(x);
+        return;
+    }
+    int k = 0;
+    while (x > double(std::numeric_limits<float>::max()) && k < 127) x *= 0.25, ++k;
+    hi = to_float_sat(x);
+    s = std::ldexp(1.0f, k);
+}
+
 double threshold_radius(const Light& l, double threshold) {
     const double cmax = std::max({l.color.x, l.color.y, l.color.z});
     if (cmax <= 0) return 1e-30; // contributes nothing anywhere
@@ -74,9 +86,9 @@ cls_pos_light pack_positional(const Light& l, const glm::dvec3& S, const glm::dv
     split(S.x - origin.x, r.sx, r.slx);
     split(S.y - origin.y, r.sy, r.sly);
     split(S.z - origin.z, r.sz, r.slz);
-    r.r = to_float_sat(color.x);
-    r.g = to_float_sat(color.y);
-    r.b = to_float_sat(color.z);
+    split_colour(color.x, r.r, r.kd_r); // scales in kd_*: used only with COLOR_SCALE
+    split_colour(color.y, r.g, r.kd_g);
+    split_colour(color.z, r.b, r.kd_b);
     r.kc = float(l.attenuation.kc);
     r.kl = float(l.attenuation.kl);
     r.kq = float(l.attenuation.kq);
@@ -113,7 +125,9 @@ void pack_light(const Light& l, const glm::dvec3& origin, const ShadeOptions& o,
         cls_dir_light d{};
         const glm::dvec3 L = -unit_direction(l.direction);
         d.lx = float(L.x); d.ly = float(L.y); d.lz = float(L.z);
-        d.r = to_float_sat(l.color.x); d.g = to_float_sat(l.color.y); d.b = to_float_sat(l.color.z);
+        split_colour(l.color.x, d.r, d.kd_r); // scales in kd_*: used only with COLOR_SCALE
+        split_colour(l.color.y, d.g, d.kd_g);
+        split_colour(l.color.z, d.b, d.kd_b);
         d.vis_plane = CLS_NO_SHADOW;
         pk.dirs.push_back(d);
         break;
@@ -203,6 +217,19 @@ SceneRecords pack_records(const Scene& scene, const ShadeOptions& o, bool unifor
         }
     }
 
+    // A colour beyond float range (COLOR_SCALE): the records keep their scales in kd_*,
+    // and the kernel folds no material in. Otherwise kd_* are 0 or the folded products.
+    auto scaled = [](const auto& r) { return r.kd_r != 1.0f || r.kd_g != 1.0f || r.kd_b != 1.0f; };
+    for (const auto& r : pk.dirs) pk.color_scale = pk.color_scale || scaled(r);
+    for (const auto* v : {&pk.points, &pk.spots, &pk.areas})
+        for (const auto& r : *v) pk.color_scale = pk.color_scale || scaled(r);
+    auto clear_scales = [](auto& r) { r.kd_r = r.kd_g = r.kd_b = 0.0f; };
+    if (!pk.color_scale) {
+        for (auto& r : pk.dirs) clear_scales(r);
+        for (auto* v : {&pk.points, &pk.spots, &pk.areas})
+            for (auto& r : *v) clear_scales(r);
+    }
+
     const glm::dvec3 Ia = scene.total_ambient();
     if (uniform_material) {
         pk.materials.push_back(pack_material(scene.materials.at(uniform_index), Ia, per_pixel_kd));
@@ -215,10 +242,12 @@ SceneRecords pack_records(const Scene& scene, const ShadeOptions& o, bool unifor
             r.ks_r = float(double(m.ks_r) * double(r.r)); r.ks_g = float(double(m.ks_g) * double(r.g));
             r.ks_b = float(double(m.ks_b) * double(r.b));
         };
-        for (auto& r : pk.dirs) fold(r);
-        for (auto& r : pk.points) fold(r);
-        for (auto& r : pk.spots) fold(r);
-        for (auto& r : pk.areas) fold(r);
+        if (!pk.color_scale) {
+            for (auto& r : pk.dirs) fold(r);
+            for (auto& r : pk.points) fold(r);
+            for (auto& r : pk.spots) fold(r);
+            for (auto& r : pk.areas) fold(r);
+        }
     } else
         for (const Material& m : scene.materials) pk.materials.push_back(pack_material(m, Ia, per_pixel_kd));
 

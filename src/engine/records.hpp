@@ -38,12 +38,20 @@ struct SceneRecords {
     /// One per visibility plane, in plane order (a shadowed record's vis_plane indexes it).
     std::vector<ShadowTarget> shadow_targets;
     cls_frame frame{};
+    /// Some light colour channel lies beyond float range: each record's r, g, b then hold
+    /// c_hi and its kd_r, kd_g, kd_b the scales s (colour = c_hi s^2; COLOR_SCALE in
+    /// illumination.cl), and no material is folded in.
+    bool color_scale = false;
 };
 
 /// A double as a float pair hi + lo (about 48 significant bits).
 void split(double x, float& hi, float& lo);
 /// x as a float in [0, FLT_MAX]: negatives are 0, beyond FLT_MAX (and NaN) FLT_MAX.
 float to_float_sat(double x);
+/// A light colour channel x >= 0 as hi * s * s: hi a float <= FLT_MAX, s = 2^k with k
+/// in [0, 127] (s = 1 within float range). Beyond 2^382 (hi = FLT_MAX, s = 2^127) every
+/// positive float weight saturates the product, as it does the true value.
+void split_colour(double x, float& hi, float& s);
 
 /// Radius beyond which a light's largest contribution colour * att(d) * 2 (kd + ks
 /// <= 2) is below `threshold`.
