@@ -321,7 +321,7 @@ void detail::unpack_grouped_layer(const void* buffer, bool half, std::size_t str
 
 void detail::halves_to_floats(const std::uint16_t* src, float* dst, std::size_t n, bool allow_f16c) {
 #if defined(__x86_64__) && (defined(__GNUC__) || defined(__clang__))
-    static const bool f16c = __builtin_cpu_supports("f16c") && __builtin_cpu_supports("avx");
+    static const bool f16c = detail::cpu_has_f16c(); // clang 14 (the fuzz build) knows no "f16c"
     if (f16c && allow_f16c) return halves_to_floats_f16c(src, dst, n);
 #endif
     (void)allow_f16c;

@@ -16,6 +16,10 @@ namespace clshade::detail {
 /// (material and coverage may be empty). Allocates nothing.
 void check_gbuffer(const GBuffer& g);
 
+/// Whether the CPU (and OS) support F16C and AVX (CPUID under clang, whose 14's
+/// __builtin_cpu_supports knows no "f16c").
+bool cpu_has_f16c();
+
 /// Round-to-nearest-even float -> IEEE half, saturating finite values to +-65504.
 std::uint16_t float_to_half(float f);
 /// The same for n values (F16C where the CPU has it); clamps `in` beyond 65504 first.
