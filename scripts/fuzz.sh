@@ -23,7 +23,7 @@
 #   build-fuzz/tests/fuzz/<target> <file>
 #   build-fuzz/tests/fuzz/<target> -minimize_crash=1 -runs=10000 -exact_artifact_path=min <file>
 # The working corpus (seeds + what the fuzzer found) lives in build-fuzz/corpus/<target>;
-# the seed corpora tests/data/fuzz/<scene|gbuffer>/ are only read. Saved findings are
+# the seed corpora tests/data/fuzz/<scene|gbuffer|obj>/ are only read. Saved findings are
 # not fed back as seeds (unfixed ones would stop every run at once).
 set -euo pipefail
 
@@ -40,7 +40,7 @@ while (($#)); do
     *) targets+=("$1"); shift ;;
   esac
 done
-((${#targets[@]})) || targets=(fuzz_scene fuzz_gbuffer)
+((${#targets[@]})) || targets=(fuzz_scene fuzz_gbuffer fuzz_obj)
 
 if [[ ! -f $build/CMakeCache.txt ]]; then
   CC=${CC:-clang} CXX=${CXX:-clang++} cmake -S "$root" -B "$build" \
@@ -60,6 +60,7 @@ for t in "${targets[@]}"; do
   case $t in
     fuzz_scene) seeds=$root/tests/data/fuzz/scene ;;
     fuzz_gbuffer) seeds=$root/tests/data/fuzz/gbuffer ;;
+    fuzz_obj) seeds=$root/tests/data/fuzz/obj ;;
     *) echo "unknown target $t" >&2; exit 2 ;;
   esac
   corpus=$build/corpus/$t

@@ -96,6 +96,14 @@ TEST_CASE("fuzz corpora: G-buffer inputs throw only clshade::Error", "[fuzz]") {
     replay(files, clshade::fuzz::run_gbuffer_input);
 }
 
+TEST_CASE("fuzz corpora: OBJ inputs throw only clshade::Error and give usable meshes", "[fuzz]") {
+    const auto files = inputs("obj", "fuzz_obj");
+    REQUIRE(files.size() >= 4);
+    replay(files, clshade::fuzz::run_obj_input);
+    for (const char* seed : {"tri.obj", "quad.obj", "mixed.obj", "crlf.obj"})
+        CHECK_NOTHROW(clshade::load_obj((kFuzzData / "obj" / seed).string()));
+}
+
 TEST_CASE("fuzz seeds are valid inputs", "[fuzz]") {
     // The seeds must reach past the first checks, or the fuzzer starts from nothing.
     CHECK_NOTHROW(clshade::parse_scene(slurp(kFuzzData / "scene" / "scene_md_example.json")));

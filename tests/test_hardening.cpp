@@ -656,3 +656,12 @@ TEST_CASE("issue 28.11: OBJ values tinyobjloader would misread are errors naming
 TEST_CASE("issue 28.22: a missing OBJ is 'no such file'", "[hardening][issue28]") {
     CHECK_THAT(error_of([] { load_obj("/nonexistent-dir/m.obj"); }), Contains("no such file"));
 }
+
+TEST_CASE("issue 28.11: an OBJ's mtllib is never opened (a FIFO or /dev/zero would block or never end)", "[hardening][issue28]") {
+    test::TempDir dir;
+    const std::string fifo = dir.file("secret.mtl");
+    REQUIRE(::mkfifo(fifo.c_str(), 0600) == 0);
+    const std::string path = dir.file("m.obj");
+    test::write_file(path, "mtllib secret.mtl\nmtllib /dev/zero\nv 0 0 0\nv 1 0 0\nv 0 1 0\nusemtl x\nf 1 2 3\n");
+    CHECK(bounded_error_on_fifo(fifo, [&] { load_obj(path); }) == "(no error)");
+}

@@ -165,6 +165,9 @@ Mesh load_obj(const std::string& path) {
     tinyobj::ObjReaderConfig config;
     config.triangulate = true;
     config.vertex_color = false;
+    // Materials are not used: resolve `mtllib` nowhere, so that "mtllib /dev/zero" (or a
+    // FIFO beside the file) is never opened.
+    config.mtl_search_path = "/nonexistent-clshade-mtl";
     tinyobj::ObjReader reader;
     if (!reader.ParseFromFile(path, config)) {
         std::string what = reader.Error();

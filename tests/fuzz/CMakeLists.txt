@@ -9,7 +9,7 @@ endif()
 set(CLSHADE_FUZZ_FLAGS -fsanitize=fuzzer,address,undefined -fno-omit-frame-pointer
     -fno-sanitize-recover=undefined)
 
-foreach(_target fuzz_scene fuzz_gbuffer)
+foreach(_target fuzz_scene fuzz_gbuffer fuzz_obj)
   add_executable(${_target} ${_target}.cpp)
   target_include_directories(${_target} PRIVATE ${CMAKE_CURRENT_SOURCE_DIR})
   target_link_libraries(${_target} PRIVATE clshade OpenImageIO::OpenImageIO clshade_warnings)

@@ -17,6 +17,9 @@
 #include <clshade/error.hpp>
 #include <clshade/io.hpp>
 #include <clshade/scene_io.hpp>
+#include <clshade/shapes.hpp>
+
+#include <cmath>
 
 namespace clshade::fuzz {
 
@@ -65,6 +68,33 @@ inline void run_gbuffer_input(const std::uint8_t* data, std::size_t size) {
         options.material_count = 2;
         clshade::GBufferReadReport report;
         (void)clshade::read_gbuffer_exr(path, options, &report);
+    } catch (const clshade::Error&) {
+    }
+    std::remove(path.c_str());
+}
+
+/// Writes the bytes to a scratch .obj file and loads it with load_obj (tinyobjloader
+/// behind a pre-scan). A mesh it returns must be usable: every index in range, every
+/// position and normal finite; anything else is a finding (abort).
+inline void run_obj_input(const std::uint8_t* data, std::size_t size) {
+    static const std::string path = [] {
+        const char* dir = ::access("/dev/shm", W_OK) == 0 ? "/dev/shm" : "/tmp";
+        return std::string(dir) + "/clshade-fuzz-" + std::to_string(::getpid()) + ".obj";
+    }();
+    {
+        std::FILE* f = std::fopen(path.c_str(), "wb");
+        if (!f) return;
+        if (size) std::fwrite(data, 1, size, f);
+        std::fclose(f);
+    }
+    try {
+        const clshade::Mesh m = clshade::load_obj(path);
+        if (m.indices.empty() || m.indices.size() % 3 != 0 || m.normals.size() != m.positions.size()) std::abort();
+        for (std::uint32_t i : m.indices)
+            if (i >= m.positions.size()) std::abort();
+        for (std::size_t i = 0; i < m.positions.size(); ++i)
+            for (int c = 0; c < 3; ++c)
+                if (!std::isfinite(m.positions[i][c]) || !std::isfinite(m.normals[i][c])) std::abort();
     } catch (const clshade::Error&) {
     }
     std::remove(path.c_str());
