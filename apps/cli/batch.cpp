@@ -156,7 +156,7 @@ int run_shade(const ShadeArgs& a) {
     ShadeOptions shade_options = a.common.shade_options(); // reported in --json
     shade_options.alpha = a.alpha == "composite" ? AlphaOutput::Composite : AlphaOutput::Premultiplied;
     const Shard shard = parse_shard(a.shard);
-    const std::vector<Frame> all = plan_outputs(a.inputs, a.output, a.format);
+    const std::vector<Frame> all = plan_outputs(a.inputs, a.output, a.format, a.scene);
     SceneReadOptions scene_options;
     scene_options.max_file_bytes = a.max_scene_mb << 20;
     const Scene scene = load_scene(a.scene, scene_options);
@@ -169,7 +169,13 @@ int run_shade(const ShadeArgs& a) {
     for (const Frame& f : frames) outputs.push_back(f.output);
     const std::size_t stale = remove_stale_temporaries(outputs);
 
-    install_interrupt_handler();
+    // The inputs and the scene, by device and inode: checked again just before each
+    // rename (a link or mount changed since planning cannot make an output replace one).
+    std::vector<std::string> protect = a.inputs;
+    protect.push_back(a.scene);
+    protect_from_overwrite(protect);
+
+    install_interrupt_handler(a.common.json);
     BatchOptions options;
     options.shade = plan.shade;
     options.output = plan.output;

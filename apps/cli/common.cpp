@@ -4,7 +4,10 @@
 #include <cerrno>
 #include <csignal>
 #include <cstdio>
+#include <cstdlib>
 #include <string>
+
+#include <sys/stat.h>
 
 #include <clshade/error.hpp>
 #include <clshade/version.hpp>
@@ -31,6 +34,16 @@ ShadeOptions CommonOptions::shade_options() const {
 EngineOptions CommonOptions::engine_options() const {
     EngineOptions o;
     o.device = device;
+    // CLSHADE_DUMP_DIR names where kernel sources and build logs go: one that is not a
+    // writable directory would silently dump nothing, so it is a usage error.
+    if (const char* dump = std::getenv("CLSHADE_DUMP_DIR"); dump && *dump) {
+        struct stat st {};
+        const std::string d = dump;
+        if (::stat(dump, &st) != 0)
+            throw UsageError("CLSHADE_DUMP_DIR=" + d + ": no such directory (create it, or unset the variable)");
+        if (!S_ISDIR(st.st_mode)) throw UsageError("CLSHADE_DUMP_DIR=" + d + ": not a directory");
+        if (::access(dump, W_OK | X_OK) != 0) throw UsageError("CLSHADE_DUMP_DIR=" + d + ": not writable");
+    }
     return o;
 }
 
@@ -100,6 +113,7 @@ namespace {
 
 std::atomic<bool> g_interrupted{false};
 std::atomic<long> g_frame_in_flight{-1};
+std::atomic<bool> g_json{false};
 static_assert(std::atomic<long>::is_always_lock_free, "read in a signal handler");
 
 /// Appends the decimal digits of v (async-signal-safe: no allocation, no stdio).
@@ -117,9 +131,27 @@ char* append(char* p, const char* s) {
     return p;
 }
 
+/// A second SIGINT/SIGTERM/SIGHUP: ends the process at once (exit 130), with --json's
+/// summary line (what a signal handler can write: no allocation, no stdio).
+extern "C" void on_second_interrupt(int) {
+    if (g_json.load()) {
+        char buf[200];
+        char* p = append(buf, "{\"error\": \"interrupted again: stopped at once\", \"exit_code\": 130");
+        const long frame = g_frame_in_flight.load();
+        if (frame >= 0) {
+            p = append(p, ", \"frame_in_flight\": ");
+            p = append_number(p, frame);
+        }
+        p = append(p, "}\n");
+        ssize_t ignored = ::write(1, buf, std::size_t(p - buf));
+        (void)ignored;
+    }
+    ::_exit(130);
+}
+
 extern "C" void on_interrupt(int sig) {
     const int saved = errno;
-    std::signal(sig, SIG_DFL); // a second ^C ends the process at once
+    std::signal(sig, on_second_interrupt); // a second ^C ends the process at once
     g_interrupted.store(true);
     char buf[160];
     char* p = append(buf, "clshade: interrupted; ");
@@ -142,9 +174,12 @@ bool interrupted() { return g_interrupted.load(); }
 
 void set_frame_in_flight(long index) { g_frame_in_flight.store(index); }
 
-void install_interrupt_handler() {
+void install_interrupt_handler(bool json) {
+    g_json.store(json);
     std::signal(SIGINT, on_interrupt);
     std::signal(SIGTERM, on_interrupt);
+    std::signal(SIGHUP, on_interrupt); // a closed terminal: stop as for SIGTERM, with the summary
+    // SIGQUIT is not clshade's: the OpenCL runtime the engine loads catches it (docs/cli.md).
 }
 
 } // namespace clshade::cli

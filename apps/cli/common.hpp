@@ -57,7 +57,7 @@ std::string json_string(const std::string& s);
 /// says so on stderr ("interrupted; finishing frame N (Ctrl-C again to stop now)").
 /// A second signal kills the process the default way.
 bool interrupted();
-void install_interrupt_handler();
+void install_interrupt_handler(bool json = false);
 /// The frame (its index in the input list) the handler names; -1: none in flight.
 void set_frame_in_flight(long index);
 

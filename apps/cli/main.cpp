@@ -52,6 +52,37 @@ void add_common(CLI::App* sub, CommonOptions& c, bool shading = true) {
 }
 
 /// Runs a subcommand; every exception becomes one error line and an exit code.
+/// A count that must be at least 1 (CLI::PositiveNumber's message prints the whole
+/// double range: "Value 0 not in range 0.000000 to 1797693134862315708...").
+CLI::Validator at_least_one() {
+    return CLI::Validator(
+        [](std::string& s) -> std::string {
+            std::size_t used = 0;
+            unsigned long long v = 0;
+            try {
+                if (!s.empty() && s[0] == '-') return "must be at least 1, got " + s;
+                v = std::stoull(s, &used);
+            } catch (const std::exception&) {
+                return "must be a whole number of at least 1, got \"" + s + "\"";
+            }
+            if (used != s.size()) return "must be a whole number of at least 1, got \"" + s + "\"";
+            if (v < 1) return "must be at least 1, got " + s;
+            return "";
+        },
+        "N >= 1");
+}
+
+/// Whether --json is among the arguments (before a "--"): a usage error is then
+/// reported on stdout too, as every other error is.
+bool wants_json(int argc, char** argv) {
+    for (int i = 1; i < argc; ++i) {
+        const std::string a = argv[i];
+        if (a == "--") break;
+        if (a == "--json") return true;
+    }
+    return false;
+}
+
 template <class Run>
 int guarded(bool json, Run&& run) {
     auto fail = [&](const std::string& message, int code) {
@@ -132,9 +163,9 @@ int main(int argc, char** argv) {
     s->add_flag("--fail-fast", shade.fail_fast, "stop at the first failed frame");
     // Limits (each also settable by its environment variable; the flag wins).
     s->add_option("--max-pixels", shade.max_pixels, "refuse a G-buffer above this many pixels (default 67108864 = 8192 x 8192)")
-        ->envname("CLSHADE_MAX_PIXELS")->check(CLI::PositiveNumber);
+        ->envname("CLSHADE_MAX_PIXELS")->check(at_least_one());
     s->add_option("--max-side", shade.max_side, "refuse a G-buffer wider or taller than this (default 16384)")
-        ->envname("CLSHADE_MAX_SIDE")->check(CLI::PositiveNumber);
+        ->envname("CLSHADE_MAX_SIDE")->check(at_least_one());
     s->add_option("--max-scene-mb", shade.max_scene_mb, "refuse a scene file above this many MiB (default 64)")
         ->envname("CLSHADE_MAX_SCENE_MB")->check(CLI::Range(std::uint64_t(1), std::uint64_t(1) << 20));
     s->add_option("--read-ahead", shade.read_ahead, "decode at most this many frames ahead (default 2; 0: none)")
@@ -187,8 +218,21 @@ int main(int argc, char** argv) {
         app.parse(argc, argv);
     } catch (const CLI::ParseError& e) {
         if (e.get_exit_code() == 0) return app.exit(e); // --help
-        print_error(e.what());
+        std::string message = e.what();
+        // `clshade bogus`: name the word and the subcommands (CLI11 says only that a
+        // subcommand is required, or that "bogus" was not expected).
+        if (argc > 1 && argv[1][0] != '-') {
+            bool known = false;
+            for (const CLI::App* sub : app.get_subcommands({}))
+                known = known || sub->get_name() == argv[1];
+            if (!known) message = std::string("unknown subcommand \"") + argv[1] + "\" (shade, render, figures, demo or info)";
+        }
+        print_error(message);
         std::fprintf(stderr, "Run 'clshade --help' or 'clshade <command> --help' for usage.\n");
+        if (wants_json(argc, argv)) {
+            nlohmann::ordered_json j{{"error", message}, {"exit_code", kExitUsage}};
+            print_json(j);
+        }
         return kExitUsage;
     }
     if (s->parsed()) return guarded(shade.common.json, [&] { return run_shade(shade); });

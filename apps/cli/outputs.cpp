@@ -1,6 +1,8 @@
 #include "outputs.hpp"
 
 #include <cctype>
+
+#include <clshade/io.hpp>
 #include <filesystem>
 #include <algorithm>
 #include <map>
@@ -82,12 +84,10 @@ void check_extension(const std::string& shown, const std::string& path) {
 }
 
 
-/// A path's identity for "same file" checks (it need not exist yet).
-std::string identity(const std::string& path) {
-    std::error_code ec;
-    fs::path p = fs::weakly_canonical(fs::absolute(path, ec), ec);
-    return ec ? path : p.lexically_normal().string();
-}
+/// A path's identity for "same file" checks (it need not exist yet): device and inode
+/// (clshade::file_identity), so that a bind mount, a hard link, `..` or a symlink naming
+/// an input is the input.
+std::string identity(const std::string& path) { return file_identity(path); }
 
 } // namespace
 
@@ -155,7 +155,7 @@ void make_output_directories(const std::vector<Frame>& frames, const std::string
 }
 
 std::vector<Frame> plan_outputs(const std::vector<std::string>& inputs, const std::string& output,
-                                const std::string& format) {
+                                const std::string& format, const std::string& scene) {
     if (inputs.empty()) throw UsageError("no input G-buffers given");
     if (output.empty()) throw UsageError("-o: an output is required");
     if (!format.empty() && format != "png" && format != "exr")
@@ -204,6 +204,8 @@ std::vector<Frame> plan_outputs(const std::vector<std::string>& inputs, const st
                               : has_frame_number(output) ? " (the same frame number " + frame_number(f.input) + ")"
                                                          : ""));
         if (inputs_by_id.count(id)) throw UsageError(f.input + ": its output " + f.output + " would overwrite an input");
+        if (!scene.empty() && identity(scene) == id)
+            throw UsageError(f.input + ": its output " + f.output + " would overwrite the scene file " + scene);
     }
     return frames;
 }

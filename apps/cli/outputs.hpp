@@ -31,9 +31,10 @@ void make_output_directories(const std::vector<Frame>& frames, const std::string
 /// inputs with `format`'s extension) or a pattern. Missing folders are not checked
 /// here (make_output_directories creates them). Throws UsageError for: several inputs
 /// and a plain file name, an unsupported extension, an input without a frame number
-/// for a # pattern, two inputs writing the same output, an output that is an input.
+/// for a # pattern, two inputs writing the same output, an output that is an input or
+/// the `scene` file (same device and inode: clshade::file_identity).
 std::vector<Frame> plan_outputs(const std::vector<std::string>& inputs, const std::string& output,
-                                const std::string& format);
+                                const std::string& format, const std::string& scene = "");
 
 /// "I/N" with 0 <= I < N; throws UsageError otherwise.
 struct Shard {

@@ -3,6 +3,7 @@
 #include <cstdio>
 #include <filesystem>
 #include <string>
+#include <utility>
 
 #include <nlohmann/json.hpp>
 
@@ -55,6 +56,15 @@ int run_render(const RenderArgs& a) {
     if (a.output.empty()) throw UsageError("-o: an output image is required");
     check_output("-o", a.output, false);
     if (!a.gbuffer.empty()) check_output("--gbuffer", a.gbuffer, true);
+    // No output over the scene file or over the other output (same device and inode).
+    if (!a.gbuffer.empty() && file_identity(a.gbuffer) == file_identity(a.output))
+        throw UsageError("--gbuffer " + a.gbuffer + ": the same file as -o " + a.output + " (one would replace the other)");
+    if (!a.scene.empty())
+        for (const auto& [flag, path] : {std::pair<const char*, const std::string&>{"-o", a.output},
+                                         std::pair<const char*, const std::string&>{"--gbuffer", a.gbuffer}})
+            if (!path.empty() && file_identity(path) == file_identity(a.scene))
+                throw UsageError(std::string(flag) + " " + path + ": would overwrite the scene file " + a.scene);
+    if (!a.scene.empty()) protect_from_overwrite({a.scene});
     if (a.width < 0 || a.width > 16384) throw UsageError("--width: must be in [1, 16384], got " + std::to_string(a.width));
     if (a.height < 0 || a.height > 16384) throw UsageError("--height: must be in [1, 16384], got " + std::to_string(a.height));
     // Without a scene file: the built-in scene (defaults.hpp), at its default size.

@@ -162,6 +162,20 @@ void write_image(const std::string& path, const Image& image);
 /// directory. A batch calls it with every output it will write.
 std::size_t remove_stale_temporaries(const std::vector<std::string>& outputs);
 
+/// Marks files that this process's atomic writers (write_image, write_gbuffer_exr) must
+/// never replace: each path's device and inode, taken now (a missing path is skipped).
+/// A write whose target is one of them, through any link, `..` or bind mount, fails
+/// with IoError just before its rename and leaves the file as it was. A batch protects
+/// its inputs and its scene file; the check at planning time (by the same identity) comes
+/// first, this one closes the gap until the rename.
+void protect_from_overwrite(const std::vector<std::string>& paths);
+/// Forgets every file protect_from_overwrite marked.
+void clear_overwrite_protection();
+/// A file's identity for "is this the same file" checks: "dev:inode" of the file (links
+/// followed) where it exists, else "dev:inode/name" of its directory and its name, else
+/// the lexically normal absolute path. Two paths with one identity name one file.
+std::string file_identity(const std::string& path);
+
 /// Reads an image as linear float RGB: float/half files as stored, 8-bit files decoded
 /// from sRGB. Grey is replicated, alpha dropped.
 Image read_image(const std::string& path);

@@ -13,6 +13,7 @@
 #include <fstream>
 #include <filesystem>
 #include <map>
+#include <mutex>
 #include <set>
 #include <random>
 #include <string>
@@ -252,8 +253,14 @@ void check_size_limits(const std::string& path, std::int64_t width, std::int64_t
     const bool side = limits.max_side > 0 && (width > limits.max_side || height > limits.max_side);
     const bool all = limits.max_pixels > 0 && pixels > double(limits.max_pixels);
     if (!side && !all) return;
+    // The count in 128 bits: 2^32 x 2^32 is 2^64, one past std::uint64_t (it printed 0).
+    unsigned __int128 count = (unsigned __int128)(std::uint64_t(std::max<std::int64_t>(width, 0))) *
+                              std::uint64_t(std::max<std::int64_t>(height, 0));
+    std::string digits;
+    do digits.insert(digits.begin(), char('0' + int(count % 10))), count /= 10;
+    while (count > 0);
     throw IoError(path + ": image size " + std::to_string(width) + " x " + std::to_string(height) + " (" +
-                  std::to_string(std::uint64_t(pixels)) + " pixels) is above the limit of " +
+                  digits + " pixels) is above the limit of " +
                   std::to_string(limits.max_side) + " pixels a side and " + std::to_string(limits.max_pixels) +
                   " pixels in all");
 }
@@ -262,6 +269,8 @@ std::unique_ptr<OIIO::ImageInput> open_image(const std::string& path, const char
                                              const SizeLimits* limits) {
     std::error_code ec;
     const fs::file_status st = fs::status(path, ec);
+    if (ec == std::errc::too_many_symbolic_link_levels)
+        throw IoError(path + ": too many levels of symbolic links (a symlink loop)");
     if (!fs::exists(st)) throw IoError(path + ": no such file");
     if (fs::is_directory(st)) throw IoError(path + ": is a directory, not an image file");
     // A regular file only: OIIO would block for good opening a FIFO (while holding a
@@ -323,6 +332,28 @@ void write_all(const std::string& target, int fd, const std::vector<unsigned cha
 
 } // namespace
 
+namespace {
+
+std::mutex protected_mutex;
+std::set<std::pair<dev_t, ino_t>>& protected_files() {
+    static std::set<std::pair<dev_t, ino_t>> files;
+    return files;
+}
+
+/// Throws IoError when `target` (the entry itself, or what it links to) is a protected
+/// file: called just before each rename over it.
+void check_not_protected(const std::string& target) {
+    std::lock_guard<std::mutex> lock(protected_mutex);
+    if (protected_files().empty()) return;
+    struct stat st {};
+    for (int follow = 0; follow < 2; ++follow)
+        if ((follow ? ::stat(target.c_str(), &st) : ::lstat(target.c_str(), &st)) == 0 &&
+            protected_files().count({st.st_dev, st.st_ino}))
+            throw IoError(target + ": cannot write: it is an input of this run (the same file; nothing was replaced)");
+}
+
+} // namespace
+
 void write_image_atomic(const std::string& path, const OIIO::ImageSpec& spec, OIIO::TypeDesc format,
                         const void* data) {
     write_parts_atomic(path, {spec}, {format}, {data});
@@ -363,6 +394,7 @@ void write_parts_atomic(const std::string& path, const std::vector<OIIO::ImageSp
         if (!ok) throw IoError(path + ": cannot write: " + err);
         struct stat old {};
         if (::stat(path.c_str(), &old) == 0 && S_ISREG(old.st_mode)) (void)::chmod(tmp.path().c_str(), old.st_mode & 07777);
+        check_not_protected(path);
         if (std::rename(tmp.path().c_str(), path.c_str()) != 0)
             throw IoError(path + ": cannot write: " + errno_text(errno));
         tmp.release();
@@ -385,12 +417,40 @@ void write_parts_atomic(const std::string& path, const std::vector<OIIO::ImageSp
     auto [tmp_path, fd] = create_temp_next_to(path);
     TempFile tmp(tmp_path);
     write_all(path, fd, bytes);
+    check_not_protected(path);
     if (std::rename(tmp.path().c_str(), path.c_str()) != 0)
         throw IoError(path + ": cannot write: " + errno_text(errno));
     tmp.release();
 }
 
 } // namespace detail
+
+void protect_from_overwrite(const std::vector<std::string>& paths) {
+    std::lock_guard<std::mutex> lock(detail::protected_mutex);
+    for (const std::string& p : paths) {
+        struct stat st {};
+        if (::stat(p.c_str(), &st) == 0) detail::protected_files().insert({st.st_dev, st.st_ino});
+    }
+}
+
+void clear_overwrite_protection() {
+    std::lock_guard<std::mutex> lock(detail::protected_mutex);
+    detail::protected_files().clear();
+}
+
+std::string file_identity(const std::string& path) {
+    struct stat st {};
+    if (::stat(path.c_str(), &st) == 0) return std::to_string(st.st_dev) + ":" + std::to_string(st.st_ino);
+    std::error_code ec;
+    const std::filesystem::path abs = std::filesystem::absolute(path, ec).lexically_normal();
+    // "missing/../x": the kernel cannot resolve it, its lexical form can.
+    if (!ec && ::stat(abs.c_str(), &st) == 0) return std::to_string(st.st_dev) + ":" + std::to_string(st.st_ino);
+    std::filesystem::path parent = abs.parent_path();
+    if (parent.empty()) parent = ".";
+    if (!ec && ::stat(parent.c_str(), &st) == 0 && abs.has_filename())
+        return std::to_string(st.st_dev) + ":" + std::to_string(st.st_ino) + "/" + abs.filename().string();
+    return ec ? path : abs.string();
+}
 
 std::size_t remove_stale_temporaries(const std::vector<std::string>& targets) {
     namespace fs = std::filesystem;
