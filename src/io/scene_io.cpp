@@ -66,6 +66,9 @@ const char* kind_of(const json& j) {
     }
 }
 
+/// "null", or the kind and the value: `got null`, `got a string "x"` (not "null null").
+std::string got(const json& j) { return j.is_null() ? std::string("null") : std::string(kind_of(j)) + " " + show(j); }
+
 std::size_t edit_distance(const std::string& a, const std::string& b) {
     std::vector<std::size_t> row(b.size() + 1);
     for (std::size_t j = 0; j <= b.size(); ++j) row[j] = j;
@@ -116,7 +119,7 @@ Object::Object(const Context& ctx, const json& j, std::string path,
                std::vector<std::string> allowed)
     : ctx_(ctx), j_(j), path_(std::move(path)), allowed_(std::move(allowed)) {
     if (!j_.is_object())
-        ctx_.fail(path_, std::string("must be an object {...}, got ") + kind_of(j_) + " " + show(j_));
+        ctx_.fail(path_, std::string("must be an object {...}, got ") + got(j_));
     for (const auto& item : j_.items()) {
         const std::string& key = item.key();
         if (std::find(allowed_.begin(), allowed_.end(), key) != allowed_.end()) continue;
@@ -148,7 +151,7 @@ const json& Object::required(const std::string& key) const {
 
 double Object::number_of(const json& v, const std::string& path) const {
     if (!v.is_number())
-        ctx_.fail(path, std::string("must be a number, got ") + kind_of(v) + " " + show(v));
+        ctx_.fail(path, std::string("must be a number, got ") + got(v));
     return v.get<double>();
 }
 
@@ -184,7 +187,7 @@ bool Object::boolean(const std::string& key, bool fallback) const {
     const json* v = find(key);
     if (!v) return fallback;
     if (!v->is_boolean())
-        ctx_.fail(sub(key), std::string("must be true or false, got ") + kind_of(*v) + " " + show(*v));
+        ctx_.fail(sub(key), std::string("must be true or false, got ") + got(*v));
     return v->get<bool>();
 }
 
@@ -205,7 +208,7 @@ dvec3 Object::vec3(const std::string& key, const dvec3& fallback) const {
 std::string Object::string(const std::string& key) const {
     const json& v = required(key);
     if (!v.is_string())
-        ctx_.fail(sub(key), std::string("must be a string, got ") + kind_of(v) + " " + show(v));
+        ctx_.fail(sub(key), std::string("must be a string, got ") + got(v));
     return v.get<std::string>();
 }
 
@@ -235,7 +238,7 @@ std::string Object::choice(const std::string& key, const std::vector<std::string
 const json& Object::array(const std::string& key) const {
     const json& v = required(key);
     if (!v.is_array())
-        ctx_.fail(sub(key), std::string("must be an array [...], got ") + kind_of(v) + " " + show(v));
+        ctx_.fail(sub(key), std::string("must be an array [...], got ") + got(v));
     return v;
 }
 
@@ -484,7 +487,7 @@ std::string light_name_of(const Context& ctx, const Object& o) {
 Light parse_light(const Context& ctx, const json& j, const std::string& path) {
     // The type decides which keys are allowed: read it before checking the keys.
     if (!j.is_object())
-        ctx.fail(path, std::string("must be an object {\"type\": ...}, got ") + kind_of(j) + " " + show(j));
+        ctx.fail(path, std::string("must be an object {\"type\": ...}, got ") + got(j));
     const std::vector<std::string> types{"ambient", "directional", "point", "spot", "area"};
     auto it = j.find("type");
     if (it == j.end())
