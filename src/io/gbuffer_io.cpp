@@ -403,6 +403,15 @@ GBuffer read_gbuffer_exr(const std::string& path, const GBufferReadOptions& opti
         if (ks) targets.push_back({(*ks)[std::size_t(c)].part, (*ks)[std::size_t(c)].index, ks_dst[c]});
     }
     auto format_of = [&](const Channel& c) { return parts[std::size_t(c.part)].channelformat(c.index); };
+    // Positions and normals are real numbers: an integer channel would be read
+    // normalised to [0, 1] (uint 1000 as 2.3e-7), a silently wrong geometry (issue 28).
+    for (const auto* set : {&P, &N})
+        for (const Channel& c : *set) {
+            const TypeDesc t = format_of(c);
+            if (t.basetype != TypeDesc::HALF && t.basetype != TypeDesc::FLOAT && t.basetype != TypeDesc::DOUBLE)
+                throw IoError(path + ": " + std::string(parts[std::size_t(c.part)].channel_name(c.index)) + ": is " + t.c_str() +
+                              "; position and normal channels must be half or float");
+        }
     const TypeDesc material_type = material ? format_of(material) : TypeDesc();
     const bool material_is_uint = material && (material_type.basetype == TypeDesc::UINT32 ||
                                                material_type.basetype == TypeDesc::INT32 ||
