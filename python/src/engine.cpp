@@ -7,6 +7,8 @@
 
 #include "bindings.hpp"
 
+#include <cmath>
+
 #include <pybind11/stl.h>
 
 #include <clshade/error.hpp>
@@ -43,6 +45,9 @@ ShadeOptions shade_options(const py::kwargs& kw, const EncodedGBuffer* encoded) 
             o.cull = v.cast<bool>();
         } else if (key == "cull_threshold") {
             o.cull_threshold = v.cast<double>();
+            if (!(o.cull_threshold >= 0 && std::isfinite(o.cull_threshold)))
+                throw ValidationError("cull_threshold", "must be finite and >= 0 (0: off), got " +
+                                                            py::str(v).cast<std::string>());
         } else if (key == "mask_invalid") {
             o.mask_invalid = v.cast<bool>();
         } else if (key == "cull_stats") {

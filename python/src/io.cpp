@@ -185,6 +185,9 @@ For checking what write_image (or `clshade shade --aov`) wrote.)doc");
             GBufferReadOptions o;
             o.material_count = material_count;
             o.lenient = lenient;
+            // As --max-side and --max-pixels: at least 1 (0 would turn the limit off).
+            if (max_side < 1) throw ValidationError("max_side", "must be at least 1, got " + std::to_string(max_side));
+            if (max_pixels < 1) throw ValidationError("max_pixels", "must be at least 1, got 0");
             o.max_side = max_side;
             o.max_pixels = max_pixels;
             GBufferReadReport report;

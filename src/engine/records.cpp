@@ -8,6 +8,7 @@
 
 #include <clshade/area_samples.hpp>
 #include <clshade/direction.hpp>
+#include <clshade/error.hpp>
 
 #include "engine/features.hpp"
 
@@ -177,6 +178,10 @@ cls_material pack_material(const Material& m, const glm::dvec3& Ia, bool per_pix
 
 SceneRecords pack_records(const Scene& scene, const ShadeOptions& o, bool uniform_material,
                           std::uint32_t uniform_index, const glm::dvec3& origin, bool per_pixel_kd) {
+    // Decided (issue 28): NaN, negative and Inf are errors (Inf culled every light).
+    if (!(o.cull_threshold >= 0 && std::isfinite(o.cull_threshold)))
+        throw ValidationError("options.cull_threshold", "must be finite and >= 0 (0: off), got " +
+                                                            std::to_string(o.cull_threshold));
     SceneRecords pk;
     for (std::size_t i = 0; i < scene.lights.size(); ++i) {
         const Light& l = scene.lights[i];
