@@ -308,4 +308,170 @@ TEST_CASE("cli hardening: outputs keep their mode, stale temporaries are cleaned
     CHECK((st.st_mode & 07777) == 0604);
 }
 
+// --- Issue 28: three ways to lose a file; usage errors ---------------------------
+
+TEST_CASE("issue 28.1: an output never replaces the scene file", "[cli][hardening][issue28]") {
+    test::TempDir dir;
+    make_inputs(dir);
+    // A scene file with an image's name (the JSON is read whatever the extension).
+    test::write_file(dir.file("s.png"), kScene);
+    test::write_file(dir.file("s.exr"), R"({"eye": [0, 0, 4], "lights": [{"type": "point", "position": [1, 2, 2], "color": [5, 5, 5]}],
+      "materials": [{"preset": "plastic", "color": [0.5, 0.5, 0.5], "shininess": 8}],
+      "meshes": [{"shape": "sphere"}], "width": 16, "height": 12})");
+    const std::string png = test::read_file(dir.file("s.png")), exr = test::read_file(dir.file("s.exr"));
+    Result r = run(dir, "shade --scene " + q(dir.file("s.png")) + " " + q(dir.file("ok.exr")) + " -o " + q(dir.file("s.png")));
+    CHECK(r.code == 2);
+    CHECK_THAT(r.err, Contains("scene file"));
+    CHECK(test::read_file(dir.file("s.png")) == png);
+    // Through another spelling of the same path.
+    r = run(dir, "shade --scene " + q(dir.file("s.png")) + " " + q(dir.file("ok.exr")) + " -o " + q(dir.file("o/../s.png")));
+    CHECK(r.code == 2);
+    r = run(dir, "render " + q(dir.file("s.exr")) + " -o " + q(dir.file("s.exr")));
+    CHECK(r.code == 2);
+    CHECK_THAT(r.err, Contains("scene file"));
+    r = run(dir, "render " + q(dir.file("s.exr")) + " -o " + q(dir.file("i.png")) + " --gbuffer " + q(dir.file("s.exr")));
+    CHECK(r.code == 2);
+    CHECK(test::read_file(dir.file("s.exr")) == exr);
+    CHECK(!fs::exists(dir.file("i.png")));
+}
+
+TEST_CASE("issue 28.2: render's image and G-buffer cannot be one file", "[cli][hardening][issue28]") {
+    test::TempDir dir;
+    Result r = run(dir, "render -o " + q(dir.file("img.exr")) + " --gbuffer " + q(dir.file("img.exr")) + " --width 16 --height 12");
+    CHECK(r.code == 2);
+    CHECK_THAT(r.err, Contains("the same file"));
+    CHECK(!fs::exists(dir.file("img.exr")));
+    r = run(dir, "render -o " + q(dir.file("img.exr")) + " --gbuffer " + q(dir.file("./x/../img.exr")) + " --width 16 --height 12");
+    CHECK(r.code == 2);
+}
+
+TEST_CASE("issue 28.3: the overwrite check compares files (device and inode), not paths", "[cli][hardening][issue28]") {
+    test::TempDir dir;
+    make_inputs(dir);
+    fs::create_directories(dir.file("a"));
+    fs::create_directories(dir.file("b"));
+    fs::copy_file(dir.file("ok.exr"), dir.file("a/x.exr"));
+    const std::string before = test::read_file(dir.file("a/x.exr"));
+    // A hard link: another path, the same file.
+    fs::create_hard_link(dir.file("a/x.exr"), dir.file("h.exr"));
+    Result r = run(dir, shade_args(dir) + " " + q(dir.file("a/x.exr")) + " -o " + q(dir.file("h.exr")));
+    CHECK(r.code == 2);
+    CHECK_THAT(r.err, Contains("would overwrite an input"));
+    // A bind mount of a onto b, in a private mount namespace (skipped where that is not allowed).
+    const std::string cmd = "unshare -m sh -c " +
+                            q("mount --bind " + q(dir.file("a")) + " " + q(dir.file("b")) + " && exec timeout -k 5 240 " +
+                              q(CLSHADE_CLI_PATH) + " " + shade_args(dir) + " " + q(dir.file("a/x.exr")) + " -o " +
+                              q(dir.file("b/x.exr"))) +
+                            " > " + q(dir.file(".bind.out")) + " 2> " + q(dir.file(".bind.err"));
+    if (std::system("unshare -m sh -c 'mount --bind / /mnt' 2>/dev/null") != 0) {
+        WARN("no private mount namespace here: the bind-mount case is skipped");
+    } else {
+        const int status = std::system(cmd.c_str());
+        CHECK(WEXITSTATUS(status) == 2);
+        CHECK_THAT(test::read_file(dir.file(".bind.err")), Contains("would overwrite an input"));
+    }
+    CHECK(test::read_file(dir.file("a/x.exr")) == before);
+}
+
+TEST_CASE("issue 28.3: the atomic writers refuse a protected file just before the rename", "[hardening][issue28]") {
+    test::TempDir dir;
+    write_gbuffer_exr(dir.file("in.exr"), sphere(8, 6));
+    const std::string before = test::read_file(dir.file("in.exr"));
+    fs::create_hard_link(dir.file("in.exr"), dir.file("alias.exr"));
+    fs::create_symlink(dir.file("in.exr"), dir.file("link.exr"));
+    protect_from_overwrite({dir.file("in.exr")});
+    Image img(8, 6);
+    for (const char* target : {"in.exr", "alias.exr", "link.exr"}) {
+        INFO(target);
+        CHECK_THROWS_WITH(write_image(dir.file(target), img), Contains("is an input of this run"));
+        CHECK_THROWS_AS(write_gbuffer_exr(dir.file(target), sphere(8, 6)), IoError);
+    }
+    CHECK(test::read_file(dir.file("in.exr")) == before);
+    CHECK_NOTHROW(write_image(dir.file("other.exr"), img));
+    clear_overwrite_protection();
+    CHECK_NOTHROW(write_image(dir.file("alias.exr"), img));
+    // No temporaries left behind.
+    for (const std::string& e : dir.entries()) CHECK(e.find(".tmp-") == std::string::npos);
+}
+
+TEST_CASE("issue 28.15/16: usage errors print the --json summary; counts say 'at least 1'", "[cli][hardening][issue28]") {
+    test::TempDir dir;
+    make_inputs(dir);
+    const std::string in = q(dir.file("ok.exr")), out = q(dir.file("o.png"));
+    for (const std::string& args : {shade_args(dir) + " --json --bogus " + in + " -o " + out,
+                                    "shade --json " + in + " -o " + out,
+                                    shade_args(dir) + " --json --alpha sideways " + in + " -o " + out,
+                                    shade_args(dir) + " --json --max-pixels 0 " + in + " -o " + out,
+                                    "render --json --bogus -o " + out, std::string("bogus --json")}) {
+        INFO(args);
+        const Result r = run(dir, args);
+        CHECK(r.code == 2);
+        REQUIRE_FALSE(r.out.empty());
+        const auto j = nlohmann::json::parse(r.out);
+        CHECK(j["exit_code"] == 2);
+        CHECK_FALSE(j["error"].get<std::string>().empty());
+    }
+    Result r = run(dir, shade_args(dir) + " --json " + in + " -o " + out, 240, "CLSHADE_MAX_PIXELS=abc");
+    CHECK(r.code == 2);
+    CHECK(nlohmann::json::parse(r.out)["exit_code"] == 2);
+    r = run(dir, shade_args(dir) + " --max-pixels 0 " + in + " -o " + out);
+    CHECK(r.code == 2);
+    CHECK_THAT(r.err, Contains("must be at least 1, got 0"));
+    CHECK(r.err.size() < 300);
+    r = run(dir, shade_args(dir) + " --max-side -3 " + in + " -o " + out);
+    CHECK_THAT(r.err, Contains("must be at least 1"));
+    // Decided: `clshade bogus` names the word and the subcommands.
+    r = run(dir, "bogus");
+    CHECK(r.code == 2);
+    CHECK_THAT(r.err, Contains("unknown subcommand \"bogus\"") && Contains("shade, render"));
+}
+
+TEST_CASE("issue 28.18: CLSHADE_DUMP_DIR that is not a writable directory is a usage error", "[cli][hardening][issue28]") {
+    test::TempDir dir;
+    make_inputs(dir);
+    const std::string args = shade_args(dir) + " " + q(dir.file("ok.exr")) + " -o " + q(dir.file("o.png"));
+    Result r = run(dir, args, 240, "CLSHADE_DUMP_DIR=" + q(dir.file("missing")));
+    CHECK(r.code == 2);
+    CHECK_THAT(r.err, Contains("CLSHADE_DUMP_DIR") && Contains("no such directory"));
+    r = run(dir, args, 240, "CLSHADE_DUMP_DIR=" + q(dir.file("scene.json")));
+    CHECK(r.code == 2);
+    CHECK_THAT(r.err, Contains("not a directory"));
+    CHECK(!fs::exists(dir.file("o.png")));
+    fs::create_directories(dir.file("dumps"));
+    r = run(dir, args, 240, "CLSHADE_DUMP_DIR=" + q(dir.file("dumps")));
+    CHECK(r.code == 0);
+}
+
+TEST_CASE("issue 28 decided: SIGHUP stops like SIGTERM, with the --json summary", "[cli][hardening][issue28]") {
+    test::TempDir dir;
+    make_inputs(dir, 64, 48);
+    std::string list;
+    for (int i = 0; i < 40; ++i) list += " " + q(dir.file("ok.exr"));
+    // Forty frames of one file: a pattern gives each its own output.
+    Child c = spawn(dir, shade_args(dir) + " --json" + list + " -o " + q(dir.file("out/%03d.png")));
+    const auto deadline = std::chrono::steady_clock::now() + std::chrono::seconds(120);
+    while (!fs::exists(dir.file("out/000.png")) && std::chrono::steady_clock::now() < deadline)
+        std::this_thread::sleep_for(std::chrono::milliseconds(20));
+    ::kill(c.pid, SIGHUP);
+    const int code = c.wait(std::chrono::seconds(120));
+    CHECK(code == 130);
+    const std::string out = test::read_file(c.out);
+    REQUIRE_FALSE(out.empty());
+    CHECK(nlohmann::json::parse(out).contains("frames"));
+}
+
+TEST_CASE("issue 28 decided: a sign is not part of a frame number (shot_-5 is frame 5)", "[cli][hardening][issue28]") {
+    test::TempDir dir;
+    make_inputs(dir);
+    fs::copy_file(dir.file("ok.exr"), dir.file("shot_-5.exr"));
+    fs::copy_file(dir.file("ok.exr"), dir.file("shot_5.exr"));
+    Result r = run(dir, shade_args(dir) + " " + q(dir.file("shot_-5.exr")) + " " + q(dir.file("shot_5.exr")) + " -o " +
+                            q(dir.file("out/####.png")));
+    CHECK(r.code == 2);
+    CHECK_THAT(r.err, Contains("would both write") && Contains("0005.png"));
+    r = run(dir, shade_args(dir) + " " + q(dir.file("shot_-5.exr")) + " -o " + q(dir.file("out/####.png")));
+    CHECK(r.code == 0);
+    CHECK(fs::exists(dir.file("out/0005.png")));
+}
+
 #endif // CLSHADE_CLI_PATH

@@ -665,3 +665,56 @@ TEST_CASE("issue 28.11: an OBJ's mtllib is never opened (a FIFO or /dev/zero wou
     test::write_file(path, "mtllib secret.mtl\nmtllib /dev/zero\nv 0 0 0\nv 1 0 0\nv 0 1 0\nusemtl x\nf 1 2 3\n");
     CHECK(bounded_error_on_fifo(fifo, [&] { load_obj(path); }) == "(no error)");
 }
+
+TEST_CASE("issue 28.21: a 2^32 x 2^32 window's pixel count is printed right", "[hardening][issue28]") {
+    test::TempDir dir;
+    const std::string path = write_lying_header(dir, 4, 4);
+    std::string bytes = test::read_file(path);
+    for (const char* attr : {"dataWindow", "displayWindow"}) {
+        const std::string key = std::string(attr) + '\0' + "box2i" + '\0';
+        const std::size_t at = bytes.find(key);
+        REQUIRE(at != std::string::npos);
+        const std::int32_t v[4] = {INT32_MIN, INT32_MIN, INT32_MAX, INT32_MAX};
+        std::memcpy(&bytes[at + key.size() + 4], v, sizeof v);
+    }
+    test::write_file(path, bytes);
+    const std::string e = error_of([&] { read_gbuffer_exr(path); });
+    CHECK_THAT(e, Contains("4294967296 x 4294967296 (18446744073709551616 pixels)"));
+}
+
+TEST_CASE("issue 28.22: messages say what is there: null, a symlink loop", "[hardening][issue28]") {
+    CHECK_THAT(error_of([] { parse_scene(std::string(kSceneStart) + R"("lights": null})", "s.json"); }),
+               Contains("lights: must be an array [...], got null") && !Contains("null null"));
+    test::TempDir dir;
+    fs::create_symlink(dir.file("loop2.exr"), dir.file("loop1.exr"));
+    fs::create_symlink(dir.file("loop1.exr"), dir.file("loop2.exr"));
+    CHECK_THAT(error_of([&] { read_gbuffer_exr(dir.file("loop1.exr")); }), Contains("symbolic links"));
+    CHECK_THAT(error_of([&] { load_obj(dir.file("loop1.exr")); }), Contains("symbolic links"));
+}
+
+// --- Issue 28: decided cases --------------------------------------------------------
+
+TEST_CASE("issue 28 decided: integer P/N channels are rejected, not read as [0, 1]", "[hardening][issue28]") {
+    test::TempDir dir;
+    const std::string path = dir.file("uint.exr");
+    OIIO::ImageSpec spec(4, 3, 6, TypeDesc::UINT32);
+    spec.channelnames = {"P.X", "P.Y", "P.Z", "N.X", "N.Y", "N.Z"};
+    auto out = OIIO::ImageOutput::create(path);
+    REQUIRE(out);
+    REQUIRE(out->open(path, spec));
+    std::vector<std::uint32_t> data(4 * 3 * 6, 1000);
+    REQUIRE(out->write_image(TypeDesc::UINT32, data.data()));
+    REQUIRE(out->close());
+    CHECK_THAT(error_of([&] { read_gbuffer_exr(path); }), Contains("P.X: is uint") && Contains("half or float"));
+}
+
+TEST_CASE("issue 28 decided: angle without axis rotates about y, the default axis", "[hardening][issue28]") {
+    const std::string start = std::string(kSceneStart) + R"("lights": [], )";
+    const RenderScene a = parse_render_scene(start + R"("meshes": [{"shape": "cube", "transform": {"angle": 90}}]})", "s.json");
+    const RenderScene b =
+        parse_render_scene(start + R"("meshes": [{"shape": "cube", "transform": {"axis": [0, 1, 0], "angle": 90}}]})", "s.json");
+    const RenderScene c = parse_render_scene(start + R"("meshes": [{"shape": "cube"}]})", "s.json");
+    REQUIRE(a.meshes.size() == 1);
+    CHECK(a.meshes[0].positions == b.meshes[0].positions);
+    CHECK(a.meshes[0].positions != c.meshes[0].positions);
+}

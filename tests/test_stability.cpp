@@ -461,3 +461,21 @@ TEST_CASE("issue 28.9: negative or non-finite per-pixel kd/ks are bad pixels, na
         }
     }
 }
+
+TEST_CASE("issue 28 decided: cull_threshold must be finite and >= 0; a 0 x 0 G-buffer shades to an empty image",
+          "[stability][issue28]") {
+    const GBuffer g = patch({0, 0, 0}, 0.01, {0, 0, 1});
+    const Scene s = lit({Light::point({0.3, 0.1, 2}, {2, 2, 2})});
+    for (double t : {std::numeric_limits<double>::quiet_NaN(), -1.0, std::numeric_limits<double>::infinity()}) {
+        ShadeOptions o;
+        o.cull_threshold = t;
+        INFO(t);
+        CHECK_THROWS_AS(engine().shade(g, s, o), ValidationError);
+    }
+    ShadeOptions o;
+    o.cull_threshold = 1e-3;
+    CHECK_NOTHROW(engine().shade(g, s, o));
+    const Image empty = engine().shade(GBuffer(0, 0), s, ShadeOptions{});
+    CHECK(empty.width == 0);
+    CHECK(empty.height == 0);
+}

@@ -233,3 +233,17 @@ def test_aov_lights_index_beyond_64_bits_is_a_validation_error(engine, gbuffer, 
         engine.shade(gbuffer, scene, aov=["lights"], aov_lights=[bad])
     assert e.value.path == "aov_lights[0]"
     assert "out of range" in e.value.message
+
+
+@pytest.mark.parametrize("kw", [{"max_side": 0}, {"max_pixels": 0}, {"max_side": -1}])
+def test_read_gbuffer_limits_must_be_at_least_one(tmp_path, kw):
+    with pytest.raises(clshade.ValidationError) as e:
+        clshade.read_gbuffer(str(tmp_path / "x.exr"), **kw)
+    assert e.value.path == next(iter(kw))
+
+
+@pytest.mark.parametrize("t", [float("nan"), -1.0, float("inf")])
+def test_cull_threshold_must_be_finite_and_non_negative(engine, gbuffer, scene, t):
+    with pytest.raises(clshade.ValidationError) as e:
+        engine.shade(gbuffer, scene, cull_threshold=t)
+    assert e.value.path == "cull_threshold"
