@@ -206,7 +206,7 @@ void floor_write(const std::string& path, const Raw& r, const std::vector<float>
         data = buf.get();
         type = TypeDesc::UNKNOWN;
     }
-    s.attribute("compression", to_string(cf.output.compression));
+    s.attribute("compression", to_string(cf.output.compression.value_or(Compression::Zip)));
     auto o = OIIO::ImageOutput::create(path);
     if (!o || !o->open(path, s) || !o->write_image(type, data) || !o->close())
         throw std::runtime_error(path + ": cannot write");

@@ -57,6 +57,9 @@ struct FrameRecord {
     std::string layer;                    ///< the layer read
     std::vector<GBufferChannelUse> taken; ///< the channels read, and what for
     bool alpha = false;
+    Positions positions = Positions::Stored;  ///< how the positions were read (with alpha)
+    PositionRepair repair;                    ///< with alpha: positions estimated, left out
+    std::vector<GBufferLossyChannels> lossy;  ///< data channels a lossy codec quantised (warned)
     double read_ms = 0, kernel_ms = 0, shade_ms = 0, write_ms = 0;
     double done_ms = 0; ///< since BatchOptions::started, when the frame was done
 };
@@ -79,7 +82,7 @@ struct BatchCallbacks {
     std::function<void(const DeviceInfo&)> engine_ready;   ///< before the first frame is shaded
     std::function<void(const FrameRecord&)> frame_started; ///< its G-buffer was read (or failed to be)
     std::function<void(const FrameRecord&)> frame_done;    ///< written, or failed
-    std::function<void(const std::string&)> warning;       ///< bad pixels shaded as background
+    std::function<void(const std::string&)> warning;       ///< bad pixels shaded as background, lossy data passes
     /// Polled between frames and every 50 ms while waiting for the reader: true stops
     /// the batch after the frame in flight (safe to back with a signal handler's flag).
     std::function<bool()> stop;

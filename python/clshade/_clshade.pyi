@@ -249,6 +249,7 @@ def read_gbuffer(
     max_side: int = ...,
     max_pixels: int = ...,
     return_report: Literal[False] = ...,
+    positions: Literal["stored", "filtered"] = ...,
 ) -> GBuffer: ...
 @overload
 def read_gbuffer(
@@ -259,6 +260,7 @@ def read_gbuffer(
     max_side: int = ...,
     max_pixels: int = ...,
     return_report: Literal[True],
+    positions: Literal["stored", "filtered"] = ...,
 ) -> Tuple[GBuffer, Dict[str, Any]]: ...
 def write_gbuffer(path: str, gbuffer: GBuffer, *, half: bool = ...) -> None: ...
 def write_image(
@@ -266,11 +268,15 @@ def write_image(
     rgb: npt.ArrayLike,
     *,
     half: bool = ...,
-    compression: str = ...,
+    compression: Optional[str] = ...,
     exposure: float = ...,
     layers: Optional[Mapping[str, npt.ArrayLike]] = ...,
     keep: Optional[Union[str, InputChannels]] = ...,
     layer_name: str = ...,
+    layer_model: Optional[str] = ...,
+    view_layer: Optional[str] = ...,
+    header: Optional[str] = ...,
+    lossy_data: bool = ...,
 ) -> None: ...
 def read_image(path: str) -> _Float32Array: ...
 def to_srgb8(rgb: npt.ArrayLike) -> npt.NDArray[np.uint8]: ...

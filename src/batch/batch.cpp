@@ -35,6 +35,9 @@ void take_report(FrameRecord& r, const GBuffer& g, const GBufferReadReport& repo
     r.layer = report.layer;
     r.taken = report.taken;
     r.alpha = g.has_alpha();
+    r.positions = report.positions;
+    r.repair = report.repair;
+    r.lossy = report.lossy;
 }
 
 } // namespace
@@ -57,6 +60,11 @@ Batch::Batch(std::vector<BatchFrame> frames, std::vector<BatchScene> scenes, Bat
                                   "scene " + std::to_string(frames_[k].scene) + " is out of range (the batch has " +
                                       std::to_string(scenes_.size()) + " scene(s))");
     for (const BatchScene& s : scenes_) validate(s.aovs, s.scene);
+    // Every output's options, before anything is shaded (a frame's own input is checked
+    // again, with its channels, before its kernel runs).
+    std::vector<std::vector<std::string>> layers;
+    for (const BatchScene& s : scenes_) layers.push_back(aov_layer_names(s.scene, s.aovs));
+    for (const BatchFrame& f : frames_) validate(options_.output, f.output, layers[f.scene], options_.keep_channels);
 }
 
 BatchResult Batch::run(Engine& engine, const BatchCallbacks& callbacks) const {
@@ -98,6 +106,8 @@ BatchResult Batch::run_with(Engine* given, const EngineOptions* engine_options, 
         } else {
             const GBuffer& g = *d->gbuffer;
             take_report(r, g, d->report);
+            if (cb.warning)
+                for (const GBufferLossyChannels& l : r.lossy) cb.warning(l.warning(r.frame.input));
             if (r.bad_pixels && cb.warning)
                 cb.warning(r.frame.input + ": " + std::to_string(r.bad_pixels) +
                            " bad pixel(s) shaded as background (first: " + describe_issue(d->report.issues.front()) +
@@ -107,10 +117,16 @@ BatchResult Batch::run_with(Engine* given, const EngineOptions* engine_options, 
                 Image image;
                 OutputOptions out = options_.output;
                 out.keep = std::move(d->kept);
+                out.view_layer = d->report.layer; // the result's passes go beside the G-buffer's
+                out.header = d->report.header;    // frame, camera, renderer metadata
+                validate(out, r.frame.output, aov_layer_names(scene.scene, scene.aovs), options_.keep_channels);
                 ShadeStats stats;
                 ShadeOptions shade = options_.shade;
                 shade.aovs = scene.aovs;
-                shade.frame_id = d->slot + 1; // a G-buffer of its own: no compare of its points with the last
+                // No id: the shadow planes compare this frame's points with the last
+                // frame's, so a still camera's frames keep the planes of lights that did
+                // not move (a moving camera's differ at once: the compare stops there).
+                shade.frame_id = 0;
                 {
                     const detail::Reader::KernelRunning running(reader);
                     stats = engine.shade(g, scene.scene, image, out.layers, shade);

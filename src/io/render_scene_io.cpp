@@ -231,22 +231,27 @@ std::vector<Mesh> parse_meshes(const Context& ctx, const json& meshes, std::size
 
         Mesh mesh;
         try {
+            std::string file; // an OBJ file: its path, a `#` run taking the frame
             if (is_obj) {
-                fs::path p(obj_path);
+                fs::path p(frame_obj_path(ctx, obj_path));
                 if (p.is_relative()) p = fs::path(ctx.base_dir) / p;
-                mesh = load_obj(p.string());
-            } else {
-                mesh = build_shape(kind->name, o);
-                if (!float_finite(mesh)) ctx.fail(o.sub(largest_parameter(o, *kind)), beyond_float(o, largest_parameter(o, *kind)));
+                file = p.string();
             }
-            apply_transform(mesh, transform.worldFromObject());
-            if (!float_finite(mesh)) {
-                // The mesh fits float; its transform takes it out.
-                const std::string key = transform_key(transform);
-                ctx.fail(o.sub("transform") + "." + key,
-                         "takes the mesh beyond float range (its vertices are float), got " +
-                             shortened(o.required("transform").contains(key) ? o.required("transform")[key] : json(key)));
-            }
+            // Built once for every scene that names the same file or shape (a shot).
+            mesh = cached_mesh(ctx, file + "\n" + j.dump(), [&] {
+                Mesh m = is_obj ? load_obj(file) : build_shape(kind->name, o);
+                if (!is_obj && !float_finite(m))
+                    ctx.fail(o.sub(largest_parameter(o, *kind)), beyond_float(o, largest_parameter(o, *kind)));
+                apply_transform(m, transform.worldFromObject());
+                if (!float_finite(m)) {
+                    // The mesh fits float; its transform takes it out.
+                    const std::string key = transform_key(transform);
+                    ctx.fail(o.sub("transform") + "." + key,
+                             "takes the mesh beyond float range (its vertices are float), got " +
+                                 shortened(o.required("transform").contains(key) ? o.required("transform")[key] : json(key)));
+                }
+                return m;
+            });
         } catch (const FileValidationError&) {
             throw;
         } catch (const ValidationError& e) {
