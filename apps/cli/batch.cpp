@@ -9,6 +9,7 @@
 #include <cstdlib>
 #include <filesystem>
 #include <optional>
+#include <map>
 #include <string>
 #include <vector>
 
@@ -142,6 +143,15 @@ int run_shade(const ShadeArgs& a) {
     const std::vector<Frame> all = plan_outputs(a.inputs, a.output, a.format, a.scene);
     std::vector<Frame> frames = select_shard(all, shard);
     ShotScenes shot = load_scenes(a, frames);
+    // Per-frame scene files (a `#` pattern) are inputs too: no output may replace one.
+    {
+        std::map<std::string, const Frame*> output_of;
+        for (const Frame& f : frames) output_of.emplace(file_identity(f.output), &f);
+        for (const std::string& file : shot.files)
+            if (auto it = output_of.find(file_identity(file)); it != output_of.end())
+                throw UsageError(it->second->input + ": its output " + it->second->output +
+                                 " would overwrite the scene file " + file);
+    }
     OutputPlan plan = plan_output_options(a, shade_options, shot);
 
     // Temporaries that an earlier run killed mid-write left next to these outputs.
@@ -153,6 +163,7 @@ int run_shade(const ShadeArgs& a) {
     // rename (a link or mount changed since planning cannot make an output replace one).
     std::vector<std::string> protect = a.inputs;
     protect.push_back(a.scene);
+    protect.insert(protect.end(), shot.files.begin(), shot.files.end());
     protect_from_overwrite(protect);
 
     install_interrupt_handler(a.common.json);

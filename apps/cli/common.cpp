@@ -139,18 +139,19 @@ char* append(char* p, const char* s) {
     return p;
 }
 
+/// `with` and the frame in flight, or `without` when there is none.
+char* append_frame(char* p, const char* with, const char* without) {
+    const long frame = g_frame_in_flight.load();
+    return frame >= 0 ? append_number(append(p, with), frame) : append(p, without);
+}
+
 /// A second SIGINT/SIGTERM/SIGHUP: ends the process at once (exit 130), with --json's
 /// summary line (what a signal handler can write: no allocation, no stdio).
 extern "C" void on_second_interrupt(int) {
     if (g_json.load()) {
         char buf[200];
         char* p = append(buf, "{\"error\": \"interrupted again: stopped at once\", \"exit_code\": 130");
-        const long frame = g_frame_in_flight.load();
-        if (frame >= 0) {
-            p = append(p, ", \"frame_in_flight\": ");
-            p = append_number(p, frame);
-        }
-        p = append(p, "}\n");
+        p = append(append_frame(p, ", \"frame_in_flight\": ", ""), "}\n");
         ssize_t ignored = ::write(1, buf, std::size_t(p - buf));
         (void)ignored;
     }
@@ -163,13 +164,7 @@ extern "C" void on_interrupt(int sig) {
     g_interrupted.store(true);
     char buf[160];
     char* p = append(buf, "clshade: interrupted; ");
-    const long frame = g_frame_in_flight.load();
-    if (frame >= 0) {
-        p = append(p, "finishing frame ");
-        p = append_number(p, frame);
-    } else {
-        p = append(p, "stopping");
-    }
+    p = append_frame(p, "finishing frame ", "stopping");
     p = append(p, " (Ctrl-C again to stop now)\n");
     ssize_t ignored = ::write(2, buf, std::size_t(p - buf));
     (void)ignored;
