@@ -10,6 +10,7 @@
 #include <clshade/io.hpp>
 #include <clshade/scene.hpp>
 #include <clshade/scene_io.hpp>
+#include <clshade/shapes.hpp>
 
 #include <chrono>
 #include <cmath>
@@ -591,4 +592,129 @@ TEST_CASE("hardening: the size limits apply to every part's header, before OpenI
     // The fuzz finding itself: refused on its header.
     const std::string wide = std::string(CLSHADE_TEST_DATA_DIR) + "/fuzz/regressions/fuzz_gbuffer/oom-wide-window-2097157x4.exr";
     CHECK_THAT(error_of([&] { read_gbuffer_exr(wide); }), Contains("image size 2097157 x 4"));
+}
+
+// --- Issue 28: inputs the parsers let through -----------------------------------
+
+namespace {
+
+/// The message of parsing `text` as a render scene (occluders and meshes built).
+std::string render_scene_error(const std::string& text, const std::string& base = ".") {
+    return error_of([&] { parse_render_scene(text, "s.json", base); });
+}
+
+} // namespace
+
+TEST_CASE("issue 28.10: an occluder beyond float range is rejected with the scene, by its key", "[hardening][issue28]") {
+    const std::string start = std::string(kSceneStart) + R"("lights": [{"type": "point", "position": [0, 2, 2], "color": [1, 1, 1]}], )";
+    CHECK_THAT(render_scene_error(start + R"("occluders": [{"shape": "sphere", "radius": 1e300}]})"),
+               StartsWith("s.json: occluders[0].radius: ") && Contains("1e+300"));
+    CHECK_THAT(render_scene_error(start + R"("occluders": [{"shape": "cube", "size": 1e39}]})"),
+               StartsWith("s.json: occluders[0].size: "));
+    CHECK_THAT(render_scene_error(start + R"("occluders": [{"shape": "sphere", "transform": {"translate": [1e39, 0, 0]}}]})"),
+               StartsWith("s.json: occluders[0].transform.translate: "));
+    CHECK_THAT(render_scene_error(start + R"("occluders": [{"shape": "sphere", "transform": {"scale": 1e38, "translate": [3e38, 0, 0]}}]})"),
+               StartsWith("s.json: occluders[0].transform"));
+    CHECK_THAT(render_scene_error(start + R"("meshes": [{"shape": "torus", "major_radius": 1e300}]})"),
+               StartsWith("s.json: meshes[0].major_radius: "));
+    // In range: fine.
+    CHECK(render_scene_error(start + R"("occluders": [{"shape": "sphere", "radius": 1e30}]})") == "(no error)");
+}
+
+TEST_CASE("issue 28.20: an empty light name is rejected (1 to 64 characters)", "[hardening][issue28]") {
+    const std::string text = std::string(kSceneStart) +
+                             R"("lights": [{"type": "point", "name": "", "position": [0, 2, 2], "color": [1, 1, 1]}]})";
+    CHECK_THAT(error_of([&] { parse_scene(text, "s.json"); }), StartsWith("s.json: lights[0].name: ") && Contains("1 to 64"));
+}
+
+TEST_CASE("issue 28.11: OBJ values tinyobjloader would misread are errors naming file and line", "[hardening][issue28]") {
+    test::TempDir dir;
+    auto obj_error = [&](const std::string& body) {
+        const std::string path = dir.file("m.obj");
+        test::write_file(path, body);
+        return error_of([&] { load_obj(path); });
+    };
+    const std::string tri = "v 0 0 0\nv 1 0 0\nv 0 1 0\n";
+    CHECK(obj_error(tri + "f 1 2 3\n") == "(no error)");
+    CHECK_THAT(obj_error(tri + "f 1 2 4294967299\n"), Contains("m.obj:4: ") && Contains("4294967299"));
+    CHECK_THAT(obj_error(tri + "f 1 2 -4294967299\n"), Contains("m.obj:4: "));
+    CHECK_THAT(obj_error("v nan -1 1.5\n" + tri + "f 2 3 4\n"), Contains("m.obj:1: ") && Contains("nan"));
+    CHECK_THAT(obj_error("v 0 inf 1.5\n" + tri + "f 2 3 4\n"), Contains("m.obj:1: ") && Contains("inf"));
+    CHECK_THAT(obj_error("v 0x10 0 0\n" + tri + "f 2 3 4\n"), Contains("m.obj:1: ") && Contains("0x10"));
+    CHECK_THAT(obj_error("v 1 2\n" + tri + "f 2 3 4\n"), Contains("m.obj:1: ") && Contains("coordinates, got 2"));
+    CHECK_THAT(obj_error("v 1e39 0 0\n" + tri + "f 2 3 4\n"), Contains("m.obj:1: ") && Contains("1e39"));
+    CHECK_THAT(obj_error(tri + "vn 0 0 abc\nf 1//1 2//1 3//1\n"), Contains("m.obj:4: "));
+    CHECK_THAT(obj_error(tri + "f 1 2 x\n"), Contains("m.obj:4: "));
+    CHECK_THAT(obj_error(tri + "f 1 2 9\n"), Contains("m.obj:4: ") && Contains("9"));
+    CHECK_THAT(obj_error(tri + "f 1 2 0\n"), Contains("m.obj:4: "));
+    // A fourth (w) coordinate, comments, CRLF and line continuations are fine.
+    CHECK(obj_error("# c\r\nv 0 0 0 1\r\nv 1 0 0\r\nv 0 1 0\r\nf 1 2 3\r\n") == "(no error)");
+    CHECK(obj_error(tri + "vt 0.5 0.5\nvn 0 0 1\nf 1/1/1 2/1/1 3/1/1\n") == "(no error)");
+    CHECK(obj_error(tri + "f -3 -2 -1\n") == "(no error)");
+}
+
+TEST_CASE("issue 28.22: a missing OBJ is 'no such file'", "[hardening][issue28]") {
+    CHECK_THAT(error_of([] { load_obj("/nonexistent-dir/m.obj"); }), Contains("no such file"));
+}
+
+TEST_CASE("issue 28.11: an OBJ's mtllib is never opened (a FIFO or /dev/zero would block or never end)", "[hardening][issue28]") {
+    test::TempDir dir;
+    const std::string fifo = dir.file("secret.mtl");
+    REQUIRE(::mkfifo(fifo.c_str(), 0600) == 0);
+    const std::string path = dir.file("m.obj");
+    test::write_file(path, "mtllib secret.mtl\nmtllib /dev/zero\nv 0 0 0\nv 1 0 0\nv 0 1 0\nusemtl x\nf 1 2 3\n");
+    CHECK(bounded_error_on_fifo(fifo, [&] { load_obj(path); }) == "(no error)");
+}
+
+TEST_CASE("issue 28.21: a 2^32 x 2^32 window's pixel count is printed right", "[hardening][issue28]") {
+    test::TempDir dir;
+    const std::string path = write_lying_header(dir, 4, 4);
+    std::string bytes = test::read_file(path);
+    for (const char* attr : {"dataWindow", "displayWindow"}) {
+        const std::string key = std::string(attr) + '\0' + "box2i" + '\0';
+        const std::size_t at = bytes.find(key);
+        REQUIRE(at != std::string::npos);
+        const std::int32_t v[4] = {INT32_MIN, INT32_MIN, INT32_MAX, INT32_MAX};
+        std::memcpy(&bytes[at + key.size() + 4], v, sizeof v);
+    }
+    test::write_file(path, bytes);
+    const std::string e = error_of([&] { read_gbuffer_exr(path); });
+    CHECK_THAT(e, Contains("4294967296 x 4294967296 (18446744073709551616 pixels)"));
+}
+
+TEST_CASE("issue 28.22: messages say what is there: null, a symlink loop", "[hardening][issue28]") {
+    CHECK_THAT(error_of([] { parse_scene(std::string(kSceneStart) + R"("lights": null})", "s.json"); }),
+               Contains("lights: must be an array [...], got null") && !Contains("null null"));
+    test::TempDir dir;
+    fs::create_symlink(dir.file("loop2.exr"), dir.file("loop1.exr"));
+    fs::create_symlink(dir.file("loop1.exr"), dir.file("loop2.exr"));
+    CHECK_THAT(error_of([&] { read_gbuffer_exr(dir.file("loop1.exr")); }), Contains("symbolic links"));
+    CHECK_THAT(error_of([&] { load_obj(dir.file("loop1.exr")); }), Contains("symbolic links"));
+}
+
+// --- Issue 28: decided cases --------------------------------------------------------
+
+TEST_CASE("issue 28 decided: integer P/N channels are rejected, not read as [0, 1]", "[hardening][issue28]") {
+    test::TempDir dir;
+    const std::string path = dir.file("uint.exr");
+    OIIO::ImageSpec spec(4, 3, 6, TypeDesc::UINT32);
+    spec.channelnames = {"P.X", "P.Y", "P.Z", "N.X", "N.Y", "N.Z"};
+    auto out = OIIO::ImageOutput::create(path);
+    REQUIRE(out);
+    REQUIRE(out->open(path, spec));
+    std::vector<std::uint32_t> data(4 * 3 * 6, 1000);
+    REQUIRE(out->write_image(TypeDesc::UINT32, data.data()));
+    REQUIRE(out->close());
+    CHECK_THAT(error_of([&] { read_gbuffer_exr(path); }), Contains("P.X: is uint") && Contains("half or float"));
+}
+
+TEST_CASE("issue 28 decided: angle without axis rotates about y, the default axis", "[hardening][issue28]") {
+    const std::string start = std::string(kSceneStart) + R"("lights": [], )";
+    const RenderScene a = parse_render_scene(start + R"("meshes": [{"shape": "cube", "transform": {"angle": 90}}]})", "s.json");
+    const RenderScene b =
+        parse_render_scene(start + R"("meshes": [{"shape": "cube", "transform": {"axis": [0, 1, 0], "angle": 90}}]})", "s.json");
+    const RenderScene c = parse_render_scene(start + R"("meshes": [{"shape": "cube"}]})", "s.json");
+    REQUIRE(a.meshes.size() == 1);
+    CHECK(a.meshes[0].positions == b.meshes[0].positions);
+    CHECK(a.meshes[0].positions != c.meshes[0].positions);
 }

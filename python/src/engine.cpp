@@ -7,6 +7,8 @@
 
 #include "bindings.hpp"
 
+#include <cmath>
+
 #include <pybind11/stl.h>
 
 #include <clshade/error.hpp>
@@ -37,6 +39,9 @@ ShadeOptions shade_options(const py::kwargs& kw, const EncodedGBuffer* encoded) 
             o.cull = v.cast<bool>();
         } else if (key == "cull_threshold") {
             o.cull_threshold = v.cast<double>();
+            if (!(o.cull_threshold >= 0 && std::isfinite(o.cull_threshold)))
+                throw ValidationError("cull_threshold", "must be finite and >= 0 (0: off), got " +
+                                                            py::str(v).cast<std::string>());
         } else if (key == "mask_invalid") {
             o.mask_invalid = v.cast<bool>();
         } else if (key == "cull_stats") {
@@ -71,7 +76,12 @@ std::vector<std::string> list_items(const py::handle& v, const std::string& fiel
     for (py::handle item : py::iter(v)) {
         const std::string at = field + "[" + std::to_string(items.size()) + "]";
         if (ints && py::isinstance<py::int_>(item) && !py::isinstance<py::bool_>(item)) {
-            const long long i = item.cast<long long>();
+            int overflow = 0; // 2**70: a ValidationError, not pybind11's cast RuntimeError
+            const long long i = PyLong_AsLongLongAndOverflow(item.ptr(), &overflow);
+            if (overflow != 0 || (i == -1 && PyErr_Occurred())) {
+                PyErr_Clear();
+                throw ValidationError(at, "light index " + py::str(item).cast<std::string>() + " is out of range");
+            }
             if (i < 0) throw ValidationError(at, "light index " + std::to_string(i) + " is out of range");
             items.push_back(std::to_string(i));
         } else if (py::isinstance<py::str>(item)) {

@@ -7,6 +7,9 @@
 
 #include "bindings.hpp"
 
+#include <cmath>
+#include <sstream>
+
 #include <pybind11/stl.h>
 
 #include <OpenImageIO/imageio.h>
@@ -46,12 +49,20 @@ const Image& image_for(const py::handle& rgb, const char* name, Image& held) {
 
 /// OutputOptions from write_image's keywords (the CLI's --half, --compression,
 /// --exposure, --aov layers, --keep-channels, --layer-name).
+std::string format_number(double x) {
+    std::ostringstream o;
+    o << x;
+    return o.str();
+}
+
 OutputOptions output_options(bool half, const py::object& compression, double exposure, const py::object& layers,
                              const py::object& keep, const std::string& layer_name, const py::object& layer_model,
                              const py::object& view_layer, const py::object& header, bool lossy_data) {
     OutputOptions o;
     o.half = half;
     if (!compression.is_none()) o.compression = parse_compression(compression.cast<std::string>());
+    if (!std::isfinite(exposure) || std::fabs(exposure) > 64) // as the CLI's --exposure
+        throw ValidationError("exposure", "must be a number of stops in [-64, 64], got " + format_number(exposure));
     o.exposure = exposure;
     o.layer_name = layer_name;
     if (!layer_model.is_none()) o.layer_model = parse_layer_model(layer_model.cast<std::string>());
@@ -190,6 +201,9 @@ For checking what write_image (or `clshade shade --aov`) wrote.)doc");
             GBufferReadOptions o;
             o.material_count = material_count;
             o.lenient = lenient;
+            // As --max-side and --max-pixels: at least 1 (0 would turn the limit off).
+            if (max_side < 1) throw ValidationError("max_side", "must be at least 1, got " + std::to_string(max_side));
+            if (max_pixels < 1) throw ValidationError("max_pixels", "must be at least 1, got 0");
             o.positions = parse_positions(positions);
             o.max_side = max_side;
             o.max_pixels = max_pixels;

@@ -8,6 +8,7 @@
 
 #include <clshade/area_samples.hpp>
 #include <clshade/direction.hpp>
+#include <clshade/error.hpp>
 
 #include "engine/features.hpp"
 
@@ -39,10 +40,30 @@ void split(double x, float& hi, float& lo) {
     lo = float(x - double(h));
 }
 
+/// An exponent (shininess, spot exponent) as the kernel's float: a positive one below
+/// FLT_MIN becomes FLT_MIN, not 0 (x^0 = 1 would light x <= 0) nor a denormal (which a
+/// flush-to-zero device reads as 0). For every float x > 0, x^s rounds to 1 either way.
+float exponent_to_float(double s) {
+    if (s > 0 && s < double(std::numeric_limits<float>::min())) return std::numeric_limits<float>::min();
+    return float(s);
+}
+
 float to_float_sat(double x) {
     const double big = std::numeric_limits<float>::max();
     if (!(x < big)) return std::numeric_limits<float>::max();
     return float(std::max(x, 0.0));
+}
+
+void split_colour(double x, float& hi, float& s) {
+    s = 1.0f;
+    if (!(x > double(std::numeric_limits<float>::max()))) {
+        hi = to_float_sat(x);
+        return;
+    }
+    int k = 0;
+    while (x > double(std::numeric_limits<float>::max()) && k < 127) x *= 0.25, ++k;
+    hi = to_float_sat(x);
+    s = std::ldexp(1.0f, k);
 }
 
 double threshold_radius(const Light& l, double threshold) {
@@ -66,9 +87,9 @@ cls_pos_light pack_positional(const Light& l, const glm::dvec3& S, const glm::dv
     split(S.x - origin.x, r.sx, r.slx);
     split(S.y - origin.y, r.sy, r.sly);
     split(S.z - origin.z, r.sz, r.slz);
-    r.r = to_float_sat(color.x);
-    r.g = to_float_sat(color.y);
-    r.b = to_float_sat(color.z);
+    split_colour(color.x, r.r, r.kd_r); // scales in kd_*: used only with COLOR_SCALE
+    split_colour(color.y, r.g, r.kd_g);
+    split_colour(color.z, r.b, r.kd_b);
     r.kc = float(l.attenuation.kc);
     r.kl = float(l.attenuation.kl);
     r.kq = float(l.attenuation.kq);
@@ -105,7 +126,9 @@ void pack_light(const Light& l, const glm::dvec3& origin, const ShadeOptions& o,
         cls_dir_light d{};
         const glm::dvec3 L = -unit_direction(l.direction);
         d.lx = float(L.x); d.ly = float(L.y); d.lz = float(L.z);
-        d.r = to_float_sat(l.color.x); d.g = to_float_sat(l.color.y); d.b = to_float_sat(l.color.z);
+        split_colour(l.color.x, d.r, d.kd_r); // scales in kd_*: used only with COLOR_SCALE
+        split_colour(l.color.y, d.g, d.kd_g);
+        split_colour(l.color.z, d.b, d.kd_b);
         d.vis_plane = CLS_NO_SHADOW;
         pk.dirs.push_back(d);
         break;
@@ -120,7 +143,7 @@ void pack_light(const Light& l, const glm::dvec3& origin, const ShadeOptions& o,
         r.cos_outer = float(co);
         const float span = float(ci) - float(co);
         r.inv_cos_span = (!cone.hard && span > 0) ? float(1.0 / (ci - co)) : 0.0f;
-        r.exponent = float(l.exponent);
+        r.exponent = exponent_to_float(l.exponent);
         pk.spots.push_back(r);
         break;
     }
@@ -147,7 +170,7 @@ cls_material pack_material(const Material& m, const glm::dvec3& Ia, bool per_pix
     r.ka_kd = follow ? 1.0f : 0.0f;
     r.kd_r = float(m.kd.x); r.kd_g = float(m.kd.y); r.kd_b = float(m.kd.z);
     r.ks_r = float(m.ks.x); r.ks_g = float(m.ks.y); r.ks_b = float(m.ks.z);
-    r.shininess = float(m.shininess);
+    r.shininess = exponent_to_float(m.shininess);
     return r;
 }
 
@@ -155,6 +178,10 @@ cls_material pack_material(const Material& m, const glm::dvec3& Ia, bool per_pix
 
 SceneRecords pack_records(const Scene& scene, const ShadeOptions& o, bool uniform_material,
                           std::uint32_t uniform_index, const glm::dvec3& origin, bool per_pixel_kd) {
+    // Decided (issue 28): NaN, negative and Inf are errors (Inf culled every light).
+    if (!(o.cull_threshold >= 0 && std::isfinite(o.cull_threshold)))
+        throw ValidationError("options.cull_threshold", "must be finite and >= 0 (0: off), got " +
+                                                            std::to_string(o.cull_threshold));
     SceneRecords pk;
     for (std::size_t i = 0; i < scene.lights.size(); ++i) {
         const Light& l = scene.lights[i];
@@ -195,6 +222,19 @@ SceneRecords pack_records(const Scene& scene, const ShadeOptions& o, bool unifor
         }
     }
 
+    // A colour beyond float range (COLOR_SCALE): the records keep their scales in kd_*,
+    // and the kernel folds no material in. Otherwise kd_* are 0 or the folded products.
+    auto scaled = [](const auto& r) { return r.kd_r != 1.0f || r.kd_g != 1.0f || r.kd_b != 1.0f; };
+    for (const auto& r : pk.dirs) pk.color_scale = pk.color_scale || scaled(r);
+    for (const auto* v : {&pk.points, &pk.spots, &pk.areas})
+        for (const auto& r : *v) pk.color_scale = pk.color_scale || scaled(r);
+    auto clear_scales = [](auto& r) { r.kd_r = r.kd_g = r.kd_b = 0.0f; };
+    if (!pk.color_scale) {
+        for (auto& r : pk.dirs) clear_scales(r);
+        for (auto* v : {&pk.points, &pk.spots, &pk.areas})
+            for (auto& r : *v) clear_scales(r);
+    }
+
     const glm::dvec3 Ia = scene.total_ambient();
     if (uniform_material) {
         pk.materials.push_back(pack_material(scene.materials.at(uniform_index), Ia, per_pixel_kd));
@@ -207,10 +247,12 @@ SceneRecords pack_records(const Scene& scene, const ShadeOptions& o, bool unifor
             r.ks_r = float(double(m.ks_r) * double(r.r)); r.ks_g = float(double(m.ks_g) * double(r.g));
             r.ks_b = float(double(m.ks_b) * double(r.b));
         };
-        for (auto& r : pk.dirs) fold(r);
-        for (auto& r : pk.points) fold(r);
-        for (auto& r : pk.spots) fold(r);
-        for (auto& r : pk.areas) fold(r);
+        if (!pk.color_scale) {
+            for (auto& r : pk.dirs) fold(r);
+            for (auto& r : pk.points) fold(r);
+            for (auto& r : pk.spots) fold(r);
+            for (auto& r : pk.areas) fold(r);
+        }
     } else
         for (const Material& m : scene.materials) pk.materials.push_back(pack_material(m, Ia, per_pixel_kd));
 
@@ -225,10 +267,24 @@ SceneRecords pack_records(const Scene& scene, const ShadeOptions& o, bool unifor
     f.fog_g = to_float_sat(scene.fog.color.y);
     f.fog_b = to_float_sat(scene.fog.color.z);
     if (scene.fog.mode == FogMode::Linear) {
-        f.fog_a = float(scene.fog.end);
-        const double span = scene.fog.end - scene.fog.start;
+        const double start = scene.fog.start, end = scene.fog.end;
+        const double span = end - start;
+        f.fog_a = float(end);
         f.fog_b2 = span > 0 ? float(1.0 / span) : 0.0f;
         if (!(f.fog_b2 < std::numeric_limits<float>::infinity())) f.fog_b2 = 0.0f;
+        const double inv_span = span > 0 ? 1.0 / span : 0.0;
+        if (span > 0 && inv_span < double(std::numeric_limits<float>::max()) &&
+            (std::fabs(end) > 1e38 || inv_span < double(std::numeric_limits<float>::min()))) {
+            // end or 1/(end - start) has no float form (fog from -1e300 to 1e300): the
+            // affine form f = A - B z, A = end/(end - start), B = 1/(end - start), with
+            // -B in fog_b2 (its sign marks the form; B may round to -0). Halved first:
+            // end - start may overflow double.
+            const double half_span = 0.5 * end - 0.5 * start;
+            const double A = std::clamp(0.5 * end / half_span, -double(std::numeric_limits<float>::max()),
+                                        double(std::numeric_limits<float>::max()));
+            f.fog_a = float(A);
+            f.fog_b2 = -float(0.5 / half_span);
+        }
     } else {
         f.fog_a = float(scene.fog.density);
     }

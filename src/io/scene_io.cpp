@@ -66,6 +66,9 @@ const char* kind_of(const json& j) {
     }
 }
 
+/// "null", or the kind and the value: `got null`, `got a string "x"` (not "null null").
+std::string got(const json& j) { return j.is_null() ? std::string("null") : std::string(kind_of(j)) + " " + show(j); }
+
 std::size_t edit_distance(const std::string& a, const std::string& b) {
     std::vector<std::size_t> row(b.size() + 1);
     for (std::size_t j = 0; j <= b.size(); ++j) row[j] = j;
@@ -116,7 +119,7 @@ Object::Object(const Context& ctx, const json& j, std::string path,
                std::vector<std::string> allowed)
     : ctx_(ctx), j_(j), path_(std::move(path)), allowed_(std::move(allowed)) {
     if (!j_.is_object())
-        ctx_.fail(path_, std::string("must be an object {...}, got ") + kind_of(j_) + " " + show(j_));
+        ctx_.fail(path_, std::string("must be an object {...}, got ") + got(j_));
     for (const auto& item : j_.items()) {
         const std::string& key = item.key();
         if (std::find(allowed_.begin(), allowed_.end(), key) != allowed_.end()) continue;
@@ -148,7 +151,7 @@ const json& Object::required(const std::string& key) const {
 
 double Object::number_of(const json& v, const std::string& path) const {
     if (!v.is_number())
-        ctx_.fail(path, std::string("must be a number, got ") + kind_of(v) + " " + show(v));
+        ctx_.fail(path, std::string("must be a number, got ") + got(v));
     return v.get<double>();
 }
 
@@ -184,7 +187,7 @@ bool Object::boolean(const std::string& key, bool fallback) const {
     const json* v = find(key);
     if (!v) return fallback;
     if (!v->is_boolean())
-        ctx_.fail(sub(key), std::string("must be true or false, got ") + kind_of(*v) + " " + show(*v));
+        ctx_.fail(sub(key), std::string("must be true or false, got ") + got(*v));
     return v->get<bool>();
 }
 
@@ -205,7 +208,7 @@ dvec3 Object::vec3(const std::string& key, const dvec3& fallback) const {
 std::string Object::string(const std::string& key) const {
     const json& v = required(key);
     if (!v.is_string())
-        ctx_.fail(sub(key), std::string("must be a string, got ") + kind_of(v) + " " + show(v));
+        ctx_.fail(sub(key), std::string("must be a string, got ") + got(v));
     return v.get<std::string>();
 }
 
@@ -235,7 +238,7 @@ std::string Object::choice(const std::string& key, const std::vector<std::string
 const json& Object::array(const std::string& key) const {
     const json& v = required(key);
     if (!v.is_array())
-        ctx_.fail(sub(key), std::string("must be an array [...], got ") + kind_of(v) + " " + show(v));
+        ctx_.fail(sub(key), std::string("must be an array [...], got ") + got(v));
     return v;
 }
 
@@ -470,10 +473,21 @@ void parse_point_like(const Object& o, Light& l) {
     l.range = o.optional_number("range");
 }
 
+/// A light's "name": absent is its index; given, 1 to 64 characters (clshade::validate
+/// checks the characters; an empty string would silently mean the index).
+std::string light_name_of(const Context& ctx, const Object& o) {
+    if (!o.has("name")) return {};
+    std::string name = o.string("name");
+    if (name.empty())
+        ctx.fail(o.sub("name"), "must be 1 to 64 letters, digits, '_' or '-' (leave the key out to name the "
+                                "light by its index), got \"\"");
+    return name;
+}
+
 Light parse_light(const Context& ctx, const json& j, const std::string& path) {
     // The type decides which keys are allowed: read it before checking the keys.
     if (!j.is_object())
-        ctx.fail(path, std::string("must be an object {\"type\": ...}, got ") + kind_of(j) + " " + show(j));
+        ctx.fail(path, std::string("must be an object {\"type\": ...}, got ") + got(j));
     const std::vector<std::string> types{"ambient", "directional", "point", "spot", "area"};
     auto it = j.find("type");
     if (it == j.end())
@@ -487,12 +501,12 @@ Light parse_light(const Context& ctx, const json& j, const std::string& path) {
         Object o(ctx, j, path, {"type", "color", "direction", "shadows", "name"});
         l = Light::directional(o.vec3("direction"), o.vec3("color"));
         l.shadows = o.boolean("shadows", true);
-        if (o.has("name")) l.name = o.string("name");
+        l.name = light_name_of(ctx, o);
     } else if (type == "point") {
         Object o(ctx, j, path, {"type", "color", "position", "attenuation", "radius", "range", "shadows", "name"});
         l = Light::point(o.vec3("position"), o.vec3("color"));
         parse_point_like(o, l);
-        if (o.has("name")) l.name = o.string("name");
+        l.name = light_name_of(ctx, o);
     } else if (type == "spot") {
         Object o(ctx, j, path, {"type", "color", "position", "direction", "outer_angle",
                                 "inner_angle", "exponent", "attenuation", "radius", "range", "shadows", "name"});
@@ -500,14 +514,14 @@ Light parse_light(const Context& ctx, const json& j, const std::string& path) {
         l = Light::spot(o.vec3("position"), o.vec3("direction"), o.vec3("color"), outer,
                         o.number("inner_angle", outer), o.number("exponent", 0.0));
         parse_point_like(o, l);
-        if (o.has("name")) l.name = o.string("name");
+        l.name = light_name_of(ctx, o);
     } else {
         Object o(ctx, j, path, {"type", "color", "center", "u", "v", "samples", "attenuation",
                                 "radius", "range", "shadows", "name"});
         l = Light::area(o.vec3("center"), o.vec3("u"), o.vec3("v"), o.vec3("color"),
                         static_cast<int>(o.integer("samples", 4)));
         parse_point_like(o, l);
-        if (o.has("name")) l.name = o.string("name");
+        l.name = light_name_of(ctx, o);
     }
     return l;
 }
