@@ -78,26 +78,22 @@ struct OutputPlan {
     std::vector<BatchScene> scenes;
 };
 
-/// The output and AOV flags, checked against the outputs and every scene of the shot
-/// before anything is shaded.
-OutputPlan plan_output_options(const ShadeArgs& a, const ShadeOptions& base, ShotScenes& shot,
-                               const std::vector<Frame>& frames) {
+/// The output and AOV flags, checked against every scene of the shot (the outputs:
+/// Batch's constructor, with validate(OutputOptions, ...)) before anything is shaded.
+OutputPlan plan_output_options(const ShadeArgs& a, const ShadeOptions& base, ShotScenes& shot) {
     OutputPlan p;
     p.shade = base; // --alpha and the common options
     try {
-        p.output.compression = parse_compression(a.compression);
+        if (!a.compression.empty()) p.output.compression = parse_compression(a.compression);
     } catch (const ValidationError& e) {
         throw UsageError("--compression: " + std::string(e.what()).substr(std::string("compression: ").size()));
     }
     p.output.half = a.half;
     p.output.exposure = a.exposure;
-    if (!std::isfinite(a.exposure) || std::fabs(a.exposure) > 64)
-        throw UsageError("--exposure: must be a number of stops in [-64, 64], got " + std::to_string(a.exposure));
     p.output.layer_name = a.layer_name;
-    if (a.layer_name.empty() || a.layer_name.find_first_of(". \t") != std::string::npos)
-        throw UsageError("--layer-name: must be a non-empty name without dots or spaces, got \"" + a.layer_name + "\"");
+    if (!a.layer_model.empty()) p.output.layer_model = parse_layer_model(a.layer_model);
+    p.output.lossy_data = a.lossy_data;
     const std::vector<std::string> items = split_list(a.aov), names = split_list(a.aov_lights);
-    bool any = false;
     for (std::size_t s = 0; s < shot.scenes.size(); ++s) {
         // Messages name the scene file (the first frame's that has this scene).
         const std::size_t k = std::size_t(std::find(shot.of_frame.begin(), shot.of_frame.end(), s) - shot.of_frame.begin());
@@ -106,17 +102,7 @@ OutputPlan plan_output_options(const ShadeArgs& a, const ShadeOptions& base, Sho
         // Half outputs: the kernel stores the layers as half already (the same file, half
         // the bytes written by the kernel; AovRequest::half).
         aov.half = a.half;
-        any = any || aov.any();
         p.scenes.push_back({std::move(shot.scenes[s]), aov});
-    }
-    const bool exr_only = a.keep_channels || any || a.half;
-    for (const Frame& f : frames) {
-        std::string ext = std::filesystem::path(f.output).extension().string();
-        for (char& c : ext) c = char(std::tolower(static_cast<unsigned char>(c)));
-        if (exr_only && ext != ".exr")
-            throw UsageError(f.output + ": " +
-                             std::string(a.keep_channels ? "--keep-channels" : any ? "--aov" : "--half") +
-                             " needs an .exr output");
     }
     return p;
 }
@@ -149,8 +135,7 @@ int run_shade(const ShadeArgs& a) {
     const std::vector<Frame> all = plan_outputs(a.inputs, a.output, a.format);
     std::vector<Frame> frames = select_shard(all, shard);
     ShotScenes shot = load_scenes(a, frames);
-    OutputPlan plan = plan_output_options(a, shade_options, shot, frames);
-    make_output_directories(frames, a.output);
+    OutputPlan plan = plan_output_options(a, shade_options, shot);
 
     // Temporaries that an earlier run killed mid-write left next to these outputs.
     std::vector<std::string> outputs;
@@ -171,7 +156,8 @@ int run_shade(const ShadeArgs& a) {
     options.read_during_kernel = a.read_during_kernel;
     options.fail_fast = a.fail_fast;
     options.started = t_start;
-    const Batch batch(frames, std::move(plan.scenes), options);
+    const Batch batch(frames, std::move(plan.scenes), options); // checks every output's options
+    make_output_directories(frames, a.output);
 
     std::optional<Progress> progress;
     BatchCallbacks callbacks;
