@@ -57,6 +57,9 @@ endif()
 if(TARGET bench_outputs AND TARGET clshade_cli)
   target_compile_definitions(bench_outputs PRIVATE CLSHADE_CLI_PATH="$<TARGET_FILE:clshade_cli>")
   add_dependencies(bench_outputs clshade_cli)
+  # bench_shots runs it for a shot's single frames.
+  target_compile_definitions(bench_shots PRIVATE CLSHADE_CLI_PATH="$<TARGET_FILE:clshade_cli>")
+  add_dependencies(bench_shots clshade_cli)
 endif()
 # bench_outputs' store probe runs its own OpenCL kernel on the engine's device.
 if(TARGET bench_outputs)

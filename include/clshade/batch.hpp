@@ -58,6 +58,7 @@ struct FrameRecord {
     std::vector<GBufferChannelUse> taken; ///< the channels read, and what for
     bool alpha = false;
     double read_ms = 0, kernel_ms = 0, shade_ms = 0, write_ms = 0;
+    ShadeStats stats; ///< Engine::shade's (shadow planes built and reused among them)
     double done_ms = 0; ///< since BatchOptions::started, when the frame was done
 };
 

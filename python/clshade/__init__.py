@@ -31,6 +31,7 @@ from ._clshade import (
     read_layers,
     write_gbuffer,
     write_image,
+    shade_batch,
 )
 
 for _cls in (EncodedGBuffer, Engine, GBuffer, InputChannels, Scene, ShadeStats):
@@ -39,6 +40,6 @@ for _cls in (EncodedGBuffer, Engine, GBuffer, InputChannels, Scene, ShadeStats):
 __all__ = [
     "BuildError", "COMPRESSIONS", "DeviceError", "EncodedGBuffer", "Engine", "Error", "GBuffer", "InputChannels",
     "IoError", "PRECISIONS", "Scene", "ShadeStats", "ValidationError", "__version__", "read_gbuffer", "read_image",
-    "read_input_channels", "read_layers", "reference_shade", "reference_shade_point", "to_srgb8", "write_gbuffer",
+    "read_input_channels", "read_layers", "reference_shade", "reference_shade_point", "shade_batch", "to_srgb8", "write_gbuffer",
     "write_image",
 ]

@@ -282,3 +282,10 @@ def reference_shade(gbuffer: GBuffer, scene: _SceneLike, dtype: str = ...) -> _F
 def reference_shade_point(
     scene: _SceneLike, P: Sequence[float], N: Sequence[float], material: int = ...
 ) -> Tuple[float, float, float]: ...
+
+def shade_batch(
+    inputs: Sequence[str],
+    outputs: Sequence[str],
+    scene: Union[Scene, Mapping[str, Any], Sequence[Union[Scene, Mapping[str, Any]]]],
+    **options: Any,
+) -> List[Dict[str, Any]]: ...

@@ -20,6 +20,7 @@ void bind_gbuffer(py::module_& m);   // gbuffer.cpp: GBuffer from numpy, Encoded
 void bind_engine(py::module_& m);    // engine.cpp: Engine, shade options, statistics
 void bind_io(py::module_& m);        // io.cpp: EXR G-buffers, image files
 void bind_reference(py::module_& m); // reference.cpp: the scalar reference
+void bind_batch(py::module_& m);     // batch.cpp: shade_batch, clshade::Batch
 
 /// An H x W x 3 float32 array that views `image`'s pixels in place (the array owns the
 /// image; nothing is copied). An image with alpha gives an H x W x 4 copy (RGB
@@ -35,6 +36,12 @@ Image array_to_image(const py::handle& array, const char* name);
 
 /// A Scene from what Python passed: a clshade.Scene, or a dict (scene file keys).
 Scene scene_from_object(const py::handle& obj);
+
+/// The ShadeOptions named by shade()'s keywords (a TypeError for others but out,
+/// return_stats, aov, aov_lights, aov_half), and the split outputs aov=, aov_lights=
+/// and aov_half= ask for of `scene` (engine.cpp).
+ShadeOptions shade_options_from(const py::kwargs& kw);
+AovRequest aov_request_from(const py::kwargs& kw, const Scene& scene);
 
 /// The precision mode named by a string ("precise", ..., ValidationError otherwise).
 Precision precision_from(const py::handle& obj);

@@ -206,6 +206,10 @@ bit-identical, the arrays within 2^-11 relative of the float layers.)doc";
 
 } // namespace
 
+ShadeOptions shade_options_from(const py::kwargs& kw) { return shade_options(kw, nullptr); }
+
+AovRequest aov_request_from(const py::kwargs& kw, const Scene& scene) { return aov_request(kw, scene); }
+
 Precision precision_from(const py::handle& obj) {
     if (!py::isinstance<py::str>(obj))
         throw py::type_error("precision: expected a string (precise, native, half or oct16)");

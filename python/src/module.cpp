@@ -13,4 +13,5 @@ PYBIND11_MODULE(_clshade, m) {
     bind_engine(m);
     bind_io(m);
     bind_reference(m);
+    bind_batch(m);
 }

@@ -128,6 +128,7 @@ BatchResult Batch::run_with(Engine* given, const EngineOptions* engine_options, 
                 }
                 r.shade_ms = ms_since(t0);
                 r.kernel_ms = stats.kernel_ms;
+                r.stats = stats;
                 d->gbuffer.reset(); // free it before writing
                 const auto t1 = Clock::now();
                 write_image(r.frame.output, image, out);
