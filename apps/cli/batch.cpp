@@ -54,6 +54,13 @@ nlohmann::ordered_json record_json(const FrameRecord& r) {
         auto& ch = j["channels"] = nlohmann::ordered_json::object();
         for (const GBufferChannelUse& u : r.taken)
             ch[u.role] = {{"channel", u.channel}, {"part", u.part}, {"type", u.type}};
+        if (r.alpha)
+            j["positions"] = {{"mode", to_string(r.positions)}, {"estimated", r.repair.estimated},
+                              {"left_out", r.repair.left_out}};
+        auto& lossy = j["lossy"] = nlohmann::ordered_json::array();
+        for (const GBufferLossyChannels& l : r.lossy)
+            lossy.push_back({{"codec", l.codec}, {"part", l.part}, {"channels", l.channels},
+                             {"warning", l.warning(r.frame.input)}});
     }
     if (!r.issues.empty()) {
         auto& list = j["bad_pixel_list"] = nlohmann::ordered_json::array();
@@ -148,6 +155,7 @@ int run_shade(const ShadeArgs& a) {
     options.output = plan.output;
     options.read.lenient = a.lenient;
     options.read.layer = a.layer;
+    options.read.positions = parse_positions(a.positions);
     options.read.max_pixels = a.max_pixels;
     options.read.max_side = a.max_side;
     options.keep_channels = a.keep_channels;

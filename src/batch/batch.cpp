@@ -35,6 +35,9 @@ void take_report(FrameRecord& r, const GBuffer& g, const GBufferReadReport& repo
     r.layer = report.layer;
     r.taken = report.taken;
     r.alpha = g.has_alpha();
+    r.positions = report.positions;
+    r.repair = report.repair;
+    r.lossy = report.lossy;
 }
 
 } // namespace
@@ -103,6 +106,8 @@ BatchResult Batch::run_with(Engine* given, const EngineOptions* engine_options, 
         } else {
             const GBuffer& g = *d->gbuffer;
             take_report(r, g, d->report);
+            if (cb.warning)
+                for (const GBufferLossyChannels& l : r.lossy) cb.warning(l.warning(r.frame.input));
             if (r.bad_pixels && cb.warning)
                 cb.warning(r.frame.input + ": " + std::to_string(r.bad_pixels) +
                            " bad pixel(s) shaded as background (first: " + describe_issue(d->report.issues.front()) +
