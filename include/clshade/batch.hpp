@@ -61,6 +61,7 @@ struct FrameRecord {
     PositionRepair repair;                    ///< with alpha: positions estimated, left out
     std::vector<GBufferLossyChannels> lossy;  ///< data channels a lossy codec quantised (warned)
     double read_ms = 0, kernel_ms = 0, shade_ms = 0, write_ms = 0;
+    ShadeStats stats; ///< Engine::shade's (shadow planes built and reused among them)
     double done_ms = 0; ///< since BatchOptions::started, when the frame was done
 };
 
