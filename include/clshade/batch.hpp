@@ -63,7 +63,10 @@ struct FrameRecord {
 
 struct BatchOptions {
     ShadeOptions shade;      ///< every frame's shading; aovs come from the frame's BatchScene
-    OutputOptions output;    ///< every output (keep is the frame's own with keep_channels)
+    /// Every output (keep, view_layer and header are the frame's own: its kept channels
+    /// with keep_channels, the view layer and header attributes its G-buffer was read
+    /// from); the constructor validates it for every frame's output.
+    OutputOptions output;
     GBufferReadOptions read; ///< material_count is the frame's scene's; the callbacks are the batch's
     bool keep_channels = false; ///< write the input's channels beside the result (EXR outputs)
     std::size_t read_ahead = 2; ///< frames decoded ahead at most (0: none)
@@ -100,8 +103,9 @@ struct BatchResult {
 /// A batch: its frames, scenes and options, run once or more.
 class Batch {
 public:
-    /// Throws ValidationError for a frame whose scene index is out of range, or a scene's
-    /// AovRequest that does not fit its scene.
+    /// Throws ValidationError for a frame whose scene index is out of range, a scene's
+    /// AovRequest that does not fit its scene, or output options that do not fit a
+    /// frame's output (validate(OutputOptions, path, layer names, keep_channels)).
     Batch(std::vector<BatchFrame> frames, std::vector<BatchScene> scenes, BatchOptions options);
 
     const std::vector<BatchFrame>& frames() const { return frames_; }
