@@ -35,6 +35,9 @@ void take_report(FrameRecord& r, const GBuffer& g, const GBufferReadReport& repo
     r.layer = report.layer;
     r.taken = report.taken;
     r.alpha = g.has_alpha();
+    r.positions = report.positions;
+    r.repair = report.repair;
+    r.lossy = report.lossy;
 }
 
 } // namespace
@@ -103,6 +106,8 @@ BatchResult Batch::run_with(Engine* given, const EngineOptions* engine_options, 
         } else {
             const GBuffer& g = *d->gbuffer;
             take_report(r, g, d->report);
+            if (cb.warning)
+                for (const GBufferLossyChannels& l : r.lossy) cb.warning(l.warning(r.frame.input));
             if (r.bad_pixels && cb.warning)
                 cb.warning(r.frame.input + ": " + std::to_string(r.bad_pixels) +
                            " bad pixel(s) shaded as background (first: " + describe_issue(d->report.issues.front()) +
@@ -118,7 +123,10 @@ BatchResult Batch::run_with(Engine* given, const EngineOptions* engine_options, 
                 ShadeStats stats;
                 ShadeOptions shade = options_.shade;
                 shade.aovs = scene.aovs;
-                shade.frame_id = d->slot + 1; // a G-buffer of its own: no compare of its points with the last
+                // No id: the shadow planes compare this frame's points with the last
+                // frame's, so a still camera's frames keep the planes of lights that did
+                // not move (a moving camera's differ at once: the compare stops there).
+                shade.frame_id = 0;
                 {
                     const detail::Reader::KernelRunning running(reader);
                     stats = engine.shade(g, scene.scene, image, out.layers, shade);
