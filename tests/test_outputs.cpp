@@ -658,6 +658,7 @@ TEST_CASE("shade: outputs in the view layer, header kept, lossless kept data, op
         {q(dir.file("b4.exr")) + " --exposure 1", "--exposure applies to .png outputs only"},
         {q(dir.file("b5.png")) + " --layer-name Lit", "--layer-name needs an .exr output"},
         {q(dir.file("b6.exr")) + " --lossy-data --compression dwaa", "--lossy-data needs --keep-channels"},
+        {q(dir.file("new/b8.png")) + " --half", "--half needs an .exr output"}, // no folder made either
     };
     for (const Bad& b : bad) {
         INFO(b.args);
@@ -665,7 +666,7 @@ TEST_CASE("shade: outputs in the view layer, header kept, lossless kept data, op
         CHECK(e.code == 2);
         CHECK_THAT(e.err, Contains(b.message));
     }
-    for (const char* f : {"b1.exr", "b2.exr", "b3.png", "b4.exr", "b5.png", "b6.exr"})
+    for (const char* f : {"b1.exr", "b2.exr", "b3.png", "b4.exr", "b5.png", "b6.exr", "new"})
         CHECK_FALSE(std::filesystem::exists(dir.file(f)));
     // item 12, through the CLI: the frame fails, nothing written.
     const test::Result e = test::run(dir, base + q(dir.file("b7.exr")) + " --keep-channels --layer-name Position");
