@@ -4,14 +4,15 @@
     g = clshade.GBuffer(P, N)                       # H x W x 3 float32/float64 arrays
     scene = clshade.Scene({"eye": [0, 0, 3], "lights": [{"type": "point", "position": [2, 2, 2],
                                                          "color": [6, 6, 6]}]})
-    rgb = clshade.Engine().shade(g, scene)          # H x W x 3 float32, linear
-    clshade.write_image("out.png", rgb)
+    img = clshade.Engine().shade(g, scene)          # clshade.Image: H x W x 3 float32, linear; .alpha
+    clshade.write_image("out.png", img)
 
 The illumination model is docs/model.md, the scene keys docs/formats.md (both installed
 in share/doc/clshade/). Errors: clshade.Error and its subclasses ValidationError (a
 ValueError with .path and .file), IoError (an OSError), DeviceError, BuildError.
 """
 from ._errors import BuildError, DeviceError, Error, IoError, ValidationError
+from ._image import Image, ShadeResult, as_image
 from ._clshade import (
     PRECISIONS,
     EncodedGBuffer,
@@ -33,12 +34,19 @@ from ._clshade import (
     write_image,
 )
 
-for _cls in (EncodedGBuffer, Engine, GBuffer, InputChannels, Scene, ShadeStats):
+from . import _signatures
+
+# inspect.signature and IDEs see every keyword (pybind11's own functions show none).
+_signatures.sign_methods(Engine, ["shade", "shade_layers", "prepare"])
+_signatures.sign_functions(globals(), ["read_gbuffer", "write_gbuffer", "write_image", "read_image", "read_layers",
+                                       "reference_shade", "reference_shade_point", "to_srgb8", "read_input_channels"])
+
+for _cls in (EncodedGBuffer, Engine, GBuffer, Image, InputChannels, Scene, ShadeResult, ShadeStats):
     _cls.__module__ = "clshade"  # clshade.Engine, not clshade._clshade.Engine, in help and reprs
 
 __all__ = [
-    "BuildError", "COMPRESSIONS", "DeviceError", "EncodedGBuffer", "Engine", "Error", "GBuffer", "InputChannels",
-    "IoError", "PRECISIONS", "Scene", "ShadeStats", "ValidationError", "__version__", "read_gbuffer", "read_image",
+    "BuildError", "COMPRESSIONS", "DeviceError", "EncodedGBuffer", "Engine", "Error", "GBuffer", "Image",
+    "InputChannels", "IoError", "PRECISIONS", "Scene", "ShadeResult", "ShadeStats", "as_image", "ValidationError", "__version__", "read_gbuffer", "read_image",
     "read_input_channels", "read_layers", "reference_shade", "reference_shade_point", "to_srgb8", "write_gbuffer",
     "write_image",
 ]

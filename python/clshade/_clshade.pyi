@@ -5,6 +5,8 @@ from typing import Any, Dict, List, Literal, Mapping, Optional, Sequence, Tuple,
 import numpy as np
 import numpy.typing as npt
 
+from ._image import Image, ShadeResult, Window
+
 __version__: str
 PRECISIONS: Tuple[str, ...]
 COMPRESSIONS: Tuple[str, ...]
@@ -42,7 +44,14 @@ class GBuffer:
         alpha: Optional[npt.ArrayLike] = ...,
         kd: Optional[npt.ArrayLike] = ...,
         ks: Optional[npt.ArrayLike] = ...,
+        *,
+        data_window: Optional[Window] = ...,
+        display_window: Optional[Window] = ...,
     ) -> None: ...
+    @property
+    def data_window(self) -> Window: ...
+    @property
+    def display_window(self) -> Window: ...
     @property
     def width(self) -> int: ...
     @property
@@ -119,9 +128,7 @@ class Engine:
     def list_devices() -> List[Dict[str, Any]]: ...
     @property
     def device(self) -> Dict[str, Any]: ...
-    # shade(): the image; with return_stats=True also the ShadeStats; with aov= also the
-    # layers (a dict name -> H x W x 3 float32 array), before the stats.
-    @overload
+    # shade(): the image (always H x W x 3; .alpha, .data_window, .display_window).
     def shade(
         self,
         gbuffer: Union[GBuffer, EncodedGBuffer],
@@ -137,14 +144,10 @@ class Engine:
         shadow_stride: int = ...,
         frame_id: int = ...,
         alpha: str = ...,
-        out: Optional[_Float32Array] = ...,
-        return_stats: Literal[False] = ...,
-        aov: None = ...,
-        aov_lights: None = ...,
-        aov_half: bool = ...,
-    ) -> _Float32Array: ...
-    @overload
-    def shade(
+        out: Optional[Image] = ...,
+    ) -> Image: ...
+    # shade_layers(): the image, the split outputs and the statistics.
+    def shade_layers(
         self,
         gbuffer: Union[GBuffer, EncodedGBuffer],
         scene: _SceneLike,
@@ -159,56 +162,10 @@ class Engine:
         shadow_stride: int = ...,
         frame_id: int = ...,
         alpha: str = ...,
-        out: Optional[_Float32Array] = ...,
-        return_stats: Literal[True],
-        aov: None = ...,
-        aov_lights: None = ...,
-        aov_half: bool = ...,
-    ) -> Tuple[_Float32Array, ShadeStats]: ...
-    @overload
-    def shade(
-        self,
-        gbuffer: Union[GBuffer, EncodedGBuffer],
-        scene: _SceneLike,
-        *,
-        precision: Optional[Union[_Precision, str]] = ...,
-        kernel: str = ...,
-        cull: bool = ...,
-        cull_threshold: float = ...,
-        mask_invalid: bool = ...,
-        cull_stats: bool = ...,
-        shadows: str = ...,
-        shadow_stride: int = ...,
-        frame_id: int = ...,
-        alpha: str = ...,
-        out: Optional[_Float32Array] = ...,
-        return_stats: Literal[False] = ...,
-        aov: _AovNames,
+        aov: Optional[_AovNames] = ...,
         aov_lights: Optional[_AovLights] = ...,
         aov_half: bool = ...,
-    ) -> Tuple[_Float32Array, Dict[str, _Float32Array]]: ...
-    @overload
-    def shade(
-        self,
-        gbuffer: Union[GBuffer, EncodedGBuffer],
-        scene: _SceneLike,
-        *,
-        precision: Optional[Union[_Precision, str]] = ...,
-        kernel: str = ...,
-        cull: bool = ...,
-        cull_threshold: float = ...,
-        mask_invalid: bool = ...,
-        cull_stats: bool = ...,
-        shadows: str = ...,
-        shadow_stride: int = ...,
-        frame_id: int = ...,
-        alpha: str = ...,
-        out: Optional[_Float32Array] = ...,
-        return_stats: Literal[True],
-        aov: _AovNames,
-        aov_lights: Optional[_AovLights] = ...,
-        aov_half: bool = ...,
-    ) -> Tuple[_Float32Array, Dict[str, _Float32Array], ShadeStats]: ...
+    ) -> ShadeResult: ...
     def prepare(
         self,
         gbuffer: Union[GBuffer, EncodedGBuffer],
@@ -244,6 +201,7 @@ def read_layers(path: str) -> Dict[str, _Float32Array]: ...
 def read_gbuffer(
     path: str,
     *,
+    layer: str = ...,
     material_count: int = ...,
     lenient: bool = ...,
     max_side: int = ...,
@@ -254,6 +212,7 @@ def read_gbuffer(
 def read_gbuffer(
     path: str,
     *,
+    layer: str = ...,
     material_count: int = ...,
     lenient: bool = ...,
     max_side: int = ...,
@@ -272,9 +231,9 @@ def write_image(
     keep: Optional[Union[str, InputChannels]] = ...,
     layer_name: str = ...,
 ) -> None: ...
-def read_image(path: str) -> _Float32Array: ...
+def read_image(path: str) -> Image: ...
 def to_srgb8(rgb: npt.ArrayLike) -> npt.NDArray[np.uint8]: ...
-def reference_shade(gbuffer: GBuffer, scene: _SceneLike, dtype: str = ...) -> _Float32Array: ...
+def reference_shade(gbuffer: GBuffer, scene: _SceneLike, dtype: str = ...) -> Image: ...
 def reference_shade_point(
     scene: _SceneLike, P: Sequence[float], N: Sequence[float], material: int = ...
 ) -> Tuple[float, float, float]: ...

@@ -19,25 +19,7 @@ void delete_image(PyObject* capsule) {
 
 } // namespace
 
-py::array image_to_array(Image&& image) {
-    if (!image.alpha.empty()) {
-        // RGBA: the image keeps alpha in a plane of its own, so the four channels are
-        // interleaved into a new array (one copy; rgb stays premultiplied, as in Image).
-        const py::ssize_t h = image.height, w = image.width;
-        py::array_t<float> out({h, w, py::ssize_t(4)});
-        float* o = out.mutable_data();
-        const std::size_t n = image.pixel_count();
-        {
-            py::gil_scoped_release release;
-            for (std::size_t i = 0; i < n; ++i) {
-                o[4 * i] = image.rgb[3 * i];
-                o[4 * i + 1] = image.rgb[3 * i + 1];
-                o[4 * i + 2] = image.rgb[3 * i + 2];
-                o[4 * i + 3] = image.alpha[i];
-            }
-        }
-        return std::move(out);
-    }
+py::object image_to_array(Image&& image) {
     auto* owned = new Image(std::move(image));
     PyObject* cap = PyCapsule_New(owned, kImageCapsule, delete_image);
     if (!cap) {
@@ -46,14 +28,22 @@ py::array image_to_array(Image&& image) {
     }
     py::object base = py::reinterpret_steal<py::object>(cap);
     const py::ssize_t h = owned->height, w = owned->width, f = sizeof(float);
-    return py::array(py::dtype::of<float>(), {h, w, py::ssize_t(3)}, {w * 3 * f, 3 * f, f},
-                     owned->rgb.data(), base);
+    py::array rgb(py::dtype::of<float>(), {h, w, py::ssize_t(3)}, {w * 3 * f, 3 * f, f}, owned->rgb.data(), base);
+    py::object alpha = py::none();
+    if (!owned->alpha.empty()) alpha = py::array(py::dtype::of<float>(), {h, w}, {w * f, f}, owned->alpha.data(), base);
+    const Window dw = owned->data_window(), disp = owned->display_window();
+    return py::module_::import("clshade._image")
+        .attr("_wrap")(rgb, alpha, py::make_tuple(dw.x, dw.y, dw.width, dw.height),
+                       py::make_tuple(disp.x, disp.y, disp.width, disp.height));
 }
 
 Image* image_of_array(const py::handle& obj) {
     if (!py::isinstance<py::array>(obj)) return nullptr;
     py::array arr = py::reinterpret_borrow<py::array>(obj);
+    // A clshade.Image is a view of the plain array over the capsule: walk up to it.
     py::object base_obj = arr.base();
+    for (int depth = 0; depth < 4 && py::isinstance<py::array>(base_obj); ++depth)
+        base_obj = py::reinterpret_borrow<py::array>(base_obj).base();
     PyObject* base = base_obj.ptr();
     if (!base || !PyCapsule_CheckExact(base) || std::strcmp(PyCapsule_GetName(base), kImageCapsule) != 0)
         return nullptr;
@@ -66,7 +56,50 @@ Image* image_of_array(const py::handle& obj) {
     return image;
 }
 
+namespace {
+
+/// A clshade.Image's alpha and windows (python/clshade/_image.py), into `image`; other
+/// arrays have none.
+void take_attributes(const py::handle& obj, const char* name, Image& image) {
+    if (!py::hasattr(obj, "display_window") || !py::hasattr(obj, "alpha")) return;
+    const py::object alpha = obj.attr("alpha");
+    if (!alpha.is_none()) {
+        if (!image.alpha.empty()) throw ValidationError(name, "is H x W x 4 and has an alpha attribute too");
+        const std::string field = std::string(name) + ".alpha";
+        const Strided a = strided(alpha, field.c_str(), 2, 0, "fiub");
+        if (a.shape[0] != image.height || a.shape[1] != image.width)
+            throw ValidationError(field, "is " + std::to_string(a.shape[0]) + " x " + std::to_string(a.shape[1]) +
+                                             ", the image " + std::to_string(image.height) + " x " +
+                                             std::to_string(image.width));
+        image.alpha.resize(padded_pixels(image.pixel_count()));
+        dispatch(a, [&](auto t) {
+            using T = decltype(t);
+            for (py::ssize_t y = 0; y < a.shape[0]; ++y)
+                for (py::ssize_t x = 0; x < a.shape[1]; ++x)
+                    image.alpha[std::size_t(y) * std::size_t(image.width) + std::size_t(x)] = float(a.get<T>(y, x));
+        });
+    }
+    const std::string dw = std::string(name) + ".data_window", disp = std::string(name) + ".display_window";
+    const Window d = window_arg(obj.attr("data_window"), dw.c_str(), image.width, image.height);
+    image.origin_x = d.x;
+    image.origin_y = d.y;
+    const Window f = window_arg(obj.attr("display_window"), disp.c_str(), 0, 0);
+    image.display = f == d ? Window{} : f;
+}
+
+Image array_to_image_plain(const py::handle& obj, const char* name);
+
+} // namespace
+
 Image array_to_image(const py::handle& obj, const char* name) {
+    Image image = array_to_image_plain(obj, name);
+    take_attributes(obj, name, image);
+    return image;
+}
+
+namespace {
+
+Image array_to_image_plain(const py::handle& obj, const char* name) {
     // H x W x 4: RGB (premultiplied) and alpha, as shade() returns with alpha.
     if (py::isinstance<py::array>(obj)) {
         py::array arr = py::reinterpret_borrow<py::array>(obj);
@@ -105,5 +138,7 @@ Image array_to_image(const py::handle& obj, const char* name) {
     });
     return image;
 }
+
+} // namespace
 
 } // namespace clshade::py_binding

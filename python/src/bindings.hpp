@@ -21,17 +21,21 @@ void bind_engine(py::module_& m);    // engine.cpp: Engine, shade options, stati
 void bind_io(py::module_& m);        // io.cpp: EXR G-buffers, image files
 void bind_reference(py::module_& m); // reference.cpp: the scalar reference
 
-/// An H x W x 3 float32 array that views `image`'s pixels in place (the array owns the
-/// image; nothing is copied). An image with alpha gives an H x W x 4 copy (RGB
-/// premultiplied, then alpha), since Image keeps alpha in a plane of its own.
-py::array image_to_array(Image&& image);
+/// A clshade.Image (python/clshade/_image.py): an H x W x 3 float32 array that views
+/// `image`'s pixels in place (the array owns the image; nothing is copied), its `alpha`
+/// an H x W view of the alpha plane (None without), its windows the image's.
+py::object image_to_array(Image&& image);
 /// The Image an array from image_to_array views, when `array` is one (whole, unsliced,
-/// writeable); nullptr otherwise.
+/// writeable, or a view of such with the same layout); nullptr otherwise.
 Image* image_of_array(const py::handle& array);
 /// An Image holding a copy of an H x W x 3 float array (any strides, float32 or float64;
 /// other real dtypes cast by numpy), or of an H x W x 4 one (RGB premultiplied, then
 /// alpha: the image's alpha plane). `name` is the argument's name in errors.
 Image array_to_image(const py::handle& array, const char* name);
+
+/// A window from (x, y, width, height) (`field` in errors); None: (0, 0, width, height).
+/// width > 0: the window's size must be width x height.
+Window window_arg(const py::object& obj, const char* field, py::ssize_t width, py::ssize_t height);
 
 /// A Scene from what Python passed: a clshade.Scene, or a dict (scene file keys).
 Scene scene_from_object(const py::handle& obj);

@@ -4,6 +4,7 @@
 #include <algorithm>
 #include <chrono>
 #include <optional>
+#include <tuple>
 
 #include "bindings.hpp"
 
@@ -27,48 +28,64 @@ KernelKind kernel_from(const std::string& name) {
     throw ValidationError("kernel", "unknown kernel kind '" + name + "' (expected specialised or generic)");
 }
 
-/// The ShadeOptions named by shade()'s and prepare()'s keywords; `encoded` (may be
-/// null) supplies the default precision. Unknown keywords are a TypeError.
-ShadeOptions shade_options(const py::kwargs& kw, const EncodedGBuffer* encoded) {
+/// The shade options every shading call takes as keywords (shade, shade_layers,
+/// prepare, shade_vertices, shade_facets, render): one parameter each in
+/// CLSHADE_PY_OPTION_PARAMS, one py::arg with its default in option_args(), one line in
+/// shade_options(). A new ShadeOptions field is bound in those three places.
+struct OptionArgs {
+    py::object precision;
+    std::string kernel;
+    bool cull;
+    double cull_threshold;
+    bool mask_invalid;
+    bool cull_stats;
+    std::string shadows;
+    int shadow_stride;
+    long long frame_id;
+    std::string alpha;
+};
+#define CLSHADE_PY_OPTION_PARAMS                                                                                 \
+    const py::object &precision, const std::string &kernel, bool cull, double cull_threshold, bool mask_invalid, \
+        bool cull_stats, const std::string &shadows, int shadow_stride, long long frame_id, const std::string &alpha
+#define CLSHADE_PY_OPTION_VALUES                                                                               \
+    OptionArgs {                                                                                               \
+        precision, kernel, cull, cull_threshold, mask_invalid, cull_stats, shadows, shadow_stride, frame_id, alpha \
+    }
+
+auto option_args() {
+    return std::make_tuple(py::arg("precision") = py::none(), py::arg("kernel") = "specialised",
+                           py::arg("cull") = true, py::arg("cull_threshold") = 0.0, py::arg("mask_invalid") = false,
+                           py::arg("cull_stats") = false, py::arg("shadows") = "exact", py::arg("shadow_stride") = 16,
+                           py::arg("frame_id") = 0, py::arg("alpha") = "premultiplied");
+}
+
+/// The ShadeOptions the keywords name; `encoded` (may be null) supplies the default
+/// precision.
+ShadeOptions shade_options(const OptionArgs& a, const EncodedGBuffer* encoded) {
     ShadeOptions o;
     if (encoded) o.precision = encoded->precision();
-    for (auto item : kw) {
-        const std::string key = item.first.cast<std::string>();
-        const py::handle v = item.second;
-        if (key == "precision") {
-            if (!v.is_none()) o.precision = precision_from(v);
-        } else if (key == "kernel") {
-            o.kernel = kernel_from(v.cast<std::string>());
-        } else if (key == "cull") {
-            o.cull = v.cast<bool>();
-        } else if (key == "cull_threshold") {
-            o.cull_threshold = v.cast<double>();
-        } else if (key == "mask_invalid") {
-            o.mask_invalid = v.cast<bool>();
-        } else if (key == "cull_stats") {
-            o.cull_stats = v.cast<bool>();
-        } else if (key == "shadows") {
-            o.shadows = parse_shadow_mode(v.cast<std::string>());
-        } else if (key == "shadow_stride") {
-            o.shadow_stride = v.cast<int>();
-        } else if (key == "frame_id") {
-            const long long id = v.cast<long long>();
-            if (id < 0) throw ValidationError("frame_id", "is " + std::to_string(id) + "; expected 0 or more");
-            o.frame_id = std::uint64_t(id);
-        } else if (key == "alpha") {
-            const std::string a = v.cast<std::string>();
-            if (a == "premultiplied") o.alpha = AlphaOutput::Premultiplied;
-            else if (a == "composite") o.alpha = AlphaOutput::Composite;
-            else throw ValidationError("alpha", "is '" + a + "'; expected premultiplied or composite");
-        } else if (key != "out" && key != "return_stats" && key != "aov" && key != "aov_lights" &&
-                   key != "aov_half") {
-            throw py::type_error("unexpected keyword '" + key +
-                                 "' (shade options: precision, kernel, cull, cull_threshold, mask_invalid, "
-                                 "cull_stats, shadows, shadow_stride, frame_id, alpha; shade() also takes out, return_stats, "
-                                 "aov, aov_lights and aov_half)");
-        }
-    }
+    if (!a.precision.is_none()) o.precision = precision_from(a.precision);
+    o.kernel = kernel_from(a.kernel);
+    o.cull = a.cull;
+    o.cull_threshold = a.cull_threshold;
+    o.mask_invalid = a.mask_invalid;
+    o.cull_stats = a.cull_stats;
+    o.shadows = parse_shadow_mode(a.shadows);
+    o.shadow_stride = a.shadow_stride;
+    if (a.frame_id < 0) throw ValidationError("frame_id", "is " + std::to_string(a.frame_id) + "; expected 0 or more");
+    o.frame_id = std::uint64_t(a.frame_id);
+    if (a.alpha == "premultiplied") o.alpha = AlphaOutput::Premultiplied;
+    else if (a.alpha == "composite") o.alpha = AlphaOutput::Composite;
+    else throw ValidationError("alpha", "is '" + a.alpha + "'; expected premultiplied or composite");
     return o;
+}
+
+/// Defines `name` on `cls` with the arguments `head` (positional), the option keywords
+/// and `tail` (more keywords), then `extra` (the docstring).
+template <class Cls, class F, class Head, class Tail, class... Extra>
+void def_with_options(Cls& cls, const char* name, F&& f, Head head, Tail tail, const Extra&... extra) {
+    std::apply([&](auto&&... a) { cls.def(name, std::forward<F>(f), a..., extra...); },
+               std::tuple_cat(head, std::make_tuple(py::kw_only()), option_args(), tail));
 }
 
 /// The items of a comma-separated string or a sequence of strings / ints, as objects.
@@ -93,11 +110,9 @@ std::vector<py::object> list_items(const py::handle& v) {
 /// "specular", "lights" for every non-ambient light, "light.<name>" for one light; a
 /// sequence or a comma-separated string, as `--aov`), aov_lights= (with "lights": the
 /// lights to split out, by name or index, as `--aov-lights`) and aov_half=.
-AovRequest aov_request(const py::kwargs& kw, const Scene& scene) {
+AovRequest aov_request(const py::object& aov, const py::object& which, bool half, const Scene& scene) {
     AovRequest r;
-    const py::object aov = kw.contains("aov") ? py::object(kw["aov"]) : py::object(py::none());
-    const py::object which = kw.contains("aov_lights") ? py::object(kw["aov_lights"]) : py::object(py::none());
-    if (kw.contains("aov_half")) r.half = py::cast<bool>(kw["aov_half"]);
+    r.half = half;
     if (aov.is_none()) {
         if (!which.is_none()) throw ValidationError("aov_lights", "needs \"lights\" in aov");
         return r;
@@ -158,103 +173,99 @@ py::dict layers_dict(std::vector<Layer>&& layers) {
     return d;
 }
 
-py::object kw_get(const py::kwargs& kw, const char* key) {
-    return kw.contains(key) ? py::object(kw[key]) : py::object(py::none());
+/// A GBuffer or an EncodedGBuffer, as `gbuffer=` passed it.
+struct GBufferArg {
+    const GBuffer* plain = nullptr;
+    const EncodedGBuffer* encoded = nullptr;
+    int width() const { return plain ? plain->width : encoded->width(); }
+    int height() const { return plain ? plain->height : encoded->height(); }
+};
+
+GBufferArg gbuffer_arg(const py::handle& obj) {
+    GBufferArg g;
+    if (py::isinstance<GBuffer>(obj)) g.plain = &obj.cast<const GBuffer&>();
+    else if (py::isinstance<EncodedGBuffer>(obj)) g.encoded = &obj.cast<const EncodedGBuffer&>();
+    else throw py::type_error("gbuffer: expected a clshade.GBuffer or a clshade.EncodedGBuffer");
+    return g;
 }
 
-/// Engine.shade for a GBuffer or an EncodedGBuffer `G`.
-template <class G>
-py::object shade(Engine& engine, const G& g, const py::object& scene_obj, const py::kwargs& kw) {
-    const EncodedGBuffer* encoded = nullptr;
-    if constexpr (std::is_same_v<G, EncodedGBuffer>) encoded = &g;
-    ShadeOptions options = shade_options(kw, encoded);
+ShadeStats run_shade(Engine& engine, const GBufferArg& g, const Scene& scene, Image& image, std::vector<Layer>& layers,
+                     const ShadeOptions& options) {
+    py::gil_scoped_release release;
+    return g.plain ? engine.shade(*g.plain, scene, image, layers, options)
+                   : engine.shade(*g.encoded, scene, image, layers, options);
+}
+
+/// Engine.shade and Engine.shade_layers: the image (a clshade.Image), and the layers
+/// and statistics into `layers`, `stats`.
+py::object shade_image(Engine& engine, const py::object& gbuffer, const py::object& scene_obj, const OptionArgs& args,
+                       const py::object& out, const py::object& aov, const py::object& aov_lights, bool aov_half,
+                       std::vector<Layer>& layers, ShadeStats& stats) {
+    const GBufferArg g = gbuffer_arg(gbuffer);
+    ShadeOptions options = shade_options(args, g.encoded);
     const Scene scene = scene_from_object(scene_obj);
-    options.aovs = aov_request(kw, scene);
-    const bool split = !kw_get(kw, "aov").is_none();
-    std::vector<Layer> layers;
-    const py::object out = kw_get(kw, "out");
-    const bool want_stats = kw_get(kw, "return_stats").is_none() ? false : kw_get(kw, "return_stats").cast<bool>();
-    ShadeStats stats;
-    py::object result;
-    if (!out.is_none()) {
-        Image* image = image_of_array(out);
-        if (!image)
-            throw ValidationError("out", "must be a whole, writeable array returned by an earlier shade()");
-        int w = 0, h = 0;
-        if constexpr (std::is_same_v<G, EncodedGBuffer>) {
-            w = g.width();
-            h = g.height();
-        } else {
-            w = g.width;
-            h = g.height;
-        }
-        if (image->width != w || image->height != h)
-            throw ValidationError("out", "is " + std::to_string(image->height) + " x " + std::to_string(image->width) +
-                                             ", the G-buffer " + std::to_string(h) + " x " + std::to_string(w));
-        {
-            py::gil_scoped_release release;
-            stats = engine.shade(g, scene, *image, layers, options);
-        }
-        if (!image->alpha.empty())
-            throw ValidationError("out", "takes RGB results only: with alpha, shade() returns a new H x W x 4 array "
-                                         "(or pass alpha=\"composite\" for RGB)");
-        result = out;
-    } else {
+    options.aovs = aov_request(aov, aov_lights, aov_half, scene);
+    if (out.is_none()) {
         Image image;
-        {
-            py::gil_scoped_release release;
-            stats = engine.shade(g, scene, image, layers, options);
-        }
-        result = image_to_array(std::move(image));
+        stats = run_shade(engine, g, scene, image, layers, options);
+        return image_to_array(std::move(image));
     }
-    if (split) {
-        py::dict d = layers_dict(std::move(layers));
-        if (want_stats) return py::make_tuple(result, d, stats);
-        return py::make_tuple(result, d);
+    Image* image = image_of_array(out);
+    if (!image) throw ValidationError("out", "must be a whole, writeable array returned by an earlier shade()");
+    if (image->width != g.width() || image->height != g.height())
+        throw ValidationError("out", "is " + std::to_string(image->height) + " x " + std::to_string(image->width) +
+                                         ", the G-buffer " + std::to_string(g.height()) + " x " +
+                                         std::to_string(g.width()));
+    if (!image->alpha.empty())
+        throw ValidationError("out", "takes RGB results only (an image without alpha; or pass alpha=\"composite\")");
+    stats = run_shade(engine, g, scene, *image, layers, options);
+    if (!image->alpha.empty()) {
+        image->alpha.clear();
+        throw ValidationError("out", "takes RGB results only: with alpha, shade() returns a new image "
+                                     "(or pass alpha=\"composite\" for RGB)");
     }
-    if (want_stats) return py::make_tuple(result, stats);
-    return result;
+    // The windows follow the G-buffer's: the attributes say so.
+    const Window dw = image->data_window(), disp = image->display_window();
+    out.attr("data_window") = py::make_tuple(dw.x, dw.y, dw.width, dw.height);
+    out.attr("display_window") = py::make_tuple(disp.x, disp.y, disp.width, disp.height);
+    return out;
 }
 
-template <class G>
-ShadeStats prepare(Engine& engine, const G& g, const py::object& scene_obj, const py::kwargs& kw) {
-    const EncodedGBuffer* encoded = nullptr;
-    if constexpr (std::is_same_v<G, EncodedGBuffer>) encoded = &g;
-    const ShadeOptions options = shade_options(kw, encoded);
+ShadeStats prepare(Engine& engine, const py::object& gbuffer, const py::object& scene_obj, const OptionArgs& args) {
+    const GBufferArg g = gbuffer_arg(gbuffer);
+    const ShadeOptions options = shade_options(args, g.encoded);
     const Scene scene = scene_from_object(scene_obj);
     py::gil_scoped_release release;
-    return engine.prepare(g, scene, options);
+    return g.plain ? engine.prepare(*g.plain, scene, options) : engine.prepare(*g.encoded, scene, options);
 }
 
 const char* const kShadeDoc = R"doc(
-shade(gbuffer, scene, *, precision=None, kernel="specialised", cull=True,
-      cull_threshold=0.0, mask_invalid=False, cull_stats=False, shadows="exact",
-      shadow_stride=16, frame_id=0, alpha="premultiplied", out=None,
-      return_stats=False, aov=None, aov_lights=None, aov_half=False)
-
 Deferred shading of every pixel of `gbuffer` (a GBuffer or an EncodedGBuffer) under
-`scene` (a Scene or a dict). Returns an H x W x 3 float32 array (linear RGB) that views
-the engine's output in place; with out= (an array an earlier shade() returned, same
-size) the pixels are written into it and it is returned. return_stats=True returns
-(array, ShadeStats). precision: "precise" (default; an EncodedGBuffer's own mode),
-"native", "half", "oct16" ("fast" was removed: a ValueError). shadows: "exact" or "fast"
-(rays every shadow_stride-th pixel) for scenes with occluders; frame_id= a non-zero
-number promises that calls with the same number shade the same positions, normals and
-background, so reusing their visibility compares nothing (0: the points are compared
-with the last call's). With a G-buffer that has alpha the
-result is H x W x 4, premultiplied RGBA; alpha="composite" gives H x W x 3 composited
-over the scene's background instead. The GIL is released while the kernel runs.
+`scene` (a Scene or a dict). Returns a clshade.Image: an H x W x 3 float32 array (linear
+RGB, always three channels) that views the engine's output in place, with `.alpha`
+(H x W float32 coverage where the G-buffer has alpha, the RGB then premultiplied; None
+otherwise or with alpha="composite", which composites over the scene's background),
+`.data_window` and `.display_window` ((x, y, width, height), the G-buffer's). out= an
+Image an earlier shade() returned (same size, no alpha): the pixels are written into it
+and it is returned. The statistics: engine.last_stats(), or shade_layers().
+precision: "precise" (default; an EncodedGBuffer's own mode), "native", "half",
+"oct16". shadows: "exact" or "fast" (rays every shadow_stride-th pixel) for scenes with
+occluders; frame_id= a non-zero number promises that calls with the same number shade
+the same positions, normals and background, so reusing their visibility compares
+nothing (0: the points are compared with the last call's). The GIL is released while
+the kernel runs.)doc";
 
-Split outputs (docs/model.md "Split outputs"), from the same kernel pass: aov= a
+const char* const kShadeLayersDoc = R"doc(
+shade() and the split outputs of the same kernel pass (docs/model.md "Split outputs"),
+and the statistics: returns a ShadeResult (a named tuple image, layers, stats). aov= a
 sequence (or a comma-separated string, as `clshade shade --aov`) of "ambient",
 "diffuse", "specular", "lights" (a layer per non-ambient light, or those aov_lights=
-names by name or index, as --aov-lights) and "light.<name>". Then shade() returns
-(array, layers) (or (array, layers, ShadeStats)), layers a dict "ambient", "diffuse",
-"specular", "light.<name>" -> H x W x 3 float32 array, in that order; they add up to
-the beauty before fog, background 0, premultiplied by the coverage like the beauty
-(the beauty's array carries the alpha). aov_half=True stores them as half in the kernel
-(half the bytes; AovRequest::half): what write_image(..., half=True) writes is then
-bit-identical, the arrays within 2^-11 relative of the float layers.)doc";
+names by name or index, as --aov-lights) and "light.<name>"; layers is a dict
+"ambient", "diffuse", "specular", "light.<name>" -> H x W x 3 float32 array, in that
+order ({} without aov=); they add up to the beauty before fog, background 0,
+premultiplied by the coverage like the beauty (whose .alpha is theirs). aov_half=True
+stores them as half in the kernel (AovRequest::half): what write_image(..., half=True)
+writes is then bit-identical, the arrays within 2^-11 relative of the float layers.)doc";
 
 } // namespace
 
@@ -298,11 +309,11 @@ void bind_engine(py::module_& m) {
                    " total_ms=" + std::to_string(s.total_ms) + " precision=" + to_string(s.precision) + ">";
         });
 
-    py::class_<Engine>(m, "Engine", R"doc(
+    py::class_<Engine> engine(m, "Engine", R"doc(
 The OpenCL engine: PoCL's CPU device unless `device` (a case-insensitive substring of
 "platform / device") or CLSHADE_DEVICE says otherwise. One Engine may be shared by
-threads; its calls are serialised (use one Engine per thread to shade in parallel).)doc")
-        .def(py::init([](const std::string& device, const std::string& build_options, const std::string& dump_dir,
+threads; its calls are serialised (use one Engine per thread to shade in parallel).)doc");
+    engine.def(py::init([](const std::string& device, const std::string& build_options, const std::string& dump_dir,
                          int vector_width, std::size_t program_cache_capacity) {
                  EngineOptions o;
                  o.device = device;
@@ -321,12 +332,6 @@ threads; its calls are serialised (use one Engine per thread to shade in paralle
             return l;
         })
         .def_property_readonly("device", [](const Engine& e) { return device_dict(e.device()); })
-        .def("shade", &shade<GBuffer>, py::arg("gbuffer"), py::arg("scene"), kShadeDoc)
-        .def("shade", &shade<EncodedGBuffer>, py::arg("gbuffer"), py::arg("scene"))
-        .def("prepare", &prepare<GBuffer>, py::arg("gbuffer"), py::arg("scene"),
-             "Builds (or finds in the cache) the program shade() would use, without shading; "
-             "takes shade()'s options and returns ShadeStats (build_ms, cache_hit, build_options).")
-        .def("prepare", &prepare<EncodedGBuffer>, py::arg("gbuffer"), py::arg("scene"))
         .def("last_stats", &Engine::last_stats)
         .def("cache_stats", [](const Engine& e) {
             const ProgramCacheStats s = e.cache_stats();
@@ -334,6 +339,40 @@ threads; its calls are serialised (use one Engine per thread to shade in paralle
                             py::arg("build_ms_total") = s.build_ms_total, py::arg("evictions") = s.evictions,
                             py::arg("entries") = s.entries, py::arg("capacity") = s.capacity);
         });
+
+    def_with_options(
+        engine, "shade",
+        [](Engine& e, const py::object& gbuffer, const py::object& scene, CLSHADE_PY_OPTION_PARAMS,
+           const py::object& out) {
+            std::vector<Layer> layers;
+            ShadeStats stats;
+            return shade_image(e, gbuffer, scene, CLSHADE_PY_OPTION_VALUES, out, py::none(), py::none(), false, layers,
+                               stats);
+        },
+        std::make_tuple(py::arg("gbuffer"), py::arg("scene")), std::make_tuple(py::arg("out") = py::none()),
+        kShadeDoc);
+    def_with_options(
+        engine, "shade_layers",
+        [](Engine& e, const py::object& gbuffer, const py::object& scene, CLSHADE_PY_OPTION_PARAMS,
+           const py::object& aov, const py::object& aov_lights, bool aov_half) {
+            std::vector<Layer> layers;
+            ShadeStats stats;
+            py::object image = shade_image(e, gbuffer, scene, CLSHADE_PY_OPTION_VALUES, py::none(), aov, aov_lights,
+                                           aov_half, layers, stats);
+            py::dict d = layers_dict(std::move(layers));
+            return py::module_::import("clshade._image").attr("ShadeResult")(image, d, stats);
+        },
+        std::make_tuple(py::arg("gbuffer"), py::arg("scene")),
+        std::make_tuple(py::arg("aov") = py::none(), py::arg("aov_lights") = py::none(), py::arg("aov_half") = false),
+        kShadeLayersDoc);
+    def_with_options(
+        engine, "prepare",
+        [](Engine& e, const py::object& gbuffer, const py::object& scene, CLSHADE_PY_OPTION_PARAMS) {
+            return prepare(e, gbuffer, scene, CLSHADE_PY_OPTION_VALUES);
+        },
+        std::make_tuple(py::arg("gbuffer"), py::arg("scene")), std::tuple<>(),
+        "Builds (or finds in the cache) the program shade() would use, without shading; "
+        "takes shade()'s options and returns ShadeStats (build_ms, cache_hit, build_options).");
 }
 
 } // namespace clshade::py_binding

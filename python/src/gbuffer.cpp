@@ -8,6 +8,7 @@
 #include <cmath>
 #include <limits>
 #include <memory>
+#include <sstream>
 
 #include "bindings.hpp"
 #include "strided.hpp"
@@ -20,6 +21,13 @@
 namespace clshade::py_binding {
 
 namespace {
+
+std::string format_number(double v) {
+    std::ostringstream o;
+    o.precision(9);
+    o << v;
+    return o.str();
+}
 
 std::string pixel(py::ssize_t x, py::ssize_t y) {
     return "(" + std::to_string(x) + ", " + std::to_string(y) + ")";
@@ -47,7 +55,21 @@ void fill_material(const Strided& a, GBuffer& g) {
         for (py::ssize_t y = 0; y < a.shape[0] && error.empty(); ++y)
             for (py::ssize_t x = 0; x < a.shape[1]; ++x) {
                 const T v = a.get<T>(y, x);
-                if constexpr (std::is_signed_v<T>) {
+                if constexpr (std::is_floating_point_v<T>) {
+                    // Blender's IndexMA is float: integer values are indices, as the EXR
+                    // reader takes them (4294967296, not 2^32 - 1: that rounds up in float).
+                    if (!std::isfinite(v)) {
+                        error = (std::isnan(v) ? "NaN" : "inf") + std::string(" at pixel ") + pixel(x, y);
+                        break;
+                    }
+                    if (v != std::floor(v) || v < T(0) || double(v) >= 4294967296.0) {
+                        error = format_number(double(v)) + " at pixel " + pixel(x, y) +
+                                " is not a material index (a non-negative integer)";
+                        break;
+                    }
+                    g.material[g.index(int(x), int(y))] = std::uint32_t(v);
+                    continue;
+                } else if constexpr (std::is_signed_v<T>) {
                     if (v < 0) {
                         error = "negative index " + std::to_string(v) + " at pixel " + pixel(x, y);
                         break;
@@ -80,10 +102,44 @@ void fill_mask(const Strided& a, GBuffer& g, AlignedVector<float>& plane, const 
     if (!error.empty()) throw ValidationError(field, error);
 }
 
+py::tuple window_tuple(const Window& w) { return py::make_tuple(w.x, w.y, w.width, w.height); }
+
+} // namespace
+
+Window window_arg(const py::object& obj, const char* field, py::ssize_t width, py::ssize_t height) {
+    Window w;
+    if (obj.is_none()) {
+        w.width = int(width);
+        w.height = int(height);
+        return w;
+    }
+    std::vector<long long> v;
+    try {
+        v = obj.cast<std::vector<long long>>();
+    } catch (const py::cast_error&) {
+        throw py::type_error(std::string(field) + ": expected (x, y, width, height), integers");
+    }
+    if (v.size() != 4) throw ValidationError(field, "has " + std::to_string(v.size()) + " values; expected (x, y, width, height)");
+    const long long lim = 1ll << 30;
+    for (long long c : v)
+        if (c < -lim || c > lim) throw ValidationError(field, "value " + std::to_string(c) + " out of range");
+    w = Window{int(v[0]), int(v[1]), int(v[2]), int(v[3])};
+    if (w.width <= 0 || w.height <= 0)
+        throw ValidationError(field, "is " + std::to_string(w.width) + " x " + std::to_string(w.height) + "; expected a positive size");
+    if (width > 0 && (w.width != width || w.height != height))
+        throw ValidationError(field, "is " + std::to_string(w.width) + " x " + std::to_string(w.height) +
+                                         ", the arrays " + std::to_string(width) + " x " + std::to_string(height) +
+                                         " (width x height)");
+    return w;
+}
+
+namespace {
+
 /// GBuffer(P, N, material=None, mask=None, alpha=None, kd=None, ks=None).
 std::shared_ptr<GBuffer> gbuffer_from_arrays(const py::object& P, const py::object& N, const py::object& material,
                                              const py::object& mask, const py::object& alpha,
-                                             const py::object& kd, const py::object& ks) {
+                                             const py::object& kd, const py::object& ks,
+                                             const py::object& data_window, const py::object& display_window) {
     const Strided p = strided(P, "P", 3, 3, "f");
     const Strided n = strided(N, "N", 3, 3, "f");
     auto same = [&](const Strided& a, const char* name, const char* what) {
@@ -97,7 +153,7 @@ std::shared_ptr<GBuffer> gbuffer_from_arrays(const py::object& P, const py::obje
         throw ValidationError("P", "side above 2^20 pixels");
     Strided m, k, a, d, sp;
     if (!material.is_none()) {
-        m = strided(material, "material", 2, 0, "iub");
+        m = strided(material, "material", 2, 0, "fiub");
         same(m, "material", "size");
     }
     if (!mask.is_none()) {
@@ -116,8 +172,13 @@ std::shared_ptr<GBuffer> gbuffer_from_arrays(const py::object& P, const py::obje
         sp = strided(ks, "ks", 3, 3, "f");
         same(sp, "ks", "size");
     }
+    const Window dw = window_arg(data_window, "data_window", p.shape[1], p.shape[0]);
+    const Window disp = window_arg(display_window, "display_window", 0, 0);
     py::gil_scoped_release release;
     auto g = std::make_shared<GBuffer>(int(p.shape[1]), int(p.shape[0]), !material.is_none(), !mask.is_none());
+    g->origin_x = dw.x;
+    g->origin_y = dw.y;
+    g->display = disp;
     fill_planes(p, *g, g->px, g->py, g->pz);
     fill_planes(n, *g, g->nx, g->ny, g->nz);
     if (!material.is_none()) fill_material(m, *g);
@@ -175,7 +236,12 @@ and shading it copies nothing more. float16 or non-native byte orders are cast b
 first (one more copy).)doc")
         .def(py::init(&gbuffer_from_arrays), py::arg("P"), py::arg("N"), py::arg("material") = py::none(),
              py::arg("mask") = py::none(), py::arg("alpha") = py::none(), py::arg("kd") = py::none(),
-             py::arg("ks") = py::none())
+             py::arg("ks") = py::none(), py::kw_only(), py::arg("data_window") = py::none(),
+             py::arg("display_window") = py::none())
+        .def_property_readonly("data_window", [](const GBuffer& g) { return window_tuple(g.data_window()); },
+                               "(x, y, width, height): where the pixels lie in the frame")
+        .def_property_readonly("display_window", [](const GBuffer& g) { return window_tuple(g.display_window()); },
+                               "(x, y, width, height): the frame (the data window unless set)")
         .def_property_readonly("width", [](const GBuffer& g) { return g.width; })
         .def_property_readonly("height", [](const GBuffer& g) { return g.height; })
         .def_property_readonly("shape", [](const GBuffer& g) { return py::make_tuple(g.height, g.width); })

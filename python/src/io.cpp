@@ -169,26 +169,37 @@ CLI's --keep-channels).)doc")
 For checking what write_image (or `clshade shade --aov`) wrote.)doc");
     m.def(
         "read_gbuffer",
-        [](const std::string& path, std::size_t material_count, bool lenient, int max_side, std::uint64_t max_pixels,
-           bool return_report) -> py::object {
+        [](const std::string& path, const std::string& layer, std::size_t material_count, bool lenient, int max_side,
+           std::uint64_t max_pixels, bool return_report) -> py::object {
             GBufferReadOptions o;
+            o.layer = layer;
             o.material_count = material_count;
             o.lenient = lenient;
             o.max_side = max_side;
             o.max_pixels = max_pixels;
             GBufferReadReport report;
             std::shared_ptr<GBuffer> g;
-            {
+            try {
                 py::gil_scoped_release release;
                 g = std::make_shared<GBuffer>(read_gbuffer_exr(path, o, &report));
+            } catch (const FileValidationError& e) {
+                // The reader names the CLI's flag; here it is a keyword.
+                std::string m = e.message();
+                const std::string flag = "--layer NAME, GBufferReadOptions::layer";
+                const std::size_t at = m.find(flag);
+                if (at == std::string::npos) throw;
+                m.replace(at, flag.size(), "read_gbuffer(path, layer=\"NAME\")");
+                throw FileValidationError(e.file(), e.path(), m);
             }
             if (return_report) return py::make_tuple(g, report_dict(report));
             return py::cast(g);
         },
-        py::arg("path"), py::kw_only(), py::arg("material_count") = 0, py::arg("lenient") = false,
+        py::arg("path"), py::kw_only(), py::arg("layer") = "", py::arg("material_count") = 0, py::arg("lenient") = false,
         py::arg("max_side") = GBufferReadOptions::kDefaultMaxSide,
         py::arg("max_pixels") = GBufferReadOptions::kDefaultMaxPixels, py::arg("return_report") = false,
         R"doc(Reads an OpenEXR G-buffer (docs/formats.md's channels) as `clshade shade` does:
+layer= the layer to read ("ViewLayer" for ViewLayer.Position.X, or a part's name; as
+--layer; "" the only layer that holds a position: with several the error lists them);
 lenient=True (--lenient) makes bad pixels background instead of an error; max_side and
 max_pixels are --max-side and --max-pixels; material_count checks material indices.
 return_report=True returns (GBuffer, report dict: channels, half, bad_pixels, issues).)doc");
@@ -215,8 +226,8 @@ return_report=True returns (GBuffer, report dict: channels, half, bad_pixels, is
         py::arg("path"), py::arg("rgb"), py::kw_only(), py::arg("half") = false, py::arg("compression") = "zip",
         py::arg("exposure") = 0.0, py::arg("layers") = py::none(), py::arg("keep") = py::none(),
         py::arg("layer_name") = "relit",
-        R"doc(Writes an H x W x 3 linear RGB array, or H x W x 4 (RGB premultiplied, then alpha, as
-shade() returns with alpha), with the options of `clshade shade` (OutputOptions):
+        R"doc(Writes an H x W x 3 linear RGB array (a clshade.Image: with its .alpha, RGBA, and its
+windows), or H x W x 4 (RGB premultiplied, then alpha), with the options of `clshade shade` (OutputOptions):
 .exr linear float (half=True: half, --half), compression one of COMPRESSIONS
 (--compression, default "zip"), layers a dict name -> H x W x 3 array (shade()'s split
 outputs: channels <name>.R/G/B, --aov), keep an input EXR's path or InputChannels

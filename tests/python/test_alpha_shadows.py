@@ -23,10 +23,14 @@ def test_alpha_gives_premultiplied_rgba_matching_the_reference(engine, scene):
     assert g.alpha is not None and g.kd is not None and g.ks is None
     out = engine.shade(g, scene)
     ref = clshade.reference_shade(g, scene)
-    assert out.shape == (48, 64, 4) and ref.shape == (48, 64, 4)
-    np.testing.assert_array_equal(out[..., 3], ref[..., 3])
-    np.testing.assert_array_equal(out[..., 3], alpha)
-    np.testing.assert_allclose(out[..., :3], ref[..., :3], rtol=1e-4, atol=1e-4)
+    # Always three channels; the coverage is the image's alpha (premultiplied RGB).
+    assert out.shape == (48, 64, 3) and ref.shape == (48, 64, 3)
+    assert isinstance(out, clshade.Image) and out.alpha is not None and ref.alpha is not None
+    np.testing.assert_array_equal(out.alpha, ref.alpha)
+    np.testing.assert_array_equal(out.alpha, alpha)
+    np.testing.assert_allclose(out, ref, rtol=1e-4, atol=1e-4)
+    assert out.rgba.shape == (48, 64, 4)
+    np.testing.assert_array_equal(out.rgba[..., 3], alpha)
     # Background (alpha 0) is 0 in every channel, whatever the scene's background.
     assert np.all(out[alpha == 0] == 0)
 
@@ -38,7 +42,8 @@ def test_composite_is_rgb_over_the_background(engine, scene):
     rgb = engine.shade(g, scene, alpha="composite")
     assert rgb.shape == (48, 64, 3)
     bg = np.array(SCENE["background"], np.float32)
-    want = rgba[..., :3] + (1 - rgba[..., 3:]) * bg
+    assert rgb.alpha is None and rgba.alpha is not None
+    want = rgba + (1 - rgba.alpha[..., None]) * bg
     np.testing.assert_allclose(rgb, want, rtol=1e-5, atol=1e-6)
     with pytest.raises(clshade.ValidationError) as e:
         engine.shade(g, scene, alpha="straight")
@@ -70,7 +75,7 @@ def test_shadows_exact_and_fast_match_the_reference(engine):
     scene = clshade.Scene(shadow_scene())
     ref = clshade.reference_shade(g, scene)
     lit = clshade.reference_shade(g, clshade.Scene({k: v for k, v in shadow_scene().items() if k != "occluders"}))
-    exact, stats = engine.shade(g, scene, shadows="exact", return_stats=True)
+    exact, _, stats = engine.shade_layers(g, scene, shadows="exact")
     assert stats.shadow_planes == 1 and stats.shadow_rays > 0
     np.testing.assert_allclose(exact, ref, rtol=1e-4, atol=1e-4)
     hidden = np.any(np.abs(ref - lit) > 1e-3, axis=-1)
@@ -79,7 +84,7 @@ def test_shadows_exact_and_fast_match_the_reference(engine):
     differ = np.any(np.abs(fast - ref) > 1e-3, axis=-1)
     assert differ.mean() < 0.02
     # Reused: the same G-buffer and lights build nothing the second time.
-    _, again = engine.shade(g, scene, shadows="exact", return_stats=True)
+    _, _, again = engine.shade_layers(g, scene, shadows="exact")
     assert again.shadow_planes_built == 0
 
 
@@ -87,13 +92,13 @@ def test_frame_id_reuses_visibility_without_comparing_and_a_new_id_rebuilds(engi
     P, N, material, mask = sphere_on_plane()
     g = clshade.GBuffer(P, N, material=material, mask=mask)
     scene = clshade.Scene(shadow_scene())
-    first, s1 = engine.shade(g, scene, frame_id=7, return_stats=True)
+    first, _, s1 = engine.shade_layers(g, scene, frame_id=7)
     assert s1.shadow_planes_built == 1
-    same, s2 = engine.shade(g, scene, frame_id=7, return_stats=True)
+    same, _, s2 = engine.shade_layers(g, scene, frame_id=7)
     assert s2.shadow_planes_built == 0 and s2.shadow_rays == 0
     np.testing.assert_array_equal(same, first)
     # A new id is a new G-buffer: the plane is built again, to the same image.
-    again, s3 = engine.shade(g, scene, frame_id=8, return_stats=True)
+    again, _, s3 = engine.shade_layers(g, scene, frame_id=8)
     assert s3.shadow_planes_built == 1 and s3.shadow_rays > 0
     np.testing.assert_array_equal(again, first)
     with pytest.raises(ValueError, match="frame_id"):

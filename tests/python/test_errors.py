@@ -99,8 +99,8 @@ def test_gbuffer_argument_errors(arrays):
     for bad in (P.astype(np.complex64), P.astype(np.int32), np.full(P.shape, "a")):
         with pytest.raises(TypeError):
             clshade.GBuffer(bad, N)
-    with pytest.raises(TypeError):
-        clshade.GBuffer(P, N, material=material.astype(np.float32))
+    with pytest.raises(TypeError):  # float indices are taken when integer-valued (test_api), complex never
+        clshade.GBuffer(P, N, material=material.astype(np.complex64))
 
 
 def test_shade_errors(engine, scene, gbuffer, arrays):
@@ -149,7 +149,7 @@ def test_nan_pixels_are_rejected_or_masked_and_counted(engine, scene, arrays):
     with pytest.raises(clshade.ValidationError) as e:
         engine.shade(g, scene)
     assert "(20, 30)" in str(e.value) and e.value.path == "gbuffer.P.y"
-    rgb, stats = engine.shade(g, scene, mask_invalid=True, return_stats=True)
+    rgb, _, stats = engine.shade_layers(g, scene, mask_invalid=True)
     assert stats.invalid_pixels == 1
     assert np.isfinite(rgb).all()
     assert np.array_equal(rgb[30, 20], np.float32([0.1, 0.2, 0.3]))

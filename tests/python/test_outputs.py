@@ -33,7 +33,7 @@ def test_layers_equal_the_cli_bit_for_bit(files, cli, engine, gbuffer):
     d = files
     run_cli(cli, "--scene", str(d / "scene.json"), str(d / "g.exr"), "-o", str(d / "cli.exr"),
             "--aov", "ambient,diffuse,specular,lights", "--aov-lights", "key,rim")
-    rgb, layers = engine.shade(gbuffer, NO_FOG, aov="ambient,diffuse,specular,lights", aov_lights=["key", "rim"])
+    rgb, layers, _ = engine.shade_layers(gbuffer, NO_FOG, aov="ambient,diffuse,specular,lights", aov_lights=["key", "rim"])
     assert list(layers) == ["ambient", "diffuse", "specular", "light.key", "light.rim"]
     back = clshade.read_layers(str(d / "cli.exr"))
     assert set(back) == {""} | set(layers)
@@ -42,16 +42,15 @@ def test_layers_equal_the_cli_bit_for_bit(files, cli, engine, gbuffer):
         assert a.shape == (gbuffer.height, gbuffer.width, 3) and a.dtype == np.float32, name
         np.testing.assert_array_equal(back[name], a, err_msg=name)
     # The same from a sequence, by index and as light.<name>; an EncodedGBuffer too.
-    _, again = engine.shade(gbuffer, NO_FOG, aov=["lights"], aov_lights=[0, 2])
+    _, again, _ = engine.shade_layers(gbuffer, NO_FOG, aov=["lights"], aov_lights=[0, 2])
     assert list(again) == ["light.key", "light.rim"]
     np.testing.assert_array_equal(again["light.rim"], layers["light.rim"])
-    _, one = engine.shade(clshade.EncodedGBuffer(gbuffer, "precise", NO_FOG["eye"]), NO_FOG, aov=["light.rim"])
+    _, one, _ = engine.shade_layers(clshade.EncodedGBuffer(gbuffer, "precise", NO_FOG["eye"]), NO_FOG, aov=["light.rim"])
     np.testing.assert_array_equal(one["light.rim"], layers["light.rim"])
 
 
 def test_layers_add_up_to_the_beauty_before_fog(engine, gbuffer):
-    rgb, layers, stats = engine.shade(gbuffer, NO_FOG, aov=["ambient", "diffuse", "specular", "lights"],
-                                      return_stats=True)
+    rgb, layers, stats = engine.shade_layers(gbuffer, NO_FOG, aov=["ambient", "diffuse", "specular", "lights"])
     assert isinstance(stats, clshade.ShadeStats) and "#define AOV_LIGHTS 3" in stats.build_options
     lit = gbuffer.N.any(axis=-1) & (gbuffer.mask > 0)
     parts = layers["ambient"] + layers["diffuse"] + layers["specular"]
@@ -65,9 +64,8 @@ def test_layers_add_up_to_the_beauty_before_fog(engine, gbuffer):
 
 
 def test_half_layers_are_the_float_layers_rounded_to_half(engine, gbuffer):
-    _, f = engine.shade(gbuffer, NO_FOG, aov=["diffuse", "specular", "lights"])
-    _, h, stats = engine.shade(gbuffer, NO_FOG, aov=["diffuse", "specular", "lights"], aov_half=True,
-                               return_stats=True)
+    _, f, _ = engine.shade_layers(gbuffer, NO_FOG, aov=["diffuse", "specular", "lights"])
+    _, h, stats = engine.shade_layers(gbuffer, NO_FOG, aov=["diffuse", "specular", "lights"], aov_half=True)
     assert "#define AOV_HALF 1" in stats.build_options
     assert list(h) == list(f)
     for name in f:
@@ -83,7 +81,7 @@ def test_write_image_options_equal_the_cli(files, cli, engine, gbuffer):
                 "--aov", "diffuse,lights", "--half", "--compression", codec)
         # aov_half: the kernel's half layers give the same file as float layers converted.
         for aov_half in (False, True):
-            rgb, layers = engine.shade(gbuffer, NO_FOG, aov="diffuse,lights", aov_half=aov_half)
+            rgb, layers, _ = engine.shade_layers(gbuffer, NO_FOG, aov="diffuse,lights", aov_half=aov_half)
             path = str(d / f"py_{codec}_{aov_half}.exr")
             clshade.write_image(path, rgb, half=True, compression=codec, layers=layers)
             a, b = clshade.read_layers(path), clshade.read_layers(str(d / f"cli_{codec}.exr"))
@@ -119,20 +117,22 @@ def test_rgba_is_written_with_its_alpha(tmp_path, engine, arrays):
     P, N, material, mask = arrays
     alpha = mask * np.tile(np.linspace(1.0, 0.25, P.shape[1], dtype=np.float32), (P.shape[0], 1))
     g = clshade.GBuffer(P, N, material=material, alpha=alpha)
-    rgba, layers = engine.shade(g, NO_FOG, aov=["diffuse"])
-    assert rgba.shape[-1] == 4 and layers["diffuse"].shape[-1] == 3
+    img, layers, _ = engine.shade_layers(g, NO_FOG, aov=["diffuse"])
+    assert img.shape[-1] == 3 and img.alpha is not None and layers["diffuse"].shape[-1] == 3
     path = str(tmp_path / "rgba.exr")
-    clshade.write_image(path, rgba, layers=layers)
+    clshade.write_image(path, img, layers=layers)
     back = clshade.read_layers(path)
-    np.testing.assert_array_equal(back[""], rgba)
+    np.testing.assert_array_equal(back[""], img.rgba)
     np.testing.assert_array_equal(back["diffuse"], layers["diffuse"])
-    # A copy of the array (not the engine's) writes the same pixels.
-    clshade.write_image(str(tmp_path / "copy.exr"), np.array(rgba))
-    np.testing.assert_array_equal(clshade.read_layers(str(tmp_path / "copy.exr"))[""], rgba)
+    # A copy of the image (not the engine's) writes the same pixels, as do an H x W x 4
+    # array and an Image built from numpy arrays.
+    for i, copy in enumerate([img.copy(), img.rgba, clshade.as_image(np.array(img), np.array(img.alpha))]):
+        clshade.write_image(str(tmp_path / f"copy{i}.exr"), copy)
+        np.testing.assert_array_equal(clshade.read_layers(str(tmp_path / f"copy{i}.exr"))[""], img.rgba, err_msg=str(i))
 
 
 def test_errors_name_the_field_and_value(tmp_path, engine, gbuffer):
-    rgb, layers = engine.shade(gbuffer, NO_FOG, aov=["diffuse"])
+    rgb, layers, _ = engine.shade_layers(gbuffer, NO_FOG, aov=["diffuse"])
     with pytest.raises(ValueError) as e:
         clshade.write_image(str(tmp_path / "x.exr"), rgb, compression="zipp")
     assert isinstance(e.value, clshade.ValidationError) and e.value.path == "compression"
@@ -158,14 +158,18 @@ def test_errors_name_the_field_and_value(tmp_path, engine, gbuffer):
     ]
     for kw, path, value in cases:
         with pytest.raises(clshade.ValidationError) as e:
-            engine.shade(gbuffer, NO_FOG, **kw)
+            engine.shade_layers(gbuffer, NO_FOG, **kw)
         assert e.value.path == path and value in str(e.value), (kw, str(e.value))
     ambient = dict(NO_FOG, lights=NO_FOG["lights"] + [{"type": "ambient", "color": [0.1, 0.1, 0.1]}])
     with pytest.raises(clshade.ValidationError) as e:
-        engine.shade(gbuffer, ambient, aov=["lights"], aov_lights=[3])
+        engine.shade_layers(gbuffer, ambient, aov=["lights"], aov_lights=[3])
     assert e.value.path == "aov_lights[0]" and "ambient" in str(e.value)
-    _, only = engine.shade(gbuffer, ambient, aov=["lights"])  # "lights": the non-ambient ones
+    _, only, _ = engine.shade_layers(gbuffer, ambient, aov=["lights"])  # "lights": the non-ambient ones
     assert list(only) == ["light.key", "light.sky", "light.rim"]
     with pytest.raises(TypeError):
-        engine.shade(gbuffer, NO_FOG, aovs=["diffuse"])
+        engine.shade_layers(gbuffer, NO_FOG, aovs=["diffuse"])
+    with pytest.raises(TypeError):  # shade() returns the image alone: the layers are shade_layers()'
+        engine.shade(gbuffer, NO_FOG, aov=["diffuse"])
+    with pytest.raises(TypeError):
+        engine.shade(gbuffer, NO_FOG, return_stats=True)
     assert set(clshade.COMPRESSIONS) == {"none", "rle", "zips", "zip", "piz", "pxr24", "b44", "b44a", "dwaa", "dwab"}

@@ -7,7 +7,7 @@ import clshade
 def test_every_precision_mode_and_its_statistics(engine, scene, gbuffer):
     assert clshade.PRECISIONS == ("precise", "native", "half", "oct16")
     for p in clshade.PRECISIONS:
-        rgb, stats = engine.shade(gbuffer, scene, precision=p, return_stats=True)
+        rgb, _, stats = engine.shade_layers(gbuffer, scene, precision=p)
         assert isinstance(stats, clshade.ShadeStats)
         assert stats.precision == p
         assert stats.kernel_ms > 0 and stats.total_ms >= stats.kernel_ms
@@ -23,7 +23,7 @@ def test_prepare_builds_what_shade_uses(scene, gbuffer):
     e = clshade.Engine(program_cache_capacity=4)
     first = e.prepare(gbuffer, scene, precision="native")
     assert not first.cache_hit
-    _, stats = e.shade(gbuffer, scene, precision="native", return_stats=True)
+    _, _, stats = e.shade_layers(gbuffer, scene, precision="native")
     assert stats.cache_hit and stats.build_ms == 0 and stats.build_options == first.build_options
     enc = clshade.EncodedGBuffer(gbuffer, "oct16")
     assert e.prepare(enc, scene).precision == "oct16"
@@ -32,8 +32,8 @@ def test_prepare_builds_what_shade_uses(scene, gbuffer):
 
 
 def test_options_change_the_kernel(engine, scene, gbuffer):
-    a, sa = engine.shade(gbuffer, scene, return_stats=True)
-    b, sb = engine.shade(gbuffer, scene, kernel="generic", cull=False, return_stats=True)
+    a, _, sa = engine.shade_layers(gbuffer, scene)
+    b, _, sb = engine.shade_layers(gbuffer, scene, kernel="generic", cull=False)
     assert sa.build_options != sb.build_options
     assert np.allclose(a, b, rtol=1e-5, atol=1e-7)
 
