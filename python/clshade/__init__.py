@@ -37,7 +37,7 @@ from ._clshade import (
 from . import _signatures
 
 # inspect.signature and IDEs see every keyword (pybind11's own functions show none).
-_signatures.sign_methods(Engine, ["shade", "shade_layers", "prepare"])
+_signatures.sign_methods(Engine, ["shade", "shade_layers", "prepare", "shade_vertices", "shade_facets"])
 _signatures.sign_functions(globals(), ["read_gbuffer", "write_gbuffer", "write_image", "read_image", "read_layers",
                                        "reference_shade", "reference_shade_point", "to_srgb8", "read_input_channels"])
 

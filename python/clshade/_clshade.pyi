@@ -182,6 +182,46 @@ class Engine:
         frame_id: int = ...,
         alpha: str = ...,
     ) -> ShadeStats: ...
+    def shade_vertices(
+        self,
+        positions: npt.ArrayLike,
+        normals: npt.ArrayLike,
+        indices: npt.ArrayLike,
+        scene: _SceneLike,
+        *,
+        precision: Optional[Union[_Precision, str]] = ...,
+        kernel: str = ...,
+        cull: bool = ...,
+        cull_threshold: float = ...,
+        mask_invalid: bool = ...,
+        cull_stats: bool = ...,
+        shadows: str = ...,
+        shadow_stride: int = ...,
+        frame_id: int = ...,
+        alpha: str = ...,
+        material: int = ...,
+        triangle_material: Optional[npt.ArrayLike] = ...,
+    ) -> _Float32Array: ...
+    def shade_facets(
+        self,
+        positions: npt.ArrayLike,
+        normals: npt.ArrayLike,
+        indices: npt.ArrayLike,
+        scene: _SceneLike,
+        *,
+        precision: Optional[Union[_Precision, str]] = ...,
+        kernel: str = ...,
+        cull: bool = ...,
+        cull_threshold: float = ...,
+        mask_invalid: bool = ...,
+        cull_stats: bool = ...,
+        shadows: str = ...,
+        shadow_stride: int = ...,
+        frame_id: int = ...,
+        alpha: str = ...,
+        material: int = ...,
+        triangle_material: Optional[npt.ArrayLike] = ...,
+    ) -> _Float32Array: ...
     def last_stats(self) -> ShadeStats: ...
     def cache_stats(self) -> Dict[str, Any]: ...
 

@@ -11,6 +11,7 @@
 #include <pybind11/stl.h>
 
 #include <clshade/error.hpp>
+#include <clshade/mesh.hpp>
 #include <clshade/output.hpp>
 
 namespace clshade::py_binding {
@@ -267,6 +268,80 @@ premultiplied by the coverage like the beauty (whose .alpha is theirs). aov_half
 stores them as half in the kernel (AovRequest::half): what write_image(..., half=True)
 writes is then bit-identical, the arrays within 2^-11 relative of the float layers.)doc";
 
+/// A Mesh from numpy: positions and normals V x 3, indices T x 3 (or 3T), any real /
+/// integer dtypes (cast by numpy), material an index or triangle_material T indices.
+Mesh mesh_from_arrays(const py::object& positions, const py::object& normals, const py::object& indices,
+                      long long material, const py::object& triangle_material) {
+    auto as = [](const py::object& o, const char* name, auto tag) {
+        using T = decltype(tag);
+        try {
+            return py::array_t<T, py::array::c_style | py::array::forcecast>::ensure(o);
+        } catch (const py::error_already_set&) {
+            throw py::type_error(std::string(name) + ": expected a numeric array");
+        }
+    };
+    const auto p = as(positions, "positions", float());
+    const auto n = as(normals, "normals", float());
+    const auto ix = as(indices, "indices", std::int64_t());
+    if (!p || p.ndim() != 2 || p.shape(1) != 3) throw ValidationError("positions", "must be a V x 3 array");
+    if (!n || n.ndim() != 2 || n.shape(1) != 3 || n.shape(0) != p.shape(0))
+        throw ValidationError("normals", "must be a V x 3 array, V as in positions (" + std::to_string(p.shape(0)) + ")");
+    if (!ix || ix.size() % 3 != 0) throw ValidationError("indices", "must hold 3 indices a triangle");
+    if (material < 0) throw ValidationError("material", "is " + std::to_string(material) + "; expected 0 or more");
+    Mesh m;
+    m.material = std::uint32_t(material);
+    const float* pp = p.data();
+    const float* nn = n.data();
+    for (py::ssize_t v = 0; v < p.shape(0); ++v) {
+        m.positions.emplace_back(pp[3 * v], pp[3 * v + 1], pp[3 * v + 2]);
+        m.normals.emplace_back(nn[3 * v], nn[3 * v + 1], nn[3 * v + 2]);
+    }
+    const std::int64_t* ii = ix.data();
+    for (py::ssize_t k = 0; k < ix.size(); ++k) {
+        if (ii[k] < 0 || ii[k] >= p.shape(0))
+            throw ValidationError("indices", "index " + std::to_string(ii[k]) + " at " + std::to_string(k) +
+                                                 " is out of range [0, " + std::to_string(p.shape(0)) + ")");
+        m.indices.push_back(std::uint32_t(ii[k]));
+    }
+    if (!triangle_material.is_none()) {
+        const auto tm = as(triangle_material, "triangle_material", std::int64_t());
+        if (!tm || std::size_t(tm.size()) != m.triangle_count())
+            throw ValidationError("triangle_material", "must hold one index a triangle (" +
+                                                           std::to_string(m.triangle_count()) + ")");
+        for (py::ssize_t k = 0; k < tm.size(); ++k) {
+            if (tm.data()[k] < 0) throw ValidationError("triangle_material", "negative index at " + std::to_string(k));
+            m.triangle_material.push_back(std::uint32_t(tm.data()[k]));
+        }
+    }
+    return m;
+}
+
+/// Engine.shade_vertices / shade_facets: an N x 3 float32 array of linear RGB.
+template <bool Facets>
+py::array shade_mesh(Engine& engine, const py::object& positions, const py::object& normals,
+                     const py::object& indices, const py::object& scene_obj, const OptionArgs& args,
+                     long long material, const py::object& triangle_material) {
+    const Mesh mesh = mesh_from_arrays(positions, normals, indices, material, triangle_material);
+    const ShadeOptions options = shade_options(args, nullptr);
+    const Scene scene = scene_from_object(scene_obj);
+    std::vector<float> rgb;
+    {
+        py::gil_scoped_release release;
+        rgb = Facets ? engine.shade_facets(mesh, scene, options) : engine.shade_vertices(mesh, scene, options);
+    }
+    py::array_t<float> out({py::ssize_t(rgb.size() / 3), py::ssize_t(3)});
+    std::copy(rgb.begin(), rgb.end(), out.mutable_data());
+    return std::move(out);
+}
+
+const char* const kShadeMeshDoc = R"doc(
+The Gouraud and flat frequencies (engine.hpp): shade_vertices evaluates the equation at
+every vertex of the mesh (positions, normals: V x 3 world space; indices: T x 3),
+shade_facets at every triangle's centroid with its facet normal; each returns an
+N x 3 float32 array of linear RGB (N vertices or triangles). material: the mesh's
+material index, triangle_material: one per triangle instead. Half and oct16 shade as
+precise (point_precision).)doc";
+
 } // namespace
 
 Precision precision_from(const py::handle& obj) {
@@ -373,6 +448,23 @@ threads; its calls are serialised (use one Engine per thread to shade in paralle
         std::make_tuple(py::arg("gbuffer"), py::arg("scene")), std::tuple<>(),
         "Builds (or finds in the cache) the program shade() would use, without shading; "
         "takes shade()'s options and returns ShadeStats (build_ms, cache_hit, build_options).");
+    const auto mesh_head = std::make_tuple(py::arg("positions"), py::arg("normals"), py::arg("indices"),
+                                           py::arg("scene"));
+    const auto mesh_tail = std::make_tuple(py::arg("material") = 0, py::arg("triangle_material") = py::none());
+    def_with_options(
+        engine, "shade_vertices",
+        [](Engine& e, const py::object& p, const py::object& n, const py::object& i, const py::object& scene,
+           CLSHADE_PY_OPTION_PARAMS, long long material, const py::object& tm) {
+            return shade_mesh<false>(e, p, n, i, scene, CLSHADE_PY_OPTION_VALUES, material, tm);
+        },
+        mesh_head, mesh_tail, kShadeMeshDoc);
+    def_with_options(
+        engine, "shade_facets",
+        [](Engine& e, const py::object& p, const py::object& n, const py::object& i, const py::object& scene,
+           CLSHADE_PY_OPTION_PARAMS, long long material, const py::object& tm) {
+            return shade_mesh<true>(e, p, n, i, scene, CLSHADE_PY_OPTION_VALUES, material, tm);
+        },
+        mesh_head, mesh_tail, kShadeMeshDoc);
 }
 
 } // namespace clshade::py_binding

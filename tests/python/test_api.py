@@ -156,3 +156,27 @@ def test_stubs_type_check_the_api_and_the_readme_example(tmp_path, source_dir):
         assert r.returncode == 0, f + ": " + r.stdout + r.stderr
     r = run(bad)  # the stubs do catch a keyword shade() no longer has
     assert r.returncode != 0 and "return_stats" in r.stdout, r.stdout
+
+
+def test_gouraud_and_flat_frequencies_match_the_reference_at_their_points(engine, scene):
+    positions = np.array([[0, 0, 0.5], [0.8, 0, 0.2], [0, 0.8, 0.2], [0.6, 0.6, -0.1]], np.float64)
+    normals = positions / np.linalg.norm(positions + 1e-9, axis=1, keepdims=True)
+    normals[0] = [0, 0, 1]
+    indices = np.array([[0, 1, 2], [1, 3, 2]])
+    v = engine.shade_vertices(positions, normals, indices, scene, material=1)
+    assert v.shape == (4, 3) and v.dtype == np.float32
+    for i in range(4):
+        ref = clshade.reference_shade_point(scene, positions[i], normals[i], 1)
+        np.testing.assert_allclose(v[i], ref, rtol=1e-4, atol=1e-5)
+    f = engine.shade_facets(positions, normals, indices, scene, triangle_material=[0, 1])
+    assert f.shape == (2, 3)
+    for t, tri in enumerate(indices):
+        a, b, c = positions[tri]
+        n = np.cross(b - a, c - a)
+        ref = clshade.reference_shade_point(scene, (a + b + c) / 3, n / np.linalg.norm(n), t)
+        np.testing.assert_allclose(f[t], ref, rtol=1e-4, atol=1e-5)
+    assert "triangle_material" in keywords(clshade.Engine.shade_facets) or \
+        "triangle_material" in inspect.signature(clshade.Engine.shade_facets).parameters
+    with pytest.raises(clshade.ValidationError) as e:
+        engine.shade_vertices(positions, normals, [[0, 1, 9]], scene)
+    assert e.value.path == "indices" and "9" in str(e.value)
