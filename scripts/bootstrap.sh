@@ -13,6 +13,7 @@ packages=(
   libbenchmark-dev libtinyobjloader-dev gnuplot-nox libembree-dev
   python3-dev pybind11-dev python3-numpy python3-pytest pkg-config
   python3-setuptools python3-wheel python3-build python3-pip
+  python3-distributed parallel python3-mypy
 )
 missing=()
 for p in "${packages[@]}"; do
