@@ -342,6 +342,19 @@ N x 3 float32 array of linear RGB (N vertices or triangles). material: the mesh'
 material index, triangle_material: one per triangle instead. Half and oct16 shade as
 precise (point_precision).)doc";
 
+/// Engine.shade_vertices (Facets false) or shade_facets.
+template <bool Facets, class Cls>
+void def_mesh(Cls& engine, const char* name) {
+    def_with_options(
+        engine, name,
+        [](Engine& e, const py::object& p, const py::object& n, const py::object& i, const py::object& scene,
+           CLSHADE_PY_OPTION_PARAMS, long long material, const py::object& tm) {
+            return shade_mesh<Facets>(e, p, n, i, scene, CLSHADE_PY_OPTION_VALUES, material, tm);
+        },
+        std::make_tuple(py::arg("positions"), py::arg("normals"), py::arg("indices"), py::arg("scene")),
+        std::make_tuple(py::arg("material") = 0, py::arg("triangle_material") = py::none()), kShadeMeshDoc);
+}
+
 } // namespace
 
 Precision precision_from(const py::handle& obj) {
@@ -448,23 +461,8 @@ threads; its calls are serialised (use one Engine per thread to shade in paralle
         std::make_tuple(py::arg("gbuffer"), py::arg("scene")), std::tuple<>(),
         "Builds (or finds in the cache) the program shade() would use, without shading; "
         "takes shade()'s options and returns ShadeStats (build_ms, cache_hit, build_options).");
-    const auto mesh_head = std::make_tuple(py::arg("positions"), py::arg("normals"), py::arg("indices"),
-                                           py::arg("scene"));
-    const auto mesh_tail = std::make_tuple(py::arg("material") = 0, py::arg("triangle_material") = py::none());
-    def_with_options(
-        engine, "shade_vertices",
-        [](Engine& e, const py::object& p, const py::object& n, const py::object& i, const py::object& scene,
-           CLSHADE_PY_OPTION_PARAMS, long long material, const py::object& tm) {
-            return shade_mesh<false>(e, p, n, i, scene, CLSHADE_PY_OPTION_VALUES, material, tm);
-        },
-        mesh_head, mesh_tail, kShadeMeshDoc);
-    def_with_options(
-        engine, "shade_facets",
-        [](Engine& e, const py::object& p, const py::object& n, const py::object& i, const py::object& scene,
-           CLSHADE_PY_OPTION_PARAMS, long long material, const py::object& tm) {
-            return shade_mesh<true>(e, p, n, i, scene, CLSHADE_PY_OPTION_VALUES, material, tm);
-        },
-        mesh_head, mesh_tail, kShadeMeshDoc);
+    def_mesh<false>(engine, "shade_vertices");
+    def_mesh<true>(engine, "shade_facets");
 }
 
 } // namespace clshade::py_binding
