@@ -7,6 +7,7 @@
 #include <vector>
 
 #include <clshade/io.hpp>
+#include <clshade/render.hpp>
 #include <clshade/scene_io.hpp>
 
 #include "common.hpp"
@@ -34,6 +35,7 @@ struct ShadeArgs {
     std::string aov;                   ///< --aov: ambient,diffuse,specular,lights
     std::string aov_lights;            ///< --aov-lights: names or indices; empty: all
     std::string layer;                  ///< --layer: the G-buffer layer to read
+    std::string positions = "stored";   ///< --positions: stored (one sample) or filtered (premultiplied)
     std::string alpha = "premultiplied"; ///< --alpha: premultiplied (RGBA) or composite (RGB over the background)
     // Limits (README "Reliability"; flags and CLSHADE_* environment variables).
     std::uint64_t max_pixels = GBufferReadOptions::kDefaultMaxPixels; ///< --max-pixels
@@ -55,6 +57,7 @@ struct RenderArgs {
     int width = 0, height = 0;  ///< > 0: override the scene's image size
     bool cull_backfaces = false;
     bool perspective_correct = false;
+    int samples = kDefaultRenderSamples; ///< --samples: anti-aliasing, per pixel edge
     std::uint64_t max_scene_mb = SceneReadOptions::kDefaultMaxFileBytes >> 20; ///< --max-scene-mb
 };
 int run_render(const RenderArgs& args);
@@ -75,6 +78,7 @@ struct DemoArgs {
     CommonOptions common;
     std::string output = "out";
     int width = 960, height = 540;
+    int samples = kDefaultRenderSamples; ///< --samples: anti-aliasing, per pixel edge
 };
 int run_demo(const DemoArgs& args);
 

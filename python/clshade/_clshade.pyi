@@ -247,6 +247,7 @@ def read_gbuffer(
     max_side: int = ...,
     max_pixels: int = ...,
     return_report: Literal[False] = ...,
+    positions: Literal["stored", "filtered"] = ...,
 ) -> GBuffer: ...
 @overload
 def read_gbuffer(
@@ -258,6 +259,7 @@ def read_gbuffer(
     max_side: int = ...,
     max_pixels: int = ...,
     return_report: Literal[True],
+    positions: Literal["stored", "filtered"] = ...,
 ) -> Tuple[GBuffer, Dict[str, Any]]: ...
 def write_gbuffer(path: str, gbuffer: GBuffer, *, half: bool = ...) -> None: ...
 def write_image(
