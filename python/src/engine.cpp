@@ -316,9 +316,36 @@ void def_mesh(Cls& engine, const char* name) {
 
 } // namespace
 
-ShadeOptions shade_options_from(const py::kwargs& kw) { return shade_options(kw, nullptr); }
+ShadeOptions shade_options_from(const py::kwargs& kw) {
+    // The keywords of option_args(), with its defaults; anything else but the split
+    // outputs' keywords is a TypeError.
+    OptionArgs a{py::none(), "specialised", true, 0.0, false, false, "exact", 16, 0, "premultiplied"};
+    for (auto item : kw) {
+        const std::string key = item.first.cast<std::string>();
+        const py::handle v = item.second;
+        if (key == "precision") a.precision = py::reinterpret_borrow<py::object>(v);
+        else if (key == "kernel") a.kernel = v.cast<std::string>();
+        else if (key == "cull") a.cull = v.cast<bool>();
+        else if (key == "cull_threshold") a.cull_threshold = v.cast<double>();
+        else if (key == "mask_invalid") a.mask_invalid = v.cast<bool>();
+        else if (key == "cull_stats") a.cull_stats = v.cast<bool>();
+        else if (key == "shadows") a.shadows = v.cast<std::string>();
+        else if (key == "shadow_stride") a.shadow_stride = v.cast<int>();
+        else if (key == "frame_id") a.frame_id = v.cast<long long>();
+        else if (key == "alpha") a.alpha = v.cast<std::string>();
+        else if (key != "aov" && key != "aov_lights" && key != "aov_half")
+            throw py::type_error("unexpected keyword '" + key +
+                                 "' (shade options: precision, kernel, cull, cull_threshold, mask_invalid, "
+                                 "cull_stats, shadows, shadow_stride, frame_id, alpha; and aov, aov_lights, aov_half)");
+    }
+    return shade_options(a, nullptr);
+}
 
-AovRequest aov_request_from(const py::kwargs& kw, const Scene& scene) { return aov_request(kw, scene); }
+AovRequest aov_request_from(const py::kwargs& kw, const Scene& scene) {
+    auto get = [&](const char* key) { return kw.contains(key) ? py::object(kw[key]) : py::object(py::none()); };
+    const bool half = kw.contains("aov_half") && py::cast<bool>(kw["aov_half"]);
+    return aov_request(get("aov"), get("aov_lights"), half, scene);
+}
 
 Precision precision_from(const py::handle& obj) {
     if (!py::isinstance<py::str>(obj))
