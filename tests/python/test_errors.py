@@ -230,7 +230,7 @@ def test_gbuffer_from_arrays_has_a_pixel_limit_before_allocating():
 @pytest.mark.parametrize("bad", [2**70, -2**70, 2**63])
 def test_aov_lights_index_beyond_64_bits_is_a_validation_error(engine, gbuffer, scene, bad):
     with pytest.raises(clshade.ValidationError) as e:
-        engine.shade(gbuffer, scene, aov=["lights"], aov_lights=[bad])
+        engine.shade_layers(gbuffer, scene, aov=["lights"], aov_lights=[bad])
     assert e.value.path == "aov_lights[0]"
     assert "out of range" in e.value.message
 
