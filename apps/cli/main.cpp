@@ -36,9 +36,20 @@ Outputs are written to a temporary file and renamed: a failed frame never replac
 existing output. Environment: CLSHADE_DEVICE (as --device), CLSHADE_BUILD_OPTIONS,
 CLSHADE_DUMP_DIR (kernel sources and build logs).)";
 
+/// For a string flag whose empty value would mean "not given" (`--compression ""` from a
+/// script's unset variable): an explicit empty value is an error, not the default.
+CLI::Validator not_empty() {
+    return CLI::Validator(
+        [](std::string& s) -> std::string {
+            return s.empty() ? "must not be empty (leave the flag out for its default)" : "";
+        },
+        "TEXT");
+}
+
 void add_common(CLI::App* sub, CommonOptions& c, bool shading = true) {
     sub->add_option("--device", c.device,
-                    "OpenCL device: a case-insensitive substring of \"platform / device\" (see `clshade info`)");
+                    "OpenCL device: a case-insensitive substring of \"platform / device\" (see `clshade info`)")
+        ->check(not_empty());
     if (shading) {
         sub->add_option("--precision", c.precision, "precise (default), native, half or oct16");
         sub->add_option("--kernel", c.kernel, "specialised (default: compiled for the scene) or generic");
@@ -138,17 +149,19 @@ int main(int argc, char** argv) {
                   "index in the list; #### the frame number in the input's name, padded to 4) for many; "
                   "missing folders are made")
         ->required();
-    s->add_option("--format", shade.format, "png (default) or exr, for a directory output");
+    s->add_option("--format", shade.format, "png (default) or exr, for a directory output")->check(not_empty());
     s->add_flag("--half", shade.half, "EXR: write the result (and its layers) as half float instead of float");
     s->add_option("--compression", shade.compression,
-                  "EXR codec: none, rle, zips, zip (default), piz, pxr24, b44, b44a, dwaa or dwab (an error with .png)");
+                  "EXR codec: none, rle, zips, zip (default), piz, pxr24, b44, b44a, dwaa or dwab (an error with .png)")
+        ->check(not_empty());
     s->add_option("--exposure", shade.exposure, "PNG: scale by 2^STOPS before the sRGB encode (default 0; an error with .exr)");
     s->add_flag("--keep-channels", shade.keep_channels,
                 "EXR: keep every channel, part and header attribute of the input and add the result as a "
                 "layer (--layer-name)");
     s->add_option("--layer-name", shade.layer_name,
                   "EXR: the result's pass with --keep-channels (<view layer>.Relit.*) and the prefix of the split "
-                  "outputs' passes (Relit_diffuse); with --layer-model flat its layer (relit.*)");
+                  "outputs' passes (Relit_diffuse); with --layer-model flat its layer (relit.*)")
+        ->check(not_empty());
     s->add_option("--layer-model", shade.layer_model,
                   "EXR: view-layer (default: the result and split outputs as passes of the input's view layer, as "
                   "Blender and Nuke read them) or flat (layers relit.*, diffuse.*, light.<name>.*)")
@@ -158,12 +171,15 @@ int main(int argc, char** argv) {
                 "default they go to a zip part of their own)");
     s->add_option("--aov", shade.aov,
                   "EXR: split outputs, any of ambient,diffuse,specular,lights,light.<name> (passes Relit_ambient, "
-                  "Relit_diffuse, Relit_specular, Relit_<light>; with --layer-model flat layers diffuse.*, light.<name>.*)");
+                  "Relit_diffuse, Relit_specular, Relit_<light>; with --layer-model flat layers diffuse.*, light.<name>.*)")
+        ->check(not_empty());
     s->add_option("--aov-lights", shade.aov_lights,
-                  "with --aov lights: the lights to split out, by name or index (default: all)");
+                  "with --aov lights: the lights to split out, by name or index (default: all)")
+        ->check(not_empty());
     s->add_option("--shard", shade.shard, "I/N: shade every N-th input starting at I (0-based)");
     s->add_option("--layer", shade.layer,
-                  "the layer to read (ViewLayer for ViewLayer.Position.X) when the file has several");
+                  "the layer to read (ViewLayer for ViewLayer.Position.X) when the file has several")
+        ->check(not_empty());
     s->add_option("--positions", shade.positions,
                   "with alpha in the input: stored (default; positions from one sample, as Cycles, Arnold, "
                   "RenderMan and V-Ray write them) or filtered (premultiplied by alpha: divided by it)")
@@ -196,9 +212,10 @@ int main(int argc, char** argv) {
     r->add_option("scene", render.scene, "scene JSON file with meshes and a camera (default: the built-in scene)");
     r->add_option("-o,--output", render.output, "output image (.exr or .png)")->required();
     r->add_option("--shading", render.shading, "flat, gouraud or phong (default)");
-    r->add_option("--gbuffer", render.gbuffer, "also write the rasterized G-buffer (.exr; `clshade shade` reads it)");
-    r->add_option("--width", render.width, "image width (default: the scene's)");
-    r->add_option("--height", render.height, "image height (default: the scene's)");
+    r->add_option("--gbuffer", render.gbuffer, "also write the rasterized G-buffer (.exr; `clshade shade` reads it)")
+        ->check(not_empty());
+    r->add_option("--width", render.width, "image width (default: the scene's)")->check(at_least_one());
+    r->add_option("--height", render.height, "image height (default: the scene's)")->check(at_least_one());
     r->add_option("--samples", render.samples,
                   "anti-aliasing: N x N samples per pixel, N in [1, 16] (default " +
                       std::to_string(kDefaultRenderSamples) + "; 1: one sample, no edge coverage)");
@@ -212,8 +229,8 @@ int main(int argc, char** argv) {
     CLI::App* f = app.add_subcommand("figures", "Render the lecture's figures (one PNG each, and a README.md)");
     f->add_option("-o,--output", figures.output, "output directory (created if needed)")->required();
     f->add_option("--only", figures.only, "render just these figures (file names, e.g. fig1_light_directions.png)");
-    f->add_option("--width", figures.width, "panel width in pixels (default 256)");
-    f->add_option("--height", figures.height, "panel height in pixels (default 256)");
+    f->add_option("--width", figures.width, "panel width in pixels (default 256)")->check(at_least_one());
+    f->add_option("--height", figures.height, "panel height in pixels (default 256)")->check(at_least_one());
     f->add_flag("--quick", figures.quick, "small panels and coarse meshes (previews, tests)");
     f->add_flag("--no-labels", figures.no_labels, "no label band under the panels");
     add_common(f, figures.common);
