@@ -3,6 +3,7 @@
 // bit with their header attributes and windows, multi-part in and out.
 #include <catch2/catch.hpp>
 
+#include <cmath>
 #include <cstring>
 
 #include <Imath/half.h>
@@ -100,7 +101,8 @@ std::string write_blender_like(const test::TempDir& dir, const std::string& name
         unsigned char* p = data.data() + i * px;
         for (std::size_t c = 0; c < names.size(); ++c) {
             seed = seed * 1664525u + 1013904223u;
-            const float v = float(seed >> 8) / float(1 << 24) * 3.0f - 1.0f;
+            float v = float(seed >> 8) / float(1 << 24) * 3.0f - 1.0f;
+            if (c >= 11 && c <= 16) v = std::fabs(v); // DiffCol, GlossCol: a colour is never negative
             if (formats[c] == TypeDesc::HALF) {
                 const Imath::half hv(v);
                 std::memcpy(p, &hv, 2);

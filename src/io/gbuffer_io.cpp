@@ -609,6 +609,8 @@ GBuffer read_gbuffer_exr(const std::string& path, const GBufferReadOptions& opti
             for (int c = 0; c < 6 && !issue; ++c)
                 if (colour_ch[c] && !std::isfinite(colour[c][i]))
                     flag(colour_ch[c]->name, describe_nonfinite(colour[c][i]));
+                else if (colour_ch[c] && colour[c][i] < 0.0f) // a lossy codec's rounding, say
+                    flag(colour_ch[c]->name, "negative (" + format_value(colour[c][i]) + ")");
             if (material && !issue) {
                 if (material_is_uint) {
                     const std::uint32_t m = g.material[i];
