@@ -1,6 +1,7 @@
 // G-buffer files at the edges the red team found: a colour pass holding negatives (a
 // lossy codec's rounding) is a bad pixel of that channel (named, and --lenient shades
-// it as background).
+// it as background), and a channel the G-buffer reads that two parts both hold is an
+// error naming it, not the first part's taken silently.
 #include <catch2/catch.hpp>
 
 #include <clshade/error.hpp>
@@ -90,5 +91,21 @@ TEST_CASE("red team: a negative colour pass value is a bad pixel of its channel"
     write_parts(path, 6, 4, {{"", kBlender, [](const std::string& c, std::size_t i) {
                                   return c == "ViewLayer.DiffCol.G" && i == 9 ? -0.0f : plain(c, i);
                               }}});
+    CHECK_NOTHROW(read_gbuffer_exr(path));
+}
+
+TEST_CASE("red team: a G-buffer channel held by two parts is an error naming it", "[unit][gbuffer_io]") {
+    test::TempDir dir;
+    const std::string path = dir.file("twice.exr");
+    write_parts(path, 4, 3, {{"subimage00", kBlender, plain}, {"subimage01", kBlender, plain}});
+    try {
+        (void)read_gbuffer_exr(path);
+        FAIL("no error");
+    } catch (const FileValidationError& e) {
+        CHECK_THAT(std::string(e.what()), Contains("ViewLayer.Position.X") && Contains("parts 0 and 1"));
+    }
+    // A channel the G-buffer does not read may be in both (it is kept as it is).
+    write_parts(path, 4, 3,
+                {{"a", kBlender, plain}, {"b", {"ViewLayer.Depth.Z"}, plain}, {"c", {"ViewLayer.Depth.Z"}, plain}});
     CHECK_NOTHROW(read_gbuffer_exr(path));
 }

@@ -100,10 +100,19 @@ public:
 
     const std::vector<Channel>& channels() const { return channels_; }
 
+    /// The channel of that name; two parts holding it is an error (which of them is the
+    /// G-buffer's cannot be told).
     Channel named(const std::string& name) const {
-        for (const Channel& c : channels_)
-            if (c.name == name) return c;
-        return {};
+        Channel found;
+        for (const Channel& c : channels_) {
+            if (c.name != name) continue;
+            if (found)
+                throw FileValidationError(file_, name,
+                                          "in parts " + std::to_string(found.part) + " and " + std::to_string(c.part) +
+                                              " (a channel name given twice: which is the G-buffer's is ambiguous)");
+            found = c;
+        }
+        return found;
     }
 
     /// A vector pass with its layer prefix.
