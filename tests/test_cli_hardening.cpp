@@ -475,3 +475,32 @@ TEST_CASE("issue 28 decided: a sign is not part of a frame number (shot_-5 is fr
 }
 
 #endif // CLSHADE_CLI_PATH
+
+// --- The CLI red team (issue 28's second round) ----------------------------------
+
+#ifdef CLSHADE_CLI_PATH
+TEST_CASE("red team: an output never replaces an OBJ file the scene reads", "[cli][hardening]") {
+    test::TempDir dir;
+    make_inputs(dir);
+    // OBJ files with an image's name (an OBJ is read whatever its extension).
+    const std::string obj = "v -1 -1 0\nv 1 -1 0\nv 0 1 0\nf 1 2 3\n";
+    for (const char* name : {"occ.png", "mesh.png", "mesh.exr"}) test::write_file(dir.file(name), obj);
+    const std::string lights = R"("eye": [0, 0, 4], "lights": [{"type": "point", "position": [1, 2, 2], "color": [5, 5, 5]}],
+      "materials": [{"preset": "plastic", "color": [0.5, 0.5, 0.5], "shininess": 8}])";
+    test::write_file(dir.file("occ.json"), "{" + lights + R"(, "occluders": [{"obj": "occ.png"}]})");
+    test::write_file(dir.file("mesh.json"),
+                     "{" + lights + R"(, "width": 16, "height": 12, "meshes": [{"obj": "mesh.png"}, {"obj": "mesh.exr"}]})");
+    Result r = run(dir, "shade --scene " + q(dir.file("occ.json")) + " " + q(dir.file("ok.exr")) + " -o " +
+                            q(dir.file("sub/../occ.png")));
+    CHECK(r.code == 2);
+    CHECK_THAT(r.err, Contains("would overwrite the OBJ file") && Contains("occ.png"));
+    r = run(dir, "render " + q(dir.file("mesh.json")) + " -o " + q(dir.file("mesh.png")));
+    CHECK(r.code == 2);
+    CHECK_THAT(r.err, Contains("would overwrite the OBJ file"));
+    r = run(dir, "render " + q(dir.file("mesh.json")) + " -o " + q(dir.file("r.png")) + " --gbuffer " + q(dir.file("mesh.exr")));
+    CHECK(r.code == 2);
+    CHECK_THAT(r.err, Contains("would overwrite the OBJ file"));
+    for (const char* name : {"occ.png", "mesh.png", "mesh.exr"}) CHECK(test::read_file(dir.file(name)) == obj);
+    CHECK(!fs::exists(dir.file("r.png")));
+}
+#endif // CLSHADE_CLI_PATH

@@ -10,6 +10,7 @@
 #include <filesystem>
 #include <optional>
 #include <map>
+#include <memory>
 #include <string>
 #include <vector>
 
@@ -117,9 +118,11 @@ OutputPlan plan_output_options(const ShadeArgs& a, const ShadeOptions& base, Sho
 
 /// Each frame's scene: the --scene file, or with a `#` run the file of the frame's own
 /// number (from the input's name, as for -o); all read and checked before shading.
-ShotScenes load_scenes(const ShadeArgs& a, std::vector<Frame>& frames) {
+/// `obj_files`: every OBJ file the scenes read (no output may replace one).
+ShotScenes load_scenes(const ShadeArgs& a, std::vector<Frame>& frames, std::vector<std::string>& obj_files) {
     SceneReadOptions scene_options;
     scene_options.max_file_bytes = a.max_scene_mb << 20;
+    scene_options.meshes = std::make_shared<MeshCache>();
     std::vector<std::string> numbers;
     for (const Frame& f : frames) {
         numbers.push_back(frame_number(f.input));
@@ -129,6 +132,7 @@ ShotScenes load_scenes(const ShadeArgs& a, std::vector<Frame>& frames) {
     }
     ShotScenes shot = load_shot_scenes(a.scene, numbers, scene_options);
     for (std::size_t k = 0; k < frames.size(); ++k) frames[k].scene = shot.of_frame[k];
+    obj_files.assign(scene_options.meshes->obj_files().begin(), scene_options.meshes->obj_files().end());
     return shot;
 }
 
@@ -142,16 +146,12 @@ int run_shade(const ShadeArgs& a) {
     const Shard shard = parse_shard(a.shard);
     const std::vector<Frame> all = plan_outputs(a.inputs, a.output, a.format, a.scene);
     std::vector<Frame> frames = select_shard(all, shard);
-    ShotScenes shot = load_scenes(a, frames);
-    // Per-frame scene files (a `#` pattern) are inputs too: no output may replace one.
-    {
-        std::map<std::string, const Frame*> output_of;
-        for (const Frame& f : frames) output_of.emplace(file_identity(f.output), &f);
-        for (const std::string& file : shot.files)
-            if (auto it = output_of.find(file_identity(file)); it != output_of.end())
-                throw UsageError(it->second->input + ": its output " + it->second->output +
-                                 " would overwrite the scene file " + file);
-    }
+    std::vector<std::string> obj_files;
+    ShotScenes shot = load_scenes(a, frames, obj_files);
+    // Per-frame scene files (a `#` pattern) and the occluders' OBJ files are inputs too:
+    // no output may replace one.
+    refuse_overwrite(frames, shot.files, "scene file");
+    refuse_overwrite(frames, obj_files, "OBJ file");
     OutputPlan plan = plan_output_options(a, shade_options, shot);
 
     // Temporaries that an earlier run killed mid-write left next to these outputs.
@@ -164,6 +164,7 @@ int run_shade(const ShadeArgs& a) {
     std::vector<std::string> protect = a.inputs;
     protect.push_back(a.scene);
     protect.insert(protect.end(), shot.files.begin(), shot.files.end());
+    protect.insert(protect.end(), obj_files.begin(), obj_files.end());
     protect_from_overwrite(protect);
 
     install_interrupt_handler(a.common.json);

@@ -210,6 +210,15 @@ std::vector<Frame> plan_outputs(const std::vector<std::string>& inputs, const st
     return frames;
 }
 
+void refuse_overwrite(const std::vector<Frame>& frames, const std::vector<std::string>& files, const std::string& what) {
+    std::map<std::string, const Frame*> output_of;
+    for (const Frame& f : frames) output_of.emplace(identity(f.output), &f);
+    for (const std::string& file : files)
+        if (auto it = output_of.find(identity(file)); it != output_of.end())
+            throw UsageError(it->second->input + ": its output " + it->second->output + " would overwrite the " + what +
+                             " " + file);
+}
+
 Shard parse_shard(const std::string& text) {
     const std::size_t slash = text.find('/');
     auto digits = [](const std::string& s) {

@@ -36,6 +36,10 @@ void make_output_directories(const std::vector<Frame>& frames, const std::string
 std::vector<Frame> plan_outputs(const std::vector<std::string>& inputs, const std::string& output,
                                 const std::string& format, const std::string& scene = "");
 
+/// Throws UsageError when a frame's output is one of `files` (same device and inode):
+/// "<input>: its output <output> would overwrite the <what> <file>".
+void refuse_overwrite(const std::vector<Frame>& frames, const std::vector<std::string>& files, const std::string& what);
+
 /// "I/N" with 0 <= I < N; throws UsageError otherwise.
 struct Shard {
     std::size_t index = 0;

@@ -2,6 +2,7 @@
 #include <chrono>
 #include <cstdio>
 #include <filesystem>
+#include <memory>
 #include <string>
 #include <utility>
 
@@ -40,6 +41,18 @@ void check_output(const std::string& flag, const std::string& path, bool exr_onl
         throw UsageError(flag + " " + path + ": output directory " + parent.string() + " does not exist");
 }
 
+/// The meshes' OBJ files are inputs too: neither output may be one (UsageError), and
+/// the writers refuse them just before the rename.
+void protect_obj_files(const RenderArgs& a, const MeshCache& meshes) {
+    for (const std::string& obj : meshes.obj_files()) {
+        for (const auto& [flag, path] : {std::pair<const char*, const std::string&>{"-o", a.output},
+                                         std::pair<const char*, const std::string&>{"--gbuffer", a.gbuffer}})
+            if (!path.empty() && file_identity(path) == file_identity(obj))
+                throw UsageError(std::string(flag) + " " + path + ": would overwrite the OBJ file " + obj);
+        protect_from_overwrite({obj});
+    }
+}
+
 double ms_since(Clock::time_point t0) {
     return std::chrono::duration<double, std::milli>(Clock::now() - t0).count();
 }
@@ -72,7 +85,10 @@ int run_render(const RenderArgs& a) {
     if (a.width < 0 || a.width > 16384) throw UsageError("--width: must be in [1, 16384], got " + std::to_string(a.width));
     if (a.height < 0 || a.height > 16384) throw UsageError("--height: must be in [1, 16384], got " + std::to_string(a.height));
     // Without a scene file: the built-in scene (defaults.hpp), at its default size.
-    RenderScene rs = a.scene.empty() ? default_render_scene() : load_render_scene(a.scene, SceneReadOptions{a.max_scene_mb << 20});
+    SceneReadOptions scene_options{a.max_scene_mb << 20};
+    scene_options.meshes = std::make_shared<MeshCache>();
+    RenderScene rs = a.scene.empty() ? default_render_scene() : load_render_scene(a.scene, scene_options);
+    protect_obj_files(a, *scene_options.meshes);
     if (a.width) rs.width = a.width;
     if (a.height) rs.height = a.height;
 

@@ -39,6 +39,7 @@
 #include <cstdint>
 #include <functional>
 #include <map>
+#include <set>
 #include <memory>
 #include <string>
 #include <vector>
@@ -59,9 +60,14 @@ public:
     std::shared_ptr<const Mesh> get(const std::string& key, const std::function<Mesh()>& build);
     std::size_t built() const { return built_; }   ///< meshes built (OBJ files read, shapes made)
     std::size_t reused() const { return reused_; } ///< entries that found theirs kept
+    /// Every OBJ file the scenes read with this cache name (as resolved): the files an
+    /// output must not replace.
+    const std::set<std::string>& obj_files() const { return obj_files_; }
+    void note_obj_file(const std::string& path) { obj_files_.insert(path); }
 
 private:
     std::map<std::string, std::shared_ptr<const Mesh>> meshes_;
+    std::set<std::string> obj_files_;
     std::size_t built_ = 0, reused_ = 0;
 };
 

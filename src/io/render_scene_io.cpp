@@ -236,6 +236,7 @@ std::vector<Mesh> parse_meshes(const Context& ctx, const json& meshes, std::size
                 fs::path p(frame_obj_path(ctx, obj_path));
                 if (p.is_relative()) p = fs::path(ctx.base_dir) / p;
                 file = p.string();
+                if (ctx.meshes) ctx.meshes->note_obj_file(file);
             }
             // Built once for every scene that names the same file or shape (a shot).
             mesh = cached_mesh(ctx, file + "\n" + j.dump(), [&] {
