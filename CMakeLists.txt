@@ -163,6 +163,7 @@ if(CLSHADE_BUILD_TESTS)
   enable_testing()
   add_subdirectory(tests)
   add_test(NAME readme_library_example COMMAND clshade_example) # examples/hello.cpp runs
+  set_tests_properties(readme_library_example PROPERTIES LABELS device)
 endif()
 if(CLSHADE_BUILD_BENCH)
   add_subdirectory(bench)

@@ -126,7 +126,7 @@ if(CLSHADE_BUILD_TESTS)
       add_test(NAME python_${n}
                COMMAND ${Python3_EXECUTABLE} -m pytest -q -p no:cacheprovider ${t}
                WORKING_DIRECTORY ${CMAKE_CURRENT_BINARY_DIR})
-      set_tests_properties(python_${n} PROPERTIES TIMEOUT 300
+      set_tests_properties(python_${n} PROPERTIES TIMEOUT 300 LABELS python
         ENVIRONMENT "PYTHONPATH=${CMAKE_CURRENT_BINARY_DIR};CLSHADE_CLI=${_cli};CLSHADE_SOURCE_DIR=${PROJECT_SOURCE_DIR};CLSHADE_BUILD_DIR=${PROJECT_BINARY_DIR}")
     endforeach()
   endif()

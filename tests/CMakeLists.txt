@@ -13,7 +13,13 @@ target_compile_definitions(clshade_tests PRIVATE
 if(TARGET clshade_cli)
   add_dependencies(clshade_tests clshade_cli)
 endif()
-catch_discover_tests(clshade_tests PROPERTIES TIMEOUT 900)
+# Tiers, as ctest labels (`ctest -L unit`): `unit` is host code only, no OpenCL device
+# (parsers, io, records, raster: a test case tagged [unit]); `cli` starts the clshade
+# tool ([cli]); `device` is everything else (kernels against the reference). The Python
+# tests carry `python` (python/CMakeLists.txt). Every test case is in exactly one tier.
+catch_discover_tests(clshade_tests TEST_SPEC "[unit]" PROPERTIES TIMEOUT 900 LABELS unit)
+catch_discover_tests(clshade_tests TEST_SPEC "[cli]~[unit]" PROPERTIES TIMEOUT 900 LABELS cli)
+catch_discover_tests(clshade_tests TEST_SPEC "~[unit]~[cli]" PROPERTIES TIMEOUT 900 LABELS device)
 
 # Sanitizer runs (CLSHADE_SANITIZE=ON): ctest runs every test (and the CLI processes
 # the tests start) with these options; PoCL's and LLVM's exit-time leaks are suppressed

@@ -373,7 +373,7 @@ TEST_CASE("issue 28.3: the overwrite check compares files (device and inode), no
     CHECK(test::read_file(dir.file("a/x.exr")) == before);
 }
 
-TEST_CASE("issue 28.3: the atomic writers refuse a protected file just before the rename", "[hardening][issue28]") {
+TEST_CASE("issue 28.3: the atomic writers refuse a protected file just before the rename", "[hardening][issue28][unit]") {
     test::TempDir dir;
     write_gbuffer_exr(dir.file("in.exr"), sphere(8, 6));
     const std::string before = test::read_file(dir.file("in.exr"));

@@ -513,7 +513,7 @@ TEST_CASE("Blender-style renders relight: alpha, edges, windows, layouts", "[cov
     }
 }
 
-TEST_CASE("Blender-style renders: two view layers, --layer, and the channels taken", "[coverage][blender]") {
+TEST_CASE("Blender-style renders: two view layers, --layer, and the channels taken", "[coverage][blender][unit]") {
     test::TempDir dir;
     const BlenderRender r = testsupport::blender_render(32, 18, Window{0, 0, 32, 18});
     const std::string path = dir.file("layers.exr");
@@ -841,7 +841,7 @@ TEST_CASE("clshade shade from an alpha input file: RGBA EXR, RGBA PNG, composite
     }
 }
 
-TEST_CASE("write_gbuffer_exr keeps alpha, colour passes and windows", "[coverage][gbuffer_io]") {
+TEST_CASE("write_gbuffer_exr keeps alpha, colour passes and windows", "[coverage][gbuffer_io][unit]") {
     test::TempDir dir;
     GBuffer g = covered_gbuffer(31, 13, 7, true, true);
     g.origin_x = -3;

@@ -64,7 +64,7 @@ glm::dvec3 oct_decode(std::uint32_t e) {
 
 } // namespace
 
-TEST_CASE("packing: directional and point lights", "[units][records]") {
+TEST_CASE("packing: directional and point lights", "[units][records][unit]") {
     Scene s;
     s.lights = {Light::directional({0, 0, -2}, {0.5, 0.25, -1.0}),
                 Light::point({1e6 + 0.1, -2, 3}, {1, 2, 3}, Attenuation{1, 0.5, 0.25})};
@@ -95,7 +95,7 @@ TEST_CASE("packing: directional and point lights", "[units][records]") {
     CHECK(r.frame.n_spot == 0);
 }
 
-TEST_CASE("packing: one uniform material is folded into each light's colour", "[units][records]") {
+TEST_CASE("packing: one uniform material is folded into each light's colour", "[units][records][unit]") {
     Scene s;
     s.materials = {Material{dvec3(0.1), dvec3(0.7, 0.6, 0.5), dvec3(0.3, 0.2, 0.0), 32}};
     s.lights = {Light::directional({0, 0, -1}, {0.5, 0.25, 1.0}), Light::point({1, 2, 3}, {1, 2, 3}),
@@ -121,7 +121,7 @@ TEST_CASE("packing: one uniform material is folded into each light's colour", "[
     CHECK(r.points[0].kd_g == 0.6f * 2.0f);
 }
 
-TEST_CASE("packing: positions relative to the origin", "[units][records]") {
+TEST_CASE("packing: positions relative to the origin", "[units][records][unit]") {
     Scene s;
     s.eye = {10, 20, 30};
     s.lights = {Light::point({11, 22, 33}, {1, 1, 1})};
@@ -133,7 +133,7 @@ TEST_CASE("packing: positions relative to the origin", "[units][records]") {
     CHECK(r.frame.elx == 0.0f);
 }
 
-TEST_CASE("packing: spot lights", "[units][records]") {
+TEST_CASE("packing: spot lights", "[units][records][unit]") {
     Scene s;
     s.lights = {Light::spot({0, 0, 2}, {0, 0, -3}, {1, 1, 1}, 30, 20, 2.0),
                 Light::spot({0, 0, 2}, {0, 0, -1}, {1, 1, 1}, 30, 30)};
@@ -148,7 +148,7 @@ TEST_CASE("packing: spot lights", "[units][records]") {
     CHECK(r.spots[1].inv_cos_span == 0.0f); // hard edge
 }
 
-TEST_CASE("packing: an area light is k x k samples sharing its colour", "[units][records]") {
+TEST_CASE("packing: an area light is k x k samples sharing its colour", "[units][records][unit]") {
     Scene s;
     s.lights = {Light::area({0, 0, 2}, {1, 0, 0}, {0, 1, 0}, {9, 18, 27}, 3)};
     const SceneRecords r = pack_all(s);
@@ -168,7 +168,7 @@ TEST_CASE("packing: an area light is k x k samples sharing its colour", "[units]
     CHECK(at.count({float(-1.0 / 3.0), float(1.0 / 3.0)}) == 1);
 }
 
-TEST_CASE("packing: materials carry ka * Ia, premultiplied in double", "[units][records]") {
+TEST_CASE("packing: materials carry ka * Ia, premultiplied in double", "[units][records][unit]") {
     Scene s;
     s.ambient = {0.1, 0.2, 0.3};
     s.lights = {Light::ambient({0.1, 0.0, 0.1})};
@@ -189,7 +189,7 @@ TEST_CASE("packing: materials carry ka * Ia, premultiplied in double", "[units][
     CHECK(one.materials[0].shininess == 2.0f);
 }
 
-TEST_CASE("packing: fog and background in the frame", "[units][records]") {
+TEST_CASE("packing: fog and background in the frame", "[units][records][unit]") {
     Scene s;
     s.background = {0.1, 0.2, 0.3};
     s.fog.mode = FogMode::Linear;
@@ -208,7 +208,7 @@ TEST_CASE("packing: fog and background in the frame", "[units][records]") {
     CHECK(r.frame.fog_a == 0.5f);
 }
 
-TEST_CASE("threshold culling radius", "[units][records]") {
+TEST_CASE("threshold culling radius", "[units][records][unit]") {
     Light l = Light::point({0, 0, 0}, {1, 1, 1}); // att = 1 / d^2
     CHECK_THAT(threshold_radius(l, 0.02), WithinRel(10.0, 1e-12)); // 2 / d^2 = 0.02
     ShadeOptions o;
@@ -218,7 +218,7 @@ TEST_CASE("threshold culling radius", "[units][records]") {
     CHECK_THAT(pack_all(s, o).points[0].cull_radius, WithinRel(10.0f, 1e-6f));
 }
 
-TEST_CASE("features: light counts and the compiled-count limit", "[units][features]") {
+TEST_CASE("features: light counts and the compiled-count limit", "[units][features][unit]") {
     Scene s;
     s.lights = {Light::directional({0, 0, -1}, {1, 1, 1}), Light::point({0, 0, 2}, {1, 1, 1}),
                 Light::area({0, 0, 2}, {1, 0, 0}, {0, 1, 0}, {1, 1, 1}, 2)};
@@ -240,7 +240,7 @@ TEST_CASE("features: light counts and the compiled-count limit", "[units][featur
     CHECK_FALSE(f.uniform_material); // the generic kernel gathers from the plane
 }
 
-TEST_CASE("features: specular, SPEC_INT, blinn, uniform material", "[units][features]") {
+TEST_CASE("features: specular, SPEC_INT, blinn, uniform material", "[units][features][unit]") {
     Scene s;
     s.lights = {Light::point({0, 0, 2}, {1, 1, 1})};
     s.materials = {Material{{0.1, 0.1, 0.1}, {0.7, 0.7, 0.7}, {0.3, 0.3, 0.3}, 16}};
@@ -268,7 +268,7 @@ TEST_CASE("features: specular, SPEC_INT, blinn, uniform material", "[units][feat
     CHECK(f.spec_int == 0);
 }
 
-TEST_CASE("features: attenuation, range, spot shape, fog, coverage, culling", "[units][features]") {
+TEST_CASE("features: attenuation, range, spot shape, fog, coverage, culling", "[units][features][unit]") {
     Scene s;
     s.lights = {Light::point({0, 0, 2}, {1, 1, 1})};
     Features f = features_of(s);
@@ -336,7 +336,7 @@ TEST_CASE("features: attenuation, range, spot shape, fog, coverage, culling", "[
     CHECK(f.gb_format == CLS_GB_FLOAT);
 }
 
-TEST_CASE("the define prolog: every feature, in order, with the shared constants", "[units][features]") {
+TEST_CASE("the define prolog: every feature, in order, with the shared constants", "[units][features][unit]") {
     Features f;
     const std::string d = f.defines();
     const std::vector<std::string> want = {"VW", "PIXVEC", "TILE_W", "TILE_H", "CHUNKS", "MATH_MODE", "GB_FORMAT",
@@ -357,7 +357,7 @@ TEST_CASE("the define prolog: every feature, in order, with the shared constants
     CHECK(f.chunks() == 1);
 }
 
-TEST_CASE("every macro of the define prolog has an #ifndef default in common.cl", "[units][kernel_source]") {
+TEST_CASE("every macro of the define prolog has an #ifndef default in common.cl", "[units][kernel_source][unit]") {
     // Each kernel file compiles on its own (STYLE.md): the host's macros are overrides.
     const std::string& common = embedded_file("common.cl");
     for (const std::string& name : defined_names(Features{}.defines())) {
@@ -366,7 +366,7 @@ TEST_CASE("every macro of the define prolog has an #ifndef default in common.cl"
     }
 }
 
-TEST_CASE("kernel source assembly resolves every include once", "[units][kernel_source]") {
+TEST_CASE("kernel source assembly resolves every include once", "[units][kernel_source][unit]") {
     const std::string prolog = "/* test */\n#define VW 16\n";
     const std::string src = kernel_source(prolog);
     CHECK(src.rfind(prolog, 0) == 0); // the prolog first
@@ -384,7 +384,7 @@ TEST_CASE("kernel source assembly resolves every include once", "[units][kernel_
     CHECK_THROWS_AS(embedded_file("missing.cl"), Error);
 }
 
-TEST_CASE("oct_encode: round trip, both hemispheres, no direction", "[units][encoding]") {
+TEST_CASE("oct_encode: round trip, both hemispheres, no direction", "[units][encoding][unit]") {
     double worst = 0;
     std::uint32_t seed = 1;
     auto rnd = [&] { seed = seed * 1664525u + 1013904223u; return double(seed >> 8) / double(1u << 24) * 2 - 1; };
@@ -408,7 +408,7 @@ TEST_CASE("oct_encode: round trip, both hemispheres, no direction", "[units][enc
     CHECK(oct_encode(NAN, 0, 1) == 0u);
 }
 
-TEST_CASE("float_to_half: rounding, saturation, specials", "[units][encoding]") {
+TEST_CASE("float_to_half: rounding, saturation, specials", "[units][encoding][unit]") {
     CHECK(float_to_half(1.0f) == 0x3c00u);
     CHECK(float_to_half(-2.0f) == 0xc000u);
     CHECK(float_to_half(65504.0f) == 0x7bffu);
@@ -425,7 +425,7 @@ TEST_CASE("float_to_half: rounding, saturation, specials", "[units][encoding]") 
     CHECK(out[2] == 0xfbffu);
 }
 
-TEST_CASE("check_gbuffer names the field and allocates nothing", "[units][validation]") {
+TEST_CASE("check_gbuffer names the field and allocates nothing", "[units][validation][unit]") {
     GBuffer g;
     g.width = -5;
     g.height = 10;
@@ -456,7 +456,7 @@ TEST_CASE("check_gbuffer names the field and allocates nothing", "[units][valida
     CHECK_THROWS_AS(check_gbuffer(ok), ValidationError);
 }
 
-TEST_CASE("half split-output layers convert back to float exactly, every half", "[units][aov][half]") {
+TEST_CASE("half split-output layers convert back to float exactly, every half", "[units][aov][half][unit]") {
     std::vector<std::uint16_t> h(65536);
     for (std::size_t i = 0; i < h.size(); ++i) h[i] = std::uint16_t(i);
     std::vector<float> fast(h.size()), portable(h.size());

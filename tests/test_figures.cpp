@@ -246,7 +246,7 @@ TEST_CASE("figures: Gouraud misses a mid-facet highlight that Phong shows", "[fi
     CHECK(diff > 3.0);
 }
 
-TEST_CASE("figures: options are validated and the catalog is consistent", "[figures]") {
+TEST_CASE("figures: options are validated and the catalog is consistent", "[figures][unit]") {
     FigureOptions o;
     o.width = 8;
     CHECK_THROWS_AS(figure_panel_size(o), ValidationError);

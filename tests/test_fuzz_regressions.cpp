@@ -84,19 +84,19 @@ void replay(const std::vector<fs::path>& files, Run run) {
 
 } // namespace
 
-TEST_CASE("fuzz corpora: scene inputs throw only clshade::Error", "[fuzz]") {
+TEST_CASE("fuzz corpora: scene inputs throw only clshade::Error", "[fuzz][unit]") {
     const auto files = inputs("scene", "fuzz_scene");
     REQUIRE(files.size() >= 5);
     replay(files, clshade::fuzz::run_scene_input);
 }
 
-TEST_CASE("fuzz corpora: G-buffer inputs throw only clshade::Error", "[fuzz]") {
+TEST_CASE("fuzz corpora: G-buffer inputs throw only clshade::Error", "[fuzz][unit]") {
     const auto files = inputs("gbuffer", "fuzz_gbuffer");
     REQUIRE(files.size() >= 5);
     replay(files, clshade::fuzz::run_gbuffer_input);
 }
 
-TEST_CASE("fuzz corpora: OBJ inputs throw only clshade::Error and give usable meshes", "[fuzz]") {
+TEST_CASE("fuzz corpora: OBJ inputs throw only clshade::Error and give usable meshes", "[fuzz][unit]") {
     const auto files = inputs("obj", "fuzz_obj");
     REQUIRE(files.size() >= 4);
     replay(files, clshade::fuzz::run_obj_input);
@@ -104,7 +104,7 @@ TEST_CASE("fuzz corpora: OBJ inputs throw only clshade::Error and give usable me
         CHECK_NOTHROW(clshade::load_obj((kFuzzData / "obj" / seed).string()));
 }
 
-TEST_CASE("fuzz seeds are valid inputs", "[fuzz]") {
+TEST_CASE("fuzz seeds are valid inputs", "[fuzz][unit]") {
     // The seeds must reach past the first checks, or the fuzzer starts from nothing.
     CHECK_NOTHROW(clshade::parse_scene(slurp(kFuzzData / "scene" / "scene_md_example.json")));
     CHECK_NOTHROW(clshade::parse_render_scene(slurp(kFuzzData / "scene" / "render_shapes.json"), "render_shapes.json"));
@@ -117,7 +117,7 @@ TEST_CASE("fuzz seeds are valid inputs", "[fuzz]") {
         CHECK(fs::file_size(e.path()) < 20 * 1024);
 }
 
-TEST_CASE("fuzz finding: deeply nested JSON in an error message", "[fuzz]") {
+TEST_CASE("fuzz finding: deeply nested JSON in an error message", "[fuzz][unit]") {
     // {"eye": [[[...]]]} nested 10^6 deep overflowed the stack in show() -> json::dump()
     // (recursive) while building the "must be an array of 3 numbers" message; the parser
     // now rejects nesting beyond 64 levels. 2 MB, so generated rather than stored.

@@ -128,7 +128,7 @@ const char* const kXYZ[3] = {".X", ".Y", ".Z"};
 
 } // namespace
 
-TEST_CASE("write_gbuffer_exr / read_gbuffer_exr round-trip, float and half", "[gbuffer_io]") {
+TEST_CASE("write_gbuffer_exr / read_gbuffer_exr round-trip, float and half", "[gbuffer_io][unit]") {
     test::TempDir dir;
     const GBuffer g = sample_gbuffer(7, 5, true, true);
 
@@ -171,7 +171,7 @@ TEST_CASE("write_gbuffer_exr / read_gbuffer_exr round-trip, float and half", "[g
     }
 }
 
-TEST_CASE("a 32-bit unsigned material channel is read natively", "[gbuffer_io]") {
+TEST_CASE("a 32-bit unsigned material channel is read natively", "[gbuffer_io][unit]") {
     test::TempDir dir;
     GBuffer g = sample_gbuffer(2, 1, true, false);
     g.material[1] = 16777217u; // 2^24 + 1: not representable as a float
@@ -183,7 +183,7 @@ TEST_CASE("a 32-bit unsigned material channel is read natively", "[gbuffer_io]")
                Equals(path + ": material: index 16777217 out of range [0, 3) at pixel (1, 0)"));
 }
 
-TEST_CASE("channel names: P.x / P.R styles and Blender's passes", "[gbuffer_io]") {
+TEST_CASE("channel names: P.x / P.R styles and Blender's passes", "[gbuffer_io][unit]") {
     test::TempDir dir;
     const GBuffer g = sample_gbuffer(4, 3, false, false);
     const std::size_t n = g.pixel_count();
@@ -235,7 +235,7 @@ TEST_CASE("channel names: P.x / P.R styles and Blender's passes", "[gbuffer_io]"
     }
 }
 
-TEST_CASE("missing channels are named", "[gbuffer_io]") {
+TEST_CASE("missing channels are named", "[gbuffer_io][unit]") {
     test::TempDir dir;
     const std::size_t n = 4;
     const std::vector<double> one(n, 1.0);
@@ -261,7 +261,7 @@ TEST_CASE("missing channels are named", "[gbuffer_io]") {
     }
 }
 
-TEST_CASE("background pixels are ignored, bad foreground pixels reported at (x, y)", "[gbuffer_io]") {
+TEST_CASE("background pixels are ignored, bad foreground pixels reported at (x, y)", "[gbuffer_io][unit]") {
     test::TempDir dir;
     const std::string path = dir.file("g.exr");
 
@@ -348,7 +348,7 @@ TEST_CASE("background pixels are ignored, bad foreground pixels reported at (x, 
     }
 }
 
-TEST_CASE("lenient mode turns bad pixels into background and lists them", "[gbuffer_io]") {
+TEST_CASE("lenient mode turns bad pixels into background and lists them", "[gbuffer_io][unit]") {
     test::TempDir dir;
     const std::string path = dir.file("g.exr");
     GBuffer g = sample_gbuffer(6, 4, true, false);
@@ -387,7 +387,7 @@ TEST_CASE("lenient mode turns bad pixels into background and lists them", "[gbuf
     CHECK(foreground == r.pixel_count() - 3);
 }
 
-TEST_CASE("missing, truncated and non-EXR files are IoErrors naming the file", "[gbuffer_io]") {
+TEST_CASE("missing, truncated and non-EXR files are IoErrors naming the file", "[gbuffer_io][unit]") {
     test::TempDir dir;
     CHECK_THROWS_AS(read_gbuffer_exr(dir.file("none.exr")), IoError);
     CHECK_THAT(error_of(dir.file("none.exr")), Equals(dir.file("none.exr") + ": no such file"));
@@ -436,7 +436,7 @@ Image gradient(int w, int h) {
 
 } // namespace
 
-TEST_CASE("write_image: EXR is linear float, PNG clamped sRGB 8-bit", "[gbuffer_io]") {
+TEST_CASE("write_image: EXR is linear float, PNG clamped sRGB 8-bit", "[gbuffer_io][unit]") {
     test::TempDir dir;
     const Image img = gradient(9, 5);
     write_image(dir.file("a.exr"), img);
@@ -462,7 +462,7 @@ TEST_CASE("write_image: EXR is linear float, PNG clamped sRGB 8-bit", "[gbuffer_
     CHECK(dir.entries() == std::vector<std::string>{"a.exr", "a.png", "upper.EXR"});
 }
 
-TEST_CASE("write_image is atomic: a failed write keeps the old file, leaves no temp", "[gbuffer_io]") {
+TEST_CASE("write_image is atomic: a failed write keeps the old file, leaves no temp", "[gbuffer_io][unit]") {
     test::TempDir dir;
     const std::string path = dir.file("out.exr");
     write_image(path, gradient(4, 4));
@@ -525,7 +525,7 @@ TEST_CASE("write_image is atomic: a failed write keeps the old file, leaves no t
     CHECK(entries == std::vector<std::string>{"out.exr"}); // no temporary left behind
 }
 
-TEST_CASE("lossy codecs on data passes: the read names the channels and the codec", "[gbuffer_io][lossy]") {
+TEST_CASE("lossy codecs on data passes: the read names the channels and the codec", "[gbuffer_io][lossy][unit]") {
     test::TempDir dir;
     const GBuffer g = sample_gbuffer(40, 36, false, false);
     const std::size_t n = g.pixel_count();

@@ -115,7 +115,7 @@ std::string write_lying_header(const test::TempDir& dir, int w, int h) {
 
 // --- Files that are not regular files ------------------------------------------
 
-TEST_CASE("hardening: a FIFO or a device is refused at once, not waited on", "[hardening]") {
+TEST_CASE("hardening: a FIFO or a device is refused at once, not waited on", "[hardening][unit]") {
     test::TempDir dir;
     const std::string fifo = dir.file("f.exr");
     REQUIRE(::mkfifo(fifo.c_str(), 0600) == 0);
@@ -131,7 +131,7 @@ TEST_CASE("hardening: a FIFO or a device is refused at once, not waited on", "[h
 
 // --- Scene files ------------------------------------------------------------------
 
-TEST_CASE("hardening: the scene file size is capped, settably", "[hardening]") {
+TEST_CASE("hardening: the scene file size is capped, settably", "[hardening][unit]") {
     test::TempDir dir;
     std::string text = std::string(kSceneStart) + R"("lights": [)";
     for (int i = 0; i < 100; ++i) text += std::string(i ? "," : "") + R"({"type": "ambient", "color": [0.01, 0.01, 0.01]})";
@@ -147,7 +147,7 @@ TEST_CASE("hardening: the scene file size is capped, settably", "[hardening]") {
     CHECK_THROWS_AS(load_render_scene(dir.file("s.json"), small), IoError);
 }
 
-TEST_CASE("hardening: parsing is linear in the number of lights", "[hardening]") {
+TEST_CASE("hardening: parsing is linear in the number of lights", "[hardening][unit]") {
     auto scene_text = [](int n) {
         std::string t = std::string(kSceneStart) + R"("lights": [)";
         t.reserve(std::size_t(n) * 90);
@@ -170,7 +170,7 @@ TEST_CASE("hardening: parsing is linear in the number of lights", "[hardening]")
     CHECK(t_large < 35 * t_small);
 }
 
-TEST_CASE("hardening: NUL bytes and garbage after the object are rejected", "[hardening]") {
+TEST_CASE("hardening: NUL bytes and garbage after the object are rejected", "[hardening][unit]") {
     const std::string good = std::string(kSceneStart) + R"("lights": []})";
     CHECK_NOTHROW(parse_scene(good));
     for (const std::string& text : {good + std::string(1, '\0') + "garbage", good + std::string("\0", 1),
@@ -181,7 +181,7 @@ TEST_CASE("hardening: NUL bytes and garbage after the object are rejected", "[ha
     CHECK_THAT(error_of([&] { parse_scene(good + " garbage", "s.json"); }), StartsWith("s.json:1:"));
 }
 
-TEST_CASE("hardening: a huge unknown key or value gives a short message", "[hardening]") {
+TEST_CASE("hardening: a huge unknown key or value gives a short message", "[hardening][unit]") {
     const std::string key(1 << 20, 'k');
     const std::string e = error_of([&] { parse_scene(std::string(kSceneStart) + R"("lights": [], ")" + key + R"(": 1})", "s.json"); });
     CHECK_THAT(e, StartsWith("s.json: kkkk") && Contains("unknown key") && Contains("1048576 bytes"));
@@ -200,7 +200,7 @@ TEST_CASE("hardening: a huge unknown key or value gives a short message", "[hard
 
 // --- G-buffer files ---------------------------------------------------------------
 
-TEST_CASE("hardening: a float material of 2^32 is rejected, naming channel and pixel", "[hardening]") {
+TEST_CASE("hardening: a float material of 2^32 is rejected, naming channel and pixel", "[hardening][unit]") {
     test::TempDir dir;
     for (double bad : {4294967296.0, 4294967295.0 /* rounds to 2^32 as float */, 1e20}) {
         OIIO::ImageSpec spec(3, 2, 7, TypeDesc::FLOAT);
@@ -232,7 +232,7 @@ TEST_CASE("hardening: a float material of 2^32 is rejected, naming channel and p
     }
 }
 
-TEST_CASE("hardening: size limits are checked on the header, before allocating", "[hardening]") {
+TEST_CASE("hardening: size limits are checked on the header, before allocating", "[hardening][unit]") {
     test::TempDir dir;
     std::size_t allocations = 0;
     GBufferReadOptions options;
@@ -286,7 +286,7 @@ TEST_CASE("hardening: size limits are checked on the header, before allocating",
     }
 }
 
-TEST_CASE("hardening: passes are found across parts, two layers are an error listing them", "[hardening]") {
+TEST_CASE("hardening: passes are found across parts, two layers are an error listing them", "[hardening][unit]") {
     test::TempDir dir;
     SECTION("part 0 has only P.X, part 1 the whole G-buffer") {
         write_parts(dir.file("mp.exr"), {{"beauty", {"R", "G", "B", "P.X"}},
@@ -326,7 +326,7 @@ TEST_CASE("hardening: passes are found across parts, two layers are an error lis
 
 // --- Directions -------------------------------------------------------------------
 
-TEST_CASE("hardening: directions of any non-zero magnitude normalise", "[hardening]") {
+TEST_CASE("hardening: directions of any non-zero magnitude normalise", "[hardening][unit]") {
     using glm::dvec3;
     CHECK(unit_direction(dvec3(0, 0, -1e-320)) == dvec3(0, 0, -1));
     CHECK(unit_direction(dvec3(0, 0, -1e-50)) == dvec3(0, 0, -1));
@@ -350,7 +350,7 @@ TEST_CASE("hardening: directions of any non-zero magnitude normalise", "[hardeni
 
 // --- The atomic writer ------------------------------------------------------------
 
-TEST_CASE("hardening: stale temporaries of dead processes are removed, live ones kept", "[hardening]") {
+TEST_CASE("hardening: stale temporaries of dead processes are removed, live ones kept", "[hardening][unit]") {
     test::TempDir dir;
     const pid_t child = ::fork();
     REQUIRE(child >= 0);
@@ -368,7 +368,7 @@ TEST_CASE("hardening: stale temporaries of dead processes are removed, live ones
     CHECK(fs::exists(dir.file(unrelated)));
 }
 
-TEST_CASE("hardening: replacing an output keeps its mode (and owner where permitted)", "[hardening]") {
+TEST_CASE("hardening: replacing an output keeps its mode (and owner where permitted)", "[hardening][unit]") {
     test::TempDir dir;
     const std::string out = dir.file("o.png");
     Image img(4, 4);
@@ -432,7 +432,7 @@ GBuffer strip_test_gbuffer(int w, int h, float scale) {
 }
 } // namespace
 
-TEST_CASE("hardening: tiled and scanline files read alike (reading in strips of rows)", "[hardening]") {
+TEST_CASE("hardening: tiled and scanline files read alike (reading in strips of rows)", "[hardening][unit]") {
     test::TempDir dir;
     const int w = 150, h = 133; // neither a multiple of the tile size nor of the strip height
     const GBuffer g = strip_test_gbuffer(w, h, 1.0f);
@@ -464,7 +464,7 @@ TEST_CASE("hardening: tiled and scanline files read alike (reading in strips of 
     }
 }
 
-TEST_CASE("hardening: every codec reads in strips of whole chunks as a whole-image read gives", "[hardening][io]") {
+TEST_CASE("hardening: every codec reads in strips of whole chunks as a whole-image read gives", "[hardening][io][unit]") {
     // Strips are 64 rows, or whole chunks (DWAB's are 256 rows): a strip that cut a
     // chunk would decode it twice; each strip reads what OpenImageIO's whole-image read
     // of the same file gives, lossy codecs included.
@@ -513,7 +513,7 @@ TEST_CASE("hardening: every codec reads in strips of whole chunks as a whole-ima
     }
 }
 
-TEST_CASE("hardening: an EXR header attribute that claims more bytes than the file holds is rejected before OpenEXR allocates", "[hardening][io]") {
+TEST_CASE("hardening: an EXR header attribute that claims more bytes than the file holds is rejected before OpenEXR allocates", "[hardening][io][unit]") {
     // OpenEXR 3.1 allocates an attribute's declared size before reading it: this 16-byte
     // file (magic, version 2, attribute "a" of type "x" claiming 0x70000000 bytes) made it
     // allocate 1.8 GB (a libFuzzer finding).
@@ -538,7 +538,7 @@ TEST_CASE("hardening: an EXR header attribute that claims more bytes than the fi
     CHECK(read_gbuffer_exr(dir.file("ok.exr")).width == 4);
 }
 
-TEST_CASE("hardening: every fuzzed EXR header that made OpenEXR allocate gigabytes is rejected by the header walk", "[hardening][io]") {
+TEST_CASE("hardening: every fuzzed EXR header that made OpenEXR allocate gigabytes is rejected by the header walk", "[hardening][io][unit]") {
     // The libFuzzer findings kept in tests/data/fuzz/regressions/fuzz_gbuffer: attribute
     // values declaring up to 2 GB, and values of fixed-size types (compression, chlist)
     // whose declared size OpenEXR ignores, so that its reading goes on elsewhere.
@@ -558,7 +558,7 @@ TEST_CASE("hardening: every fuzzed EXR header that made OpenEXR allocate gigabyt
     CHECK(checked >= 8);
 }
 
-TEST_CASE("hardening: the size limits apply to every part's header, before OpenImageIO opens the file", "[hardening][io]") {
+TEST_CASE("hardening: the size limits apply to every part's header, before OpenImageIO opens the file", "[hardening][io][unit]") {
     // OpenEXR allocates a part's line buffers for its declared data window when the part
     // is opened (a fuzzed 2097157 x 4 window: 1 GB), so the limits are checked in the
     // header walk, for every part, including one that holds no G-buffer pass.
@@ -605,7 +605,7 @@ std::string render_scene_error(const std::string& text, const std::string& base 
 
 } // namespace
 
-TEST_CASE("issue 28.10: an occluder beyond float range is rejected with the scene, by its key", "[hardening][issue28]") {
+TEST_CASE("issue 28.10: an occluder beyond float range is rejected with the scene, by its key", "[hardening][issue28][unit]") {
     const std::string start = std::string(kSceneStart) + R"("lights": [{"type": "point", "position": [0, 2, 2], "color": [1, 1, 1]}], )";
     CHECK_THAT(render_scene_error(start + R"("occluders": [{"shape": "sphere", "radius": 1e300}]})"),
                StartsWith("s.json: occluders[0].radius: ") && Contains("1e+300"));
@@ -621,13 +621,13 @@ TEST_CASE("issue 28.10: an occluder beyond float range is rejected with the scen
     CHECK(render_scene_error(start + R"("occluders": [{"shape": "sphere", "radius": 1e30}]})") == "(no error)");
 }
 
-TEST_CASE("issue 28.20: an empty light name is rejected (1 to 64 characters)", "[hardening][issue28]") {
+TEST_CASE("issue 28.20: an empty light name is rejected (1 to 64 characters)", "[hardening][issue28][unit]") {
     const std::string text = std::string(kSceneStart) +
                              R"("lights": [{"type": "point", "name": "", "position": [0, 2, 2], "color": [1, 1, 1]}]})";
     CHECK_THAT(error_of([&] { parse_scene(text, "s.json"); }), StartsWith("s.json: lights[0].name: ") && Contains("1 to 64"));
 }
 
-TEST_CASE("issue 28.11: OBJ values tinyobjloader would misread are errors naming file and line", "[hardening][issue28]") {
+TEST_CASE("issue 28.11: OBJ values tinyobjloader would misread are errors naming file and line", "[hardening][issue28][unit]") {
     test::TempDir dir;
     auto obj_error = [&](const std::string& body) {
         const std::string path = dir.file("m.obj");
@@ -653,11 +653,11 @@ TEST_CASE("issue 28.11: OBJ values tinyobjloader would misread are errors naming
     CHECK(obj_error(tri + "f -3 -2 -1\n") == "(no error)");
 }
 
-TEST_CASE("issue 28.22: a missing OBJ is 'no such file'", "[hardening][issue28]") {
+TEST_CASE("issue 28.22: a missing OBJ is 'no such file'", "[hardening][issue28][unit]") {
     CHECK_THAT(error_of([] { load_obj("/nonexistent-dir/m.obj"); }), Contains("no such file"));
 }
 
-TEST_CASE("issue 28.11: an OBJ's mtllib is never opened (a FIFO or /dev/zero would block or never end)", "[hardening][issue28]") {
+TEST_CASE("issue 28.11: an OBJ's mtllib is never opened (a FIFO or /dev/zero would block or never end)", "[hardening][issue28][unit]") {
     test::TempDir dir;
     const std::string fifo = dir.file("secret.mtl");
     REQUIRE(::mkfifo(fifo.c_str(), 0600) == 0);
@@ -666,7 +666,7 @@ TEST_CASE("issue 28.11: an OBJ's mtllib is never opened (a FIFO or /dev/zero wou
     CHECK(bounded_error_on_fifo(fifo, [&] { load_obj(path); }) == "(no error)");
 }
 
-TEST_CASE("issue 28.21: a 2^32 x 2^32 window's pixel count is printed right", "[hardening][issue28]") {
+TEST_CASE("issue 28.21: a 2^32 x 2^32 window's pixel count is printed right", "[hardening][issue28][unit]") {
     test::TempDir dir;
     const std::string path = write_lying_header(dir, 4, 4);
     std::string bytes = test::read_file(path);
@@ -682,7 +682,7 @@ TEST_CASE("issue 28.21: a 2^32 x 2^32 window's pixel count is printed right", "[
     CHECK_THAT(e, Contains("4294967296 x 4294967296 (18446744073709551616 pixels)"));
 }
 
-TEST_CASE("issue 28.22: messages say what is there: null, a symlink loop", "[hardening][issue28]") {
+TEST_CASE("issue 28.22: messages say what is there: null, a symlink loop", "[hardening][issue28][unit]") {
     CHECK_THAT(error_of([] { parse_scene(std::string(kSceneStart) + R"("lights": null})", "s.json"); }),
                Contains("lights: must be an array [...], got null") && !Contains("null null"));
     test::TempDir dir;
@@ -694,7 +694,7 @@ TEST_CASE("issue 28.22: messages say what is there: null, a symlink loop", "[har
 
 // --- Issue 28: decided cases --------------------------------------------------------
 
-TEST_CASE("issue 28 decided: integer P/N channels are rejected, not read as [0, 1]", "[hardening][issue28]") {
+TEST_CASE("issue 28 decided: integer P/N channels are rejected, not read as [0, 1]", "[hardening][issue28][unit]") {
     test::TempDir dir;
     const std::string path = dir.file("uint.exr");
     OIIO::ImageSpec spec(4, 3, 6, TypeDesc::UINT32);
@@ -708,7 +708,7 @@ TEST_CASE("issue 28 decided: integer P/N channels are rejected, not read as [0, 
     CHECK_THAT(error_of([&] { read_gbuffer_exr(path); }), Contains("P.X: is uint") && Contains("half or float"));
 }
 
-TEST_CASE("issue 28 decided: angle without axis rotates about y, the default axis", "[hardening][issue28]") {
+TEST_CASE("issue 28 decided: angle without axis rotates about y, the default axis", "[hardening][issue28][unit]") {
     const std::string start = std::string(kSceneStart) + R"("lights": [], )";
     const RenderScene a = parse_render_scene(start + R"("meshes": [{"shape": "cube", "transform": {"angle": 90}}]})", "s.json");
     const RenderScene b =

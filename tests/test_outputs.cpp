@@ -141,7 +141,7 @@ std::string write_blender_like(const test::TempDir& dir, const std::string& name
 
 } // namespace
 
-TEST_CASE("every codec, half and float, RGBA with both windows, read back", "[outputs]") {
+TEST_CASE("every codec, half and float, RGBA with both windows, read back", "[outputs][unit]") {
     test::TempDir dir;
     const Image img = test_image(37, 21, true);
     for (Compression c : all_compressions())
@@ -182,7 +182,7 @@ TEST_CASE("every codec, half and float, RGBA with both windows, read back", "[ou
         }
 }
 
-TEST_CASE("layers are written beside R,G,B; PNG and bad names are errors", "[outputs]") {
+TEST_CASE("layers are written beside R,G,B; PNG and bad names are errors", "[outputs][unit]") {
     test::TempDir dir;
     const Image img = test_image(9, 7, false);
     OutputOptions o;
@@ -212,7 +212,7 @@ TEST_CASE("layers are written beside R,G,B; PNG and bad names are errors", "[out
     CHECK_FALSE(std::filesystem::exists(dir.file("m.exr")));
 }
 
-TEST_CASE("PNG previews: straight alpha over the display window, exposure", "[outputs]") {
+TEST_CASE("PNG previews: straight alpha over the display window, exposure", "[outputs][unit]") {
     test::TempDir dir;
     Image img(2, 1);
     img.alpha = AlignedVector<float>(padded_pixels(2), 0.0f);
@@ -248,7 +248,7 @@ TEST_CASE("PNG previews: straight alpha over the display window, exposure", "[ou
     CHECK(int(e[0]) == int(srgb_encode8(0.4f)));
 }
 
-TEST_CASE("kept channels: bit-identical, header attributes and windows kept; multi-part", "[outputs]") {
+TEST_CASE("kept channels: bit-identical, header attributes and windows kept; multi-part", "[outputs][unit]") {
     test::TempDir dir;
     const int w = 23, h = 13;
     for (bool two_parts : {true, false}) {
@@ -317,7 +317,7 @@ TEST_CASE("kept channels: bit-identical, header attributes and windows kept; mul
 }
 
 TEST_CASE("one decode: read_gbuffer_exr keeping the channels gives read_input_channels' and the same G-buffer",
-          "[outputs][gbuffer_io]") {
+          "[outputs][gbuffer_io][unit]") {
     test::TempDir dir;
     const int w = 23, h = 300; // more than one strip of rows (64 rows, whole chunks)
     for (bool two_parts : {false, true}) {
@@ -390,7 +390,7 @@ bool has(const std::vector<std::string>& v, const std::string& x) { return std::
 } // namespace
 
 TEST_CASE("layer models: the result and split outputs as passes of the input's view layer, or flat",
-          "[outputs][layers]") {
+          "[outputs][layers][unit]") {
     test::TempDir dir;
     const int w = 23, h = 13;
     const std::vector<std::string> aovs = {"diffuse", "light.key"};
@@ -451,7 +451,7 @@ TEST_CASE("layer models: the result and split outputs as passes of the input's v
     CHECK_THROWS_WITH(parse_layer_model("nuke"), Contains("expected view-layer or flat"));
 }
 
-TEST_CASE("the input's header attributes are kept in every EXR output", "[outputs][layers]") {
+TEST_CASE("the input's header attributes are kept in every EXR output", "[outputs][layers][unit]") {
     test::TempDir dir;
     const int w = 23, h = 13;
     for (bool two_parts : {false, true}) {
@@ -491,7 +491,7 @@ TEST_CASE("the input's header attributes are kept in every EXR output", "[output
     CHECK_THROWS_WITH(read_input_header(dir.file("sp.exr"), 3), Contains("no part 3"));
 }
 
-TEST_CASE("kept data passes are not re-encoded lossily unless asked", "[outputs][layers]") {
+TEST_CASE("kept data passes are not re-encoded lossily unless asked", "[outputs][layers][unit]") {
     test::TempDir dir;
     const int w = 40, h = 36;
     const std::string in = write_blender_like(dir, "sp.exr", w, h, false);
@@ -540,7 +540,7 @@ TEST_CASE("kept data passes are not re-encoded lossily unless asked", "[outputs]
 }
 
 TEST_CASE("options that apply to the other format are errors; a used layer name is an error (issue 28 items 12, 19)",
-          "[outputs][layers]") {
+          "[outputs][layers][unit]") {
     test::TempDir dir;
     const Image img = test_image(5, 4, false);
     const std::string png = dir.file("x.png"), exr = dir.file("x.exr");

@@ -112,7 +112,7 @@ std::size_t count_nonzero(const AlignedVector<std::uint32_t>& v, std::size_t n) 
 
 } // namespace
 
-TEST_CASE("axis-aligned rectangles cover exactly their area (top-left rule)", "[raster]") {
+TEST_CASE("axis-aligned rectangles cover exactly their area (top-left rule)", "[raster][unit]") {
     const int W = 32, H = 24;
     const Camera cam = pixel_camera(W, H);
     // Edges through pixel centres: the left and top edges own them, right and bottom not.
@@ -132,7 +132,7 @@ TEST_CASE("axis-aligned rectangles cover exactly their area (top-left rule)", "[
     CHECK(count_nonzero(fragment_counts(meshes, cam, W, H), std::size_t(W * H)) == 20u * 12u);
 }
 
-TEST_CASE("slanted triangles match the exact reference coverage", "[raster]") {
+TEST_CASE("slanted triangles match the exact reference coverage", "[raster][unit]") {
     const int W = 48, H = 40;
     const Camera cam = pixel_camera(W, H);
     std::mt19937 rng(1234);
@@ -170,7 +170,7 @@ TEST_CASE("slanted triangles match the exact reference coverage", "[raster]") {
     CHECK(std::abs(double(count_nonzero(counts, std::size_t(W * H))) - area) < 0.02 * area);
 }
 
-TEST_CASE("shared edges are hit exactly once: a fan around a centre", "[raster]") {
+TEST_CASE("shared edges are hit exactly once: a fan around a centre", "[raster][unit]") {
     const int W = 64, H = 64;
     const Camera cam = pixel_camera(W, H);
     const Px centre{32.0 + 77 / 256.0, 31.0 + 201 / 256.0};
@@ -204,7 +204,7 @@ TEST_CASE("shared edges are hit exactly once: a fan around a centre", "[raster]"
     CHECK(inside > 2000);
 }
 
-TEST_CASE("closed meshes have no cracks and no double hits", "[raster]") {
+TEST_CASE("closed meshes have no cracks and no double hits", "[raster][unit]") {
     Camera cam; // perspective, looking at the origin from +z
     cam.position = {0.3, 0.4, 3.0};
     cam.fov_y = 50.0;
@@ -236,7 +236,7 @@ TEST_CASE("closed meshes have no cracks and no double hits", "[raster]") {
     }
 }
 
-TEST_CASE("the nearer triangle wins regardless of submission order", "[raster]") {
+TEST_CASE("the nearer triangle wins regardless of submission order", "[raster][unit]") {
     const int W = 40, H = 30;
     const Camera cam = pixel_camera(W, H); // looks down -z from z = 10: larger z is nearer
     Mesh far_quad = pixel_triangle({2, 2}, {30, 2}, {2, 25}, H, 0.0);
@@ -271,7 +271,7 @@ TEST_CASE("the nearer triangle wins regardless of submission order", "[raster]")
     CHECK(g.material[g.index(5, 5)] == 7u);
 }
 
-TEST_CASE("triangles crossing the near plane are clipped, not dropped", "[raster]") {
+TEST_CASE("triangles crossing the near plane are clipped, not dropped", "[raster][unit]") {
     // A wall x = 0.3 running from behind the camera (z = 2) to z = -20; near = 1 cuts
     // it on screen. Both of its triangles cross the near plane.
     Camera cam;
@@ -322,7 +322,7 @@ TEST_CASE("triangles crossing the near plane are clipped, not dropped", "[raster
     CHECK(near_cut > 200);
 }
 
-TEST_CASE("positions and normals are perspective-correct at pixel centres", "[raster]") {
+TEST_CASE("positions and normals are perspective-correct at pixel centres", "[raster][unit]") {
     Camera cam;
     cam.position = {0.2, 1.0, 2.0};
     cam.target = {0.0, -0.5, -6.0};
@@ -385,7 +385,7 @@ TEST_CASE("positions and normals are perspective-correct at pixel centres", "[ra
     CHECK(max_affine_error > 0.5); // the classic interpolation is visibly different
 }
 
-TEST_CASE("screen-space colours are affine in screen space", "[raster]") {
+TEST_CASE("screen-space colours are affine in screen space", "[raster][unit]") {
     // With an orthographic camera both interpolations are affine and agree.
     const int W = 64, H = 64;
     const Camera cam = pixel_camera(W, H);
@@ -438,7 +438,7 @@ TEST_CASE("screen-space colours are affine in screen space", "[raster]") {
                     ValidationError);
 }
 
-TEST_CASE("back-face culling drops exactly the back faces", "[raster]") {
+TEST_CASE("back-face culling drops exactly the back faces", "[raster][unit]") {
     const int W = 40, H = 40;
     const Camera cam = pixel_camera(W, H);
     const Mesh front = pixel_triangle({5, 5}, {35, 8}, {12, 33}, H, 0.0, true);
@@ -468,7 +468,7 @@ TEST_CASE("back-face culling drops exactly the back faces", "[raster]") {
     }
 }
 
-TEST_CASE("the rasterizer is bit-identical for every thread count", "[raster]") {
+TEST_CASE("the rasterizer is bit-identical for every thread count", "[raster][unit]") {
     Camera cam;
     cam.position = {1.5, 2.0, 5.0};
     cam.target = {0, 0.3, 0};
@@ -516,7 +516,7 @@ TEST_CASE("the rasterizer is bit-identical for every thread count", "[raster]") 
     }
 }
 
-TEST_CASE("G-buffer layout: padding, background and ids", "[raster]") {
+TEST_CASE("G-buffer layout: padding, background and ids", "[raster][unit]") {
     const int W = 13, H = 7; // 91 pixels, padded to 96
     const Camera cam = pixel_camera(W, H);
     std::vector<Mesh> meshes = {pixel_triangle({0, 0}, {13, 0}, {0, 7}, H), pixel_triangle({13, 0}, {13, 7}, {0, 7}, H)};
@@ -546,7 +546,7 @@ TEST_CASE("G-buffer layout: padding, background and ids", "[raster]") {
     }
 }
 
-TEST_CASE("orthographic sphere covers its projected area", "[raster]") {
+TEST_CASE("orthographic sphere covers its projected area", "[raster][unit]") {
     const int W = 64, H = 64;
     const Camera cam = pixel_camera(W, H);
     Mesh s = uv_sphere(20.0, 96, 48);
@@ -557,7 +557,7 @@ TEST_CASE("orthographic sphere covers its projected area", "[raster]") {
     CHECK_THAT(double(count_nonzero(counts, W * H)), WithinRel(glm::pi<double>() * 400.0, 0.02));
 }
 
-TEST_CASE("camera and mesh inputs are validated", "[raster]") {
+TEST_CASE("camera and mesh inputs are validated", "[raster][unit]") {
     const Camera good = pixel_camera(8, 8);
     const std::vector<Mesh> none;
     Camera c = good;
@@ -582,7 +582,7 @@ TEST_CASE("camera and mesh inputs are validated", "[raster]") {
     CHECK_THROWS_AS(rasterize_gbuffer({bad}, good, 8, 8), ValidationError);
 }
 
-TEST_CASE("camera matrices follow OpenGL conventions", "[raster]") {
+TEST_CASE("camera matrices follow OpenGL conventions", "[raster][unit]") {
     Camera c;
     c.position = {1, 2, 3};
     c.target = {1, 2, -7};
@@ -607,7 +607,7 @@ TEST_CASE("camera matrices follow OpenGL conventions", "[raster]") {
     CHECK(top_right.w == 1.0);
 }
 
-TEST_CASE("supersampled G-buffer: coverage, filtered normals, positions from one sample", "[raster][supersample]") {
+TEST_CASE("supersampled G-buffer: coverage, filtered normals, positions from one sample", "[raster][supersample][unit]") {
     const int W = 4, H = 2;
     // World x in [0, 2.4] over the whole height: pixels 0 and 1 covered, pixel 2 partly.
     const std::vector<Mesh> m = {quad({0, 0, 0}, {2.4, 0, 0}, {2.4, H, 0}, {0, H, 0})};
@@ -658,7 +658,7 @@ TEST_CASE("supersampled G-buffer: coverage, filtered normals, positions from one
     }
 }
 
-TEST_CASE("terminator_point lifts points onto the curved patch", "[raster][terminator]") {
+TEST_CASE("terminator_point lifts points onto the curved patch", "[raster][terminator][unit]") {
     // A triangle inscribed in the unit sphere, its vertex normals the sphere's.
     const std::array<glm::dvec3, 3> v = {glm::normalize(glm::dvec3(1, 0.1, 0.1)),
                                           glm::normalize(glm::dvec3(0.1, 1, 0.1)),

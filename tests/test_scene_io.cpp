@@ -66,7 +66,7 @@ std::string error_of(const std::string& text) {
 
 } // namespace
 
-TEST_CASE("the example of docs/formats.md parses to the documented values", "[scene_io]") {
+TEST_CASE("the example of docs/formats.md parses to the documented values", "[scene_io][unit]") {
     const Scene s = parse_scene(kSceneMdExample, "example.json");
     CHECK(s.eye == dvec3(0, 0, 3));
     CHECK(s.specular == SpecularModel::Phong);
@@ -98,7 +98,7 @@ TEST_CASE("the example of docs/formats.md parses to the documented values", "[sc
     CHECK(s.fog.color == dvec3(0.5));
 }
 
-TEST_CASE("optional keys take the defaults of docs/model.md", "[scene_io]") {
+TEST_CASE("optional keys take the defaults of docs/model.md", "[scene_io][unit]") {
     const Scene s = parse_scene(with_lights(R"(
         {"type": "point", "position": [1, 2, 3], "color": [1, 1, 1]},
         {"type": "spot", "position": [0, 3, 0], "direction": [0, -1, 0], "color": [1, 1, 1], "outer_angle": 20},
@@ -124,7 +124,7 @@ TEST_CASE("optional keys take the defaults of docs/model.md", "[scene_io]") {
     CHECK(b.lights.empty());
 }
 
-TEST_CASE("material presets: plastic has a white highlight, metal a coloured one", "[scene_io]") {
+TEST_CASE("material presets: plastic has a white highlight, metal a coloured one", "[scene_io][unit]") {
     const Scene s = parse_scene(with_materials(R"(
         {"preset": "plastic", "color": [0.8, 0.2, 0.1], "shininess": 50},
         {"preset": "metal", "color": [0.9, 0.6, 0.2], "shininess": 100})"));
@@ -138,7 +138,7 @@ TEST_CASE("material presets: plastic has a white highlight, metal a coloured one
     CHECK(s.materials[1].ks == dvec3(0.9, 0.6, 0.2));
 }
 
-TEST_CASE("fog modes and their required keys", "[scene_io]") {
+TEST_CASE("fog modes and their required keys", "[scene_io][unit]") {
     const Scene e = parse_scene(with_lights("", R"("fog": {"mode": "exp2", "density": 0.25, "color": [1, 1, 1]})"));
     CHECK(e.fog.mode == FogMode::Exp2);
     CHECK(e.fog.density == 0.25);
@@ -167,7 +167,7 @@ TEST_CASE("fog modes and their required keys", "[scene_io]") {
                Equals("scene.json: fog.color: colour must be >= 0, got [0, -1, 0]"));
 }
 
-TEST_CASE("every scene file error names the JSON path and the value", "[scene_io]") {
+TEST_CASE("every scene file error names the JSON path and the value", "[scene_io][unit]") {
     const std::string spot = R"({"type": "spot", "position": [0, 3, 0], "direction": [0, -1, 0], "color": [1, 1, 1], )";
     const std::string point = R"({"type": "point", "position": [0, 3, 0], "color": [1, 1, 1]})";
     struct Case {
@@ -260,7 +260,7 @@ TEST_CASE("every scene file error names the JSON path and the value", "[scene_io
                StartsWith("scene.json: lightz: unknown key; did you mean \"lights\"? (allowed here: eye, specular,"));
 }
 
-TEST_CASE("errors carry the file and the path separately", "[scene_io]") {
+TEST_CASE("errors carry the file and the path separately", "[scene_io][unit]") {
     try {
         parse_scene(with_materials(R"({"ka": [0, 0, 0], "kd": [0, 0, 0], "ks": [0, 0, 0], "shininess": -3})"), "a/b.json");
         FAIL("no error");
@@ -273,7 +273,7 @@ TEST_CASE("errors carry the file and the path separately", "[scene_io]") {
     }
 }
 
-TEST_CASE("a duplicate key is an error, not a silent overwrite", "[scene_io]") {
+TEST_CASE("a duplicate key is an error, not a silent overwrite", "[scene_io][unit]") {
     CHECK_THAT(error_of(with_lights(R"({"type": "point", "position": [0, 3, 0], "color": [1, 1, 1], "color": [2, 2, 2]})")),
                Equals("scene.json: lights[0].color: duplicate key (each key may appear once in an object)"));
     CHECK_THAT(error_of(R"({"eye": [0, 0, 3], "eye": [0, 0, 4], "lights": [], "materials": [{}]})"),
@@ -283,7 +283,7 @@ TEST_CASE("a duplicate key is an error, not a silent overwrite", "[scene_io]") {
               .lights.size() == 2);
 }
 
-TEST_CASE("JSON syntax errors give the line and column, NaN is one", "[scene_io]") {
+TEST_CASE("JSON syntax errors give the line and column, NaN is one", "[scene_io][unit]") {
     // Line 3 is `  "ambient": [0, NaN, 0],`: the N is its 18th character.
     const std::string nan_text = "{\n  \"eye\": [0, 0, 3],\n  \"ambient\": [0, NaN, 0],\n  \"lights\": [], \"materials\": []\n}";
     CHECK_THAT(error_of(nan_text),
@@ -300,7 +300,7 @@ TEST_CASE("JSON syntax errors give the line and column, NaN is one", "[scene_io]
     CHECK_THAT(error_of("{\n \"eye\": [0, 0, 1e400]}"), StartsWith("scene.json:2:16: invalid JSON: number overflow"));
 }
 
-TEST_CASE("load_scene reads a file and names it in messages", "[scene_io]") {
+TEST_CASE("load_scene reads a file and names it in messages", "[scene_io][unit]") {
     test::TempDir dir;
     const std::string good = dir.file("good.json");
     test::write_file(good, kSceneMdExample);
@@ -315,7 +315,7 @@ TEST_CASE("load_scene reads a file and names it in messages", "[scene_io]") {
     CHECK_THROWS_WITH(load_scene(dir.path().string()), Contains("is a directory"));
 }
 
-TEST_CASE("scene_to_json round-trips", "[scene_io]") {
+TEST_CASE("scene_to_json round-trips", "[scene_io][unit]") {
     Scene s;
     s.eye = {0.1, 1.0 / 3.0, -1e-300};
     s.specular = SpecularModel::BlinnPhong;
@@ -352,7 +352,7 @@ TEST_CASE("scene_to_json round-trips", "[scene_io]") {
 
 // --- The render part ---------------------------------------------------------------
 
-TEST_CASE("render scenes: camera, size, shapes, transforms, OBJ files", "[scene_io]") {
+TEST_CASE("render scenes: camera, size, shapes, transforms, OBJ files", "[scene_io][unit]") {
     test::TempDir dir;
     test::write_file(dir.file("tri.obj"), "v 0 0 0\nv 1 0 0\nv 0 1 0\nf 1 2 3\n");
     const std::string path = dir.file("render.json");
@@ -398,7 +398,7 @@ TEST_CASE("render scenes: camera, size, shapes, transforms, OBJ files", "[scene_
     CHECK(load_scene(path).lights.size() == 1);
 }
 
-TEST_CASE("render scene errors name the path and the value", "[scene_io]") {
+TEST_CASE("render scene errors name the path and the value", "[scene_io][unit]") {
     auto render_error = [](const std::string& extra) -> std::string {
         try {
             parse_render_scene(with_lights("", extra), "r.json");

@@ -92,7 +92,7 @@ std::filesystem::path temp_file(const std::string& name, const std::string& text
 
 } // namespace
 
-TEST_CASE("uv_sphere is closed, outward and close to the analytic sphere", "[shapes]") {
+TEST_CASE("uv_sphere is closed, outward and close to the analytic sphere", "[shapes][unit]") {
     const Mesh m = uv_sphere(1.5, 64, 32);
     check_shape(m, /*convex=*/true);
     CHECK(watertight(m));
@@ -110,7 +110,7 @@ TEST_CASE("uv_sphere is closed, outward and close to the analytic sphere", "[sha
     CHECK_THAT(surface_area(m), WithinRel(area, 0.01));
 }
 
-TEST_CASE("icosphere is closed, outward and close to the analytic sphere", "[shapes]") {
+TEST_CASE("icosphere is closed, outward and close to the analytic sphere", "[shapes][unit]") {
     const Mesh base = icosphere(1.0, 0);
     CHECK(base.positions.size() == 12);
     CHECK(base.triangle_count() == 20);
@@ -126,7 +126,7 @@ TEST_CASE("icosphere is closed, outward and close to the analytic sphere", "[sha
     CHECK_THROWS_AS(icosphere(1.0, 10), ValidationError);
 }
 
-TEST_CASE("cube has 24 vertices, flat normals and the exact volume", "[shapes]") {
+TEST_CASE("cube has 24 vertices, flat normals and the exact volume", "[shapes][unit]") {
     const Mesh m = cube(3.0);
     CHECK(m.positions.size() == 24);
     CHECK(m.triangle_count() == 12);
@@ -143,7 +143,7 @@ TEST_CASE("cube has 24 vertices, flat normals and the exact volume", "[shapes]")
     }
 }
 
-TEST_CASE("plane faces +y with the requested size", "[shapes]") {
+TEST_CASE("plane faces +y with the requested size", "[shapes][unit]") {
     const Mesh m = plane(4.0, 2.0, 5);
     CHECK(m.positions.size() == 36);
     CHECK(m.triangle_count() == 50);
@@ -163,7 +163,7 @@ TEST_CASE("plane faces +y with the requested size", "[shapes]") {
     }
 }
 
-TEST_CASE("torus and cylinder are closed with the analytic volume", "[shapes]") {
+TEST_CASE("torus and cylinder are closed with the analytic volume", "[shapes][unit]") {
     const Mesh t = torus(2.0, 0.5, 96, 48);
     check_shape(t, false);
     CHECK(watertight(t));
@@ -185,7 +185,7 @@ TEST_CASE("torus and cylinder are closed with the analytic volume", "[shapes]") 
     CHECK(open.triangle_count() == 32);
 }
 
-TEST_CASE("shape arguments are validated", "[shapes]") {
+TEST_CASE("shape arguments are validated", "[shapes][unit]") {
     CHECK_THROWS_AS(uv_sphere(1.0, 2, 8), ValidationError);
     CHECK_THROWS_AS(uv_sphere(0.0, 8, 8), ValidationError);
     CHECK_THROWS_AS(uv_sphere(1.0, 8, 1), ValidationError);
@@ -200,7 +200,7 @@ TEST_CASE("shape arguments are validated", "[shapes]") {
     }
 }
 
-TEST_CASE("Transform composes translate * rotate * scale", "[shapes]") {
+TEST_CASE("Transform composes translate * rotate * scale", "[shapes][unit]") {
     Transform t;
     t.translate = {1, 2, 3};
     t.scale = {2, 3, 4};
@@ -232,7 +232,7 @@ TEST_CASE("Transform composes translate * rotate * scale", "[shapes]") {
     CHECK_THROWS_AS(zero.worldFromObject(), ValidationError);
 }
 
-TEST_CASE("normals transform by the inverse transpose under non-uniform scale", "[shapes]") {
+TEST_CASE("normals transform by the inverse transpose under non-uniform scale", "[shapes][unit]") {
     Mesh m = uv_sphere(1.0, 24, 12);
     Transform t;
     t.scale = {3.0, 1.0, 0.5};
@@ -266,7 +266,7 @@ TEST_CASE("normals transform by the inverse transpose under non-uniform scale", 
     CHECK_THROWS_AS(apply_transform(mirrored, singular), ValidationError);
 }
 
-TEST_CASE("smooth normals are area weighted", "[shapes]") {
+TEST_CASE("smooth normals are area weighted", "[shapes][unit]") {
     // Vertex 0 is shared by a face of area 1 in the xy plane (normal +z) and a face of
     // area 3 in the xz plane (normal -y).
     Mesh m;
@@ -286,7 +286,7 @@ TEST_CASE("smooth normals are area weighted", "[shapes]") {
         REQUIRE(glm::dot(d3(s.normals[v]), d3(s.positions[v])) > 0.995);
 }
 
-TEST_CASE("load_obj reads triangles and quads with and without normals", "[shapes]") {
+TEST_CASE("load_obj reads triangles and quads with and without normals", "[shapes][unit]") {
     SECTION("with normals, a quad is triangulated and corners merge by (v, vn)") {
         const auto path = temp_file("quad.obj",
                                     "# a unit quad in the xy plane, facing +z\n"

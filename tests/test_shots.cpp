@@ -111,7 +111,7 @@ int acne(const GBuffer& g, const Scene& s, int row, ShadowMode mode) {
 
 } // namespace
 
-TEST_CASE("shadow_bias: a positive distance, read, validated, written back", "[shots][scene_io]") {
+TEST_CASE("shadow_bias: a positive distance, read, validated, written back", "[shots][scene_io][unit]") {
     const std::string base = R"({"eye": [0, 0, 3], "lights": [], "materials": [{"ka": [0, 0, 0], "kd": [1, 1, 1], "ks": [0, 0, 0], "shininess": 1}])";
     const Scene s = parse_scene(base + R"(, "shadow_bias": 0.02})", "s.json");
     CHECK(s.shadow_bias == 0.02);
@@ -163,7 +163,7 @@ TEST_CASE("proxy acne: edge points averaged into a cube are shadowed without sha
 }
 
 TEST_CASE("load_shot_scenes: a file per frame, obj paths with #, each mesh built once, holes found first",
-          "[shots][scene_io]") {
+          "[shots][scene_io][unit]") {
     TempDir dir;
     for (int f = 1; f <= 3; ++f) write_file(dir.file("cube." + std::string("000") + std::to_string(f) + ".obj"), cube_obj(0.3 * f));
     write_file(dir.file("still.obj"), cube_obj(0));

@@ -393,7 +393,7 @@ TEST_CASE("issue 28.6: linear fog with start and end beyond float range", "[stab
     }
 }
 
-TEST_CASE("issue 28.7: the double reference does not overflow |E - P|^2 or |S - P|^2", "[stability][issue28]") {
+TEST_CASE("issue 28.7: the double reference does not overflow |E - P|^2 or |S - P|^2", "[stability][issue28][unit]") {
     Scene s = lit({}, 8, {0.6e308, 0, 0.8e308});
     const auto surf = reference::make_surface<double>(s, {0, 0, 0}, {0, 0, 1}, 8);
     CHECK(surf.V.x == Approx(0.6));

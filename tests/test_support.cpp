@@ -26,7 +26,7 @@ Image filled(int w, int h, float v) {
 
 } // namespace
 
-TEST_CASE("support: an exact match has no error", "[support]") {
+TEST_CASE("support: an exact match has no error", "[support][unit]") {
     const Image a = filled(5, 4, 0.375f);
     const ErrorMetrics e = compare(a, a);
     CHECK(e.compared == 5 * 4 * 3);
@@ -43,7 +43,7 @@ TEST_CASE("support: an exact match has no error", "[support]") {
     CHECK(e.rel_floor == testsupport::kRelFloor);
 }
 
-TEST_CASE("support: a known relative error, and where it is", "[support]") {
+TEST_CASE("support: a known relative error, and where it is", "[support][unit]") {
     const Image want = filled(6, 3, 2.0f);
     Image got = want;
     got.at(4, 1)[2] = 2.25f; // rel 0.125, abs 0.25
@@ -63,7 +63,7 @@ TEST_CASE("support: a known relative error, and where it is", "[support]") {
     CHECK(e.max_srgb8 == 0);
 }
 
-TEST_CASE("support: below the floor the error is absolute", "[support]") {
+TEST_CASE("support: below the floor the error is absolute", "[support][unit]") {
     const Image want = filled(2, 2, 0.0f);
     Image got = want;
     got.at(1, 0)[1] = 2e-4f;
@@ -81,7 +81,7 @@ TEST_CASE("support: below the floor the error is absolute", "[support]") {
     CHECK(compare(big_got, big, 1e-6).max_rel == 0.25);
 }
 
-TEST_CASE("support: NaN and Inf are counted as non-finite, negatives apart", "[support]") {
+TEST_CASE("support: NaN and Inf are counted as non-finite, negatives apart", "[support][unit]") {
     const Image want = filled(4, 1, 0.5f);
     Image got = want;
     got.at(0, 0)[0] = std::numeric_limits<float>::quiet_NaN();
@@ -101,7 +101,7 @@ TEST_CASE("support: NaN and Inf are counted as non-finite, negatives apart", "[s
     CHECK(std::isfinite(e.psnr_db));
 }
 
-TEST_CASE("support: PSNR and the sRGB8 level difference", "[support]") {
+TEST_CASE("support: PSNR and the sRGB8 level difference", "[support][unit]") {
     // Linear segment of sRGB (c <= 0.0031308): level = round(12.92 * 255 * c), so
     // 0.001 -> 3 and 0.002 -> 7: 4 levels apart.
     REQUIRE(srgb_encode8(0.001f) == 3);
@@ -122,7 +122,7 @@ TEST_CASE("support: PSNR and the sRGB8 level difference", "[support]") {
     CHECK(p.max_srgb8 == srgb_encode8(0.1f));
 }
 
-TEST_CASE("support: a row sample compares its rows only", "[support]") {
+TEST_CASE("support: a row sample compares its rows only", "[support][unit]") {
     ReferenceImage want;
     want.width = 3;
     want.height = 5;
@@ -142,7 +142,7 @@ TEST_CASE("support: a row sample compares its rows only", "[support]") {
     CHECK_THROWS_AS(compare(filled(3, 4, 1.0f), filled(4, 3, 1.0f)), std::invalid_argument);
 }
 
-TEST_CASE("support: the sampled reference is reference::shade_image before rounding", "[support]") {
+TEST_CASE("support: the sampled reference is reference::shade_image before rounding", "[support][unit]") {
     const GBuffer g = random_gbuffer(11, 23, 9, 3);
     const Scene s = random_scene(11, 6, 3);
     const Image rounded = reference::shade_image<double>(g, s);
@@ -165,7 +165,7 @@ TEST_CASE("support: the sampled reference is reference::shade_image before round
             for (int c = 0; c < 3; ++c) CHECK(rows.at(k, x)[c] == full.at(std::size_t(rows.rows[k]), x)[c]);
 }
 
-TEST_CASE("support: the reference saturates as the output contract says", "[support]") {
+TEST_CASE("support: the reference saturates as the output contract says", "[support][unit]") {
     // A point light of absurd power next to the surface: beyond FLT_MAX in double.
     GBuffer g(2, 1, true, false);
     for (std::size_t i = 0; i < 2; ++i) {

@@ -92,7 +92,7 @@ TEST_CASE("an unpadded G-buffer is rejected, not read out of bounds", "[validati
     CHECK_THROWS_AS(engine().shade(g, valid()), ValidationError);
 }
 
-TEST_CASE("precision names parse and unknown ones are rejected", "[validation]") {
+TEST_CASE("precision names parse and unknown ones are rejected", "[validation][unit]") {
     for (Precision p : all_precisions()) CHECK(parse_precision(to_string(p)) == p);
     CHECK_THROWS_WITH(parse_precision("turbo"), Contains("turbo"));
     CHECK(all_precisions().size() == 4);
