@@ -17,7 +17,12 @@ endif()
 # (parsers, io, records, raster: a test case tagged [unit]); `cli` starts the clshade
 # tool ([cli]); `device` is everything else (kernels against the reference). The Python
 # tests carry `python` (python/CMakeLists.txt). Every test case is in exactly one tier.
-catch_discover_tests(clshade_tests TEST_SPEC "[unit]" PROPERTIES TIMEOUT 900 LABELS unit)
+# The unit tier runs where the OpenCL loader finds no platform (an empty vendors
+# directory), so a [unit] case that reaches for a device fails instead of passing slowly.
+set(CLSHADE_NO_OPENCL_VENDORS ${CMAKE_CURRENT_BINARY_DIR}/no-opencl-vendors)
+file(MAKE_DIRECTORY ${CLSHADE_NO_OPENCL_VENDORS})
+catch_discover_tests(clshade_tests TEST_SPEC "[unit]" PROPERTIES TIMEOUT 900 LABELS unit
+  ENVIRONMENT OCL_ICD_VENDORS=${CLSHADE_NO_OPENCL_VENDORS})
 catch_discover_tests(clshade_tests TEST_SPEC "[cli]~[unit]" PROPERTIES TIMEOUT 900 LABELS cli)
 catch_discover_tests(clshade_tests TEST_SPEC "~[unit]~[cli]" PROPERTIES TIMEOUT 900 LABELS device)
 
