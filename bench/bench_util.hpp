@@ -69,7 +69,7 @@ inline Args parse_args(int argc, char** argv) {
         else if (s == "--reps" && i + 1 < argc) a.reps = std::atoi(argv[++i]);
         else if (s == "--help" || s == "-h") {
             std::printf("usage: %s [--quick] [--out DIR] [--reps N]\n"
-                        "  --quick   fewer sizes, modes and repetitions (run times: README)\n"
+                        "  --quick   fewer sizes, modes and repetitions (run times: docs/performance.md)\n"
                         "  --out     result directory (default bench/results)\n"
                         "  --reps    timed repetitions after warm-up (default 7, quick 5)\n",
                         argv[0]);

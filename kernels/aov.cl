@@ -26,8 +26,7 @@
  * half: one region a layer kept a line half written across the shading of the next
  * group, and those partial lines cost as much as the float layers' whole ones
  * (bench_outputs' store probe); paired, a group's two layers fill three whole lines.
- * Float layers stay one region each (a group is 3 lines; fewer, longer streams
- * measured slower). */
+ * Float layers stay one region each (a group is 3 whole lines already). */
 #ifndef CLSHADE_AOV_CL
 #define CLSHADE_AOV_CL
 

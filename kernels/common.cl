@@ -128,10 +128,8 @@
 #endif
 /* Streaming (non-temporal) stores in the flat dispatch: NT_STORE for the split-output
  * layers (aov.cl), NT_BEAUTY for the shaded image. The image alone is stored the ordinary
- * way: with the 1080p throughput workload streaming its stores made the kernel slower (one
- * PoCL thread: 4.87 against 4.37 ms at 1 light, 9.44 against 8.65 at 8; README, Throughput).
- * Beside split-output layers, which stream anyway, it streams too (1080p, 8 lights, 10
- * layers, in one process: 2-3% faster in half, 1-2% in float; README, Output formats). */
+ * way, since it is read back while still in cache; beside split-output layers, which
+ * stream anyway, it streams too (docs/performance.md, "Batch and output formats"). */
 #ifndef NT_STORE
 #define NT_STORE 1
 #endif
@@ -209,7 +207,7 @@ typedef union { intV v; int s[VW]; } intV_lanes;
 /* Everything on the hot path is inlined: a call passes 16-wide vectors through memory.
  * PoCL 3.1 runs no loop unrolling of its own, so every short constant loop on the hot
  * path (over PIXVEC groups, lanes, powering steps) carries `#pragma unroll`: left rolled,
- * its arrays stay in memory (measured: 0.7 ms of a 3.2 ms 1-light frame). */
+ * its arrays stay in memory. */
 #define CLS_INLINE inline __attribute__((always_inline))
 
 #define FLT_BIG 3.402823466e+38f

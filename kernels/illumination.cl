@@ -14,8 +14,8 @@
  * into each light's colour, kd I_j and ks I_j, accumulating one RGB sum
  *   sum_j w_j (kd I_j max(n.L_j, 0) + ks I_j spec_j)
  * instead of two. The same six FMAs per light, but three sums fewer per group of
- * pixels to keep in registers (with PIXVEC 3 groups, 18 sums did not fit: the loop
- * stored and reloaded most of them at every light). */
+ * pixels to keep in registers (with PIXVEC groups of two sums each, they would not all
+ * fit, and the loop would store and reload them at every light). */
 #define CLS_FOLD_MATERIAL (UNIFORM_MATERIAL && !KD_PLANE && !KS_PLANE && AOV_COUNT == 0 && !COLOR_SCALE)
 
 typedef struct {
@@ -91,7 +91,7 @@ CLS_INLINE void cls_prepare_surfaces(cls_surface* s) {
     /* Rare (image edges, holes): the last group's first lit lane, or an earlier group's. */
     float px = 0.0f, py = 0.0f, pz = 0.0f;
     /* Unrolled over the groups (constant indices), or s[] would have to live in
-     * memory on the common path too (measured: every surface stored each chunk). */
+     * memory on the common path too. */
     #pragma unroll
     for (int h = 0; h < PIXVEC; ++h) {
         floatV_lanes x, y, z;

@@ -72,8 +72,7 @@ CLS_INLINE intV cls_ordinary_d2(floatV d2) { return MASK(d2 >= FLT_MIN_NORMAL &&
  * whose d2 is not ordinary, cls_none_odd says whether no lane of any group was marked.
  * On AVX-512 one vfpclassps per group, every class but a positive normal float (zero,
  * denormal, negative, Inf, NaN) into a 16-bit lane mask, instead of two compares and
- * their mask arithmetic; it also frees the two constants' registers in the light loop
- * (measured: 150 instructions a light for three groups against 171, 3% of an 8-light frame). */
+ * their mask arithmetic; it also frees the two constants' registers in the light loop. */
 #if VW == 16 && defined(__AVX512DQ__) && defined(__clang__)
 typedef ushort cls_odd_mask;
 #define CLS_NO_ODD ((ushort)0)

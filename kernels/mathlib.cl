@@ -49,8 +49,8 @@ CLS_INLINE floatV cls_rsqrt(floatV x) { return native_rsqrt(x); }
 CLS_INLINE floatV cls_recip(floatV x) { return native_recip(x); }
 #elif VW == 16 && defined(__AVX512F__) && defined(__clang__)
 /* AVX-512's 14-bit estimate (vrsqrt14ps) and one Newton step, e = 1 - x y^2 with one
- * rounding: |rel. error| < 1.5 * 2^-28 + rounding, measured <= 1.5 ulp (tests), and
- * about 3x the throughput of vsqrtps + vdivps. x must be a positive normal float (every
+ * rounding: |rel. error| < 1.5 * 2^-28 + rounding (about an ulp), at
+ * a fraction of the cost of vsqrtps + vdivps. x must be a positive normal float (every
  * caller's is: normals and vectors are rescaled first, or the lane is masked). */
 CLS_INLINE floatV cls_rsqrt(floatV x) {
     floatV y = __builtin_ia32_rsqrt14ps512_mask(x, (floatV)0.0f, (ushort)0xffff);

@@ -123,8 +123,9 @@ inline Scene random_scene(std::uint32_t seed, int n_lights, int n_materials, boo
 inline constexpr double kPreciseRel = 1e-4;
 
 /// Ordinary-case tolerance of each precision mode (relative, floor 1e-3), from the
-/// README's precision table; `precise` is the precise mode's own (kPreciseRel where a
-/// test holds it to the precision benchmark's bound, 1e-3 for the stability cases).
+/// precision table of docs/performance.md; `precise` is the precise mode's own
+/// (kPreciseRel where a test holds it to the precision benchmark's bound, 1e-3 for the
+/// stability cases).
 inline double mode_tolerance(Precision p, double precise = kPreciseRel) {
     switch (p) {
     case Precision::Precise: return precise;

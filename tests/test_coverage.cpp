@@ -79,7 +79,7 @@ Scene coverage_scene() {
     s.background = {0.1, 0.2, 0.3};
     s.materials[1].ka_follows_kd = true; // ka from the pixel's kd; the others keep theirs
     // Lobes up to shininess 64: half's normals (~5e-4 rad) are a known limit of that
-    // mode for stiffer ones (README, stability table), with or without alpha.
+    // mode for stiffer ones (docs/performance.md, "Stability"), with or without alpha.
     for (Material& m : s.materials) m.shininess = std::min(m.shininess, 64.0);
     return s;
 }

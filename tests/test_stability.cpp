@@ -2,7 +2,7 @@
 // stability"). Every mode must give finite, non-negative output from finite input.
 // Accuracy is judged against the double reference with the mode's stated tolerance;
 // where a mode cannot meet a case, the table below says so with the reason (and the
-// README's table of modes lists it), and only the guarantees are asserted.
+// table of modes in docs/performance.md lists it), and only the guarantees are asserted.
 #include <catch2/catch.hpp>
 
 #include <cstdlib>
@@ -239,7 +239,7 @@ std::string known_limit(Precision p, const std::string& c) {
 TEST_CASE("stiff and extreme cases: finite, non-negative, within tolerance in every mode", "[stability]") {
     std::ostringstream table;
     table << "case | mode | max rel error | tolerance | note\n";
-    // CLSHADE_STABILITY_TABLE=file.md: also write the README's table (modes as columns).
+    // CLSHADE_STABILITY_TABLE=file.md: also write docs/performance.md's table (modes as columns).
     std::map<std::string, std::map<std::string, std::string>> grid;
     std::vector<std::string> order;
     for (const Case& c : cases()) {

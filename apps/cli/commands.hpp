@@ -37,7 +37,7 @@ struct ShadeArgs {
     std::string layer;                  ///< --layer: the G-buffer layer to read
     std::string positions = "stored";   ///< --positions: stored (one sample) or filtered (premultiplied)
     std::string alpha = "premultiplied"; ///< --alpha: premultiplied (RGBA) or composite (RGB over the background)
-    // Limits (README "Reliability"; flags and CLSHADE_* environment variables).
+    // Limits (docs/cli.md, "Reliability"; flags and CLSHADE_* environment variables).
     std::uint64_t max_pixels = GBufferReadOptions::kDefaultMaxPixels; ///< --max-pixels
     int max_side = GBufferReadOptions::kDefaultMaxSide;                ///< --max-side
     std::uint64_t max_scene_mb = SceneReadOptions::kDefaultMaxFileBytes >> 20; ///< --max-scene-mb

@@ -13,7 +13,8 @@
 
 namespace clshade {
 
-/// Named precision modes: each is a measured trade of error for run time (README).
+/// Named precision modes: each is a measured trade of error for run time
+/// (docs/performance.md, "Precision modes").
 enum class Precision : std::uint8_t {
     Precise, ///< accurate math, camera-relative extended-precision positions (default)
     Native,  ///< OpenCL native_* builtins (rsqrt, divide, powr) where they apply
@@ -36,7 +37,7 @@ Precision point_precision(Precision p) noexcept;
 enum class ShadowMode : std::uint8_t {
     Exact, ///< a ray per point and shadowed light (per area sample): agrees with the reference
     Fast,  ///< rays at every shadow_stride-th pixel of a 2-D image, every pixel only in
-           ///< cells whose corners disagree: a precision trade, measured in the README
+           ///< cells whose corners disagree: a precision trade (docs/performance.md, "Shadows")
 };
 const char* to_string(ShadowMode m) noexcept;
 /// "exact", "fast"; throws ValidationError otherwise.

@@ -13,15 +13,11 @@ namespace {
 
 /// Groups of 16 pixels per work-item on a CPU device (AVX-512): three independent chains
 /// for the out-of-order core through each light's long dependent sequence (|D|^2, 1/sqrt,
-/// its Newton step, the power). Measured at 1080p against two (README, Throughput):
-/// 107.6 against 117.8 ms at 256 lights, 5.6 against 6.0 ms at 8.
+/// its Newton step, the power); two leave the core waiting (docs/performance.md).
 constexpr int kPixvecCpu = 3;
 /// Split outputs stored from the light loop (AOV_DIRECT): one group. Each light then
 /// stores its layer of one group as soon as it is done, with 1/3 of the live state of
-/// PIXVEC 3 (whose kernel spilled ~1100 vectors to the stack, against ~50). Measured at
-/// 1080p, 8 lights, 10 layers (bench_outputs --aov-variants, PoCL workers' CPU time a
-/// call, 74% other load): float layers 16.1 ms against 20.0 at PIXVEC 3, half 16.3
-/// against 19.8; the beauty alone 9.0.
+/// PIXVEC 3, whose live layers spill to the stack (`bench_outputs --aov-variants`).
 constexpr int kPixvecAovDirect = 1;
 
 /// Whether some light of the scene is shadowed (its points then need shadow rays).

@@ -428,9 +428,8 @@ GBuffer read_gbuffer_exr(const std::string& path, const GBufferReadOptions& opti
     });
     // In strips of rows: the decoding buffers stay small whatever the image size
     // (whole-image reads took another G-buffer's worth, twice, while reading), a strip
-    // holds a few chunks for OpenEXR's threads to decode in parallel, and it is short
-    // (a 1080p float strip of 64 rows decodes in ~15 ms), since a batch's kernel waits
-    // for the strip under way (between_strips). Always whole chunks: a chunk cut by a
+    // holds a few chunks for OpenEXR's threads to decode in parallel, and it is short,
+    // since a batch's kernel waits for the strip under way (between_strips). Always whole chunks: a chunk cut by a
     // strip would be decompressed once per strip.
     auto strip_of = [](const OIIO::ImageSpec& si) {
         constexpr int kRows = 64;
