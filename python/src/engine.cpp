@@ -1,12 +1,12 @@
 // clshade.Engine: device choice, shading with the GIL released, precision modes,
-// statistics. The shade options are keywords of every shading call: OptionArgs,
-// CLSHADE_PY_OPTION_PARAMS, option_args() and shade_options() bind each ShadeOptions field.
+// statistics. The shade options are keywords of every shading call (options.hpp).
 #include <algorithm>
 #include <chrono>
 #include <optional>
 #include <tuple>
 
 #include "bindings.hpp"
+#include "options.hpp"
 
 #include <cmath>
 
@@ -23,67 +23,6 @@ namespace {
 py::dict device_dict(const DeviceInfo& d) {
     return py::dict(py::arg("platform") = d.platform, py::arg("name") = d.name, py::arg("version") = d.version,
                     py::arg("compute_units") = d.compute_units, py::arg("is_cpu") = d.is_cpu);
-}
-
-/// The shade options every shading call takes as keywords (shade, shade_layers,
-/// prepare, shade_vertices, shade_facets, render): one parameter each in
-/// CLSHADE_PY_OPTION_PARAMS, one py::arg with its default in option_args(), one line in
-/// shade_options(). A new ShadeOptions field is bound in those three places.
-struct OptionArgs {
-    py::object precision;
-    std::string kernel;
-    bool cull;
-    double cull_threshold;
-    bool mask_invalid;
-    bool cull_stats;
-    std::string shadows;
-    int shadow_stride;
-    long long frame_id;
-    std::string alpha;
-};
-#define CLSHADE_PY_OPTION_PARAMS                                                                                 \
-    const py::object &precision, const std::string &kernel, bool cull, double cull_threshold, bool mask_invalid, \
-        bool cull_stats, const std::string &shadows, int shadow_stride, long long frame_id, const std::string &alpha
-#define CLSHADE_PY_OPTION_VALUES                                                                               \
-    OptionArgs {                                                                                               \
-        precision, kernel, cull, cull_threshold, mask_invalid, cull_stats, shadows, shadow_stride, frame_id, alpha \
-    }
-
-auto option_args() {
-    return std::make_tuple(py::arg("precision") = py::none(), py::arg("kernel") = "specialised",
-                           py::arg("cull") = true, py::arg("cull_threshold") = 0.0, py::arg("mask_invalid") = false,
-                           py::arg("cull_stats") = false, py::arg("shadows") = "exact", py::arg("shadow_stride") = 16,
-                           py::arg("frame_id") = 0, py::arg("alpha") = "premultiplied");
-}
-
-/// The ShadeOptions the keywords name; `encoded` (may be null) supplies the default
-/// precision.
-ShadeOptions shade_options(const OptionArgs& a, const EncodedGBuffer* encoded) {
-    ShadeOptions o;
-    if (encoded) o.precision = encoded->precision();
-    if (!a.precision.is_none()) o.precision = precision_from(a.precision);
-    o.kernel = parse_kernel_kind(a.kernel);
-    o.cull = a.cull;
-    o.cull_threshold = a.cull_threshold;
-    if (!(o.cull_threshold >= 0 && std::isfinite(o.cull_threshold)))
-        throw ValidationError("cull_threshold", "must be finite and >= 0 (0: off), got " +
-                                                    py::str(py::float_(a.cull_threshold)).cast<std::string>());
-    o.mask_invalid = a.mask_invalid;
-    o.cull_stats = a.cull_stats;
-    o.shadows = parse_shadow_mode(a.shadows);
-    o.shadow_stride = a.shadow_stride;
-    if (a.frame_id < 0) throw ValidationError("frame_id", "is " + std::to_string(a.frame_id) + "; expected 0 or more");
-    o.frame_id = std::uint64_t(a.frame_id);
-    o.alpha = parse_alpha_output(a.alpha);
-    return o;
-}
-
-/// Defines `name` on `cls` with the arguments `head` (positional), the option keywords
-/// and `tail` (more keywords), then `extra` (the docstring).
-template <class Cls, class F, class Head, class Tail, class... Extra>
-void def_with_options(Cls& cls, const char* name, F&& f, Head head, Tail tail, const Extra&... extra) {
-    std::apply([&](auto&&... a) { cls.def(name, std::forward<F>(f), a..., extra...); },
-               std::tuple_cat(head, std::make_tuple(py::kw_only()), option_args(), tail));
 }
 
 /// The items of a comma-separated string (split_list) or of a sequence: strings, and
