@@ -504,3 +504,22 @@ TEST_CASE("red team: an output never replaces an OBJ file the scene reads", "[cl
     CHECK(!fs::exists(dir.file("r.png")));
 }
 #endif // CLSHADE_CLI_PATH
+
+#ifdef CLSHADE_CLI_PATH
+TEST_CASE("red team: demo and figures that cannot write their outputs exit 1, not 2", "[cli][hardening]") {
+    test::TempDir dir;
+    // A directory where the image goes: the write fails as a full disk's does.
+    fs::create_directories(dir.file("d/default.png"));
+    fs::create_directories(dir.file("f/fig1_light_directions.png"));
+    for (const std::string& args :
+         {"demo --json -o " + q(dir.file("d")) + " --width 16 --height 16",
+          "figures --json -o " + q(dir.file("f")) + " --quick --only fig1_light_directions.png"}) {
+        INFO(args);
+        const Result r = run(dir, args);
+        CHECK(r.code == 1);
+        CHECK_THAT(r.err, Contains("cannot write"));
+        REQUIRE_FALSE(r.out.empty());
+        CHECK(nlohmann::json::parse(r.out)["exit_code"] == 1);
+    }
+}
+#endif // CLSHADE_CLI_PATH

@@ -53,6 +53,18 @@ auto as_flag(Parse&& parse, Args&&... args) {
     }
 }
 
+/// Runs `write`; its IoError (a full disk, a directory in the way) becomes a failure of
+/// the command's output (exit 1), not the usage error (exit 2) that an unreadable input
+/// is.
+template <class Write>
+void as_output_failure(Write&& write) {
+    try {
+        write();
+    } catch (const IoError& e) {
+        throw std::runtime_error(e.what());
+    }
+}
+
 /// Prints "clshade: error: <message>" (one line; newlines in the message folded).
 void print_error(const std::string& message);
 void print_warning(const std::string& message);

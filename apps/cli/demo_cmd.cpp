@@ -45,8 +45,10 @@ int run_demo(const DemoArgs& a) {
 
     const std::string png = (fs::path(a.output) / "default.png").string();
     const std::string exr = (fs::path(a.output) / "default.exr").string();
-    write_image(png, image);
-    write_image(exr, image);
+    as_output_failure([&] {
+        write_image(png, image);
+        write_image(exr, image);
+    });
 
     // The double-precision reference on the same G-buffer: the kernel's error. The
     // meshes are the occluders (as render() made them); the reference casts its shadow

@@ -32,7 +32,7 @@ int run_figures(const FiguresArgs& a) {
     Engine engine(a.common.engine_options());
     std::vector<std::string> written;
     if (selected.empty()) {
-        written = write_figures(engine, a.output, options);
+        as_output_failure([&] { written = write_figures(engine, a.output, options); });
     } else {
         namespace fs = std::filesystem;
         std::error_code ec;
@@ -40,7 +40,8 @@ int run_figures(const FiguresArgs& a) {
         if (ec) throw IoError(a.output + ": cannot create directory: " + ec.message());
         for (const FigureInfo* info : selected) {
             const std::string path = (fs::path(a.output) / info->file).string();
-            write_image(path, render_figure(engine, *info, options));
+            const Image image = render_figure(engine, *info, options);
+            as_output_failure([&] { write_image(path, image); });
             written.push_back(path);
         }
     }

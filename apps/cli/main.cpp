@@ -26,7 +26,8 @@ using namespace clshade::cli;
 const char* const kFooter = R"(
 Exit codes:
   0    everything was shaded and written
-  1    some frames (or the render) failed; every other frame was written
+  1    some frames (or the render) failed, or an output could not be written; every
+       other frame was written
   2    bad arguments, or an invalid scene or input list: nothing was shaded
   3    no usable OpenCL device, or a kernel failed to build
   130  interrupted (SIGINT/SIGTERM): the frame in flight was finished, the rest skipped
