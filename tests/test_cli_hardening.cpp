@@ -523,3 +523,24 @@ TEST_CASE("red team: demo and figures that cannot write their outputs exit 1, no
     }
 }
 #endif // CLSHADE_CLI_PATH
+
+#ifdef CLSHADE_CLI_PATH
+TEST_CASE("red team: a second signal of another kind stops at once too", "[cli][hardening]") {
+    for (auto [first, second] : {std::pair<int, int>{SIGINT, SIGTERM}, {SIGTERM, SIGINT}, {SIGHUP, SIGINT}}) {
+        INFO("signals " << first << " then " << second);
+        test::TempDir dir;
+        make_inputs(dir, 512, 512);
+        std::string list;
+        for (int i = 0; i < 40; ++i) list += " " + q(dir.file("ok.exr"));
+        Child c = spawn(dir, shade_args(dir) + " --json" + list + " -o " + q(dir.file("out/%03d.exr")));
+        const bool started = wait_for_file(dir.file("out/000.exr"), std::chrono::seconds(120));
+        if (!started) c.wait(std::chrono::seconds(0));
+        REQUIRE(started);
+        ::kill(c.pid, first);
+        std::this_thread::sleep_for(std::chrono::milliseconds(20));
+        ::kill(c.pid, second);
+        CHECK(c.wait(std::chrono::seconds(60)) == 130);
+        CHECK_THAT(test::read_file(c.out), Contains("interrupted again: stopped at once"));
+    }
+}
+#endif // CLSHADE_CLI_PATH

@@ -158,9 +158,11 @@ extern "C" void on_second_interrupt(int) {
     ::_exit(130);
 }
 
-extern "C" void on_interrupt(int sig) {
+extern "C" void on_interrupt(int) {
     const int saved = errno;
-    std::signal(sig, on_second_interrupt); // a second ^C ends the process at once
+    // A second signal ends the process at once, whichever of the three it is (^C after
+    // a SIGTERM too).
+    for (int s : {SIGINT, SIGTERM, SIGHUP}) std::signal(s, on_second_interrupt);
     g_interrupted.store(true);
     char buf[160];
     char* p = append(buf, "clshade: interrupted; ");
