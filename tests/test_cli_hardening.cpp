@@ -543,4 +543,15 @@ TEST_CASE("red team: a second signal of another kind stops at once too", "[cli][
         CHECK_THAT(test::read_file(c.out), Contains("interrupted again: stopped at once"));
     }
 }
+
+TEST_CASE("red team: a --json summary that cannot be written is an error, not exit 0", "[cli][hardening]") {
+    test::TempDir dir;
+    make_inputs(dir);
+    const std::string cmd = q(CLSHADE_CLI_PATH) + " " + shade_args(dir) + " --json " + q(dir.file("ok.exr")) + " -o " +
+                            q(dir.file("o.png")) + " > /dev/full 2> " + q(dir.file("err"));
+    const int status = std::system(("timeout -k 5 240 sh -c " + q(cmd)).c_str());
+    CHECK(WEXITSTATUS(status) == 1);
+    CHECK_THAT(test::read_file(dir.file("err")), Contains("cannot write the --json summary"));
+    CHECK(fs::exists(dir.file("o.png"))); // the image itself was written
+}
 #endif // CLSHADE_CLI_PATH

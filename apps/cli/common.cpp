@@ -5,6 +5,7 @@
 #include <csignal>
 #include <cstdio>
 #include <cstdlib>
+#include <cstring>
 #include <string>
 
 #include <sys/stat.h>
@@ -89,10 +90,23 @@ void print_warning(const std::string& message) {
     std::fflush(stderr);
 }
 
+namespace {
+std::string g_json_error; ///< why a --json document could not be written; empty: none failed
+} // namespace
+
 void print_json(const nlohmann::ordered_json& j) {
     nlohmann::ordered_json doc{{"schema", kJsonSchema}, {"clshade_version", clshade::version()}};
     for (auto it = j.begin(); it != j.end(); ++it) doc[it.key()] = it.value();
-    std::printf("%s\n", doc.dump(2, ' ', false, nlohmann::ordered_json::error_handler_t::replace).c_str());
+    errno = 0;
+    const int n = std::printf("%s\n", doc.dump(2, ' ', false, nlohmann::ordered_json::error_handler_t::replace).c_str());
+    if ((n < 0 || std::fflush(stdout) != 0 || std::ferror(stdout)) && g_json_error.empty())
+        g_json_error = errno ? std::strerror(errno) : "write error";
+}
+
+int with_json_written(int code) {
+    if (g_json_error.empty()) return code;
+    print_error("cannot write the --json summary to stdout: " + g_json_error);
+    return code == kExitOk ? kExitFrameFailed : code;
 }
 
 std::string json_string(const std::string& s) {

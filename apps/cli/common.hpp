@@ -75,6 +75,10 @@ inline constexpr int kJsonSchema = 1;
 /// Prints a --json document on stdout: {"schema": kJsonSchema, "clshade_version":
 /// "X.Y.Z", then `j`'s keys}.
 void print_json(const nlohmann::ordered_json& j);
+/// `code`, or where a --json document could not be written (stdout closed, a full
+/// disk) an error line and exit 1 in place of 0: a script asking for the summary must
+/// not take its absence for success.
+int with_json_written(int code);
 
 /// A JSON string literal (quotes and escapes included).
 std::string json_string(const std::string& s);

@@ -272,9 +272,9 @@ int main(int argc, char** argv) {
         }
         return kExitUsage;
     }
-    if (s->parsed()) return guarded(shade.common.json, [&] { return run_shade(shade); });
-    if (r->parsed()) return guarded(render.common.json, [&] { return run_render(render); });
-    if (f->parsed()) return guarded(figures.common.json, [&] { return run_figures(figures); });
-    if (d->parsed()) return guarded(demo.common.json, [&] { return run_demo(demo); });
-    return guarded(info.common.json, [&] { return run_info(info); });
+    if (s->parsed()) return with_json_written(guarded(shade.common.json, [&] { return run_shade(shade); }));
+    if (r->parsed()) return with_json_written(guarded(render.common.json, [&] { return run_render(render); }));
+    if (f->parsed()) return with_json_written(guarded(figures.common.json, [&] { return run_figures(figures); }));
+    if (d->parsed()) return with_json_written(guarded(demo.common.json, [&] { return run_demo(demo); }));
+    return with_json_written(guarded(info.common.json, [&] { return run_info(info); }));
 }
