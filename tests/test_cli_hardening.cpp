@@ -555,3 +555,29 @@ TEST_CASE("red team: a --json summary that cannot be written is an error, not ex
     CHECK(fs::exists(dir.file("o.png"))); // the image itself was written
 }
 #endif // CLSHADE_CLI_PATH
+
+#ifdef CLSHADE_CLI_PATH
+TEST_CASE("red team decided: a plain -o keeps %%; a shard reads only its own frames' scenes", "[cli][hardening]") {
+    test::TempDir dir;
+    make_inputs(dir);
+    // Only a pattern (one %d or a # run) unescapes %%: a plain file name is taken as it is.
+    Result r = run(dir, shade_args(dir) + " " + q(dir.file("ok.exr")) + " -o " + q(dir.file("a%%b.png")));
+    CHECK(r.code == 0);
+    CHECK(fs::exists(dir.file("a%%b.png")));
+    r = run(dir, shade_args(dir) + " " + q(dir.file("ok.exr")) + " -o " + q(dir.file("p/a%%b%d.png")));
+    CHECK(r.code == 0);
+    CHECK(fs::exists(dir.file("p/a%b0.png")));
+    // Frames 1 and 2, a scene for frame 1 only: shard 0/2 (frame 1) runs, shard 1/2 fails.
+    fs::copy_file(dir.file("ok.exr"), dir.file("f.0001.exr"));
+    fs::copy_file(dir.file("ok.exr"), dir.file("f.0002.exr"));
+    fs::copy_file(dir.file("scene.json"), dir.file("s.0001.json"));
+    const std::string shot = "shade --scene " + q(dir.file("s.####.json")) + " " + q(dir.file("f.0001.exr")) + " " +
+                             q(dir.file("f.0002.exr")) + " -o " + q(dir.file("o/r.####.png")) + " --shard ";
+    r = run(dir, shot + "0/2");
+    CHECK(r.code == 0);
+    CHECK(fs::exists(dir.file("o/r.0001.png")));
+    r = run(dir, shot + "1/2");
+    CHECK(r.code == 2);
+    CHECK_THAT(r.err, Contains("s.0002.json: no such file"));
+}
+#endif // CLSHADE_CLI_PATH
