@@ -65,7 +65,7 @@ pybind11_add_module(clshade_python MODULE ${CLSHADE_PY_SOURCES})
 set_target_properties(clshade_python PROPERTIES OUTPUT_NAME _clshade
   LIBRARY_OUTPUT_DIRECTORY ${_pkg})
 # OpenImageIO: read_layers (the layers of an EXR read back, for checking outputs).
-target_link_libraries(clshade_python PRIVATE clshade clshade_warnings clshade_sanitize OpenImageIO::OpenImageIO)
+target_link_libraries(clshade_python PRIVATE clshade clshade_content clshade_warnings clshade_sanitize OpenImageIO::OpenImageIO)
 target_compile_definitions(clshade_python PRIVATE CLSHADE_PY_VERSION="${PROJECT_VERSION}")
 
 # The pure-Python part, its type stubs and py.typed, copied next to the extension (and

@@ -18,6 +18,7 @@ from ._clshade import (
     EncodedGBuffer,
     Engine,
     GBuffer,
+    RenderScene,
     Scene,
     ShadeStats,
     __version__,
@@ -38,16 +39,16 @@ from ._clshade import (
 from . import _signatures
 
 # inspect.signature and IDEs see every keyword (pybind11's own functions show none).
-_signatures.sign_methods(Engine, ["shade", "shade_layers", "prepare", "shade_vertices", "shade_facets"])
+_signatures.sign_methods(Engine, ["shade", "shade_layers", "prepare", "shade_vertices", "shade_facets", "render"])
 _signatures.sign_functions(globals(), ["read_gbuffer", "write_gbuffer", "write_image", "read_image", "read_layers",
                                        "reference_shade", "reference_shade_point", "to_srgb8", "read_input_channels"])
 
-for _cls in (EncodedGBuffer, Engine, GBuffer, Image, InputChannels, Scene, ShadeResult, ShadeStats):
+for _cls in (EncodedGBuffer, Engine, GBuffer, Image, InputChannels, RenderScene, Scene, ShadeResult, ShadeStats):
     _cls.__module__ = "clshade"  # clshade.Engine, not clshade._clshade.Engine, in help and reprs
 
 __all__ = [
     "BuildError", "COMPRESSIONS", "DeviceError", "EncodedGBuffer", "Engine", "Error", "GBuffer", "Image",
-    "InputChannels", "IoError", "PRECISIONS", "Scene", "ShadeResult", "ShadeStats", "ValidationError", "__version__",
+    "InputChannels", "IoError", "PRECISIONS", "RenderScene", "Scene", "ShadeResult", "ShadeStats", "ValidationError", "__version__",
     "as_image", "read_gbuffer", "read_image", "read_input_channels", "read_layers", "reference_shade",
     "reference_shade_point", "shade_batch", "to_srgb8", "write_gbuffer",
     "write_image",

@@ -34,6 +34,22 @@ class Scene:
     def material_count(self) -> int: ...
     def __eq__(self, other: object) -> bool: ...
 
+class RenderScene:
+    @staticmethod
+    def load(path: str, max_file_bytes: int = ...) -> RenderScene: ...
+    @staticmethod
+    def from_json(text: str, source_name: str = ..., base_dir: str = ...) -> RenderScene: ...
+    @staticmethod
+    def default(width: int = ..., height: int = ...) -> RenderScene: ...
+    width: int
+    height: int
+    @property
+    def scene(self) -> Scene: ...
+    @scene.setter
+    def scene(self, value: _SceneLike) -> None: ...
+    @property
+    def mesh_count(self) -> int: ...
+
 class GBuffer:
     def __init__(
         self,
@@ -223,6 +239,29 @@ class Engine:
         material: int = ...,
         triangle_material: Optional[npt.ArrayLike] = ...,
     ) -> _Float32Array: ...
+    # render(): a RenderScene rasterized and shaded at a frequency (clshade render).
+    def render(
+        self,
+        scene: RenderScene,
+        *,
+        precision: Optional[Union[_Precision, str]] = ...,
+        kernel: str = ...,
+        cull: bool = ...,
+        cull_threshold: float = ...,
+        mask_invalid: bool = ...,
+        cull_stats: bool = ...,
+        shadows: str = ...,
+        shadow_stride: int = ...,
+        frame_id: int = ...,
+        alpha: str = ...,
+        frequency: Literal["phong", "gouraud", "flat"] = ...,
+        samples: int = ...,
+        perspective_correct_colors: bool = ...,
+        cull_backfaces: bool = ...,
+        mesh_shadows: bool = ...,
+        terminator_offset: bool = ...,
+        opaque: bool = ...,
+    ) -> Image: ...
     def last_stats(self) -> ShadeStats: ...
     def cache_stats(self) -> Dict[str, Any]: ...
 

@@ -21,6 +21,7 @@ void bind_engine(py::module_& m);    // engine.cpp: Engine, shade options, stati
 void bind_io(py::module_& m);        // io.cpp: EXR G-buffers, image files
 void bind_reference(py::module_& m); // reference.cpp: the scalar reference
 void bind_batch(py::module_& m);     // batch.cpp: shade_batch, clshade::Batch
+void bind_render(py::module_& m);    // render.cpp: RenderScene, Engine.render (after bind_engine)
 
 /// A clshade.Image (python/clshade/_image.py): an H x W x 3 float32 array that views
 /// `image`'s pixels in place (the array owns the image; nothing is copied), its `alpha`

@@ -14,4 +14,5 @@ PYBIND11_MODULE(_clshade, m) {
     bind_io(m);
     bind_reference(m);
     bind_batch(m);
+    bind_render(m);
 }
