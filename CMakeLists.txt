@@ -40,6 +40,9 @@ find_package(Threads REQUIRED)
 find_package(tinyobjloader QUIET)
 # Embree 3 casts the shadow rays (src/engine/shadows.cpp): a private dependency.
 find_package(embree 3 REQUIRED)
+# oneTBB is the library's thread pool (src/util/parallel.hpp), the one Embree and
+# OpenImageIO load too: a private dependency.
+find_package(TBB REQUIRED)
 
 include(GNUInstallDirs)
 
@@ -114,7 +117,7 @@ target_compile_definitions(clshade PRIVATE CL_HPP_TARGET_OPENCL_VERSION=120
   CL_HPP_MINIMUM_OPENCL_VERSION=120 CL_HPP_ENABLE_EXCEPTIONS CL_TARGET_OPENCL_VERSION=120)
 target_link_libraries(clshade
   PUBLIC glm::glm
-  PRIVATE OpenCL::OpenCL OpenImageIO::OpenImageIO nlohmann_json::nlohmann_json Threads::Threads embree
+  PRIVATE OpenCL::OpenCL OpenImageIO::OpenImageIO nlohmann_json::nlohmann_json Threads::Threads embree TBB::tbb
           $<BUILD_INTERFACE:clshade_warnings> $<BUILD_INTERFACE:clshade_sanitize>)
 if(tinyobjloader_FOUND)
   target_link_libraries(clshade PRIVATE tinyobjloader::tinyobjloader)
@@ -192,7 +195,7 @@ install(FILES ${CMAKE_CURRENT_BINARY_DIR}/generated/include/clshade/version.hpp
 # one dependency: a consumer needs no other -dev package).
 # Imath: the reader's Imath::half (its conversion table lives in libImath); Embree 3
 # ships no .pc file.
-set(CLSHADE_PC_DEPS "OpenCL OpenImageIO Imath")
+set(CLSHADE_PC_DEPS "OpenCL OpenImageIO Imath tbb")
 if(tinyobjloader_FOUND)
   string(APPEND CLSHADE_PC_DEPS " tinyobjloader")
 endif()

@@ -6,7 +6,6 @@
 #include <cstring>
 #include <limits>
 #include <sstream>
-#include <thread>
 #include <vector>
 
 #if defined(__x86_64__)
@@ -17,26 +16,19 @@
 #include <clshade/error.hpp>
 
 #include "engine/features.hpp"
+#include "util/parallel.hpp"
 
 namespace clshade::detail {
 namespace {
 
-/// f(begin, end) over [0, n) in contiguous blocks on every hardware thread.
+/// f(begin, end) over [0, n) in contiguous blocks, one a pool thread (small n: at once).
 template <class F>
 void parallel_for(std::size_t n, F&& f) {
-    const std::size_t threads = std::max(1u, std::thread::hardware_concurrency());
-    if (threads == 1 || n < 65536) {
+    if (n < 65536) {
         f(std::size_t(0), n);
         return;
     }
-    std::vector<std::thread> pool;
-    const std::size_t block = (n + threads - 1) / threads;
-    for (std::size_t t = 1; t < threads; ++t) {
-        const std::size_t lo = std::min(n, t * block), hi = std::min(n, lo + block);
-        pool.emplace_back([&f, lo, hi] { f(lo, hi); });
-    }
-    f(std::size_t(0), std::min(n, block));
-    for (std::thread& t : pool) t.join();
+    parallel_blocks(n, pool_threads(), f);
 }
 
 #if defined(__x86_64__) && defined(__GNUC__)

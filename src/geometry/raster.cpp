@@ -16,10 +16,8 @@
 #include <algorithm>
 #include <array>
 #include <cmath>
-#include <exception>
 #include <limits>
 #include <string>
-#include <thread>
 
 #include <glm/geometric.hpp>
 #include <glm/mat3x3.hpp>
@@ -29,8 +27,14 @@
 
 #include <clshade/error.hpp>
 
+#include "util/parallel.hpp"
+
 namespace clshade {
 namespace {
+
+using detail::parallel_blocks;
+using detail::parallel_tasks;
+using detail::pool_threads;
 
 constexpr int kSubpixelBits = 8;
 constexpr std::int64_t kSubpixel = std::int64_t(1) << kSubpixelBits; // units per pixel
@@ -107,43 +111,11 @@ std::int64_t floor_div(std::int64_t a, std::int64_t b) { // b > 0
     return a >= 0 ? a / b : -((-a + b - 1) / b);
 }
 
-/// Runs f(thread) for thread in [0, threads), the caller being thread 0; rethrows the
-/// first exception after every thread has finished.
-template <class F>
-void parallel(int threads, const F& f) {
-    if (threads <= 1) {
-        f(0);
-        return;
-    }
-    std::vector<std::exception_ptr> errors(static_cast<std::size_t>(threads));
-    auto guarded = [&](int t) {
-        try {
-            f(t);
-        } catch (...) {
-            errors[std::size_t(t)] = std::current_exception();
-        }
-    };
-    std::vector<std::thread> pool;
-    pool.reserve(std::size_t(threads - 1));
-    try {
-        for (int t = 1; t < threads; ++t) pool.emplace_back(guarded, t);
-    } catch (...) {
-        for (auto& th : pool) th.join();
-        throw;
-    }
-    guarded(0);
-    for (auto& th : pool) th.join();
-    for (auto& e : errors)
-        if (e) std::rethrow_exception(e);
-}
-
-/// Calls f(row) for every row, rows split in contiguous blocks over the threads.
+/// Calls f(row) for every row, rows split in `threads` contiguous blocks.
 template <class F>
 void for_rows(int height, int threads, const F& f) {
-    const int t = std::min(threads, height);
-    parallel(t, [&](int i) {
-        const int y0 = int(std::int64_t(height) * i / t), y1 = int(std::int64_t(height) * (i + 1) / t);
-        for (int y = y0; y < y1; ++y) f(y);
+    parallel_blocks(std::size_t(height), threads, [&](std::size_t y0, std::size_t y1) {
+        for (std::size_t y = y0; y < y1; ++y) f(int(y));
     });
 }
 
@@ -174,7 +146,7 @@ void validate_inputs(const std::vector<Mesh>& meshes, const Camera& camera, int 
 int thread_count(const RasterOptions& options, int width, int height) {
     if (options.threads > 0) return std::min(options.threads, 256);
     if (std::int64_t(width) * height < 256 * 256) return 1;
-    return int(std::clamp(std::thread::hardware_concurrency(), 1u, 256u));
+    return std::clamp(pool_threads(), 1, 256);
 }
 
 /// Everything about the frame that setup needs, shared by all passes.
@@ -339,7 +311,7 @@ std::vector<SetupChunk> setup_all(const Geometry& geo, int threads) {
     const std::uint32_t total = geo.offsets.back();
     const int chunks = total < 4096 ? 1 : threads;
     std::vector<SetupChunk> parts(static_cast<std::size_t>(chunks));
-    parallel(chunks, [&](int ci) {
+    parallel_tasks(chunks, [&](int ci) {
         const std::uint32_t first = std::uint32_t(std::uint64_t(total) * std::uint64_t(ci) / std::uint64_t(chunks));
         const std::uint32_t last = std::uint32_t(std::uint64_t(total) * std::uint64_t(ci + 1) / std::uint64_t(chunks));
         SetupChunk& out = parts[std::size_t(ci)];
@@ -552,7 +524,7 @@ RasterFrame::RasterFrame(const std::vector<Mesh>& meshes, const Camera& camera, 
     const std::size_t n = std::size_t(width) * std::size_t(height);
     f.winner.assign(padded_pixels(n), kNone);
     AlignedVector<double> depth(n, std::numeric_limits<double>::infinity());
-    parallel(f.threads, [&](int t) {
+    parallel_tasks(f.threads, [&](int t) {
         auto op = [&](std::size_t i, std::int32_t x, std::int32_t y, const SubTriangle& s, std::uint32_t id) {
             const double z = s.depth.at(x + 0.5, y + 0.5);
             if (z < depth[i]) { // strictly nearer: the first submitted keeps a tie
@@ -581,7 +553,7 @@ RasterFrame::RasterFrame(const std::vector<Mesh>& meshes, const Camera& camera, 
     }
     f.planes.resize(winners.size());
     const int t = winners.size() < 4096 ? 1 : f.threads;
-    parallel(t, [&](int i) {
+    parallel_tasks(t, [&](int i) {
         const std::size_t a = winners.size() * std::size_t(i) / std::size_t(t);
         const std::size_t b = winners.size() * std::size_t(i + 1) / std::size_t(t);
         for (std::size_t k = a; k < b; ++k) f.planes[k] = f.geo.barycentric_planes(winners[k]);
@@ -753,7 +725,7 @@ AlignedVector<std::uint32_t> fragment_counts(const std::vector<Mesh>& meshes, co
     const int threads = thread_count(options, width, height);
     const std::vector<SetupChunk> chunks = setup_all(geo, threads);
     AlignedVector<std::uint32_t> counts(padded_pixels(std::size_t(width) * std::size_t(height)), 0u);
-    parallel(threads, [&](int t) {
+    parallel_tasks(threads, [&](int t) {
         auto op = [&](std::size_t i, std::int32_t, std::int32_t, const SubTriangle&, std::uint32_t) { ++counts[i]; };
         raster_bands(chunks, width, t, threads, op);
     });
