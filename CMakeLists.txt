@@ -38,7 +38,7 @@ endif()
 find_package(nlohmann_json 3 REQUIRED)
 find_package(Threads REQUIRED)
 find_package(tinyobjloader QUIET)
-# Embree 3 casts the shadow rays (src/engine/shadows.cpp): a private dependency.
+# Embree 3 casts the shadow rays (src/engine/shadows/): a private dependency.
 find_package(embree 3 REQUIRED)
 
 include(GNUInstallDirs)
@@ -98,6 +98,7 @@ add_custom_command(
 # built-in scene and the lecture's figures) is a library of its own, clshade::content.
 file(GLOB CLSHADE_HOST_SOURCES CONFIGURE_DEPENDS
   ${CMAKE_CURRENT_SOURCE_DIR}/src/model/*.cpp ${CMAKE_CURRENT_SOURCE_DIR}/src/engine/*.cpp
+  ${CMAKE_CURRENT_SOURCE_DIR}/src/engine/shadows/*.cpp
   ${CMAKE_CURRENT_SOURCE_DIR}/src/geometry/*.cpp ${CMAKE_CURRENT_SOURCE_DIR}/src/io/*.cpp
   ${CMAKE_CURRENT_SOURCE_DIR}/src/batch/*.cpp)
 # The version, for clshade::version() and `clshade --version` (include/clshade/version.hpp.in).

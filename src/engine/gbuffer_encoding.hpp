@@ -67,7 +67,7 @@ struct EncodedGBuffer::Data {
     std::size_t host_invalid = 0;        ///< oct16: NaN/Inf normals made background
     std::size_t invalid_pixels = 0;      ///< lit pixels with NaN/Inf input
     std::string invalid_field, invalid_message; ///< the first of them, as an error
-    // For shadow rays (src/engine/shadows.cpp): world positions (half: a float copy of the
+    // For shadow rays (src/engine/shadows/): world positions (half: a float copy of the
     // input's, since the half planes are rounded and eye-relative) and the lit pixels.
     std::array<AlignedVector<float>, 3> shadow_positions; ///< half only; else float_planes[0..2]
     std::vector<std::uint8_t> lit;
