@@ -167,6 +167,8 @@ struct ShadowBuilder::Impl {
 
     // quadtree.cpp: the fast mode: the band-ordered quadtree
 
+    struct FastBuild; ///< one build's grid, planes and bands
+
     /// The fast grid (docs/model.md section 7, README "Shadows") of several planes at
     /// once: rays at the grid points (x, y multiples of s, and the last row/column),
     /// then a quadtree per grid cell: a cell whose lit corners agree (one at least)
@@ -215,6 +217,12 @@ struct ShadowBuilder::Impl {
     /// Whether cell c owns a lit pixel (its half-open rectangle, the image's last row
     /// and column included).
     bool any_lit(const Cell& c) const;
+
+    /// Of a level's new corners (refine_band), the unlit ones need no ray (they stay
+    /// visible, and are never uniform), nor do idle ones: settled, and dropped from
+    /// pending and pending_at.
+    void settle_unneeded(const ShadowTarget& t, std::vector<std::size_t>& pending,
+                         std::vector<std::uint8_t*>& pending_at) const;
 
     // plane_cache.cpp: planes kept for reuse
 

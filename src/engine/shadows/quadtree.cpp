@@ -17,40 +17,70 @@
 
 namespace clshade::detail {
 
-std::size_t ShadowBuilder::Impl::compute_fast(const std::vector<const ShadowTarget*>& ts, int s, const std::vector<std::uint8_t*>& bits,
-                                              const std::vector<std::uint8_t*>& copies, int threads) {
-    const std::size_t planes = ts.size();
-    const std::size_t W = std::size_t(width);
+/// One fast build (compute_fast): its planes, its grid (gw x gh points, x and y
+/// multiples of s and the last column and row), and how far its bands have come.
+struct ShadowBuilder::Impl::FastBuild {
+    Impl& im;
+    const std::vector<const ShadowTarget*>& ts;
+    const std::vector<std::uint8_t*>& bits;
+    const std::vector<std::uint8_t*>& copies;
+    const int s;
+    const std::size_t planes, W;
+    const int gw, gh, bands;
     std::atomic<std::size_t> rays{0};
-    const int gw = (width - 1 + s - 1) / s + 1, gh = (height - 1 + s - 1) / s + 1;
-    auto gx = [&](int k) { return std::min(k * s, width - 1); };
-    auto gy = [&](int k) { return std::min(k * s, height - 1); };
-    const bool skip = normals;
-    const std::uint8_t* const lit_of = lit.data();
-    // A row's states: every pixel starts unknown. An unknown pixel packs visible,
-    // and those left unknown are the visible ones: unlit pixels (a corner among them
-    // is settled visible, with no ray) and the pixels of visible uniform cells, which
-    // are therefore never filled.
-    auto init_row = [&](std::uint8_t* dst) { std::memset(dst, kUnknown, W); };
-    // The states: the grid rows', per plane, for the whole build (edge(q, ky)); the
-    // rows between two grid rows are a band's, in a buffer of its thread while the
-    // band is refined, filled and packed (in cache throughout).
-    if (edges_.size() < planes * std::size_t(gh) * W) edges_.resize(planes * std::size_t(gh) * W);
-    auto edge = [&](std::size_t q, int ky) { return edges_.data() + (q * std::size_t(gh) + std::size_t(ky)) * W; };
-    for (std::size_t q = 0; q < planes; ++q) zero_shared(bits[q]), zero_shared(copies[q]);
-    // Grid rows [ky0, ky1) of every plane: their states, then their grid points'
-    // rays, in columns of kBlock grid points (a packet's rays start close together:
-    // coherent traversal).
-    constexpr int kBlock = 8;
-    if (scratch_.size() < std::size_t(threads)) scratch_.resize(std::size_t(threads));
-    auto grid_rows = [&](int ky0, int ky1, Scratch& scratch) {
+    std::vector<int> order; ///< the bands in the order they go out
+    std::unique_ptr<std::atomic<int>[]> band_done, row_done;
+
+    FastBuild(Impl& impl, const std::vector<const ShadowTarget*>& targets, int stride,
+              const std::vector<std::uint8_t*>& bits_, const std::vector<std::uint8_t*>& copies_)
+        : im(impl), ts(targets), bits(bits_), copies(copies_), s(stride), planes(targets.size()),
+          W(std::size_t(impl.width)), gw((impl.width - 1 + stride - 1) / stride + 1),
+          gh((impl.height - 1 + stride - 1) / stride + 1), bands(gh - 1),
+          band_done(new std::atomic<int>[std::size_t(std::max(bands, 1))]),
+          row_done(new std::atomic<int>[std::size_t(gh)]) {
+        // The bands go out in one pass, in the order E0 E2 E4 O1 E6 O3 E8 O5 ...: an odd
+        // band comes two even bands after those it waits for, which are done by then but
+        // for a rare straggler.
+        order.reserve(std::size_t(std::max(bands, 0)));
+        for (int e = 0, o = 1; e < bands || o < bands;) { // e, o: the next even and odd band
+            if (o < bands && (e > o + 3 || e >= bands)) order.push_back(o), o += 2;
+            else order.push_back(e), e += 2;
+        }
+        for (int b = 0; b < bands; ++b) band_done[std::size_t(b)].store(0, std::memory_order_relaxed);
+        for (int ky = 0; ky < gh; ++ky) row_done[std::size_t(ky)].store(0, std::memory_order_relaxed);
+    }
+
+    int gx(int k) const { return std::min(k * s, im.width - 1); }
+    int gy(int k) const { return std::min(k * s, im.height - 1); }
+    /// Grid row ky's states of plane q (Impl::edges_, for the whole build).
+    std::uint8_t* edge(std::size_t q, int ky) const {
+        return im.edges_.data() + (q * std::size_t(gh) + std::size_t(ky)) * W;
+    }
+    /// A row's states: every pixel starts unknown. An unknown pixel packs visible, and
+    /// those left unknown are the visible ones: unlit pixels (a corner among them is
+    /// settled visible, with no ray) and the pixels of visible uniform cells, which are
+    /// therefore never filled.
+    void init_row(std::uint8_t* dst) const { std::memset(dst, kUnknown, W); }
+    /// Bands row ky borders.
+    int bordered(int ky) const { return (ky > 0 ? 1 : 0) + (ky + 1 < gh ? 1 : 0); }
+    /// leaves_[band * planes + q]: plane q's hidden and idle uniform cells of that band.
+    std::vector<Cell>& leaves(int band, std::size_t q) const {
+        return im.leaves_[std::size_t(band) * planes + q];
+    }
+
+    /// Grid rows [ky0, ky1) of every plane: their states, then their grid points' rays,
+    /// in columns of kBlock grid points (a packet's rays start close together: coherent
+    /// traversal).
+    void grid_rows(int ky0, int ky1, Scratch& scratch) {
+        constexpr int kBlock = 8;
         std::vector<std::size_t>& idx = scratch.pending;
         std::vector<std::uint8_t*>& at = scratch.pending_at;
+        const std::uint8_t* const lit_of = im.lit.data();
         // Their points, from memory once (every plane reads them; the first would
         // wait on each in turn). A point's 24 bytes can straddle two lines.
         for (int ky = ky0; ky < ky1; ++ky)
             for (int kx = 0; kx < gw; ++kx) {
-                const float* r = pn.data() + 6 * (std::size_t(gy(ky)) * W + std::size_t(gx(kx)));
+                const float* r = im.pn.data() + 6 * (std::size_t(gy(ky)) * W + std::size_t(gx(kx)));
                 __builtin_prefetch(r);
                 __builtin_prefetch(r + 5);
             }
@@ -64,62 +94,47 @@ std::size_t ShadowBuilder::Impl::compute_fast(const std::vector<const ShadowTarg
                         const std::size_t i = std::size_t(gy(ky)) * W + std::size_t(gx(kx));
                         if (!lit_of[i]) continue;
                         std::uint8_t* st = edge(q, ky) + gx(kx);
-                        if (skip && idle(i, *ts[q])) *st = kIdle;
+                        if (im.normals && im.idle(i, *ts[q])) *st = kIdle;
                         else idx.push_back(i), at.push_back(st);
                     }
-            cast_to(idx.data(), at.data(), idx.size(), *ts[q]);
+            im.cast_to(idx.data(), at.data(), idx.size(), *ts[q]);
             rays += idx.size();
         }
-    };
-    // The bands. A band's grid rows are shared with its neighbours (their midpoints),
-    // so an odd band is refined only once the even bands on either side are done,
-    // and a grid row is filled and packed once every band it borders is. An even
-    // band casts its grid rows' rays first (every grid row is an even band's; the
-    // last may be left over: the last even band's then), just before it refines,
-    // while their points are in cache. The bands go out in one pass, in the order
-    // E0 E2 E4 O1 E6 O3 E8 O5 ...: an odd band comes two even bands after those it
-    // waits for, which are done by then but for a rare straggler.
-    // leaves[band * planes + q]: plane q's hidden and idle uniform cells of that band.
-    std::vector<std::vector<Cell>>& leaves = leaves_; // kept across builds: no allocation once grown
-    const int bands = gh - 1;
-    if (leaves.size() < std::size_t(bands) * planes) leaves.resize(std::size_t(bands) * planes);
-    for (auto& l : leaves) l.clear();
-    std::vector<int> order;
-    order.reserve(std::size_t(std::max(bands, 0)));
-    for (int e = 0, o = 1; e < bands || o < bands;) { // e, o: the next even and odd band
-        if (o < bands && (e > o + 3 || e >= bands)) order.push_back(o), o += 2;
-        else order.push_back(e), e += 2;
     }
-    std::unique_ptr<std::atomic<int>[]> band_done(new std::atomic<int>[std::size_t(std::max(bands, 1))]);
-    std::unique_ptr<std::atomic<int>[]> row_done(new std::atomic<int>[std::size_t(gh)]);
-    for (int b = 0; b < bands; ++b) band_done[std::size_t(b)].store(0, std::memory_order_relaxed);
-    for (int ky = 0; ky < gh; ++ky) row_done[std::size_t(ky)].store(0, std::memory_order_relaxed);
-    // A band that throws (an allocation): a band waiting on it gives up instead of
-    // waiting for ever (wait_for is false), and Workers::run rethrows the failed
-    // band's exception.
-    auto wait_for = [&](int b) {
+
+    /// Waits for band b to be done. A band that throws (an allocation): a band waiting
+    /// on it gives up instead of waiting for ever (false), and Workers::run rethrows the
+    /// failed band's exception.
+    bool wait_for(int b) const {
         if (b < 0 || b >= bands) return true;
         while (!band_done[std::size_t(b)].load(std::memory_order_acquire)) {
-            if (workers_.failing()) return false;
+            if (im.workers_.failing()) return false;
             std::this_thread::yield();
         }
         return true;
-    };
-    // Grid row ky, final once every band it borders is done: it takes the uniform
-    // cells of the band that owns it (the band below; the last row, the last band).
-    auto finish_row = [&](int ky) {
+    }
+
+    /// Grid row ky, final once every band it borders is done: it takes the uniform
+    /// cells of the band that owns it (the band below; the last row, the last band).
+    void finish_row(int ky) {
         const int y = gy(ky), band = ky + 1 < gh ? ky : ky - 1;
         for (std::size_t q = 0; q < planes; ++q) {
             std::uint8_t* row = edge(q, ky);
-            if (band >= 0) fill(leaves[std::size_t(band) * planes + q], &row, y, y, y + 1);
-            pack_rows(row, y, y + 1, bits[q], copies[q]);
+            if (band >= 0) im.fill(leaves(band, q), &row, y, y, y + 1);
+            im.pack_rows(row, y, y + 1, bits[q], copies[q]);
         }
-    };
-    auto bordered = [&](int ky) { return (ky > 0 ? 1 : 0) + (ky + 1 < gh ? 1 : 0); }; // bands row ky borders
-    workers_.run(bands, threads, [&](int k, int worker) {
+    }
+
+    /// The k-th band of `order` on thread `worker`: an even band casts its grid rows'
+    /// rays first (every grid row is an even band's; the last may be left over: the
+    /// last even band's then), just before it refines, while their points are in cache;
+    /// an odd band waits for the even bands on either side. Then every plane's band is
+    /// refined, filled and packed, and the grid rows it borders are finished once every
+    /// band they border is done.
+    void band(int k, int worker) {
         const int ky = order[std::size_t(k)];
         const int y0 = gy(ky), y1 = gy(ky + 1); // its grid rows
-        Scratch& scratch = scratch_[std::size_t(worker)];
+        Scratch& scratch = im.scratch_[std::size_t(worker)];
         if (ky % 2 == 0) grid_rows(ky, ky + 3 == gh ? gh : ky + 2, scratch);
         else if (!wait_for(ky - 1) || !wait_for(ky + 1)) return; // the build has failed
         scratch.inner.resize(std::size_t(std::max(y1 - y0 - 1, 0)) * W);
@@ -127,9 +142,11 @@ std::size_t ShadowBuilder::Impl::compute_fast(const std::vector<const ShadowTarg
         // Whether each grid cell of the band owns a lit pixel: the same for every plane.
         scratch.top_lit.resize(std::size_t(gw - 1));
         for (int kx = 0; kx + 1 < gw; ++kx)
-            scratch.top_lit[std::size_t(kx)] = any_lit(Cell{gx(kx), y0, gx(kx + 1), y1, 0});
+            scratch.top_lit[std::size_t(kx)] = im.any_lit(Cell{gx(kx), y0, gx(kx + 1), y1, 0});
+        auto gxf = [this](int i) { return gx(i); };
+        auto gyf = [this](int i) { return gy(i); };
         for (std::size_t q = 0; q < planes; ++q) {
-            std::vector<Cell>& lv = leaves[std::size_t(ky) * planes + q];
+            std::vector<Cell>& lv = leaves(ky, q);
             std::uint8_t** rows = scratch.rows.data(); // rows[y - y0]: row y's states
             rows[0] = edge(q, ky);
             rows[y1 - y0] = edge(q, ky + 1);
@@ -137,15 +154,34 @@ std::size_t ShadowBuilder::Impl::compute_fast(const std::vector<const ShadowTarg
                 rows[y - y0] = scratch.inner.data() + std::size_t(y - y0 - 1) * W;
                 init_row(rows[y - y0]);
             }
-            rays += refine_band(*ts[q], gw, ky, gx, gy, rows, lv, scratch);
-            fill(lv, rows, y0, y0 + 1, y1);
-            if (y1 > y0 + 1) pack_rows(rows[1], y0 + 1, y1, bits[q], copies[q]);
+            rays += im.refine_band(*ts[q], gw, ky, gxf, gyf, rows, lv, scratch);
+            im.fill(lv, rows, y0, y0 + 1, y1);
+            if (y1 > y0 + 1) im.pack_rows(rows[1], y0 + 1, y1, bits[q], copies[q]);
         }
         band_done[std::size_t(ky)].store(1, std::memory_order_release);
         for (int r = ky; r <= ky + 1; ++r)
             if (row_done[std::size_t(r)].fetch_add(1, std::memory_order_acq_rel) + 1 == bordered(r)) finish_row(r);
-    });
-    return rays;
+    }
+};
+
+// The states: the grid rows', per plane, for the whole build (FastBuild::edge); the rows
+// between two grid rows are a band's, in a buffer of its thread while the band is
+// refined, filled and packed (in cache throughout). A band's grid rows are shared with
+// its neighbours (their midpoints), so an odd band is refined only once the even bands
+// on either side are done, and a grid row is filled and packed once every band it
+// borders is (FastBuild::band).
+std::size_t ShadowBuilder::Impl::compute_fast(const std::vector<const ShadowTarget*>& ts, int s, const std::vector<std::uint8_t*>& bits,
+                                              const std::vector<std::uint8_t*>& copies, int threads) {
+    FastBuild build(*this, ts, s, bits, copies);
+    const std::size_t planes = ts.size();
+    if (edges_.size() < planes * std::size_t(build.gh) * build.W) edges_.resize(planes * std::size_t(build.gh) * build.W);
+    for (std::size_t q = 0; q < planes; ++q) zero_shared(bits[q]), zero_shared(copies[q]);
+    if (scratch_.size() < std::size_t(threads)) scratch_.resize(std::size_t(threads));
+    // Kept across builds: no allocation once grown.
+    if (leaves_.size() < std::size_t(build.bands) * planes) leaves_.resize(std::size_t(build.bands) * planes);
+    for (auto& l : leaves_) l.clear();
+    workers_.run(build.bands, threads, [&](int k, int worker) { build.band(k, worker); });
+    return build.rays;
 }
 
 void ShadowBuilder::Impl::zero_shared(std::uint8_t* bits) const {
@@ -191,10 +227,56 @@ void ShadowBuilder::Impl::pack_rows(const std::uint8_t* states, int y0, int y1, 
     if (i1 % 8) partial(8 * w1, i1);
 }
 
+namespace {
+
+/// Splits cell c (w x h, not a single pixel) at its midpoints: want(x, y) for each new
+/// corner, and its halves or quarters into next, unless they are single pixels (every
+/// pixel they own a corner now queued: nothing of them to test or fill).
+template <class Want>
+void split(const Cell& c, int w, int h, Want& want, std::vector<Cell>& next) {
+    const int xm = w > 1 ? c.x0 + w / 2 : c.x0, ym = h > 1 ? c.y0 + h / 2 : c.y0;
+    if (w > 1) {
+        want(xm, c.y0);
+        want(xm, c.y1);
+    }
+    if (h > 1) {
+        want(c.x0, ym);
+        want(c.x1, ym);
+    }
+    if (w > 1 && h > 1) want(xm, ym);
+    if (w <= 2 && h <= 2) return;
+    if (w > 1 && h > 1) {
+        next.push_back(Cell{c.x0, c.y0, xm, ym, 0});
+        next.push_back(Cell{xm, c.y0, c.x1, ym, 0});
+        next.push_back(Cell{c.x0, ym, xm, c.y1, 0});
+        next.push_back(Cell{xm, ym, c.x1, c.y1, 0});
+    } else if (w > 1) {
+        next.push_back(Cell{c.x0, c.y0, xm, c.y1, 0});
+        next.push_back(Cell{xm, c.y0, c.x1, c.y1, 0});
+    } else {
+        next.push_back(Cell{c.x0, c.y0, c.x1, ym, 0});
+        next.push_back(Cell{c.x0, ym, c.x1, c.y1, 0});
+    }
+}
+
+} // namespace
+
+void ShadowBuilder::Impl::settle_unneeded(const ShadowTarget& t, std::vector<std::size_t>& pending,
+                                          std::vector<std::uint8_t*>& pending_at) const {
+    std::size_t k = 0;
+    for (std::size_t j = 0; j < pending.size(); ++j) {
+        const std::size_t i = pending[j];
+        if (!lit[i]) *pending_at[j] = kVisible;
+        else if (normals && idle(i, t)) *pending_at[j] = kIdle;
+        else pending[k] = i, pending_at[k++] = pending_at[j];
+    }
+    pending.resize(k);
+    pending_at.resize(k);
+}
+
 template <class GX, class GY>
 std::size_t ShadowBuilder::Impl::refine_band(const ShadowTarget& t, int gw, int ky, const GX& gx, const GY& gy,
                                              std::uint8_t* const* rows, std::vector<Cell>& leaves, Scratch& scratch) const {
-    const bool skip = normals;
     std::vector<Cell>& cells = scratch.cells;
     std::vector<Cell>& next = scratch.next;
     std::vector<std::size_t>& pending = scratch.pending;
@@ -256,43 +338,9 @@ std::size_t ShadowBuilder::Impl::refine_band(const ShadowTarget& t, int gw, int 
             const int w = c.x1 - c.x0, h = c.y1 - c.y0;
             if (w <= 1 && h <= 1) continue; // every pixel it owns is a corner, cast
             if (nlit == 0 && !(top ? scratch.top_lit[ck] != 0 : any_lit(c))) continue;
-            const int xm = w > 1 ? c.x0 + w / 2 : c.x0, ym = h > 1 ? c.y0 + h / 2 : c.y0;
-            if (w > 1) {
-                want(xm, c.y0);
-                want(xm, c.y1);
-            }
-            if (h > 1) {
-                want(c.x0, ym);
-                want(c.x1, ym);
-            }
-            if (w > 1 && h > 1) want(xm, ym);
-            // Its halves or quarters are single pixels, every pixel they own a corner
-            // now queued: nothing of them to test or fill.
-            if (w <= 2 && h <= 2) continue;
-            if (w > 1 && h > 1) {
-                next.push_back(Cell{c.x0, c.y0, xm, ym, 0});
-                next.push_back(Cell{xm, c.y0, c.x1, ym, 0});
-                next.push_back(Cell{c.x0, ym, xm, c.y1, 0});
-                next.push_back(Cell{xm, ym, c.x1, c.y1, 0});
-            } else if (w > 1) {
-                next.push_back(Cell{c.x0, c.y0, xm, c.y1, 0});
-                next.push_back(Cell{xm, c.y0, c.x1, c.y1, 0});
-            } else {
-                next.push_back(Cell{c.x0, c.y0, c.x1, ym, 0});
-                next.push_back(Cell{c.x0, ym, c.x1, c.y1, 0});
-            }
+            split(c, w, h, want, next);
         }
-        // Unlit new corners need no ray (they stay visible, and are never uniform),
-        // nor do idle ones.
-        std::size_t k = 0;
-        for (std::size_t j = 0; j < pending.size(); ++j) {
-            const std::size_t i = pending[j];
-            if (!lit[i]) *pending_at[j] = kVisible;
-            else if (skip && idle(i, t)) *pending_at[j] = kIdle;
-            else pending[k] = i, pending_at[k++] = pending_at[j];
-        }
-        pending.resize(k);
-        pending_at.resize(k);
+        settle_unneeded(t, pending, pending_at);
         cast_to(pending.data(), pending_at.data(), pending.size(), t);
         rays += pending.size();
         cells.swap(next);
