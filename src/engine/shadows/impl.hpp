@@ -8,7 +8,7 @@
 //   plane_cache.cpp   planes kept for reuse
 //   builder.cpp       ShadowBuilder::build, which drives them
 //   states.hpp        a pixel's states while a plane is built, packed into bits
-//   workers.hpp       the builds' thread pool
+//   workers.hpp       the builds' workers, on the library's thread pool
 #pragma once
 #include <embree3/rtcore.h>
 
@@ -113,7 +113,7 @@ struct ShadowBuilder::Impl {
     std::vector<std::vector<Cell>> leaves_; ///< compute_fast's hidden and idle uniform cells, band by plane
     std::vector<Scratch> scratch_;          ///< compute_fast's working lists, one per thread
     std::vector<PlaneKey> slot_keys;
-    Workers workers_; ///< the builds' threads besides the caller's
+    Workers workers_; ///< runs the builds' rows on the pool
     std::uint64_t assembled_generation = ~std::uint64_t(0);
     std::size_t assembled_stride = 0;
 
