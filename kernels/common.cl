@@ -51,11 +51,13 @@
 #define SPEC_BLINN 0
 #endif
 /* One material whose shininess is an integer 1..64, compiled in (mathlib.cl
- * cls_spec_pow); 0: any shininess, read per pixel. */
+ * cls_spec_pow); 0: any shininess, read per pixel; -1 (the general program): the
+ * material record's spec_int, the same operations at run time. */
 #ifndef SPEC_INT
 #define SPEC_INT 0
 #endif
-/* General attenuation (kc, kl, radius); 0: every light is 1/d^2 with r = 0. */
+/* General attenuation (kc, kl, radius); 0: every light is 1/d^2 with r = 0. ATT_GENERAL
+ * and HAS_RANGE -1 (the general program): each record's tier bits choose (lights.cl). */
 #ifndef ATT_GENERAL
 #define ATT_GENERAL 1
 #endif

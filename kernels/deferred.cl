@@ -129,6 +129,9 @@ CLS_INLINE void cls_shade_groups(cls_group* q, const cls_frame* fp, __global con
             m[h].kd = cls_rgb((floatV)mats[0].kd_r, (floatV)mats[0].kd_g, (floatV)mats[0].kd_b);
             m[h].ks = cls_rgb((floatV)mats[0].ks_r, (floatV)mats[0].ks_g, (floatV)mats[0].ks_b);
             s[h].shininess = mats[0].shininess;
+#if SPEC_INT < 0
+            s[h].spec_int = (int)mats[0].spec_int;
+#endif
             const floatV ka_kd = (floatV)mats[0].ka_kd;
 #else
             floatV_lanes a0, a1, a2, d0, d1, d2, s0, s1, s2, sh, kk;
@@ -147,6 +150,9 @@ CLS_INLINE void cls_shade_groups(cls_group* q, const cls_frame* fp, __global con
             m[h].kd.r = d0.v; m[h].kd.g = d1.v; m[h].kd.b = d2.v;
             m[h].ks.r = s0.v; m[h].ks.g = s1.v; m[h].ks.b = s2.v;
             s[h].shininess = sh.v;
+#if SPEC_INT < 0
+            s[h].spec_int = 0; /* per-pixel materials: no integer shininess compiled in */
+#endif
             const floatV ka_kd = kk.v;
 #endif
 #if HAS_ALPHA

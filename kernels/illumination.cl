@@ -16,6 +16,23 @@
  * instead of two. The same six FMAs per light, but three sums fewer per group of
  * pixels to keep in registers (with PIXVEC 3 groups, 18 sums did not fit: the loop
  * stored and reloaded most of them at every light). */
+/* The integer shininess of binary powering (mathlib.cl cls_spec_pow), 0: none: the
+ * compiled-in SPEC_INT, or in the general program (SPEC_INT -1) the material record's,
+ * so that it takes the branch the specialised program compiles. */
+#if SPEC_INT < 0
+#define CLS_SPEC_INT(s) ((s)->spec_int)
+#else
+#define CLS_SPEC_INT(s) SPEC_INT
+#endif
+
+/* Whether the lobe's cosine is formed cancellation-free (1 - t, t = |e|^2 / 2): precise
+ * math with a general shininess (cls_add_light). */
+#if MATH_MODE == CLS_MATH_PRECISE
+#define CLS_SPEC_CANCEL_FREE(s) (CLS_SPEC_INT(s) == 0)
+#else
+#define CLS_SPEC_CANCEL_FREE(s) 0
+#endif
+
 #define CLS_FOLD_MATERIAL (UNIFORM_MATERIAL && !KD_PLANE && !KS_PLANE && AOV_COUNT == 0 && !COLOR_SCALE)
 
 typedef struct {
@@ -80,7 +97,7 @@ CLS_INLINE void cls_prepare_surfaces(cls_surface* s) {
     intV all_lit = s[0].lit;
     #pragma unroll
     for (int h = 0; h < PIXVEC; ++h) {
-#if HAS_SPECULAR && SPEC_INT == 0
+#if HAS_SPECULAR && SPEC_INT <= 0
         s[h].spec_min = cls_spec_skip_below(s[h].shininess);
 #else
         s[h].spec_min = (floatV)0.0f;
@@ -140,34 +157,36 @@ CLS_INLINE void cls_add_light(const cls_surface* s, cls_vec3V D, floatV inv_d, f
     floatV h2 = cls_dot3(h, h);
     intV has_h = MASK(h2 > 1e-30f);                 /* L + V = 0: no specular */
     floatV inv_h = cls_rsqrt(max(h2, 1e-30f));
-#if MATH_MODE == CLS_MATH_PRECISE && SPEC_INT == 0
-    /* 1 - n.H = |n - H|^2 / 2: no cancellation near the highlight's peak. */
-    /* n - H component by component, in one expression each (the compiler contracts
-     * n - h * inv_h into one fma, as it always has). */
-    cls_vec3V e = cls_vec3(s->n.x - h.x * inv_h, s->n.y - h.y * inv_h, s->n.z - h.z * inv_h);
-    floatV t = 0.5f * cls_dot3(e, e);
-    floatV x = 1.0f - t;
-#else
-    floatV x = (ndl + s->ndv) * inv_h;
-    floatV t = 1.0f - x;
-#endif
-    floatV sp = select((floatV)0.0f, cls_spec_pow(x, t, s->shininess, s->spec_min, front), has_h);
+    floatV x, t;
+    if (CLS_SPEC_CANCEL_FREE(s)) {
+        /* 1 - n.H = |n - H|^2 / 2: no cancellation near the highlight's peak. */
+        /* n - H component by component, in one expression each (the compiler contracts
+         * n - h * inv_h into one fma, as it always has). */
+        cls_vec3V e = cls_vec3(s->n.x - h.x * inv_h, s->n.y - h.y * inv_h, s->n.z - h.z * inv_h);
+        t = 0.5f * cls_dot3(e, e);
+        x = 1.0f - t;
+    } else {
+        x = (ndl + s->ndv) * inv_h;
+        t = 1.0f - x;
+    }
+    floatV sp = select((floatV)0.0f, cls_spec_pow(x, t, s->shininess, s->spec_min, front, CLS_SPEC_INT(s)), has_h);
 #else
     /* R . V = (2 (n.L) n - L) . V = L . rv, rv = 2 (n.V) n - V the mirrored view vector
      * (set up once per pixel). */
-#if MATH_MODE == CLS_MATH_PRECISE && SPEC_INT == 0
-    /* 1 - R.V = |R - V|^2 / 2 = |L - rv|^2 / 2 (the mirror keeps lengths): no cancellation
-     * at shininess 1e6. */
-    cls_vec3V e = cls_sub3(cls_scale3(D, inv_d), s->rv);
-    floatV t = 0.5f * cls_dot3(e, e);
-    floatV x = 1.0f - t;
-#else
-    /* Also precise with an integer shininess <= 64: x^s of a rounded cosine is then off
-     * by at most ~s ulp (relative 4e-6), within the mode's 1e-5. */
-    floatV x = cls_dot3(D, s->rv) * inv_d;
-    floatV t = 1.0f - x;
-#endif
-    floatV sp = cls_spec_pow(x, t, s->shininess, s->spec_min, front);
+    floatV x, t;
+    if (CLS_SPEC_CANCEL_FREE(s)) {
+        /* 1 - R.V = |R - V|^2 / 2 = |L - rv|^2 / 2 (the mirror keeps lengths): no
+         * cancellation at shininess 1e6. */
+        cls_vec3V e = cls_sub3(cls_scale3(D, inv_d), s->rv);
+        t = 0.5f * cls_dot3(e, e);
+        x = 1.0f - t;
+    } else {
+        /* Also precise with an integer shininess <= 64: x^s of a rounded cosine is then
+         * off by at most ~s ulp (relative 4e-6), within the mode's 1e-5. */
+        x = cls_dot3(D, s->rv) * inv_d;
+        t = 1.0f - x;
+    }
+    floatV sp = cls_spec_pow(x, t, s->shininess, s->spec_min, front, CLS_SPEC_INT(s));
 #endif
     intV spec_on = w_finite ? front : front & MASK(sp > 0.0f);
     floatV bw = select((floatV)0.0f, w * sp, spec_on); /* back-facing: nothing */

@@ -19,6 +19,9 @@ typedef struct {
     floatV shininess;
     floatV spec_min;    /* cosines below this give x^s = 0 exactly (cls_spec_skip_below) */
     intV lit;           /* lanes that are shaded (not background) */
+#if SPEC_INT < 0
+    int spec_int;       /* the material record's spec_int (general program) */
+#endif
 #if HAS_SHADOWS
     __global const uchar* vis; /* the visibility input (shadow.cl) */
     size_t vis_first;          /* this group's first pixel in it */
@@ -39,23 +42,43 @@ typedef struct {
  * cls_add_light never multiplies it by a zero. `rare` (a constant): the rescaled path
  * of cls_positional, where d may be denormal or huge: the window's zero is selected
  * (not multiplied into an Inf). */
+/* The general attenuation 1 / (kc + kl de + kq de^2), de = max(d, r). */
+CLS_INLINE floatV cls_att_general(__global const cls_pos_light* l, floatV d) {
+    floatV de = max(d, l->radius);
+    floatV denom = fma(de, fma(de, (floatV)l->kq, (floatV)l->kl), (floatV)l->kc);
+    return cls_recip(denom);                         /* precise: +Inf beyond float range */
+}
+
+/* att times the range window. */
+CLS_INLINE floatV cls_att_window(__global const cls_pos_light* l, floatV d2, floatV att, const int rare) {
+    floatV q = d2 * l->inv_range2;
+    floatV w = clamp(1.0f - q * q, 0.0f, 1.0f);
+    if (rare) return select((floatV)0.0f, att * (w * w), MASK(w > 0.0f));
+    return att * (w * w);
+}
+
+/* A feature of the general program (ATT_GENERAL or HAS_RANGE -1): the record's copy of
+ * the scene's flag (cls_pos_light.tier), so that it runs the code the specialised
+ * program compiles in. */
+#define CLS_TIER_ON(l, bit) (((l)->tier & (bit)) != 0u)
+
 CLS_INLINE floatV cls_attenuation(__global const cls_pos_light* l, floatV d, floatV d2, floatV inv_d,
                                   const int rare) {
     floatV att;
-#if ATT_GENERAL
+#if ATT_GENERAL < 0
+    if (CLS_TIER_ON(l, CLS_TIER_ATT_GENERAL)) att = cls_att_general(l, d);
+    else att = inv_d * inv_d;
+#elif ATT_GENERAL
     (void)inv_d;
-    floatV de = max(d, l->radius);
-    floatV denom = fma(de, fma(de, (floatV)l->kq, (floatV)l->kl), (floatV)l->kc);
-    att = cls_recip(denom);                          /* precise: +Inf beyond float range */
+    att = cls_att_general(l, d);
 #else
     (void)d;
     att = inv_d * inv_d;                             /* precise: +Inf beyond float range */
 #endif
-#if HAS_RANGE
-    floatV q = d2 * l->inv_range2;
-    floatV w = clamp(1.0f - q * q, 0.0f, 1.0f);
-    if (rare) att = select((floatV)0.0f, att * (w * w), MASK(w > 0.0f));
-    else att = att * (w * w);
+#if HAS_RANGE < 0
+    if (CLS_TIER_ON(l, CLS_TIER_HAS_RANGE)) att = cls_att_window(l, d2, att, rare);
+#elif HAS_RANGE
+    att = cls_att_window(l, d2, att, rare);
 #else
     (void)d2; (void)rare;
 #endif

@@ -190,23 +190,28 @@ CLS_INLINE floatV cls_spec_skip_below(floatV s) {
 
 /* The specular lobe x^s, for the lanes `on` (others get any finite value or 0). With one
  * material whose shininess is a small integer (SPEC_INT = s, 1..64) the host compiles s
- * in and x^s is a chain of at most 11 multiplications (binary powering): relative error
+ * in (`spec_int`; the general program reads it from the material record, the same
+ * multiplications) and x^s is a chain of at most 11 multiplications (binary powering): relative error
  * <= (2 log2(s)) ulp, about s times cheaper to tolerate than to compute exp(s ln x).
  * Otherwise cls_pow_cos, where some lane needs it: a lane with x <= x_min
  * (cls_spec_skip_below) is exactly 0, and a narrow lobe (s = 2000: x > 0.957) leaves most
  * groups of pixels with no lane to compute; where every such lane has x >= sqrt(1/2),
  * the log takes its near-1 path alone. */
-CLS_INLINE floatV cls_spec_pow(floatV x, floatV t, floatV s, floatV x_min, intV on) {
-#if SPEC_INT > 0
-    (void)t; (void)s; (void)x_min; (void)on;
-    floatV base = max(x, 0.0f), result = (floatV)1.0f;
-#pragma unroll
-    for (int e = SPEC_INT; e > 0; e >>= 1) {      /* SPEC_INT is a constant */
-        if (e & 1) result *= base;
-        if (e > 1) base *= base;
+CLS_INLINE floatV cls_spec_pow(floatV x, floatV t, floatV s, floatV x_min, intV on, const int spec_int) {
+    if (spec_int > 0) { /* a constant, but in the general program (SPEC_INT -1) */
+        /* Seven steps cover 1..64, straight-line code whether spec_int is a constant or
+         * not (a loop with a run-time count would not unroll): a step past the top bit
+         * (e = 0) changes nothing. */
+        floatV base = max(x, 0.0f), result = (floatV)1.0f;
+        int e = spec_int;
+#define CLS_POW_STEP \
+        if (e & 1) result *= base; \
+        if (e > 1) base *= base; \
+        e >>= 1;
+        CLS_POW_STEP CLS_POW_STEP CLS_POW_STEP CLS_POW_STEP CLS_POW_STEP CLS_POW_STEP CLS_POW_STEP
+#undef CLS_POW_STEP
+        return result;
     }
-    return result;
-#else
     intV need = on & MASK(x > x_min);
     if (!ANY(need)) return (floatV)0.0f;
 #if MATH_MODE == CLS_MATH_PRECISE
@@ -214,7 +219,6 @@ CLS_INLINE floatV cls_spec_pow(floatV x, floatV t, floatV s, floatV x_min, intV 
         return select((floatV)0.0f, cls_exp_neg(s * cls_log1m_near1(t)), need);
 #endif
     return select((floatV)0.0f, cls_pow_cos(x, t, s), need);
-#endif
 }
 
 /* max(c, 0)^e for the spot fall-off (c a cosine, e >= 0; e = 0 gives 1). */

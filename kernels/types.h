@@ -42,6 +42,11 @@ typedef std::uint32_t cls_uint;
 #define CLS_FOG_EXP 2
 #define CLS_FOG_EXP2 3
 
+/* cls_pos_light.tier: what the specialised program of the scene compiles in, so that the
+ * general program (its ATT_GENERAL and HAS_RANGE -1) computes the same operations. */
+#define CLS_TIER_ATT_GENERAL 1u
+#define CLS_TIER_HAS_RANGE 2u
+
 /* A directional light: L = -normalize(D), colour. 16 floats. */
 typedef struct {
     float lx, ly, lz; /* unit vector towards the light */
@@ -69,7 +74,7 @@ typedef struct {
     float exponent;            /* spot: fall-off exponent e */
     float cull_radius;         /* range, or the threshold-culling radius; 0 = unbounded */
     cls_uint vis_plane;        /* its plane of the visibility input (shadow.cl); CLS_NO_SHADOW: unshadowed */
-    float pad1;
+    cls_uint tier;             /* CLS_TIER_* bits: the scene's features, read by the general program */
     float aov_slot;            /* its split-output layer among the lights asked for (aov.cl); -1: none */
     float kd_r, kd_g, kd_b;    /* colour times the uniform material's kd, ks (illumination.cl */
     float ks_r, ks_g, ks_b;    /* CLS_FOLD_MATERIAL; 0 without one uniform material) */
@@ -84,7 +89,7 @@ typedef struct {
     float ks_r, ks_g, ks_b;
     float shininess;
     float ka_kd;
-    float pad1;
+    cls_uint spec_int;         /* the integer shininess a specialised program compiles in (SPEC_INT), 0: none */
 } cls_material;
 
 /* Per-frame constants. */

@@ -16,9 +16,15 @@
 
 namespace clshade::test {
 
-/// The engine every test in this process shares (so programs are built once).
+/// The engine every test in this process shares (so programs are built once). Without
+/// build tiers: its tests read the build options and cache statistics of the programs
+/// their options ask for (test_tiers.cpp tests the tiers, whose images are the same bits).
 inline Engine& engine() {
-    static Engine e;
+    static Engine e([] {
+        EngineOptions o;
+        o.tiered = false;
+        return o;
+    }());
     return e;
 }
 

@@ -181,7 +181,9 @@ TEST_CASE("threshold culling of unranged lights is a bounded precision trade", "
 }
 
 TEST_CASE("the program cache builds once per feature set and rebuilds on a change", "[specialise][cache]") {
-    Engine e;
+    EngineOptions eo;
+    eo.tiered = false; // no general program built behind the first frame
+    Engine e(eo);
     Scene s;
     s.lights = {Light::point({0, 0, 2}, {1, 1, 1})};
     const GBuffer g = sphere_gbuffer(32, 32);

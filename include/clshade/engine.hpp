@@ -83,7 +83,27 @@ struct EngineOptions {
     int vector_width = 0;
     /// Programs kept by the program cache (least recently used out first); >= 1.
     std::size_t program_cache_capacity = 32;
+    /// Build tiers (docs/cpp.md, "Build tiers"): a frame whose specialised program is not
+    /// built yet is shaded at once by the general program of its configuration (built
+    /// once, cached), which gives the same image bit for bit, while the specialised
+    /// program builds on a background thread and takes over when it is ready. The first
+    /// frame of a configuration builds its specialised program (and queues the general
+    /// one). prepare() always builds the specialised program. false: every frame whose
+    /// program is not built waits for it.
+    bool tiered = true;
+    /// With tiered: the first frame of a configuration builds the general program (and
+    /// queues its specialised one) instead, so that it waits only for the general build,
+    /// which a warm PoCL cache holds for every scene of the configuration.
+    bool general_first = false;
 };
+
+/// Which program shaded a frame (ShadeStats::tier).
+enum class ProgramTier : std::uint8_t {
+    Specialised, ///< compiled for the scene's features (KernelKind::Specialised, built)
+    General,     ///< the general program (KernelKind::Generic, or a build tier's stand-in)
+};
+/// "specialised", "general".
+const char* to_string(ProgramTier t) noexcept;
 
 struct ShadeOptions {
     Precision precision = Precision::Precise;
@@ -130,7 +150,10 @@ struct ShadeStats {
     double kernel_ms = 0;     ///< device time of the shading (and culling, facet) kernels
     double total_ms = 0;      ///< wall time of the call, waiting for the engine's lock included
     double build_ms = 0;      ///< program build time in this call (0 on a cache hit)
-    bool cache_hit = false;   ///< the specialised program came from the cache
+    bool cache_hit = false;   ///< the program came from the cache
+    /// The program that shaded the frame: ProgramTier::General while the specialised
+    /// program builds in the background (EngineOptions::tiered), or for KernelKind::Generic.
+    ProgramTier tier = ProgramTier::Specialised;
     /// Light evaluations per pixel: the light count (area lights: their samples); with
     /// culling and ShadeOptions::cull_stats, the lights each tile kept, averaged over
     /// tiles (without cull_stats the light count, an upper bound).
@@ -153,6 +176,7 @@ struct ProgramCacheStats {
     std::size_t evictions = 0;     ///< programs dropped, least recently used first
     std::size_t entries = 0;       ///< programs held now
     std::size_t capacity = 0;      ///< EngineOptions::program_cache_capacity
+    std::size_t background_builds = 0; ///< builds queued for the background (build tiers)
 };
 
 struct DeviceInfo {
@@ -228,7 +252,8 @@ public:
                      const ShadeOptions& options);
 
     /// Builds (or finds in the cache) the program that shade(gbuffer, scene, options)
-    /// would use, without shading: warm-up ahead of a batch. The statistics carry
+    /// would use once built, without shading: warm-up ahead of a batch. It blocks until
+    /// the specialised program is built (build tiers or not). The statistics carry
     /// build_ms, cache_hit and build_options.
     ShadeStats prepare(const GBuffer& gbuffer, const Scene& scene, const ShadeOptions& options = {});
     ShadeStats prepare(const EncodedGBuffer& gbuffer, const Scene& scene, const ShadeOptions& options = {});
@@ -246,6 +271,9 @@ public:
     /// thread (a convenience for single-threaded callers; prefer the returned ones).
     ShadeStats last_stats() const;
     ProgramCacheStats cache_stats() const;
+    /// Waits until the programs building in the background (EngineOptions::tiered) are
+    /// built; frames shaded afterwards with the same scenes use their specialised programs.
+    void wait_for_builds() const;
 
 private:
     struct Impl;

@@ -86,7 +86,9 @@ Dispatcher::Dispatcher(SelectedDevice device, const EngineOptions& options)
                                                                             : (sel_.info.is_cpu ? 16 : 1)),
       context_(sel_.device), queue_(context_, sel_.device, CL_QUEUE_PROFILING_ENABLE),
       cache_(context_, sel_.device, sel_.info.name, options.build_options, options.dump_dir,
-             options.program_cache_capacity) {}
+             options.program_cache_capacity),
+      tiers_(!options.tiered ? TierPolicy::Off
+                                : options.general_first ? TierPolicy::GeneralFirst : TierPolicy::Tiered) {}
 
 FrameInputs Dispatcher::inputs_of(const GBuffer& g, const Scene& scene, Precision p, std::uint64_t frame) {
     const std::size_t npix = g.pixel_count();
@@ -270,10 +272,7 @@ Packed Dispatcher::plan(const FrameInputs& in, const Scene& scene, const ShadeOp
 
 void Dispatcher::prepare(const FrameInputs& in, const Scene& scene, const ShadeOptions& o, ShadeStats& st) {
     const Packed pk = plan(in, scene, o);
-    const ProgramCache::Lookup look = cache_.get(pk.features);
-    st.build_ms += look.build_ms;
-    st.cache_hit = look.hit;
-    st.build_options = look.program->options + "\n" + pk.features.defines();
+    note_choice(choose_program(cache_, pk.features, TierPolicy::Off), st);
 }
 
 std::size_t Dispatcher::run(const FrameInputs& in, const Scene& scene, const ShadeOptions& o, float* out,
@@ -288,10 +287,8 @@ std::size_t Dispatcher::run(const FrameInputs& in, const Scene& scene, const Sha
     const int tile_w = ft.tile_w(), tile_h = Features::tile_h;
     const cls_uint tiles_y = cls_uint((in.height + tile_h - 1) / tile_h);
 
-    const ProgramCache::Lookup look = cache_.get(ft);
-    st.build_ms += look.build_ms;
-    st.cache_hit = look.hit;
-    st.build_options = look.program->options + "\n" + ft.defines();
+    const ProgramChoice look = choose_program(cache_, ft, tiers_);
+    note_choice(look, st);
     if (grouped != nullptr) *grouped = aov_grouped(ft);
 
     // Shadows: the visibility input, built (or reused) on the host.

@@ -14,6 +14,7 @@
 #include "engine/kernel_args.hpp"
 #include "engine/program_cache.hpp"
 #include "engine/shadows.hpp"
+#include "engine/tiers.hpp"
 
 namespace clshade::detail {
 
@@ -70,6 +71,8 @@ public:
 
     const DeviceInfo& info() const { return sel_.info; }
     ProgramCacheStats cache_stats() const { return cache_.stats(); }
+    /// Waits for the programs building in the background (build tiers).
+    void wait_for_builds() { cache_.finish(); }
 
     /// The inputs of a G-buffer (validated by check_gbuffer) in `p`'s storage format;
     /// scans material indices (throws ValidationError for one out of range at a lit
@@ -109,6 +112,7 @@ private:
     cl::Context context_;
     cl::CommandQueue queue_;
     ProgramCache cache_;
+    TierPolicy tiers_; ///< EngineOptions::tiered, general_first
     std::array<HostBuffer, 15> inputs_; ///< 6 planes, material, coverage, alpha, 6 colour planes
     HostBuffer output_, output_alpha_, aov_output_;
     GrowBuffer dirs_, points_, spots_, areas_, materials_, masks_, dummy_material_;

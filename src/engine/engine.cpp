@@ -155,6 +155,8 @@ ShadeStats Engine::last_stats() const {
     return im.last;
 }
 
+void Engine::wait_for_builds() const { impl().dispatcher.wait_for_builds(); }
+
 ProgramCacheStats Engine::cache_stats() const {
     Impl& im = impl();
     std::lock_guard<std::mutex> lock(im.mutex);

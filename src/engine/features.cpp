@@ -73,9 +73,8 @@ int gb_code(Precision p) {
     }
 }
 
-bool uniform_material(const ShadeOptions& o, const SurfaceTraits& s) {
-    // A coverage plane is data, not a feature: both kernels must know whether it is there.
-    if (o.kernel == KernelKind::Generic) return !s.has_material_plane;
+bool uniform_material(const ShadeOptions&, const SurfaceTraits& s) {
+    // The general program folds the material as the specialised one does (the same bits).
     return s.uniform_material;
 }
 
@@ -99,7 +98,7 @@ Features derive_features(const Scene& scene, const SceneRecords& r, const ShadeO
     ft.aov_specular = o.aovs.specular;
     ft.aov_lights = int(o.aovs.lights.size());
     ft.aov_half = o.aovs.half && o.aovs.any();
-    if (o.kernel == KernelKind::Specialised) {
+    {
         auto count = [](std::size_t n) { return n <= std::size_t(kMaxCompiledCount) ? int(n) : -1; };
         ft.n_dir = count(r.dirs.size());
         ft.n_point = count(r.points.size());
@@ -113,8 +112,8 @@ Features derive_features(const Scene& scene, const SceneRecords& r, const ShadeO
             const double sh = scene.materials.at(s.uniform_index).shininess;
             if (sh >= 1 && sh <= 64 && sh == std::floor(sh)) ft.spec_int = int(sh);
         }
-        ft.att_general = false;
-        ft.has_range = false;
+        ft.att_general = 0;
+        ft.has_range = 0;
         ft.spot_soft = false;
         ft.spot_exponent = false;
         for (const Light& l : scene.lights) {
@@ -156,7 +155,28 @@ Features derive_features(const Scene& scene, const SceneRecords& r, const ShadeO
             for (const cls_pos_light& l : *v) tally(l.aov_slot);
         ft.aov_direct = std::all_of(records.begin(), records.end(), [](int n) { return n == 1; });
     }
-    return ft;
+    return o.kernel == KernelKind::Generic ? general_features(ft) : ft;
+}
+
+Features general_features(const Features& specialised) {
+    Features g = specialised;
+    g.n_dir = g.n_point = g.n_spot = g.n_area = -1;
+    g.has_specular = true;
+    g.spec_int = -1;
+    g.att_general = -1;
+    g.has_range = -1;
+    g.att_bounded = false;
+    g.spot_soft = g.spot_exponent = true;
+    g.fog_mode = CLS_FOG_RUNTIME;
+    g.has_shadows = true;
+    return g;
+}
+
+void stamp_tier_fields(const Features& ft, SceneRecords& r) {
+    const cls_uint tier = (ft.att_general > 0 ? CLS_TIER_ATT_GENERAL : 0u) | (ft.has_range > 0 ? CLS_TIER_HAS_RANGE : 0u);
+    for (auto* v : {&r.points, &r.spots, &r.areas})
+        for (cls_pos_light& l : *v) l.tier = tier;
+    if (ft.uniform_material && !r.materials.empty()) r.materials[0].spec_int = cls_uint(std::max(ft.spec_int, 0));
 }
 
 AovTuning& aov_tuning() {
@@ -175,7 +195,11 @@ void apply_aov_tuning(Features& ft) {
 Packed pack(const Scene& scene, const ShadeOptions& o, const SurfaceTraits& s, const glm::dvec3& origin) {
     Packed pk;
     pk.records = pack_records(scene, o, uniform_material(o, s), s.uniform_index, origin, s.has_kd);
-    pk.features = derive_features(scene, pk.records, o, s);
+    ShadeOptions specialised = o;
+    specialised.kernel = KernelKind::Specialised;
+    pk.features = derive_features(scene, pk.records, specialised, s);
+    stamp_tier_fields(pk.features, pk.records);
+    if (o.kernel == KernelKind::Generic) pk.features = general_features(pk.features);
     if (pk.features.cull)
         pk.records.frame.cull_words = cls_uint((pk.records.points.size() + pk.records.spots.size() + 31) / 32);
     return pk;

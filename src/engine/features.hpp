@@ -25,7 +25,9 @@ struct Features {
     int n_dir = -1, n_point = -1, n_spot = -1, n_area = -1;
     bool has_specular = true;
     int spec_int = 0;               ///< uniform integer shininess 1..64 compiled in (binary powering); 0 off
-    bool spec_blinn = false, att_general = true, has_range = true;
+    bool spec_blinn = false;
+    /// Tri-state (the general program: -1, each record's tier bits choose at run time).
+    int att_general = 1, has_range = 1;
     /// Every positional record's attenuation denominator is >= FLT_MIN (at de = radius, so
     /// everywhere): the direct path's weight is finite, a constant of the program.
     bool att_bounded = false;
@@ -76,14 +78,27 @@ struct SurfaceTraits {
     bool has_kd = false, has_ks = false; ///< per-pixel colour planes
 };
 
-/// Whether the program reads one material rather than gathering per pixel: the
-/// generic kernel gathers unless there is no material plane to gather from.
+/// Whether the program reads one material rather than gathering per pixel (the G-buffer's
+/// material plane holds one index, or there is none): the same for both kernels.
 bool uniform_material(const ShadeOptions& o, const SurfaceTraits& s);
 
-/// The feature set a scene needs, nothing more (specialised), or every feature
-/// (generic); `r` are its packed records (packed with uniform_material(o, s)).
+/// The feature set a scene needs, nothing more (specialised), or the general program's
+/// (KernelKind::Generic: general_features of the specialised set); `r` are its packed
+/// records (packed with uniform_material(o, s)).
 Features derive_features(const Scene& scene, const SceneRecords& r, const ShadeOptions& o,
                          const SurfaceTraits& s);
+
+/// The general program that computes the same operations as the specialised program of
+/// `specialised` for any scene (the build tier that shades while it builds): every scene
+/// feature on, counts, fog and the features that change operations read at run time
+/// (SPEC_INT, ATT_GENERAL, HAS_RANGE -1: the records' copies, stamp_tier_fields). What
+/// the G-buffer and the options contribute (formats, math mode, alpha, colour planes,
+/// uniform material, culling, split outputs, the specular model) is kept.
+Features general_features(const Features& specialised);
+
+/// Copies what the specialised program of `ft` compiles in into the records that the
+/// general program reads it from (cls_pos_light.tier, cls_material.spec_int).
+void stamp_tier_fields(const Features& ft, SceneRecords& r);
 
 /// Records and features of one dispatch; the frame's cull_words are set for culling.
 struct Packed {

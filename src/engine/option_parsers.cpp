@@ -10,6 +10,7 @@
 namespace clshade {
 
 const char* to_string(KernelKind k) noexcept { return k == KernelKind::Generic ? "generic" : "specialised"; }
+const char* to_string(ProgramTier t) noexcept { return t == ProgramTier::General ? "general" : "specialised"; }
 
 KernelKind parse_kernel_kind(const std::string& name) {
     if (name == "specialised" || name == "specialized") return KernelKind::Specialised;

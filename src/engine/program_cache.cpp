@@ -24,35 +24,116 @@ ProgramCache::ProgramCache(cl::Context context, cl::Device device, std::string d
     stats_.capacity = capacity_;
 }
 
-ProgramCache::Lookup ProgramCache::get(const Features& ft) {
+ProgramCache::~ProgramCache() {
+    {
+        std::lock_guard<std::mutex> lock(mutex_);
+        stop_ = true;
+        for (const Job& j : queue_) building_.erase(j.key);
+        queue_.clear();
+    }
+    changed_.notify_all();
+    if (worker_.joinable()) worker_.join();
+}
+
+ProgramCache::Job ProgramCache::job_of(const Features& ft) const {
     std::string opts = "-cl-std=CL1.2";
     if (!extra_options_.empty()) opts += " " + extra_options_;
     const std::string env_opts = env("CLSHADE_BUILD_OPTIONS");
     if (!env_opts.empty()) opts += " " + env_opts;
-    const std::string prolog = "/* clshade specialised program */\n" + ft.defines();
-    const std::string key = prolog + "|" + opts;
-    if (auto it = index_.find(key); it != index_.end()) {
-        lru_.splice(lru_.begin(), lru_, it->second); // most recently used
-        ++stats_.hits;
-        return {it->second->second, true, 0.0};
-    }
-    const auto t0 = Clock::now();
-    std::shared_ptr<Program> prog = build(key, prolog, opts);
-    const double ms = std::chrono::duration<double, std::milli>(Clock::now() - t0).count();
+    std::string prolog = "/* clshade specialised program */\n" + ft.defines();
+    std::string key = prolog + "|" + opts;
+    return {std::move(key), std::move(prolog), std::move(opts)};
+}
+
+std::shared_ptr<Program> ProgramCache::lookup_locked(const std::string& key) {
+    const auto it = index_.find(key);
+    if (it == index_.end()) return nullptr;
+    lru_.splice(lru_.begin(), lru_, it->second); // most recently used
+    ++stats_.hits;
+    return it->second->second;
+}
+
+void ProgramCache::insert_locked(const std::string& key, std::shared_ptr<Program> prog, double ms) {
     ++stats_.builds;
     stats_.build_ms_total += ms;
-    lru_.emplace_front(key, prog);
-    index_[key] = lru_.begin();
+    if (index_.count(key) == 0) {
+        lru_.emplace_front(key, std::move(prog));
+        index_[key] = lru_.begin();
+    }
     while (lru_.size() > capacity_) {
         index_.erase(lru_.back().first);
         lru_.pop_back();
         ++stats_.evictions;
     }
     stats_.entries = lru_.size();
+}
+
+ProgramCache::Lookup ProgramCache::get(const Features& ft) {
+    const Job job = job_of(ft);
+    {
+        std::unique_lock<std::mutex> lock(mutex_);
+        // Built by the worker meanwhile, or not at all (a failure, built again here).
+        changed_.wait(lock, [&] { return building_.count(job.key) == 0; });
+        if (auto prog = lookup_locked(job.key)) return {prog, true, 0.0};
+    }
+    const auto t0 = Clock::now();
+    std::shared_ptr<Program> prog = build(job.key, job.prolog, job.opts);
+    const double ms = std::chrono::duration<double, std::milli>(Clock::now() - t0).count();
+    std::lock_guard<std::mutex> lock(mutex_);
+    insert_locked(job.key, prog, ms);
     return {prog, false, ms};
 }
 
-ProgramCacheStats ProgramCache::stats() const { return stats_; }
+std::shared_ptr<Program> ProgramCache::find(const Features& ft) {
+    const std::string key = job_of(ft).key;
+    std::lock_guard<std::mutex> lock(mutex_);
+    return lookup_locked(key);
+}
+
+void ProgramCache::build_async(const Features& ft) {
+    Job job = job_of(ft);
+    {
+        std::lock_guard<std::mutex> lock(mutex_);
+        if (stop_ || index_.count(job.key) != 0 || !building_.insert(job.key).second) return;
+        queue_.push_back(std::move(job));
+        ++stats_.background_builds;
+        if (!worker_.joinable()) worker_ = std::thread([this] { work(); });
+    }
+    changed_.notify_all();
+}
+
+void ProgramCache::finish() {
+    std::unique_lock<std::mutex> lock(mutex_);
+    changed_.wait(lock, [&] { return building_.empty(); });
+}
+
+void ProgramCache::work() {
+    std::unique_lock<std::mutex> lock(mutex_);
+    for (;;) {
+        changed_.wait(lock, [&] { return stop_ || !queue_.empty(); });
+        if (queue_.empty()) return; // stopped
+        const Job job = std::move(queue_.front());
+        queue_.pop_front();
+        lock.unlock();
+        std::shared_ptr<Program> prog;
+        const auto t0 = Clock::now();
+        try {
+            prog = build(job.key, job.prolog, job.opts);
+        } catch (const std::exception&) {
+            prog = nullptr; // get() builds it again in the caller's thread and reports the error
+        }
+        const double ms = std::chrono::duration<double, std::milli>(Clock::now() - t0).count();
+        lock.lock();
+        if (prog) insert_locked(job.key, std::move(prog), ms);
+        building_.erase(job.key);
+        changed_.notify_all();
+    }
+}
+
+ProgramCacheStats ProgramCache::stats() const {
+    std::lock_guard<std::mutex> lock(mutex_);
+    return stats_;
+}
 
 std::shared_ptr<Program> ProgramCache::build(const std::string& key, const std::string& prolog,
                                              const std::string& opts) {

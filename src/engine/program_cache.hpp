@@ -1,11 +1,17 @@
 // Internal: the program cache, keyed by the full #define prolog and option string,
-// bounded (least recently used out first).
+// bounded (least recently used out first), with one worker thread that builds programs
+// in the background (the build tiers: src/engine/tiers.hpp).
 #pragma once
+#include <condition_variable>
 #include <cstddef>
+#include <deque>
 #include <list>
 #include <memory>
+#include <mutex>
 #include <string>
+#include <thread>
 #include <unordered_map>
+#include <unordered_set>
 #include <utility>
 
 #include <clshade/engine.hpp>
@@ -23,25 +29,46 @@ struct Program {
     std::string options; ///< the build options (without the prolog)
 };
 
+/// Thread safety: get(), find(), build_async(), finish() and stats() may be called from
+/// any thread; builds run outside the lock (OpenCL builds are thread-safe).
 class ProgramCache {
 public:
     /// `extra_options` are appended to every build (EngineOptions::build_options);
     /// `dump_dir` as EngineOptions::dump_dir. `capacity` >= 1 programs are kept.
     ProgramCache(cl::Context context, cl::Device device, std::string device_name,
                  std::string extra_options, std::string dump_dir, std::size_t capacity);
+    /// Waits for the build in progress (the queued ones are dropped) and joins the worker.
+    ~ProgramCache();
+    ProgramCache(const ProgramCache&) = delete;
+    ProgramCache& operator=(const ProgramCache&) = delete;
 
     struct Lookup {
         std::shared_ptr<Program> program;
         bool hit = false;
         double build_ms = 0; ///< 0 on a hit
     };
-    /// The program for `ft` (its shape, vw and pixvec, already chosen), built on a miss.
+    /// The program for `ft` (its shape, vw and pixvec, already chosen), built on a miss
+    /// (or waited for, when the worker is building it).
     Lookup get(const Features& ft);
+    /// The program for `ft` if it is built (a hit), else null; builds nothing.
+    std::shared_ptr<Program> find(const Features& ft);
+    /// Queues a build of `ft` for the worker unless it is built or queued already. A
+    /// build that fails in the background is dropped (get() rebuilds it and reports).
+    void build_async(const Features& ft);
+    /// Waits until the worker has built everything queued.
+    void finish();
 
     ProgramCacheStats stats() const;
 
 private:
     using Entry = std::pair<std::string, std::shared_ptr<Program>>;
+    struct Job {
+        std::string key, prolog, opts;
+    };
+    Job job_of(const Features& ft) const;
+    std::shared_ptr<Program> lookup_locked(const std::string& key); ///< a hit, or null
+    void insert_locked(const std::string& key, std::shared_ptr<Program> prog, double ms);
+    void work();
     std::shared_ptr<Program> build(const std::string& key, const std::string& prolog, const std::string& opts);
     void dump(const std::string& key, const std::string& source, const std::string& opts,
               const std::string& log) const;
@@ -53,6 +80,12 @@ private:
     std::list<Entry> lru_; ///< most recently used first
     std::unordered_map<std::string, std::list<Entry>::iterator> index_;
     ProgramCacheStats stats_;
+    mutable std::mutex mutex_;         ///< guards everything above and below
+    std::condition_variable changed_;  ///< a job queued, a build done, or stop
+    std::deque<Job> queue_;            ///< background builds not started
+    std::unordered_set<std::string> building_; ///< keys queued or being built by the worker
+    bool stop_ = false;
+    std::thread worker_; ///< started with the first background build
 };
 
 } // namespace clshade::detail
