@@ -157,6 +157,7 @@ TEST_CASE("shade many into a directory: PNGs match the reference, --json summary
         CHECK(f["pixels"] == 24 * 16);
         CHECK(f["kernel_ms"].get<double>() > 0);
         CHECK(f["total_ms"].get<double>() >= f["kernel_ms"].get<double>());
+        CHECK(f["tier"] == "specialised"); // the CLI's batches wait for their specialised program
         CHECK(f["error"].is_null());
     }
     CHECK(j["totals"]["ok"] == 2);

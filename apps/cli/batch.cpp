@@ -70,6 +70,7 @@ nlohmann::ordered_json record_json(const FrameRecord& r) {
     }
     j["read_ms"] = r.read_ms;
     j["kernel_ms"] = r.kernel_ms;
+    if (r.status == FrameStatus::Ok) j["tier"] = to_string(r.stats.tier);
     j["shade_ms"] = r.shade_ms;
     j["write_ms"] = r.write_ms;
     j["total_ms"] = r.read_ms + r.shade_ms + r.write_ms;

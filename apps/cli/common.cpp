@@ -42,6 +42,9 @@ ValidationError as_flag_error(const ValidationError& e) {
 EngineOptions CommonOptions::engine_options() const {
     EngineOptions o;
     o.device = device;
+    // A command shades its frames and exits: a background build of a second program
+    // would only delay the exit (the engine joins it).
+    o.tiered = false;
     // CLSHADE_DUMP_DIR names where kernel sources and build logs go: one that is not a
     // writable directory would silently dump nothing, so it is a usage error.
     if (const char* dump = std::getenv("CLSHADE_DUMP_DIR"); dump && *dump) {

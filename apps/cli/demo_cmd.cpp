@@ -88,6 +88,7 @@ int run_demo(const DemoArgs& a) {
                                  {"samples", options.samples},
                                  {"outputs", {png, exr}},
                                  {"kernel_ms", stats.kernel_ms},
+                                 {"tier", to_string(stats.tier)},
                                  {"render_ms", render_ms},
                                  {"max_rel_error", max_rel},
                                  {"rel_error_floor", floor},

@@ -114,6 +114,7 @@ int run_render(const RenderArgs& a) {
         j["pixels"] = std::size_t(rs.width) * std::size_t(rs.height);
         j["meshes"] = rs.meshes.size();
         j["kernel_ms"] = kernel_ms;
+        j["tier"] = to_string(stats.tier);
         j["render_ms"] = render_ms;
         j["write_ms"] = write_ms;
         j["total_ms"] = ms_since(t_start);

@@ -363,6 +363,8 @@ void bind_engine(py::module_& m) {
         .def_readonly("total_ms", &ShadeStats::total_ms, "wall time of the call, waiting for the engine's lock included")
         .def_readonly("build_ms", &ShadeStats::build_ms, "program build time in this call (0 on a cache hit)")
         .def_readonly("cache_hit", &ShadeStats::cache_hit)
+        .def_property_readonly("tier", [](const ShadeStats& s) { return to_string(s.tier); },
+                               "the program that shaded: 'specialised', or 'general' while it builds")
         .def_readonly("lights_per_pixel", &ShadeStats::lights_per_pixel)
         .def_readonly("invalid_pixels", &ShadeStats::invalid_pixels)
         .def_readonly("build_options", &ShadeStats::build_options)
@@ -374,6 +376,7 @@ void bind_engine(py::module_& m) {
         .def("to_dict", [](const ShadeStats& s) {
             return py::dict(py::arg("kernel_ms") = s.kernel_ms, py::arg("total_ms") = s.total_ms,
                             py::arg("build_ms") = s.build_ms, py::arg("cache_hit") = s.cache_hit,
+                            py::arg("tier") = to_string(s.tier),
                             py::arg("lights_per_pixel") = s.lights_per_pixel,
                             py::arg("invalid_pixels") = s.invalid_pixels,
                             py::arg("build_options") = s.build_options,
@@ -392,18 +395,19 @@ The OpenCL engine: PoCL's CPU device unless `device` (a case-insensitive substri
 "platform / device") or CLSHADE_DEVICE says otherwise. One Engine may be shared by
 threads; its calls are serialised (use one Engine per thread to shade in parallel).)doc");
     engine.def(py::init([](const std::string& device, const std::string& build_options, const std::string& dump_dir,
-                         int vector_width, std::size_t program_cache_capacity) {
+                         int vector_width, std::size_t program_cache_capacity, bool tiered) {
                  EngineOptions o;
                  o.device = device;
                  o.build_options = build_options;
                  o.dump_dir = dump_dir;
                  o.vector_width = vector_width;
                  o.program_cache_capacity = program_cache_capacity;
+                 o.tiered = tiered;
                  py::gil_scoped_release release;
                  return std::make_unique<Engine>(o);
              }),
              py::arg("device") = "", py::arg("build_options") = "", py::arg("dump_dir") = "",
-             py::arg("vector_width") = 0, py::arg("program_cache_capacity") = 32)
+             py::arg("vector_width") = 0, py::arg("program_cache_capacity") = 32, py::arg("tiered") = true)
         .def_static("list_devices", [] {
             py::list l;
             for (const DeviceInfo& d : Engine::list_devices()) l.append(device_dict(d));
@@ -415,8 +419,16 @@ threads; its calls are serialised (use one Engine per thread to shade in paralle
             const ProgramCacheStats s = e.cache_stats();
             return py::dict(py::arg("builds") = s.builds, py::arg("hits") = s.hits,
                             py::arg("build_ms_total") = s.build_ms_total, py::arg("evictions") = s.evictions,
-                            py::arg("entries") = s.entries, py::arg("capacity") = s.capacity);
-        });
+                            py::arg("entries") = s.entries, py::arg("capacity") = s.capacity,
+                            py::arg("background_builds") = s.background_builds);
+        })
+        .def(
+            "wait_for_builds",
+            [](const Engine& e) {
+                py::gil_scoped_release release;
+                e.wait_for_builds();
+            },
+            "Waits until the programs building in the background (build tiers) are built.");
 
     def_with_options(
         engine, "shade",

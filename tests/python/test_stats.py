@@ -51,3 +51,24 @@ def test_devices_and_version():
     assert clshade.Engine().device["name"] in [d["name"] for d in devices]
     major, minor, patch = (int(x) for x in clshade.__version__.split("."))
     assert (major, minor, patch) >= (0, 1, 0)
+
+
+def test_build_tiers_shade_a_structural_change_at_once(gbuffer):
+    from conftest import SCENE
+
+    base = clshade.Scene({k: v for k, v in SCENE.items() if k != "fog"})
+    changed = clshade.Scene(SCENE)  # fog switched on
+    e = clshade.Engine()  # tiered
+    blocking = clshade.Engine(tiered=False)
+    _, _, first = e.shade_layers(gbuffer, base)
+    assert first.tier == "specialised" and first.to_dict()["tier"] == "specialised"
+    e.wait_for_builds()
+    assert e.cache_stats()["background_builds"] == 1
+    now, _, stats = e.shade_layers(gbuffer, changed)
+    assert stats.tier == "general" and stats.build_ms == 0
+    e.wait_for_builds()
+    later, _, stats2 = e.shade_layers(gbuffer, changed)
+    assert stats2.tier == "specialised"
+    want, _, _ = blocking.shade_layers(gbuffer, changed)
+    assert np.array_equal(np.asarray(now), np.asarray(want))
+    assert np.array_equal(np.asarray(later), np.asarray(want))
