@@ -10,7 +10,11 @@
 // (load_shot_scenes: the OBJ read once) against 24 load_scene calls, and per frame of a
 // library Batch the shadow planes built of those cast (the static lights' planes kept).
 //
-//   bench_shots [--quick] [--out DIR]
+//   bench_shots [--quick] [--out DIR] [--tiers]
+// --tiers: only the library Batch with build tiers off, on and general-first
+// (DIR/shots_tiers.{json,md}).
+#include <algorithm>
+#include <chrono>
 #include <cmath>
 #include <cstdio>
 #include <fstream>
@@ -84,6 +88,50 @@ std::string scene_of(int f) {
     return o.str();
 }
 
+/// The library Batch of the shot with build tiers off, on, and general-first, each in a
+/// fresh engine, alternating: every run's scenes carry a count of faint directional
+/// lights no earlier run had (a specialised program PoCL has not cached, as a new
+/// scene's), while the general program (counts at run time) is cached after the first.
+json tier_runs(const std::vector<BatchFrame>& frames, const std::vector<BatchScene>& scenes, int reps,
+               std::ostringstream& md) {
+    const char* names[] = {"tiers off (blocking)", "tiered", "tiered, general first"};
+    std::vector<double> seconds[3], first_ms[3];
+    std::vector<std::size_t> general_frames[3];
+    int extra = int(std::chrono::system_clock::now().time_since_epoch().count() / 1000000000 % 997);
+    for (int r = 0; r < reps; ++r)
+        for (int m = 0; m < 3; ++m) {
+            std::vector<BatchScene> sc = scenes;
+            ++extra;
+            for (BatchScene& b : sc)
+                for (int k = 0; k < 2 + extra % 13; ++k) // 2..14 faint suns
+                    b.scene.lights.push_back(Light::directional({0.1 * (extra % 7), -1, 0.01 * (extra / 13)}, {1e-4, 1e-4, 1e-4}));
+            EngineOptions eo;
+            eo.tiered = m > 0;
+            eo.general_first = m == 2;
+            const auto t0 = Clock::now();
+            BatchResult res;
+            {
+                Engine e(eo);
+                res = Batch(frames, sc, BatchOptions{}).run(e);
+            } // the engine joins its background builds
+            seconds[m].push_back(ms_since(t0) / 1e3);
+            first_ms[m].push_back(res.records.front().done_ms);
+            std::size_t n = 0;
+            for (const FrameRecord& fr : res.records) n += fr.stats.tier == ProgramTier::General;
+            general_frames[m].push_back(n);
+        }
+    json rows = json::array();
+    md << "\n| library Batch, 24 frames, a new scene structure | median s | min s | first frame done ms | frames by the general program |\n|---|---|---|---|---|\n";
+    for (int m = 0; m < 3; ++m) {
+        const Stats s = stats_of(seconds[m]), f = stats_of(first_ms[m]);
+        rows.push_back({{"mode", names[m]}, {"seconds", to_json(s)}, {"first_frame_done_ms", to_json(f)},
+                        {"general_frames", general_frames[m]}});
+        md << "| " << names[m] << " | " << fmt(s.median, 2) << " | " << fmt(s.min, 2) << " | " << fmt(f.median, 0)
+           << " | " << general_frames[m].back() << " |\n";
+    }
+    return rows;
+}
+
 double run_seconds(const std::string& cmd) {
     const auto t0 = Clock::now();
     if (std::system(cmd.c_str()) != 0) throw std::runtime_error("failed: " + cmd);
@@ -140,6 +188,16 @@ int main(int argc, char** argv) {
         if (r.frame.index > 0) shadow_later.push_back(r.stats.shadow_ms);
     }
     const double shadow_first = lib.records[0].stats.shadow_ms;
+    if (std::find(args.rest.begin(), args.rest.end(), "--tiers") != args.rest.end()) {
+        std::ostringstream md;
+        const json rows = tier_runs(frames, scenes, std::max(reps, 2), md);
+        Environment env = environment_of(engine, "");
+        env.note = "24 frames 960x540, a moving point light, a sun and a spot, a 20,480-triangle OBJ proxy";
+        std::ofstream(args.out + "/shots_tiers.json") << json{{"environment_line", env.line()}, {"rows", rows}}.dump(2) << "\n";
+        std::ofstream(args.out + "/shots_tiers.md") << "# bench_shots --tiers\n\n" << env.line() << "\n" << md.str();
+        std::cout << md.str();
+        return 0;
+    }
 
     // The CLI: one batch against 24 single runs, alternating.
     std::vector<double> batch_s, singles_s;
