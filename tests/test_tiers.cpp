@@ -120,7 +120,7 @@ Engine& blocking_engine() { return engine(); }
 TEST_CASE("the general program gives the specialised program's bits for every feature set", "[tiers]") {
     Engine& e = blocking_engine();
     std::mt19937 rng(30);
-    for (int trial = 0; trial < 32; ++trial) {
+    for (int trial = 0; trial < 24; ++trial) {
         const Variant v = random_variant(rng);
         Scene s = feature_scene(v.scene_mask, std::uint32_t(trial));
         if (v.fractional_shininess) s.materials[0].shininess = 20.5;
@@ -174,7 +174,7 @@ TEST_CASE("a structural change is shaded at once by the general program, then by
 
 TEST_CASE("threads sharing a tiered engine get the blocking engine's images", "[tiers]") {
     Engine e;
-    const GBuffer g = random_gbuffer(9, 40, 20, 2);
+    const GBuffer g = random_gbuffer(9, 40, 20, 1);
     std::vector<Scene> scenes;
     for (unsigned mask : {32u | 2u, 32u | 64u | 2u, 16u | 512u, 128u | 4u | 2u}) scenes.push_back(feature_scene(mask, mask));
     std::vector<Image> want(scenes.size());

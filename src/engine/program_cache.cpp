@@ -9,6 +9,7 @@
 
 #include "engine/device.hpp"
 #include "engine/kernel_source.hpp"
+#include "engine/warm_up.hpp"
 
 namespace clshade::detail {
 namespace {
@@ -42,7 +43,7 @@ ProgramCache::Job ProgramCache::job_of(const Features& ft) const {
     if (!env_opts.empty()) opts += " " + env_opts;
     std::string prolog = "/* clshade specialised program */\n" + ft.defines();
     std::string key = prolog + "|" + opts;
-    return {std::move(key), std::move(prolog), std::move(opts)};
+    return {std::move(key), std::move(prolog), std::move(opts), ft};
 }
 
 std::shared_ptr<Program> ProgramCache::lookup_locked(const std::string& key) {
@@ -121,6 +122,11 @@ void ProgramCache::work() {
             prog = build(job.key, job.prolog, job.opts);
         } catch (const std::exception&) {
             prog = nullptr; // get() builds it again in the caller's thread and reports the error
+        }
+        try {
+            if (prog) warm_up(context_, device_, *prog, job.features); // its first launch, here
+        } catch (const std::exception&) {
+            // Not warmed: the first frame that uses it launches it first.
         }
         const double ms = std::chrono::duration<double, std::milli>(Clock::now() - t0).count();
         lock.lock();

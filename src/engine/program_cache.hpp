@@ -64,6 +64,7 @@ private:
     using Entry = std::pair<std::string, std::shared_ptr<Program>>;
     struct Job {
         std::string key, prolog, opts;
+        Features features;
     };
     Job job_of(const Features& ft) const;
     std::shared_ptr<Program> lookup_locked(const std::string& key); ///< a hit, or null

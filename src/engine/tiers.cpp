@@ -4,14 +4,7 @@ namespace clshade::detail {
 
 namespace {
 bool is_general(const Features& ft) { return ft.spec_int < 0; } // general_features' mark
-} // namespace
 
-bool general_serves(const Features& specialised) {
-    (void)specialised;
-    return true;
-}
-
-namespace {
 /// `ft`'s program from the cache, built now on a miss.
 ProgramChoice built(ProgramCache& cache, const Features& ft, ProgramTier tier) {
     const ProgramCache::Lookup look = cache.get(ft);
@@ -27,7 +20,9 @@ ProgramChoice built(ProgramCache& cache, const Features& ft, ProgramTier tier) {
 
 ProgramChoice choose_program(ProgramCache& cache, const Features& ft, TierPolicy policy) {
     if (is_general(ft)) return built(cache, ft, ProgramTier::General);
-    if (policy == TierPolicy::Off || !general_serves(ft)) return built(cache, ft, ProgramTier::Specialised);
+    // The general program serves every configuration: it gives the same bits
+    // (tests/test_tiers.cpp), so no feature set waits for its specialised program.
+    if (policy == TierPolicy::Off) return built(cache, ft, ProgramTier::Specialised);
     ProgramChoice c;
     c.features = ft;
     c.hit = true;

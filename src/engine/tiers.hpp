@@ -21,10 +21,6 @@ struct ProgramChoice {
     double build_ms = 0; ///< built in this call, waited for
 };
 
-/// Whether the general program gives the specialised program of `specialised` exactly
-/// (tests/test_tiers.cpp): where it does not, the frame waits for its specialised program.
-bool general_serves(const Features& specialised);
-
 /// How a frame whose specialised program is not built yet is shaded.
 enum class TierPolicy {
     Off,          ///< built now (prepare(); EngineOptions::tiered false)
