@@ -120,7 +120,8 @@ public:
     /// (device_failed); other errors fail that frame only.
     BatchResult run(Engine& engine, const BatchCallbacks& callbacks = {}) const;
     /// As above with an engine made from `engine_options` while the first frames are
-    /// read (its DeviceError propagates).
+    /// read (its DeviceError propagates), without build tiers (EngineOptions::tiered is
+    /// set false: each scene's first frame waits for its specialised program).
     BatchResult run(const EngineOptions& engine_options, const BatchCallbacks& callbacks = {}) const;
 
 private:

@@ -72,7 +72,12 @@ BatchResult Batch::run(Engine& engine, const BatchCallbacks& callbacks) const {
 }
 
 BatchResult Batch::run(const EngineOptions& engine_options, const BatchCallbacks& callbacks) const {
-    return run_with(nullptr, &engine_options, callbacks);
+    // Without build tiers: a batch gains nothing overall from shading its first frames
+    // with the general program while the specialised one builds beside them
+    // (bench_shots --tiers), and its engine would join a general build it never uses.
+    EngineOptions o = engine_options;
+    o.tiered = false;
+    return run_with(nullptr, &o, callbacks);
 }
 
 BatchResult Batch::run_with(Engine* given, const EngineOptions* engine_options, const BatchCallbacks& cb) const {
