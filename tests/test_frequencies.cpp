@@ -48,7 +48,8 @@ TEST_CASE("the Gouraud kernel matches the reference at every vertex", "[frequenc
     REQUIRE(c.size() == 3 * m.positions.size());
     double worst = 0;
     for (std::size_t v = 0; v < m.positions.size(); ++v) {
-        const auto want = reference::shade_point<double>(s, glm::dvec3(m.positions[v]), glm::dvec3(m.normals[v]), 1);
+        const auto want = reference::shade_point<double>(s, glm::dvec3(m.positions[v]), glm::dvec3(m.normals[v]), 1,
+                                                         nullptr, std::uint32_t(v));
         for (int k = 0; k < 3; ++k) worst = std::max(worst, rel(c[3 * v + std::size_t(k)], want[k]));
     }
     INFO("worst relative error over " << m.positions.size() << " vertices: " << worst);
@@ -65,7 +66,7 @@ TEST_CASE("the flat kernel matches the reference at every centroid", "[frequency
         const glm::dvec3 p0(m.positions[m.indices[3 * t]]), p1(m.positions[m.indices[3 * t + 1]]),
             p2(m.positions[m.indices[3 * t + 2]]);
         const glm::dvec3 centroid = (p0 + p1 + p2) / 3.0, n = glm::cross(p1 - p0, p2 - p0);
-        const auto want = reference::shade_point<double>(s, centroid, n, m.material_of(t));
+        const auto want = reference::shade_point<double>(s, centroid, n, m.material_of(t), nullptr, std::uint32_t(t));
         for (int k = 0; k < 3; ++k) worst = std::max(worst, rel(c[3 * t + std::size_t(k)], want[k]));
     }
     INFO("worst relative error over " << m.triangle_count() << " facets: " << worst);

@@ -158,8 +158,9 @@ TEST_CASE("exact shadows agree with the reference's ray casting: area, spot, dir
         Light light;
     };
     const Case cases[] = {
-        {"small area light", Light::area({0.2, 2.5, 0.1}, {0.3, 0, 0}, {0, 0, -0.3}, {6, 6, 6}, 4)},
-        {"large area light", Light::area({0.2, 2.5, 0.1}, {2.0, 0, 0}, {0, 0, -2.0}, {6, 6, 6}, 4)},
+        // U x W points down: the emitter faces the plane.
+        {"small area light", Light::area({0.2, 2.5, 0.1}, {0.3, 0, 0}, {0, 0, 0.3}, {6, 6, 6}, 4)},
+        {"large area light", Light::area({0.2, 2.5, 0.1}, {2.0, 0, 0}, {0, 0, 2.0}, {6, 6, 6}, 4)},
         {"spot", Light::spot({0.4, 3.0, 0.3}, {-0.1, -1, -0.1}, {9, 9, 9}, 40, 30, 1)},
         {"directional", Light::directional({0.3, -1, 0.2}, {0.9, 0.9, 0.9})},
         {"point", Light::point({-0.5, 2.0, 0.4}, {4, 4, 4})},
@@ -183,7 +184,11 @@ TEST_CASE("exact shadows agree with the reference's ray casting: area, spot, dir
             };
             if (l.type == LightType::Directional) test(-unit_direction(l.direction), INFINITY);
             else if (l.type == LightType::Area)
-                for_each_area_sample<double>(l, [&](const dvec3& S) { test(glm::normalize(S - P), glm::length(S - P)); });
+                for_each_area_sample<double>(l, [&](const dvec3&, int a, int b) { // towards its visibility point
+                    const dvec3 S = area_visibility_point(area_sample_cell(l, 0, a, b), std::uint32_t(i % 64),
+                                                          std::uint32_t(i / 64));
+                    test(glm::normalize(S - P), glm::length(S - P));
+                });
             else test(glm::normalize(l.position - P), glm::length(l.position - P));
             umbra += seen[i] == 0;
             full += seen[i] == samples[i];
@@ -268,7 +273,7 @@ TEST_CASE("fast shadows differ from exact ones only within their stride of an ed
     Scene s = dark_scene();
     s.occluders = {moved(icosphere(0.5, 3), {0, 1, 0}), moved(cube(0.4), {-0.9, 0.2, 0.6})};
     s.lights = {Light::point({0.3, 3.0, 0.2}, {4, 4, 4}),
-                Light::area({-0.2, 2.5, 0.1}, {1.0, 0, 0}, {0, 0, -1.0}, {6, 6, 6}, 3)};
+                Light::area({-0.2, 2.5, 0.1}, {1.0, 0, 0}, {0, 0, 1.0}, {6, 6, 6}, 3)}; // facing the plane
     // The whole plane, and the plane with holes of background (a disc, a diagonal
     // stripe, scattered single pixels) at an odd size: a cell's corners may then be
     // unlit, or its lit pixels cut off from its corners. And narrow planes: 5 pixels
@@ -466,7 +471,7 @@ TEST_CASE("kept visibility comes back exactly as it was cast", "[shadows]") {
     Scene a = dark_scene();
     a.occluders = {moved(icosphere(0.5, 2), {0, 1, 0})};
     a.lights = {Light::point({0.3, 3.0, 0.2}, {4, 4, 4}),
-                Light::area({-0.2, 2.5, 0.1}, {1.0, 0, 0}, {0, 0, -1.0}, {6, 6, 6}, 2)};
+                Light::area({-0.2, 2.5, 0.1}, {1.0, 0, 0}, {0, 0, 1.0}, {6, 6, 6}, 2)}; // facing the plane
     Scene b = a;
     b.lights[0].position = {-0.4, 2.0, 0.5};
     b.lights[1].position = {0.4, 2.2, -0.3};
@@ -570,7 +575,7 @@ std::vector<int> rays_needed(const GBuffer& g, const Light& l) {
         };
         if (l.type == LightType::Area) {
             const dvec3 m = area_emitter_normal<double>(l);
-            for_each_area_sample<double>(l, [&](const dvec3& S) {
+            for_each_area_sample<double>(l, [&](const dvec3& S, int, int) { // shaded at S: decided there
                 rays[i] += adds(S, reference::emitter_factor(m, glm::normalize(S - P)));
             });
         } else {

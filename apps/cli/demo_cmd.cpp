@@ -68,7 +68,8 @@ int run_demo(const DemoArgs& a) {
                 const reference::vec3<double> lit_colour =
                     reference::shade_point<double>(lit, {gbuffer.px[p], gbuffer.py[p], gbuffer.pz[p]},
                                                    {gbuffer.nx[p], gbuffer.ny[p], gbuffer.nz[p]},
-                                                   gbuffer.material_at(p), &bounds);
+                                                   gbuffer.material_at(p), &bounds, std::uint32_t(x),
+                                                   std::uint32_t(y));
                 for (int ch = 0; ch < 3; ++ch) want[ch] = c * lit_colour[ch] + (1 - c) * lit.background[ch];
             }
             for (int c = 0; c < 3; ++c) {

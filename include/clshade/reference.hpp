@@ -4,8 +4,9 @@
 // instantiate it with double to judge a device, with float to see float's own error.
 // Its functions mirror the kernel's one for one (kernels/lights.cl, illumination.cl):
 // attenuation, spot_factor, emitter_factor, add_light (one light's terms),
-// add_positional, light_sums, fog_factor, compose. The area-light sample grid is
-// area_samples.hpp, which the record packer uses too. Visibility (shadow_offset,
+// add_positional, light_sums, fog_factor, compose. The area-light samples (the grid
+// they are shaded at, the per-point points their visibility is tested towards) are
+// area_samples.hpp, which the record packer and the shadow caster use too. Visibility (shadow_offset,
 // ray_hits_triangle, visible) is exact ray casting in double against every occluder
 // triangle: brute force, the definition the engine's shadow modes are measured against.
 #pragma once
@@ -182,6 +183,10 @@ struct Surface {
     vec3<T> P, n, V;
     T z, shininess;
     const OccluderBounds* bounds = nullptr; ///< speeds up visible(); null: none
+    /// The point's place, which picks its area samples' visibility points
+    /// (area_visibility_point): pixel (x, y) of a G-buffer, (i, 0) for the i-th vertex
+    /// or facet of a mesh.
+    std::uint32_t x = 0, y = 0;
 };
 
 template <class T>
@@ -225,10 +230,12 @@ void add_light(const Scene& scene, const Surface<T>& s, const vec3<T>& L, T w, c
 /// A point light, spot or area sample at S (kernel: cls_add_positional): its direction,
 /// attenuation and factor (spot, emitter; 1 for a point light), visibility where
 /// `shadowed` (kernel: cls_shadow_visibility), then its terms. The light on the point
-/// (d = 0) adds nothing; nor does a hidden one.
+/// (d = 0) adds nothing; nor does a hidden one. Visibility is tested towards S, or
+/// towards *vis_at where given (an area sample's jittered point).
 template <class T, class Factor>
 void add_positional(const Scene& scene, const Surface<T>& s, const Light& light, const vec3<T>& S,
-                    const vec3<T>& color, Factor&& factor, bool shadowed, Sums<T>& acc) {
+                    const vec3<T>& color, Factor&& factor, bool shadowed, Sums<T>& acc,
+                    const glm::dvec3* vis_at = nullptr) {
     const vec3<T> D = S - s.P;
     const T d = safe_length(D);
     if (d == T(0)) return;
@@ -237,7 +244,7 @@ void add_positional(const Scene& scene, const Surface<T>& s, const Light& light,
     if (!(w > T(0))) return;
     if (shadowed) {
         const glm::dvec3 Pd = shadow_origin(glm::dvec3(s.P), glm::dvec3(s.n), scene.shadow_bias);
-        const glm::dvec3 Dd = glm::dvec3(S) - Pd;
+        const glm::dvec3 Dd = (vis_at ? *vis_at : glm::dvec3(S)) - Pd;
         const double dd = glm::length(Dd);
         if (visible(scene, Pd, Dd / dd, dd, s.bounds) == 0.0) return;
     }
@@ -245,9 +252,11 @@ void add_positional(const Scene& scene, const Surface<T>& s, const Light& light,
 }
 
 /// One light's terms (ambient light: none; it is in compose), hidden where `shadowed`
-/// and an occluder lies between the point and the light (or an area sample).
+/// and an occluder lies between the point and the light (or an area sample's visibility
+/// point). `index`: the light's place in the scene (its area samples' pattern).
 template <class T>
-void add_scene_light(const Scene& scene, const Surface<T>& s, const Light& light, bool shadowed, Sums<T>& acc) {
+void add_scene_light(const Scene& scene, const Surface<T>& s, const Light& light, std::size_t index, bool shadowed,
+                     Sums<T>& acc) {
     auto one = [](const vec3<T>&) { return T(1); };
     const vec3<T> color(light.color);
     switch (light.type) {
@@ -270,9 +279,10 @@ void add_scene_light(const Scene& scene, const Surface<T>& s, const Light& light
     case LightType::Area: {
         const vec3<T> m = area_emitter_normal<T>(light);
         const vec3<T> sample_color = area_sample_color<T>(light);
-        for_each_area_sample<T>(light, [&](const vec3<T>& S) {
+        for_each_area_sample<T>(light, [&](const vec3<T>& S, int a, int b) {
+            const glm::dvec3 at = area_visibility_point(area_sample_cell(light, std::uint32_t(index), a, b), s.x, s.y);
             add_positional(scene, s, light, S, sample_color,
-                           [&](const vec3<T>& L) { return emitter_factor(m, L); }, shadowed, acc);
+                           [&](const vec3<T>& L) { return emitter_factor(m, L); }, shadowed, acc, &at);
         });
         break;
     }
@@ -284,7 +294,7 @@ template <class T>
 Sums<T> light_sums(const Scene& scene, const Surface<T>& s) {
     Sums<T> acc;
     for (std::size_t i = 0; i < scene.lights.size(); ++i)
-        add_scene_light(scene, s, scene.lights[i], scene.shadowed(i), acc);
+        add_scene_light(scene, s, scene.lights[i], i, scene.shadowed(i), acc);
     return acc;
 }
 
@@ -316,13 +326,17 @@ vec3<T> compose(const Scene& scene, const Material& m, const Sums<T>& acc, const
     return f * I + (T(1) - f) * vec3<T>(fog.color);
 }
 
-/// The lit colour I at one surface point, with fog; no saturation.
+/// The lit colour I at one surface point, with fog; no saturation. (x, y): the point's
+/// place (Surface::x, y).
 template <class T>
 vec3<T> shade_point(const Scene& scene, const vec3<T>& P, const vec3<T>& N,
-                    std::uint32_t material_index, const OccluderBounds* bounds = nullptr) {
+                    std::uint32_t material_index, const OccluderBounds* bounds = nullptr, std::uint32_t x = 0,
+                    std::uint32_t y = 0) {
     const Material& m = scene.materials.at(material_index);
     Surface<T> s = make_surface(scene, P, N, T(m.shininess));
     s.bounds = bounds;
+    s.x = x;
+    s.y = y;
     return compose(scene, m, light_sums(scene, s), s);
 }
 
@@ -358,6 +372,8 @@ vec3<T> shade_gbuffer_point(const GBuffer& g, std::size_t i, const Scene& scene,
     const vec3<T> N(T(g.nx[i]), T(g.ny[i]), T(g.nz[i]));
     Surface<T> s = make_surface(scene, P, N, T(m.shininess));
     s.bounds = bounds;
+    s.x = std::uint32_t(i % std::size_t(g.width));
+    s.y = std::uint32_t(i / std::size_t(g.width));
     return compose(scene, m, light_sums(scene, s), s);
 }
 
@@ -417,9 +433,12 @@ struct Split {
 
 template <class T>
 Split<T> split_point(const Scene& scene, const vec3<T>& P, const vec3<T>& N, const Material& m,
-                     const AovRequest& request, const OccluderBounds* bounds = nullptr) {
+                     const AovRequest& request, const OccluderBounds* bounds = nullptr, std::uint32_t x = 0,
+                     std::uint32_t y = 0) {
     Surface<T> s = make_surface(scene, P, N, T(m.shininess));
     s.bounds = bounds;
+    s.x = x;
+    s.y = y;
     const Sums<T> all = light_sums(scene, s);
     Split<T> out;
     out.ambient = vec3<T>(m.ka) * vec3<T>(scene.total_ambient());
@@ -427,7 +446,7 @@ Split<T> split_point(const Scene& scene, const vec3<T>& P, const vec3<T>& N, con
     out.specular = vec3<T>(m.ks) * all.specular;
     for (std::size_t i : request.lights) {
         Sums<T> one;
-        add_scene_light(scene, s, scene.lights.at(i), scene.shadowed(i), one);
+        add_scene_light(scene, s, scene.lights.at(i), i, scene.shadowed(i), one);
         out.lights.push_back(vec3<T>(m.kd) * one.diffuse + vec3<T>(m.ks) * one.specular);
     }
     return out;
@@ -436,8 +455,9 @@ Split<T> split_point(const Scene& scene, const vec3<T>& P, const vec3<T>& N, con
 /// split_point with the scene's material `material_index`.
 template <class T>
 Split<T> split_point(const Scene& scene, const vec3<T>& P, const vec3<T>& N, std::uint32_t material_index,
-                     const AovRequest& request, const OccluderBounds* bounds = nullptr) {
-    return split_point<T>(scene, P, N, scene.materials.at(material_index), request, bounds);
+                     const AovRequest& request, const OccluderBounds* bounds = nullptr, std::uint32_t x = 0,
+                     std::uint32_t y = 0) {
+    return split_point<T>(scene, P, N, scene.materials.at(material_index), request, bounds, x, y);
 }
 
 /// Reference split outputs of a whole G-buffer, as Engine::shade returns them (names
@@ -464,7 +484,8 @@ std::vector<Layer> shade_layers(const GBuffer& g, const Scene& scene, const AovR
         const Material m = pixel_material(g, i, scene, cov);
         const vec3<T> P(T(g.px[i]), T(g.py[i]), T(g.pz[i]));
         const vec3<T> N(T(g.nx[i]), T(g.ny[i]), T(g.nz[i]));
-        Split<T> sp = split_point<T>(scene, P, N, m, request, &bounds);
+        Split<T> sp = split_point<T>(scene, P, N, m, request, &bounds, std::uint32_t(i % std::size_t(g.width)),
+                                     std::uint32_t(i / std::size_t(g.width)));
         if (g.has_alpha()) {
             sp.ambient *= T(cov);
             sp.diffuse *= T(cov);

@@ -56,7 +56,8 @@ double ("float64") or float ("float32"), rounded to float: an H x W x 3 float32 
 Slow (one pixel at a time); the GIL is released while it runs.)doc");
     m.def(
         "reference_shade_point",
-        [](const py::object& scene_obj, std::vector<double> P, std::vector<double> N, std::uint32_t material) {
+        [](const py::object& scene_obj, std::vector<double> P, std::vector<double> N, std::uint32_t material,
+           std::uint32_t pixel_x, std::uint32_t pixel_y) {
             const Scene scene = scene_from_object(scene_obj);
             validate(scene);
             if (P.size() != 3) throw ValidationError("P", "must have 3 components");
@@ -70,11 +71,14 @@ Slow (one pixel at a time); the GIL is released while it runs.)doc");
                 throw ValidationError("material", "index " + std::to_string(material) + " out of range [0, " +
                                                       std::to_string(scene.materials.size()) + ")");
             const reference::vec3<double> I = reference::shade_point<double>(
-                scene, reference::vec3<double>(P[0], P[1], P[2]), reference::vec3<double>(N[0], N[1], N[2]), material);
+                scene, reference::vec3<double>(P[0], P[1], P[2]), reference::vec3<double>(N[0], N[1], N[2]), material,
+                nullptr, pixel_x, pixel_y);
             return py::make_tuple(I.x, I.y, I.z);
         },
-        py::arg("scene"), py::arg("P"), py::arg("N"), py::arg("material") = 0,
-        "The lit colour (r, g, b) at one surface point in double, with fog and without saturation.");
+        py::arg("scene"), py::arg("P"), py::arg("N"), py::arg("material") = 0, py::arg("x") = 0, py::arg("y") = 0,
+        "The lit colour (r, g, b) at one surface point in double, with fog and without saturation. (x, y): the\n"
+        "point's pixel (the i-th vertex or facet: (i, 0)), which picks the points its area lights' samples are\n"
+        "tested for visibility towards (docs/model.md section 6).");
 }
 
 } // namespace clshade::py_binding

@@ -150,7 +150,7 @@ void pack_light(const Light& l, const glm::dvec3& origin, const ShadeOptions& o,
     case LightType::Area: { // k x k samples at the centres of a grid over the emitter
         const glm::dvec3 m = area_emitter_normal<double>(l);
         const glm::dvec3 c = area_sample_color<double>(l);
-        for_each_area_sample<double>(l, [&](const glm::dvec3& S) {
+        for_each_area_sample<double>(l, [&](const glm::dvec3& S, int, int) {
             cls_pos_light r = pack_positional(l, S, c, origin, o);
             r.ax = float(m.x); r.ay = float(m.y); r.az = float(m.z);
             pk.areas.push_back(r);
@@ -206,19 +206,24 @@ SceneRecords pack_records(const Scene& scene, const ShadeOptions& o, bool unifor
             region.emitter = true;
             region.emitter_normal = area_emitter_normal<double>(l);
         }
-        auto plane = [&](cls_uint& vis_plane, bool directional, const glm::dvec3& target) {
+        auto plane = [&](cls_uint& vis_plane, bool directional, const glm::dvec3& target) -> ShadowTarget& {
             vis_plane = cls_uint(pk.shadow_targets.size());
             ShadowTarget t = region;
             t.directional = directional;
             t.target = target;
             pk.shadow_targets.push_back(t);
+            return pk.shadow_targets.back();
         };
         if (pk.dirs.size() > nd) plane(pk.dirs[nd].vis_plane, true, -unit_direction(l.direction));
         if (pk.points.size() > np) plane(pk.points[np].vis_plane, false, l.position);
         if (pk.spots.size() > ns) plane(pk.spots[ns].vis_plane, false, l.position);
         if (pk.areas.size() > na) {
             std::size_t k = na;
-            for_each_area_sample<double>(l, [&](const glm::dvec3& S) { plane(pk.areas[k++].vis_plane, false, S); });
+            for_each_area_sample<double>(l, [&](const glm::dvec3& S, int a, int b) {
+                ShadowTarget& t = plane(pk.areas[k++].vis_plane, false, S);
+                t.jittered = true;
+                t.cell = area_sample_cell(l, std::uint32_t(i), a, b);
+            });
         }
     }
 

@@ -4,6 +4,7 @@
 #include <cstdint>
 #include <vector>
 
+#include <clshade/area_samples.hpp>
 #include <clshade/engine.hpp>
 #include <clshade/scene.hpp>
 
@@ -27,6 +28,11 @@ struct ShadowTarget {
     double cos_outer = -1, cos_inner = -1, exponent = 0; ///< spot: as reference::spot_factor
     bool emitter = false;          ///< an area sample: nothing where m . (-L) <= 0
     glm::dvec3 emitter_normal{0.0};///< area: m
+    /// An area sample: `target` is its shading point (where the light adds nothing is
+    /// decided there), and each point's ray goes to area_visibility_point(cell, x, y)
+    /// instead, (x, y) the point's place (pixel (x, y); (i, 0) in a row of points).
+    bool jittered = false;
+    AreaSampleCell cell;
 };
 
 /// The light, material and frame records of one dispatch. The frame's size, tile and

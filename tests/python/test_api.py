@@ -166,14 +166,14 @@ def test_gouraud_and_flat_frequencies_match_the_reference_at_their_points(engine
     v = engine.shade_vertices(positions, normals, indices, scene, material=1)
     assert v.shape == (4, 3) and v.dtype == np.float32
     for i in range(4):
-        ref = clshade.reference_shade_point(scene, positions[i], normals[i], 1)
+        ref = clshade.reference_shade_point(scene, positions[i], normals[i], 1, x=i)
         np.testing.assert_allclose(v[i], ref, rtol=1e-4, atol=1e-5)
     f = engine.shade_facets(positions, normals, indices, scene, triangle_material=[0, 1])
     assert f.shape == (2, 3)
     for t, tri in enumerate(indices):
         a, b, c = positions[tri]
         n = np.cross(b - a, c - a)
-        ref = clshade.reference_shade_point(scene, (a + b + c) / 3, n / np.linalg.norm(n), t)
+        ref = clshade.reference_shade_point(scene, (a + b + c) / 3, n / np.linalg.norm(n), t, x=t)
         np.testing.assert_allclose(f[t], ref, rtol=1e-4, atol=1e-5)
     assert "triangle_material" in keywords(clshade.Engine.shade_facets) or \
         "triangle_material" in inspect.signature(clshade.Engine.shade_facets).parameters

@@ -63,7 +63,7 @@ def test_reference_point_matches_the_reference_image(gbuffer, scene, arrays):
     ref = clshade.reference_shade(gbuffer, scene)
     y, x = 30, 32
     I = clshade.reference_shade_point(scene, P[y, x].astype(np.float32).tolist(),
-                                      N[y, x].astype(np.float32).tolist(), int(material[y, x]))
+                                      N[y, x].astype(np.float32).tolist(), int(material[y, x]), x=x, y=y)
     assert np.allclose(ref[y, x], I, rtol=1e-6)
     f = clshade.reference_shade(gbuffer, scene, dtype="float32")
     assert np.allclose(f, ref, rtol=1e-4, atol=1e-6)

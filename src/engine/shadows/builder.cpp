@@ -10,6 +10,7 @@
 #include "engine/shadows.hpp"
 
 #include <algorithm>
+#include <array>
 #include <atomic>
 #include <chrono>
 #include <cstring>
@@ -31,6 +32,14 @@ std::uint64_t new_shadow_points_id() {
 
 namespace {
 using Clock = std::chrono::steady_clock;
+
+/// PlaneKey::cell of target t.
+std::array<double, 13> cell_key(const ShadowTarget& t) {
+    if (!t.jittered) return {};
+    const AreaSampleCell& c = t.cell;
+    return {c.centre.x, c.centre.y, c.centre.z, c.u.x, c.u.y, c.u.z, c.w.x, c.w.y, c.w.z,
+            double(c.k), double(c.a), double(c.b), double(c.light)};
+}
 } // namespace
 
 ShadowBuilder::ShadowBuilder() : impl_(std::make_unique<Impl>()) {}
@@ -67,7 +76,7 @@ const std::uint8_t* ShadowBuilder::build(const std::vector<Mesh>& occluders, dou
         const PlaneKey key{t.directional, t.target.x, t.target.y, t.target.z, mode, fast_stride,
                            {t.range, t.spot ? t.axis.x : 0.0, t.axis.y, t.axis.z, t.cos_outer, t.exponent,
                             t.emitter ? 1.0 : 0.0, t.emitter_normal.x, t.emitter_normal.y, t.emitter_normal.z},
-                           bias};
+                           bias, cell_key(t)};
         keys[j] = key;
         if (j < im.slot_keys.size() && im.slot_keys[j] == key) continue; // already in place
         // About to be overwritten: it names no plane until the build has succeeded (a

@@ -31,7 +31,11 @@ bool ShadowBuilder::Impl::ray_of(std::size_t i, const ShadowTarget& t, float org
         D = t.target;
         dist = std::numeric_limits<double>::infinity();
     } else {
-        const glm::dvec3 toward = t.target - P;
+        // An area sample's ray goes to its cell's point for this point's place (x, y).
+        const glm::dvec3 toward =
+            (t.jittered ? area_visibility_point(t.cell, std::uint32_t(i % std::size_t(width)),
+                                                std::uint32_t(i / std::size_t(width)))
+                        : t.target) - P;
         dist = glm::length(toward);
         if (!(dist > delta)) return false; // nothing fits between P and the light
         D = toward * (1.0 / dist); // one division, not three

@@ -51,15 +51,18 @@ struct PlaneKey {
     int mode, stride;
     std::array<double, 10> region; ///< range, spot (axis, cosines, exponent), emitter normal
     double bias;                   ///< the scene's shadow_bias
+    /// An area sample's visibility points (ShadowTarget::jittered): C, U, W, k, a, b and
+    /// the light's index; all 0 for other targets.
+    std::array<double, 13> cell;
     bool operator<(const PlaneKey& o) const {
-        return std::tie(directional, x, y, z, mode, stride, region, bias) <
-               std::tie(o.directional, o.x, o.y, o.z, o.mode, o.stride, o.region, o.bias);
+        return std::tie(directional, x, y, z, mode, stride, region, bias, cell) <
+               std::tie(o.directional, o.x, o.y, o.z, o.mode, o.stride, o.region, o.bias, o.cell);
     }
     bool operator==(const PlaneKey& o) const { return !(*this < o) && !(o < *this); }
 };
 
 /// A slot's key while it holds no plane (no mode is -1).
-inline const PlaneKey kNoPlane{false, 0.0, 0.0, 0.0, -1, -1, {}, 0.0};
+inline const PlaneKey kNoPlane{false, 0.0, 0.0, 0.0, -1, -1, {}, 0.0, {}};
 
 struct OccluderCopy {
     std::vector<std::vector<glm::vec3>> positions;
