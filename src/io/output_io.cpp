@@ -13,6 +13,7 @@
 
 #include <Imath/half.h>
 
+#include "io/image_formats.hpp"
 #include "io/input_channels_data.hpp"
 #include "io/oiio_util.hpp"
 
@@ -32,11 +33,6 @@ std::string compression_list() {
 
 Window data_window_of(const OIIO::ImageSpec& s) { return {s.x, s.y, s.width, s.height}; }
 Window display_window_of(const OIIO::ImageSpec& s) { return {s.full_x, s.full_y, s.full_width, s.full_height}; }
-
-std::string window_text(const Window& w) {
-    return std::to_string(w.width) + " x " + std::to_string(w.height) + " at (" + std::to_string(w.x) + ", " +
-           std::to_string(w.y) + ")";
-}
 
 /// The per-channel formats of a spec, filled in when all channels share spec.format.
 std::vector<TypeDesc> channel_formats(const OIIO::ImageSpec& s) {
@@ -255,7 +251,7 @@ void write_exr_kept(const std::string& path, const Image& image, const OutputOpt
     if (target == in.parts.size() || (in.parts.size() == 1 && target != 0))
         throw ValidationError("keep", path + ": the result is " + std::to_string(image.width) + " x " +
                                           std::to_string(image.height) + " but the data window of " + in.path +
-                                          " is " + window_text(data_window_of(in.parts[0].spec)));
+                                          " is " + detail::window_text(data_window_of(in.parts[0].spec)));
     const Compression codec = codec_of(o);
     const std::vector<std::string> groups = output_groups(o, layer_names_of(o), true);
     const std::vector<std::string> names = names_of_groups(groups, !image.alpha.empty());
@@ -336,37 +332,6 @@ void write_exr_kept(const std::string& path, const Image& image, const OutputOpt
     detail::write_parts_atomic(path, specs, formats, data);
 }
 
-void write_png(const std::string& path, const Image& image, const OutputOptions& o) {
-    const Window d = image.display_window(), w = image.data_window();
-    if (d.width > GBufferReadOptions::kDefaultMaxSide || d.height > GBufferReadOptions::kDefaultMaxSide)
-        throw ValidationError("display", path + ": a display window of " + window_text(d) +
-                                             " is larger than a PNG preview may be (16384 a side)");
-    const bool alpha = !image.alpha.empty();
-    const int nch = alpha ? 4 : 3;
-    const float scale = float(std::exp2(o.exposure));
-    std::vector<std::uint8_t> bytes(std::size_t(d.width) * std::size_t(d.height) * std::size_t(nch), 0);
-    // Pixels outside the data window stay 0: transparent with alpha, black without.
-    const int x0 = std::max(d.x, w.x), x1 = std::min(d.x + d.width, w.x + w.width);
-    const int y0 = std::max(d.y, w.y), y1 = std::min(d.y + d.height, w.y + w.height);
-    for (int y = y0; y < y1; ++y)
-        for (int x = x0; x < x1; ++x) {
-            const std::size_t i = std::size_t(y - w.y) * std::size_t(w.width) + std::size_t(x - w.x);
-            std::uint8_t* dst = &bytes[(std::size_t(y - d.y) * std::size_t(d.width) + std::size_t(x - d.x)) * std::size_t(nch)];
-            float k = scale;
-            if (alpha) { // PNG stores straight alpha: unpremultiply before the encode
-                const float a = image.alpha[i];
-                k = a > 0 ? scale / a : 0.0f;
-                dst[3] = std::uint8_t(std::lround(std::clamp(a == a ? a : 0.0f, 0.0f, 1.0f) * 255.0f));
-            }
-            for (int c = 0; c < 3; ++c) dst[c] = srgb_encode8(image.rgb[3 * i + std::size_t(c)] * k);
-        }
-    OIIO::ImageSpec spec(d.width, d.height, nch, TypeDesc::UINT8);
-    spec.attribute("oiio:ColorSpace", "sRGB");
-    // The bytes are straight already: OIIO must not unpremultiply them again.
-    if (alpha) spec.attribute("oiio:UnassociatedAlpha", 1);
-    detail::write_image_atomic(path, spec, TypeDesc::UINT8, bytes.data());
-}
-
 } // namespace
 
 const char* to_string(Compression c) noexcept {
@@ -423,7 +388,7 @@ std::shared_ptr<const InputChannels> read_input_channels(const std::string& path
         total += std::uint64_t(sp.width) * std::uint64_t(sp.height);
         if (sp.width > GBufferReadOptions::kDefaultMaxSide || sp.height > GBufferReadOptions::kDefaultMaxSide ||
             total > GBufferReadOptions::kDefaultMaxPixels)
-            throw IoError(path + ": the data windows (" + window_text(data_window_of(sp)) +
+            throw IoError(path + ": the data windows (" + detail::window_text(data_window_of(sp)) +
                           " in part " + std::to_string(s) + ") are above the limit of 16384 pixels a side and " +
                           std::to_string(GBufferReadOptions::kDefaultMaxPixels) + " pixels in all");
         part.pixels.resize(sp.image_bytes(true));
@@ -564,7 +529,7 @@ void write_image(const std::string& path, const Image& image, const OutputOption
         if (options.keep) write_exr_kept(path, image, options);
         else write_exr_plain(path, image, options);
     } else {
-        write_png(path, image, options);
+        detail::write_png(path, image, options);
     }
 }
 
