@@ -35,6 +35,8 @@ if(_oiio_inc)
   endforeach()
   set_target_properties(OpenImageIO::OpenImageIO PROPERTIES INTERFACE_INCLUDE_DIRECTORIES "${_oiio_keep}")
 endif()
+# OpenColorIO: the view transforms of display outputs (src/io/color.cpp), private.
+include(cmake/find_opencolorio.cmake)
 find_package(nlohmann_json 3 REQUIRED)
 find_package(Threads REQUIRED)
 find_package(tinyobjloader QUIET)
@@ -114,7 +116,8 @@ target_compile_definitions(clshade PRIVATE CL_HPP_TARGET_OPENCL_VERSION=120
   CL_HPP_MINIMUM_OPENCL_VERSION=120 CL_HPP_ENABLE_EXCEPTIONS CL_TARGET_OPENCL_VERSION=120)
 target_link_libraries(clshade
   PUBLIC glm::glm
-  PRIVATE OpenCL::OpenCL OpenImageIO::OpenImageIO nlohmann_json::nlohmann_json Threads::Threads embree
+  PRIVATE OpenCL::OpenCL OpenImageIO::OpenImageIO OpenColorIO::OpenColorIO nlohmann_json::nlohmann_json
+          Threads::Threads embree
           $<BUILD_INTERFACE:clshade_warnings> $<BUILD_INTERFACE:clshade_sanitize>)
 if(tinyobjloader_FOUND)
   target_link_libraries(clshade PRIVATE tinyobjloader::tinyobjloader)
@@ -191,7 +194,7 @@ install(FILES ${CMAKE_CURRENT_BINARY_DIR}/generated/include/clshade/version.hpp
 # one dependency: a consumer needs no other -dev package).
 # Imath: the reader's Imath::half (its conversion table lives in libImath); Embree 3
 # ships no .pc file.
-set(CLSHADE_PC_DEPS "OpenCL OpenImageIO Imath")
+set(CLSHADE_PC_DEPS "OpenCL OpenImageIO OpenColorIO Imath")
 if(tinyobjloader_FOUND)
   string(APPEND CLSHADE_PC_DEPS " tinyobjloader")
 endif()
@@ -218,5 +221,5 @@ configure_package_config_file(cmake/clshadeConfig.cmake.in
 write_basic_package_version_file(${CMAKE_CURRENT_BINARY_DIR}/clshadeConfigVersion.cmake
   COMPATIBILITY SameMajorVersion)
 install(FILES ${CMAKE_CURRENT_BINARY_DIR}/clshadeConfig.cmake
-              ${CMAKE_CURRENT_BINARY_DIR}/clshadeConfigVersion.cmake
+              ${CMAKE_CURRENT_BINARY_DIR}/clshadeConfigVersion.cmake cmake/find_opencolorio.cmake
         DESTINATION ${CMAKE_INSTALL_LIBDIR}/cmake/clshade)

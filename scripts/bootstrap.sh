@@ -9,7 +9,7 @@ build_dir=${1:-build}
 packages=(
   build-essential cmake git
   pocl-opencl-icd ocl-icd-opencl-dev opencl-clhpp-headers opencl-c-headers clinfo
-  libglm-dev libopenimageio-dev openimageio-tools catch2 nlohmann-json3-dev libcli11-dev libfmt-dev
+  libglm-dev libopenimageio-dev openimageio-tools libopencolorio-dev opencolorio-tools catch2 nlohmann-json3-dev libcli11-dev libfmt-dev
   libbenchmark-dev libtinyobjloader-dev gnuplot-nox libembree-dev
   python3-dev pybind11-dev python3-numpy python3-pytest pkg-config
   python3-setuptools python3-wheel python3-build python3-pip

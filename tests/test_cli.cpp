@@ -274,8 +274,9 @@ TEST_CASE("scene and usage errors: exit 2 before anything is shaded", "[cli]") {
          "--kernel: must be \"specialised\" or \"generic\", got \"fast\""},
         {"", "--scene " + q(scene) + join(in) + " -o " + q(out),
          "-o " + out + ": 2 inputs need an output directory or a pattern such as out/%04d.png"},
-        {"", "--scene " + q(scene) + " " + q(in[0]) + " -o " + q(dir.file("out.jpg")),
-         "-o " + dir.file("out.jpg") + ": unsupported output format \".jpg\" (use .exr for linear float RGB or .png for sRGB 8-bit)"},
+        {"", "--scene " + q(scene) + " " + q(in[0]) + " -o " + q(dir.file("out.jpx")),
+         "-o " + dir.file("out.jpx") + ": unsupported output format \".jpx\" (use .exr for linear float RGB, or a "
+                                       "display format: .png, .tif, .tiff, .jpg, .jpeg, .dpx, .tga, .bmp, .ppm, .webp)"},
         {"", "--scene " + q(scene) + " " + q(in[0]) + " -o " + q(in[1] + "/out.png"),
          "-o " + in[1] + "/out.png: cannot create output directory " + in[1] + ": it is a file"},
         {"", "--scene " + q(scene) + " " + q(in[0]) + " -o " + q(dir.file("%s.png")),
@@ -394,7 +395,7 @@ TEST_CASE("render --gbuffer then shade gives render --shading phong's image, and
         "render " + q(scene) + " -o " + q(dir.file("phong.exr")) + " --shading phong --samples 1 --gbuffer " + q(dir.file("g.exr")),
         "render " + q(scene) + " -o " + q(dir.file("flat.png")) + " --shading flat --quiet",
         "render " + q(scene) + " -o " + q(dir.file("x.png")) + " --shading toon",
-        "render -o " + q(dir.file("x.jpg")),
+        "render -o " + q(dir.file("x.jpx")),
         "render --quiet --width 32 --height 18 -o " + q(dir.file("default.png")),
         "figures --quick --only fig1_light_directions.png --json -o " + q(dir.file("figs")),
     });
@@ -419,10 +420,11 @@ TEST_CASE("render --gbuffer then shade gives render --shading phong's image, and
     CHECK(renders[2].code == 2);
     CHECK_THAT(renders[2].err, StartsWith("clshade: error: shading: unknown shading frequency 'toon'"));
     CHECK(renders[3].code == 2);
-    CHECK_THAT(renders[3].err, Equals("clshade: error: -o " + dir.file("x.jpg") +
-                                      ": unsupported output format \".jpg\" (use .exr for linear float RGB or .png for sRGB 8-bit)\n"));
+    CHECK_THAT(renders[3].err, StartsWith("clshade: error: -o " + dir.file("x.jpx") +
+                                          ": unsupported output format \".jpx\" (use .exr for linear float RGB, or a "
+                                          "display format: .png, .tif"));
     CHECK_FALSE(fs::exists(dir.file("x.png")));
-    CHECK_FALSE(fs::exists(dir.file("x.jpg")));
+    CHECK_FALSE(fs::exists(dir.file("x.jpx")));
     // Without a scene file: the built-in scene, at the size asked for.
     INFO(renders[4].err);
     CHECK(renders[4].code == 0);

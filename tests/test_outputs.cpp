@@ -557,7 +557,7 @@ TEST_CASE("options that apply to the other format are errors; a used layer name 
     CHECK_THROWS_WITH(write_image(png, img, with([](OutputOptions& o) { o.layer_name = "Lit"; })),
                       Contains("layer_name: "));
     CHECK_THROWS_WITH(write_image(exr, img, with([](OutputOptions& o) { o.exposure = 1; })),
-                      Contains("exposure: ") && Contains("--exposure applies to .png outputs only"));
+                      Contains("exposure: ") && Contains("--exposure applies to display outputs only (.png, .tif"));
     CHECK_THROWS_WITH(write_image(png, img, with([](OutputOptions& o) { o.exposure = 100; })),
                       Contains("exposure: must be a number of stops in [-64, 64], got 100"));
     CHECK_THROWS_WITH(write_image(exr, img, with([](OutputOptions& o) { o.layer_name = "Lit"; })),
@@ -655,7 +655,7 @@ TEST_CASE("shade: outputs in the view layer, header kept, lossless kept data, op
         {q(dir.file("b2.exr")) + " --aov diffuse,lights", "would both be written as layer Relit_diffuse"},
         // item 19: an option of the other format
         {q(dir.file("b3.png")) + " --compression dwaa", "--compression needs an .exr output"},
-        {q(dir.file("b4.exr")) + " --exposure 1", "--exposure applies to .png outputs only"},
+        {q(dir.file("b4.exr")) + " --exposure 1", "--exposure applies to display outputs only (.png, .tif"},
         {q(dir.file("b5.png")) + " --layer-name Lit", "--layer-name needs an .exr output"},
         {q(dir.file("b6.exr")) + " --lossy-data --compression dwaa", "--lossy-data needs --keep-channels"},
         {q(dir.file("new/b8.png")) + " --half", "--half needs an .exr output"}, // no folder made either

@@ -88,16 +88,25 @@ struct OutputPlan {
 
 /// The output and AOV flags, checked against every scene of the shot (the outputs:
 /// Batch's constructor, with validate(OutputOptions, ...)) before anything is shaded.
-OutputPlan plan_output_options(const ShadeArgs& a, const ShadeOptions& base, ShotScenes& shot) {
+OutputPlan plan_output_options(const ShadeArgs& a, const ShadeOptions& base, ShotScenes& shot, const std::string& output) {
     OutputPlan p;
     p.shade = base; // --alpha and the common options
+    const OutputFormat* format = output_format_of(output); // every frame's output has one extension
     try {
-        if (!a.compression.empty()) p.output.compression = parse_compression(a.compression);
+        if (format && format->name == "tiff") p.output.tiff_compression = a.compression;
+        else if (!a.compression.empty()) p.output.compression = parse_compression(a.compression);
     } catch (const ValidationError& e) {
         throw UsageError("--compression: " + std::string(e.what()).substr(std::string("compression: ").size()));
     }
     p.output.half = a.half;
     p.output.exposure = a.exposure;
+    p.output.bits = a.bits;
+    p.output.quality = a.quality;
+    p.output.ocio_config = a.ocio_config;
+    p.output.display = a.display;
+    p.output.view = a.view;
+    p.output.look = a.look;
+    p.output.input_space = a.input_space;
     p.output.layer_name = a.layer_name;
     if (!a.layer_model.empty()) p.output.layer_model = parse_layer_model(a.layer_model);
     p.output.lossy_data = a.lossy_data;
@@ -152,7 +161,7 @@ int run_shade(const ShadeArgs& a) {
                 throw UsageError(it->second->input + ": its output " + it->second->output +
                                  " would overwrite the scene file " + file);
     }
-    OutputPlan plan = plan_output_options(a, shade_options, shot);
+    OutputPlan plan = plan_output_options(a, shade_options, shot, all.front().output);
 
     // Temporaries that an earlier run killed mid-write left next to these outputs.
     std::vector<std::string> outputs;

@@ -27,7 +27,12 @@ struct ShadeArgs {
     // What each output holds (OutputOptions).
     bool half = false;                 ///< --half
     std::string compression;           ///< --compression; empty: not given (zip)
-    double exposure = 0.0;             ///< --exposure (PNG)
+    double exposure = 0.0;             ///< --exposure (display outputs)
+    int bits = 0;                      ///< --bits (display outputs); 0: the format's default
+    int quality = 0;                   ///< --quality (JPEG); 0: 95
+    std::string ocio_config;           ///< --ocio-config; empty: $OCIO, else the fixed sRGB curve
+    std::string display, view, look;   ///< --display, --view, --look; empty: the config's defaults
+    std::string input_space;           ///< --input-space; empty: the config's scene_linear role
     bool keep_channels = false;        ///< --keep-channels
     std::string layer_name;            ///< --layer-name; empty: not given (Relit, or relit with --layer-model flat)
     std::string layer_model;           ///< --layer-model view-layer|flat; empty: not given (view-layer)

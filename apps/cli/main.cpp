@@ -133,16 +133,30 @@ int main(int argc, char** argv) {
     s->add_option("--scene", shade.scene, "scene JSON file (lights, materials, eye)")->required();
     s->add_option("inputs", shade.inputs, "G-buffer OpenEXR files (P.X.. N.X.., optional material, mask)")->required();
     s->add_option("-o,--output", shade.output,
-                  "output: a file (.exr linear float RGB, .png sRGB 8-bit) for one input; a directory "
+                  "output: a file (.exr linear float RGB; .png, .tif, .jpg, .dpx display-encoded) for one input; a directory "
                   "(outputs named after the inputs) or a pattern such as out/%04d.png (%d: the input's "
                   "index in the list; #### the frame number in the input's name, padded to 4) for many; "
                   "missing folders are made")
         ->required();
-    s->add_option("--format", shade.format, "png (default) or exr, for a directory output");
+    s->add_option("--format", shade.format, "png (default), exr, tif, jpg, dpx, ...: the extension of a directory output's files");
     s->add_flag("--half", shade.half, "EXR: write the result (and its layers) as half float instead of float");
     s->add_option("--compression", shade.compression,
-                  "EXR codec: none, rle, zips, zip (default), piz, pxr24, b44, b44a, dwaa or dwab (an error with .png)");
-    s->add_option("--exposure", shade.exposure, "PNG: scale by 2^STOPS before the sRGB encode (default 0; an error with .exr)");
+                  "EXR codec: none, rle, zips, zip (default), piz, pxr24, b44, b44a, dwaa or dwab; TIFF: none, lzw, "
+                  "zip (default) or packbits (an error with the other formats)");
+    s->add_option("--exposure", shade.exposure,
+                  "display outputs (.png, .tif, .jpg, .dpx, ...): scale by 2^STOPS before the display encode "
+                  "(default 0; an error with .exr)");
+    s->add_option("--bits", shade.bits, "display outputs: bits per channel (PNG, TIFF: 8 or 16; JPEG 8; DPX 8, 10 "
+                                        "(default), 12 or 16)");
+    s->add_option("--quality", shade.quality, "JPEG: quality 1 to 100 (default 95)");
+    s->add_option("--ocio-config", shade.ocio_config,
+                  "display outputs: the OpenColorIO config whose view transform encodes them (default: $OCIO; "
+                  "neither: the fixed sRGB curve)");
+    s->add_option("--display", shade.display, "OpenColorIO display (default: the config's default display)");
+    s->add_option("--view", shade.view, "OpenColorIO view of the display (default: the display's default view)");
+    s->add_option("--look", shade.look, "OpenColorIO looks in place of the view's own, e.g. \"High Contrast\" (Blender's config)");
+    s->add_option("--input-space", shade.input_space,
+                  "OpenColorIO colour space of the shaded (scene-linear) image (default: the config's scene_linear role)");
     s->add_flag("--keep-channels", shade.keep_channels,
                 "EXR: keep every channel, part and header attribute of the input and add the result as a "
                 "layer (--layer-name)");

@@ -3,6 +3,7 @@
 #include <cctype>
 
 #include <clshade/io.hpp>
+#include <clshade/output.hpp>
 #include <filesystem>
 #include <algorithm>
 #include <map>
@@ -77,10 +78,9 @@ std::string lower_extension(const std::string& path) {
 }
 
 void check_extension(const std::string& shown, const std::string& path) {
-    const std::string ext = lower_extension(path);
-    if (ext != ".exr" && ext != ".png")
-        throw UsageError("-o " + shown + ": unsupported output format \"" + ext +
-                         "\" (use .exr for linear float RGB or .png for sRGB 8-bit)");
+    if (!output_format_of(path))
+        throw UsageError("-o " + shown + ": unsupported output format \"" + lower_extension(path) +
+                         "\" (use .exr for linear float RGB, or a display format: " + output_extension_list(true) + ")");
 }
 
 
@@ -158,8 +158,9 @@ std::vector<Frame> plan_outputs(const std::vector<std::string>& inputs, const st
                                 const std::string& format, const std::string& scene) {
     if (inputs.empty()) throw UsageError("no input G-buffers given");
     if (output.empty()) throw UsageError("-o: an output is required");
-    if (!format.empty() && format != "png" && format != "exr")
-        throw UsageError("--format: must be \"png\" or \"exr\", got \"" + format + "\"");
+    if (!format.empty() && (format.find_first_of("./") != std::string::npos || !output_format_of("x." + format)))
+        throw UsageError("--format: must be an output file extension (" + output_extension_list() + ") without its "
+                         "dot, got \"" + format + "\"");
 
     std::error_code ec;
     const bool pattern = is_output_pattern(output);

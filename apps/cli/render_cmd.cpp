@@ -11,6 +11,7 @@
 #include <clshade/engine.hpp>
 #include <clshade/error.hpp>
 #include <clshade/io.hpp>
+#include <clshade/output.hpp>
 #include <clshade/render.hpp>
 #include <clshade/scene_io.hpp>
 
@@ -31,9 +32,10 @@ std::string lower_extension(const std::string& path) {
 
 void check_output(const std::string& flag, const std::string& path, bool exr_only) {
     const std::string ext = lower_extension(path);
-    if (exr_only ? ext != ".exr" : (ext != ".exr" && ext != ".png"))
+    if (exr_only ? ext != ".exr" : !output_format_of(path))
         throw UsageError(flag + " " + path + ": unsupported output format \"" + ext + "\" (use " +
-                         (exr_only ? ".exr" : ".exr for linear float RGB or .png for sRGB 8-bit") + ")");
+                         (exr_only ? ".exr" : ".exr for linear float RGB, or a display format: " + output_extension_list(true)) +
+                         ")");
     const fs::path parent = fs::path(path).parent_path();
     std::error_code ec;
     if (!parent.empty() && !fs::is_directory(parent, ec))

@@ -45,6 +45,8 @@ struct Image {
     const float* at(int x, int y) const { return &rgb[3 * (std::size_t(y) * std::size_t(width) + std::size_t(x))]; }
 };
 
+/// The sRGB curve of `linear` clamped to [0, 1] (NaN: 0), before any rounding.
+double srgb_encode(float linear);
 /// docs/model.md's display form: clamp to [0,1], sRGB encode, round to 8 bits.
 std::uint8_t srgb_encode8(float linear);
 /// Interleaved 8-bit sRGB, 3 * width * height bytes, no padding.

@@ -139,9 +139,30 @@ struct OutputOptions {
     /// EXR codec of every part written; unset: zip. Kept channels are never re-encoded
     /// lossily (see lossy_data). Set with a PNG output: an error.
     std::optional<Compression> compression;
-    /// PNG: the image is scaled by 2^exposure (stops, in [-64, 64]) before the sRGB
-    /// encode. Non-zero with an EXR output: an error (EXR holds the linear values as shaded).
+    /// Display outputs (every format but EXR: PNG, TIFF, JPEG, DPX, ...): the image is
+    /// scaled by 2^exposure (stops, in [-64, 64]) before the display encode. Non-zero
+    /// with an EXR output: an error (EXR holds the linear values as shaded).
     double exposure = 0.0;
+    /// Display outputs: bits per channel; 0: the format's default (8; DPX 10). PNG and
+    /// TIFF take 8 or 16, JPEG 8, DPX 8, 10, 12 or 16 (output_formats()). An error with EXR.
+    int bits = 0;
+    /// JPEG only: quality 1 to 100; 0: the default, 95.
+    int quality = 0;
+    /// TIFF only: the codec, "none", "lzw", "zip" or "packbits"; empty: zip.
+    std::string tiff_compression;
+    /// Display outputs: colour management with OpenColorIO (docs/color.md). The config
+    /// file; empty: the environment's $OCIO, and without it no config: the fixed sRGB
+    /// curve of docs/model.md (to_srgb8). With a config the image goes from
+    /// `input_space` (empty: the config's scene_linear role) through the view transform
+    /// of `display` and `view` (empty: the config's default display, and its default
+    /// view), with the looks `look` ("" : the view's own) in place of the view's.
+    /// display, view, look or input_space given without a config (and no $OCIO): an
+    /// error. Every one of them with an EXR output: an error.
+    std::string ocio_config;
+    std::string display;
+    std::string view;
+    std::string look;
+    std::string input_space;
     /// EXR only: extra layers (split outputs), beside R,G,B(,A), named as layer_model says.
     std::vector<Layer> layers;
     /// EXR only: when set, the output holds every channel and header attribute of this
@@ -175,11 +196,33 @@ struct OutputOptions {
 std::vector<std::string> output_channel_names(const OutputOptions& options, bool alpha,
                                               const std::vector<std::string>& layer_names);
 
+/// What one output format takes: the file name extensions (lower case, with the dot),
+/// the bits per channel (the first is the default), and which of quality, codec and
+/// alpha apply. EXR is listed first (linear float; every other format is a display
+/// output, docs/formats.md section 4).
+struct OutputFormat {
+    std::string name;                ///< "openexr", "png", "tiff", "jpeg", "dpx", ...
+    std::vector<std::string> extensions;
+    std::vector<int> bits;           ///< display formats; empty for EXR
+    bool quality = false;            ///< OutputOptions::quality applies
+    bool compression = false;        ///< EXR: compression; TIFF: tiff_compression
+    bool alpha = false;              ///< stores straight alpha (else the colour over black)
+};
+/// The formats this build writes (OpenImageIO's writers that are present).
+const std::vector<OutputFormat>& output_formats();
+/// The format of `path`'s extension (any case); nullptr for one no format has.
+const OutputFormat* output_format_of(const std::string& path);
+/// ".exr, .png, .tif, ..." for messages; display_only: without ".exr".
+std::string output_extension_list(bool display_only = false);
+
 /// Checks before anything is shaded that `options` fit an output at `path` (by its
 /// extension) whose split outputs are `layer_names` (aov_layer_names) and that keeps the
 /// input's channels when `keeps_channels`: an option that applies only to the other
 /// format is an error (half, compression, layers, kept channels, layer_name,
-/// layer_model and lossy_data with .png; a non-zero exposure with .exr); exposure in
+/// layer_model and lossy_data with a display format; a non-zero exposure, bits,
+/// quality and the OpenColorIO options with .exr; quality but with JPEG, compression
+/// but with EXR and TIFF); bits the format has; the OpenColorIO config readable and
+/// display, view, looks and input_space in it; exposure in
 /// [-64, 64]; layer_name's characters and length; the output's channel names distinct
 /// (a layer_name or light whose name another output takes) and valid Blender passes
 /// (63 characters at most); with options.keep, no result channel in a layer or pass the

@@ -27,6 +27,7 @@ from ._clshade import (
     reference_shade_point,
     to_srgb8,
     COMPRESSIONS,
+    OUTPUT_EXTENSIONS,
     InputChannels,
     read_input_channels,
     read_layers,
@@ -47,7 +48,7 @@ for _cls in (EncodedGBuffer, Engine, GBuffer, Image, InputChannels, Scene, Shade
 
 __all__ = [
     "BuildError", "COMPRESSIONS", "DeviceError", "EncodedGBuffer", "Engine", "Error", "GBuffer", "Image",
-    "InputChannels", "IoError", "PRECISIONS", "Scene", "ShadeResult", "ShadeStats", "ValidationError", "__version__",
+    "InputChannels", "IoError", "OUTPUT_EXTENSIONS", "PRECISIONS", "Scene", "ShadeResult", "ShadeStats", "ValidationError", "__version__",
     "as_image", "read_gbuffer", "read_image", "read_input_channels", "read_layers", "reference_shade",
     "reference_shade_point", "shade_batch", "to_srgb8", "write_gbuffer",
     "write_image",

@@ -10,6 +10,7 @@ from ._image import Image, ShadeResult, Window
 __version__: str
 PRECISIONS: Tuple[str, ...]
 COMPRESSIONS: Tuple[str, ...]
+OUTPUT_EXTENSIONS: Tuple[str, ...]
 
 _Float32Array = npt.NDArray[np.float32]
 _SceneLike = Union["Scene", Mapping[str, Any]]
@@ -277,6 +278,13 @@ def write_image(
     view_layer: Optional[str] = ...,
     header: Optional[str] = ...,
     lossy_data: bool = ...,
+    bits: int = ...,
+    quality: int = ...,
+    config: str = ...,
+    display: str = ...,
+    view: str = ...,
+    look: str = ...,
+    input_space: str = ...,
 ) -> None: ...
 def read_image(path: str) -> Image: ...
 def to_srgb8(rgb: npt.ArrayLike) -> npt.NDArray[np.uint8]: ...

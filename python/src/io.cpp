@@ -163,6 +163,9 @@ void bind_io(py::module_& m) {
     std::vector<std::string> codecs;
     for (Compression c : all_compressions()) codecs.push_back(to_string(c));
     m.attr("COMPRESSIONS") = py::tuple(py::cast(codecs));
+    std::vector<std::string> extensions; // what write_image writes, by extension
+    for (const OutputFormat& f : output_formats()) extensions.insert(extensions.end(), f.extensions.begin(), f.extensions.end());
+    m.attr("OUTPUT_EXTENSIONS") = py::tuple(py::cast(extensions));
 
     py::class_<InputChannels, std::shared_ptr<InputChannels>>(m, "InputChannels", R"doc(
 Every channel, part and header attribute of an OpenEXR input, as stored, read once by
@@ -254,9 +257,21 @@ codec quantised position, normal or colour channels).)doc");
         "write_image",
         [](const std::string& path, const py::object& rgb, bool half, const py::object& compression,
            double exposure, const py::object& layers, const py::object& keep, const std::string& layer_name,
-           const py::object& layer_model, const py::object& view_layer, const py::object& header, bool lossy_data) {
-            const OutputOptions o = output_options(half, compression, exposure, layers, keep, layer_name, layer_model,
-                                                   view_layer, header, lossy_data);
+           const py::object& layer_model, const py::object& view_layer, const py::object& header, bool lossy_data,
+           int bits, int quality, const std::string& config, const std::string& display, const std::string& view,
+           const std::string& look, const std::string& input_space) {
+            const OutputFormat* format = output_format_of(path);
+            const bool tiff = format && format->name == "tiff";
+            OutputOptions o = output_options(half, tiff ? py::none() : compression, exposure, layers, keep,
+                                             layer_name, layer_model, view_layer, header, lossy_data);
+            if (tiff && !compression.is_none()) o.tiff_compression = compression.cast<std::string>();
+            o.bits = bits;
+            o.quality = quality;
+            o.ocio_config = config;
+            o.display = display;
+            o.view = view;
+            o.look = look;
+            o.input_space = input_space;
             Image held;
             const Image& image = image_for(rgb, "rgb", held); // an array shade() returned: no copy
             py::gil_scoped_release release;
@@ -265,7 +280,9 @@ codec quantised position, normal or colour channels).)doc");
         py::arg("path"), py::arg("rgb"), py::kw_only(), py::arg("half") = false, py::arg("compression") = py::none(),
         py::arg("exposure") = 0.0, py::arg("layers") = py::none(), py::arg("keep") = py::none(),
         py::arg("layer_name") = "", py::arg("layer_model") = py::none(), py::arg("view_layer") = py::none(),
-        py::arg("header") = py::none(), py::arg("lossy_data") = false,
+        py::arg("header") = py::none(), py::arg("lossy_data") = false, py::arg("bits") = 0, py::arg("quality") = 0,
+        py::arg("config") = "", py::arg("display") = "", py::arg("view") = "", py::arg("look") = "",
+        py::arg("input_space") = "",
         R"doc(Writes an H x W x 3 linear RGB array (a clshade.Image: with its .alpha, RGBA, and its
 windows), or H x W x 4 (RGB premultiplied, then alpha), with the options of `clshade shade` (OutputOptions):
 .exr linear float (half=True: half, --half), compression one of COMPRESSIONS
@@ -279,9 +296,15 @@ Relit_diffuse.R/G/B) or "flat" (relit.R/G/B(/A), diffuse.R/G/B, light.key.R/G/B;
 flat), view_layer the input's view layer (the read report's "layer"; None: the layer of
 keep holding a position), header an input EXR's path whose header attributes (frame,
 camera, renderer metadata) the output keeps, lossy_data=True lets a lossy codec
-re-encode the kept channels (--lossy-data); .png clamped, sRGB encoded, 8-bit after
-scaling by 2^exposure (--exposure), RGBA where there is alpha. By the extension; an
-option of the other format is an error. An array shade() returned is written in place
+re-encode the kept channels (--lossy-data); a display format (.png, .tif, .jpg, .dpx,
+clshade.OUTPUT_EXTENSIONS) scaled by 2^exposure (--exposure), clamped and encoded with
+the sRGB curve, or with config= (an OpenColorIO config file, --ocio-config; "": $OCIO,
+else none) through the view transform of display= and view= (--display, --view; "":
+the config's defaults) with look= (--look) from input_space= (--input-space; "": the
+scene_linear role), at bits= per channel (--bits; 0: 8, DPX 10; PNG and TIFF take 16)
+and quality= for JPEG (--quality, 1 to 100; 0: 95), compression= a TIFF codec for .tif
+(none, lzw, zip, packbits); straight alpha where the format has alpha. By the
+extension; an option of another format is an error. An array shade() returned is written in place
 (with its windows); any other (float or integer dtype, any strides) is copied once, as
 are the layers. Whole or not at all.
 A bad option is a ValidationError naming it (compression: the value and the codecs).)doc");

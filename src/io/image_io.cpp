@@ -374,10 +374,11 @@ void write_parts_atomic(const std::string& path, const std::vector<OIIO::ImageSp
     if (specs.size() > 1 && !out->supports("multiimage"))
         throw IoError(path + ": cannot write: the " + std::string(out->format_name()) +
                       " writer holds one image, not " + std::to_string(specs.size()) + " parts");
-    if (specs.size() > 1) {
+    if (specs.size() > 1 || std::strcmp(out->format_name(), "tiff") == 0) {
         // OIIO 2.4 does not route a multi-part OpenEXR through an IOProxy (it writes
-        // nothing there): the parts go straight into the temporary, which OpenEXR's
-        // own write checks cover (an error throws, and so fails the write here).
+        // nothing there), and its TIFF writer leaves out the image directory there: these
+        // go straight into the temporary, which OpenEXR's and libtiff's own write checks
+        // cover (an error fails the write here).
         auto [tmp_path, fd] = create_temp_next_to(path);
         ::close(fd);
         TempFile tmp(tmp_path);

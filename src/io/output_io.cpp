@@ -173,6 +173,25 @@ std::vector<std::string> channels_in_group(const InputChannels& in, const std::s
     return v;
 }
 
+/// An EXR holds the linear values as shaded: the display outputs' options are errors.
+void check_no_display_options(const OutputOptions& o, const std::string& path) {
+    const std::string why = " applies to display outputs only (" + output_extension_list(true) +
+                            "; an EXR holds the linear values as shaded: scale and view them in the compositor)";
+    if (o.exposure != 0)
+        throw ValidationError("exposure", path + ": --exposure" + why + "; got " + stops_text(o.exposure));
+    const std::pair<const std::string*, const char*> named[] = {
+        {&o.ocio_config, "ocio_config"}, {&o.display, "display"}, {&o.view, "view"}, {&o.look, "look"},
+        {&o.input_space, "input_space"}, {&o.tiff_compression, "compression"}};
+    for (const auto& [value, field] : named)
+        if (!value->empty()) {
+            std::string flag = std::string("--") + field;
+            std::replace(flag.begin(), flag.end(), '_', '-');
+            throw ValidationError(field, path + ": " + flag + " " + *value + why);
+        }
+    if (o.bits) throw ValidationError("bits", path + ": --bits" + why + " (EXR: float, or --half)");
+    if (o.quality) throw ValidationError("quality", path + ": --quality" + why);
+}
+
 void check_layer_images(const std::string& path, const Image& image, const OutputOptions& o) {
     for (std::size_t i = 0; i < o.layers.size(); ++i) {
         const Layer& l = o.layers[i];
@@ -437,32 +456,18 @@ std::vector<std::string> output_channel_names(const OutputOptions& options, bool
 
 void validate(const OutputOptions& o, const std::string& path, const std::vector<std::string>& layer_names,
               bool keeps_channels) {
-    const std::string ext = detail::lower_extension(path);
-    if (ext != ".exr" && ext != ".png")
-        throw ValidationError("output", path + ": unsupported image format \"" + ext +
-                                            "\" (use .exr for linear float or .png for sRGB 8-bit)");
+    const OutputFormat* format = output_format_of(path);
+    if (!format)
+        throw ValidationError("output", path + ": unsupported image format \"" + detail::lower_extension(path) +
+                                            "\" (use .exr for linear float, or a display format: " +
+                                            output_extension_list(true) + ")");
     if (!std::isfinite(o.exposure) || std::fabs(o.exposure) > 64)
         throw ValidationError("exposure", "must be a number of stops in [-64, 64], got " + stops_text(o.exposure) +
                                               " (writing " + path + ")");
     // An option that applies to the other format only is an error, never ignored.
     const bool keeps = keeps_channels || o.keep;
-    if (ext == ".png") {
-        const char* why = "a PNG holds one 8-bit RGB(A) image";
-        if (keeps) throw ValidationError("output", path + ": --keep-channels needs an .exr output (" + why + ")");
-        if (!layer_names.empty())
-            throw ValidationError("output", path + ": --aov needs an .exr output (" + why + ": layers and kept channels need .exr)");
-        if (o.half) throw ValidationError("half", path + ": --half needs an .exr output (" + why + ")");
-        if (o.compression)
-            throw ValidationError("compression", path + ": --compression needs an .exr output (a PNG has no OpenEXR codec)");
-        if (o.layer_model) throw ValidationError("layer_model", path + ": --layer-model needs an .exr output (" + why + ")");
-        if (!o.layer_name.empty())
-            throw ValidationError("layer_name", path + ": --layer-name needs an .exr output (" + why + ")");
-        if (o.lossy_data) throw ValidationError("lossy_data", path + ": --lossy-data needs an .exr output (" + why + ")");
-        return;
-    }
-    if (o.exposure != 0)
-        throw ValidationError("exposure", path + ": --exposure applies to .png outputs only (an EXR holds the linear "
-                                                 "values as shaded; got " + stops_text(o.exposure) + ")");
+    if (!format->bits.empty()) return detail::validate_display(o, path, *format, layer_names, keeps);
+    check_no_display_options(o, path);
     if (o.lossy_data && !keeps)
         throw ValidationError("lossy_data", path + ": --lossy-data needs --keep-channels (it lets a lossy codec "
                                                    "re-encode the kept channels)");
@@ -524,12 +529,11 @@ void write_image(const std::string& path, const Image& image, const OutputOption
     check_image(path, image, "image");
     validate(options, path);
     check_layer_images(path, image, options);
-    const std::string ext = detail::lower_extension(path);
-    if (ext == ".exr") {
+    if (detail::lower_extension(path) == ".exr") {
         if (options.keep) write_exr_kept(path, image, options);
         else write_exr_plain(path, image, options);
     } else {
-        detail::write_png(path, image, options);
+        detail::write_display(path, image, options);
     }
 }
 

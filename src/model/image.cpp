@@ -11,12 +11,13 @@ const char* to_string(AlphaOutput a) noexcept {
 
 Image::Image(int w, int h) : width(w), height(h), rgb(3 * padded_pixels(pixel_count()), 0.0f) {}
 
-std::uint8_t srgb_encode8(float linear) {
+double srgb_encode(float linear) {
     double c = std::clamp(double(linear), 0.0, 1.0);
     if (!(c == c)) c = 0.0;
-    double s = c <= 0.0031308 ? 12.92 * c : 1.055 * std::pow(c, 1.0 / 2.4) - 0.055;
-    return std::uint8_t(std::lround(s * 255.0));
+    return c <= 0.0031308 ? 12.92 * c : 1.055 * std::pow(c, 1.0 / 2.4) - 0.055;
 }
+
+std::uint8_t srgb_encode8(float linear) { return std::uint8_t(std::lround(srgb_encode(linear) * 255.0)); }
 
 std::vector<std::uint8_t> to_srgb8(const Image& image) {
     // A 4096-entry table over [0,1] would be faster but not exact at the rounding
