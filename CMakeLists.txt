@@ -213,7 +213,7 @@ configure_file(cmake/clshade.pc.in ${CMAKE_CURRENT_BINARY_DIR}/clshade.pc @ONLY)
 install(FILES ${CMAKE_CURRENT_BINARY_DIR}/clshade.pc DESTINATION ${CMAKE_INSTALL_LIBDIR}/pkgconfig)
 # The documents the headers and `clshade --help` point to: share/doc/clshade/.
 install(FILES README.md LICENSE CHANGES.md docs/model.md docs/formats.md docs/cli.md docs/python.md docs/cpp.md
-              docs/performance.md docs/development.md DESTINATION ${CMAKE_INSTALL_DOCDIR})
+              docs/performance.md docs/development.md docs/color.md DESTINATION ${CMAKE_INSTALL_DOCDIR})
 install(EXPORT clshadeTargets NAMESPACE clshade:: DESTINATION ${CMAKE_INSTALL_LIBDIR}/cmake/clshade)
 include(CMakePackageConfigHelpers)
 configure_package_config_file(cmake/clshadeConfig.cmake.in
