@@ -61,6 +61,9 @@ struct DefaultInitAllocator : std::allocator<T> {
 /// Bytes that a decoder or an encoder fills whole.
 using ByteBuffer = std::vector<unsigned char, DefaultInitAllocator<unsigned char>>;
 
+/// An OpenImageIO spec's data window.
+inline Window data_window_of(const OIIO::ImageSpec& s) { return {s.x, s.y, s.width, s.height}; }
+
 } // namespace detail
 
 /// Every part of an input as stored: its spec (header attributes, windows, channel
