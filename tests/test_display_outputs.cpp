@@ -27,41 +27,11 @@ using test::q;
 
 namespace {
 
-/// Display "test": view "gamma" encodes with x^(1/2.2), view "raw" passes linear on;
-/// look "double" doubles the linear values; colour space "half" holds half the
-/// reference (so an input in it is doubled on the way in).
-const char* const kConfig = R"(ocio_profile_version: 2
-
-roles:
-  default: linear
-  scene_linear: linear
-
-file_rules:
-  - !<Rule> {name: Default, colorspace: default}
-
-displays:
-  test:
-    - !<View> {name: gamma, colorspace: gamma22}
-    - !<View> {name: raw, colorspace: linear}
-  other:
-    - !<View> {name: raw, colorspace: linear}
-
-looks:
-  - !<Look>
-    name: double
-    process_space: linear
-    transform: !<MatrixTransform> {matrix: [2, 0, 0, 0, 0, 2, 0, 0, 0, 0, 2, 0, 0, 0, 0, 1]}
-
-colorspaces:
-  - !<ColorSpace>
-    name: linear
-  - !<ColorSpace>
-    name: gamma22
-    from_scene_reference: !<ExponentTransform> {value: [2.2, 2.2, 2.2, 1], direction: inverse}
-  - !<ColorSpace>
-    name: half
-    from_scene_reference: !<MatrixTransform> {matrix: [0.5, 0, 0, 0, 0, 0.5, 0, 0, 0, 0, 0.5, 0, 0, 0, 0, 1]}
-)";
+/// tests/data/ocio/config.ocio. Display "test": view "gamma" encodes with x^(1/2.2),
+/// view "raw" passes linear on; display "other": view "raw"; look "double" doubles the
+/// linear values; colour space "half" holds half the reference (so an input in it is
+/// doubled on the way in).
+const std::string kConfig = std::string(CLSHADE_TEST_DATA_DIR) + "/ocio/config.ocio";
 
 /// One row of grey values (linear).
 Image grey_row(const std::vector<float>& values) {
@@ -247,8 +217,7 @@ TEST_CASE("OpenColorIO: a view transform by hand, the config's defaults, looks, 
           "[outputs][display][ocio][unit]") {
     NoOcioEnv no_env;
     test::TempDir dir;
-    const std::string config = dir.file("config.ocio");
-    test::write_file(config, kConfig);
+    const std::string config = kConfig;
     const std::vector<float> v = {0.0f, 0.05f, 0.25f, 0.5f, 1.0f, 2.0f};
     const Image img = grey_row(v);
     OutputOptions o;
@@ -321,8 +290,7 @@ TEST_CASE("OpenColorIO: a view transform by hand, the config's defaults, looks, 
 TEST_CASE("OpenColorIO: clshade's view output matches ocioconvert's on the same pixels", "[outputs][display][ocio][unit]") {
     NoOcioEnv no_env;
     test::TempDir dir;
-    const std::string config = dir.file("config.ocio");
-    test::write_file(config, kConfig);
+    const std::string config = kConfig;
     Image img(16, 4);
     for (std::size_t i = 0; i < 3 * img.pixel_count(); ++i) img.rgb[i] = float(i % 48) / 40.0f + (i % 3) * 0.01f;
     write_image(dir.file("in.exr"), img);
@@ -358,8 +326,7 @@ TEST_CASE("OpenColorIO: clshade's view output matches ocioconvert's on the same 
 
 TEST_CASE("the CLI: --display/--view/--look/--bits/--quality, errors before shading (exit 2)", "[outputs][display][cli]") {
     test::TempDir dir;
-    const std::string config = dir.file("config.ocio");
-    test::write_file(config, kConfig);
+    const std::string config = kConfig;
     test::write_file(dir.file("scene.json"), R"({"eye": [0, 0, 3], "lights": [{"type": "point", "position": [2, 2, 2],
       "color": [6, 6, 6]}], "materials": [{"preset": "plastic", "color": [0.8, 0.5, 0.3], "shininess": 20}]})");
     write_gbuffer_exr(dir.file("g.exr"), test::sphere_gbuffer(24, 16));

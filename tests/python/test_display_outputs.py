@@ -9,28 +9,8 @@ import pytest
 
 import clshade
 
-CONFIG = """ocio_profile_version: 2
-roles:
-  default: linear
-  scene_linear: linear
-file_rules:
-  - !<Rule> {name: Default, colorspace: default}
-displays:
-  test:
-    - !<View> {name: gamma, colorspace: gamma22}
-    - !<View> {name: raw, colorspace: linear}
-looks:
-  - !<Look>
-    name: double
-    process_space: linear
-    transform: !<MatrixTransform> {matrix: [2, 0, 0, 0, 0, 2, 0, 0, 0, 0, 2, 0, 0, 0, 0, 1]}
-colorspaces:
-  - !<ColorSpace>
-    name: linear
-  - !<ColorSpace>
-    name: gamma22
-    from_scene_reference: !<ExponentTransform> {value: [2.2, 2.2, 2.2, 1], direction: inverse}
-"""
+# Display "test": view "gamma" encodes with x^(1/2.2); look "double" doubles the values.
+CONFIG = os.path.join(os.path.dirname(os.path.abspath(__file__)), "..", "data", "ocio", "config.ocio")
 
 VALUES = np.array([0.0, 0.05, 0.25, 0.5, 1.0, 2.0], np.float32)
 
@@ -41,10 +21,8 @@ def no_ocio_env(monkeypatch):
 
 
 @pytest.fixture
-def config(tmp_path):
-    p = tmp_path / "config.ocio"
-    p.write_text(CONFIG)
-    return str(p)
+def config():
+    return os.path.normpath(CONFIG)
 
 
 def grey_row():
