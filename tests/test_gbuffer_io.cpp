@@ -458,7 +458,7 @@ TEST_CASE("write_image: EXR is linear float, PNG clamped sRGB 8-bit", "[gbuffer_
 
     write_image(dir.file("upper.EXR"), img); // the extension is case-insensitive
     CHECK(read_image(dir.file("upper.EXR")).width == 9);
-    CHECK_THROWS_AS(write_image(dir.file("a.jpg"), img), ValidationError);
+    CHECK_THROWS_AS(write_image(dir.file("a.jpx"), img), ValidationError);
     CHECK(dir.entries() == std::vector<std::string>{"a.exr", "a.png", "upper.EXR"});
 }
 
