@@ -168,7 +168,7 @@ def test_no_such_device_is_a_device_error():
 def test_bad_image_extension(tmp_path, engine, scene, gbuffer):
     rgb = engine.shade(gbuffer, scene)
     with pytest.raises(clshade.ValidationError):
-        clshade.write_image(str(tmp_path / "x.tiff"), rgb)
+        clshade.write_image(str(tmp_path / "x.jpx"), rgb)
     with pytest.raises(clshade.IoError):
         clshade.write_image(str(tmp_path / "no" / "dir" / "x.png"), rgb)
     assert not (tmp_path / "no").exists()
