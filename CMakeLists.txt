@@ -35,6 +35,8 @@ if(_oiio_inc)
   endforeach()
   set_target_properties(OpenImageIO::OpenImageIO PROPERTIES INTERFACE_INCLUDE_DIRECTORIES "${_oiio_keep}")
 endif()
+# OpenColorIO: the view transforms of display outputs (src/io/color.cpp), private.
+include(cmake/find_opencolorio.cmake)
 find_package(nlohmann_json 3 REQUIRED)
 find_package(Threads REQUIRED)
 find_package(tinyobjloader QUIET)
@@ -118,7 +120,8 @@ target_compile_definitions(clshade PRIVATE CL_HPP_TARGET_OPENCL_VERSION=120
   CL_HPP_MINIMUM_OPENCL_VERSION=120 CL_HPP_ENABLE_EXCEPTIONS CL_TARGET_OPENCL_VERSION=120)
 target_link_libraries(clshade
   PUBLIC glm::glm
-  PRIVATE OpenCL::OpenCL OpenImageIO::OpenImageIO nlohmann_json::nlohmann_json Threads::Threads embree TBB::tbb
+  PRIVATE OpenCL::OpenCL OpenImageIO::OpenImageIO OpenColorIO::OpenColorIO nlohmann_json::nlohmann_json
+          Threads::Threads embree TBB::tbb
           $<BUILD_INTERFACE:clshade_warnings> $<BUILD_INTERFACE:clshade_sanitize>)
 if(tinyobjloader_FOUND)
   target_link_libraries(clshade PRIVATE tinyobjloader::tinyobjloader)
@@ -196,7 +199,7 @@ install(FILES ${CMAKE_CURRENT_BINARY_DIR}/generated/include/clshade/version.hpp
 # one dependency: a consumer needs no other -dev package).
 # Imath: the reader's Imath::half (its conversion table lives in libImath); Embree 3
 # ships no .pc file.
-set(CLSHADE_PC_DEPS "OpenCL OpenImageIO Imath tbb")
+set(CLSHADE_PC_DEPS "OpenCL OpenImageIO OpenColorIO Imath tbb")
 if(tinyobjloader_FOUND)
   string(APPEND CLSHADE_PC_DEPS " tinyobjloader")
 endif()
@@ -214,7 +217,7 @@ configure_file(cmake/clshade.pc.in ${CMAKE_CURRENT_BINARY_DIR}/clshade.pc @ONLY)
 install(FILES ${CMAKE_CURRENT_BINARY_DIR}/clshade.pc DESTINATION ${CMAKE_INSTALL_LIBDIR}/pkgconfig)
 # The documents the headers and `clshade --help` point to: share/doc/clshade/.
 install(FILES README.md LICENSE CHANGES.md docs/model.md docs/formats.md docs/cli.md docs/python.md docs/cpp.md
-              docs/performance.md docs/development.md DESTINATION ${CMAKE_INSTALL_DOCDIR})
+              docs/performance.md docs/development.md docs/color.md DESTINATION ${CMAKE_INSTALL_DOCDIR})
 install(EXPORT clshadeTargets NAMESPACE clshade:: DESTINATION ${CMAKE_INSTALL_LIBDIR}/cmake/clshade)
 include(CMakePackageConfigHelpers)
 configure_package_config_file(cmake/clshadeConfig.cmake.in
@@ -223,5 +226,5 @@ configure_package_config_file(cmake/clshadeConfig.cmake.in
 write_basic_package_version_file(${CMAKE_CURRENT_BINARY_DIR}/clshadeConfigVersion.cmake
   COMPATIBILITY SameMajorVersion)
 install(FILES ${CMAKE_CURRENT_BINARY_DIR}/clshadeConfig.cmake
-              ${CMAKE_CURRENT_BINARY_DIR}/clshadeConfigVersion.cmake
+              ${CMAKE_CURRENT_BINARY_DIR}/clshadeConfigVersion.cmake cmake/find_opencolorio.cmake
         DESTINATION ${CMAKE_INSTALL_LIBDIR}/cmake/clshade)

@@ -374,10 +374,11 @@ void write_parts_atomic(const std::string& path, const std::vector<OIIO::ImageSp
     if (specs.size() > 1 && !out->supports("multiimage"))
         throw IoError(path + ": cannot write: the " + std::string(out->format_name()) +
                       " writer holds one image, not " + std::to_string(specs.size()) + " parts");
-    if (specs.size() > 1) {
+    if (specs.size() > 1 || std::strcmp(out->format_name(), "tiff") == 0) {
         // OIIO 2.4 does not route a multi-part OpenEXR through an IOProxy (it writes
-        // nothing there): the parts go straight into the temporary, which OpenEXR's
-        // own write checks cover (an error throws, and so fails the write here).
+        // nothing there), and its TIFF writer leaves out the image directory there: these
+        // go straight into the temporary, which OpenEXR's and libtiff's own write checks
+        // cover (an error fails the write here).
         auto [tmp_path, fd] = create_temp_next_to(path);
         ::close(fd);
         TempFile tmp(tmp_path);
@@ -500,59 +501,5 @@ namespace detail {
 // --- Public -------------------------------------------------------------------------
 
 void write_image(const std::string& path, const Image& image) { write_image(path, image, OutputOptions{}); }
-
-namespace {
-
-/// The indices of R, G, B (by name, else the first channels; grey replicated).
-void rgb_channels(const OIIO::ImageSpec& spec, int idx[3]) {
-    int r = spec.channelindex("R"), g = spec.channelindex("G"), b = spec.channelindex("B");
-    if (r >= 0 && g >= 0 && b >= 0) {
-        idx[0] = r, idx[1] = g, idx[2] = b;
-        return;
-    }
-    for (int c = 0; c < 3; ++c) idx[c] = spec.nchannels >= 3 ? c : 0;
-}
-
-double srgb_decode(double s) {
-    return s <= 0.04045 ? s / 12.92 : std::pow((s + 0.055) / 1.055, 2.4);
-}
-
-} // namespace
-
-Image read_image(const std::string& path) {
-    auto in = detail::open_image(path);
-    const OIIO::ImageSpec spec = in->spec();
-    std::vector<float> pixels(std::size_t(spec.width) * spec.height * spec.nchannels);
-    if (!in->read_image(0, 0, 0, spec.nchannels, OIIO::TypeDesc::FLOAT, pixels.data()))
-        throw IoError(path + ": truncated or corrupt image: " + detail::one_line(in->geterror()));
-    const bool encoded = !spec.format.is_floating_point();
-    Image img(spec.width, spec.height);
-    int idx[3];
-    rgb_channels(spec, idx);
-    for (std::size_t i = 0; i < img.pixel_count(); ++i)
-        for (int c = 0; c < 3; ++c) {
-            float v = pixels[i * spec.nchannels + idx[c]];
-            img.rgb[3 * i + c] = encoded ? float(srgb_decode(v)) : v;
-        }
-    return img;
-}
-
-std::vector<std::uint8_t> read_image8(const std::string& path, int& width, int& height) {
-    auto in = detail::open_image(path);
-    const OIIO::ImageSpec spec = in->spec();
-    if (spec.format != OIIO::TypeDesc::UINT8)
-        throw IoError(path + ": not an 8-bit image (" + std::string(spec.format.c_str()) + ")");
-    std::vector<std::uint8_t> pixels(std::size_t(spec.width) * spec.height * spec.nchannels);
-    if (!in->read_image(0, 0, 0, spec.nchannels, OIIO::TypeDesc::UINT8, pixels.data()))
-        throw IoError(path + ": truncated or corrupt image: " + detail::one_line(in->geterror()));
-    width = spec.width;
-    height = spec.height;
-    int idx[3];
-    rgb_channels(spec, idx);
-    std::vector<std::uint8_t> rgb(std::size_t(width) * height * 3);
-    for (std::size_t i = 0; i < std::size_t(width) * height; ++i)
-        for (int c = 0; c < 3; ++c) rgb[3 * i + c] = pixels[i * spec.nchannels + idx[c]];
-    return rgb;
-}
 
 } // namespace clshade

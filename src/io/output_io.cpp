@@ -13,6 +13,7 @@
 
 #include <Imath/half.h>
 
+#include "io/image_formats.hpp"
 #include "io/input_channels_data.hpp"
 #include "io/oiio_util.hpp"
 
@@ -30,13 +31,7 @@ std::string compression_list() {
     return s;
 }
 
-Window data_window_of(const OIIO::ImageSpec& s) { return {s.x, s.y, s.width, s.height}; }
-Window display_window_of(const OIIO::ImageSpec& s) { return {s.full_x, s.full_y, s.full_width, s.full_height}; }
 
-std::string window_text(const Window& w) {
-    return std::to_string(w.width) + " x " + std::to_string(w.height) + " at (" + std::to_string(w.x) + ", " +
-           std::to_string(w.y) + ")";
-}
 
 /// The per-channel formats of a spec, filled in when all channels share spec.format.
 std::vector<TypeDesc> channel_formats(const OIIO::ImageSpec& s) {
@@ -50,19 +45,6 @@ std::vector<TypeDesc> channel_formats(const OIIO::ImageSpec& s) {
 void prepare_kept_spec(OIIO::ImageSpec& s, Compression c) {
     for (const char* derived : {"oiio:subimages", "openexr:chunkCount", "openexr:version"}) s.erase_attribute(derived);
     s.attribute("compression", to_string(c));
-}
-
-/// Attributes that describe the file rather than the picture: its codec, part, tiles,
-/// line order, views, chunk table, and what OpenImageIO itself derives (`oiio:*`).
-bool derived_attribute(const std::string& name) {
-    static const char* const kDerived[] = {
-        "compression", "name", "type", "view", "multiView", "tiles", "lineOrder", "chunkCount", "version",
-        "openexr:chunkCount", "openexr:version", "openexr:lineOrder", "openexr:levelmode", "openexr:roundingmode",
-        "openexr:dwaCompressionLevel", "openexr:compressionlevel", "planarconfig"};
-    if (name.rfind("oiio:", 0) == 0) return true;
-    for (const char* d : kDerived)
-        if (name == d) return true;
-    return false;
 }
 
 void check_image(const std::string& path, const Image& image, const char* what) {
@@ -177,6 +159,25 @@ std::vector<std::string> channels_in_group(const InputChannels& in, const std::s
     return v;
 }
 
+/// An EXR holds the linear values as shaded: the display outputs' options are errors.
+void check_no_display_options(const OutputOptions& o, const std::string& path) {
+    const std::string why = " applies to display outputs only (" + output_extension_list(true) +
+                            "; an EXR holds the linear values as shaded: scale and view them in the compositor)";
+    if (o.exposure != 0)
+        throw ValidationError("exposure", path + ": --exposure" + why + "; got " + stops_text(o.exposure));
+    const std::pair<const std::string*, const char*> named[] = {
+        {&o.ocio_config, "ocio_config"}, {&o.display, "display"}, {&o.view, "view"}, {&o.look, "look"},
+        {&o.input_space, "input_space"}, {&o.tiff_compression, "compression"}};
+    for (const auto& [value, field] : named)
+        if (!value->empty()) {
+            std::string flag = std::string("--") + field;
+            std::replace(flag.begin(), flag.end(), '_', '-');
+            throw ValidationError(field, path + ": " + flag + " " + *value + why);
+        }
+    if (o.bits) throw ValidationError("bits", path + ": --bits" + why + " (EXR: float, or --half)");
+    if (o.quality) throw ValidationError("quality", path + ": --quality" + why);
+}
+
 void check_layer_images(const std::string& path, const Image& image, const OutputOptions& o) {
     for (std::size_t i = 0; i < o.layers.size(); ++i) {
         const Layer& l = o.layers[i];
@@ -255,7 +256,7 @@ void write_exr_kept(const std::string& path, const Image& image, const OutputOpt
     if (target == in.parts.size() || (in.parts.size() == 1 && target != 0))
         throw ValidationError("keep", path + ": the result is " + std::to_string(image.width) + " x " +
                                           std::to_string(image.height) + " but the data window of " + in.path +
-                                          " is " + window_text(data_window_of(in.parts[0].spec)));
+                                          " is " + detail::window_text(detail::data_window_of(in.parts[0].spec)));
     const Compression codec = codec_of(o);
     const std::vector<std::string> groups = output_groups(o, layer_names_of(o), true);
     const std::vector<std::string> names = names_of_groups(groups, !image.alpha.empty());
@@ -336,37 +337,6 @@ void write_exr_kept(const std::string& path, const Image& image, const OutputOpt
     detail::write_parts_atomic(path, specs, formats, data);
 }
 
-void write_png(const std::string& path, const Image& image, const OutputOptions& o) {
-    const Window d = image.display_window(), w = image.data_window();
-    if (d.width > GBufferReadOptions::kDefaultMaxSide || d.height > GBufferReadOptions::kDefaultMaxSide)
-        throw ValidationError("display", path + ": a display window of " + window_text(d) +
-                                             " is larger than a PNG preview may be (16384 a side)");
-    const bool alpha = !image.alpha.empty();
-    const int nch = alpha ? 4 : 3;
-    const float scale = float(std::exp2(o.exposure));
-    std::vector<std::uint8_t> bytes(std::size_t(d.width) * std::size_t(d.height) * std::size_t(nch), 0);
-    // Pixels outside the data window stay 0: transparent with alpha, black without.
-    const int x0 = std::max(d.x, w.x), x1 = std::min(d.x + d.width, w.x + w.width);
-    const int y0 = std::max(d.y, w.y), y1 = std::min(d.y + d.height, w.y + w.height);
-    for (int y = y0; y < y1; ++y)
-        for (int x = x0; x < x1; ++x) {
-            const std::size_t i = std::size_t(y - w.y) * std::size_t(w.width) + std::size_t(x - w.x);
-            std::uint8_t* dst = &bytes[(std::size_t(y - d.y) * std::size_t(d.width) + std::size_t(x - d.x)) * std::size_t(nch)];
-            float k = scale;
-            if (alpha) { // PNG stores straight alpha: unpremultiply before the encode
-                const float a = image.alpha[i];
-                k = a > 0 ? scale / a : 0.0f;
-                dst[3] = std::uint8_t(std::lround(std::clamp(a == a ? a : 0.0f, 0.0f, 1.0f) * 255.0f));
-            }
-            for (int c = 0; c < 3; ++c) dst[c] = srgb_encode8(image.rgb[3 * i + std::size_t(c)] * k);
-        }
-    OIIO::ImageSpec spec(d.width, d.height, nch, TypeDesc::UINT8);
-    spec.attribute("oiio:ColorSpace", "sRGB");
-    // The bytes are straight already: OIIO must not unpremultiply them again.
-    if (alpha) spec.attribute("oiio:UnassociatedAlpha", 1);
-    detail::write_image_atomic(path, spec, TypeDesc::UINT8, bytes.data());
-}
-
 } // namespace
 
 const char* to_string(Compression c) noexcept {
@@ -398,65 +368,6 @@ bool is_lossless(Compression c, bool half) noexcept {
     return false;
 }
 
-const std::string& InputChannels::path() const { return d_->path; }
-int InputChannels::parts() const { return int(d_->parts.size()); }
-std::vector<std::string> InputChannels::channel_names() const {
-    std::vector<std::string> v;
-    for (const Data::Part& p : d_->parts) v.insert(v.end(), p.spec.channelnames.begin(), p.spec.channelnames.end());
-    return v;
-}
-Window InputChannels::data_window(int part) const { return data_window_of(d_->parts.at(std::size_t(part)).spec); }
-Window InputChannels::display_window(int part) const {
-    return display_window_of(d_->parts.at(std::size_t(part)).spec);
-}
-
-std::shared_ptr<const InputChannels> read_input_channels(const std::string& path) {
-    auto in = detail::open_image(path, "openexr");
-    auto d = std::make_shared<InputChannels::Data>();
-    d->path = path;
-    std::uint64_t total = 0;
-    for (int s = 0; in->seek_subimage(s, 0); ++s) {
-        InputChannels::Data::Part part;
-        part.spec = in->spec();
-        const OIIO::ImageSpec& sp = part.spec;
-        if (sp.deep) throw IoError(path + ": part " + std::to_string(s) + " is a deep image (not kept)");
-        total += std::uint64_t(sp.width) * std::uint64_t(sp.height);
-        if (sp.width > GBufferReadOptions::kDefaultMaxSide || sp.height > GBufferReadOptions::kDefaultMaxSide ||
-            total > GBufferReadOptions::kDefaultMaxPixels)
-            throw IoError(path + ": the data windows (" + window_text(data_window_of(sp)) +
-                          " in part " + std::to_string(s) + ") are above the limit of 16384 pixels a side and " +
-                          std::to_string(GBufferReadOptions::kDefaultMaxPixels) + " pixels in all");
-        part.pixels.resize(sp.image_bytes(true));
-        if (!in->read_image(s, 0, 0, sp.nchannels, TypeDesc::UNKNOWN, part.pixels.data()))
-            throw IoError(path + ": truncated or corrupt image: " + detail::one_line(in->geterror()));
-        d->parts.push_back(std::move(part));
-    }
-    if (d->parts.empty()) throw IoError(path + ": no image in the file");
-    return std::make_shared<const InputChannels>(std::move(d));
-}
-
-namespace detail {
-std::shared_ptr<const InputHeader> input_header(const OIIO::ImageSpec& spec) {
-    auto d = std::make_shared<InputHeader::Data>();
-    for (const OIIO::ParamValue& p : spec.extra_attribs)
-        if (!derived_attribute(p.name().string())) d->attributes.push_back(p);
-    return std::make_shared<const InputHeader>(std::move(d));
-}
-} // namespace detail
-
-std::vector<std::string> InputHeader::names() const {
-    std::vector<std::string> v;
-    for (const OIIO::ParamValue& p : d_->attributes) v.push_back(p.name().string());
-    return v;
-}
-
-std::shared_ptr<const InputHeader> read_input_header(const std::string& path, int part) {
-    auto in = detail::open_image(path, "openexr");
-    if (part < 0 || !in->seek_subimage(part, 0))
-        throw IoError(path + ": no part " + std::to_string(part) + " to take the header attributes from");
-    return detail::input_header(in->spec());
-}
-
 const char* to_string(LayerModel m) noexcept { return m == LayerModel::Flat ? "flat" : "view-layer"; }
 
 LayerModel parse_layer_model(const std::string& name) {
@@ -472,32 +383,18 @@ std::vector<std::string> output_channel_names(const OutputOptions& options, bool
 
 void validate(const OutputOptions& o, const std::string& path, const std::vector<std::string>& layer_names,
               bool keeps_channels) {
-    const std::string ext = detail::lower_extension(path);
-    if (ext != ".exr" && ext != ".png")
-        throw ValidationError("output", path + ": unsupported image format \"" + ext +
-                                            "\" (use .exr for linear float or .png for sRGB 8-bit)");
+    const OutputFormat* format = output_format_of(path);
+    if (!format)
+        throw ValidationError("output", path + ": unsupported image format \"" + detail::lower_extension(path) +
+                                            "\" (use .exr for linear float, or a display format: " +
+                                            output_extension_list(true) + ")");
     if (!std::isfinite(o.exposure) || std::fabs(o.exposure) > 64)
         throw ValidationError("exposure", "must be a number of stops in [-64, 64], got " + stops_text(o.exposure) +
                                               " (writing " + path + ")");
     // An option that applies to the other format only is an error, never ignored.
     const bool keeps = keeps_channels || o.keep;
-    if (ext == ".png") {
-        const char* why = "a PNG holds one 8-bit RGB(A) image";
-        if (keeps) throw ValidationError("output", path + ": --keep-channels needs an .exr output (" + why + ")");
-        if (!layer_names.empty())
-            throw ValidationError("output", path + ": --aov needs an .exr output (" + why + ": layers and kept channels need .exr)");
-        if (o.half) throw ValidationError("half", path + ": --half needs an .exr output (" + why + ")");
-        if (o.compression)
-            throw ValidationError("compression", path + ": --compression needs an .exr output (a PNG has no OpenEXR codec)");
-        if (o.layer_model) throw ValidationError("layer_model", path + ": --layer-model needs an .exr output (" + why + ")");
-        if (!o.layer_name.empty())
-            throw ValidationError("layer_name", path + ": --layer-name needs an .exr output (" + why + ")");
-        if (o.lossy_data) throw ValidationError("lossy_data", path + ": --lossy-data needs an .exr output (" + why + ")");
-        return;
-    }
-    if (o.exposure != 0)
-        throw ValidationError("exposure", path + ": --exposure applies to .png outputs only (an EXR holds the linear "
-                                                 "values as shaded; got " + stops_text(o.exposure) + ")");
+    if (!format->bits.empty()) return detail::validate_display(o, path, *format, layer_names, keeps);
+    check_no_display_options(o, path);
     if (o.lossy_data && !keeps)
         throw ValidationError("lossy_data", path + ": --lossy-data needs --keep-channels (it lets a lossy codec "
                                                    "re-encode the kept channels)");
@@ -559,12 +456,11 @@ void write_image(const std::string& path, const Image& image, const OutputOption
     check_image(path, image, "image");
     validate(options, path);
     check_layer_images(path, image, options);
-    const std::string ext = detail::lower_extension(path);
-    if (ext == ".exr") {
+    if (detail::lower_extension(path) == ".exr") {
         if (options.keep) write_exr_kept(path, image, options);
         else write_exr_plain(path, image, options);
     } else {
-        write_png(path, image, options);
+        detail::write_display(path, image, options);
     }
 }
 
