@@ -93,7 +93,8 @@ cls_pos_light pack_positional(const Light& l, const glm::dvec3& S, const glm::dv
     r.kc = float(l.attenuation.kc);
     r.kl = float(l.attenuation.kl);
     r.kq = float(l.attenuation.kq);
-    r.radius = float(l.radius);
+    // A radius beyond float range is FLT_MAX, not +Inf (Inf x 0 in the denominator).
+    r.radius = to_float_sat(l.radius);
     r.inv_range2 = l.range ? float(1.0 / (*l.range * *l.range)) : 0.0f;
     double cull = l.range ? *l.range : 0.0;
     if (o.cull_threshold > 0 && l.type != LightType::Area) {
@@ -286,7 +287,8 @@ SceneRecords pack_records(const Scene& scene, const ShadeOptions& o, bool unifor
             f.fog_b2 = -float(0.5 / half_span);
         }
     } else {
-        f.fog_a = float(scene.fog.density);
+        // A density beyond float range is FLT_MAX: density z stays 0 at the eye (z = 0).
+        f.fog_a = to_float_sat(scene.fog.density);
     }
     f.n_dir = cls_uint(pk.dirs.size());
     f.n_point = cls_uint(pk.points.size());

@@ -1,0 +1,74 @@
+"""Numbers at the edges of float (docs/model.md section 11): the engine against the double
+reference where a scene value has no float form."""
+import copy
+
+import numpy as np
+import pytest
+
+import clshade
+
+
+def sphere(h=24, w=32):
+    y, x = np.mgrid[0:h, 0:w]
+    u = ((x + 0.5) / w * 2 - 1) * (w / h) * 1.5
+    v = (1 - (y + 0.5) / h * 2) * 1.5
+    r2 = u * u + v * v
+    on = r2 < 1
+    z = np.sqrt(np.clip(1 - r2, 0, 1))
+    P = np.stack([u, v, np.where(on, z, -1.0)], -1)
+    N = np.where(on[..., None], np.stack([u, v, z], -1), np.array([0.0, 0.3, 1.0]))
+    return P.astype(np.float32), N.astype(np.float32)
+
+
+BASE = {
+    "eye": [0, 0, 4], "ambient": [0.05, 0.05, 0.05],
+    "materials": [{"ka": [0.2, 0.2, 0.2], "kd": [0.6, 0.5, 0.4], "ks": [0.5, 0.5, 0.5], "shininess": 20}],
+    "lights": [{"type": "point", "position": [2, 2, 2], "color": [5, 5, 5]}],
+}
+
+
+def scene(**kw):
+    d = copy.deepcopy(BASE)
+    d.update(kw)
+    return clshade.Scene(d)
+
+
+def point(**kw):
+    light = {"type": "point", "position": [2, 2, 2], "color": [5, 5, 5]}
+    light.update(kw)
+    return light
+
+
+def rel_err(a, b):
+    a, b = np.asarray(a, np.float64), np.asarray(b, np.float64)
+    return float(np.max(np.abs(a - b) / np.maximum(np.abs(b), 1e-3)))
+
+
+def assert_matches_reference(engine, s, P=None, N=None, tol=1e-4):
+    if P is None:
+        P, N = sphere()
+    g = clshade.GBuffer(P, N)
+    img = np.asarray(engine.shade(g, s))
+    ref = np.asarray(clshade.reference_shade(g, s))
+    assert np.isfinite(img).all() and (img >= 0).all()
+    assert rel_err(img, ref) <= tol, (img.max(), ref.max())
+
+
+@pytest.fixture(scope="module")
+def engine():
+    return clshade.Engine()
+
+
+def test_a_radius_beyond_float_range_is_the_radius_of_every_point(engine):
+    # radius 1e39 has no float form (FLT_MAX in the kernel): att = 1 / (kc + kl r + kq r^2)
+    # = 1 with [1, 0, 0], and 0 to float precision with any kl or kq a float holds
+    assert_matches_reference(engine, scene(lights=[point(attenuation=[1, 0, 0], radius=1e39)]))
+    assert_matches_reference(engine, scene(lights=[point(attenuation=[1, 1e-30, 0], radius=1e39)]))
+
+
+@pytest.mark.parametrize("mode", ["exp", "exp2"])
+def test_a_fog_density_beyond_float_range_leaves_the_eye_point_unfogged(engine, mode):
+    P, N = sphere()
+    eye = [float(v) for v in P[12, 16]]  # z = 0 at that pixel: f = exp(-density * 0) = 1
+    s = scene(eye=eye, fog={"mode": mode, "density": 1e39, "color": [0.1, 0.2, 0.3]})
+    assert_matches_reference(engine, s, P, N)
