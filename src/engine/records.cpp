@@ -87,12 +87,19 @@ cls_pos_light pack_positional(const Light& l, const glm::dvec3& S, const glm::dv
     split(S.x - origin.x, r.sx, r.slx);
     split(S.y - origin.y, r.sy, r.sly);
     split(S.z - origin.z, r.sz, r.slz);
-    split_colour(color.x, r.r, r.kd_r); // scales in kd_*: used only with COLOR_SCALE
-    split_colour(color.y, r.g, r.kd_g);
-    split_colour(color.z, r.b, r.kd_b);
-    r.kc = float(l.attenuation.kc);
-    r.kl = float(l.attenuation.kl);
-    r.kq = float(l.attenuation.kq);
+    // Coefficients far from 1 (kq = 1e-40: its denominator kq d^2 is below float range)
+    // are scaled by a power of two and the colour by the same: att I is unchanged, and
+    // each factor has a float form (a colour beyond float range is split below).
+    const Attenuation& a = l.attenuation;
+    const double amax = std::max({a.kc, a.kl, a.kq});
+    const int e = (amax < 0x1p-32 || amax > 0x1p32) ? -std::ilogb(amax) : 0;
+    const glm::dvec3 c = e ? color * std::ldexp(1.0, e) : color;
+    split_colour(c.x, r.r, r.kd_r); // scales in kd_*: used only with COLOR_SCALE
+    split_colour(c.y, r.g, r.kd_g);
+    split_colour(c.z, r.b, r.kd_b);
+    r.kc = float(std::ldexp(a.kc, e));
+    r.kl = float(std::ldexp(a.kl, e));
+    r.kq = float(std::ldexp(a.kq, e));
     // A radius beyond float range is FLT_MAX, not +Inf (Inf x 0 in the denominator).
     r.radius = to_float_sat(l.radius);
     r.inv_range2 = l.range ? float(1.0 / (*l.range * *l.range)) : 0.0f;

@@ -72,3 +72,13 @@ def test_a_fog_density_beyond_float_range_leaves_the_eye_point_unfogged(engine, 
     eye = [float(v) for v in P[12, 16]]  # z = 0 at that pixel: f = exp(-density * 0) = 1
     s = scene(eye=eye, fog={"mode": mode, "density": 1e39, "color": [0.1, 0.2, 0.3]})
     assert_matches_reference(engine, s, P, N)
+
+
+@pytest.mark.parametrize("light", [
+    point(color=[5e-39] * 3, attenuation=[0, 0, 1e-40]),    # the denominator kq d^2 below float range
+    point(attenuation=[1e-46, 1e-46, 1e-46]),
+    point(color=[1e-40] * 3, attenuation=[0, 0, 1e-40]),    # colour and att below it, their product about 1
+    point(color=[1e-30] * 3, attenuation=[0, 1e-30, 0]),
+])
+def test_an_attenuation_below_float_range_is_evaluated_as_its_quotient(engine, light):
+    assert_matches_reference(engine, scene(lights=[light]))
