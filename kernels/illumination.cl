@@ -346,10 +346,16 @@ CLS_INLINE floatV cls_scale(floatV k, floatV sum) { return select(k * sum, (floa
 CLS_INLINE cls_rgbV cls_add_scaled(cls_rgbV a, cls_rgbV k, cls_rgbV sum) {
     return cls_rgb(a.r + cls_scale(k.r, sum.r), a.g + cls_scale(k.g, sum.g), a.b + cls_scale(k.b, sum.b));
 }
-CLS_INLINE floatV cls_blend(floatV fo, floatV go, floatV i, float far) { return min(fma(fo, i, go * far), FLT_BIG); }
+/* i (an unsaturated sum) and far (a fog colour beyond float range) may be +Inf: a zero
+ * factor selects the other term instead of multiplying the Inf (the same bits as
+ * fma(fo, i, go * far) wherever both are finite). */
+CLS_INLINE floatV cls_blend(floatV fo, floatV go, floatV i, float far) {
+    floatV gf = select(go * far, (floatV)0.0f, MASK(go == 0.0f));
+    return min(select(fma(fo, i, gf), gf, MASK(fo == 0.0f)), FLT_BIG);
+}
 
-/* compose: I = ka Ia + kd * diffuse + ks * specular, saturated, then fogged
- * (f I + (1 - f) far_colour, saturated). */
+/* compose: I = ka Ia + kd * diffuse + ks * specular, then fogged (f I + (1 - f)
+ * far_colour), saturated: a sum beyond float range (+Inf) stays saturated under fog. */
 CLS_INLINE cls_rgbV cls_compose(const cls_sums* acc, const cls_surface* s, const cls_frame* f,
                                 const cls_materialV* m) {
 #if CLS_FOLD_MATERIAL
@@ -360,12 +366,12 @@ CLS_INLINE cls_rgbV cls_compose(const cls_sums* acc, const cls_surface* s, const
     I = cls_add_scaled(I, m->ks, acc->specular);
 #endif
 #endif
-    I = cls_rgb_min(I, FLT_BIG);
 #if FOG_MODE != CLS_FOG_NONE
     floatV fo = cls_fog_factor(s->z, f);
     floatV go = 1.0f - fo;
     I = cls_rgb(cls_blend(fo, go, I.r, f->fog_r), cls_blend(fo, go, I.g, f->fog_g), cls_blend(fo, go, I.b, f->fog_b));
 #else
+    I = cls_rgb_min(I, FLT_BIG);
     (void)s;
 #endif
     return I;

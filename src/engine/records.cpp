@@ -54,6 +54,12 @@ float to_float_sat(double x) {
     return float(std::max(x, 0.0));
 }
 
+/// x >= 0 as a float, +Inf beyond float range.
+float to_float_inf(double x) {
+    if (x > double(std::numeric_limits<float>::max())) return std::numeric_limits<float>::infinity();
+    return to_float_sat(x);
+}
+
 void split_colour(double x, float& hi, float& s) {
     s = 1.0f;
     if (!(x > double(std::numeric_limits<float>::max()))) {
@@ -172,9 +178,12 @@ cls_material pack_material(const Material& m, const glm::dvec3& Ia, bool per_pix
     cls_material r{};
     const bool follow = per_pixel_kd && m.ka_follows_kd; // ka = the pixel's kd: the kernel multiplies
     const glm::dvec3 ka = follow ? glm::dvec3(1.0) : m.ka;
-    r.ka_ia_r = to_float_sat(ka.x * Ia.x);
-    r.ka_ia_g = to_float_sat(ka.y * Ia.y);
-    r.ka_ia_b = to_float_sat(ka.z * Ia.z);
+    // ka Ia beyond float range is +Inf (the kernel saturates it after fog), except where
+    // the kernel multiplies it by a per-pixel kd (which may be 0).
+    auto ambient = [follow](double x) { return follow ? to_float_sat(x) : to_float_inf(x); };
+    r.ka_ia_r = ambient(ka.x * Ia.x);
+    r.ka_ia_g = ambient(ka.y * Ia.y);
+    r.ka_ia_b = ambient(ka.z * Ia.z);
     r.ka_kd = follow ? 1.0f : 0.0f;
     r.kd_r = float(m.kd.x); r.kd_g = float(m.kd.y); r.kd_b = float(m.kd.z);
     r.ks_r = float(m.ks.x); r.ks_g = float(m.ks.y); r.ks_b = float(m.ks.z);
@@ -271,9 +280,9 @@ SceneRecords pack_records(const Scene& scene, const ShadeOptions& o, bool unifor
     f.bg_r = to_float_sat(scene.background.x);
     f.bg_g = to_float_sat(scene.background.y);
     f.bg_b = to_float_sat(scene.background.z);
-    f.fog_r = to_float_sat(scene.fog.color.x);
-    f.fog_g = to_float_sat(scene.fog.color.y);
-    f.fog_b = to_float_sat(scene.fog.color.z);
+    f.fog_r = to_float_inf(scene.fog.color.x); // beyond float range: +Inf (cls_blend)
+    f.fog_g = to_float_inf(scene.fog.color.y);
+    f.fog_b = to_float_inf(scene.fog.color.z);
     if (scene.fog.mode == FogMode::Linear) {
         const double start = scene.fog.start, end = scene.fog.end;
         const double span = end - start;

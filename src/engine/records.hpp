@@ -48,6 +48,8 @@ struct SceneRecords {
 void split(double x, float& hi, float& lo);
 /// x as a float in [0, FLT_MAX]: negatives are 0, beyond FLT_MAX (and NaN) FLT_MAX.
 float to_float_sat(double x);
+/// x >= 0 as a float; +Inf beyond float range (a fog colour, ka Ia: the kernel saturates them).
+float to_float_inf(double x);
 /// A light colour channel x >= 0 as hi * s * s: hi a float <= FLT_MAX, s = 2^k with k
 /// in [0, 127] (s = 1 within float range). Beyond 2^382 (hi = FLT_MAX, s = 2^127) every
 /// positive float weight saturates the product, as it does the true value.

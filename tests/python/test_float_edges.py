@@ -82,3 +82,21 @@ def test_a_fog_density_beyond_float_range_leaves_the_eye_point_unfogged(engine, 
 ])
 def test_an_attenuation_below_float_range_is_evaluated_as_its_quotient(engine, light):
     assert_matches_reference(engine, scene(lights=[light]))
+
+
+@pytest.mark.parametrize("kw", [
+    {"lights": [point(color=[1e300] * 3)]},                 # a light colour beyond float range
+    {"ambient": [1e300] * 3},                               # ka Ia beyond float range
+])
+def test_a_result_beyond_float_range_stays_saturated_under_fog(engine, kw):
+    # f I + (1 - f) far with I beyond float range is beyond it too (f > 0): FLT_MAX, not f FLT_MAX
+    s = scene(fog={"mode": "linear", "start": 0, "end": 7, "color": [0.1, 0.2, 0.3]}, **kw)
+    assert_matches_reference(engine, s)
+
+
+@pytest.mark.parametrize("fog", [
+    {"mode": "linear", "start": 0, "end": 7, "color": [1e300, 1e300, 1e300]},
+    {"mode": "exp", "density": 0.2, "color": [1e39, 0, 0]},
+])
+def test_a_fog_colour_beyond_float_range_saturates(engine, fog):
+    assert_matches_reference(engine, scene(fog=fog))
