@@ -51,6 +51,17 @@ T safe_length(const vec3<T>& v) {
     return m * glm::length(v / m);
 }
 
+/// v / |v| for a non-zero v of any magnitude: glm::normalize where its squares are
+/// exact enough (so its bits), else v scaled by its largest |component| first (a normal
+/// of 1e300 or 1e-320 would overflow or underflow in them).
+template <class T>
+vec3<T> safe_normalize(const vec3<T>& v) {
+    const T m = std::max({std::abs(v.x), std::abs(v.y), std::abs(v.z)});
+    const T hi = std::sqrt(std::numeric_limits<T>::max()) / T(4), lo = std::sqrt(std::numeric_limits<T>::min()) * T(4);
+    if ((m > lo && m < hi) || !(m > T(0)) || !std::isfinite(m)) return glm::normalize(v);
+    return glm::normalize(v / m);
+}
+
 /// max(x, 0)^s with x^0 = 1 for every x >= 0 (docs/model.md).
 template <class T>
 T pow_clamped(T x, T s) {
@@ -188,7 +199,7 @@ template <class T>
 Surface<T> make_surface(const Scene& scene, const vec3<T>& P, const vec3<T>& N, T shininess) {
     Surface<T> s;
     s.P = P;
-    s.n = glm::normalize(N);
+    s.n = safe_normalize(N);
     const vec3<T> toEye = vec3<T>(scene.eye) - P;
     s.z = safe_length(toEye); // an eye at 1e308: |E - P|^2 would overflow
     s.V = s.z > T(0) ? toEye / s.z : s.n; // E = P: take V = n

@@ -1,5 +1,8 @@
 """Numbers at the edges of float (docs/model.md section 11): the engine against the double
-reference where a scene value has no float form."""
+reference where a scene value has no float form (a radius or fog density beyond float
+range, a saturated result under fog, a fog colour beyond float range, an attenuation
+whose denominator is below float range), and the reference itself for normals of any
+magnitude."""
 import copy
 
 import numpy as np
@@ -100,3 +103,11 @@ def test_a_result_beyond_float_range_stays_saturated_under_fog(engine, kw):
 ])
 def test_a_fog_colour_beyond_float_range_saturates(engine, fog):
     assert_matches_reference(engine, scene(fog=fog))
+
+
+@pytest.mark.parametrize("scale", [1e300, 1e-300, 1e-320])
+def test_the_reference_normalises_normals_of_any_magnitude(scale):
+    s = scene()
+    unit = clshade.reference_shade_point(s, [0, 0, 1], [1, 1, 0])
+    got = clshade.reference_shade_point(s, [0, 0, 1], [scale, scale, 0])
+    assert np.allclose(got, unit, rtol=1e-12), (got, unit)
