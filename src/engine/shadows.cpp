@@ -252,6 +252,7 @@ struct ShadowBuilder::Impl {
     RTCScene scene = nullptr;
     OccluderCopy occluders;
     glm::dvec3 centre{0.0};
+    double reach = 0; ///< radius about `centre` of a sphere holding every occluder vertex
     double bias = 0; ///< the scene's shadow_bias (0: the default offset)
     bool have_scene = false;
 
@@ -316,6 +317,7 @@ struct ShadowBuilder::Impl {
                 hi = glm::max(hi, glm::dvec3(p));
             }
         centre = lo.x <= hi.x ? 0.5 * (lo + hi) : glm::dvec3(0.0);
+        reach = lo.x <= hi.x ? 0.5 * glm::length(hi - lo) * 1.001 + 1e-30 : 0.0;
         for (const Mesh& m : meshes) {
             const std::size_t nt = m.indices.size() / 3;
             if (nt == 0 || m.positions.empty()) continue;
@@ -441,6 +443,25 @@ struct ShadowBuilder::Impl {
         return false;
     }
 
+    /// Embree takes ray origins within about 1.8e18 (its FLT_LARGE) of the occluders'
+    /// frame; a ray from farther (a far point, a shadow_bias of 1e30) starts where it
+    /// enters the sphere `reach` about the occluders instead (t_start along D; 0 for a
+    /// near origin). False: the segment [delta, dist) misses that sphere, nothing hides it.
+    bool near_occluders(const glm::dvec3& rel, const glm::dvec3& D, double delta, double dist,
+                        double& t_start) const {
+        constexpr double kFar = 1e18;
+        t_start = 0;
+        if (std::max({std::abs(rel.x), std::abs(rel.y), std::abs(rel.z)}) <= kFar) return true;
+        const double b = glm::dot(rel, D);
+        const double disc = b * b - (glm::dot(rel, rel) - reach * reach);
+        if (!(disc >= 0)) return false;
+        const double root = std::sqrt(disc);
+        const double t0 = -b - root, t1 = -b + root;
+        if (!(t1 > delta) || !(t0 < dist)) return false;
+        t_start = std::max(t0, delta);
+        return true;
+    }
+
     /// The shadow ray of point i towards target t, in the occluders' frame; false where
     /// none is needed (the point is not finite, or the light within delta of it).
     bool ray_of(std::size_t i, const ShadowTarget& t, float org[3], float dir[3], float& tnear, float& tfar) const {
@@ -462,11 +483,18 @@ struct ShadowBuilder::Impl {
             if (!(dist > delta)) return false; // nothing fits between P and the light
             D = toward * (1.0 / dist); // one division, not three
         }
+        glm::dvec3 rel = P - centre;
+        double t_start = 0; // where the ray handed to Embree starts, along D
+        if (!near_occluders(rel, D, delta, dist, t_start)) return false;
+        if (t_start > 0) {
+            rel += t_start * D;
+            dist -= t_start;
+        }
         for (int c = 0; c < 3; ++c) {
-            org[c] = float(P[c] - centre[c]);
+            org[c] = float(rel[c]);
             dir[c] = float(D[c]);
         }
-        tnear = float(delta);
+        tnear = float(std::max(delta - t_start, 0.0));
         // The open segment: the light's own position is not part of it.
         // (float(dist) >= delta > 0: the next float towards 0 is one ulp down.)
         if (std::isfinite(dist)) {
@@ -478,7 +506,7 @@ struct ShadowBuilder::Impl {
         } else {
             tfar = std::numeric_limits<float>::infinity();
         }
-        return true;
+        return tfar > tnear;
     }
 
     /// The visibility of points idx[0..n) towards t into out[k] (kVisible or kHidden), 16 rays a packet

@@ -302,8 +302,10 @@ RenderScene parse_document(const Context& ctx, const std::string& text, bool bui
     if (top.has("meshes"))
         rs.meshes = parse_meshes(ctx, top.array("meshes"), rs.scene.materials.size(), build_meshes);
     // Occluders are always built: shading a G-buffer needs them.
-    if (top.has("occluders"))
+    if (top.has("occluders")) {
         rs.scene.occluders = parse_meshes(ctx, top.array("occluders"), rs.scene.materials.size(), true, "occluders");
+        validate_in_file(ctx, rs.scene); // the occluders' extent (validate)
+    }
     return rs;
 }
 

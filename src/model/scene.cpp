@@ -7,6 +7,9 @@
 #include <cmath>
 #include <sstream>
 
+#include <algorithm>
+
+#include <glm/common.hpp>
 #include <glm/geometric.hpp>
 
 namespace clshade {
@@ -165,6 +168,25 @@ void validate_attenuation(const std::string& p, const Light& l) {
     }
 }
 
+/// Shadow rays are cast in float relative to the occluders' bounding-box centre, and
+/// Embree takes ray origins within about 1.8e18 of it: the box must lie within 1e18 of
+/// its centre (docs/model.md section 7).
+void validate_occluder_extent(const Scene& s) {
+    dvec3 lo(INFINITY), hi(-INFINITY);
+    for (const Mesh& m : s.occluders)
+        for (const auto& p : m.positions) {
+            lo = glm::min(lo, dvec3(p));
+            hi = glm::max(hi, dvec3(p));
+        }
+    if (!(lo.x <= hi.x)) return;
+    const dvec3 half = 0.5 * (hi - lo);
+    const double reach = std::max({half.x, half.y, half.z});
+    if (reach > 1e18)
+        fail("occluders", "their bounding box reaches " + fmt(reach) +
+                              " from its centre; shadow rays are cast in float within 1e18 of it "
+                              "(occluders far apart: shade them in separate scenes, or scale the scene)");
+}
+
 } // namespace
 
 std::string light_name(const Scene& scene, std::size_t index) {
@@ -249,6 +271,7 @@ void validate(const Scene& s) {
         for (std::size_t k = 0; k < m.positions.size(); ++k)
             finite(p + ".positions[" + std::to_string(k) + "]", dvec3(m.positions[k]));
     }
+    validate_occluder_extent(s);
     if (s.materials.empty()) fail("materials", "at least one material is needed");
     for (std::size_t i = 0; i < s.materials.size(); ++i) {
         const Material& m = s.materials[i];

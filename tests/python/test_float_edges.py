@@ -111,3 +111,39 @@ def test_the_reference_normalises_normals_of_any_magnitude(scale):
     unit = clshade.reference_shade_point(s, [0, 0, 1], [1, 1, 0])
     got = clshade.reference_shade_point(s, [0, 0, 1], [scale, scale, 0])
     assert np.allclose(got, unit, rtol=1e-12), (got, unit)
+
+
+OCCLUDER = [{"shape": "sphere", "radius": 0.3, "transform": {"translate": [1, 1, 1.6]}}]
+
+
+@pytest.mark.parametrize("case", ["bias", "far points", "far directional"])
+def test_shadow_rays_far_from_the_occluders(engine, case):
+    # Embree takes ray origins within about 1.8e18 of the occluders' centre (beyond it
+    # its ray check aborts the process): a ray that starts farther is moved along itself
+    # to the occluders' bounds first, or needs none where it cannot reach them.
+    P, N = sphere()
+    kw = {"occluders": OCCLUDER}
+    if case == "bias":
+        kw["shadow_bias"] = 1e30
+    elif case == "far points":  # the occluder near the origin, the points and light at 1e19
+        P = P + np.float32(1e19)
+        kw.update(eye=[1e19, 1e19, 1e19 + 4], lights=[point(position=[1e19 + 2, 1e19 + 2, 1e19 + 2])])
+    else:  # rays from 1e19 towards -D pass the occluder at the origin
+        P = P + np.float32(1e19)
+        kw.update(eye=[1e19, 1e19, 1e19 + 4], lights=[{"type": "directional", "direction": [1, 1, 1], "color": [1, 1, 1]}],
+                  occluders=[{"shape": "sphere", "radius": 1e18}])
+    if case == "bias":
+        # P + 1e30 n holds nothing of P in double either: no reference to match, only an image
+        img = np.asarray(engine.shade(clshade.GBuffer(P, N), scene(**kw)))
+        assert np.isfinite(img).all() and (img >= 0).all()
+        return
+    assert_matches_reference(engine, scene(**kw), P, N)
+
+
+def test_occluders_spread_beyond_embree_range_are_an_error():
+    # The occluders are cast in float relative to their bounding box's centre: a box
+    # reaching beyond 1e18 from it has no ray that Embree takes (docs/model.md section 7).
+    far = OCCLUDER + [{"shape": "sphere", "radius": 1, "transform": {"translate": [0, 0, -1e20]}}]
+    with pytest.raises(clshade.ValidationError) as e:
+        scene(occluders=far)
+    assert e.value.path == "occluders"
