@@ -87,9 +87,11 @@ void def_with_options(Cls& cls, const char* name, F&& f, Head head, Tail tail, c
 }
 
 /// The items of a comma-separated string (split_list) or of a sequence: strings, and
-/// with `ints` light indices (written as decimal strings, which parse_aov_request reads
-/// as indices); `field` names the sequence in a TypeError.
-std::vector<std::string> list_items(const py::handle& v, const std::string& field, bool ints) {
+/// with `lights` light indices into it (each given as its light's name, so that an index
+/// never resolves to another light whose name is that number); `field` names the
+/// sequence in a TypeError.
+std::vector<std::string> list_items(const py::handle& v, const std::string& field, const Scene* lights) {
+    const bool ints = lights != nullptr;
     if (py::isinstance<py::str>(v)) return split_list(v.cast<std::string>());
     std::vector<std::string> items;
     for (py::handle item : py::iter(v)) {
@@ -101,8 +103,10 @@ std::vector<std::string> list_items(const py::handle& v, const std::string& fiel
                 PyErr_Clear();
                 throw ValidationError(at, "light index " + py::str(item).cast<std::string>() + " is out of range");
             }
-            if (i < 0) throw ValidationError(at, "light index " + std::to_string(i) + " is out of range");
-            items.push_back(std::to_string(i));
+            if (i < 0 || std::size_t(i) >= lights->lights.size())
+                throw ValidationError(at, "light index " + std::to_string(i) + " is out of range (the scene has " +
+                                              std::to_string(lights->lights.size()) + " lights)");
+            items.push_back(light_name(*lights, std::size_t(i)));
         } else if (py::isinstance<py::str>(item)) {
             items.push_back(item.cast<std::string>());
         } else {
@@ -117,10 +121,10 @@ std::vector<std::string> list_items(const py::handle& v, const std::string& fiel
 /// lights to split out, by name or index, as `--aov-lights`) and aov_half=.
 AovRequest aov_request(const py::object& aov, const py::object& which, bool half, const Scene& scene) {
     std::vector<std::string> lights;
-    if (!which.is_none()) lights = list_items(which, "aov_lights", true);
+    if (!which.is_none()) lights = list_items(which, "aov_lights", &scene);
     AovRequest r;
     if (!aov.is_none() || !which.is_none())
-        r = parse_aov_request(aov.is_none() ? std::vector<std::string>() : list_items(aov, "aov", false),
+        r = parse_aov_request(aov.is_none() ? std::vector<std::string>() : list_items(aov, "aov", nullptr),
                               which.is_none() ? nullptr : &lights, scene);
     r.half = half;
     return r;
