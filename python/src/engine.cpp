@@ -245,12 +245,27 @@ Mesh mesh_from_arrays(const py::object& positions, const py::object& normals, co
     };
     const auto p = as(positions, "positions", float());
     const auto n = as(normals, "normals", float());
+    // Indices are integers: a float array is taken only where every value is one (the
+    // cast to int64 would truncate 1.5 to 1).
+    auto integral = [](const py::object& o, const char* name) {
+        py::array a = py::array::ensure(o);
+        if (a && a.dtype().kind() == 'f') {
+            py::module_ np = py::module_::import("numpy");
+            if (!np.attr("all")(np.attr("equal")(a, np.attr("floor")(a))).cast<bool>())
+                throw ValidationError(name, "must hold integers, got a non-integer value");
+        } else if (a && a.dtype().kind() != 'i' && a.dtype().kind() != 'u') {
+            throw py::type_error(std::string(name) + ": expected an integer array, got dtype " +
+                                 py::str(a.dtype()).cast<std::string>());
+        }
+    };
+    integral(indices, "indices");
     const auto ix = as(indices, "indices", std::int64_t());
     if (!p || p.ndim() != 2 || p.shape(1) != 3) throw ValidationError("positions", "must be a V x 3 array");
     if (!n || n.ndim() != 2 || n.shape(1) != 3 || n.shape(0) != p.shape(0))
         throw ValidationError("normals", "must be a V x 3 array, V as in positions (" + std::to_string(p.shape(0)) + ")");
     if (!ix || ix.size() % 3 != 0) throw ValidationError("indices", "must hold 3 indices a triangle");
-    if (material < 0) throw ValidationError("material", "is " + std::to_string(material) + "; expected 0 or more");
+    if (material < 0 || material > 0xffffffffll)
+        throw ValidationError("material", "is " + std::to_string(material) + "; expected 0 to 2^32 - 1");
     Mesh m;
     m.material = std::uint32_t(material);
     const float* pp = p.data();
@@ -267,12 +282,15 @@ Mesh mesh_from_arrays(const py::object& positions, const py::object& normals, co
         m.indices.push_back(std::uint32_t(ii[k]));
     }
     if (!triangle_material.is_none()) {
+        integral(triangle_material, "triangle_material");
         const auto tm = as(triangle_material, "triangle_material", std::int64_t());
         if (!tm || std::size_t(tm.size()) != m.triangle_count())
             throw ValidationError("triangle_material", "must hold one index a triangle (" +
                                                            std::to_string(m.triangle_count()) + ")");
         for (py::ssize_t k = 0; k < tm.size(); ++k) {
-            if (tm.data()[k] < 0) throw ValidationError("triangle_material", "negative index at " + std::to_string(k));
+            if (tm.data()[k] < 0 || tm.data()[k] > 0xffffffffll)
+                throw ValidationError("triangle_material", "index " + std::to_string(tm.data()[k]) + " at " +
+                                                               std::to_string(k) + " is out of range [0, 2^32)");
             m.triangle_material.push_back(std::uint32_t(tm.data()[k]));
         }
     }

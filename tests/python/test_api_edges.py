@@ -19,3 +19,22 @@ def test_an_aov_lights_index_is_an_index_not_a_name(engine, gbuffer):
     layers = engine.shade_layers(gbuffer, s, aov="lights", aov_lights=[1]).layers
     assert list(layers) == ["light.1"]
     assert list(engine.shade_layers(gbuffer, s, aov="lights", aov_lights=["3"]).layers) == ["light.3"]  # by name
+
+
+@pytest.mark.parametrize("kw", [{"material": 2 ** 32}, {"material": 2 ** 32 + 1}, {"triangle_material": [2 ** 32]}])
+def test_mesh_material_indices_beyond_32_bits_are_errors(engine, kw):
+    s = dict(SCENE)
+    with pytest.raises(clshade.ValidationError) as e:
+        engine.shade_vertices(TRI[0], TRI[1], np.array([[0, 1, 2]]), s, **kw)
+    assert "material" in e.value.path
+
+
+@pytest.mark.parametrize("indices", [np.array([[0, 1.5, 2]]), np.array([[0, 1, 2]], np.float32)])
+def test_mesh_indices_must_be_integers(engine, indices):
+    # a float index was truncated (1.5 -> 1) without a word
+    if indices.dtype.kind == "f" and np.all(indices == np.floor(indices)):
+        assert engine.shade_vertices(TRI[0], TRI[1], indices, SCENE).shape == (3, 3)  # integer values: accepted
+        return
+    with pytest.raises((TypeError, clshade.ValidationError)) as e:
+        engine.shade_vertices(TRI[0], TRI[1], indices, SCENE)
+    assert "indices" in str(e.value)
