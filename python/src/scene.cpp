@@ -61,6 +61,8 @@ validated; a bad one raises clshade.ValidationError naming the field
         .def_property_readonly("light_count", [](const Scene& s) { return s.lights.size(); })
         .def_property_readonly("material_count", [](const Scene& s) { return s.materials.size(); })
         .def("__eq__", [](const Scene& a, const Scene& b) { return scenes_equal(a, b); })
+        // Another type: NotImplemented, so that Python falls back to identity (False).
+        .def("__eq__", [](const Scene&, const py::object&) { return py::reinterpret_borrow<py::object>(Py_NotImplemented); })
         .def("__repr__", [](const Scene& s) {
             return "<clshade.Scene " + std::to_string(s.lights.size()) + " lights, " +
                    std::to_string(s.materials.size()) + " materials>";

@@ -38,3 +38,8 @@ def test_mesh_indices_must_be_integers(engine, indices):
     with pytest.raises((TypeError, clshade.ValidationError)) as e:
         engine.shade_vertices(TRI[0], TRI[1], indices, SCENE)
     assert "indices" in str(e.value)
+
+
+def test_a_scene_compares_unequal_to_other_types(scene):
+    assert scene != 3 and not (scene == "x") and scene != None  # noqa: E711
+    assert scene == clshade.Scene(SCENE)
