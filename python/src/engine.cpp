@@ -38,12 +38,12 @@ struct OptionArgs {
     bool cull_stats;
     std::string shadows;
     int shadow_stride;
-    long long frame_id;
+    py::object frame_id; ///< an int of 0 .. 2^64 - 1
     std::string alpha;
 };
 #define CLSHADE_PY_OPTION_PARAMS                                                                                 \
     const py::object &precision, const std::string &kernel, bool cull, double cull_threshold, bool mask_invalid, \
-        bool cull_stats, const std::string &shadows, int shadow_stride, long long frame_id, const std::string &alpha
+        bool cull_stats, const std::string &shadows, int shadow_stride, const py::object &frame_id, const std::string &alpha
 #define CLSHADE_PY_OPTION_VALUES                                                                               \
     OptionArgs {                                                                                               \
         precision, kernel, cull, cull_threshold, mask_invalid, cull_stats, shadows, shadow_stride, frame_id, alpha \
@@ -54,6 +54,18 @@ auto option_args() {
                            py::arg("cull") = true, py::arg("cull_threshold") = 0.0, py::arg("mask_invalid") = false,
                            py::arg("cull_stats") = false, py::arg("shadows") = "exact", py::arg("shadow_stride") = 16,
                            py::arg("frame_id") = 0, py::arg("alpha") = "premultiplied");
+}
+
+/// frame_id= as ShadeOptions::frame_id: any int of 0 .. 2^64 - 1.
+std::uint64_t frame_id_from(const py::object& v) {
+    if (!py::isinstance<py::int_>(v) || py::isinstance<py::bool_>(v))
+        throw py::type_error("frame_id: expected an int (0 .. 2^64 - 1)");
+    const unsigned long long id = PyLong_AsUnsignedLongLong(v.ptr());
+    if (id == static_cast<unsigned long long>(-1) && PyErr_Occurred()) {
+        PyErr_Clear();
+        throw ValidationError("frame_id", "is " + py::str(v).cast<std::string>() + "; expected 0 to 2^64 - 1");
+    }
+    return id;
 }
 
 /// The ShadeOptions the keywords name; `encoded` (may be null) supplies the default
@@ -72,8 +84,7 @@ ShadeOptions shade_options(const OptionArgs& a, const EncodedGBuffer* encoded) {
     o.cull_stats = a.cull_stats;
     o.shadows = parse_shadow_mode(a.shadows);
     o.shadow_stride = a.shadow_stride;
-    if (a.frame_id < 0) throw ValidationError("frame_id", "is " + std::to_string(a.frame_id) + "; expected 0 or more");
-    o.frame_id = std::uint64_t(a.frame_id);
+    o.frame_id = frame_id_from(a.frame_id);
     o.alpha = parse_alpha_output(a.alpha);
     return o;
 }
@@ -341,7 +352,7 @@ void def_mesh(Cls& engine, const char* name) {
 ShadeOptions shade_options_from(const py::kwargs& kw) {
     // The keywords of option_args(), with its defaults; anything else but the split
     // outputs' keywords is a TypeError.
-    OptionArgs a{py::none(), "specialised", true, 0.0, false, false, "exact", 16, 0, "premultiplied"};
+    OptionArgs a{py::none(), "specialised", true, 0.0, false, false, "exact", 16, py::int_(0), "premultiplied"};
     for (auto item : kw) {
         const std::string key = item.first.cast<std::string>();
         const py::handle v = item.second;
@@ -353,7 +364,7 @@ ShadeOptions shade_options_from(const py::kwargs& kw) {
         else if (key == "cull_stats") a.cull_stats = v.cast<bool>();
         else if (key == "shadows") a.shadows = v.cast<std::string>();
         else if (key == "shadow_stride") a.shadow_stride = v.cast<int>();
-        else if (key == "frame_id") a.frame_id = v.cast<long long>();
+        else if (key == "frame_id") a.frame_id = py::reinterpret_borrow<py::object>(v);
         else if (key == "alpha") a.alpha = v.cast<std::string>();
         else if (key != "aov" && key != "aov_lights" && key != "aov_half")
             throw py::type_error("unexpected keyword '" + key +

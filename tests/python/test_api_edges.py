@@ -43,3 +43,15 @@ def test_mesh_indices_must_be_integers(engine, indices):
 def test_a_scene_compares_unequal_to_other_types(scene):
     assert scene != 3 and not (scene == "x") and scene != None  # noqa: E711
     assert scene == clshade.Scene(SCENE)
+
+
+@pytest.mark.parametrize("frame_id", [2 ** 63, 2 ** 64 - 1])
+def test_frame_id_takes_every_64_bit_value(engine, gbuffer, scene, frame_id):
+    engine.shade(gbuffer, scene, frame_id=frame_id)
+
+
+@pytest.mark.parametrize("frame_id", [-1, 2 ** 64])
+def test_frame_id_out_of_64_bits_is_a_validation_error(engine, gbuffer, scene, frame_id):
+    with pytest.raises(clshade.ValidationError) as e:
+        engine.shade(gbuffer, scene, frame_id=frame_id)
+    assert e.value.path == "frame_id"
