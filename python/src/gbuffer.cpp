@@ -124,6 +124,11 @@ Window window_arg(const py::object& obj, const char* field, py::ssize_t width, p
     const long long lim = 1ll << 30;
     for (long long c : v)
         if (c < -lim || c > lim) throw ValidationError(field, "value " + std::to_string(c) + " out of range");
+    // The end x + width (y + height) stays within the same range: int arithmetic on
+    // the windows (their union, an output's extent) must not overflow.
+    if (v[0] + v[2] > lim || v[1] + v[3] > lim)
+        throw ValidationError(field, "ends at (" + std::to_string(v[0] + v[2]) + ", " + std::to_string(v[1] + v[3]) +
+                                         "), beyond 2^30");
     w = Window{int(v[0]), int(v[1]), int(v[2]), int(v[3])};
     if (w.width <= 0 || w.height <= 0)
         throw ValidationError(field, "is " + std::to_string(w.width) + " x " + std::to_string(w.height) + "; expected a positive size");

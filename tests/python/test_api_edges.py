@@ -55,3 +55,14 @@ def test_frame_id_out_of_64_bits_is_a_validation_error(engine, gbuffer, scene, f
     with pytest.raises(clshade.ValidationError) as e:
         engine.shade(gbuffer, scene, frame_id=frame_id)
     assert e.value.path == "frame_id"
+
+
+@pytest.mark.parametrize("kw", [
+    {"data_window": (2 ** 30, 0, 64, 48), "display_window": (2 ** 30, 0, 2 ** 30, 10)},
+    {"data_window": (2 ** 30 - 10, 0, 64, 48)},
+])
+def test_a_window_whose_end_leaves_int_range_is_an_error(arrays, kw):
+    P, N, _, _ = arrays
+    with pytest.raises(clshade.ValidationError) as e:
+        clshade.GBuffer(P, N, **kw)
+    assert "window" in e.value.path
