@@ -33,14 +33,26 @@ _engine: Optional["clshade.Engine"] = None
 _engine_lock = threading.Lock()
 
 
+def _bad_output(message: str) -> "clshade.ValidationError":
+    err = clshade.ValidationError("output: " + message)
+    err.path, err.message = "output", message
+    return err
+
+
 def output_paths(inputs: Sequence[str], output: str) -> List[str]:
     """The output of each input, as ``clshade shade -o`` names them: a printf pattern
     (``out/%04d.png``: the input's place in the list), a ``{index}``/``{stem}`` format
-    string, or a directory (ending in ``/`` or existing: ``<stem>.png``)."""
-    if re.search(r"%0?\d*d", output):
-        return [output % i for i in range(len(inputs))]
-    if "{" in output:
-        return [output.format(index=i, stem=os.path.splitext(os.path.basename(p))[0]) for i, p in enumerate(inputs)]
+    string, or a directory (ending in ``/`` or existing: ``<stem>.png``). A pattern that
+    does not format is a ValidationError naming ``output``."""
+    try:
+        if re.search(r"%0?\d*d", output):
+            return [output % i for i in range(len(inputs))]
+        if "{" in output:
+            return [output.format(index=i, stem=os.path.splitext(os.path.basename(p))[0])
+                    for i, p in enumerate(inputs)]
+    except (TypeError, ValueError, KeyError, IndexError) as e:
+        raise _bad_output("%r is not a pattern of one %%d, {index} or {stem} (%s: %s)" %
+                          (output, type(e).__name__, e)) from None
     if output.endswith("/") or os.path.isdir(output):
         return [os.path.join(output, os.path.splitext(os.path.basename(p))[0] + ".png") for p in inputs]
     if len(inputs) != 1:
@@ -156,10 +168,12 @@ def shade_frames(
     else:
         scene_obj = clshade.Scene(scene)
     opts = _split_options(options)
+    if isinstance(inputs, (str, bytes, os.PathLike)):
+        raise TypeError("shade_frames: inputs must be a sequence of paths, not one path (%r): [path]" % (inputs,))
     inputs = [os.path.abspath(os.fspath(p)) for p in inputs]
-    outputs = [os.path.abspath(p) for p in output_paths(inputs, output)]
     if not inputs:
         return []
+    outputs = [os.path.abspath(p) for p in output_paths(inputs, output)]
     scene_json = scene_obj.to_json()
     if warm:
         client.run(_warm, inputs[0], scene_json, opts, device)

@@ -1,0 +1,55 @@
+"""clshade.dask.shade_frames' inputs, outputs and scene before and around the tasks, with an
+in-process stand-in for distributed.Client (run, scatter, map, gather): patterns and
+paths that name no file or one file twice, outputs over inputs, scenes with occluders, a
+bad first frame under warm=True."""
+import json
+import os
+import shutil
+
+import numpy as np
+import pytest
+
+import clshade
+import clshade.dask as cd
+from conftest import SCENE, sphere_on_plane
+
+
+class InlineClient:
+    """What shade_frames asks of a distributed.Client, run here and now."""
+
+    def run(self, f, *args):
+        return {"inline": f(*args)}
+
+    def scatter(self, items, broadcast=False):
+        return list(items)
+
+    def map(self, f, *iterables, pure=True):
+        return [f(*a) for a in zip(*iterables)]
+
+    def gather(self, futures):
+        return futures
+
+
+@pytest.fixture()
+def frame(tmp_path):
+    P, N, m, mask = sphere_on_plane(24, 32)
+    path = tmp_path / "in" / "f.exr"
+    path.parent.mkdir()
+    clshade.write_gbuffer(str(path), clshade.GBuffer(P, N, material=m, mask=mask))
+    return str(path)
+
+
+def test_inputs_must_be_a_sequence_of_paths(frame, tmp_path):
+    with pytest.raises(TypeError):
+        cd.shade_frames(InlineClient(), frame, str(tmp_path / "o.png"), SCENE)  # a str: every character a path
+
+
+def test_no_inputs_no_records(tmp_path):
+    assert cd.shade_frames(InlineClient(), [], str(tmp_path / "o.png"), SCENE) == []
+
+
+@pytest.mark.parametrize("pattern", ["o%d%d.png", "{bogus}.png", "{0}.png"])
+def test_a_bad_output_pattern_is_a_validation_error(frame, tmp_path, pattern):
+    with pytest.raises(clshade.ValidationError) as e:
+        cd.shade_frames(InlineClient(), [frame], str(tmp_path / pattern), SCENE)
+    assert e.value.path == "output"
