@@ -61,6 +61,32 @@ def output_paths(inputs: Sequence[str], output: str) -> List[str]:
     return [output]
 
 
+def _check_outputs(inputs: Sequence[str], outputs: Sequence[str]) -> None:
+    """As ``clshade shade``: no two frames write one file, and no output is an input
+    (the same file, by device and inode, whatever the path says)."""
+    seen: Dict[str, int] = {}
+    for k, out in enumerate(outputs):
+        key = os.path.realpath(out)
+        if key in seen:
+            raise _bad_output("frames %d (%s) and %d (%s) would both write %s" %
+                              (seen[key], inputs[seen[key]], k, inputs[k], out))
+        seen[key] = k
+    ids = {}
+    for p in inputs:
+        try:
+            st = os.stat(p)
+            ids[(st.st_dev, st.st_ino)] = p
+        except OSError:
+            pass  # a missing input fails its own record
+    for k, out in enumerate(outputs):
+        try:
+            st = os.stat(out)
+        except OSError:
+            continue
+        if (st.st_dev, st.st_ino) in ids:
+            raise _bad_output("frame %d would write %s over the input %s" % (k, out, ids[(st.st_dev, st.st_ino)]))
+
+
 def _split_options(options: Mapping[str, Any]) -> Dict[str, Dict[str, Any]]:
     """shade_frames' keywords, sorted into those of Engine.shade, read_gbuffer and
     write_image by their signatures; any other is a TypeError here, before any task."""
@@ -174,6 +200,7 @@ def shade_frames(
     if not inputs:
         return []
     outputs = [os.path.abspath(p) for p in output_paths(inputs, output)]
+    _check_outputs(inputs, outputs)
     scene_json = scene_obj.to_json()
     if warm:
         client.run(_warm, inputs[0], scene_json, opts, device)

@@ -53,3 +53,21 @@ def test_a_bad_output_pattern_is_a_validation_error(frame, tmp_path, pattern):
     with pytest.raises(clshade.ValidationError) as e:
         cd.shade_frames(InlineClient(), [frame], str(tmp_path / pattern), SCENE)
     assert e.value.path == "output"
+
+
+def test_two_frames_with_one_output_are_refused(frame, tmp_path):
+    other = tmp_path / "b" / "f.exr"
+    other.parent.mkdir()
+    shutil.copy(frame, other)
+    with pytest.raises(clshade.ValidationError) as e:
+        cd.shade_frames(InlineClient(), [frame, str(other)], str(tmp_path / "out") + "/", SCENE)
+    assert e.value.path == "output" and "f.png" in str(e.value)
+    assert not (tmp_path / "out").exists()
+
+
+def test_an_output_over_an_input_is_refused(frame):
+    before = open(frame, "rb").read()
+    with pytest.raises(clshade.ValidationError) as e:
+        cd.shade_frames(InlineClient(), [frame], os.path.join(os.path.dirname(frame), "{stem}.exr"), SCENE)
+    assert e.value.path == "output"
+    assert open(frame, "rb").read() == before
