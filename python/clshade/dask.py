@@ -22,7 +22,7 @@ import inspect
 import os
 import re
 import threading
-from typing import Any, Dict, List, Mapping, Optional, Sequence, Union
+from typing import Any, Dict, List, Mapping, Optional, Sequence, Tuple, Union
 
 import clshade
 
@@ -115,11 +115,38 @@ def worker_engine(device: str = "") -> "clshade.Engine":
         return _engine
 
 
-def _scene(scene_json: str) -> "clshade.Scene":
-    return clshade.Scene.from_json(scene_json)
+SceneSource = Tuple[str, str, str]  # JSON text, its name in errors, the directory of its OBJ paths
 
 
-def _warm(path: str, scene_json: str, opts: Dict[str, Dict[str, Any]], device: str) -> Dict[str, Any]:
+def _scene(source: SceneSource) -> "clshade.Scene":
+    text, name, base_dir = source
+    return clshade.Scene.from_json(text, name, base_dir)
+
+
+def _scene_source(scene: SceneLike) -> Tuple["clshade.Scene", SceneSource]:
+    """The scene and what the workers parse: the file's text (or the dict's JSON) with the
+    directory its OBJ paths are relative to, so that occluders are built there too
+    (Scene.to_json writes no meshes back). A Scene object with occluders cannot be sent."""
+    from ._scene import dict_to_json
+
+    if isinstance(scene, (str, os.PathLike)):
+        path = os.path.abspath(os.fspath(scene))
+        obj = clshade.Scene.load(path)
+        with open(path, encoding="utf-8") as f:
+            return obj, (f.read(), path, os.path.dirname(path))
+    if isinstance(scene, clshade.Scene):
+        text = scene.to_json()
+        if clshade.Scene.from_json(text) != scene:
+            err = clshade.ValidationError("scene: a Scene with occluders cannot be sent to the workers (its meshes "
+                                          "are not JSON); pass the scene file's path or its dict")
+            err.path, err.message = "scene", str(err)[len("scene: "):]
+            raise err
+        return scene, (text, "<scene>", os.getcwd())
+    obj = clshade.Scene(scene)
+    return obj, (dict_to_json(scene), "<dict>", os.getcwd())
+
+
+def _warm(path: str, scene_json: SceneSource, opts: Dict[str, Dict[str, Any]], device: str) -> Dict[str, Any]:
     """On each worker: its Engine, and the program the frames will use built (prepare)."""
     engine = worker_engine(device)
     scene = _scene(scene_json)
@@ -129,7 +156,7 @@ def _warm(path: str, scene_json: str, opts: Dict[str, Dict[str, Any]], device: s
     return {"build_ms": stats.build_ms, "cache_hit": stats.cache_hit, "device": engine.device["name"]}
 
 
-def _shade_one(index: int, path: str, output: str, scene_json: str, opts: Dict[str, Dict[str, Any]],
+def _shade_one(index: int, path: str, output: str, scene_json: SceneSource, opts: Dict[str, Dict[str, Any]],
                device: str) -> Dict[str, Any]:
     import time
 
@@ -187,12 +214,7 @@ def shade_frames(
     kernel_ms, total_ms (on the worker), error (one line, or None), worker. A bad frame
     fails its record, not the batch; an unknown keyword or a bad scene is an error here,
     before any task runs."""
-    if isinstance(scene, (str, os.PathLike)):
-        scene_obj = clshade.Scene.load(os.fspath(scene))
-    elif isinstance(scene, clshade.Scene):
-        scene_obj = scene
-    else:
-        scene_obj = clshade.Scene(scene)
+    _, scene_json = _scene_source(scene)  # validated here, parsed again on each worker
     opts = _split_options(options)
     if isinstance(inputs, (str, bytes, os.PathLike)):
         raise TypeError("shade_frames: inputs must be a sequence of paths, not one path (%r): [path]" % (inputs,))
@@ -201,7 +223,6 @@ def shade_frames(
         return []
     outputs = [os.path.abspath(p) for p in output_paths(inputs, output)]
     _check_outputs(inputs, outputs)
-    scene_json = scene_obj.to_json()
     if warm:
         client.run(_warm, inputs[0], scene_json, opts, device)
     [scene_future] = client.scatter([scene_json], broadcast=True)

@@ -71,3 +71,17 @@ def test_an_output_over_an_input_is_refused(frame):
         cd.shade_frames(InlineClient(), [frame], os.path.join(os.path.dirname(frame), "{stem}.exr"), SCENE)
     assert e.value.path == "output"
     assert open(frame, "rb").read() == before
+
+
+def test_occluders_reach_the_workers(frame, tmp_path):
+    scene = dict(SCENE, occluders=[{"shape": "sphere", "radius": 0.5, "transform": {"translate": [1.2, 1.2, 1.5]}}])
+    path = tmp_path / "scene.json"
+    path.write_text(json.dumps(scene))
+    direct = np.asarray(clshade.Engine().shade(clshade.read_gbuffer(frame), clshade.Scene(scene)))
+    for given in (scene, str(path)):
+        [r] = cd.shade_frames(InlineClient(), [frame], str(tmp_path / "o" / "%04d.exr"), given, warm=False)
+        assert r["ok"], r["error"]
+        assert np.array_equal(np.asarray(clshade.read_image(r["output"])), direct)
+    with pytest.raises(clshade.ValidationError) as e:  # a built Scene cannot carry its meshes
+        cd.shade_frames(InlineClient(), [frame], str(tmp_path / "o" / "%04d.exr"), clshade.Scene(scene))
+    assert e.value.path == "scene"
