@@ -147,12 +147,15 @@ def _scene_source(scene: SceneLike) -> Tuple["clshade.Scene", SceneSource]:
 
 
 def _warm(path: str, scene_json: SceneSource, opts: Dict[str, Dict[str, Any]], device: str) -> Dict[str, Any]:
-    """On each worker: its Engine, and the program the frames will use built (prepare)."""
+    """On each worker: its Engine, and the program the frames will use built (prepare).
+    A first frame that cannot be read only skips the warm-up: its own record fails."""
     engine = worker_engine(device)
     scene = _scene(scene_json)
-    g = clshade.read_gbuffer(path, material_count=scene.material_count, **opts["read"])
-    shade = {k: v for k, v in opts["shade"].items()}
-    stats = engine.prepare(g, scene, **shade)
+    try:
+        g = clshade.read_gbuffer(path, material_count=scene.material_count, **opts["read"])
+        stats = engine.prepare(g, scene, **opts["shade"])
+    except clshade.Error as e:
+        return {"error": str(e), "device": engine.device["name"]}
     return {"build_ms": stats.build_ms, "cache_hit": stats.cache_hit, "device": engine.device["name"]}
 
 

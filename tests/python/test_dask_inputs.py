@@ -85,3 +85,10 @@ def test_occluders_reach_the_workers(frame, tmp_path):
     with pytest.raises(clshade.ValidationError) as e:  # a built Scene cannot carry its meshes
         cd.shade_frames(InlineClient(), [frame], str(tmp_path / "o" / "%04d.exr"), clshade.Scene(scene))
     assert e.value.path == "scene"
+
+
+def test_a_bad_first_frame_fails_its_record_under_warm(frame, tmp_path):
+    records = cd.shade_frames(InlineClient(), [str(tmp_path / "missing.exr"), frame], str(tmp_path / "w%04d.png"),
+                              SCENE, warm=True)
+    assert not records[0]["ok"] and "missing.exr" in records[0]["error"]
+    assert records[1]["ok"]
