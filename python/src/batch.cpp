@@ -73,6 +73,7 @@ py::list shade_batch(const std::vector<std::string>& inputs, const std::vector<s
         frames.push_back({k, inputs[k], outputs[k], per_frame.size() > 1 ? k : 0});
     const Batch batch(std::move(frames), std::move(scenes), o);
     BatchResult result;
+    opencl_guard();
     {
         py::gil_scoped_release release;
         BatchCallbacks cb;

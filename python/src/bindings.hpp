@@ -47,6 +47,10 @@ Scene scene_from_object(const py::handle& obj);
 ShadeOptions shade_options_from(const py::kwargs& kw);
 AovRequest aov_request_from(const py::kwargs& kw, const Scene& scene);
 
+/// Before every call that reaches OpenCL (fork_guard.cpp): throws DeviceError in a child
+/// forked after an Engine was created, whose OpenCL calls would never return.
+void opencl_guard();
+
 /// The precision mode named by a string ("precise", ..., ValidationError otherwise).
 Precision precision_from(const py::handle& obj);
 

@@ -166,6 +166,7 @@ GBufferArg gbuffer_arg(const py::handle& obj) {
 
 ShadeStats run_shade(Engine& engine, const GBufferArg& g, const Scene& scene, Image& image, std::vector<Layer>& layers,
                      const ShadeOptions& options) {
+    opencl_guard();
     py::gil_scoped_release release;
     return g.plain ? engine.shade(*g.plain, scene, image, layers, options)
                    : engine.shade(*g.encoded, scene, image, layers, options);
@@ -210,6 +211,7 @@ ShadeStats prepare(Engine& engine, const py::object& gbuffer, const py::object& 
     const GBufferArg g = gbuffer_arg(gbuffer);
     const ShadeOptions options = shade_options(args, g.encoded);
     const Scene scene = scene_from_object(scene_obj);
+    opencl_guard();
     py::gil_scoped_release release;
     return g.plain ? engine.prepare(*g.plain, scene, options) : engine.prepare(*g.encoded, scene, options);
 }
@@ -317,6 +319,7 @@ py::array shade_mesh(Engine& engine, const py::object& positions, const py::obje
     const ShadeOptions options = shade_options(args, nullptr);
     const Scene scene = scene_from_object(scene_obj);
     std::vector<float> rgb;
+    opencl_guard();
     {
         py::gil_scoped_release release;
         rgb = Facets ? engine.shade_facets(mesh, scene, options) : engine.shade_vertices(mesh, scene, options);
@@ -432,12 +435,14 @@ threads; its calls are serialised (use one Engine per thread to shade in paralle
                  o.dump_dir = dump_dir;
                  o.vector_width = vector_width;
                  o.program_cache_capacity = program_cache_capacity;
+                 opencl_guard();
                  py::gil_scoped_release release;
                  return std::make_unique<Engine>(o);
              }),
              py::arg("device") = "", py::arg("build_options") = "", py::arg("dump_dir") = "",
              py::arg("vector_width") = 0, py::arg("program_cache_capacity") = 32)
         .def_static("list_devices", [] {
+            opencl_guard();
             py::list l;
             for (const DeviceInfo& d : Engine::list_devices()) l.append(device_dict(d));
             return l;
