@@ -107,7 +107,8 @@ struct BatchResult {
 /// A batch: its frames, scenes and options, run once or more.
 class Batch {
 public:
-    /// Throws ValidationError for a frame whose scene index is out of range, a scene's
+    /// Throws ValidationError for a frame whose output is an input of the batch (the
+    /// same file: device and inode) or another frame's output, whose scene index is out of range, a scene's
     /// AovRequest that does not fit its scene, or output options that do not fit a
     /// frame's output (validate(OutputOptions, path, layer names, keep_channels)).
     Batch(std::vector<BatchFrame> frames, std::vector<BatchScene> scenes, BatchOptions options);

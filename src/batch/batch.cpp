@@ -10,6 +10,7 @@
 
 #include <clshade/error.hpp>
 
+#include "batch/frame_files.hpp"
 #include "batch/reader.hpp"
 
 namespace clshade {
@@ -59,6 +60,7 @@ Batch::Batch(std::vector<BatchFrame> frames, std::vector<BatchScene> scenes, Bat
             throw ValidationError("frames[" + std::to_string(k) + "].scene",
                                   "scene " + std::to_string(frames_[k].scene) + " is out of range (the batch has " +
                                       std::to_string(scenes_.size()) + " scene(s))");
+    detail::check_frame_files(frames_);
     for (const BatchScene& s : scenes_) validate(s.aovs, s.scene);
     // Every output's options, before anything is shaded (a frame's own input is checked
     // again, with its channels, before its kernel runs).
