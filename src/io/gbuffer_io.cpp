@@ -16,6 +16,7 @@
 
 #include <Imath/half.h>
 
+#include "io/half_range.hpp"
 #include "io/input_channels_data.hpp"
 #include "io/oiio_util.hpp"
 
@@ -693,6 +694,7 @@ void write_gbuffer_exr(const std::string& path, const GBuffer& g, const GBufferW
         throw ValidationError("gbuffer", "cannot write an empty or inconsistent G-buffer (" +
                                              std::to_string(g.width) + " x " + std::to_string(g.height) +
                                              ") to " + path);
+    if (options.half) detail::check_half_range(g);
     const TypeDesc pn = options.half ? TypeDesc::HALF : TypeDesc::FLOAT;
     OIIO::ImageSpec spec(g.width, g.height, 0, TypeDesc::FLOAT);
     spec.channelnames = {"P.X", "P.Y", "P.Z", "N.X", "N.Y", "N.Z"};

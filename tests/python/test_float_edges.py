@@ -147,3 +147,18 @@ def test_occluders_spread_beyond_embree_range_are_an_error():
     with pytest.raises(clshade.ValidationError) as e:
         scene(occluders=far)
     assert e.value.path == "occluders"
+
+
+@pytest.mark.parametrize("plane", ["P", "N"])
+def test_write_gbuffer_half_refuses_values_beyond_half_range(tmp_path, plane):
+    # half holds up to 65504: a position of 1e5 became Inf in the file, every pixel then bad
+    P, N = sphere()
+    arrays = {"P": P + np.float32(1e5), "N": N} if plane == "P" else {"P": P, "N": N * np.float32(1e5)}
+    g = clshade.GBuffer(arrays["P"], arrays["N"])
+    with pytest.raises(clshade.ValidationError) as e:
+        clshade.write_gbuffer(str(tmp_path / "g.exr"), g, half=True)
+    assert e.value.path.startswith(plane + ".") and "65504" in e.value.message
+    assert not (tmp_path / "g.exr").exists()
+    clshade.write_gbuffer(str(tmp_path / "g.exr"), g)  # float holds them
+    bg = clshade.GBuffer(np.full_like(P, 1e6), np.zeros_like(N))  # background pixels are not checked
+    clshade.write_gbuffer(str(tmp_path / "bg.exr"), bg, half=True)
