@@ -172,8 +172,29 @@ std::uint32_t oct_encode(float x, float y, float z) {
     return q(u) | (q(v) << 16);
 }
 
+/// Half holds offsets up to 65504: a lit point farther from `origin` in a coordinate
+/// would be stored as Inf (and shaded as if it had no position). ValidationError at the
+/// first such pixel.
+void check_half_offsets(const GBuffer& g, const glm::dvec3& origin) {
+    const std::size_t n = g.pixel_count();
+    for (std::size_t i = 0; i < n; ++i) {
+        if (g.is_background(i)) continue;
+        const double d[3] = {double(g.px[i]) - origin.x, double(g.py[i]) - origin.y, double(g.pz[i]) - origin.z};
+        for (int c = 0; c < 3; ++c)
+            if (std::isfinite(d[c]) && std::fabs(d[c]) > 65504.0)
+                throw ValidationError(std::string("P.") + "XYZ"[c],
+                                      "the point at pixel (" + std::to_string(i % std::size_t(g.width)) + ", " +
+                                          std::to_string(i / std::size_t(g.width)) + ") lies " +
+                                          std::to_string(d[c]) + " from the half origin (the eye, or "
+                                          "EncodedGBuffer's origin) in " + "xyz"[c] +
+                                          "; half holds offsets up to 65504: use precise or oct16, or an origin "
+                                          "nearer the points");
+    }
+}
+
 void encode_half(const GBuffer& g, const glm::dvec3& eye, std::size_t padded,
                  std::array<AlignedVector<std::uint16_t>, 6>& half_planes) {
+    check_half_offsets(g, eye);
     for (auto& h : half_planes) h.resize(padded);
     parallel_for(padded, [&](std::size_t lo, std::size_t hi) {
         constexpr std::size_t kBlock = 1024;

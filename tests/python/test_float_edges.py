@@ -162,3 +162,18 @@ def test_write_gbuffer_half_refuses_values_beyond_half_range(tmp_path, plane):
     clshade.write_gbuffer(str(tmp_path / "g.exr"), g)  # float holds them
     bg = clshade.GBuffer(np.full_like(P, 1e6), np.zeros_like(N))  # background pixels are not checked
     clshade.write_gbuffer(str(tmp_path / "bg.exr"), bg, half=True)
+
+
+def test_half_precision_refuses_points_beyond_half_range_of_its_origin(engine):
+    # Half stores P - origin (the eye, or EncodedGBuffer's origin) in 16 bits, up to
+    # 65504: a point farther was stored as Inf and the image came out ambient only.
+    P, N = sphere()
+    far = clshade.GBuffer(P + np.float32(7e4), N)
+    with pytest.raises(clshade.ValidationError) as e:
+        engine.shade(far, scene(), precision="half")  # the eye at (0, 0, 4)
+    assert e.value.path.startswith("P.") and "65504" in e.value.message
+    with pytest.raises(clshade.ValidationError):
+        clshade.EncodedGBuffer(far, "half", (0, 0, 0))
+    near = clshade.EncodedGBuffer(far, "half", (7e4, 7e4, 7e4 + 4))  # an origin near the points: fine
+    s = scene(eye=[7e4, 7e4, 7e4 + 4], lights=[point(position=[7e4 + 2] * 3)])
+    assert np.asarray(engine.shade(near, s)).max() > 0.1
