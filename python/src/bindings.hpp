@@ -51,6 +51,16 @@ AovRequest aov_request_from(const py::kwargs& kw, const Scene& scene);
 /// forked after an Engine was created, whose OpenCL calls would never return.
 void opencl_guard();
 
+/// `obj` (an instance of T's Python class) as a T, a TypeError where its __init__ never
+/// ran (`T.__new__(T)`: pybind11 would hand out an unconstructed object).
+template <class T>
+const T& constructed(const py::handle& obj, const char* what) {
+    auto* inst = reinterpret_cast<py::detail::instance*>(obj.ptr());
+    if (!inst->get_value_and_holder(py::detail::get_type_info(typeid(T))).holder_constructed())
+        throw py::type_error(std::string(what) + ": this object's __init__ was never called");
+    return obj.cast<const T&>();
+}
+
 /// The precision mode named by a string ("precise", ..., ValidationError otherwise).
 Precision precision_from(const py::handle& obj);
 

@@ -158,8 +158,8 @@ struct GBufferArg {
 
 GBufferArg gbuffer_arg(const py::handle& obj) {
     GBufferArg g;
-    if (py::isinstance<GBuffer>(obj)) g.plain = &obj.cast<const GBuffer&>();
-    else if (py::isinstance<EncodedGBuffer>(obj)) g.encoded = &obj.cast<const EncodedGBuffer&>();
+    if (py::isinstance<GBuffer>(obj)) g.plain = &constructed<GBuffer>(obj, "gbuffer");
+    else if (py::isinstance<EncodedGBuffer>(obj)) g.encoded = &constructed<EncodedGBuffer>(obj, "gbuffer");
     else throw py::type_error("gbuffer: expected a clshade.GBuffer or a clshade.EncodedGBuffer");
     return g;
 }

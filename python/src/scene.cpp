@@ -21,7 +21,7 @@ py::tuple tuple3(const dvec3& v) { return py::make_tuple(v.x, v.y, v.z); }
 } // namespace
 
 Scene scene_from_object(const py::handle& obj) {
-    if (py::isinstance<Scene>(obj)) return obj.cast<Scene>();
+    if (py::isinstance<Scene>(obj)) return constructed<Scene>(obj, "scene");
     if (py::isinstance<py::dict>(obj)) return scene_from_dict(py::reinterpret_borrow<py::dict>(obj));
     throw py::type_error("scene: expected a clshade.Scene or a dict, got " +
                          py::str(py::type::of(obj).attr("__name__")).cast<std::string>() +

@@ -66,3 +66,16 @@ def test_a_window_whose_end_leaves_int_range_is_an_error(arrays, kw):
     with pytest.raises(clshade.ValidationError) as e:
         clshade.GBuffer(P, N, **kw)
     assert "window" in e.value.path
+
+
+@pytest.mark.parametrize("which", ["GBuffer", "EncodedGBuffer", "Scene"])
+def test_an_object_whose_init_never_ran_is_a_type_error(engine, gbuffer, scene, which):
+    # cls.__new__(cls) gives an instance with no C++ object: shading it read garbage
+    # (a G-buffer of 0 x 303389367 pixels) or crashed
+    bare = getattr(clshade, which).__new__(getattr(clshade, which))
+    with pytest.raises(TypeError) as e:
+        if which == "Scene":
+            engine.shade(gbuffer, bare)
+        else:
+            engine.shade(bare, scene)
+    assert "__init__" in str(e.value)
