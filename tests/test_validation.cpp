@@ -108,3 +108,27 @@ TEST_CASE("a device that does not exist is a clear error", "[validation]") {
     o.device = "no-such-device-xyz";
     CHECK_THROWS_WITH(Engine(o), Contains("no-such-device-xyz") && Contains("devices seen"));
 }
+
+TEST_CASE("enum values outside their enumeration are rejected, not shaded as something", "[validation]") {
+    // A Scene or ShadeOptions built in code can hold any value of the underlying type.
+    expect_rejected([](Scene& s) { s.lights[1].type = LightType(7); }, "lights[1].type", "7");
+    expect_rejected([](Scene& s) { s.fog.mode = FogMode(9); }, "fog.mode", "9");
+    expect_rejected([](Scene& s) { s.specular = SpecularModel(5); }, "specular", "5");
+    GBuffer g(4, 4);
+    g.nz.assign(g.nz.size(), 1.0f);
+    auto rejected = [&](const std::function<void(ShadeOptions&)>& edit, const std::string& path) {
+        ShadeOptions o;
+        edit(o);
+        try {
+            engine().shade(g, valid(), o);
+            FAIL("accepted an invalid option, expected an error at " << path);
+        } catch (const ValidationError& e) {
+            INFO(e.what());
+            CHECK(e.path() == path);
+        }
+    };
+    rejected([](ShadeOptions& o) { o.precision = Precision(9); }, "options.precision");
+    rejected([](ShadeOptions& o) { o.kernel = KernelKind(4); }, "options.kernel");
+    rejected([](ShadeOptions& o) { o.alpha = AlphaOutput(3); }, "options.alpha");
+    rejected([](ShadeOptions& o) { o.shadows = ShadowMode(6); }, "options.shadows");
+}

@@ -199,6 +199,15 @@ SceneRecords pack_records(const Scene& scene, const ShadeOptions& o, bool unifor
     if (!(o.cull_threshold >= 0 && std::isfinite(o.cull_threshold)))
         throw ValidationError("options.cull_threshold", "must be finite and >= 0 (0: off), got " +
                                                             std::to_string(o.cull_threshold));
+    // Options built in code can hold any value of an enum's underlying type.
+    auto known = [](const char* field, int value, int last) {
+        if (value < 0 || value > last)
+            throw ValidationError(field, "is " + std::to_string(value) + ", not one of the enumeration's values");
+    };
+    known("options.precision", int(o.precision), int(Precision::Oct16));
+    known("options.kernel", int(o.kernel), int(KernelKind::Generic));
+    known("options.alpha", int(o.alpha), int(AlphaOutput::Composite));
+    known("options.shadows", int(o.shadows), int(ShadowMode::Fast));
     SceneRecords pk;
     for (std::size_t i = 0; i < scene.lights.size(); ++i) {
         const Light& l = scene.lights[i];

@@ -137,6 +137,10 @@ void position(const std::string& path, const dvec3& v) {
             fail(path, "must be within +-1e38 per coordinate (the engine subtracts points in float), got " + fmt(v));
 }
 
+void enumerated(const std::string& path, int value, int last) {
+    if (value < 0 || value > last) fail(path, "is " + std::to_string(value) + ", not one of the enumeration's values");
+}
+
 void nonneg_color(const std::string& path, const dvec3& c) {
     finite(path, c);
     if (c.x < 0 || c.y < 0 || c.z < 0) fail(path, "colour must be >= 0, got " + fmt(c));
@@ -219,9 +223,13 @@ void validate(const Scene& s) {
     }
     nonneg_color("ambient", s.ambient);
     nonneg_color("background", s.background);
+    // A Scene built in code can hold any value of an enum's underlying type.
+    enumerated("specular", int(s.specular), int(SpecularModel::BlinnPhong));
+    enumerated("fog.mode", int(s.fog.mode), int(FogMode::Exp2));
     for (std::size_t i = 0; i < s.lights.size(); ++i) {
         const Light& l = s.lights[i];
         const std::string p = "lights[" + std::to_string(i) + "]";
+        enumerated(p + ".type", int(l.type), int(LightType::Area));
         nonneg_color(p + ".color", l.color);
         switch (l.type) {
         case LightType::Ambient: break;
