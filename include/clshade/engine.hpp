@@ -76,7 +76,8 @@ struct EngineOptions {
     /// CLSHADE_BUILD_OPTIONS is appended too.
     std::string build_options;
     /// Directory to write each assembled kernel source, its options and build log
-    /// into; empty: the environment variable CLSHADE_DUMP_DIR, else none.
+    /// into; empty: the environment variable CLSHADE_DUMP_DIR, else none. One that is not
+    /// a directory is a ValidationError from the Engine's constructor.
     std::string dump_dir;
     /// Pixels per work-item: 0 chooses (16 with float16 vectors on a CPU device, 1 on
     /// others); 1 forces the one-pixel-per-work-item (GPU) kernels, e.g. to test them.

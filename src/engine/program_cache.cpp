@@ -1,6 +1,7 @@
 #include "engine/program_cache.hpp"
 
 #include <chrono>
+#include <filesystem>
 #include <fstream>
 #include <functional>
 #include <sstream>
@@ -19,9 +20,14 @@ ProgramCache::ProgramCache(cl::Context context, cl::Device device, std::string d
                            std::string extra_options, std::string dump_dir, std::size_t capacity)
     : context_(std::move(context)), device_(std::move(device)), device_name_(std::move(device_name)),
       extra_options_(std::move(extra_options)),
-      dump_dir_(dump_dir.empty() ? env("CLSHADE_DUMP_DIR") : std::move(dump_dir)),
+      dump_dir_(dump_dir.empty() ? env("CLSHADE_DUMP_DIR") : dump_dir),
       capacity_(std::max<std::size_t>(capacity, 1)) {
     stats_.capacity = capacity_;
+    // Dumps into a missing directory or a file would be dropped without a word.
+    std::error_code ec;
+    if (!dump_dir_.empty() && !std::filesystem::is_directory(dump_dir_, ec))
+        throw ValidationError(dump_dir.empty() ? "CLSHADE_DUMP_DIR" : "dump_dir",
+                              dump_dir_ + " is not a directory (kernel sources are dumped into one)");
 }
 
 ProgramCache::Lookup ProgramCache::get(const Features& ft) {

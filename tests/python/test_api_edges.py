@@ -68,6 +68,16 @@ def test_a_window_whose_end_leaves_int_range_is_an_error(arrays, kw):
     assert "window" in e.value.path
 
 
+@pytest.mark.parametrize("where", ["file", "missing"])
+def test_a_dump_dir_that_is_not_a_directory_is_an_error(tmp_path, where):
+    path = tmp_path / "f"
+    if where == "file":
+        path.write_text("x")
+    with pytest.raises(clshade.ValidationError) as e:
+        clshade.Engine(dump_dir=str(path))
+    assert e.value.path == "dump_dir" and str(path) in str(e.value)
+
+
 @pytest.mark.parametrize("which", ["GBuffer", "EncodedGBuffer", "Scene"])
 def test_an_object_whose_init_never_ran_is_a_type_error(engine, gbuffer, scene, which):
     # cls.__new__(cls) gives an instance with no C++ object: shading it read garbage
