@@ -137,8 +137,9 @@ def _scene_source(scene: SceneLike) -> Tuple["clshade.Scene", SceneSource]:
     if isinstance(scene, clshade.Scene):
         text = scene.to_json()
         if clshade.Scene.from_json(text) != scene:
-            err = clshade.ValidationError("scene: a Scene with occluders cannot be sent to the workers (its meshes "
-                                          "are not JSON); pass the scene file's path or its dict")
+            err = clshade.ValidationError("scene: this Scene does not survive Scene.to_json (occluders' meshes, "
+                                          "or a material built in code whose ka follows a kd pass, are not written), "
+                                          "so it cannot be sent to the workers; pass the scene file's path or its dict")
             err.path, err.message = "scene", str(err)[len("scene: "):]
             raise err
         return scene, (text, "<scene>", os.getcwd())

@@ -733,7 +733,7 @@ std::string scene_to_json(const Scene& s, int indent) {
 namespace {
 
 bool same_light(const Light& a, const Light& b) {
-    if (a.type != b.type || a.color != b.color || a.shadows != b.shadows) return false;
+    if (a.type != b.type || a.color != b.color || a.shadows != b.shadows || a.name != b.name) return false;
     auto positional = [&] {
         return a.attenuation == b.attenuation && a.radius == b.radius && a.range == b.range;
     };
@@ -776,7 +776,9 @@ bool scenes_equal(const Scene& a, const Scene& b) {
         if (!same_light(a.lights[i], b.lights[i])) return false;
     for (std::size_t i = 0; i < a.materials.size(); ++i) {
         const Material &x = a.materials[i], &y = b.materials[i];
-        if (x.ka != y.ka || x.kd != y.kd || x.ks != y.ks || x.shininess != y.shininess) return false;
+        if (x.ka != y.ka || x.kd != y.kd || x.ks != y.ks || x.shininess != y.shininess ||
+            x.ka_follows_kd != y.ka_follows_kd)
+            return false;
     }
     return true;
 }

@@ -89,3 +89,13 @@ def test_an_object_whose_init_never_ran_is_a_type_error(engine, gbuffer, scene, 
         else:
             engine.shade(bare, scene)
     assert "__init__" in str(e.value)
+
+
+def test_scenes_differing_in_what_they_shade_or_name_compare_unequal():
+    light = dict(SCENE["lights"][0])
+    a = clshade.Scene(dict(SCENE, lights=[dict(light, name="key")]))
+    assert a != clshade.Scene(dict(SCENE, lights=[dict(light, name="fill")]))  # layer light.key vs light.fill
+    preset = dict(SCENE, materials=[{"preset": "plastic", "color": [0.5] * 3, "shininess": 10}])
+    explicit = dict(SCENE, materials=[{"ka": [0.5] * 3, "kd": [0.5] * 3, "ks": [1] * 3, "shininess": 10}])
+    assert clshade.Scene(preset) != clshade.Scene(explicit)  # ka follows a kd pass only for the preset
+    assert clshade.Scene(preset) == clshade.Scene.from_json(clshade.Scene(preset).to_json())
