@@ -617,8 +617,11 @@ TEST_CASE("issue 28.10: an occluder beyond float range is rejected with the scen
                StartsWith("s.json: occluders[0].transform"));
     CHECK_THAT(render_scene_error(start + R"("meshes": [{"shape": "torus", "major_radius": 1e300}]})"),
                StartsWith("s.json: meshes[0].major_radius: "));
-    // In range: fine.
-    CHECK(render_scene_error(start + R"("occluders": [{"shape": "sphere", "radius": 1e30}]})") == "(no error)");
+    // Within float range but beyond Embree's ray range about the occluders' centre
+    // (a ray clipped to them would start outside it): an error too. Within 1e18: fine.
+    CHECK_THAT(render_scene_error(start + R"("occluders": [{"shape": "sphere", "radius": 1e30}]})"),
+               StartsWith("s.json: occluders: their bounding box reaches 1"));
+    CHECK(render_scene_error(start + R"("occluders": [{"shape": "sphere", "radius": 1e18}]})") == "(no error)");
 }
 
 TEST_CASE("issue 28.20: an empty light name is rejected (1 to 64 characters)", "[hardening][issue28][unit]") {
