@@ -10,17 +10,13 @@ import pytest
 
 import clshade
 
+from conftest import sphere_on_plane
+
 
 def sphere(h=24, w=32):
-    y, x = np.mgrid[0:h, 0:w]
-    u = ((x + 0.5) / w * 2 - 1) * (w / h) * 1.5
-    v = (1 - (y + 0.5) / h * 2) * 1.5
-    r2 = u * u + v * v
-    on = r2 < 1
-    z = np.sqrt(np.clip(1 - r2, 0, 1))
-    P = np.stack([u, v, np.where(on, z, -1.0)], -1)
-    N = np.where(on[..., None], np.stack([u, v, z], -1), np.array([0.0, 0.3, 1.0]))
-    return P.astype(np.float32), N.astype(np.float32)
+    """P, N (h x w x 3 float32) of conftest's sphere on a plane, without its mask."""
+    P, N, _, _ = sphere_on_plane(h, w, np.float32)
+    return P, N
 
 
 BASE = {
