@@ -475,3 +475,109 @@ TEST_CASE("issue 28 decided: a sign is not part of a frame number (shot_-5 is fr
 }
 
 #endif // CLSHADE_CLI_PATH
+
+// --- The CLI red team (issue 28's second round) ----------------------------------
+
+#ifdef CLSHADE_CLI_PATH
+TEST_CASE("red team: an output never replaces an OBJ file the scene reads", "[cli][hardening]") {
+    test::TempDir dir;
+    make_inputs(dir);
+    // OBJ files with an image's name (an OBJ is read whatever its extension).
+    const std::string obj = "v -1 -1 0\nv 1 -1 0\nv 0 1 0\nf 1 2 3\n";
+    for (const char* name : {"occ.png", "mesh.png", "mesh.exr"}) test::write_file(dir.file(name), obj);
+    const std::string lights = R"("eye": [0, 0, 4], "lights": [{"type": "point", "position": [1, 2, 2], "color": [5, 5, 5]}],
+      "materials": [{"preset": "plastic", "color": [0.5, 0.5, 0.5], "shininess": 8}])";
+    test::write_file(dir.file("occ.json"), "{" + lights + R"(, "occluders": [{"obj": "occ.png"}]})");
+    test::write_file(dir.file("mesh.json"),
+                     "{" + lights + R"(, "width": 16, "height": 12, "meshes": [{"obj": "mesh.png"}, {"obj": "mesh.exr"}]})");
+    Result r = run(dir, "shade --scene " + q(dir.file("occ.json")) + " " + q(dir.file("ok.exr")) + " -o " +
+                            q(dir.file("sub/../occ.png")));
+    CHECK(r.code == 2);
+    CHECK_THAT(r.err, Contains("would overwrite the OBJ file") && Contains("occ.png"));
+    r = run(dir, "render " + q(dir.file("mesh.json")) + " -o " + q(dir.file("mesh.png")));
+    CHECK(r.code == 2);
+    CHECK_THAT(r.err, Contains("would overwrite the OBJ file"));
+    r = run(dir, "render " + q(dir.file("mesh.json")) + " -o " + q(dir.file("r.png")) + " --gbuffer " + q(dir.file("mesh.exr")));
+    CHECK(r.code == 2);
+    CHECK_THAT(r.err, Contains("would overwrite the OBJ file"));
+    for (const char* name : {"occ.png", "mesh.png", "mesh.exr"}) CHECK(test::read_file(dir.file(name)) == obj);
+    CHECK(!fs::exists(dir.file("r.png")));
+}
+#endif // CLSHADE_CLI_PATH
+
+#ifdef CLSHADE_CLI_PATH
+TEST_CASE("red team: demo and figures that cannot write their outputs exit 1, not 2", "[cli][hardening]") {
+    test::TempDir dir;
+    // A directory where the image goes: the write fails as a full disk's does.
+    fs::create_directories(dir.file("d/default.png"));
+    fs::create_directories(dir.file("f/fig1_light_directions.png"));
+    for (const std::string& args :
+         {"demo --json -o " + q(dir.file("d")) + " --width 16 --height 16",
+          "figures --json -o " + q(dir.file("f")) + " --quick --only fig1_light_directions.png"}) {
+        INFO(args);
+        const Result r = run(dir, args);
+        CHECK(r.code == 1);
+        CHECK_THAT(r.err, Contains("cannot write"));
+        REQUIRE_FALSE(r.out.empty());
+        CHECK(nlohmann::json::parse(r.out)["exit_code"] == 1);
+    }
+}
+#endif // CLSHADE_CLI_PATH
+
+#ifdef CLSHADE_CLI_PATH
+TEST_CASE("red team: a second signal of another kind stops at once too", "[cli][hardening]") {
+    for (auto [first, second] : {std::pair<int, int>{SIGINT, SIGTERM}, {SIGTERM, SIGINT}, {SIGHUP, SIGINT}}) {
+        INFO("signals " << first << " then " << second);
+        test::TempDir dir;
+        make_inputs(dir, 512, 512);
+        std::string list;
+        for (int i = 0; i < 40; ++i) list += " " + q(dir.file("ok.exr"));
+        Child c = spawn(dir, shade_args(dir) + " --json" + list + " -o " + q(dir.file("out/%03d.exr")));
+        const bool started = wait_for_file(dir.file("out/000.exr"), std::chrono::seconds(120));
+        if (!started) c.wait(std::chrono::seconds(0));
+        REQUIRE(started);
+        ::kill(c.pid, first);
+        std::this_thread::sleep_for(std::chrono::milliseconds(20));
+        ::kill(c.pid, second);
+        CHECK(c.wait(std::chrono::seconds(60)) == 130);
+        CHECK_THAT(test::read_file(c.out), Contains("interrupted again: stopped at once"));
+    }
+}
+
+TEST_CASE("red team: a --json summary that cannot be written is an error, not exit 0", "[cli][hardening]") {
+    test::TempDir dir;
+    make_inputs(dir);
+    const std::string cmd = q(CLSHADE_CLI_PATH) + " " + shade_args(dir) + " --json " + q(dir.file("ok.exr")) + " -o " +
+                            q(dir.file("o.png")) + " > /dev/full 2> " + q(dir.file("err"));
+    const int status = std::system(("timeout -k 5 240 sh -c " + q(cmd)).c_str());
+    CHECK(WEXITSTATUS(status) == 1);
+    CHECK_THAT(test::read_file(dir.file("err")), Contains("cannot write the --json summary"));
+    CHECK(fs::exists(dir.file("o.png"))); // the image itself was written
+}
+#endif // CLSHADE_CLI_PATH
+
+#ifdef CLSHADE_CLI_PATH
+TEST_CASE("red team decided: a plain -o keeps %%; a shard reads only its own frames' scenes", "[cli][hardening]") {
+    test::TempDir dir;
+    make_inputs(dir);
+    // Only a pattern (one %d or a # run) unescapes %%: a plain file name is taken as it is.
+    Result r = run(dir, shade_args(dir) + " " + q(dir.file("ok.exr")) + " -o " + q(dir.file("a%%b.png")));
+    CHECK(r.code == 0);
+    CHECK(fs::exists(dir.file("a%%b.png")));
+    r = run(dir, shade_args(dir) + " " + q(dir.file("ok.exr")) + " -o " + q(dir.file("p/a%%b%d.png")));
+    CHECK(r.code == 0);
+    CHECK(fs::exists(dir.file("p/a%b0.png")));
+    // Frames 1 and 2, a scene for frame 1 only: shard 0/2 (frame 1) runs, shard 1/2 fails.
+    fs::copy_file(dir.file("ok.exr"), dir.file("f.0001.exr"));
+    fs::copy_file(dir.file("ok.exr"), dir.file("f.0002.exr"));
+    fs::copy_file(dir.file("scene.json"), dir.file("s.0001.json"));
+    const std::string shot = "shade --scene " + q(dir.file("s.####.json")) + " " + q(dir.file("f.0001.exr")) + " " +
+                             q(dir.file("f.0002.exr")) + " -o " + q(dir.file("o/r.####.png")) + " --shard ";
+    r = run(dir, shot + "0/2");
+    CHECK(r.code == 0);
+    CHECK(fs::exists(dir.file("o/r.0001.png")));
+    r = run(dir, shot + "1/2");
+    CHECK(r.code == 2);
+    CHECK_THAT(r.err, Contains("s.0002.json: no such file"));
+}
+#endif // CLSHADE_CLI_PATH

@@ -5,6 +5,7 @@
 #include <csignal>
 #include <cstdio>
 #include <cstdlib>
+#include <cstring>
 #include <string>
 
 #include <sys/stat.h>
@@ -42,6 +43,9 @@ ValidationError as_flag_error(const ValidationError& e) {
 EngineOptions CommonOptions::engine_options() const {
     EngineOptions o;
     o.device = device;
+    // A command shades its frames and exits: a background build of a second program
+    // would only delay the exit (the engine joins it).
+    o.tiered = false;
     // CLSHADE_DUMP_DIR names where kernel sources and build logs go: one that is not a
     // writable directory would silently dump nothing, so it is a usage error.
     if (const char* dump = std::getenv("CLSHADE_DUMP_DIR"); dump && *dump) {
@@ -89,10 +93,23 @@ void print_warning(const std::string& message) {
     std::fflush(stderr);
 }
 
+namespace {
+std::string g_json_error; ///< why a --json document could not be written; empty: none failed
+} // namespace
+
 void print_json(const nlohmann::ordered_json& j) {
     nlohmann::ordered_json doc{{"schema", kJsonSchema}, {"clshade_version", clshade::version()}};
     for (auto it = j.begin(); it != j.end(); ++it) doc[it.key()] = it.value();
-    std::printf("%s\n", doc.dump(2, ' ', false, nlohmann::ordered_json::error_handler_t::replace).c_str());
+    errno = 0;
+    const int n = std::printf("%s\n", doc.dump(2, ' ', false, nlohmann::ordered_json::error_handler_t::replace).c_str());
+    if ((n < 0 || std::fflush(stdout) != 0 || std::ferror(stdout)) && g_json_error.empty())
+        g_json_error = errno ? std::strerror(errno) : "write error";
+}
+
+int with_json_written(int code) {
+    if (g_json_error.empty()) return code;
+    print_error("cannot write the --json summary to stdout: " + g_json_error);
+    return code == kExitOk ? kExitFrameFailed : code;
 }
 
 std::string json_string(const std::string& s) {
@@ -158,9 +175,11 @@ extern "C" void on_second_interrupt(int) {
     ::_exit(130);
 }
 
-extern "C" void on_interrupt(int sig) {
+extern "C" void on_interrupt(int) {
     const int saved = errno;
-    std::signal(sig, on_second_interrupt); // a second ^C ends the process at once
+    // A second signal ends the process at once, whichever of the three it is (^C after
+    // a SIGTERM too).
+    for (int s : {SIGINT, SIGTERM, SIGHUP}) std::signal(s, on_second_interrupt);
     g_interrupted.store(true);
     char buf[160];
     char* p = append(buf, "clshade: interrupted; ");

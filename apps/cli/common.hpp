@@ -53,6 +53,18 @@ auto as_flag(Parse&& parse, Args&&... args) {
     }
 }
 
+/// Runs `write`; its IoError (a full disk, a directory in the way) becomes a failure of
+/// the command's output (exit 1), not the usage error (exit 2) that an unreadable input
+/// is.
+template <class Write>
+void as_output_failure(Write&& write) {
+    try {
+        write();
+    } catch (const IoError& e) {
+        throw std::runtime_error(e.what());
+    }
+}
+
 /// Prints "clshade: error: <message>" (one line; newlines in the message folded).
 void print_error(const std::string& message);
 void print_warning(const std::string& message);
@@ -63,6 +75,10 @@ inline constexpr int kJsonSchema = 1;
 /// Prints a --json document on stdout: {"schema": kJsonSchema, "clshade_version":
 /// "X.Y.Z", then `j`'s keys}.
 void print_json(const nlohmann::ordered_json& j);
+/// `code`, or where a --json document could not be written (stdout closed, a full
+/// disk) an error line and exit 1 in place of 0: a script asking for the summary must
+/// not take its absence for success.
+int with_json_written(int code);
 
 /// A JSON string literal (quotes and escapes included).
 std::string json_string(const std::string& s);

@@ -45,8 +45,10 @@ int run_demo(const DemoArgs& a) {
 
     const std::string png = (fs::path(a.output) / "default.png").string();
     const std::string exr = (fs::path(a.output) / "default.exr").string();
-    write_image(png, image);
-    write_image(exr, image);
+    as_output_failure([&] {
+        write_image(png, image);
+        write_image(exr, image);
+    });
 
     // The double-precision reference on the same G-buffer: the kernel's error. The
     // meshes are the occluders (as render() made them); the reference casts its shadow
@@ -88,6 +90,7 @@ int run_demo(const DemoArgs& a) {
                                  {"samples", options.samples},
                                  {"outputs", {png, exr}},
                                  {"kernel_ms", stats.kernel_ms},
+                                 {"tier", to_string(stats.tier)},
                                  {"render_ms", render_ms},
                                  {"max_rel_error", max_rel},
                                  {"rel_error_floor", floor},

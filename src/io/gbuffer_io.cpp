@@ -101,10 +101,19 @@ public:
 
     const std::vector<Channel>& channels() const { return channels_; }
 
+    /// The channel of that name; two parts holding it is an error (which of them is the
+    /// G-buffer's cannot be told).
     Channel named(const std::string& name) const {
-        for (const Channel& c : channels_)
-            if (c.name == name) return c;
-        return {};
+        Channel found;
+        for (const Channel& c : channels_) {
+            if (c.name != name) continue;
+            if (found)
+                throw FileValidationError(file_, name,
+                                          "in parts " + std::to_string(found.part) + " and " + std::to_string(c.part) +
+                                              " (a channel name given twice: which is the G-buffer's is ambiguous)");
+            found = c;
+        }
+        return found;
     }
 
     /// A vector pass with its layer prefix.
@@ -609,6 +618,8 @@ GBuffer read_gbuffer_exr(const std::string& path, const GBufferReadOptions& opti
             for (int c = 0; c < 6 && !issue; ++c)
                 if (colour_ch[c] && !std::isfinite(colour[c][i]))
                     flag(colour_ch[c]->name, describe_nonfinite(colour[c][i]));
+                else if (colour_ch[c] && colour[c][i] < 0.0f) // a lossy codec's rounding, say
+                    flag(colour_ch[c]->name, "negative (" + format_value(colour[c][i]) + ")");
             if (material && !issue) {
                 if (material_is_uint) {
                     const std::uint32_t m = g.material[i];
