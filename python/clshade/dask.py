@@ -22,7 +22,7 @@ import inspect
 import os
 import re
 import threading
-from typing import Any, Dict, List, Mapping, Optional, Sequence, Union
+from typing import Any, Dict, List, Mapping, Optional, Sequence, Tuple, Union
 
 import clshade
 
@@ -33,20 +33,58 @@ _engine: Optional["clshade.Engine"] = None
 _engine_lock = threading.Lock()
 
 
+def _bad_output(message: str) -> "clshade.ValidationError":
+    err = clshade.ValidationError("output: " + message)
+    err.path, err.message = "output", message
+    return err
+
+
 def output_paths(inputs: Sequence[str], output: str) -> List[str]:
     """The output of each input, as ``clshade shade -o`` names them: a printf pattern
     (``out/%04d.png``: the input's place in the list), a ``{index}``/``{stem}`` format
-    string, or a directory (ending in ``/`` or existing: ``<stem>.png``)."""
-    if re.search(r"%0?\d*d", output):
-        return [output % i for i in range(len(inputs))]
-    if "{" in output:
-        return [output.format(index=i, stem=os.path.splitext(os.path.basename(p))[0]) for i, p in enumerate(inputs)]
+    string, or a directory (ending in ``/`` or existing: ``<stem>.png``). A pattern that
+    does not format is a ValidationError naming ``output``."""
+    try:
+        if re.search(r"%0?\d*d", output):
+            return [output % i for i in range(len(inputs))]
+        if "{" in output:
+            return [output.format(index=i, stem=os.path.splitext(os.path.basename(p))[0])
+                    for i, p in enumerate(inputs)]
+    except (TypeError, ValueError, KeyError, IndexError) as e:
+        raise _bad_output("%r is not a pattern of one %%d, {index} or {stem} (%s: %s)" %
+                          (output, type(e).__name__, e)) from None
     if output.endswith("/") or os.path.isdir(output):
         return [os.path.join(output, os.path.splitext(os.path.basename(p))[0] + ".png") for p in inputs]
     if len(inputs) != 1:
         raise clshade.ValidationError("%d inputs need an output directory or a pattern such as out/%%04d.png" %
                                       len(inputs))
     return [output]
+
+
+def _check_outputs(inputs: Sequence[str], outputs: Sequence[str]) -> None:
+    """As ``clshade shade``: no two frames write one file, and no output is an input
+    (the same file, by device and inode, whatever the path says)."""
+    seen: Dict[str, int] = {}
+    for k, out in enumerate(outputs):
+        key = os.path.realpath(out)
+        if key in seen:
+            raise _bad_output("frames %d (%s) and %d (%s) would both write %s" %
+                              (seen[key], inputs[seen[key]], k, inputs[k], out))
+        seen[key] = k
+    ids = {}
+    for p in inputs:
+        try:
+            st = os.stat(p)
+            ids[(st.st_dev, st.st_ino)] = p
+        except OSError:
+            pass  # a missing input fails its own record
+    for k, out in enumerate(outputs):
+        try:
+            st = os.stat(out)
+        except OSError:
+            continue
+        if (st.st_dev, st.st_ino) in ids:
+            raise _bad_output("frame %d would write %s over the input %s" % (k, out, ids[(st.st_dev, st.st_ino)]))
 
 
 def _split_options(options: Mapping[str, Any]) -> Dict[str, Dict[str, Any]]:
@@ -77,21 +115,52 @@ def worker_engine(device: str = "") -> "clshade.Engine":
         return _engine
 
 
-def _scene(scene_json: str) -> "clshade.Scene":
-    return clshade.Scene.from_json(scene_json)
+SceneSource = Tuple[str, str, str]  # JSON text, its name in errors, the directory of its OBJ paths
 
 
-def _warm(path: str, scene_json: str, opts: Dict[str, Dict[str, Any]], device: str) -> Dict[str, Any]:
-    """On each worker: its Engine, and the program the frames will use built (prepare)."""
+def _scene(source: SceneSource) -> "clshade.Scene":
+    text, name, base_dir = source
+    return clshade.Scene.from_json(text, name, base_dir)
+
+
+def _scene_source(scene: SceneLike) -> Tuple["clshade.Scene", SceneSource]:
+    """The scene and what the workers parse: the file's text (or the dict's JSON) with the
+    directory its OBJ paths are relative to, so that occluders are built there too
+    (Scene.to_json writes no meshes back). A Scene object with occluders cannot be sent."""
+    from ._scene import dict_to_json
+
+    if isinstance(scene, (str, os.PathLike)):
+        path = os.path.abspath(os.fspath(scene))
+        obj = clshade.Scene.load(path)
+        with open(path, encoding="utf-8") as f:
+            return obj, (f.read(), path, os.path.dirname(path))
+    if isinstance(scene, clshade.Scene):
+        text = scene.to_json()
+        if clshade.Scene.from_json(text) != scene:
+            err = clshade.ValidationError("scene: this Scene does not survive Scene.to_json (occluders' meshes, "
+                                          "or a material built in code whose ka follows a kd pass, are not written), "
+                                          "so it cannot be sent to the workers; pass the scene file's path or its dict")
+            err.path, err.message = "scene", str(err)[len("scene: "):]
+            raise err
+        return scene, (text, "<scene>", os.getcwd())
+    obj = clshade.Scene(scene)
+    return obj, (dict_to_json(scene), "<dict>", os.getcwd())
+
+
+def _warm(path: str, scene_json: SceneSource, opts: Dict[str, Dict[str, Any]], device: str) -> Dict[str, Any]:
+    """On each worker: its Engine, and the program the frames will use built (prepare).
+    A first frame that cannot be read only skips the warm-up: its own record fails."""
     engine = worker_engine(device)
     scene = _scene(scene_json)
-    g = clshade.read_gbuffer(path, material_count=scene.material_count, **opts["read"])
-    shade = {k: v for k, v in opts["shade"].items()}
-    stats = engine.prepare(g, scene, **shade)
+    try:
+        g = clshade.read_gbuffer(path, material_count=scene.material_count, **opts["read"])
+        stats = engine.prepare(g, scene, **opts["shade"])
+    except clshade.Error as e:
+        return {"error": str(e), "device": engine.device["name"]}
     return {"build_ms": stats.build_ms, "cache_hit": stats.cache_hit, "device": engine.device["name"]}
 
 
-def _shade_one(index: int, path: str, output: str, scene_json: str, opts: Dict[str, Dict[str, Any]],
+def _shade_one(index: int, path: str, output: str, scene_json: SceneSource, opts: Dict[str, Dict[str, Any]],
                device: str) -> Dict[str, Any]:
     import time
 
@@ -149,18 +218,15 @@ def shade_frames(
     kernel_ms, total_ms (on the worker), error (one line, or None), worker. A bad frame
     fails its record, not the batch; an unknown keyword or a bad scene is an error here,
     before any task runs."""
-    if isinstance(scene, (str, os.PathLike)):
-        scene_obj = clshade.Scene.load(os.fspath(scene))
-    elif isinstance(scene, clshade.Scene):
-        scene_obj = scene
-    else:
-        scene_obj = clshade.Scene(scene)
+    _, scene_json = _scene_source(scene)  # validated here, parsed again on each worker
     opts = _split_options(options)
+    if isinstance(inputs, (str, bytes, os.PathLike)):
+        raise TypeError("shade_frames: inputs must be a sequence of paths, not one path (%r): [path]" % (inputs,))
     inputs = [os.path.abspath(os.fspath(p)) for p in inputs]
-    outputs = [os.path.abspath(p) for p in output_paths(inputs, output)]
     if not inputs:
         return []
-    scene_json = scene_obj.to_json()
+    outputs = [os.path.abspath(p) for p in output_paths(inputs, output)]
+    _check_outputs(inputs, outputs)
     if warm:
         client.run(_warm, inputs[0], scene_json, opts, device)
     [scene_future] = client.scatter([scene_json], broadcast=True)

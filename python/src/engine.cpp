@@ -26,9 +26,11 @@ py::dict device_dict(const DeviceInfo& d) {
 }
 
 /// The items of a comma-separated string (split_list) or of a sequence: strings, and
-/// with `ints` light indices (written as decimal strings, which parse_aov_request reads
-/// as indices); `field` names the sequence in a TypeError.
-std::vector<std::string> list_items(const py::handle& v, const std::string& field, bool ints) {
+/// with `lights` light indices into it (each given as its light's name, so that an index
+/// never resolves to another light whose name is that number); `field` names the
+/// sequence in a TypeError.
+std::vector<std::string> list_items(const py::handle& v, const std::string& field, const Scene* lights) {
+    const bool ints = lights != nullptr;
     if (py::isinstance<py::str>(v)) return split_list(v.cast<std::string>());
     std::vector<std::string> items;
     for (py::handle item : py::iter(v)) {
@@ -40,8 +42,10 @@ std::vector<std::string> list_items(const py::handle& v, const std::string& fiel
                 PyErr_Clear();
                 throw ValidationError(at, "light index " + py::str(item).cast<std::string>() + " is out of range");
             }
-            if (i < 0) throw ValidationError(at, "light index " + std::to_string(i) + " is out of range");
-            items.push_back(std::to_string(i));
+            if (i < 0 || std::size_t(i) >= lights->lights.size())
+                throw ValidationError(at, "light index " + std::to_string(i) + " is out of range (the scene has " +
+                                              std::to_string(lights->lights.size()) + " lights)");
+            items.push_back(light_name(*lights, std::size_t(i)));
         } else if (py::isinstance<py::str>(item)) {
             items.push_back(item.cast<std::string>());
         } else {
@@ -56,10 +60,10 @@ std::vector<std::string> list_items(const py::handle& v, const std::string& fiel
 /// lights to split out, by name or index, as `--aov-lights`) and aov_half=.
 AovRequest aov_request(const py::object& aov, const py::object& which, bool half, const Scene& scene) {
     std::vector<std::string> lights;
-    if (!which.is_none()) lights = list_items(which, "aov_lights", true);
+    if (!which.is_none()) lights = list_items(which, "aov_lights", &scene);
     AovRequest r;
     if (!aov.is_none() || !which.is_none())
-        r = parse_aov_request(aov.is_none() ? std::vector<std::string>() : list_items(aov, "aov", false),
+        r = parse_aov_request(aov.is_none() ? std::vector<std::string>() : list_items(aov, "aov", nullptr),
                               which.is_none() ? nullptr : &lights, scene);
     r.half = half;
     return r;
@@ -82,14 +86,15 @@ struct GBufferArg {
 
 GBufferArg gbuffer_arg(const py::handle& obj) {
     GBufferArg g;
-    if (py::isinstance<GBuffer>(obj)) g.plain = &obj.cast<const GBuffer&>();
-    else if (py::isinstance<EncodedGBuffer>(obj)) g.encoded = &obj.cast<const EncodedGBuffer&>();
+    if (py::isinstance<GBuffer>(obj)) g.plain = &constructed<GBuffer>(obj, "gbuffer");
+    else if (py::isinstance<EncodedGBuffer>(obj)) g.encoded = &constructed<EncodedGBuffer>(obj, "gbuffer");
     else throw py::type_error("gbuffer: expected a clshade.GBuffer or a clshade.EncodedGBuffer");
     return g;
 }
 
 ShadeStats run_shade(Engine& engine, const GBufferArg& g, const Scene& scene, Image& image, std::vector<Layer>& layers,
                      const ShadeOptions& options) {
+    opencl_guard();
     py::gil_scoped_release release;
     return g.plain ? engine.shade(*g.plain, scene, image, layers, options)
                    : engine.shade(*g.encoded, scene, image, layers, options);
@@ -134,6 +139,7 @@ ShadeStats prepare(Engine& engine, const py::object& gbuffer, const py::object& 
     const GBufferArg g = gbuffer_arg(gbuffer);
     const ShadeOptions options = shade_options(args, g.encoded);
     const Scene scene = scene_from_object(scene_obj);
+    opencl_guard();
     py::gil_scoped_release release;
     return g.plain ? engine.prepare(*g.plain, scene, options) : engine.prepare(*g.encoded, scene, options);
 }
@@ -180,12 +186,27 @@ Mesh mesh_from_arrays(const py::object& positions, const py::object& normals, co
     };
     const auto p = as(positions, "positions", float());
     const auto n = as(normals, "normals", float());
+    // Indices are integers: a float array is taken only where every value is one (the
+    // cast to int64 would truncate 1.5 to 1).
+    auto integral = [](const py::object& o, const char* name) {
+        py::array a = py::array::ensure(o);
+        if (a && a.dtype().kind() == 'f') {
+            py::module_ np = py::module_::import("numpy");
+            if (!np.attr("all")(np.attr("equal")(a, np.attr("floor")(a))).cast<bool>())
+                throw ValidationError(name, "must hold integers, got a non-integer value");
+        } else if (a && a.dtype().kind() != 'i' && a.dtype().kind() != 'u') {
+            throw py::type_error(std::string(name) + ": expected an integer array, got dtype " +
+                                 py::str(a.dtype()).cast<std::string>());
+        }
+    };
+    integral(indices, "indices");
     const auto ix = as(indices, "indices", std::int64_t());
     if (!p || p.ndim() != 2 || p.shape(1) != 3) throw ValidationError("positions", "must be a V x 3 array");
     if (!n || n.ndim() != 2 || n.shape(1) != 3 || n.shape(0) != p.shape(0))
         throw ValidationError("normals", "must be a V x 3 array, V as in positions (" + std::to_string(p.shape(0)) + ")");
     if (!ix || ix.size() % 3 != 0) throw ValidationError("indices", "must hold 3 indices a triangle");
-    if (material < 0) throw ValidationError("material", "is " + std::to_string(material) + "; expected 0 or more");
+    if (material < 0 || material > 0xffffffffll)
+        throw ValidationError("material", "is " + std::to_string(material) + "; expected 0 to 2^32 - 1");
     Mesh m;
     m.material = std::uint32_t(material);
     const float* pp = p.data();
@@ -202,12 +223,15 @@ Mesh mesh_from_arrays(const py::object& positions, const py::object& normals, co
         m.indices.push_back(std::uint32_t(ii[k]));
     }
     if (!triangle_material.is_none()) {
+        integral(triangle_material, "triangle_material");
         const auto tm = as(triangle_material, "triangle_material", std::int64_t());
         if (!tm || std::size_t(tm.size()) != m.triangle_count())
             throw ValidationError("triangle_material", "must hold one index a triangle (" +
                                                            std::to_string(m.triangle_count()) + ")");
         for (py::ssize_t k = 0; k < tm.size(); ++k) {
-            if (tm.data()[k] < 0) throw ValidationError("triangle_material", "negative index at " + std::to_string(k));
+            if (tm.data()[k] < 0 || tm.data()[k] > 0xffffffffll)
+                throw ValidationError("triangle_material", "index " + std::to_string(tm.data()[k]) + " at " +
+                                                               std::to_string(k) + " is out of range [0, 2^32)");
             m.triangle_material.push_back(std::uint32_t(tm.data()[k]));
         }
     }
@@ -223,6 +247,7 @@ py::array shade_mesh(Engine& engine, const py::object& positions, const py::obje
     const ShadeOptions options = shade_options(args, nullptr);
     const Scene scene = scene_from_object(scene_obj);
     std::vector<float> rgb;
+    opencl_guard();
     {
         py::gil_scoped_release release;
         rgb = Facets ? engine.shade_facets(mesh, scene, options) : engine.shade_vertices(mesh, scene, options);
@@ -258,7 +283,7 @@ void def_mesh(Cls& engine, const char* name) {
 ShadeOptions shade_options_from(const py::kwargs& kw) {
     // The keywords of option_args(), with its defaults; anything else but the split
     // outputs' keywords is a TypeError.
-    OptionArgs a{py::none(), "specialised", true, 0.0, false, false, "exact", 16, 0, "premultiplied"};
+    OptionArgs a{py::none(), "specialised", true, 0.0, false, false, "exact", 16, py::int_(0), "premultiplied"};
     for (auto item : kw) {
         const std::string key = item.first.cast<std::string>();
         const py::handle v = item.second;
@@ -270,7 +295,7 @@ ShadeOptions shade_options_from(const py::kwargs& kw) {
         else if (key == "cull_stats") a.cull_stats = v.cast<bool>();
         else if (key == "shadows") a.shadows = v.cast<std::string>();
         else if (key == "shadow_stride") a.shadow_stride = v.cast<int>();
-        else if (key == "frame_id") a.frame_id = v.cast<long long>();
+        else if (key == "frame_id") a.frame_id = py::reinterpret_borrow<py::object>(v);
         else if (key == "alpha") a.alpha = v.cast<std::string>();
         else if (key != "aov" && key != "aov_lights" && key != "aov_half")
             throw py::type_error("unexpected keyword '" + key +
@@ -342,12 +367,14 @@ threads; its calls are serialised (use one Engine per thread to shade in paralle
                  o.vector_width = vector_width;
                  o.program_cache_capacity = program_cache_capacity;
                  o.tiered = tiered;
+                 opencl_guard();
                  py::gil_scoped_release release;
                  return std::make_unique<Engine>(o);
              }),
              py::arg("device") = "", py::arg("build_options") = "", py::arg("dump_dir") = "",
              py::arg("vector_width") = 0, py::arg("program_cache_capacity") = 32, py::arg("tiered") = true)
         .def_static("list_devices", [] {
+            opencl_guard();
             py::list l;
             for (const DeviceInfo& d : Engine::list_devices()) l.append(device_dict(d));
             return l;

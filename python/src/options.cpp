@@ -7,6 +7,18 @@
 
 namespace clshade::py_binding {
 
+/// frame_id= as ShadeOptions::frame_id: any int of 0 .. 2^64 - 1.
+std::uint64_t frame_id_from(const py::object& v) {
+    if (!py::isinstance<py::int_>(v) || py::isinstance<py::bool_>(v))
+        throw py::type_error("frame_id: expected an int (0 .. 2^64 - 1)");
+    const unsigned long long id = PyLong_AsUnsignedLongLong(v.ptr());
+    if (id == static_cast<unsigned long long>(-1) && PyErr_Occurred()) {
+        PyErr_Clear();
+        throw ValidationError("frame_id", "is " + py::str(v).cast<std::string>() + "; expected 0 to 2^64 - 1");
+    }
+    return id;
+}
+
 /// The ShadeOptions the keywords name; `encoded` (may be null) supplies the default
 /// precision.
 ShadeOptions shade_options(const OptionArgs& a, const EncodedGBuffer* encoded) {
@@ -23,8 +35,7 @@ ShadeOptions shade_options(const OptionArgs& a, const EncodedGBuffer* encoded) {
     o.cull_stats = a.cull_stats;
     o.shadows = parse_shadow_mode(a.shadows);
     o.shadow_stride = a.shadow_stride;
-    if (a.frame_id < 0) throw ValidationError("frame_id", "is " + std::to_string(a.frame_id) + "; expected 0 or more");
-    o.frame_id = std::uint64_t(a.frame_id);
+    o.frame_id = frame_id_from(a.frame_id);
     o.alpha = parse_alpha_output(a.alpha);
     return o;
 }

@@ -24,12 +24,12 @@ struct OptionArgs {
     bool cull_stats;
     std::string shadows;
     int shadow_stride;
-    long long frame_id;
+    py::object frame_id; ///< an int of 0 .. 2^64 - 1
     std::string alpha;
 };
 #define CLSHADE_PY_OPTION_PARAMS                                                                                 \
     const py::object &precision, const std::string &kernel, bool cull, double cull_threshold, bool mask_invalid, \
-        bool cull_stats, const std::string &shadows, int shadow_stride, long long frame_id, const std::string &alpha
+        bool cull_stats, const std::string &shadows, int shadow_stride, const py::object &frame_id, const std::string &alpha
 #define CLSHADE_PY_OPTION_VALUES                                                                               \
     OptionArgs {                                                                                               \
         precision, kernel, cull, cull_threshold, mask_invalid, cull_stats, shadows, shadow_stride, frame_id, alpha \

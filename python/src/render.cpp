@@ -45,6 +45,7 @@ py::object render_image(Engine& engine, const RenderScene& rs, const OptionArgs&
     o.terminator_offset = terminator_offset;
     o.opaque = opaque;
     Image image;
+    opencl_guard();
     {
         py::gil_scoped_release release;
         image = render(engine, rs, o);

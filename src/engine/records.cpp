@@ -54,6 +54,12 @@ float to_float_sat(double x) {
     return float(std::max(x, 0.0));
 }
 
+/// x >= 0 as a float, +Inf beyond float range.
+float to_float_inf(double x) {
+    if (x > double(std::numeric_limits<float>::max())) return std::numeric_limits<float>::infinity();
+    return to_float_sat(x);
+}
+
 void split_colour(double x, float& hi, float& s) {
     s = 1.0f;
     if (!(x > double(std::numeric_limits<float>::max()))) {
@@ -87,13 +93,21 @@ cls_pos_light pack_positional(const Light& l, const glm::dvec3& S, const glm::dv
     split(S.x - origin.x, r.sx, r.slx);
     split(S.y - origin.y, r.sy, r.sly);
     split(S.z - origin.z, r.sz, r.slz);
-    split_colour(color.x, r.r, r.kd_r); // scales in kd_*: used only with COLOR_SCALE
-    split_colour(color.y, r.g, r.kd_g);
-    split_colour(color.z, r.b, r.kd_b);
-    r.kc = float(l.attenuation.kc);
-    r.kl = float(l.attenuation.kl);
-    r.kq = float(l.attenuation.kq);
-    r.radius = float(l.radius);
+    // Coefficients far from 1 (kq = 1e-40: its denominator kq d^2 is below float range)
+    // are scaled by a power of two and the colour by the same: att I is unchanged, and
+    // each factor has a float form (a colour beyond float range is split below).
+    const Attenuation& a = l.attenuation;
+    const double amax = std::max({a.kc, a.kl, a.kq});
+    const int e = (amax < 0x1p-32 || amax > 0x1p32) ? -std::ilogb(amax) : 0;
+    const glm::dvec3 c = e ? color * std::ldexp(1.0, e) : color;
+    split_colour(c.x, r.r, r.kd_r); // scales in kd_*: used only with COLOR_SCALE
+    split_colour(c.y, r.g, r.kd_g);
+    split_colour(c.z, r.b, r.kd_b);
+    r.kc = float(std::ldexp(a.kc, e));
+    r.kl = float(std::ldexp(a.kl, e));
+    r.kq = float(std::ldexp(a.kq, e));
+    // A radius beyond float range is FLT_MAX, not +Inf (Inf x 0 in the denominator).
+    r.radius = to_float_sat(l.radius);
     r.inv_range2 = l.range ? float(1.0 / (*l.range * *l.range)) : 0.0f;
     double cull = l.range ? *l.range : 0.0;
     if (o.cull_threshold > 0 && l.type != LightType::Area) {
@@ -164,9 +178,12 @@ cls_material pack_material(const Material& m, const glm::dvec3& Ia, bool per_pix
     cls_material r{};
     const bool follow = per_pixel_kd && m.ka_follows_kd; // ka = the pixel's kd: the kernel multiplies
     const glm::dvec3 ka = follow ? glm::dvec3(1.0) : m.ka;
-    r.ka_ia_r = to_float_sat(ka.x * Ia.x);
-    r.ka_ia_g = to_float_sat(ka.y * Ia.y);
-    r.ka_ia_b = to_float_sat(ka.z * Ia.z);
+    // ka Ia beyond float range is +Inf (the kernel saturates it after fog), except where
+    // the kernel multiplies it by a per-pixel kd (which may be 0).
+    auto ambient = [follow](double x) { return follow ? to_float_sat(x) : to_float_inf(x); };
+    r.ka_ia_r = ambient(ka.x * Ia.x);
+    r.ka_ia_g = ambient(ka.y * Ia.y);
+    r.ka_ia_b = ambient(ka.z * Ia.z);
     r.ka_kd = follow ? 1.0f : 0.0f;
     r.kd_r = float(m.kd.x); r.kd_g = float(m.kd.y); r.kd_b = float(m.kd.z);
     r.ks_r = float(m.ks.x); r.ks_g = float(m.ks.y); r.ks_b = float(m.ks.z);
@@ -182,6 +199,15 @@ SceneRecords pack_records(const Scene& scene, const ShadeOptions& o, bool unifor
     if (!(o.cull_threshold >= 0 && std::isfinite(o.cull_threshold)))
         throw ValidationError("options.cull_threshold", "must be finite and >= 0 (0: off), got " +
                                                             std::to_string(o.cull_threshold));
+    // Options built in code can hold any value of an enum's underlying type.
+    auto known = [](const char* field, int value, int last) {
+        if (value < 0 || value > last)
+            throw ValidationError(field, "is " + std::to_string(value) + ", not one of the enumeration's values");
+    };
+    known("options.precision", int(o.precision), int(Precision::Oct16));
+    known("options.kernel", int(o.kernel), int(KernelKind::Generic));
+    known("options.alpha", int(o.alpha), int(AlphaOutput::Composite));
+    known("options.shadows", int(o.shadows), int(ShadowMode::Fast));
     SceneRecords pk;
     for (std::size_t i = 0; i < scene.lights.size(); ++i) {
         const Light& l = scene.lights[i];
@@ -268,9 +294,9 @@ SceneRecords pack_records(const Scene& scene, const ShadeOptions& o, bool unifor
     f.bg_r = to_float_sat(scene.background.x);
     f.bg_g = to_float_sat(scene.background.y);
     f.bg_b = to_float_sat(scene.background.z);
-    f.fog_r = to_float_sat(scene.fog.color.x);
-    f.fog_g = to_float_sat(scene.fog.color.y);
-    f.fog_b = to_float_sat(scene.fog.color.z);
+    f.fog_r = to_float_inf(scene.fog.color.x); // beyond float range: +Inf (cls_blend)
+    f.fog_g = to_float_inf(scene.fog.color.y);
+    f.fog_b = to_float_inf(scene.fog.color.z);
     if (scene.fog.mode == FogMode::Linear) {
         const double start = scene.fog.start, end = scene.fog.end;
         const double span = end - start;
@@ -291,7 +317,8 @@ SceneRecords pack_records(const Scene& scene, const ShadeOptions& o, bool unifor
             f.fog_b2 = -float(0.5 / half_span);
         }
     } else {
-        f.fog_a = float(scene.fog.density);
+        // A density beyond float range is FLT_MAX: density z stays 0 at the eye (z = 0).
+        f.fog_a = to_float_sat(scene.fog.density);
     }
     f.n_dir = cls_uint(pk.dirs.size());
     f.n_point = cls_uint(pk.points.size());

@@ -7,6 +7,9 @@
 #include <cmath>
 #include <sstream>
 
+#include <algorithm>
+
+#include <glm/common.hpp>
 #include <glm/geometric.hpp>
 
 namespace clshade {
@@ -134,6 +137,10 @@ void position(const std::string& path, const dvec3& v) {
             fail(path, "must be within +-1e38 per coordinate (the engine subtracts points in float), got " + fmt(v));
 }
 
+void enumerated(const std::string& path, int value, int last) {
+    if (value < 0 || value > last) fail(path, "is " + std::to_string(value) + ", not one of the enumeration's values");
+}
+
 void nonneg_color(const std::string& path, const dvec3& c) {
     finite(path, c);
     if (c.x < 0 || c.y < 0 || c.z < 0) fail(path, "colour must be >= 0, got " + fmt(c));
@@ -163,6 +170,25 @@ void validate_attenuation(const std::string& p, const Light& l) {
         finite(p + ".range", *l.range);
         if (!(*l.range > 0)) fail(p + ".range", "must be > 0, got " + fmt(*l.range));
     }
+}
+
+/// Shadow rays are cast in float relative to the occluders' bounding-box centre, and
+/// Embree takes ray origins within about 1.8e18 of it: the box must lie within 1e18 of
+/// its centre (docs/model.md section 7).
+void validate_occluder_extent(const Scene& s) {
+    dvec3 lo(INFINITY), hi(-INFINITY);
+    for (const Mesh& m : s.occluders)
+        for (const auto& p : m.positions) {
+            lo = glm::min(lo, dvec3(p));
+            hi = glm::max(hi, dvec3(p));
+        }
+    if (!(lo.x <= hi.x)) return;
+    const dvec3 half = 0.5 * (hi - lo);
+    const double reach = std::max({half.x, half.y, half.z});
+    if (reach > 1e18)
+        fail("occluders", "their bounding box reaches " + fmt(reach) +
+                              " from its centre; shadow rays are cast in float within 1e18 of it "
+                              "(occluders far apart: shade them in separate scenes, or scale the scene)");
 }
 
 } // namespace
@@ -197,9 +223,13 @@ void validate(const Scene& s) {
     }
     nonneg_color("ambient", s.ambient);
     nonneg_color("background", s.background);
+    // A Scene built in code can hold any value of an enum's underlying type.
+    enumerated("specular", int(s.specular), int(SpecularModel::BlinnPhong));
+    enumerated("fog.mode", int(s.fog.mode), int(FogMode::Exp2));
     for (std::size_t i = 0; i < s.lights.size(); ++i) {
         const Light& l = s.lights[i];
         const std::string p = "lights[" + std::to_string(i) + "]";
+        enumerated(p + ".type", int(l.type), int(LightType::Area));
         nonneg_color(p + ".color", l.color);
         switch (l.type) {
         case LightType::Ambient: break;
@@ -249,6 +279,7 @@ void validate(const Scene& s) {
         for (std::size_t k = 0; k < m.positions.size(); ++k)
             finite(p + ".positions[" + std::to_string(k) + "]", dvec3(m.positions[k]));
     }
+    validate_occluder_extent(s);
     if (s.materials.empty()) fail("materials", "at least one material is needed");
     for (std::size_t i = 0; i < s.materials.size(); ++i) {
         const Material& m = s.materials[i];

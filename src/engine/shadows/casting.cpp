@@ -17,6 +17,21 @@
 
 namespace clshade::detail {
 
+bool ShadowBuilder::Impl::near_occluders(const glm::dvec3& rel, const glm::dvec3& D, double delta, double dist,
+                                         double& t_start) const {
+    constexpr double kFar = 1e18;
+    t_start = 0;
+    if (std::max({std::abs(rel.x), std::abs(rel.y), std::abs(rel.z)}) <= kFar) return true;
+    const double b = glm::dot(rel, D);
+    const double disc = b * b - (glm::dot(rel, rel) - reach * reach);
+    if (!(disc >= 0)) return false;
+    const double root = std::sqrt(disc);
+    const double t0 = -b - root, t1 = -b + root;
+    if (!(t1 > delta) || !(t0 < dist)) return false;
+    t_start = std::max(t0, delta);
+    return true;
+}
+
 bool ShadowBuilder::Impl::ray_of(std::size_t i, const ShadowTarget& t, float org[3], float dir[3], float& tnear, float& tfar) const {
     const float* r = pn.data() + 6 * i;
     glm::dvec3 P(r[0], r[1], r[2]);
@@ -40,11 +55,18 @@ bool ShadowBuilder::Impl::ray_of(std::size_t i, const ShadowTarget& t, float org
         if (!(dist > delta)) return false; // nothing fits between P and the light
         D = toward * (1.0 / dist); // one division, not three
     }
+    glm::dvec3 rel = P - centre;
+    double t_start = 0; // where the ray handed to Embree starts, along D
+    if (!near_occluders(rel, D, delta, dist, t_start)) return false;
+    if (t_start > 0) {
+        rel += t_start * D;
+        dist -= t_start;
+    }
     for (int c = 0; c < 3; ++c) {
-        org[c] = float(P[c] - centre[c]);
+        org[c] = float(rel[c]);
         dir[c] = float(D[c]);
     }
-    tnear = float(delta);
+    tnear = float(std::max(delta - t_start, 0.0));
     // The open segment: the light's own position is not part of it.
     // (float(dist) >= delta > 0: the next float towards 0 is one ulp down.)
     if (std::isfinite(dist)) {
@@ -56,7 +78,7 @@ bool ShadowBuilder::Impl::ray_of(std::size_t i, const ShadowTarget& t, float org
     } else {
         tfar = std::numeric_limits<float>::infinity();
     }
-    return true;
+    return tfar > tnear;
 }
 
 void ShadowBuilder::Impl::cast(const std::size_t* idx, std::size_t n, const ShadowTarget& t, std::uint8_t* out) const {

@@ -44,6 +44,7 @@ void ShadowBuilder::Impl::set_occluders(const std::vector<Mesh>& meshes) {
             hi = glm::max(hi, glm::dvec3(p));
         }
     centre = lo.x <= hi.x ? 0.5 * (lo + hi) : glm::dvec3(0.0);
+    reach = lo.x <= hi.x ? 0.5 * glm::length(hi - lo) * 1.001 + 1e-30 : 0.0;
     for (const Mesh& m : meshes) {
         const std::size_t nt = m.indices.size() / 3;
         if (nt == 0 || m.positions.empty()) continue;

@@ -84,6 +84,7 @@ struct ShadowBuilder::Impl {
     RTCScene scene = nullptr;
     OccluderCopy occluders;
     glm::dvec3 centre{0.0};
+    double reach = 0; ///< radius about `centre` of a sphere holding every occluder vertex
     double bias = 0; ///< the scene's shadow_bias (0: the default offset)
     bool have_scene = false;
 
@@ -148,6 +149,13 @@ struct ShadowBuilder::Impl {
     /// boundary its sign decides; near it the value is formed as the reference forms it.
     /// False where the normals are not known, or not finite.
     bool idle(std::size_t i, const ShadowTarget& t) const;
+
+    /// Embree takes ray origins within about 1.8e18 (its FLT_LARGE) of the occluders'
+    /// frame; a ray from farther (a far point, a shadow_bias of 1e30) starts where it
+    /// enters the sphere `reach` about the occluders instead (t_start along D; 0 for a
+    /// near origin). False: the segment [delta, dist) misses that sphere, nothing hides it.
+    bool near_occluders(const glm::dvec3& rel, const glm::dvec3& D, double delta, double dist,
+                        double& t_start) const;
 
     /// The shadow ray of point i towards target t, in the occluders' frame; false where
     /// none is needed (the point is not finite, or the light within delta of it).
