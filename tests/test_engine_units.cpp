@@ -237,7 +237,11 @@ TEST_CASE("features: light counts and the compiled-count limit", "[units][featur
     CHECK(f.has_specular);
     CHECK(f.att_general);
     CHECK(f.fog_mode == CLS_FOG_RUNTIME);
-    CHECK_FALSE(f.uniform_material); // the generic kernel gathers from the plane
+    CHECK(f.uniform_material); // folded as the specialised program folds it (the same bits)
+    SurfaceTraits plane;
+    plane.has_material_plane = true;
+    plane.uniform_material = false;
+    CHECK_FALSE(features_of(s, generic, plane).uniform_material); // many materials: gathered per pixel
 }
 
 TEST_CASE("features: specular, SPEC_INT, blinn, uniform material", "[units][features][unit]") {

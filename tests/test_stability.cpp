@@ -227,7 +227,6 @@ std::string known_limit(Precision p, const std::string& c) {
         if (c == "light at distance 1e-20" || c == "radius at distance 1e-20")
             return "camera-relative positions: S - E in double rounds a 1e-20 offset away";
         if (stiff_lobe || c == "spot exponent 1e3") return "half normals: ~5e-4 rad, too coarse for the lobe";
-        if (c == "eye at distance 1e+13") return "camera-relative half positions: 1e13 is beyond half's 65504";
         if (c == "eye at distance 1e-13") return "camera-relative half positions: a 1e-16 patch is below half's 6e-8";
     }
     if (p == Precision::Oct16 && stiff_lobe) return "16-bit octahedral normals: ~3e-5 rad, too coarse for a 1e-3 rad lobe";
@@ -248,7 +247,19 @@ TEST_CASE("stiff and extreme cases: finite, non-negative, within tolerance in ev
         for (Precision p : all_precisions()) {
             ShadeOptions o;
             o.precision = p;
-            const Image got = engine().shade(c.g, c.s, o);
+            Image got;
+            try {
+                got = engine().shade(c.g, c.s, o);
+            } catch (const ValidationError& err) {
+                // Half positions beyond half's range (65504 from the origin) are refused,
+                // never shaded wrong: the only case a mode may reject.
+                INFO(c.name << " [" << to_string(p) << "]: " << err.what());
+                CHECK((p == Precision::Half && std::string(err.what()).find("65504") != std::string::npos));
+                table << c.name << " | " << to_string(p) << " | rejected | | " << err.what() << "\n";
+                if (grid.find(c.name) == grid.end()) order.push_back(c.name);
+                grid[c.name][to_string(p)] = "rejected";
+                continue;
+            }
             const ErrorMetrics e = compare(got, want);
             INFO(c.name << " [" << to_string(p) << "]: " << e.describe() << "; input sensitivity " << sens);
             CHECK(e.nonfinite == 0);
