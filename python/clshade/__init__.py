@@ -44,6 +44,8 @@ _signatures.sign_methods(Engine, ["shade", "shade_layers", "prepare", "shade_ver
 _signatures.sign_functions(globals(), ["read_gbuffer", "write_gbuffer", "write_image", "read_image", "read_layers",
                                        "reference_shade", "reference_shade_point", "to_srgb8", "read_input_channels"])
 
+_signatures.require_init(Engine)
+
 for _cls in (EncodedGBuffer, Engine, GBuffer, Image, InputChannels, RenderScene, Scene, ShadeResult, ShadeStats):
     _cls.__module__ = "clshade"  # clshade.Engine, not clshade._clshade.Engine, in help and reprs
 

@@ -80,6 +80,28 @@ def sign_methods(cls: type, names: Iterable[str]) -> None:
         setattr(cls, n, signed(cls.__dict__[n]))
 
 
+def require_init(cls: type) -> None:
+    """Every public method and property of ``cls`` raises TypeError on an instance whose
+    ``__init__`` never ran (``cls.__new__(cls)`` alone: no C++ object behind it), instead
+    of reading garbage; ``cls._constructed(self)`` tells."""
+
+    def guard(f: Callable[..., Any], what: str) -> Callable[..., Any]:
+        @functools.wraps(f)
+        def checked(self: Any, *args: Any, **kwargs: Any) -> Any:
+            if not cls._constructed(self):  # type: ignore[attr-defined]
+                raise TypeError("%s.%s: this %s's __init__ was never called" % (cls.__name__, what, cls.__name__))
+            return f(self, *args, **kwargs)
+        return checked
+
+    for name, attr in list(vars(cls).items()):
+        if name.startswith("_") or isinstance(attr, (staticmethod, classmethod)):
+            continue
+        if isinstance(attr, property):
+            setattr(cls, name, property(guard(attr.fget, name), doc=attr.__doc__))  # type: ignore[arg-type]
+        elif callable(attr):
+            setattr(cls, name, guard(attr, name))
+
+
 def sign_functions(namespace: Dict[str, Any], names: Iterable[str]) -> None:
     for n in names:
         namespace[n] = signed(namespace[n])

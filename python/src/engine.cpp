@@ -379,6 +379,13 @@ threads; its calls are serialised (use one Engine per thread to shade in paralle
             for (const DeviceInfo& d : Engine::list_devices()) l.append(device_dict(d));
             return l;
         })
+        .def("_constructed",
+             [](const py::handle& self) {
+                 // Whether __init__ ran: Engine.__new__(Engine) alone leaves no C++ object,
+                 // and every other method would read garbage (clshade/__init__.py guards them).
+                 auto* inst = reinterpret_cast<py::detail::instance*>(self.ptr());
+                 return inst->get_value_and_holder(py::detail::get_type_info(typeid(Engine))).holder_constructed();
+             })
         .def_property_readonly("device", [](const Engine& e) { return device_dict(e.device()); })
         .def("last_stats", &Engine::last_stats)
         .def("cache_stats", [](const Engine& e) {

@@ -99,3 +99,19 @@ def test_scenes_differing_in_what_they_shade_or_name_compare_unequal():
     explicit = dict(SCENE, materials=[{"ka": [0.5] * 3, "kd": [0.5] * 3, "ks": [1] * 3, "shininess": 10}])
     assert clshade.Scene(preset) != clshade.Scene(explicit)  # ka follows a kd pass only for the preset
     assert clshade.Scene(preset) == clshade.Scene.from_json(clshade.Scene(preset).to_json())
+
+
+def test_an_engine_whose_init_never_ran_is_a_type_error(engine, gbuffer, scene):
+    # Engine.__new__(Engine) leaves no C++ engine behind: its methods read garbage
+    # (engine.device raised MemoryError, last_stats() ended the process)
+    import inspect
+    bare = clshade.Engine.__new__(clshade.Engine)
+    for call in (lambda: bare.shade(gbuffer, scene), lambda: bare.last_stats(), lambda: bare.device,
+                 lambda: bare.cache_stats(), lambda: bare.prepare(gbuffer, scene),
+                 lambda: bare.render(clshade.RenderScene.default(16, 16))):
+        with pytest.raises(TypeError) as e:
+            call()
+        assert "__init__" in str(e.value)
+    assert "precision" in inspect.signature(clshade.Engine.shade).parameters  # still signed
+    assert engine.last_stats() is not None  # a constructed engine is unaffected
+    assert isinstance(clshade.Engine.list_devices(), list)
