@@ -71,4 +71,19 @@ TEST_CASE("red team: render and figures sizes of 0 or below are errors", "[cli][
     CHECK(!fs::exists(dir.file("f")));
 }
 
+TEST_CASE("red team: --quality 0 and --bits 0 are errors, not the format's default", "[cli][hardening]") {
+    test::TempDir dir;
+    make_inputs(dir);
+    const std::string shade = "shade --scene " + q(dir.file("scene.json")) + " " + q(dir.file("in.exr"));
+    for (const std::string& args : {shade + " -o " + q(dir.file("o.jpg")) + " --quality 0",
+                                    shade + " -o " + q(dir.file("o.png")) + " --bits 0"}) {
+        INFO(args);
+        const Result r = run(dir, args);
+        CHECK(r.code == 2);
+        CHECK_THAT(r.err, Contains("must be at least 1"));
+    }
+    CHECK(!fs::exists(dir.file("o.jpg")));
+    CHECK(!fs::exists(dir.file("o.png")));
+}
+
 #endif // CLSHADE_CLI_PATH

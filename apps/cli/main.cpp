@@ -161,8 +161,9 @@ int main(int argc, char** argv) {
                   "display outputs (.png, .tif, .jpg, .dpx, ...): scale by 2^STOPS before the display encode "
                   "(default 0; an error with .exr)");
     s->add_option("--bits", shade.bits, "display outputs: bits per channel (PNG, TIFF: 8 or 16; JPEG 8; DPX 8, 10 "
-                                        "(default), 12 or 16)");
-    s->add_option("--quality", shade.quality, "JPEG: quality 1 to 100 (default 95)");
+                                        "(default), 12 or 16)")
+        ->check(at_least_one());
+    s->add_option("--quality", shade.quality, "JPEG: quality 1 to 100 (default 95)")->check(at_least_one());
     s->add_option("--ocio-config", shade.ocio_config,
                   "display outputs: the OpenColorIO config whose view transform encodes them (default: $OCIO; "
                   "neither: the fixed sRGB curve)")
