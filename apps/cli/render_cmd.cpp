@@ -84,8 +84,10 @@ int run_render(const RenderArgs& a) {
             if (!path.empty() && file_identity(path) == file_identity(a.scene))
                 throw UsageError(std::string(flag) + " " + path + ": would overwrite the scene file " + a.scene);
     if (!a.scene.empty()) protect_from_overwrite({a.scene});
-    if (a.width < 0 || a.width > 16384) throw UsageError("--width: must be in [1, 16384], got " + std::to_string(a.width));
-    if (a.height < 0 || a.height > 16384) throw UsageError("--height: must be in [1, 16384], got " + std::to_string(a.height));
+    for (const auto& [flag, v] : {std::pair<const char*, int>{"--width", a.width}, {"--height", a.height}})
+        if (v < 0 || v > kMaxRenderSize)
+            throw UsageError(std::string(flag) + ": must be in [1, " + std::to_string(kMaxRenderSize) + "], got " +
+                             std::to_string(v));
     // Without a scene file: the built-in scene (defaults.hpp), at its default size.
     SceneReadOptions scene_options{a.max_scene_mb << 20};
     scene_options.meshes = std::make_shared<MeshCache>();

@@ -24,6 +24,8 @@ struct RenderScene {
 /// fraction of a second (docs/picture.md).
 inline constexpr int kDefaultRenderSamples = 3;
 inline constexpr int kMaxRenderSamples = 16;
+/// The largest width or height `clshade render` and Python's RenderScene take.
+inline constexpr int kMaxRenderSize = 16384;
 
 enum class ShadingFrequency { Flat, Gouraud, Phong };
 const char* to_string(ShadingFrequency f) noexcept;

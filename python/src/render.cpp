@@ -26,7 +26,8 @@ terminator); mesh_shadows makes the meshes occluders of every shadowed light. Th
 options are shade()'s; last_stats() holds the call's statistics.)doc";
 
 void check_size(int v, const char* field) {
-    if (v < 1 || v > 16384) throw ValidationError(field, "must be in [1, 16384], got " + std::to_string(v));
+    if (v < 1 || v > kMaxRenderSize)
+        throw ValidationError(field, "must be in [1, " + std::to_string(kMaxRenderSize) + "], got " + std::to_string(v));
 }
 
 py::object render_image(Engine& engine, const RenderScene& rs, const OptionArgs& args, const std::string& frequency,
