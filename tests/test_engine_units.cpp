@@ -14,6 +14,7 @@
 
 #include "engine/dispatch.hpp"
 #include "engine/features.hpp"
+#include "engine/layers.hpp"
 #include "engine/gbuffer_encoding.hpp"
 #include "engine/kernel_source.hpp"
 #include "engine/records.hpp"

@@ -35,15 +35,6 @@ inline std::size_t aov_layer_stride(std::size_t pixels, bool half) {
 inline constexpr std::size_t kGroup = 16;
 inline bool aov_grouped(const Features& ft) { return !ft.cull && ft.vw == int(kGroup); }
 
-/// Layer k of `layers` grouped ones (aov_grouped(); halves with `half`) to `floats`
-/// interleaved RGB floats (3 x padded pixels), exactly (engine.cpp).
-void unpack_grouped_layer(const void* buffer, bool half, std::size_t stride, std::size_t layers, std::size_t k,
-                          float* dst, std::size_t floats);
-
-/// Half-stored layers (AovRequest::half) back to float, exactly: F16C where the CPU
-/// has it (and `allow_f16c`), bit by bit otherwise (engine.cpp).
-void halves_to_floats(const std::uint16_t* src, float* dst, std::size_t n, bool allow_f16c = true);
-
 /// What one deferred dispatch reads, in the kernel's storage format: host memory that
 /// a CPU device uses in place, or planes already on the device.
 struct FrameInputs {
