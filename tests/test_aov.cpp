@@ -318,10 +318,13 @@ TEST_CASE("half split outputs are the float ones rounded to nearest even, bit fo
                 for (std::size_t k = 0; k < f.size(); ++k) {
                     INFO(to_string(p) << (e == &scalar ? " VW=1 " : " ") << f[k].name);
                     CHECK(h[k].name == f[k].name);
+                    CHECK(h[k].is_half());
+                    CHECK(h[k].image.rgb.empty());
+                    CHECK(!f[k].is_half());
                     std::size_t bad = 0;
                     for (std::size_t i = 0; i < 3 * g.pixel_count(); ++i) {
                         const float want = float(Imath::half(f[k].image.rgb[i]));
-                        const float got = h[k].image.rgb[i];
+                        const float got = h[k].value(i / 3, int(i % 3));
                         if (std::memcmp(&want, &got, sizeof want) != 0) ++bad;
                         some_inf = some_inf || std::isinf(got);
                         some_rounded = some_rounded || got != f[k].image.rgb[i];
@@ -379,8 +382,9 @@ void check_stiff_layers(const GBuffer& g, const Scene& s, const std::vector<std:
         REQUIRE(layers.size() == want.size());
         for (std::size_t k = 0; k < layers.size(); ++k) {
             INFO((as_half ? "half " : "float ") << layers[k].name);
-            for (std::size_t i = 0; i < layers[k].image.rgb.size(); ++i) {
-                const float got = layers[k].image.rgb[i], ref = want[k].image.rgb[i];
+            const Image got_layer = layers[k].float_image();
+            for (std::size_t i = 0; i < got_layer.rgb.size(); ++i) {
+                const float got = got_layer.rgb[i], ref = want[k].image.rgb[i];
                 INFO("value " << i << " = " << got << ", reference " << ref);
                 CHECK(!std::isnan(got));
                 CHECK(got >= 0.0f);

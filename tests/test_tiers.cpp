@@ -37,9 +37,13 @@ std::size_t differing(const Frame& a, const Frame& b) {
     differ += differing_bits(a.image.alpha.data(), b.image.alpha.data(),
                              std::min(a.image.alpha.size(), b.image.alpha.size()));
     differ += a.layers.size() == b.layers.size() ? 0 : 1;
-    for (std::size_t k = 0; k < std::min(a.layers.size(), b.layers.size()); ++k)
-        differ += differing_bits(a.layers[k].image.rgb.data(), b.layers[k].image.rgb.data(),
-                                 std::min(a.layers[k].image.rgb.size(), b.layers[k].image.rgb.size()));
+    for (std::size_t k = 0; k < std::min(a.layers.size(), b.layers.size()); ++k) {
+        const Layer &la = a.layers[k], &lb = b.layers[k];
+        differ += la.format == lb.format && la.half_rgb.size() == lb.half_rgb.size() ? 0 : 1;
+        differ += differing_bits(la.image.rgb.data(), lb.image.rgb.data(), std::min(la.image.rgb.size(), lb.image.rgb.size()));
+        for (std::size_t i = 0; i < std::min(la.half_rgb.size(), lb.half_rgb.size()); ++i)
+            differ += la.half_rgb[i] != lb.half_rgb[i];
+    }
     return differ;
 }
 

@@ -6,6 +6,7 @@
 // --layer-model, --lossy-data). validate(OutputOptions, ...) checks them before shading.
 #pragma once
 #include <cstddef>
+#include <cstdint>
 #include <memory>
 #include <optional>
 #include <string>
@@ -29,11 +30,36 @@ Compression parse_compression(const std::string& name);
 /// channel; otherwise float or uint).
 bool is_lossless(Compression c, bool half) noexcept;
 
+/// How a layer's samples are stored.
+enum class SampleFormat : std::uint8_t {
+    Float, ///< 32-bit float: Layer::image.rgb
+    Half,  ///< IEEE binary16: Layer::half_rgb
+};
+/// "float", "half".
+const char* to_string(SampleFormat f) noexcept;
+
 /// One extra RGB layer of an output: channels `<name>.R`, `<name>.G`, `<name>.B`
 /// ("diffuse", "light.key"). Its image has the size and windows of the result.
+///
+/// A float layer holds its samples in image.rgb. A half layer (the engine's with
+/// AovRequest::half) holds them in half_rgb, as the kernel stored them, and image.rgb
+/// is empty (image still gives the size and windows); written to an EXR with
+/// OutputOptions::half its bits go to the file as they are, and to a float EXR each
+/// becomes the float of the same value. float_image() reads either as float.
 struct Layer {
     std::string name;
     Image image;
+    SampleFormat format = SampleFormat::Float;
+    /// Half layers: 3 * padded_pixels(image.pixel_count()) halves' bits, interleaved
+    /// RGB like Image::rgb; empty for a float layer.
+    AlignedVector<std::uint16_t> half_rgb;
+
+    bool is_half() const noexcept { return format == SampleFormat::Half; }
+    /// Sample c (0 R, 1 G, 2 B) of pixel i (row-major) as float, exactly.
+    float value(std::size_t i, int c) const;
+    /// The layer as a float Image with its windows: image itself for a float layer, the
+    /// halves converted (exactly) for a half layer.
+    Image float_image() const;
 };
 
 /// Split outputs (AOVs, docs/model.md "Split outputs"): the layers one shading pass
@@ -50,9 +76,10 @@ struct AovRequest {
     /// instead of float: half the bytes it writes (10 layers at 1080p: 124 MB instead
     /// of 249 MB), for outputs written with OutputOptions::half (`--half`), which
     /// round to the same half values: such a file is bit-identical either way. The
-    /// layers returned still hold float, each value that half exactly: relative error
-    /// at most 2^-11 (4.9e-4) against float layers for values from 2^-14 (6.1e-5) to
-    /// 65504, an absolute error at most 2^-25 (3e-8) below 2^-14, and Inf from 65520 up.
+    /// layers returned are half layers (SampleFormat::Half, Layer::half_rgb), handed to
+    /// the writer as the kernel stored them: relative error at most 2^-11 (4.9e-4)
+    /// against float layers for values from 2^-14 (6.1e-5) to 65504, an absolute error
+    /// at most 2^-25 (3e-8) below 2^-14, and Inf from 65520 up.
     bool half = false;
     bool any() const { return ambient || diffuse || specular || !lights.empty(); }
     std::size_t count() const { return std::size_t(ambient) + diffuse + specular + lights.size(); }

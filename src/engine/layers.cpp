@@ -56,21 +56,11 @@ __attribute__((target("avx,f16c"))) void halves_to_floats_f16c(const std::uint16
 }
 #endif
 
-/// One grouped group (dispatch.hpp): kGroup reds, greens and blues to interleaved RGB.
-void interleave_group(const float* src, float* dst) {
-    constexpr std::size_t g = detail::kGroup;
-    for (std::size_t i = 0; i < g; ++i) {
-        dst[3 * i] = src[i];
-        dst[3 * i + 1] = src[g + i];
-        dst[3 * i + 2] = src[2 * g + i];
-    }
-}
-
 #if defined(__x86_64__) && (defined(__GNUC__) || defined(__clang__))
 /// The same with AVX-512: the kernel's interleave (deferred.cl cls_store_rgb), two
-/// two-source permutes a vector; halves converted on the way (F16C's AVX-512 form).
-__attribute__((target("avx512f"))) void unpack_grouped_avx512(const void* src, bool half, std::size_t step,
-                                                               float* dst, std::size_t groups) {
+/// two-source permutes a vector.
+__attribute__((target("avx512f"))) void unpack_grouped_avx512(const float* src, std::size_t step, float* dst,
+                                                               std::size_t groups) {
     static_assert(detail::kGroup == 16, "a group is one 16-float vector a channel");
     const __m512i a0 = _mm512_setr_epi32(0, 16, 0, 1, 17, 0, 2, 18, 0, 3, 19, 0, 4, 20, 0, 5);
     const __m512i b0 = _mm512_setr_epi32(0, 1, 16, 3, 4, 17, 6, 7, 18, 9, 10, 19, 12, 13, 20, 15);
@@ -79,18 +69,8 @@ __attribute__((target("avx512f"))) void unpack_grouped_avx512(const void* src, b
     const __m512i a2 = _mm512_setr_epi32(0, 11, 27, 0, 12, 28, 0, 13, 29, 0, 14, 30, 0, 15, 31, 0);
     const __m512i b2 = _mm512_setr_epi32(26, 1, 2, 27, 4, 5, 28, 7, 8, 29, 10, 11, 30, 13, 14, 31);
     for (std::size_t b = 0; b < groups; ++b, dst += 48) {
-        __m512 r, g, bl;
-        if (half) { // (the masked form: GCC 12 warns of the plain one's undefined source)
-            const auto* h = static_cast<const std::uint16_t*>(src) + b * step;
-            r = _mm512_mask_cvtph_ps(_mm512_setzero_ps(), __mmask16(0xFFFF), _mm256_loadu_si256(reinterpret_cast<const __m256i*>(h)));
-            g = _mm512_mask_cvtph_ps(_mm512_setzero_ps(), __mmask16(0xFFFF), _mm256_loadu_si256(reinterpret_cast<const __m256i*>(h + 16)));
-            bl = _mm512_mask_cvtph_ps(_mm512_setzero_ps(), __mmask16(0xFFFF), _mm256_loadu_si256(reinterpret_cast<const __m256i*>(h + 32)));
-        } else {
-            const float* f = static_cast<const float*>(src) + b * step;
-            r = _mm512_loadu_ps(f);
-            g = _mm512_loadu_ps(f + 16);
-            bl = _mm512_loadu_ps(f + 32);
-        }
+        const float* f = src + b * step;
+        const __m512 r = _mm512_loadu_ps(f), g = _mm512_loadu_ps(f + 16), bl = _mm512_loadu_ps(f + 32);
         _mm512_storeu_ps(dst, _mm512_permutex2var_ps(_mm512_permutex2var_ps(r, a0, g), b0, bl));
         _mm512_storeu_ps(dst + 16, _mm512_permutex2var_ps(_mm512_permutex2var_ps(r, a1, g), b1, bl));
         _mm512_storeu_ps(dst + 32, _mm512_permutex2var_ps(_mm512_permutex2var_ps(r, a2, g), b2, bl));
@@ -98,28 +78,71 @@ __attribute__((target("avx512f"))) void unpack_grouped_avx512(const void* src, b
 }
 #endif
 
+/// Layer k's groups, `step` elements apart from `src` on, interleaved into `dst`
+/// (`samples`: 3 x padded pixels, whole groups).
+template <class T>
+void interleave_groups(const T* src, std::size_t step, T* dst, std::size_t samples) {
+    constexpr std::size_t g = detail::kGroup;
+    for (std::size_t b = 0; b < samples / (3 * g); ++b, dst += 3 * g) {
+        const T* s = src + b * step;
+        for (std::size_t i = 0; i < g; ++i) {
+            dst[3 * i] = s[i];
+            dst[3 * i + 1] = s[g + i];
+            dst[3 * i + 2] = s[2 * g + i];
+        }
+    }
+}
+
+/// Where layer k's first group lies in a grouped buffer of `layers` layers, and the
+/// distance between its groups, in elements. Halves: layers paired (k's group after
+/// its partner's, or before); floats: a region a layer.
+void grouped_place(bool half, std::size_t stride, std::size_t layers, std::size_t k, std::size_t& first,
+                   std::size_t& step) {
+    constexpr std::size_t g = 3 * detail::kGroup;
+    const std::size_t pair = k / 2, in_pair = half && 2 * pair + 1 < layers ? 2 : 1;
+    first = half ? 2 * pair * stride + (k % 2) * g : k * stride;
+    step = g * in_pair;
+}
+
+/// A layer's size, windows (`out`'s) and storage in format `f` (`samples` values),
+/// reusing what it holds.
+void shape_layer(Layer& l, const Image& out, SampleFormat f, std::size_t samples) {
+    Image& im = l.image;
+    l.format = f;
+    if (f == SampleFormat::Float) {
+        if (im.width != out.width || im.height != out.height || im.rgb.size() < samples)
+            im = Image(out.width, out.height);
+        l.half_rgb = AlignedVector<std::uint16_t>();
+    } else {
+        im.width = out.width;
+        im.height = out.height;
+        im.rgb = AlignedVector<float>();
+        l.half_rgb.resize(samples);
+    }
+    im.alpha.clear();
+    im.origin_x = out.origin_x;
+    im.origin_y = out.origin_y;
+    im.display = out.display;
+}
+
 } // namespace
 
-void detail::unpack_grouped_layer(const void* buffer, bool half, std::size_t stride, std::size_t layers,
-                                  std::size_t k, float* dst, std::size_t floats) {
-    constexpr std::size_t g = 3 * kGroup;
-    // Halves: layers paired (k's group after its partner's, or before); floats: a
-    // region a layer. `step` is the distance between a layer's groups, in elements.
-    const std::size_t pair = k / 2, in_pair = half && 2 * pair + 1 < layers ? 2 : 1;
-    const std::size_t first = half ? 2 * pair * stride + (k % 2) * g : k * stride, step = g * in_pair;
-    const std::size_t groups = floats / g; // floats: 3 x padded pixels, whole groups
-    const auto* h = static_cast<const std::uint16_t*>(buffer) + first;
-    const float* f = static_cast<const float*>(buffer) + first;
+void detail::unpack_grouped_layer(const float* buffer, std::size_t stride, std::size_t layers, std::size_t k,
+                                  float* dst, std::size_t floats) {
+    std::size_t first = 0, step = 0;
+    grouped_place(false, stride, layers, k, first, step);
 #if defined(__x86_64__) && (defined(__GNUC__) || defined(__clang__))
     static const bool avx512 = __builtin_cpu_supports("avx512f");
-    if (avx512) return unpack_grouped_avx512(half ? static_cast<const void*>(h) : f, half, step, dst, groups);
+    if (avx512) return unpack_grouped_avx512(buffer + first, step, dst, floats / (3 * kGroup));
 #endif
-    float tmp[g];
-    for (std::size_t b = 0; b < groups; ++b, dst += g) {
-        if (half) halves_to_floats(h + b * step, tmp, g);
-        else std::copy_n(f + b * step, g, tmp);
-        interleave_group(tmp, dst);
-    }
+    interleave_groups(buffer + first, step, dst, floats);
+}
+
+void detail::unpack_grouped_halves(const std::uint16_t* buffer, std::size_t stride, std::size_t layers,
+                                   std::size_t k, std::uint16_t* dst, std::size_t halves) {
+    std::size_t first = 0, step = 0;
+    grouped_place(true, stride, layers, k, first, step);
+    interleave_groups(buffer + first, step, dst, halves);
 }
 
 void detail::halves_to_floats(const std::uint16_t* src, float* dst, std::size_t n, bool allow_f16c) {
@@ -135,27 +158,42 @@ void detail::fill_layers(const AlignedVector<float>& aov_storage, bool aov_group
                          const ShadeOptions& o, const Image& out, std::vector<Layer>& aovs) {
     const std::vector<std::string> names = aov_layer_names(scene, o.aovs);
     aovs.resize(names.size());
-    const std::size_t floats = 3 * padded_pixels(out.pixel_count());
-    const std::size_t stride = detail::aov_layer_stride(out.pixel_count(), o.aovs.half);
+    const bool half = o.aovs.half;
+    const std::size_t samples = 3 * padded_pixels(out.pixel_count());
+    const std::size_t stride = detail::aov_layer_stride(out.pixel_count(), half);
+    const auto* halves = reinterpret_cast<const std::uint16_t*>(aov_storage.data());
     for (std::size_t k = 0; k < names.size(); ++k) {
         Layer& l = aovs[k];
         l.name = names[k];
-        if (l.image.width != out.width || l.image.height != out.height || l.image.rgb.size() < floats)
-            l.image = Image(out.width, out.height);
-        l.image.alpha.clear();
-        l.image.origin_x = out.origin_x;
-        l.image.origin_y = out.origin_y;
-        l.image.display = out.display;
+        shape_layer(l, out, half ? SampleFormat::Half : SampleFormat::Float, samples);
         if (aov_storage.empty()) continue;
-        if (aov_grouped)
-            detail::unpack_grouped_layer(aov_storage.data(), o.aovs.half, stride, names.size(), k, l.image.rgb.data(),
-                                         floats);
-        else if (o.aovs.half)
-            detail::halves_to_floats(reinterpret_cast<const std::uint16_t*>(aov_storage.data()) + k * stride, l.image.rgb.data(),
-                             floats);
+        // As the kernel stored them: halves stay halves.
+        if (half && aov_grouped)
+            detail::unpack_grouped_halves(halves, stride, names.size(), k, l.half_rgb.data(), samples);
+        else if (half)
+            std::copy_n(halves + k * stride, samples, l.half_rgb.data());
+        else if (aov_grouped)
+            detail::unpack_grouped_layer(aov_storage.data(), stride, names.size(), k, l.image.rgb.data(), samples);
         else
-            std::copy_n(aov_storage.data() + k * stride, floats, l.image.rgb.data());
+            std::copy_n(aov_storage.data() + k * stride, samples, l.image.rgb.data());
     }
+}
+
+const char* to_string(SampleFormat f) noexcept { return f == SampleFormat::Half ? "half" : "float"; }
+
+float Layer::value(std::size_t i, int c) const {
+    const std::size_t at = 3 * i + std::size_t(c);
+    return is_half() ? half_to_float(half_rgb[at]) : image.rgb[at];
+}
+
+Image Layer::float_image() const {
+    if (!is_half()) return image;
+    Image f(image.width, image.height);
+    f.origin_x = image.origin_x;
+    f.origin_y = image.origin_y;
+    f.display = image.display;
+    detail::halves_to_floats(half_rgb.data(), f.rgb.data(), std::min(half_rgb.size(), f.rgb.size()));
+    return f;
 }
 
 } // namespace clshade
