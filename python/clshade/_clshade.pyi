@@ -167,7 +167,8 @@ class Engine:
         alpha: str = ...,
         out: Optional[Image] = ...,
     ) -> Image: ...
-    # shade_layers(): the image, the split outputs and the statistics.
+    # shade_layers(): the image, the split outputs (float32 Images; float16 with
+    # aov_half=True) and the statistics.
     def shade_layers(
         self,
         gbuffer: Union[GBuffer, EncodedGBuffer],

@@ -12,6 +12,9 @@ Window = Tuple[int, int, int, int]  # (x, y, width, height)
 class Image(np.ndarray):
     """An H x W x 3 float32 array of linear RGB: what Engine.shade returns, always three channels.
 
+    (A split output stored as half, ``shade_layers(..., aov_half=True)``, is an Image of
+    dtype float16.)
+
     With a G-buffer that has alpha the RGB is premultiplied and ``alpha`` is the H x W
     float32 coverage (``None`` without alpha, or with ``alpha="composite"``);
     ``data_window`` and ``display_window`` are ``(x, y, width, height)`` in the frame, as
@@ -59,7 +62,11 @@ def _wrap(array: np.ndarray, alpha: Optional[np.ndarray], data_window: Window, d
 
 
 class ShadeResult(NamedTuple):
-    """What Engine.shade_layers returns: the beauty, the split outputs and the statistics."""
+    """What Engine.shade_layers returns: the beauty, the split outputs and the statistics.
+
+    Each layer is an H x W x 3 Image: float32, or float16 with ``aov_half=True`` (the
+    kernel's halves in place, written by ``write_image(..., half=True)`` as they are).
+    """
 
     image: Image
     layers: Dict[str, np.ndarray]

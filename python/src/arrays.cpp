@@ -58,9 +58,9 @@ Image* image_of_array(const py::handle& obj) {
 
 namespace {
 
-/// A clshade.Image's alpha and windows (python/clshade/_image.py), into `image`; other
-/// arrays have none.
-void take_attributes(const py::handle& obj, const char* name, Image& image) {
+} // namespace
+
+void image_attributes(const py::handle& obj, const char* name, Image& image) {
     if (!py::hasattr(obj, "display_window") || !py::hasattr(obj, "alpha")) return;
     const py::object alpha = obj.attr("alpha");
     if (!alpha.is_none()) {
@@ -87,13 +87,15 @@ void take_attributes(const py::handle& obj, const char* name, Image& image) {
     image.display = f == d ? Window{} : f;
 }
 
+namespace {
+
 Image array_to_image_plain(const py::handle& obj, const char* name);
 
 } // namespace
 
 Image array_to_image(const py::handle& obj, const char* name) {
     Image image = array_to_image_plain(obj, name);
-    take_attributes(obj, name, image);
+    image_attributes(obj, name, image);
     return image;
 }
 

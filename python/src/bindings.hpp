@@ -2,12 +2,14 @@
 // own file, and the numpy helpers they share (arrays.cpp).
 #pragma once
 #include <string>
+#include <vector>
 
 #include <pybind11/numpy.h>
 #include <pybind11/pybind11.h>
 
 #include <clshade/engine.hpp>
 #include <clshade/image.hpp>
+#include <clshade/output.hpp>
 #include <clshade/scene.hpp>
 
 namespace clshade::py_binding {
@@ -34,6 +36,20 @@ Image* image_of_array(const py::handle& array);
 /// other real dtypes cast by numpy), or of an H x W x 4 one (RGB premultiplied, then
 /// alpha: the image's alpha plane). `name` is the argument's name in errors.
 Image array_to_image(const py::handle& array, const char* name);
+
+/// A clshade.Image's alpha and windows (python/clshade/_image.py) into `image` (whose
+/// size is set); other arrays have none.
+void image_attributes(const py::handle& array, const char* name, Image& image);
+
+/// A layer as a clshade.Image viewing it in place: float32 for a float layer, float16
+/// (its bits as the kernel stored them) for a half layer (layers.cpp).
+py::object layer_to_array(Layer&& layer);
+/// The layers as a dict name -> layer_to_array, in order.
+py::dict layers_dict(std::vector<Layer>&& layers);
+/// The layer `name` from an H x W x 3 array (`field` in errors): a float16 array gives a
+/// half layer (its bits kept), any other real dtype a float layer; a clshade.Image's
+/// windows are kept.
+Layer layer_from_array(const std::string& name, const py::handle& array, const char* field);
 
 /// A window from (x, y, width, height) (`field` in errors); None: (0, 0, width, height).
 /// width > 0: the window's size must be width x height.

@@ -69,13 +69,6 @@ AovRequest aov_request(const py::object& aov, const py::object& which, bool half
     return r;
 }
 
-/// The layers as a dict name -> H x W x 3 float32 array (each views its Image in place).
-py::dict layers_dict(std::vector<Layer>&& layers) {
-    py::dict d;
-    for (Layer& l : layers) d[py::str(l.name)] = image_to_array(std::move(l.image));
-    return d;
-}
-
 /// A GBuffer or an EncodedGBuffer, as `gbuffer=` passed it.
 struct GBufferArg {
     const GBuffer* plain = nullptr;
@@ -169,8 +162,9 @@ names by name or index, as --aov-lights) and "light.<name>"; layers is a dict
 "ambient", "diffuse", "specular", "light.<name>" -> H x W x 3 float32 array, in that
 order ({} without aov=); they add up to the beauty before fog, background 0,
 premultiplied by the coverage like the beauty (whose .alpha is theirs). aov_half=True
-stores them as half in the kernel (AovRequest::half): what write_image(..., half=True)
-writes is then bit-identical, the arrays within 2^-11 relative of the float layers.)doc";
+stores them as half in the kernel (AovRequest::half) and returns them as float16
+arrays, the kernel's halves in place: write_image(..., half=True) writes those bits
+as they are, within 2^-11 relative of the float layers.)doc";
 
 /// A Mesh from numpy: positions and normals V x 3, indices T x 3 (or 3T), any real /
 /// integer dtypes (cast by numpy), material an index or triangle_material T indices.

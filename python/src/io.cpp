@@ -88,13 +88,7 @@ OutputOptions output_options(bool half, const py::object& compression, double ex
         }
         for (std::size_t k = 0; k < items.size(); ++k) {
             const std::string field = "layers['" + py::str(items[k].first).cast<std::string>() + "']";
-            Layer l;
-            l.name = items[k].first.cast<std::string>();
-            if (Image* image = image_of_array(items[k].second)) l.image = *image; // a copy, windows kept
-            else l.image = array_to_image(items[k].second, field.c_str());
-            if (!l.image.alpha.empty())
-                throw ValidationError(field, "a layer is RGB (H x W x 3); its alpha is the image's");
-            o.layers.push_back(std::move(l));
+            o.layers.push_back(layer_from_array(items[k].first.cast<std::string>(), items[k].second, field.c_str()));
         }
     }
     if (!keep.is_none()) {
@@ -159,14 +153,48 @@ py::dict read_layers(const std::string& path) {
 
 } // namespace
 
-void bind_io(py::module_& m) {
-    std::vector<std::string> codecs;
-    for (Compression c : all_compressions()) codecs.push_back(to_string(c));
-    m.attr("COMPRESSIONS") = py::tuple(py::cast(codecs));
-    std::vector<std::string> extensions; // what write_image writes, by extension
-    for (const OutputFormat& f : output_formats()) extensions.insert(extensions.end(), f.extensions.begin(), f.extensions.end());
-    m.attr("OUTPUT_EXTENSIONS") = py::tuple(py::cast(extensions));
+namespace {
 
+const char* const kReadGBufferDoc = R"doc(Reads an OpenEXR G-buffer (docs/formats.md's channels) as `clshade shade` does:
+layer= the layer to read ("ViewLayer" for ViewLayer.Position.X, or a part's name; as
+--layer; "" the only layer that holds a position: with several the error lists them);
+lenient=True (--lenient) makes bad pixels background instead of an error; max_side and
+max_pixels are --max-side and --max-pixels; material_count checks material indices;
+positions="stored" (default: from one sample, as Cycles writes them; unwritten edge
+positions estimated from a neighbour) or "filtered" (premultiplied by alpha) is
+--positions. return_report=True returns (GBuffer, report dict: channels, half,
+bad_pixels, issues, layer: the view layer read, header: the header attributes an output
+keeps, positions, positions_estimated, positions_left_out, lossy: the parts whose lossy
+codec quantised position, normal or colour channels).)doc";
+
+const char* const kWriteImageDoc = R"doc(Writes an H x W x 3 linear RGB array (a clshade.Image: with its .alpha, RGBA, and its
+windows), or H x W x 4 (RGB premultiplied, then alpha), with the options of `clshade shade` (OutputOptions):
+.exr linear float (half=True: half, --half), compression one of COMPRESSIONS
+(--compression; None: "zip"), layers a dict name -> H x W x 3 array (shade()'s split
+outputs, --aov), keep an input EXR's path or InputChannels (every channel and attribute
+of the input beside the result, --keep-channels), layer_model "view-layer" (None, the
+default: the result and layers as passes of the input's view layer, <view>.Relit.R/G/B(/A)
+and <view>.Relit_diffuse.R/G/B, Relit_key for light.key; without keep R,G,B(,A) and
+Relit_diffuse.R/G/B) or "flat" (relit.R/G/B(/A), diffuse.R/G/B, light.key.R/G/B;
+--layer-model), layer_name the result's name (--layer-name; "": Relit, or relit when
+flat), view_layer the input's view layer (the read report's "layer"; None: the layer of
+keep holding a position), header an input EXR's path whose header attributes (frame,
+camera, renderer metadata) the output keeps, lossy_data=True lets a lossy codec
+re-encode the kept channels (--lossy-data); a display format (.png, .tif, .jpg, .dpx,
+clshade.OUTPUT_EXTENSIONS) scaled by 2^exposure (--exposure), clamped and encoded with
+the sRGB curve, or with config= (an OpenColorIO config file, --ocio-config; "": $OCIO,
+else none) through the view transform of display= and view= (--display, --view; "":
+the config's defaults) with look= (--look) from input_space= (--input-space; "": the
+scene_linear role), at bits= per channel (--bits; 0: 8, DPX 10; PNG and TIFF take 16)
+and quality= for JPEG (--quality, 1 to 100; 0: 95), compression= a TIFF codec for .tif
+(none, lzw, zip, packbits); straight alpha where the format has alpha. By the
+extension; an option of another format is an error. An array shade() returned is written in place
+(with its windows); any other (float or integer dtype, any strides) is copied once, as
+are the layers. Whole or not at all.
+A bad option is a ValidationError naming it (compression: the value and the codecs).)doc";
+
+/// InputChannels, read_input_channels and read_layers: an input's channels as stored.
+void bind_input_channels(py::module_& m) {
     py::class_<InputChannels, std::shared_ptr<InputChannels>>(m, "InputChannels", R"doc(
 Every channel, part and header attribute of an OpenEXR input, as stored, read once by
 read_input_channels(path) to be written again beside a result (write_image's keep=, the
@@ -197,6 +225,10 @@ CLI's --keep-channels).)doc")
           R"doc(Every RGB(A) layer of an image file as float32 arrays: a dict "<layer>" -> H x W x 3
 (x 4 with an A channel) for channels <layer>.R/G/B(/A), "" for the unprefixed R, G, B(, A).
 For checking what write_image (or `clshade shade --aov`) wrote.)doc");
+}
+
+/// read_gbuffer and write_gbuffer.
+void bind_gbuffer_files(py::module_& m) {
     m.def(
         "read_gbuffer",
         [](const std::string& path, const std::string& layer, std::size_t material_count, bool lenient, int max_side,
@@ -218,12 +250,12 @@ For checking what write_image (or `clshade shade --aov`) wrote.)doc");
                 g = std::make_shared<GBuffer>(read_gbuffer_exr(path, o, &report));
             } catch (const FileValidationError& e) {
                 // The reader names the CLI's flag; here it is a keyword.
-                std::string m = e.message();
+                std::string message = e.message();
                 const std::string flag = "--layer NAME, GBufferReadOptions::layer";
-                const std::size_t at = m.find(flag);
+                const std::size_t at = message.find(flag);
                 if (at == std::string::npos) throw;
-                m.replace(at, flag.size(), "read_gbuffer(path, layer=\"NAME\")");
-                throw FileValidationError(e.file(), e.path(), m);
+                message.replace(at, flag.size(), "read_gbuffer(path, layer=\"NAME\")");
+                throw FileValidationError(e.file(), e.path(), message);
             }
             if (return_report) return py::make_tuple(g, report_dict(report));
             return py::cast(g);
@@ -232,17 +264,7 @@ For checking what write_image (or `clshade shade --aov`) wrote.)doc");
         py::arg("max_side") = GBufferReadOptions::kDefaultMaxSide,
         py::arg("max_pixels") = GBufferReadOptions::kDefaultMaxPixels, py::arg("return_report") = false,
         py::arg("positions") = "stored",
-        R"doc(Reads an OpenEXR G-buffer (docs/formats.md's channels) as `clshade shade` does:
-layer= the layer to read ("ViewLayer" for ViewLayer.Position.X, or a part's name; as
---layer; "" the only layer that holds a position: with several the error lists them);
-lenient=True (--lenient) makes bad pixels background instead of an error; max_side and
-max_pixels are --max-side and --max-pixels; material_count checks material indices;
-positions="stored" (default: from one sample, as Cycles writes them; unwritten edge
-positions estimated from a neighbour) or "filtered" (premultiplied by alpha) is
---positions. return_report=True returns (GBuffer, report dict: channels, half,
-bad_pixels, issues, layer: the view layer read, header: the header attributes an output
-keeps, positions, positions_estimated, positions_left_out, lossy: the parts whose lossy
-codec quantised position, normal or colour channels).)doc");
+        kReadGBufferDoc);
     m.def(
         "write_gbuffer",
         [](const std::string& path, const GBuffer& g, bool half) {
@@ -253,6 +275,10 @@ codec quantised position, normal or colour channels).)doc");
         },
         py::arg("path"), py::arg("gbuffer"), py::kw_only(), py::arg("half") = false,
         "Writes P, N (float, or half with half=True), material and mask channels; whole or not at all.");
+}
+
+/// write_image, read_image and to_srgb8.
+void bind_image_files(py::module_& m) {
     m.def(
         "write_image",
         [](const std::string& path, const py::object& rgb, bool half, const py::object& compression,
@@ -283,31 +309,7 @@ codec quantised position, normal or colour channels).)doc");
         py::arg("header") = py::none(), py::arg("lossy_data") = false, py::arg("bits") = 0, py::arg("quality") = 0,
         py::arg("config") = "", py::arg("display") = "", py::arg("view") = "", py::arg("look") = "",
         py::arg("input_space") = "",
-        R"doc(Writes an H x W x 3 linear RGB array (a clshade.Image: with its .alpha, RGBA, and its
-windows), or H x W x 4 (RGB premultiplied, then alpha), with the options of `clshade shade` (OutputOptions):
-.exr linear float (half=True: half, --half), compression one of COMPRESSIONS
-(--compression; None: "zip"), layers a dict name -> H x W x 3 array (shade()'s split
-outputs, --aov), keep an input EXR's path or InputChannels (every channel and attribute
-of the input beside the result, --keep-channels), layer_model "view-layer" (None, the
-default: the result and layers as passes of the input's view layer, <view>.Relit.R/G/B(/A)
-and <view>.Relit_diffuse.R/G/B, Relit_key for light.key; without keep R,G,B(,A) and
-Relit_diffuse.R/G/B) or "flat" (relit.R/G/B(/A), diffuse.R/G/B, light.key.R/G/B;
---layer-model), layer_name the result's name (--layer-name; "": Relit, or relit when
-flat), view_layer the input's view layer (the read report's "layer"; None: the layer of
-keep holding a position), header an input EXR's path whose header attributes (frame,
-camera, renderer metadata) the output keeps, lossy_data=True lets a lossy codec
-re-encode the kept channels (--lossy-data); a display format (.png, .tif, .jpg, .dpx,
-clshade.OUTPUT_EXTENSIONS) scaled by 2^exposure (--exposure), clamped and encoded with
-the sRGB curve, or with config= (an OpenColorIO config file, --ocio-config; "": $OCIO,
-else none) through the view transform of display= and view= (--display, --view; "":
-the config's defaults) with look= (--look) from input_space= (--input-space; "": the
-scene_linear role), at bits= per channel (--bits; 0: 8, DPX 10; PNG and TIFF take 16)
-and quality= for JPEG (--quality, 1 to 100; 0: 95), compression= a TIFF codec for .tif
-(none, lzw, zip, packbits); straight alpha where the format has alpha. By the
-extension; an option of another format is an error. An array shade() returned is written in place
-(with its windows); any other (float or integer dtype, any strides) is copied once, as
-are the layers. Whole or not at all.
-A bad option is a ValidationError naming it (compression: the value and the codecs).)doc");
+        kWriteImageDoc);
     m.def(
         "read_image",
         [](const std::string& path) {
@@ -329,6 +331,21 @@ A bad option is a ValidationError naming it (compression: the value and the code
             return out;
         },
         py::arg("rgb"), "docs/model.md's display form: clamp to [0, 1], sRGB encode, round to 8 bits.");
+}
+
+} // namespace
+
+void bind_io(py::module_& m) {
+    std::vector<std::string> codecs;
+    for (Compression c : all_compressions()) codecs.push_back(to_string(c));
+    m.attr("COMPRESSIONS") = py::tuple(py::cast(codecs));
+    std::vector<std::string> extensions; // what write_image writes, by extension
+    for (const OutputFormat& f : output_formats()) extensions.insert(extensions.end(), f.extensions.begin(), f.extensions.end());
+    m.attr("OUTPUT_EXTENSIONS") = py::tuple(py::cast(extensions));
+
+    bind_input_channels(m);
+    bind_gbuffer_files(m);
+    bind_image_files(m);
 }
 
 } // namespace clshade::py_binding

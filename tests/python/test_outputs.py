@@ -74,9 +74,25 @@ def test_half_layers_are_the_float_layers_rounded_to_half(engine, gbuffer):
     assert "#define AOV_HALF 1" in stats.build_options
     assert list(h) == list(f)
     for name in f:
-        # numpy rounds float32 to float16 to nearest even, as OpenEXR does.
-        np.testing.assert_array_equal(h[name], f[name].astype(np.float16).astype(np.float32), err_msg=name)
-    assert any(not np.array_equal(h[n], f[n]) for n in f)  # the comparison can tell them apart
+        # The kernel's halves, as float16 (numpy rounds float32 to float16 to nearest
+        # even, as the kernel does), with the image's windows.
+        assert h[name].dtype == np.float16 and f[name].dtype == np.float32
+        assert isinstance(h[name], clshade.Image) and h[name].shape == f[name].shape
+        assert h[name].data_window == f[name].data_window
+        np.testing.assert_array_equal(h[name], f[name].astype(np.float16), err_msg=name)
+    assert any(not np.array_equal(h[n].astype(np.float32), f[n]) for n in f)  # the comparison can tell them apart
+
+
+def test_float16_layers_are_written_as_they_are(files, engine, gbuffer):
+    d = files
+    rgb, h, _ = engine.shade_layers(gbuffer, NO_FOG, aov="diffuse", aov_half=True)
+    mine = {"diffuse": h["diffuse"], "copy": np.array(h["diffuse"][::-1])}  # a plain float16 array
+    for half in (True, False):
+        path = str(d / f"f16_{half}.exr")
+        clshade.write_image(path, rgb, half=half, layers=mine, layer_model="flat")
+        back = clshade.read_layers(path)
+        np.testing.assert_array_equal(back["diffuse"], h["diffuse"].astype(np.float32))
+        np.testing.assert_array_equal(back["copy"], h["diffuse"][::-1].astype(np.float32))
 
 
 def test_write_image_options_equal_the_cli(files, cli, engine, gbuffer):
