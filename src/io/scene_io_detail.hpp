@@ -1,5 +1,5 @@
-// Private to src/io/scene_io.cpp and src/io/render_scene_io.cpp: typed, path-naming
-// access to the scene JSON.
+// Private to the scene file readers (src/io/scene_*.cpp, shot_io.cpp and
+// render_scene_io.cpp): typed, path-naming access to the scene JSON.
 #pragma once
 #include <cstdint>
 #include <functional>
@@ -67,6 +67,11 @@ private:
     std::string path_;
     std::vector<std::string> allowed_;
 };
+
+/// A JSON value as it would appear in the file, shortened for a message.
+std::string show(const nlohmann::json& j);
+/// "null", or the kind and the value: `got null`, `got a string "x"` (not "null null").
+std::string got(const nlohmann::json& j);
 
 std::string quoted_list(const std::vector<std::string>& names);
 /// `v` must be a string among `names`.
