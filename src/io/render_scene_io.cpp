@@ -28,12 +28,6 @@ namespace {
 template <class T>
 std::string fmt(const T& x) { return detail::format_value(x); }
 
-/// A JSON value for a message, cut at 60 characters (nesting is bounded by the parser).
-std::string shortened(const json& j) {
-    std::string s = j.dump();
-    return s.size() > 60 ? s.substr(0, 57) + "..." : s;
-}
-
 void require_finite(const Context& ctx, const std::string& path, const dvec3& v) {
     if (!std::isfinite(v.x) || !std::isfinite(v.y) || !std::isfinite(v.z))
         ctx.fail(path, "must be finite, got " + fmt(v));
@@ -173,7 +167,7 @@ std::string largest_parameter(const Object& o, const ShapeKind& kind) {
 
 std::string beyond_float(const Object& o, const std::string& key) {
     const json* v = o.find(key);
-    return "makes vertices beyond float range (meshes are float), got " + (v ? shortened(*v) : std::string("?"));
+    return "makes vertices beyond float range (meshes are float), got " + (v ? show(*v) : std::string("?"));
 }
 
 /// The transform key that takes a mesh beyond float range: a translate beyond it, else
@@ -184,33 +178,89 @@ std::string transform_key(const Transform& t) {
     return "scale";
 }
 
+/// meshes[i] at `path`: the keys it may have (a "shape" and its parameters, or an
+/// "obj" path) into `allowed`; its shape (null: an OBJ file).
+const ShapeKind* mesh_kind(const Context& ctx, const json& j, const std::string& path,
+                           std::vector<std::string>& allowed) {
+    if (!j.is_object())
+        ctx.fail(path, "must be an object {\"shape\": ...} or {\"obj\": ...}, got " + show(j));
+    const bool is_obj = j.contains("obj");
+    if (is_obj && j.contains("shape"))
+        ctx.fail(Context::sub(path, "obj"), "a mesh is either a \"shape\" or an \"obj\" file, not both");
+    const ShapeKind* kind = nullptr;
+    if (is_obj) {
+        allowed.push_back("obj");
+    } else {
+        std::vector<std::string> names;
+        for (const ShapeKind& k : shape_kinds()) names.push_back(k.name);
+        auto it = j.find("shape");
+        if (it == j.end())
+            ctx.fail(path, "missing \"shape\" (" + quoted_list(names) + ") or \"obj\" (a file path)");
+        const std::string shape = checked_choice(ctx, *it, Context::sub(path, "shape"), names);
+        for (const ShapeKind& k : shape_kinds())
+            if (shape == k.name) kind = &k;
+        allowed.push_back("shape");
+        allowed.insert(allowed.end(), kind->parameters.begin(), kind->parameters.end());
+    }
+    return kind;
+}
+
+/// The mesh of `o` (at `path`, JSON `j`): its shape built (`kind`) or its OBJ file
+/// (`obj_path`) loaded, then transformed; once for every scene of a shot that names the
+/// same file or shape. Errors name the key.
+Mesh build_mesh(const Context& ctx, const Object& o, const json& j, const std::string& path, const ShapeKind* kind,
+                const std::string& obj_path, const Transform& transform) {
+    const bool is_obj = kind == nullptr;
+    Mesh mesh;
+    try {
+        std::string file; // an OBJ file: its path, a `#` run taking the frame
+        if (is_obj) {
+            fs::path p(frame_obj_path(ctx, obj_path));
+            if (p.is_relative()) p = fs::path(ctx.base_dir) / p;
+            file = p.string();
+            if (ctx.meshes) ctx.meshes->note_obj_file(file);
+        }
+        // Built once for every scene that names the same file or shape (a shot).
+        mesh = cached_mesh(ctx, file + "\n" + j.dump(), [&] {
+            Mesh m = is_obj ? load_obj(file) : build_shape(kind->name, o);
+            if (!is_obj && !float_finite(m))
+                ctx.fail(o.sub(largest_parameter(o, *kind)), beyond_float(o, largest_parameter(o, *kind)));
+            apply_transform(m, transform.worldFromObject());
+            if (!float_finite(m)) {
+                // The mesh fits float; its transform takes it out.
+                const std::string key = transform_key(transform);
+                ctx.fail(o.sub("transform") + "." + key,
+                         "takes the mesh beyond float range (its vertices are float), got " +
+                             show(o.required("transform").contains(key) ? o.required("transform")[key] : json(key)));
+            }
+            return m;
+        });
+    } catch (const FileValidationError&) {
+        throw;
+    } catch (const ValidationError& e) {
+        // shapes.hpp names its arguments "uv_sphere.segments": name the file's key.
+        std::string what = e.what();
+        const std::string& p = e.path();
+        if (!p.empty() && what.compare(0, p.size() + 2, p + ": ") == 0) what = what.substr(p.size() + 2);
+        std::string key = p.substr(p.rfind('.') == std::string::npos ? 0 : p.rfind('.') + 1);
+        bool known = kind && std::find(kind->parameters.begin(), kind->parameters.end(), key) !=
+                                 kind->parameters.end();
+        ctx.fail(known ? o.sub(key) : (p.empty() ? path : path + " (" + p + ")"), what);
+    } catch (const IoError& e) {
+        throw IoError(ctx.file + ": " + o.sub("obj") + ": " + e.what());
+    }
+    return mesh;
+}
+
 std::vector<Mesh> parse_meshes(const Context& ctx, const json& meshes, std::size_t material_count,
                                bool build, const char* list_key = "meshes") {
     std::vector<Mesh> out;
     for (std::size_t i = 0; i < meshes.size(); ++i) {
         const std::string path = Context::index(list_key, i);
         const json& j = meshes[i];
-        if (!j.is_object())
-            ctx.fail(path, "must be an object {\"shape\": ...} or {\"obj\": ...}, got " + shortened(j));
-        const bool is_obj = j.contains("obj");
-        if (is_obj && j.contains("shape"))
-            ctx.fail(Context::sub(path, "obj"), "a mesh is either a \"shape\" or an \"obj\" file, not both");
         std::vector<std::string> allowed{"material", "transform"};
-        const ShapeKind* kind = nullptr;
-        if (is_obj) {
-            allowed.push_back("obj");
-        } else {
-            std::vector<std::string> names;
-            for (const ShapeKind& k : shape_kinds()) names.push_back(k.name);
-            auto it = j.find("shape");
-            if (it == j.end())
-                ctx.fail(path, "missing \"shape\" (" + quoted_list(names) + ") or \"obj\" (a file path)");
-            const std::string shape = checked_choice(ctx, *it, Context::sub(path, "shape"), names);
-            for (const ShapeKind& k : shape_kinds())
-                if (shape == k.name) kind = &k;
-            allowed.push_back("shape");
-            allowed.insert(allowed.end(), kind->parameters.begin(), kind->parameters.end());
-        }
+        const ShapeKind* kind = mesh_kind(ctx, j, path, allowed);
+        const bool is_obj = kind == nullptr;
         Object o(ctx, j, path, allowed);
 
         const long long material = o.integer("material", 0);
@@ -229,44 +279,7 @@ std::vector<Mesh> parse_meshes(const Context& ctx, const json& meshes, std::size
         }
         if (!build) continue;
 
-        Mesh mesh;
-        try {
-            std::string file; // an OBJ file: its path, a `#` run taking the frame
-            if (is_obj) {
-                fs::path p(frame_obj_path(ctx, obj_path));
-                if (p.is_relative()) p = fs::path(ctx.base_dir) / p;
-                file = p.string();
-                if (ctx.meshes) ctx.meshes->note_obj_file(file);
-            }
-            // Built once for every scene that names the same file or shape (a shot).
-            mesh = cached_mesh(ctx, file + "\n" + j.dump(), [&] {
-                Mesh m = is_obj ? load_obj(file) : build_shape(kind->name, o);
-                if (!is_obj && !float_finite(m))
-                    ctx.fail(o.sub(largest_parameter(o, *kind)), beyond_float(o, largest_parameter(o, *kind)));
-                apply_transform(m, transform.worldFromObject());
-                if (!float_finite(m)) {
-                    // The mesh fits float; its transform takes it out.
-                    const std::string key = transform_key(transform);
-                    ctx.fail(o.sub("transform") + "." + key,
-                             "takes the mesh beyond float range (its vertices are float), got " +
-                                 shortened(o.required("transform").contains(key) ? o.required("transform")[key] : json(key)));
-                }
-                return m;
-            });
-        } catch (const FileValidationError&) {
-            throw;
-        } catch (const ValidationError& e) {
-            // shapes.hpp names its arguments "uv_sphere.segments": name the file's key.
-            std::string what = e.what();
-            const std::string& p = e.path();
-            if (!p.empty() && what.compare(0, p.size() + 2, p + ": ") == 0) what = what.substr(p.size() + 2);
-            std::string key = p.substr(p.rfind('.') == std::string::npos ? 0 : p.rfind('.') + 1);
-            bool known = kind && std::find(kind->parameters.begin(), kind->parameters.end(), key) !=
-                                     kind->parameters.end();
-            ctx.fail(known ? o.sub(key) : (p.empty() ? path : path + " (" + p + ")"), what);
-        } catch (const IoError& e) {
-            throw IoError(ctx.file + ": " + o.sub("obj") + ": " + e.what());
-        }
+        Mesh mesh = build_mesh(ctx, o, j, path, kind, obj_path, transform);
         mesh.material = static_cast<std::uint32_t>(material);
         mesh.triangle_material.clear();
         out.push_back(std::move(mesh));
