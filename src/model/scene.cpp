@@ -204,10 +204,11 @@ std::optional<std::size_t> find_light(const Scene& scene, const std::string& nam
     return std::nullopt;
 }
 
-void validate(const Scene& s) {
-    position("eye", s.eye);
-    finite("shadow_bias", s.shadow_bias);
-    if (s.shadow_bias < 0) fail("shadow_bias", "must be 0 (the default offset) or a positive distance, got " + fmt(s.shadow_bias));
+namespace {
+
+/// Each light's "name" (given ones): the characters of a layer name, and unique among
+/// the lights' names and indices.
+void validate_light_names(const Scene& s) {
     for (std::size_t i = 0; i < s.lights.size(); ++i) {
         const std::string& n = s.lights[i].name;
         const std::string p = "lights[" + std::to_string(i) + "].name";
@@ -221,52 +222,58 @@ void validate(const Scene& s) {
                 fail(p, "\"" + n + "\" is also the name of lights[" + std::to_string(k) + "]" +
                             (s.lights[k].name.empty() ? " (its index)" : ""));
     }
-    nonneg_color("ambient", s.ambient);
-    nonneg_color("background", s.background);
-    // A Scene built in code can hold any value of an enum's underlying type.
-    enumerated("specular", int(s.specular), int(SpecularModel::BlinnPhong));
-    enumerated("fog.mode", int(s.fog.mode), int(FogMode::Exp2));
-    for (std::size_t i = 0; i < s.lights.size(); ++i) {
-        const Light& l = s.lights[i];
-        const std::string p = "lights[" + std::to_string(i) + "]";
-        enumerated(p + ".type", int(l.type), int(LightType::Area));
-        nonneg_color(p + ".color", l.color);
-        switch (l.type) {
-        case LightType::Ambient: break;
-        case LightType::Directional: nonzero_dir(p + ".direction", l.direction); break;
-        case LightType::Spot:
-            nonzero_dir(p + ".direction", l.direction);
-            finite(p + ".outer_angle", l.outer_angle);
-            finite(p + ".inner_angle", l.inner_angle);
-            finite(p + ".exponent", l.exponent);
-            if (!(l.outer_angle > 0 && l.outer_angle <= 180))
-                fail(p + ".outer_angle", "must be in (0, 180] degrees, got " + fmt(l.outer_angle));
-            if (l.inner_angle < 0)
-                fail(p + ".inner_angle", "must be >= 0 degrees, got " + fmt(l.inner_angle));
-            if (l.inner_angle > l.outer_angle)
-                fail(p + ".inner_angle", "must not exceed outer_angle " + fmt(l.outer_angle) +
-                                             ", got " + fmt(l.inner_angle));
-            if (l.exponent < 0) fail(p + ".exponent", "must be >= 0, got " + fmt(l.exponent));
-            [[fallthrough]];
-        case LightType::Point:
-            position(p + ".position", l.position);
-            validate_attenuation(p, l);
-            break;
-        case LightType::Area: {
-            position(p + ".center", l.position);
-            position(p + ".u", l.u);
-            position(p + ".v", l.v);
-            validate_attenuation(p, l);
-            if (l.samples < 1) fail(p + ".samples", "must be >= 1, got " + std::to_string(l.samples));
-            if (l.samples > 64) fail(p + ".samples", "must be <= 64, got " + std::to_string(l.samples));
-            // u x v of the edges each scaled to unit size: tiny edges (1e-200) are
-            // still an emitter with a normal; only parallel or zero edges are not.
-            if (unit_normal(l.u, l.v) == dvec3(0.0))
-                fail(p + ".u", "area light has zero area (u x v = 0): u = " + fmt(l.u) + ", v = " + fmt(l.v));
-            break;
-        }
-        }
+}
+
+/// A spot light's cone: angles in degrees, 0 < inner <= outer <= 180, exponent >= 0.
+void validate_spot_cone(const std::string& p, const Light& l) {
+    nonzero_dir(p + ".direction", l.direction);
+    finite(p + ".outer_angle", l.outer_angle);
+    finite(p + ".inner_angle", l.inner_angle);
+    finite(p + ".exponent", l.exponent);
+    if (!(l.outer_angle > 0 && l.outer_angle <= 180))
+        fail(p + ".outer_angle", "must be in (0, 180] degrees, got " + fmt(l.outer_angle));
+    if (l.inner_angle < 0)
+        fail(p + ".inner_angle", "must be >= 0 degrees, got " + fmt(l.inner_angle));
+    if (l.inner_angle > l.outer_angle)
+        fail(p + ".inner_angle", "must not exceed outer_angle " + fmt(l.outer_angle) +
+                                     ", got " + fmt(l.inner_angle));
+    if (l.exponent < 0) fail(p + ".exponent", "must be >= 0, got " + fmt(l.exponent));
+}
+
+/// A rectangular area light: finite corners and edges, 1 to 64 samples per side, an area.
+void validate_area(const std::string& p, const Light& l) {
+    position(p + ".center", l.position);
+    position(p + ".u", l.u);
+    position(p + ".v", l.v);
+    validate_attenuation(p, l);
+    if (l.samples < 1) fail(p + ".samples", "must be >= 1, got " + std::to_string(l.samples));
+    if (l.samples > 64) fail(p + ".samples", "must be <= 64, got " + std::to_string(l.samples));
+    // u x v of the edges each scaled to unit size: tiny edges (1e-200) are
+    // still an emitter with a normal; only parallel or zero edges are not.
+    if (unit_normal(l.u, l.v) == dvec3(0.0))
+        fail(p + ".u", "area light has zero area (u x v = 0): u = " + fmt(l.u) + ", v = " + fmt(l.v));
+}
+
+/// lights[i] as `p`: its type's fields.
+void validate_light(const std::string& p, const Light& l) {
+    enumerated(p + ".type", int(l.type), int(LightType::Area));
+    nonneg_color(p + ".color", l.color);
+    switch (l.type) {
+    case LightType::Ambient: break;
+    case LightType::Directional: nonzero_dir(p + ".direction", l.direction); break;
+    case LightType::Spot:
+        validate_spot_cone(p, l);
+        [[fallthrough]];
+    case LightType::Point:
+        position(p + ".position", l.position);
+        validate_attenuation(p, l);
+        break;
+    case LightType::Area: validate_area(p, l); break;
     }
+}
+
+/// Each occluder: whole triangles, indices within its vertices, finite vertices.
+void validate_occluders(const Scene& s) {
     for (std::size_t i = 0; i < s.occluders.size(); ++i) {
         const Mesh& m = s.occluders[i];
         const std::string p = "occluders[" + std::to_string(i) + "]";
@@ -280,6 +287,10 @@ void validate(const Scene& s) {
             finite(p + ".positions[" + std::to_string(k) + "]", dvec3(m.positions[k]));
     }
     validate_occluder_extent(s);
+}
+
+/// At least one material; reflectances in [0, 1], shininess >= 0.
+void validate_materials(const Scene& s) {
     if (s.materials.empty()) fail("materials", "at least one material is needed");
     for (std::size_t i = 0; i < s.materials.size(); ++i) {
         const Material& m = s.materials[i];
@@ -290,19 +301,42 @@ void validate(const Scene& s) {
         finite(p + ".shininess", m.shininess);
         if (m.shininess < 0) fail(p + ".shininess", "must be >= 0, got " + fmt(m.shininess));
     }
-    const Fog& f = s.fog;
-    if (f.mode != FogMode::None) {
-        nonneg_color("fog.color", f.color);
-        if (f.mode == FogMode::Linear) {
-            finite("fog.start", f.start);
-            finite("fog.end", f.end);
-            if (f.start > f.end)
-                fail("fog.start", "must not exceed fog.end " + fmt(f.end) + ", got " + fmt(f.start));
-        } else {
-            finite("fog.density", f.density);
-            if (f.density < 0) fail("fog.density", "must be >= 0, got " + fmt(f.density));
-        }
+}
+
+/// The fog's fields for its mode (its mode itself: validate).
+void validate_fog(const Fog& f) {
+    if (f.mode == FogMode::None) return;
+    nonneg_color("fog.color", f.color);
+    if (f.mode == FogMode::Linear) {
+        finite("fog.start", f.start);
+        finite("fog.end", f.end);
+        if (f.start > f.end)
+            fail("fog.start", "must not exceed fog.end " + fmt(f.end) + ", got " + fmt(f.start));
+    } else {
+        finite("fog.density", f.density);
+        if (f.density < 0) fail("fog.density", "must be >= 0, got " + fmt(f.density));
     }
+}
+
+} // namespace
+
+// The checks run in this order (the first failure is the message): eye and shadow bias,
+// light names, colours and enumerations, each light, the occluders, the materials, fog.
+void validate(const Scene& s) {
+    position("eye", s.eye);
+    finite("shadow_bias", s.shadow_bias);
+    if (s.shadow_bias < 0) fail("shadow_bias", "must be 0 (the default offset) or a positive distance, got " + fmt(s.shadow_bias));
+    validate_light_names(s);
+    nonneg_color("ambient", s.ambient);
+    nonneg_color("background", s.background);
+    // A Scene built in code can hold any value of an enum's underlying type.
+    enumerated("specular", int(s.specular), int(SpecularModel::BlinnPhong));
+    enumerated("fog.mode", int(s.fog.mode), int(FogMode::Exp2));
+    for (std::size_t i = 0; i < s.lights.size(); ++i)
+        validate_light("lights[" + std::to_string(i) + "]", s.lights[i]);
+    validate_occluders(s);
+    validate_materials(s);
+    validate_fog(s.fog);
 }
 
 } // namespace clshade
