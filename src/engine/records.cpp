@@ -191,10 +191,9 @@ cls_material pack_material(const Material& m, const glm::dvec3& Ia, bool per_pix
     return r;
 }
 
-} // namespace
-
-SceneRecords pack_records(const Scene& scene, const ShadeOptions& o, bool uniform_material,
-                          std::uint32_t uniform_index, const glm::dvec3& origin, bool per_pixel_kd) {
+/// Options built in code: a finite cull threshold, and enumerations holding one of
+/// their values (any value of the underlying type fits them).
+void check_options(const ShadeOptions& o) {
     // Decided (issue 28): NaN, negative and Inf are errors (Inf culled every light).
     if (!(o.cull_threshold >= 0 && std::isfinite(o.cull_threshold)))
         throw ValidationError("options.cull_threshold", "must be finite and >= 0 (0: off), got " +
@@ -208,53 +207,51 @@ SceneRecords pack_records(const Scene& scene, const ShadeOptions& o, bool unifor
     known("options.kernel", int(o.kernel), int(KernelKind::Generic));
     known("options.alpha", int(o.alpha), int(AlphaOutput::Composite));
     known("options.shadows", int(o.shadows), int(ShadowMode::Fast));
-    SceneRecords pk;
-    for (std::size_t i = 0; i < scene.lights.size(); ++i) {
-        const Light& l = scene.lights[i];
-        const std::size_t nd = pk.dirs.size(), np = pk.points.size(), ns = pk.spots.size(), na = pk.areas.size();
-        // The light's layer among the per-light split outputs asked for; -1: none.
-        const auto& asked = o.aovs.lights;
-        const auto at = std::find(asked.begin(), asked.end(), i);
-        pack_light(l, origin, o, at == asked.end() ? -1.0f : float(at - asked.begin()), pk);
-        if (!scene.shadowed(i)) continue;
-        // Each record this light added gets a visibility plane (an area light one per sample).
-        ShadowTarget region; // where this light can add something (ShadowTarget)
-        if (l.range && l.type != LightType::Directional) region.range = *l.range; // attenuation: positional lights only
-        if (l.type == LightType::Spot) {
-            const SpotCone cone = spot_cone(l);
-            region.spot = true;
-            region.axis = unit_direction(l.direction);
-            region.cos_outer = cone.cos_outer;
-            region.cos_inner = cone.cos_inner;
-            region.exponent = l.exponent;
-        }
-        if (l.type == LightType::Area) {
-            region.emitter = true;
-            region.emitter_normal = area_emitter_normal<double>(l);
-        }
-        auto plane = [&](cls_uint& vis_plane, bool directional, const glm::dvec3& target) -> ShadowTarget& {
-            vis_plane = cls_uint(pk.shadow_targets.size());
-            ShadowTarget t = region;
-            t.directional = directional;
-            t.target = target;
-            pk.shadow_targets.push_back(t);
-            return pk.shadow_targets.back();
-        };
-        if (pk.dirs.size() > nd) plane(pk.dirs[nd].vis_plane, true, -unit_direction(l.direction));
-        if (pk.points.size() > np) plane(pk.points[np].vis_plane, false, l.position);
-        if (pk.spots.size() > ns) plane(pk.spots[ns].vis_plane, false, l.position);
-        if (pk.areas.size() > na) {
-            std::size_t k = na;
-            for_each_area_sample<double>(l, [&](const glm::dvec3& S, int a, int b) {
-                ShadowTarget& t = plane(pk.areas[k++].vis_plane, false, S);
-                t.jittered = true;
-                t.cell = area_sample_cell(l, std::uint32_t(i), a, b);
-            });
-        }
-    }
+}
 
-    // A colour beyond float range (COLOR_SCALE): the records keep their scales in kd_*,
-    // and the kernel folds no material in. Otherwise kd_* are 0 or the folded products.
+/// Light i's visibility planes: each record it added to `pk` since the counts `nd`,
+/// `np`, `ns`, `na` gets one (an area light one per sample), with where the light can
+/// add something (ShadowTarget).
+void add_shadow_targets(const Light& l, std::size_t i, std::size_t nd, std::size_t np, std::size_t ns,
+                        std::size_t na, SceneRecords& pk) {
+    ShadowTarget region; // where this light can add something (ShadowTarget)
+    if (l.range && l.type != LightType::Directional) region.range = *l.range; // attenuation: positional lights only
+    if (l.type == LightType::Spot) {
+        const SpotCone cone = spot_cone(l);
+        region.spot = true;
+        region.axis = unit_direction(l.direction);
+        region.cos_outer = cone.cos_outer;
+        region.cos_inner = cone.cos_inner;
+        region.exponent = l.exponent;
+    }
+    if (l.type == LightType::Area) {
+        region.emitter = true;
+        region.emitter_normal = area_emitter_normal<double>(l);
+    }
+    auto plane = [&](cls_uint& vis_plane, bool directional, const glm::dvec3& target) -> ShadowTarget& {
+        vis_plane = cls_uint(pk.shadow_targets.size());
+        ShadowTarget t = region;
+        t.directional = directional;
+        t.target = target;
+        pk.shadow_targets.push_back(t);
+        return pk.shadow_targets.back();
+    };
+    if (pk.dirs.size() > nd) plane(pk.dirs[nd].vis_plane, true, -unit_direction(l.direction));
+    if (pk.points.size() > np) plane(pk.points[np].vis_plane, false, l.position);
+    if (pk.spots.size() > ns) plane(pk.spots[ns].vis_plane, false, l.position);
+    if (pk.areas.size() > na) {
+        std::size_t k = na;
+        for_each_area_sample<double>(l, [&](const glm::dvec3& S, int a, int b) {
+            ShadowTarget& t = plane(pk.areas[k++].vis_plane, false, S);
+            t.jittered = true;
+            t.cell = area_sample_cell(l, std::uint32_t(i), a, b);
+        });
+    }
+}
+
+/// A colour beyond float range (COLOR_SCALE): the records keep their scales in kd_*,
+/// and the kernel folds no material in. Otherwise kd_* are 0 or the folded products.
+void settle_color_scale(SceneRecords& pk) {
     auto scaled = [](const auto& r) { return r.kd_r != 1.0f || r.kd_g != 1.0f || r.kd_b != 1.0f; };
     for (const auto& r : pk.dirs) pk.color_scale = pk.color_scale || scaled(r);
     for (const auto* v : {&pk.points, &pk.spots, &pk.areas})
@@ -265,7 +262,12 @@ SceneRecords pack_records(const Scene& scene, const ShadeOptions& o, bool unifor
         for (auto* v : {&pk.points, &pk.spots, &pk.areas})
             for (auto& r : *v) clear_scales(r);
     }
+}
 
+/// The materials: the one uniform material, folded into each light's colour unless
+/// COLOR_SCALE, else all of the scene's.
+void pack_materials(const Scene& scene, bool uniform_material, std::uint32_t uniform_index, bool per_pixel_kd,
+                    SceneRecords& pk) {
     const glm::dvec3 Ia = scene.total_ambient();
     if (uniform_material) {
         pk.materials.push_back(pack_material(scene.materials.at(uniform_index), Ia, per_pixel_kd));
@@ -286,19 +288,13 @@ SceneRecords pack_records(const Scene& scene, const ShadeOptions& o, bool unifor
         }
     } else
         for (const Material& m : scene.materials) pk.materials.push_back(pack_material(m, Ia, per_pixel_kd));
+}
 
-    cls_frame& f = pk.frame;
-    split(scene.eye.x - origin.x, f.ex, f.elx);
-    split(scene.eye.y - origin.y, f.ey, f.ely);
-    split(scene.eye.z - origin.z, f.ez, f.elz);
-    f.bg_r = to_float_sat(scene.background.x);
-    f.bg_g = to_float_sat(scene.background.y);
-    f.bg_b = to_float_sat(scene.background.z);
-    f.fog_r = to_float_inf(scene.fog.color.x); // beyond float range: +Inf (cls_blend)
-    f.fog_g = to_float_inf(scene.fog.color.y);
-    f.fog_b = to_float_inf(scene.fog.color.z);
-    if (scene.fog.mode == FogMode::Linear) {
-        const double start = scene.fog.start, end = scene.fog.end;
+/// The fog's two parameters: linear fog as (end, 1/(end - start)), or its affine form
+/// where those have no float; exp and exp2 fog as the density.
+void pack_fog(const Fog& fog, cls_frame& f) {
+    if (fog.mode == FogMode::Linear) {
+        const double start = fog.start, end = fog.end;
         const double span = end - start;
         f.fog_a = float(end);
         f.fog_b2 = span > 0 ? float(1.0 / span) : 0.0f;
@@ -318,14 +314,51 @@ SceneRecords pack_records(const Scene& scene, const ShadeOptions& o, bool unifor
         }
     } else {
         // A density beyond float range is FLT_MAX: density z stays 0 at the eye (z = 0).
-        f.fog_a = to_float_sat(scene.fog.density);
+        f.fog_a = to_float_sat(fog.density);
     }
+}
+
+/// The per-frame record: the eye relative to `origin` (hi and lo parts), background,
+/// fog and the record counts.
+void pack_frame(const Scene& scene, const glm::dvec3& origin, SceneRecords& pk) {
+    cls_frame& f = pk.frame;
+    split(scene.eye.x - origin.x, f.ex, f.elx);
+    split(scene.eye.y - origin.y, f.ey, f.ely);
+    split(scene.eye.z - origin.z, f.ez, f.elz);
+    f.bg_r = to_float_sat(scene.background.x);
+    f.bg_g = to_float_sat(scene.background.y);
+    f.bg_b = to_float_sat(scene.background.z);
+    f.fog_r = to_float_inf(scene.fog.color.x); // beyond float range: +Inf (cls_blend)
+    f.fog_g = to_float_inf(scene.fog.color.y);
+    f.fog_b = to_float_inf(scene.fog.color.z);
+    pack_fog(scene.fog, f);
     f.n_dir = cls_uint(pk.dirs.size());
     f.n_point = cls_uint(pk.points.size());
     f.n_spot = cls_uint(pk.spots.size());
     f.n_area = cls_uint(pk.areas.size());
     f.n_materials = cls_uint(pk.materials.size());
     f.fog_mode = cls_uint(fog_code(scene.fog.mode));
+}
+
+} // namespace
+
+SceneRecords pack_records(const Scene& scene, const ShadeOptions& o, bool uniform_material,
+                          std::uint32_t uniform_index, const glm::dvec3& origin, bool per_pixel_kd) {
+    check_options(o);
+    SceneRecords pk;
+    for (std::size_t i = 0; i < scene.lights.size(); ++i) {
+        const Light& l = scene.lights[i];
+        const std::size_t nd = pk.dirs.size(), np = pk.points.size(), ns = pk.spots.size(), na = pk.areas.size();
+        // The light's layer among the per-light split outputs asked for; -1: none.
+        const auto& asked = o.aovs.lights;
+        const auto at = std::find(asked.begin(), asked.end(), i);
+        pack_light(l, origin, o, at == asked.end() ? -1.0f : float(at - asked.begin()), pk);
+        // Each record this light added gets a visibility plane (an area light one per sample).
+        if (scene.shadowed(i)) add_shadow_targets(l, i, nd, np, ns, na, pk);
+    }
+    settle_color_scale(pk);
+    pack_materials(scene, uniform_material, uniform_index, per_pixel_kd, pk);
+    pack_frame(scene, origin, pk);
     return pk;
 }
 
