@@ -18,37 +18,16 @@ ClipVertex intersect(const ClipVertex& in, double d_in, const ClipVertex& out, d
     return {in.c + t * (out.c - in.c), in.b + t * (out.b - in.b)};
 }
 
-/// Clips, snaps and splits one triangle; appends its screen triangles.
-void setup_triangle(const Geometry& geo, std::uint32_t global, std::uint32_t mesh_index, SetupChunk& out) {
-    const Mesh& mesh = (*geo.meshes)[mesh_index];
-    const std::uint32_t local = global - geo.offsets[mesh_index];
-    {   // A triangle of zero world-space area has no facet normal and covers nothing.
-        const std::uint32_t* idx = &mesh.indices[3 * std::size_t(local)];
-        const glm::dvec3 p0(mesh.positions[idx[0]]), p1(mesh.positions[idx[1]]), p2(mesh.positions[idx[2]]);
-        if (glm::cross(p1 - p0, p2 - p0) == glm::dvec3(0.0)) return;
-    }
-    std::array<ClipVertex, 3> v;
-    std::array<glm::dvec4, 3> c;
-    for (int k = 0; k < 3; ++k) {
-        c[std::size_t(k)] = geo.clip(mesh, local, k);
-        const glm::dvec4& q = c[std::size_t(k)];
-        if (!(std::isfinite(q.x) && std::isfinite(q.y) && std::isfinite(q.z) && std::isfinite(q.w)))
-            return; // a non-finite vertex makes no pixels
-        v[std::size_t(k)].c = q;
-        v[std::size_t(k)].b = glm::dvec3(0.0);
-        v[std::size_t(k)].b[k] = 1.0;
-    }
-    const unsigned o0 = geo.planes.outcode(c[0]), o1 = geo.planes.outcode(c[1]), o2 = geo.planes.outcode(c[2]);
-    if (o0 & o1 & o2) return; // wholly outside one plane
-
-    // Sutherland-Hodgman against the planes some vertex is outside of. A convex polygon
-    // gains at most one vertex per plane: 3 + 6 at most.
-    std::array<ClipVertex, 3 + kPlaneCount> poly, next;
+/// Sutherland-Hodgman of triangle `v` against the planes in `outside` (those some vertex
+/// is outside of) into `poly`; returns its vertex count (< 3: nothing is left). A convex
+/// polygon gains at most one vertex per plane: 3 + 6 at most.
+int clip_triangle(const Geometry& geo, const std::array<ClipVertex, 3>& v, unsigned outside,
+                  std::array<ClipVertex, 3 + kPlaneCount>& poly) {
+    std::array<ClipVertex, 3 + kPlaneCount> next;
     int n = 3;
     std::copy(v.begin(), v.end(), poly.begin());
-    const unsigned any = o0 | o1 | o2;
     for (int plane = 0; plane < kPlaneCount && n >= 3; ++plane) {
-        if (!(any & (1u << plane))) continue;
+        if (!(outside & (1u << plane))) continue;
         int m = 0;
         for (int k = 0; k < n; ++k) {
             const ClipVertex& cur = poly[std::size_t(k)];
@@ -61,20 +40,13 @@ void setup_triangle(const Geometry& geo, std::uint32_t global, std::uint32_t mes
         poly.swap(next);
         n = m;
     }
-    if (n < 3) return;
+    return n;
+}
 
-    BarycentricPlanes bary;
-    if (!geo.barycentric_planes(c, bary)) return; // edge-on through the eye
-    PlaneEq depth;
-    for (int i = 0; i < 3; ++i) {
-        const double z = c[std::size_t(i)].z;
-        depth.a += z * bary.e[std::size_t(i)].a;
-        depth.b += z * bary.e[std::size_t(i)].b;
-        depth.c += z * bary.e[std::size_t(i)].c;
-    }
-
-    // Snap to the 1/256 pixel grid (after clipping every w >= near > 0, or w = 1).
-    std::array<std::int32_t, 3 + kPlaneCount> X, Y;
+/// The polygon's `n` vertices snapped to the 1/256 pixel grid, in X (right) and Y
+/// (down). After clipping every w >= near > 0, or w = 1.
+void snap(const Geometry& geo, const std::array<ClipVertex, 3 + kPlaneCount>& poly, int n,
+          std::array<std::int32_t, 3 + kPlaneCount>& X, std::array<std::int32_t, 3 + kPlaneCount>& Y) {
     for (int k = 0; k < n; ++k) {
         const glm::dvec4& q = poly[std::size_t(k)].c;
         const double inv_w = 1.0 / q.w;
@@ -83,8 +55,14 @@ void setup_triangle(const Geometry& geo, std::uint32_t global, std::uint32_t mes
         X[std::size_t(k)] = std::int32_t(std::llround(xs * double(kSubpixel)));
         Y[std::size_t(k)] = std::int32_t(std::llround(ys * double(kSubpixel)));
     }
+}
 
-    const bool clipped = any != 0;
+/// The snapped polygon as a fan of screen triangles (counter-clockwise, those with
+/// pixels), appended to `out`; a clipped one carries its vertices' barycentrics.
+void split_into_triangles(const Geometry& geo, std::uint32_t global, const PlaneEq& depth, bool clipped,
+                          const std::array<ClipVertex, 3 + kPlaneCount>& poly, int n,
+                          const std::array<std::int32_t, 3 + kPlaneCount>& X,
+                          const std::array<std::int32_t, 3 + kPlaneCount>& Y, SetupChunk& out) {
     for (int k = 1; k + 1 < n; ++k) {
         std::array<int, 3> idx = {0, k, k + 1};
         // Twice the signed area in 1/256^2 pixel^2; > 0: counter-clockwise on screen.
@@ -116,6 +94,49 @@ void setup_triangle(const Geometry& geo, std::uint32_t global, std::uint32_t mes
         }
         out.subs.push_back(s);
     }
+}
+
+/// Clips, snaps and splits one triangle; appends its screen triangles.
+void setup_triangle(const Geometry& geo, std::uint32_t global, std::uint32_t mesh_index, SetupChunk& out) {
+    const Mesh& mesh = (*geo.meshes)[mesh_index];
+    const std::uint32_t local = global - geo.offsets[mesh_index];
+    {   // A triangle of zero world-space area has no facet normal and covers nothing.
+        const std::uint32_t* idx = &mesh.indices[3 * std::size_t(local)];
+        const glm::dvec3 p0(mesh.positions[idx[0]]), p1(mesh.positions[idx[1]]), p2(mesh.positions[idx[2]]);
+        if (glm::cross(p1 - p0, p2 - p0) == glm::dvec3(0.0)) return;
+    }
+    std::array<ClipVertex, 3> v;
+    std::array<glm::dvec4, 3> c;
+    for (int k = 0; k < 3; ++k) {
+        c[std::size_t(k)] = geo.clip(mesh, local, k);
+        const glm::dvec4& q = c[std::size_t(k)];
+        if (!(std::isfinite(q.x) && std::isfinite(q.y) && std::isfinite(q.z) && std::isfinite(q.w)))
+            return; // a non-finite vertex makes no pixels
+        v[std::size_t(k)].c = q;
+        v[std::size_t(k)].b = glm::dvec3(0.0);
+        v[std::size_t(k)].b[k] = 1.0;
+    }
+    const unsigned o0 = geo.planes.outcode(c[0]), o1 = geo.planes.outcode(c[1]), o2 = geo.planes.outcode(c[2]);
+    if (o0 & o1 & o2) return; // wholly outside one plane
+
+    const unsigned any = o0 | o1 | o2;
+    std::array<ClipVertex, 3 + kPlaneCount> poly;
+    const int n = clip_triangle(geo, v, any, poly);
+    if (n < 3) return;
+
+    BarycentricPlanes bary;
+    if (!geo.barycentric_planes(c, bary)) return; // edge-on through the eye
+    PlaneEq depth;
+    for (int i = 0; i < 3; ++i) {
+        const double z = c[std::size_t(i)].z;
+        depth.a += z * bary.e[std::size_t(i)].a;
+        depth.b += z * bary.e[std::size_t(i)].b;
+        depth.c += z * bary.e[std::size_t(i)].c;
+    }
+
+    std::array<std::int32_t, 3 + kPlaneCount> X, Y;
+    snap(geo, poly, n, X, Y);
+    split_into_triangles(geo, global, depth, any != 0, poly, n, X, Y, out);
 }
 
 } // namespace
