@@ -41,6 +41,73 @@ void take_report(FrameRecord& r, const GBuffer& g, const GBufferReadReport& repo
     r.lossy = report.lossy;
 }
 
+/// The warnings of a frame read fine: lossy channels, bad pixels shaded as background.
+void warn_about_input(const FrameRecord& r, const GBufferReadReport& report, const BatchCallbacks& cb) {
+    if (cb.warning)
+        for (const GBufferLossyChannels& l : r.lossy) cb.warning(l.warning(r.frame.input));
+    if (r.bad_pixels && cb.warning)
+        cb.warning(r.frame.input + ": " + std::to_string(r.bad_pixels) +
+                   " bad pixel(s) shaded as background (first: " + describe_issue(report.issues.front()) +
+                   ")");
+}
+
+/// Shades the decoded frame `d` with `scene` and writes its output; the outcome (and
+/// timings) go into `r`. `device_failed`: set when the device is gone or cannot build.
+void shade_and_write(Engine& engine, detail::Reader& reader, detail::Decoded& d, const BatchScene& scene,
+                     const BatchOptions& options, FrameRecord& r, bool& device_failed) {
+    const GBuffer& g = *d.gbuffer;
+    try {
+        const auto t0 = Clock::now();
+        Image image;
+        OutputOptions out = options.output;
+        out.keep = std::move(d.kept);
+        out.view_layer = d.report.layer; // the result's passes go beside the G-buffer's
+        out.header = d.report.header;    // frame, camera, renderer metadata
+        validate(out, r.frame.output, aov_layer_names(scene.scene, scene.aovs), options.keep_channels);
+        ShadeStats stats;
+        ShadeOptions shade = options.shade;
+        shade.aovs = scene.aovs;
+        // No id: the shadow planes compare this frame's points with the last
+        // frame's, so a still camera's frames keep the planes of lights that did
+        // not move (a moving camera's differ at once: the compare stops there).
+        shade.frame_id = 0;
+        {
+            const detail::Reader::KernelRunning running(reader);
+            stats = engine.shade(g, scene.scene, image, out.layers, shade);
+        }
+        r.shade_ms = ms_since(t0);
+        r.kernel_ms = stats.kernel_ms;
+        r.stats = stats;
+        d.gbuffer.reset(); // free it before writing
+        const auto t1 = Clock::now();
+        write_image(r.frame.output, image, out);
+        r.write_ms = ms_since(t1);
+        r.status = FrameStatus::Ok;
+    } catch (const DeviceError& e) {
+        r.status = FrameStatus::Failed;
+        r.error = r.frame.input + ": " + e.what();
+        device_failed = true; // the device is gone or cannot build: no point going on
+    } catch (const IoError& e) {
+        r.status = FrameStatus::Failed;
+        r.error = e.what(); // names the output
+    } catch (const std::exception& e) {
+        r.status = FrameStatus::Failed;
+        r.error = r.frame.input + ": " + e.what();
+    }
+}
+
+/// Frames never begun are skipped; the totals over every record.
+void count_totals(BatchResult& result) {
+    for (FrameRecord& r : result.records) {
+        if (r.status == FrameStatus::Pending) r.status = FrameStatus::Skipped;
+        result.ok += r.status == FrameStatus::Ok;
+        result.failed += r.status == FrameStatus::Failed;
+        result.skipped += r.status == FrameStatus::Skipped;
+        if (r.status == FrameStatus::Ok) result.pixels += std::size_t(r.width) * std::size_t(r.height);
+        result.kernel_ms += r.kernel_ms;
+    }
+}
+
 } // namespace
 
 const char* to_string(FrameStatus s) noexcept {
@@ -111,52 +178,9 @@ BatchResult Batch::run_with(Engine* given, const EngineOptions* engine_options, 
             r.status = FrameStatus::Failed;
             r.error = d->error;
         } else {
-            const GBuffer& g = *d->gbuffer;
-            take_report(r, g, d->report);
-            if (cb.warning)
-                for (const GBufferLossyChannels& l : r.lossy) cb.warning(l.warning(r.frame.input));
-            if (r.bad_pixels && cb.warning)
-                cb.warning(r.frame.input + ": " + std::to_string(r.bad_pixels) +
-                           " bad pixel(s) shaded as background (first: " + describe_issue(d->report.issues.front()) +
-                           ")");
-            try {
-                const auto t0 = Clock::now();
-                Image image;
-                OutputOptions out = options_.output;
-                out.keep = std::move(d->kept);
-                out.view_layer = d->report.layer; // the result's passes go beside the G-buffer's
-                out.header = d->report.header;    // frame, camera, renderer metadata
-                validate(out, r.frame.output, aov_layer_names(scene.scene, scene.aovs), options_.keep_channels);
-                ShadeStats stats;
-                ShadeOptions shade = options_.shade;
-                shade.aovs = scene.aovs;
-                // No id: the shadow planes compare this frame's points with the last
-                // frame's, so a still camera's frames keep the planes of lights that did
-                // not move (a moving camera's differ at once: the compare stops there).
-                shade.frame_id = 0;
-                {
-                    const detail::Reader::KernelRunning running(reader);
-                    stats = engine.shade(g, scene.scene, image, out.layers, shade);
-                }
-                r.shade_ms = ms_since(t0);
-                r.kernel_ms = stats.kernel_ms;
-                r.stats = stats;
-                d->gbuffer.reset(); // free it before writing
-                const auto t1 = Clock::now();
-                write_image(r.frame.output, image, out);
-                r.write_ms = ms_since(t1);
-                r.status = FrameStatus::Ok;
-            } catch (const DeviceError& e) {
-                r.status = FrameStatus::Failed;
-                r.error = r.frame.input + ": " + e.what();
-                result.device_failed = true; // the device is gone or cannot build: no point going on
-            } catch (const IoError& e) {
-                r.status = FrameStatus::Failed;
-                r.error = e.what(); // names the output
-            } catch (const std::exception& e) {
-                r.status = FrameStatus::Failed;
-                r.error = r.frame.input + ": " + e.what();
-            }
+            take_report(r, *d->gbuffer, d->report);
+            warn_about_input(r, d->report, cb);
+            shade_and_write(engine, reader, *d, scene, options_, r, result.device_failed);
         }
         d->gbuffer.reset();
         d->kept.reset();
@@ -170,14 +194,7 @@ BatchResult Batch::run_with(Engine* given, const EngineOptions* engine_options, 
     result.reader_stuck = !reader.stop(std::chrono::seconds(2));
     result.stopped = stopped || stop_requested();
 
-    for (FrameRecord& r : result.records) {
-        if (r.status == FrameStatus::Pending) r.status = FrameStatus::Skipped;
-        result.ok += r.status == FrameStatus::Ok;
-        result.failed += r.status == FrameStatus::Failed;
-        result.skipped += r.status == FrameStatus::Skipped;
-        if (r.status == FrameStatus::Ok) result.pixels += std::size_t(r.width) * std::size_t(r.height);
-        result.kernel_ms += r.kernel_ms;
-    }
+    count_totals(result);
     return result;
 }
 
