@@ -59,89 +59,101 @@ std::vector<std::string> labels(const std::string& prefix, const double* values,
     return out;
 }
 
+/// Appends one figure of one row of panels (their labels) to `e`.
+void add_figure(std::vector<Entry>& e, std::string file, std::string title, std::string desc,
+                std::vector<std::string> panels, FigureFn fn) {
+    FigureInfo i;
+    i.file = std::move(file);
+    i.title = std::move(title);
+    i.description = std::move(desc);
+    i.columns = int(panels.size());
+    i.rows = 1;
+    i.panels = std::move(panels);
+    e.push_back({std::move(i), fn});
+}
+
+/// Figures 1 to 4b: the terms of the equation and the shading frequencies.
+void add_reflection_figures(std::vector<Entry>& e) {
+    add_figure(e, "fig1_light_directions.png", "Diffuse reflection: the light's direction",
+        "A purely diffuse sphere (kd = 0.8, no ambient, no specular) lit by one white directional "
+        "light 30 degrees above the horizon, arriving from azimuth 0 (the viewer's side), 60, 120, "
+        "180 (behind), 240 and 300 degrees. Only the hemisphere with n.L > 0 is lit; the rest is black.",
+        {"FRONT", "FRONT-RIGHT", "BACK-RIGHT", "BACK", "BACK-LEFT", "FRONT-LEFT"}, fig1);
+    add_figure(e, "fig2_ambient.png", "Ambient + diffuse",
+        "The same diffuse sphere (ka = kd, orange) under one directional light from the upper left, "
+        "with a growing ambient intensity Ia: the unlit side rises from black, the contrast and the "
+        "sense of shape fall.",
+        labels("IA=", kAmbients, 6), fig2);
+    add_figure(e, "fig3a_specular_light_motion.png", "Phong specular: a moving light",
+        "A glossy blue sphere (kd = 0.45 blue, ks = 0.55 white, s = 50) with a directional light "
+        "swinging from the left (-75 degrees) to the right (+75): the highlight follows at about half "
+        "the light's angle, where the mirror direction R meets the eye.",
+        labels("AZ ", kAzimuths3, 6), fig3a);
+    add_figure(e, "fig3b_shininess.png", "Phong specular: the shininess exponent",
+        "The same sphere and light, shininess s = 1, 5, 10, 50, 100, 500: max(R.V,0)^s narrows "
+        "from a broad sheen to a small sharp highlight.",
+        labels("S=", kShininess, 6), fig3b);
+    add_figure(e, "fig4_frequencies.png", "Shading frequency: flat, Gouraud, Phong",
+        "One low-polygon sphere (uv_sphere(1, 12, 8), 168 triangles) with the highlight centred on "
+        "a vertex: flat shades each facet once at its centroid (visible facets), "
+        "Gouraud shades the vertices and blends the colours (the highlight becomes a star spread "
+        "over the triangles around that vertex, Mach bands along the edges), Phong interpolates "
+        "the normals and shades every pixel (a round highlight; only the silhouette is polygonal).",
+        {"FLAT", "GOURAUD", "PHONG"}, fig4);
+    add_figure(e, "fig4b_gouraud_artifacts.png", "Gouraud's artifacts",
+        "Left pair: a shiny (s = 200) low-polygon sphere with the light placed so that the mirror "
+        "direction reaches the eye in the middle of a triangle: Gouraud, which evaluates only the "
+        "vertices, misses the highlight; Phong shows it. Right three: one big two-triangle floor just "
+        "in front of the camera, a red point light beyond its far edge and a blue one behind its "
+        "near edge, so the far vertices are red and the near ones (below the screen) blue: "
+        "screen-space Gouraud blends linearly on the screen and stays red almost to the bottom; "
+        "perspective-correct Gouraud blends linearly along the floor, purple at its middle (the "
+        "screen centre); Phong shading shows the true per-pixel fall-off, which neither "
+        "interpolation reproduces exactly.",
+        {"GOURAUD", "PHONG", "SCREEN-SPACE", "PERSP.-CORRECT", "PHONG"}, fig4b);
+}
+
+/// Figures 5 to 5e: the light types, attenuation, colour, fog and shadows.
+void add_light_figures(std::vector<Entry>& e) {
+    add_figure(e, "fig5_light_types.png", "Light types",
+        "A red plastic sphere over a grey floor, one light per panel: ambient only (never "
+        "shadowed), directional (a sharp, stretched shadow), point (1/d^2; a hard shadow that grows "
+        "with the light's nearness), spot with a soft edge (inner 16, outer 28 degrees, exponent 1; "
+        "the shadow inside its pool) and a 1.6 x 1.6 rectangular area light (k x k samples, each "
+        "with its own visibility: a soft shadow).",
+        {"AMBIENT", "DIRECTIONAL", "POINT", "SPOT", "AREA"}, fig5);
+    add_figure(e, "fig5b_attenuation.png", "Distance attenuation",
+        "The same scene lit by a point light (intensity 2.5, att = 1/d^2) moved away from the "
+        "sphere's centre along one direction: d = 1.5, 2, 3, 4, 6, 8. The light falls off with the "
+        "square of the distance, and its pool on the floor widens and fades.",
+        labels("D=", kDistances, 6), fig5b);
+    add_figure(e, "fig5c_colored_lights.png", "Coloured lights",
+        "A white sphere on a white floor seen from above, lit by a red, a green and a blue point "
+        "light, one at a time and then all three: where the pools overlap the colours add "
+        "(yellow, cyan, magenta, white), and each light makes its own coloured highlight. The lights "
+        "sit at the sphere's height, so each casts a long shadow across the floor; with all three on, "
+        "each shadow is lit by the other two lights and takes their mixed colour.",
+        {"RED", "GREEN", "BLUE", "RED+GREEN+BLUE"}, fig5c);
+    add_figure(e, "fig5d_fog.png", "Atmospheric attenuation (fog)",
+        "A row of spheres receding in depth on a floor: no fog, linear fog (start 2, end 22), "
+        "exponential (density 0.1) and squared exponential (density 0.07), all fading towards the "
+        "background colour. exp fogs the near spheres already; exp2 keeps them clear and "
+        "closes in faster.",
+        {"NO FOG", "LINEAR", "EXP", "EXP2"}, fig5d);
+    add_figure(e, "fig5e_soft_shadows.png", "Hard and soft shadows",
+        "The same sphere under three lights of equal power centred at one point: a point light "
+        "casts a hard shadow (each floor point sees the light or not); a small 0.3 x 0.3 area light "
+        "a narrow penumbra; a large 1.8 x 1.8 one a wide penumbra around a small umbra (area lights "
+        "as 8 x 8 samples, each with its own visibility: the penumbra is 64 overlapping hard "
+        "shadows).",
+        {"POINT", "SMALL AREA", "LARGE AREA"}, fig5e);
+}
+
 const std::vector<Entry>& entries() {
     static const std::vector<Entry> list = [] {
         std::vector<Entry> e;
-        auto add = [&e](std::string file, std::string title, std::string desc, std::vector<std::string> panels,
-                        FigureFn fn) {
-            FigureInfo i;
-            i.file = std::move(file);
-            i.title = std::move(title);
-            i.description = std::move(desc);
-            i.columns = int(panels.size());
-            i.rows = 1;
-            i.panels = std::move(panels);
-            e.push_back({std::move(i), fn});
-        };
-        add("fig1_light_directions.png", "Diffuse reflection: the light's direction",
-            "A purely diffuse sphere (kd = 0.8, no ambient, no specular) lit by one white directional "
-            "light 30 degrees above the horizon, arriving from azimuth 0 (the viewer's side), 60, 120, "
-            "180 (behind), 240 and 300 degrees. Only the hemisphere with n.L > 0 is lit; the rest is black.",
-            {"FRONT", "FRONT-RIGHT", "BACK-RIGHT", "BACK", "BACK-LEFT", "FRONT-LEFT"}, fig1);
-        add("fig2_ambient.png", "Ambient + diffuse",
-            "The same diffuse sphere (ka = kd, orange) under one directional light from the upper left, "
-            "with a growing ambient intensity Ia: the unlit side rises from black, the contrast and the "
-            "sense of shape fall.",
-            labels("IA=", kAmbients, 6), fig2);
-        add("fig3a_specular_light_motion.png", "Phong specular: a moving light",
-            "A glossy blue sphere (kd = 0.45 blue, ks = 0.55 white, s = 50) with a directional light "
-            "swinging from the left (-75 degrees) to the right (+75): the highlight follows at about half "
-            "the light's angle, where the mirror direction R meets the eye.",
-            labels("AZ ", kAzimuths3, 6), fig3a);
-        add("fig3b_shininess.png", "Phong specular: the shininess exponent",
-            "The same sphere and light, shininess s = 1, 5, 10, 50, 100, 500: max(R.V,0)^s narrows "
-            "from a broad sheen to a small sharp highlight.",
-            labels("S=", kShininess, 6), fig3b);
-        add("fig4_frequencies.png", "Shading frequency: flat, Gouraud, Phong",
-            "One low-polygon sphere (uv_sphere(1, 12, 8), 168 triangles) with the highlight centred on "
-            "a vertex: flat shades each facet once at its centroid (visible facets), "
-            "Gouraud shades the vertices and blends the colours (the highlight becomes a star spread "
-            "over the triangles around that vertex, Mach bands along the edges), Phong interpolates "
-            "the normals and shades every pixel (a round highlight; only the silhouette is polygonal).",
-            {"FLAT", "GOURAUD", "PHONG"}, fig4);
-        add("fig4b_gouraud_artifacts.png", "Gouraud's artifacts",
-            "Left pair: a shiny (s = 200) low-polygon sphere with the light placed so that the mirror "
-            "direction reaches the eye in the middle of a triangle: Gouraud, which evaluates only the "
-            "vertices, misses the highlight; Phong shows it. Right three: one big two-triangle floor just "
-            "in front of the camera, a red point light beyond its far edge and a blue one behind its "
-            "near edge, so the far vertices are red and the near ones (below the screen) blue: "
-            "screen-space Gouraud blends linearly on the screen and stays red almost to the bottom; "
-            "perspective-correct Gouraud blends linearly along the floor, purple at its middle (the "
-            "screen centre); Phong shading shows the true per-pixel fall-off, which neither "
-            "interpolation reproduces exactly.",
-            {"GOURAUD", "PHONG", "SCREEN-SPACE", "PERSP.-CORRECT", "PHONG"}, fig4b);
-        add("fig5_light_types.png", "Light types",
-            "A red plastic sphere over a grey floor, one light per panel: ambient only (never "
-            "shadowed), directional (a sharp, stretched shadow), point (1/d^2; a hard shadow that grows "
-            "with the light's nearness), spot with a soft edge (inner 16, outer 28 degrees, exponent 1; "
-            "the shadow inside its pool) and a 1.6 x 1.6 rectangular area light (k x k samples, each "
-            "with its own visibility: a soft shadow).",
-            {"AMBIENT", "DIRECTIONAL", "POINT", "SPOT", "AREA"}, fig5);
-        add("fig5b_attenuation.png", "Distance attenuation",
-            "The same scene lit by a point light (intensity 2.5, att = 1/d^2) moved away from the "
-            "sphere's centre along one direction: d = 1.5, 2, 3, 4, 6, 8. The light falls off with the "
-            "square of the distance, and its pool on the floor widens and fades.",
-            labels("D=", kDistances, 6), fig5b);
-        add("fig5c_colored_lights.png", "Coloured lights",
-            "A white sphere on a white floor seen from above, lit by a red, a green and a blue point "
-            "light, one at a time and then all three: where the pools overlap the colours add "
-            "(yellow, cyan, magenta, white), and each light makes its own coloured highlight. The lights "
-            "sit at the sphere's height, so each casts a long shadow across the floor; with all three on, "
-            "each shadow is lit by the other two lights and takes their mixed colour.",
-            {"RED", "GREEN", "BLUE", "RED+GREEN+BLUE"}, fig5c);
-        add("fig5d_fog.png", "Atmospheric attenuation (fog)",
-            "A row of spheres receding in depth on a floor: no fog, linear fog (start 2, end 22), "
-            "exponential (density 0.1) and squared exponential (density 0.07), all fading towards the "
-            "background colour. exp fogs the near spheres already; exp2 keeps them clear and "
-            "closes in faster.",
-            {"NO FOG", "LINEAR", "EXP", "EXP2"}, fig5d);
-        add("fig5e_soft_shadows.png", "Hard and soft shadows",
-            "The same sphere under three lights of equal power centred at one point: a point light "
-            "casts a hard shadow (each floor point sees the light or not); a small 0.3 x 0.3 area light "
-            "a narrow penumbra; a large 1.8 x 1.8 one a wide penumbra around a small umbra (area lights "
-            "as 8 x 8 samples, each with its own visibility: the penumbra is 64 overlapping hard "
-            "shadows).",
-            {"POINT", "SMALL AREA", "LARGE AREA"}, fig5e);
+        add_reflection_figures(e);
+        add_light_figures(e);
         return e;
     }();
     return list;
