@@ -146,6 +146,83 @@ ShotScenes load_scenes(const ShadeArgs& a, std::vector<Frame>& frames, std::vect
     return shot;
 }
 
+/// Removes the temporaries that an earlier run killed mid-write left next to the
+/// outputs (returns how many), and protects every input from being replaced.
+std::size_t prepare_outputs(const ShadeArgs& a, const std::vector<Frame>& frames, const ShotScenes& shot,
+                            const std::vector<std::string>& obj_files) {
+    // Temporaries that an earlier run killed mid-write left next to these outputs.
+    std::vector<std::string> outputs;
+    for (const Frame& f : frames) outputs.push_back(f.output);
+    const std::size_t stale = remove_stale_temporaries(outputs);
+
+    // The inputs and the scene, by device and inode: checked again just before each
+    // rename (a link or mount changed since planning cannot make an output replace one).
+    std::vector<std::string> protect = a.inputs;
+    protect.push_back(a.scene);
+    protect.insert(protect.end(), shot.files.begin(), shot.files.end());
+    protect.insert(protect.end(), obj_files.begin(), obj_files.end());
+    protect_from_overwrite(protect);
+    return stale;
+}
+
+/// The batch's options from the flags and the output plan.
+BatchOptions batch_options(const ShadeArgs& a, const OutputPlan& plan, Clock::time_point t_start) {
+    BatchOptions options;
+    options.shade = plan.shade;
+    options.output = plan.output;
+    options.read.lenient = a.lenient;
+    options.read.layer = a.layer;
+    options.read.positions = parse_positions(a.positions);
+    options.read.max_pixels = a.max_pixels;
+    options.read.max_side = a.max_side;
+    options.keep_channels = a.keep_channels;
+    options.read_ahead = a.read_ahead;
+    options.read_ahead_bytes = std::size_t(a.read_ahead_mb) << 20;
+    options.read_during_kernel = a.read_during_kernel;
+    options.fail_fast = a.fail_fast;
+    options.started = t_start;
+    return options;
+}
+
+/// The summary line on stderr: frames shaded, failed and skipped, the rate, the device.
+void print_summary(const ShadeArgs& a, const Shard& shard, const BatchResult& result, std::size_t frames,
+                   double wall_s, const DeviceInfo& device) {
+    const std::size_t ok = result.ok, failed = result.failed, skipped = result.skipped;
+    std::string line = (shard.count > 1 ? "shard " + a.shard + ": " : std::string()) + "shaded " +
+                       std::to_string(ok) + " of " + std::to_string(frames) + " frame(s)";
+    std::string notes;
+    if (failed) notes += std::to_string(failed) + " failed";
+    if (skipped) notes += (notes.empty() ? "" : ", ") + std::to_string(skipped) + " skipped";
+    if (!notes.empty()) line += " (" + notes + ")";
+    char buf[96];
+    std::snprintf(buf, sizeof buf, " in %s (%.1f frames/s) on %s", format_duration(wall_s).c_str(),
+                  wall_s > 0 ? double(ok) / wall_s : 0.0, device.name.c_str());
+    std::fprintf(stderr, "clshade: %s%s\n", line.c_str(), buf);
+}
+
+/// --json: the options, every frame's record and the totals on stdout.
+void print_json_summary(const ShadeArgs& a, const Shard& shard, const ShadeOptions& shade_options,
+                        const BatchResult& result, std::size_t frames, double wall_s, const DeviceInfo& device) {
+    const std::size_t ok = result.ok, failed = result.failed, skipped = result.skipped;
+    nlohmann::ordered_json j;
+    j["command"] = "shade";
+    j["scene"] = a.scene;
+    j["device"] = device.platform + " / " + device.name;
+    j["precision"] = to_string(shade_options.precision);
+    j["kernel"] = shade_options.kernel == KernelKind::Generic ? "generic" : "specialised";
+    j["cull"] = shade_options.cull;
+    j["shard"] = {{"index", shard.index}, {"count", shard.count}};
+    auto& list = j["frames"] = nlohmann::ordered_json::array();
+    for (const FrameRecord& r : result.records) list.push_back(record_json(r));
+    j["totals"] = {{"frames", frames},         {"ok", ok},
+                   {"failed", failed},         {"skipped", skipped},
+                   {"pixels", result.pixels},  {"kernel_ms", result.kernel_ms},
+                   {"total_ms", wall_s * 1e3}, {"frames_per_second", wall_s > 0 ? double(ok) / wall_s : 0.0}};
+    // File names need not be UTF-8: invalid bytes become U+FFFD, the summary comes out.
+    print_json(j);
+    std::fflush(stdout);
+}
+
 } // namespace
 
 int run_shade(const ShadeArgs& a) {
@@ -164,34 +241,10 @@ int run_shade(const ShadeArgs& a) {
     refuse_overwrite(frames, obj_files, "OBJ file");
     OutputPlan plan = plan_output_options(a, shade_options, shot, all.front().output);
 
-    // Temporaries that an earlier run killed mid-write left next to these outputs.
-    std::vector<std::string> outputs;
-    for (const Frame& f : frames) outputs.push_back(f.output);
-    const std::size_t stale = remove_stale_temporaries(outputs);
-
-    // The inputs and the scene, by device and inode: checked again just before each
-    // rename (a link or mount changed since planning cannot make an output replace one).
-    std::vector<std::string> protect = a.inputs;
-    protect.push_back(a.scene);
-    protect.insert(protect.end(), shot.files.begin(), shot.files.end());
-    protect.insert(protect.end(), obj_files.begin(), obj_files.end());
-    protect_from_overwrite(protect);
+    const std::size_t stale = prepare_outputs(a, frames, shot, obj_files);
 
     install_interrupt_handler(a.common.json);
-    BatchOptions options;
-    options.shade = plan.shade;
-    options.output = plan.output;
-    options.read.lenient = a.lenient;
-    options.read.layer = a.layer;
-    options.read.positions = parse_positions(a.positions);
-    options.read.max_pixels = a.max_pixels;
-    options.read.max_side = a.max_side;
-    options.keep_channels = a.keep_channels;
-    options.read_ahead = a.read_ahead;
-    options.read_ahead_bytes = std::size_t(a.read_ahead_mb) << 20;
-    options.read_during_kernel = a.read_during_kernel;
-    options.fail_fast = a.fail_fast;
-    options.started = t_start;
+    const BatchOptions options = batch_options(a, plan, t_start);
     const Batch batch(frames, std::move(plan.scenes), options); // checks every output's options
     make_output_directories(frames, a.output);
 
@@ -217,45 +270,13 @@ int run_shade(const ShadeArgs& a) {
     };
     BatchResult result = batch.run(engine_options, callbacks);
     progress->finish();
-    const std::vector<FrameRecord>& records = result.records;
-    const std::size_t ok = result.ok, failed = result.failed, skipped = result.skipped;
     const double wall_s = std::chrono::duration<double>(Clock::now() - t_start).count();
-
-    if (!a.common.quiet) {
-        std::string line = (shard.count > 1 ? "shard " + a.shard + ": " : std::string()) + "shaded " +
-                           std::to_string(ok) + " of " + std::to_string(frames.size()) + " frame(s)";
-        std::string notes;
-        if (failed) notes += std::to_string(failed) + " failed";
-        if (skipped) notes += (notes.empty() ? "" : ", ") + std::to_string(skipped) + " skipped";
-        if (!notes.empty()) line += " (" + notes + ")";
-        char buf[96];
-        std::snprintf(buf, sizeof buf, " in %s (%.1f frames/s) on %s", format_duration(wall_s).c_str(),
-                      wall_s > 0 ? double(ok) / wall_s : 0.0, device.name.c_str());
-        std::fprintf(stderr, "clshade: %s%s\n", line.c_str(), buf);
-    }
-    if (a.common.json) {
-        nlohmann::ordered_json j;
-        j["command"] = "shade";
-        j["scene"] = a.scene;
-        j["device"] = device.platform + " / " + device.name;
-        j["precision"] = to_string(shade_options.precision);
-        j["kernel"] = shade_options.kernel == KernelKind::Generic ? "generic" : "specialised";
-        j["cull"] = shade_options.cull;
-        j["shard"] = {{"index", shard.index}, {"count", shard.count}};
-        auto& list = j["frames"] = nlohmann::ordered_json::array();
-        for (const FrameRecord& r : records) list.push_back(record_json(r));
-        j["totals"] = {{"frames", frames.size()},  {"ok", ok},
-                       {"failed", failed},         {"skipped", skipped},
-                       {"pixels", result.pixels},  {"kernel_ms", result.kernel_ms},
-                       {"total_ms", wall_s * 1e3}, {"frames_per_second", wall_s > 0 ? double(ok) / wall_s : 0.0}};
-        // File names need not be UTF-8: invalid bytes become U+FFFD, the summary comes out.
-        print_json(j);
-        std::fflush(stdout);
-    }
-    const int code = result.device_failed ? kExitDevice
-                     : interrupted()      ? kExitInterrupted
-                     : failed || skipped  ? kExitFrameFailed
-                                          : kExitOk;
+    if (!a.common.quiet) print_summary(a, shard, result, frames.size(), wall_s, device);
+    if (a.common.json) print_json_summary(a, shard, shade_options, result, frames.size(), wall_s, device);
+    const int code = result.device_failed               ? kExitDevice
+                     : interrupted()                    ? kExitInterrupted
+                     : result.failed || result.skipped  ? kExitFrameFailed
+                                                        : kExitOk;
     if (result.reader_stuck) {
         std::fflush(nullptr);
         std::_Exit(code);

@@ -66,6 +66,8 @@ struct RenderArgs {
     std::uint64_t max_scene_mb = SceneReadOptions::kDefaultMaxFileBytes >> 20; ///< --max-scene-mb
 };
 int run_render(const RenderArgs& args);
+/// --samples of render and demo: in [1, kMaxRenderSamples], else a UsageError.
+int checked_samples(int samples);
 
 /// `clshade figures -o DIR`
 struct FiguresArgs {

@@ -19,47 +19,26 @@
 
 namespace clshade::cli {
 
-int run_demo(const DemoArgs& a) {
-    namespace fs = std::filesystem;
-    if (a.width < 16 || a.width > 8192 || a.height < 16 || a.height > 8192)
-        throw UsageError("--width/--height: must be in [16, 8192], got " + std::to_string(a.width) + " x " +
-                         std::to_string(a.height));
-    std::error_code ec;
-    fs::create_directories(a.output, ec);
-    if (ec) throw IoError(a.output + ": cannot create the output directory: " + ec.message());
+namespace {
 
-    const RenderScene rs = default_render_scene(a.width, a.height);
-    RenderOptions options;
-    options.shade = a.common.shade_options();
-    if (a.samples < 1 || a.samples > kMaxRenderSamples)
-        throw UsageError("--samples: must be in [1, " + std::to_string(kMaxRenderSamples) + "], got " +
-                         std::to_string(a.samples));
-    options.samples = a.samples;
-    Engine engine(a.common.engine_options());
-    GBuffer gbuffer;
-    render(engine, rs, options, &gbuffer); // warm-up: builds (or loads) the program
-    const auto t0 = std::chrono::steady_clock::now();
-    ShadeStats stats;
-    const Image image = render(engine, rs, options, &gbuffer, &stats);
-    const double render_ms = std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t0).count();
+/// The kernel's worst error against the double-precision reference.
+struct ReferenceError {
+    double max_rel = 0, max_abs = 0;
+    int max_level = 0;                   ///< sRGB 8-bit levels
+    static constexpr double kFloor = 1e-3; ///< the relative error's denominator, at least
+};
 
-    const std::string png = (fs::path(a.output) / "default.png").string();
-    const std::string exr = (fs::path(a.output) / "default.exr").string();
-    as_output_failure([&] {
-        write_image(png, image);
-        write_image(exr, image);
-    });
-
-    // The double-precision reference on the same G-buffer: the kernel's error. The
-    // meshes are the occluders (as render() made them); the reference casts its shadow
-    // rays by brute force, so it is evaluated at every 4th pixel of every 4th row.
+/// The double-precision reference on the same G-buffer: the kernel's error. The
+/// meshes are the occluders (as render() made them); the reference casts its shadow
+/// rays by brute force, so it is evaluated at every 4th pixel of every 4th row.
+ReferenceError reference_error(const RenderScene& rs, const GBuffer& gbuffer, const Image& image) {
     Scene lit = rs.scene;
     lit.occluders.insert(lit.occluders.end(), rs.meshes.begin(), rs.meshes.end());
     const reference::OccluderBounds bounds = reference::occluder_bounds(lit);
     constexpr int kStep = 4;
     double max_rel = 0, max_abs = 0;
     int max_level = 0;
-    const double floor = 1e-3;
+    const double floor = ReferenceError::kFloor;
     for (int y = 0; y < gbuffer.height; y += kStep)
         for (int x = 0; x < gbuffer.width; x += kStep) {
             const std::size_t p = gbuffer.index(x, y);
@@ -81,7 +60,12 @@ int run_demo(const DemoArgs& a) {
                 max_level = std::max(max_level, std::abs(int(srgb_encode8(float(g))) - int(srgb_encode8(float(w)))));
             }
         }
-    const DeviceInfo& dev = engine.device();
+    return {max_rel, max_abs, max_level};
+}
+
+/// What the demo did: --json on stdout, else (unless --quiet) a report.
+void print_demo(const DemoArgs& a, const DeviceInfo& dev, const RenderOptions& options, const ShadeStats& stats,
+                double render_ms, const ReferenceError& err, const std::string& png, const std::string& exr) {
     if (a.common.json) {
         nlohmann::ordered_json j{{"command", "demo"},
                                  {"device", dev.platform + " / " + dev.name},
@@ -93,10 +77,10 @@ int run_demo(const DemoArgs& a) {
                                  {"kernel_ms", stats.kernel_ms},
                                  {"tier", to_string(stats.tier)},
                                  {"render_ms", render_ms},
-                                 {"max_rel_error", max_rel},
-                                 {"rel_error_floor", floor},
-                                 {"max_abs_error", max_abs},
-                                 {"max_srgb8_levels", max_level}};
+                                 {"max_rel_error", err.max_rel},
+                                 {"rel_error_floor", ReferenceError::kFloor},
+                                 {"max_abs_error", err.max_abs},
+                                 {"max_srgb8_levels", err.max_level}};
         print_json(j);
     } else if (!a.common.quiet) {
         std::printf("clshade demo: the built-in scene (3 spheres on a plane; ambient, directional, point,\n"
@@ -111,8 +95,43 @@ int run_demo(const DemoArgs& a) {
                     "               (every 4th pixel of every 4th row; shadows by exact ray casting)\n"
                     "wrote:         %s and %s\n",
                     a.width, a.height, options.samples, options.samples, dev.platform.c_str(), dev.name.c_str(), to_string(options.shade.precision),
-                    stats.kernel_ms, render_ms, max_rel, floor, max_abs, max_level, png.c_str(), exr.c_str());
+                    stats.kernel_ms, render_ms, err.max_rel, ReferenceError::kFloor, err.max_abs, err.max_level, png.c_str(),
+                    exr.c_str());
     }
+}
+
+} // namespace
+
+int run_demo(const DemoArgs& a) {
+    namespace fs = std::filesystem;
+    if (a.width < 16 || a.width > 8192 || a.height < 16 || a.height > 8192)
+        throw UsageError("--width/--height: must be in [16, 8192], got " + std::to_string(a.width) + " x " +
+                         std::to_string(a.height));
+    std::error_code ec;
+    fs::create_directories(a.output, ec);
+    if (ec) throw IoError(a.output + ": cannot create the output directory: " + ec.message());
+
+    const RenderScene rs = default_render_scene(a.width, a.height);
+    RenderOptions options;
+    options.shade = a.common.shade_options();
+    options.samples = checked_samples(a.samples);
+    Engine engine(a.common.engine_options());
+    GBuffer gbuffer;
+    render(engine, rs, options, &gbuffer); // warm-up: builds (or loads) the program
+    const auto t0 = std::chrono::steady_clock::now();
+    ShadeStats stats;
+    const Image image = render(engine, rs, options, &gbuffer, &stats);
+    const double render_ms = std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t0).count();
+
+    const std::string png = (fs::path(a.output) / "default.png").string();
+    const std::string exr = (fs::path(a.output) / "default.exr").string();
+    as_output_failure([&] {
+        write_image(png, image);
+        write_image(exr, image);
+    });
+
+    const ReferenceError err = reference_error(rs, gbuffer, image);
+    print_demo(a, engine.device(), options, stats, render_ms, err, png, exr);
     return kExitOk;
 }
 

@@ -63,7 +63,6 @@ void add_common(CLI::App* sub, CommonOptions& c, bool shading = true) {
     sub->add_flag("--json", c.json, "a machine-readable summary on stdout");
 }
 
-/// Runs a subcommand; every exception becomes one error line and an exit code.
 /// A count that must be at least 1 (CLI::PositiveNumber's message prints the whole
 /// double range: "Value 0 not in range 0.000000 to 1797693134862315708...").
 CLI::Validator at_least_one() {
@@ -95,6 +94,7 @@ bool wants_json(int argc, char** argv) {
     return false;
 }
 
+/// Runs a subcommand; every exception becomes one error line and an exit code.
 template <class Run>
 int guarded(bool json, Run&& run) {
     auto fail = [&](const std::string& message, int code) {
@@ -122,34 +122,8 @@ int guarded(bool json, Run&& run) {
     }
 }
 
-} // namespace
-
-int main(int argc, char** argv) {
-#if defined(__GLIBC__)
-    // The batch reader decodes and converts frames on several threads; glibc gives each
-    // thread a malloc arena of its own, and the freed frame buffers stay in them: a
-    // 20-frame 1080p batch peaked at 782 MB with glibc's default, 543 MB with two arenas
-    // (no slower). MALLOC_ARENA_MAX, when set, wins.
-    if (!std::getenv("MALLOC_ARENA_MAX")) mallopt(M_ARENA_MAX, 2);
-#endif
-    CLI::App app{"clshade: Phong illumination with OpenCL kernels. Deferred shading of G-buffer\n"
-                 "files and rendering of scene files. The formats: docs/formats.md, the equation:\n"
-                 "docs/model.md (installed in share/doc/clshade/)."};
-    app.name("clshade");
-    app.set_version_flag("--version", std::string("clshade ") + clshade::version());
-    app.footer(kFooter);
-    app.require_subcommand(1);
-
-    ShadeArgs shade;
-    CLI::App* s = app.add_subcommand("shade", "Deferred (Phong) shading of one or many G-buffer EXR files");
-    s->add_option("--scene", shade.scene, "scene JSON file (lights, materials, eye)")->required();
-    s->add_option("inputs", shade.inputs, "G-buffer OpenEXR files (P.X.. N.X.., optional material, mask)")->required();
-    s->add_option("-o,--output", shade.output,
-                  "output: a file (.exr linear float RGB; .png, .tif, .jpg, .dpx display-encoded) for one input; a directory "
-                  "(outputs named after the inputs) or a pattern such as out/%04d.png (%d: the input's "
-                  "index in the list; #### the frame number in the input's name, padded to 4) for many; "
-                  "missing folders are made")
-        ->required();
+/// `shade`'s output file flags: format, codec, display encoding and OpenColorIO.
+void add_shade_output_options(CLI::App* s, ShadeArgs& shade) {
     s->add_option("--format", shade.format, "png (default), exr, tif, jpg, dpx, ...: the extension of a directory output's files")
         ->check(not_empty());
     s->add_flag("--half", shade.half, "EXR: write the result (and its layers) as half float instead of float");
@@ -177,6 +151,10 @@ int main(int argc, char** argv) {
     s->add_option("--input-space", shade.input_space,
                   "OpenColorIO colour space of the shaded (scene-linear) image (default: the config's scene_linear role)")
         ->check(not_empty());
+}
+
+/// `shade`'s EXR layer flags: kept channels, layer names and models, split outputs.
+void add_shade_layer_options(CLI::App* s, ShadeArgs& shade) {
     s->add_flag("--keep-channels", shade.keep_channels,
                 "EXR: keep every channel, part and header attribute of the input and add the result as a "
                 "layer (--layer-name)");
@@ -198,6 +176,10 @@ int main(int argc, char** argv) {
     s->add_option("--aov-lights", shade.aov_lights,
                   "with --aov lights: the lights to split out, by name or index (default: all)")
         ->check(not_empty());
+}
+
+/// `shade`'s input flags: the shard, the layer read, alpha, bad pixels, failures.
+void add_shade_input_options(CLI::App* s, ShadeArgs& shade) {
     s->add_option("--shard", shade.shard, "I/N: shade every N-th input starting at I (0-based)");
     s->add_option("--layer", shade.layer,
                   "the layer to read (ViewLayer for ViewLayer.Position.X) when the file has several")
@@ -212,6 +194,10 @@ int main(int argc, char** argv) {
         ->check(CLI::IsMember({"premultiplied", "composite"}));
     s->add_flag("--lenient", shade.lenient, "shade bad G-buffer pixels (NaN/Inf, bad material) as background and report them");
     s->add_flag("--fail-fast", shade.fail_fast, "stop at the first failed frame");
+}
+
+/// `shade`'s limits and read-ahead flags.
+void add_shade_limit_options(CLI::App* s, ShadeArgs& shade) {
     // Limits (each also settable by its environment variable; the flag wins).
     s->add_option("--max-pixels", shade.max_pixels, "refuse a G-buffer above this many pixels (default 67108864 = 8192 x 8192)")
         ->envname("CLSHADE_MAX_PIXELS")->check(at_least_one());
@@ -227,9 +213,27 @@ int main(int argc, char** argv) {
     s->add_flag("--read-during-kernel", shade.read_during_kernel,
                 "keep decoding the next frames while the kernel runs (by default the reader pauses then, so "
                 "that it does not take the kernel's cores; worth it with cores to spare)");
-    add_common(s, shade.common);
+}
 
-    RenderArgs render;
+CLI::App* add_shade_command(CLI::App& app, ShadeArgs& shade) {
+    CLI::App* s = app.add_subcommand("shade", "Deferred (Phong) shading of one or many G-buffer EXR files");
+    s->add_option("--scene", shade.scene, "scene JSON file (lights, materials, eye)")->required();
+    s->add_option("inputs", shade.inputs, "G-buffer OpenEXR files (P.X.. N.X.., optional material, mask)")->required();
+    s->add_option("-o,--output", shade.output,
+                  "output: a file (.exr linear float RGB; .png, .tif, .jpg, .dpx display-encoded) for one input; a directory "
+                  "(outputs named after the inputs) or a pattern such as out/%04d.png (%d: the input's "
+                  "index in the list; #### the frame number in the input's name, padded to 4) for many; "
+                  "missing folders are made")
+        ->required();
+    add_shade_output_options(s, shade);
+    add_shade_layer_options(s, shade);
+    add_shade_input_options(s, shade);
+    add_shade_limit_options(s, shade);
+    add_common(s, shade.common);
+    return s;
+}
+
+CLI::App* add_render_command(CLI::App& app, RenderArgs& render) {
     CLI::App* r = app.add_subcommand("render", "Rasterize a scene file's meshes and shade them");
     r->add_option("scene", render.scene, "scene JSON file with meshes and a camera (default: the built-in scene)");
     r->add_option("-o,--output", render.output, "output image (.exr or .png)")->required();
@@ -246,8 +250,10 @@ int main(int argc, char** argv) {
     r->add_option("--max-scene-mb", render.max_scene_mb, "refuse a scene file above this many MiB (default 64)")
         ->envname("CLSHADE_MAX_SCENE_MB")->check(CLI::Range(std::uint64_t(1), std::uint64_t(1) << 20));
     add_common(r, render.common);
+    return r;
+}
 
-    FiguresArgs figures;
+CLI::App* add_figures_command(CLI::App& app, FiguresArgs& figures) {
     CLI::App* f = app.add_subcommand("figures", "Render the lecture's figures (one PNG each, and a README.md)");
     f->add_option("-o,--output", figures.output, "output directory (created if needed)")->required();
     f->add_option("--only", figures.only, "render just these figures (file names, e.g. fig1_light_directions.png)");
@@ -256,8 +262,10 @@ int main(int argc, char** argv) {
     f->add_flag("--quick", figures.quick, "small panels and coarse meshes (previews, tests)");
     f->add_flag("--no-labels", figures.no_labels, "no label band under the panels");
     add_common(f, figures.common);
+    return f;
+}
 
-    DemoArgs demo;
+CLI::App* add_demo_command(CLI::App& app, DemoArgs& demo) {
     CLI::App* d = app.add_subcommand("demo", "The main job: render the built-in default scene to DIR/default.png and "
                                              ".exr and check it against the double-precision reference");
     d->add_option("-o,--output", demo.output, "output directory (default: out)");
@@ -267,31 +275,70 @@ int main(int argc, char** argv) {
                   "anti-aliasing: N x N samples per pixel, N in [1, 16] (default " +
                       std::to_string(kDefaultRenderSamples) + ")");
     add_common(d, demo.common);
+    return d;
+}
 
-    InfoArgs info;
+CLI::App* add_info_command(CLI::App& app, InfoArgs& info) {
     CLI::App* i = app.add_subcommand("info", "List the OpenCL platforms and devices and the one clshade would use");
     add_common(i, info.common, /*shading=*/false);
+    return i;
+}
+
+/// A usage error: one error line (naming an unknown subcommand and the known ones), a
+/// pointer to --help, and with --json the summary on stdout.
+int usage_error(CLI::App& app, const CLI::ParseError& e, int argc, char** argv) {
+    std::string message = e.what();
+    // `clshade bogus`: name the word and the subcommands (CLI11 says only that a
+    // subcommand is required, or that "bogus" was not expected).
+    if (argc > 1 && argv[1][0] != '-') {
+        bool known = false;
+        for (const CLI::App* sub : app.get_subcommands({}))
+            known = known || sub->get_name() == argv[1];
+        if (!known) message = std::string("unknown subcommand \"") + argv[1] + "\" (shade, render, figures, demo or info)";
+    }
+    print_error(message);
+    std::fprintf(stderr, "Run 'clshade --help' or 'clshade <command> --help' for usage.\n");
+    if (wants_json(argc, argv)) {
+        nlohmann::ordered_json j{{"error", message}, {"exit_code", kExitUsage}};
+        print_json(j);
+    }
+    return kExitUsage;
+}
+
+} // namespace
+
+int main(int argc, char** argv) {
+#if defined(__GLIBC__)
+    // The batch reader decodes and converts frames on several threads; glibc gives each
+    // thread a malloc arena of its own, and the freed frame buffers stay in them: a
+    // 20-frame 1080p batch peaked at 782 MB with glibc's default, 543 MB with two arenas
+    // (no slower). MALLOC_ARENA_MAX, when set, wins.
+    if (!std::getenv("MALLOC_ARENA_MAX")) mallopt(M_ARENA_MAX, 2);
+#endif
+    CLI::App app{"clshade: Phong illumination with OpenCL kernels. Deferred shading of G-buffer\n"
+                 "files and rendering of scene files. The formats: docs/formats.md, the equation:\n"
+                 "docs/model.md (installed in share/doc/clshade/)."};
+    app.name("clshade");
+    app.set_version_flag("--version", std::string("clshade ") + clshade::version());
+    app.footer(kFooter);
+    app.require_subcommand(1);
+
+    ShadeArgs shade;
+    CLI::App* s = add_shade_command(app, shade);
+    RenderArgs render;
+    CLI::App* r = add_render_command(app, render);
+    FiguresArgs figures;
+    CLI::App* f = add_figures_command(app, figures);
+    DemoArgs demo;
+    CLI::App* d = add_demo_command(app, demo);
+    InfoArgs info;
+    add_info_command(app, info);
 
     try {
         app.parse(argc, argv);
     } catch (const CLI::ParseError& e) {
         if (e.get_exit_code() == 0) return app.exit(e); // --help
-        std::string message = e.what();
-        // `clshade bogus`: name the word and the subcommands (CLI11 says only that a
-        // subcommand is required, or that "bogus" was not expected).
-        if (argc > 1 && argv[1][0] != '-') {
-            bool known = false;
-            for (const CLI::App* sub : app.get_subcommands({}))
-                known = known || sub->get_name() == argv[1];
-            if (!known) message = std::string("unknown subcommand \"") + argv[1] + "\" (shade, render, figures, demo or info)";
-        }
-        print_error(message);
-        std::fprintf(stderr, "Run 'clshade --help' or 'clshade <command> --help' for usage.\n");
-        if (wants_json(argc, argv)) {
-            nlohmann::ordered_json j{{"error", message}, {"exit_code", kExitUsage}};
-            print_json(j);
-        }
-        return kExitUsage;
+        return usage_error(app, e, argc, argv);
     }
     if (s->parsed()) return with_json_written(guarded(shade.common.json, [&] { return run_shade(shade); }));
     if (r->parsed()) return with_json_written(guarded(render.common.json, [&] { return run_render(render); }));

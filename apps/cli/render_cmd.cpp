@@ -59,19 +59,9 @@ double ms_since(Clock::time_point t0) {
     return std::chrono::duration<double, std::milli>(Clock::now() - t0).count();
 }
 
-} // namespace
-
-int run_render(const RenderArgs& a) {
-    const auto t_start = Clock::now();
-    RenderOptions options;
-    options.shade = a.common.shade_options();
-    options.frequency = parse_shading_frequency(a.shading);
-    options.cull_backfaces = a.cull_backfaces;
-    options.perspective_correct_colors = a.perspective_correct;
-    if (a.samples < 1 || a.samples > kMaxRenderSamples)
-        throw UsageError("--samples: must be in [1, " + std::to_string(kMaxRenderSamples) + "], got " +
-                         std::to_string(a.samples));
-    options.samples = a.samples;
+/// The outputs: writable, not the same file twice, none over the scene file (which
+/// is then protected, by device and inode); the size flags in range.
+void check_render_outputs(const RenderArgs& a) {
     if (a.output.empty()) throw UsageError("-o: an output image is required");
     check_output("-o", a.output, false);
     if (!a.gbuffer.empty()) check_output("--gbuffer", a.gbuffer, true);
@@ -88,6 +78,53 @@ int run_render(const RenderArgs& a) {
         if (v < 0 || v > kMaxRenderSize)
             throw UsageError(std::string(flag) + ": must be in [1, " + std::to_string(kMaxRenderSize) + "], got " +
                              std::to_string(v));
+}
+
+/// --json: what was rendered and written, and the times.
+void print_render_json(const RenderArgs& a, const RenderScene& rs, const RenderOptions& options,
+                       const DeviceInfo& device, const ShadeStats& stats, double render_ms, double write_ms,
+                       double total_ms, const std::string& error) {
+    nlohmann::ordered_json j;
+    j["command"] = "render";
+    j["scene"] = a.scene.empty() ? nlohmann::ordered_json("(built-in)") : nlohmann::ordered_json(a.scene);
+    j["device"] = device.platform + " / " + device.name;
+    j["shading"] = to_string(options.frequency);
+    j["samples"] = options.samples;
+    j["precision"] = to_string(options.shade.precision);
+    j["output"] = a.output;
+    j["gbuffer"] = a.gbuffer.empty() ? nlohmann::ordered_json() : nlohmann::ordered_json(a.gbuffer);
+    j["width"] = rs.width;
+    j["height"] = rs.height;
+    j["pixels"] = std::size_t(rs.width) * std::size_t(rs.height);
+    j["meshes"] = rs.meshes.size();
+    j["kernel_ms"] = stats.kernel_ms;
+    j["tier"] = to_string(stats.tier);
+    j["render_ms"] = render_ms;
+    j["write_ms"] = write_ms;
+    j["total_ms"] = total_ms;
+    j["error"] = error.empty() ? nlohmann::ordered_json() : nlohmann::ordered_json(error);
+    print_json(j);
+    std::fflush(stdout);
+}
+
+} // namespace
+
+int checked_samples(int samples) {
+    if (samples < 1 || samples > kMaxRenderSamples)
+        throw UsageError("--samples: must be in [1, " + std::to_string(kMaxRenderSamples) + "], got " +
+                         std::to_string(samples));
+    return samples;
+}
+
+int run_render(const RenderArgs& a) {
+    const auto t_start = Clock::now();
+    RenderOptions options;
+    options.shade = a.common.shade_options();
+    options.frequency = parse_shading_frequency(a.shading);
+    options.cull_backfaces = a.cull_backfaces;
+    options.perspective_correct_colors = a.perspective_correct;
+    options.samples = checked_samples(a.samples);
+    check_render_outputs(a);
     // Without a scene file: the built-in scene (defaults.hpp), at its default size.
     SceneReadOptions scene_options{a.max_scene_mb << 20};
     scene_options.meshes = std::make_shared<MeshCache>();
@@ -102,7 +139,6 @@ int run_render(const RenderArgs& a) {
     ShadeStats stats;
     const Image image = render(engine, rs, options, a.gbuffer.empty() ? nullptr : &gbuffer, &stats);
     const double render_ms = ms_since(t0);
-    const double kernel_ms = stats.kernel_ms;
 
     std::string error;
     const auto t1 = Clock::now();
@@ -119,29 +155,8 @@ int run_render(const RenderArgs& a) {
         std::fprintf(stderr, "clshade: rendered %s (%dx%d, %zu meshes, %s shading) in %.1f ms on %s\n",
                      a.output.c_str(), rs.width, rs.height, rs.meshes.size(), to_string(options.frequency),
                      render_ms, engine.device().name.c_str());
-    if (a.common.json) {
-        nlohmann::ordered_json j;
-        j["command"] = "render";
-        j["scene"] = a.scene.empty() ? nlohmann::ordered_json("(built-in)") : nlohmann::ordered_json(a.scene);
-        j["device"] = engine.device().platform + " / " + engine.device().name;
-        j["shading"] = to_string(options.frequency);
-        j["samples"] = options.samples;
-        j["precision"] = to_string(options.shade.precision);
-        j["output"] = a.output;
-        j["gbuffer"] = a.gbuffer.empty() ? nlohmann::ordered_json() : nlohmann::ordered_json(a.gbuffer);
-        j["width"] = rs.width;
-        j["height"] = rs.height;
-        j["pixels"] = std::size_t(rs.width) * std::size_t(rs.height);
-        j["meshes"] = rs.meshes.size();
-        j["kernel_ms"] = kernel_ms;
-        j["tier"] = to_string(stats.tier);
-        j["render_ms"] = render_ms;
-        j["write_ms"] = write_ms;
-        j["total_ms"] = ms_since(t_start);
-        j["error"] = error.empty() ? nlohmann::ordered_json() : nlohmann::ordered_json(error);
-        print_json(j);
-        std::fflush(stdout);
-    }
+    if (a.common.json)
+        print_render_json(a, rs, options, engine.device(), stats, render_ms, write_ms, ms_since(t_start), error);
     return error.empty() ? kExitOk : kExitFrameFailed;
 }
 
