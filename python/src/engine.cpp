@@ -317,11 +317,10 @@ Precision precision_from(const py::handle& obj) {
     return parse_precision(obj.cast<std::string>());
 }
 
-void bind_engine(py::module_& m) {
-    std::vector<std::string> precisions;
-    for (Precision p : all_precisions()) precisions.push_back(to_string(p));
-    m.attr("PRECISIONS") = py::tuple(py::cast(precisions));
+namespace {
 
+/// ShadeStats: what one call did.
+void bind_shade_stats(py::module_& m) {
     py::class_<ShadeStats>(m, "ShadeStats", "What one call did (engine.hpp ShadeStats).")
         .def_readonly("kernel_ms", &ShadeStats::kernel_ms, "device time of the shading (and culling) kernels")
         .def_readonly("total_ms", &ShadeStats::total_ms, "wall time of the call, waiting for the engine's lock included")
@@ -353,11 +352,10 @@ void bind_engine(py::module_& m) {
             return "<clshade.ShadeStats kernel_ms=" + std::to_string(s.kernel_ms) +
                    " total_ms=" + std::to_string(s.total_ms) + " precision=" + to_string(s.precision) + ">";
         });
+}
 
-    py::class_<Engine> engine(m, "Engine", R"doc(
-The OpenCL engine: PoCL's CPU device unless `device` (a case-insensitive substring of
-"platform / device") or CLSHADE_DEVICE says otherwise. One Engine may be shared by
-threads; its calls are serialised (use one Engine per thread to shade in parallel).)doc");
+/// The Engine's construction, devices, caches and build waits.
+void def_engine_basics(py::class_<Engine>& engine) {
     engine.def(py::init([](const std::string& device, const std::string& build_options, const std::string& dump_dir,
                          int vector_width, std::size_t program_cache_capacity, bool tiered) {
                  EngineOptions o;
@@ -402,7 +400,11 @@ threads; its calls are serialised (use one Engine per thread to shade in paralle
                 e.wait_for_builds();
             },
             "Waits until the programs building in the background (build tiers) are built.");
+}
 
+/// The Engine's shading methods (shade, shade_layers, prepare, meshes), each with the
+/// shade options.
+void def_engine_shading(py::class_<Engine>& engine) {
     def_with_options(
         engine, "shade",
         [](Engine& e, const py::object& gbuffer, const py::object& scene, CLSHADE_PY_OPTION_PARAMS,
@@ -438,6 +440,23 @@ threads; its calls are serialised (use one Engine per thread to shade in paralle
         "takes shade()'s options and returns ShadeStats (build_ms, cache_hit, build_options).");
     def_mesh<false>(engine, "shade_vertices");
     def_mesh<true>(engine, "shade_facets");
+}
+
+} // namespace
+
+void bind_engine(py::module_& m) {
+    std::vector<std::string> precisions;
+    for (Precision p : all_precisions()) precisions.push_back(to_string(p));
+    m.attr("PRECISIONS") = py::tuple(py::cast(precisions));
+
+    bind_shade_stats(m);
+
+    py::class_<Engine> engine(m, "Engine", R"doc(
+The OpenCL engine: PoCL's CPU device unless `device` (a case-insensitive substring of
+"platform / device") or CLSHADE_DEVICE says otherwise. One Engine may be shared by
+threads; its calls are serialised (use one Engine per thread to shade in parallel).)doc");
+    def_engine_basics(engine);
+    def_engine_shading(engine);
 }
 
 } // namespace clshade::py_binding

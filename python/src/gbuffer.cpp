@@ -233,9 +233,8 @@ py::object plane_to_array(const GBuffer& g, const AlignedVector<T>& plane) {
     return std::move(out);
 }
 
-} // namespace
-
-void bind_gbuffer(py::module_& m) {
+/// GBuffer: the arrays in, read-only copies out.
+void bind_gbuffer_class(py::module_& m) {
     py::class_<GBuffer, std::shared_ptr<GBuffer>>(m, "GBuffer", R"doc(
 The per-pixel input of deferred shading: positions P and normals N (H x W x 3, float32
 or float64, any strides), optional material indices (H x W, any integer dtype) and a
@@ -283,7 +282,10 @@ anything is allocated.)doc")
                    (g.material.empty() ? "" : ", material") + (g.coverage.empty() ? "" : ", mask") + (g.alpha.empty() ? "" : ", alpha") +
                    (g.has_kd() ? ", kd" : "") + (g.has_ks() ? ", ks" : "") + ">";
         });
+}
 
+/// EncodedGBuffer: a GBuffer in a precision mode's storage format.
+void bind_encoded_gbuffer(py::module_& m) {
     py::class_<EncodedGBuffer>(m, "EncodedGBuffer", R"doc(
 A GBuffer converted once into a precision mode's storage format (half planes,
 octahedral normals, or a float copy), its material indices checked and NaN/Inf pixels
@@ -315,6 +317,13 @@ pass the eye of the scenes it will be shaded with.)doc")
             return "<clshade.EncodedGBuffer " + std::to_string(e.width()) + " x " + std::to_string(e.height()) +
                    ", " + to_string(e.precision()) + ">";
         });
+}
+
+} // namespace
+
+void bind_gbuffer(py::module_& m) {
+    bind_gbuffer_class(m);
+    bind_encoded_gbuffer(m);
 }
 
 } // namespace clshade::py_binding
