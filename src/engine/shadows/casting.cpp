@@ -17,22 +17,19 @@
 
 namespace clshade::detail {
 
-bool ShadowBuilder::Impl::near_occluders(const glm::dvec3& rel, const glm::dvec3& D, double delta, double dist,
-                                         double& t_start) const {
-    constexpr double kFar = 1e18;
-    t_start = 0;
-    if (std::max({std::abs(rel.x), std::abs(rel.y), std::abs(rel.z)}) <= kFar) return true;
+double ShadowBuilder::Impl::far_ray_start(glm::dvec3 rel, glm::dvec3 D, double delta, double dist) const {
     const double b = glm::dot(rel, D);
     const double disc = b * b - (glm::dot(rel, rel) - reach * reach);
-    if (!(disc >= 0)) return false;
+    if (!(disc >= 0)) return -1;
     const double root = std::sqrt(disc);
     const double t0 = -b - root, t1 = -b + root;
-    if (!(t1 > delta) || !(t0 < dist)) return false;
-    t_start = std::max(t0, delta);
-    return true;
+    if (!(t1 > delta) || !(t0 < dist)) return -1;
+    return std::max(t0, delta);
 }
 
-bool ShadowBuilder::Impl::ray_of(std::size_t i, const ShadowTarget& t, float org[3], float dir[3], float& tnear, float& tfar) const {
+// Inline into cast, its one caller: a call per ray costs more than its arithmetic.
+[[gnu::always_inline]] inline bool ShadowBuilder::Impl::ray_of(std::size_t i, const ShadowTarget& t, float org[3],
+                                                               float dir[3], float& tnear, float& tfar) const {
     const float* r = pn.data() + 6 * i;
     glm::dvec3 P(r[0], r[1], r[2]);
     if (!std::isfinite(P.x) || !std::isfinite(P.y) || !std::isfinite(P.z)) return false;
@@ -47,18 +44,20 @@ bool ShadowBuilder::Impl::ray_of(std::size_t i, const ShadowTarget& t, float org
         dist = std::numeric_limits<double>::infinity();
     } else {
         // An area sample's ray goes to its cell's point for this point's place (x, y).
-        const glm::dvec3 toward =
-            (t.jittered ? area_visibility_point(t.cell, std::uint32_t(i % std::size_t(width)),
-                                                std::uint32_t(i / std::size_t(width)))
-                        : t.target) - P;
+        glm::dvec3 toward = t.target;
+        if (t.jittered)
+            toward = area_visibility_point(t.cell, std::uint32_t(i % std::size_t(width)),
+                                           std::uint32_t(i / std::size_t(width)));
+        toward -= P;
         dist = glm::length(toward);
         if (!(dist > delta)) return false; // nothing fits between P and the light
         D = toward * (1.0 / dist); // one division, not three
     }
     glm::dvec3 rel = P - centre;
     double t_start = 0; // where the ray handed to Embree starts, along D
-    if (!near_occluders(rel, D, delta, dist, t_start)) return false;
-    if (t_start > 0) {
+    if (far_origin(rel)) {
+        t_start = far_ray_start(rel, D, delta, dist);
+        if (!(t_start > 0)) return false; // the segment misses the occluders' sphere
         rel += t_start * D;
         dist -= t_start;
     }
@@ -66,19 +65,21 @@ bool ShadowBuilder::Impl::ray_of(std::size_t i, const ShadowTarget& t, float org
         org[c] = float(rel[c]);
         dir[c] = float(D[c]);
     }
-    tnear = float(std::max(delta - t_start, 0.0));
+    // In locals, written once: the outputs may alias, so a test of them would reload.
+    const float ray_near = float(std::max(delta - t_start, 0.0));
     // The open segment: the light's own position is not part of it.
     // (float(dist) >= delta > 0: the next float towards 0 is one ulp down.)
+    float ray_far = std::numeric_limits<float>::infinity();
     if (std::isfinite(dist)) {
         std::uint32_t u;
         const float fd = float(dist);
         std::memcpy(&u, &fd, 4);
         --u;
-        std::memcpy(&tfar, &u, 4);
-    } else {
-        tfar = std::numeric_limits<float>::infinity();
+        std::memcpy(&ray_far, &u, 4);
     }
-    return tfar > tnear;
+    tnear = ray_near;
+    tfar = ray_far;
+    return ray_far > ray_near;
 }
 
 void ShadowBuilder::Impl::cast(const std::size_t* idx, std::size_t n, const ShadowTarget& t, std::uint8_t* out) const {
@@ -129,6 +130,7 @@ std::size_t ShadowBuilder::Impl::compute(const ShadowTarget& t, std::uint8_t* bi
     const int chunks = int((n + kChunk - 1) / kChunk);
     workers_.run(chunks, threads, [&](int c, int) {
         std::vector<std::size_t> idx;
+        idx.reserve(kChunk);
         std::uint8_t state[kChunk];
         std::uint8_t hit[kChunk];
         const std::size_t i0 = std::size_t(c) * kChunk, m = std::min(n - i0, kChunk);

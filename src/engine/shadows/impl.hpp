@@ -12,7 +12,9 @@
 #pragma once
 #include <embree3/rtcore.h>
 
+#include <algorithm>
 #include <array>
+#include <cmath>
 #include <cstddef>
 #include <cstdint>
 #include <list>
@@ -151,11 +153,17 @@ struct ShadowBuilder::Impl {
     bool idle(std::size_t i, const ShadowTarget& t) const;
 
     /// Embree takes ray origins within about 1.8e18 (its FLT_LARGE) of the occluders'
-    /// frame; a ray from farther (a far point, a shadow_bias of 1e30) starts where it
-    /// enters the sphere `reach` about the occluders instead (t_start along D; 0 for a
-    /// near origin). False: the segment [delta, dist) misses that sphere, nothing hides it.
-    bool near_occluders(const glm::dvec3& rel, const glm::dvec3& D, double delta, double dist,
-                        double& t_start) const;
+    /// frame: far_origin tells an origin `rel` (relative to `centre`) beyond 1e18. A ray
+    /// from that far (a far point, a shadow_bias of 1e30) starts where it enters the
+    /// sphere `reach` about the occluders instead: far_ray_start is that t along D (at
+    /// least delta), or -1 where the segment [delta, dist) misses the sphere (nothing
+    /// hides it). Inline and apart, so that the near rays' test costs a compare and
+    /// their values stay in registers (rel and D by value: no address of theirs taken).
+    static bool far_origin(const glm::dvec3& rel) {
+        constexpr double kFar = 1e18;
+        return !(std::max({std::abs(rel.x), std::abs(rel.y), std::abs(rel.z)}) <= kFar);
+    }
+    double far_ray_start(glm::dvec3 rel, glm::dvec3 D, double delta, double dist) const;
 
     /// The shadow ray of point i towards target t, in the occluders' frame; false where
     /// none is needed (the point is not finite, or the light within delta of it).
