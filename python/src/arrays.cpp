@@ -19,6 +19,30 @@ void delete_image(PyObject* capsule) {
 
 } // namespace
 
+void* capsule_base(const py::array& arr, const char* name) {
+    // A clshade.Image is a view of the plain array over the capsule: walk up to it.
+    py::object base_obj = arr.base();
+    for (int depth = 0; depth < 4 && py::isinstance<py::array>(base_obj); ++depth)
+        base_obj = py::reinterpret_borrow<py::array>(base_obj).base();
+    PyObject* base = base_obj.ptr();
+    if (!base || !PyCapsule_CheckExact(base) || std::strcmp(PyCapsule_GetName(base), name) != 0) return nullptr;
+    return PyCapsule_GetPointer(base, name);
+}
+
+bool is_whole_rgb(const py::array& arr, int width, int height, py::ssize_t elem, const void* data) {
+    const py::ssize_t w = width;
+    return arr.ndim() == 3 && arr.shape(0) == height && arr.shape(1) == w && arr.shape(2) == 3 &&
+           arr.strides(0) == w * 3 * elem && arr.strides(1) == 3 * elem && arr.strides(2) == elem &&
+           arr.data() == data;
+}
+
+py::object wrap_image(const py::array& rgb, const py::object& alpha, const Image& image) {
+    const Window dw = image.data_window(), disp = image.display_window();
+    return py::module_::import("clshade._image")
+        .attr("_wrap")(rgb, alpha, py::make_tuple(dw.x, dw.y, dw.width, dw.height),
+                       py::make_tuple(disp.x, disp.y, disp.width, disp.height));
+}
+
 py::object image_to_array(Image&& image) {
     auto* owned = new Image(std::move(image));
     PyObject* cap = PyCapsule_New(owned, kImageCapsule, delete_image);
@@ -31,34 +55,18 @@ py::object image_to_array(Image&& image) {
     py::array rgb(py::dtype::of<float>(), {h, w, py::ssize_t(3)}, {w * 3 * f, 3 * f, f}, owned->rgb.data(), base);
     py::object alpha = py::none();
     if (!owned->alpha.empty()) alpha = py::array(py::dtype::of<float>(), {h, w}, {w * f, f}, owned->alpha.data(), base);
-    const Window dw = owned->data_window(), disp = owned->display_window();
-    return py::module_::import("clshade._image")
-        .attr("_wrap")(rgb, alpha, py::make_tuple(dw.x, dw.y, dw.width, dw.height),
-                       py::make_tuple(disp.x, disp.y, disp.width, disp.height));
+    return wrap_image(rgb, alpha, *owned);
 }
 
 Image* image_of_array(const py::handle& obj) {
     if (!py::isinstance<py::array>(obj)) return nullptr;
     py::array arr = py::reinterpret_borrow<py::array>(obj);
-    // A clshade.Image is a view of the plain array over the capsule: walk up to it.
-    py::object base_obj = arr.base();
-    for (int depth = 0; depth < 4 && py::isinstance<py::array>(base_obj); ++depth)
-        base_obj = py::reinterpret_borrow<py::array>(base_obj).base();
-    PyObject* base = base_obj.ptr();
-    if (!base || !PyCapsule_CheckExact(base) || std::strcmp(PyCapsule_GetName(base), kImageCapsule) != 0)
-        return nullptr;
-    auto* image = static_cast<Image*>(PyCapsule_GetPointer(base, kImageCapsule));
-    const py::ssize_t f = sizeof(float);
-    if (arr.ndim() != 3 || arr.shape(0) != image->height || arr.shape(1) != image->width || arr.shape(2) != 3 ||
-        arr.strides(0) != image->width * 3 * f || arr.strides(1) != 3 * f || arr.strides(2) != f ||
-        arr.data() != image->rgb.data() || !arr.writeable())
+    auto* image = static_cast<Image*>(capsule_base(arr, kImageCapsule));
+    if (!image || !is_whole_rgb(arr, image->width, image->height, sizeof(float), image->rgb.data()) ||
+        !arr.writeable())
         return nullptr;
     return image;
 }
-
-namespace {
-
-} // namespace
 
 void image_attributes(const py::handle& obj, const char* name, Image& image) {
     if (!py::hasattr(obj, "display_window") || !py::hasattr(obj, "alpha")) return;

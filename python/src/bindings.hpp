@@ -37,6 +37,15 @@ Image* image_of_array(const py::handle& array);
 /// alpha: the image's alpha plane). `name` is the argument's name in errors.
 Image array_to_image(const py::handle& array, const char* name);
 
+/// What the capsule named `name` at the base of `array` (through its views) holds;
+/// null where there is none.
+void* capsule_base(const py::array& array, const char* name);
+/// Whether `array` is the whole height x width x 3 array of interleaved `elem`-byte
+/// samples at `data`, unsliced.
+bool is_whole_rgb(const py::array& array, int width, int height, py::ssize_t elem, const void* data);
+/// A clshade.Image over `rgb` with `alpha` (or None) and `image`'s windows.
+py::object wrap_image(const py::array& rgb, const py::object& alpha, const Image& image);
+
 /// A clshade.Image's alpha and windows (python/clshade/_image.py) into `image` (whose
 /// size is set); other arrays have none.
 void image_attributes(const py::handle& array, const char* name, Image& image);

@@ -20,17 +20,8 @@ void delete_layer(PyObject* capsule) {
 
 /// The half layer a float16 array from layer_to_array views (whole, unsliced); else null.
 Layer* half_layer_of_array(const py::array& arr) {
-    py::object base_obj = arr.base();
-    for (int depth = 0; depth < 4 && py::isinstance<py::array>(base_obj); ++depth)
-        base_obj = py::reinterpret_borrow<py::array>(base_obj).base();
-    PyObject* base = base_obj.ptr();
-    if (!base || !PyCapsule_CheckExact(base) || std::strcmp(PyCapsule_GetName(base), kLayerCapsule) != 0)
-        return nullptr;
-    auto* layer = static_cast<Layer*>(PyCapsule_GetPointer(base, kLayerCapsule));
-    const py::ssize_t h = 2, width = layer->image.width;
-    if (arr.ndim() != 3 || arr.shape(0) != layer->image.height || arr.shape(1) != width || arr.shape(2) != 3 ||
-        arr.strides(0) != width * 3 * h || arr.strides(1) != 3 * h || arr.strides(2) != h ||
-        arr.data() != layer->half_rgb.data())
+    auto* layer = static_cast<Layer*>(capsule_base(arr, kLayerCapsule));
+    if (!layer || !is_whole_rgb(arr, layer->image.width, layer->image.height, 2, layer->half_rgb.data()))
         return nullptr;
     return layer;
 }
@@ -66,10 +57,7 @@ py::object layer_to_array(Layer&& layer) {
     py::object base = py::reinterpret_steal<py::object>(cap);
     const py::ssize_t h = owned->image.height, w = owned->image.width, f = 2;
     py::array rgb(py::dtype("float16"), {h, w, py::ssize_t(3)}, {w * 3 * f, 3 * f, f}, owned->half_rgb.data(), base);
-    const Window dw = owned->image.data_window(), disp = owned->image.display_window();
-    return py::module_::import("clshade._image")
-        .attr("_wrap")(rgb, py::none(), py::make_tuple(dw.x, dw.y, dw.width, dw.height),
-                       py::make_tuple(disp.x, disp.y, disp.width, disp.height));
+    return wrap_image(rgb, py::none(), owned->image);
 }
 
 py::dict layers_dict(std::vector<Layer>&& layers) {
