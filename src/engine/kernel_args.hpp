@@ -1,4 +1,5 @@
-// Internal: each kernel's arguments, bound in one place beside the kernel's signature.
+// Internal: each kernel's arguments, bound in one place beside the kernel's signature,
+// in signature order by a binder that counts the slots (kernel_args.cpp).
 #pragma once
 #include <array>
 
