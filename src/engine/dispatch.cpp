@@ -7,6 +7,8 @@
 
 #include <clshade/error.hpp>
 
+#include "model/background.hpp"
+
 namespace clshade::detail {
 
 namespace {
@@ -27,51 +29,13 @@ bool any_shadowed(const Scene& scene) {
     return false;
 }
 
-ValidationError material_error(std::uint32_t index, std::size_t pixel, int width, std::size_t count) {
-    const std::size_t w = std::size_t(std::max(width, 1));
-    return ValidationError("material", "index " + std::to_string(index) + " at pixel (" + std::to_string(pixel % w) +
-                                           ", " + std::to_string(pixel / w) + ") is out of range: the scene has " +
-                                           std::to_string(count) + " materials");
-}
-
-/// Uniform material (no per-pixel gather) and index validation: an out-of-range index
-/// at a lit pixel throws; at background pixels it is harmless (clamped).
-/// `is_background(i)` is asked only when some index is out of range.
-template <class IsBackground>
-void scan_materials(const std::uint32_t* mat, std::size_t npix, int width, std::size_t n_materials,
-                    IsBackground&& is_background, FrameInputs& in) {
-    const std::uint32_t first_mat = mat[0];
-    std::uint32_t hi = 0;
-    bool same = true;
-    for (std::size_t i = 0; i < npix; ++i) {
-        const std::uint32_t m = mat[i];
-        hi = std::max(hi, m);
-        same &= m == first_mat;
-    }
-    in.uniform_material = same;
-    in.first_material = first_mat;
-    if (hi >= n_materials)
-        for (std::size_t i = 0; i < npix; ++i)
-            if (mat[i] >= n_materials && !is_background(i))
-                throw material_error(mat[i], i, width, n_materials);
-    in.material = mat;
-}
-
-/// 1 where g's pixel is shaded, 0 for background (GBuffer::is_background), in loops the
-/// compiler vectorises: per plane, not per pixel.
-void lit_mask(const GBuffer& g, std::vector<std::uint8_t>& lit) {
-    const std::size_t n = g.pixel_count();
-    lit.resize(n);
-    std::uint8_t* __restrict l = lit.data();
-    const float* __restrict x = g.nx.data();
-    const float* __restrict y = g.ny.data();
-    const float* __restrict z = g.nz.data();
-    for (std::size_t i = 0; i < n; ++i) l[i] = std::uint8_t((x[i] != 0.0f) | (y[i] != 0.0f) | (z[i] != 0.0f));
-    for (const AlignedVector<float>* m : {&g.alpha, &g.coverage}) {
-        if (m->empty()) continue;
-        const float* __restrict c = m->data();
-        for (std::size_t i = 0; i < n; ++i) l[i] = std::uint8_t(l[i] & (c[i] > 0.0f)); // NaN: background
-    }
+/// The shadow rays' points of a frame of world positions (float P; float N where
+/// the frame has them) whose lit pixels are `lit`: the one place ShadowPoints are made.
+ShadowPoints shadow_points_of(const Frame& world, const std::uint8_t* lit, std::uint64_t id, std::uint64_t frame) {
+    ShadowPoints sp{world.width, world.height, {world.floats(kPx), world.floats(kPy), world.floats(kPz)}, {}, lit, id, frame};
+    if (world[kNx].format == SampleFormat::Float)
+        for (int c = 0; c < 3; ++c) sp.n[c] = world.floats(Role(kNx + c));
+    return sp;
 }
 
 } // namespace
@@ -90,74 +54,37 @@ FrameInputs Dispatcher::inputs_of(const GBuffer& g, const Scene& scene, Precisio
     const std::size_t npix = g.pixel_count();
     const std::size_t padded = padded_pixels(npix);
     FrameInputs in;
-    in.width = g.width;
-    in.height = g.height;
-    if (any_shadowed(scene)) { // the points of shadow rays: the input's positions
-        if (frame == 0 || frame != lit_frame_ || lit_plane_.size() != npix) lit_mask(g, lit_plane_);
-        lit_frame_ = frame;
-        in.shadow_points = ShadowPoints{g.width, g.height, {g.px.data(), g.py.data(), g.pz.data()},
-                                        {g.nx.data(), g.ny.data(), g.nz.data()}, lit_plane_.data(), 0, frame};
-    }
-    in.gb_format = gb_code(p);
-    if (!g.material.empty() && npix > 0)
-        scan_materials(g.material.data(), npix, g.width, scene.materials.size(),
-                       [&g](std::size_t i) { return g.is_background(i); }, in);
+    in.frame = frame_of(g); // caller memory in place, or below the engine's compressed copy
+    const bool shadowed = any_shadowed(scene);
+    const bool lit = shadowed && (frame == 0 || frame != lit_frame_ || summary_.lit.size() != npix);
+    summarize(in.frame, SummaryParts{true, lit}, summary_);
+    if (shadowed) lit_frame_ = frame;
+    check_material_range(in.frame, summary_, scene.materials.size(), [&g](std::size_t i) { return g.is_background(i); });
+    if (in.frame.has(kMaterial)) in.summary = &summary_;
+    if (shadowed) in.shadow_points = shadow_points_of(in.frame, summary_.lit.data(), 0, frame); // the input's positions
 
-    // Caller memory in place, or the engine's compressed copy.
-    const AlignedVector<float>* src[6] = {&g.px, &g.py, &g.pz, &g.nx, &g.ny, &g.nz};
-    for (int c = 0; c < 6; ++c) in.planes[c] = src[c]->data();
-    in.plane_bytes = padded * sizeof(float);
-    if (!g.coverage.empty()) in.coverage = g.coverage.data();
-    if (g.has_alpha()) in.alpha = g.alpha.data();
-    const AlignedVector<float>* colour[6] = {&g.kd_r, &g.kd_g, &g.kd_b, &g.ks_r, &g.ks_g, &g.ks_b};
-    for (int c = 0; c < 6; ++c)
-        if (!colour[c]->empty()) in.colour[c] = colour[c]->data();
-    if (in.gb_format == CLS_GB_HALF) {
-        in.origin = scene.eye;
+    Frame& f = in.frame;
+    f.gb_format = gb_code(p);
+    if (f.gb_format == CLS_GB_HALF) {
+        f.origin = scene.eye;
         encode_half(g, scene.eye, padded, half_planes_);
-        for (int c = 0; c < 6; ++c) in.planes[c] = half_planes_[std::size_t(c)].data();
-        in.plane_bytes = padded * 2;
-    } else if (in.gb_format == CLS_GB_OCT16) {
+        for (int c = 0; c < 6; ++c) f.planes[std::size_t(c)] = {half_planes_[std::size_t(c)].data(), SampleFormat::Half};
+    } else if (f.gb_format == CLS_GB_OCT16) {
         in.host_invalid = encode_oct(g, padded, oct_plane_, cov_plane_);
-        in.planes[3] = in.planes[4] = in.planes[5] = oct_plane_.data();
-        in.coverage = cov_plane_.data();
+        for (const Role r : {kNx, kNy, kNz}) f[r] = {oct_plane_.data(), SampleFormat::Oct16};
+        f[kMask] = {cov_plane_.data(), SampleFormat::Float};
     }
     return in;
 }
 
 FrameInputs Dispatcher::inputs_of(const EncodedGBuffer::Data& e, const Scene& scene, const ShadeOptions& o) {
-    if (e.has_lit_material && e.max_lit_material >= scene.materials.size())
-        throw material_error(e.max_lit_material, e.max_lit_material_pixel, e.width, scene.materials.size());
-    if (e.invalid_pixels > 0 && !o.mask_invalid) throw ValidationError(e.invalid_field, e.invalid_message);
+    check_material_range(e.frame, e.summary, scene.materials.size(), [&e](std::size_t i) { return e.summary.lit[i] == 0; });
+    if (e.summary.invalid > 0 && !o.mask_invalid) throw ValidationError(e.summary.invalid_field, e.summary.invalid_message);
     FrameInputs in;
-    in.width = e.width;
-    in.height = e.height;
-    in.gb_format = gb_code(e.precision);
-    in.origin = e.origin;
-    const std::size_t padded = padded_pixels(std::size_t(e.width) * std::size_t(e.height));
-    if (in.gb_format == CLS_GB_HALF) {
-        for (int c = 0; c < 6; ++c) in.planes[c] = e.half_planes[std::size_t(c)].data();
-        in.plane_bytes = padded * 2;
-    } else {
-        for (int c = 0; c < 6; ++c) in.planes[c] = e.float_planes[std::size_t(c)].data();
-        in.plane_bytes = padded * sizeof(float);
-        if (in.gb_format == CLS_GB_OCT16) in.planes[3] = in.planes[4] = in.planes[5] = e.oct_plane.data();
-    }
-    if (!e.coverage.empty()) in.coverage = e.coverage.data();
-    if (!e.alpha.empty()) in.alpha = e.alpha.data();
-    for (std::size_t c = 0; c < 6; ++c)
-        if (!e.colour[c].empty()) in.colour[c] = e.colour[c].data();
-    if (!e.material.empty()) {
-        in.material = e.material.data();
-        in.uniform_material = e.uniform_material;
-        in.first_material = e.first_material;
-    }
+    in.frame = e.frame;
+    if (e.frame.has(kMaterial)) in.summary = &e.summary;
     in.host_invalid = e.host_invalid;
-    const bool half = in.gb_format == CLS_GB_HALF;
-    auto pos = [&](std::size_t c) { return half ? e.shadow_positions[c].data() : e.float_planes[c].data(); };
-    in.shadow_points = ShadowPoints{e.width, e.height, {pos(0), pos(1), pos(2)}, {}, e.lit.data(), e.shadow_id};
-    if (!half && in.gb_format != CLS_GB_OCT16) // float normals (half and oct16 keep only their encoding)
-        for (int c = 0; c < 3; ++c) in.shadow_points.n[c] = e.float_planes[std::size_t(3 + c)].data();
+    in.shadow_points = shadow_points_of(e.world, e.summary.lit.data(), e.shadow_id, 0);
     return in;
 }
 
@@ -197,45 +124,64 @@ FrameInputs Dispatcher::facet_inputs(const Mesh& mesh, const Scene& scene, const
     queue_.enqueueNDRangeKernel(k, cl::NullRange, cl::NDRange(nt), cl::NullRange, nullptr, &ev);
 
     FrameInputs in;
-    in.width = int(nt);
-    in.height = 1;
-    in.gb_format = gb_code(o.precision);
+    Frame& f = in.frame;
+    f.width = int(nt);
+    f.height = 1;
+    f.gb_format = gb_code(o.precision);
     in.device_planes = &facet_planes_;
-    in.plane_bytes = padded * sizeof(float);
     in.allow_cull = false;
+    std::vector<std::uint8_t>& lit = facet_summary_.lit;
     if (any_shadowed(scene)) { // centroids on the host too, for the shadow rays
         for (auto& c : facet_centroids_) c.assign(nt, 0.0f);
         for (auto& c : facet_normals_) c.assign(nt, 0.0f);
-        lit_plane_.assign(nt, 1);
-        lit_frame_ = 0;
+        lit.assign(nt, 1);
         for (std::size_t t = 0; t < nt; ++t) {
             glm::vec3 v[3];
             for (int c = 0; c < 3; ++c) v[c] = mesh.positions[mesh.indices[3 * t + std::size_t(c)]];
             for (int c = 0; c < 3; ++c) facet_centroids_[std::size_t(c)][t] = (v[0][c] + v[1][c] + v[2][c]) / 3.0f;
             const glm::vec3 n = glm::cross(v[1] - v[0], v[2] - v[0]);
             for (int c = 0; c < 3; ++c) facet_normals_[std::size_t(c)][t] = n[c];
-            lit_plane_[t] = n.x != 0 || n.y != 0 || n.z != 0;
+            lit[t] = has_normal(n.x, n.y, n.z);
         }
-        in.shadow_points = ShadowPoints{int(nt), 1,
-                                        {facet_centroids_[0].data(), facet_centroids_[1].data(), facet_centroids_[2].data()},
-                                        {facet_normals_[0].data(), facet_normals_[1].data(), facet_normals_[2].data()},
-                                        lit_plane_.data(), 0};
+        Frame world = f;
+        for (int c = 0; c < 3; ++c) {
+            world.planes[std::size_t(kPx + c)] = {facet_centroids_[std::size_t(c)].data(), SampleFormat::Float};
+            world.planes[std::size_t(kNx + c)] = {facet_normals_[std::size_t(c)].data(), SampleFormat::Float};
+        }
+        in.shadow_points = shadow_points_of(world, lit.data(), 0, 0);
     }
     facet_material_.assign(padded, 0u);
     for (std::size_t t = 0; t < nt; ++t) facet_material_[t] = mesh.material_of(t);
+    f[kMaterial] = {facet_material_.data(), SampleFormat::Index};
+    summarize(f, SummaryParts{}, facet_summary_);
+    in.summary = &facet_summary_;
     std::unique_ptr<GBuffer> normals; // read back only if some index is out of range
-    scan_materials(facet_material_.data(), nt, int(nt), scene.materials.size(),
-                   [&](std::size_t i) {
-                       if (!normals) normals = std::make_unique<GBuffer>(read_facets(in));
-                       return normals->is_background(i);
-                   },
-                   in);
+    check_material_range(f, facet_summary_, scene.materials.size(), [&](std::size_t i) {
+        if (!normals) normals = std::make_unique<GBuffer>(read_facets(in));
+        return normals->is_background(i);
+    });
     in.device_event = ev; // timed with the shading, which waits for it (in-order queue)
     return in;
 }
 
+SurfaceTraits surface_traits(const FrameInputs& in, std::size_t n_materials) {
+    const Frame& f = in.frame;
+    SurfaceTraits s;
+    s.has_coverage = f.has(kMask);
+    s.has_alpha = f.has(kAlpha);
+    s.has_kd = f.has(kKd);
+    s.has_ks = f.has(kKs);
+    s.has_material_plane = f.has(kMaterial);
+    s.uniform_material = in.summary != nullptr ? in.summary->uniform_material : true;
+    const std::uint32_t first = in.summary != nullptr ? in.summary->first_material : 0;
+    s.uniform_index = first < n_materials ? first : 0;
+    // Half positions are camera-relative (half's range ends at 65504): no culling.
+    s.allow_cull = in.allow_cull;
+    return s;
+}
+
 GBuffer Dispatcher::read_facets(const FrameInputs& in) {
-    GBuffer g(in.width, in.height, false, false);
+    GBuffer g(in.frame.width, in.frame.height, false, false);
     AlignedVector<float>* dst[6] = {&g.px, &g.py, &g.pz, &g.nx, &g.ny, &g.nz};
     for (std::size_t c = 0; c < 6; ++c)
         queue_.enqueueReadBuffer((*in.device_planes)[c], CL_TRUE, 0, dst[c]->size() * sizeof(float), dst[c]->data());
@@ -243,26 +189,16 @@ GBuffer Dispatcher::read_facets(const FrameInputs& in) {
 }
 
 Packed Dispatcher::plan(const FrameInputs& in, const Scene& scene, const ShadeOptions& o) const {
-    const bool has_material = in.material != nullptr;
-    SurfaceTraits s;
-    s.has_coverage = in.coverage != nullptr;
-    s.has_alpha = in.alpha != nullptr;
-    s.has_kd = in.colour[0] != nullptr;
-    s.has_ks = in.colour[3] != nullptr;
-    s.has_material_plane = has_material;
-    s.uniform_material = has_material ? in.uniform_material : true;
-    s.uniform_index = in.first_material < scene.materials.size() ? in.first_material : 0;
-    // Half positions are camera-relative (half's range ends at 65504): no culling.
-    s.allow_cull = in.allow_cull;
-    Packed pk = pack(scene, o, s, in.origin);
+    const SurfaceTraits s = surface_traits(in, scene.materials.size());
+    Packed pk = pack(scene, o, s, in.frame.origin);
     pk.features.vw = vector_width_;
     pk.features.pixvec = vector_width_ >= 16 ? (pk.features.aov_direct ? kPixvecAovDirect : kPixvecCpu) : 1;
     apply_aov_tuning(pk.features);
     cls_frame& f = pk.records.frame;
-    f.width = cls_uint(in.width);
-    f.height = cls_uint(in.height);
+    f.width = cls_uint(in.frame.width);
+    f.height = cls_uint(in.frame.height);
     const int tile_w = pk.features.tile_w();
-    f.tiles_x = cls_uint((in.width + tile_w - 1) / tile_w);
+    f.tiles_x = cls_uint((in.frame.width + tile_w - 1) / tile_w);
     return pk;
 }
 
@@ -274,14 +210,15 @@ void Dispatcher::prepare(const FrameInputs& in, const Scene& scene, const ShadeO
 std::size_t Dispatcher::run(const FrameInputs& in, const Scene& scene, const ShadeOptions& o, float* out,
                             std::size_t out_floats, ShadeStats& st, float* out_alpha, void* aov_out,
                             std::size_t aov_bytes, bool* grouped) {
-    const std::size_t npix = std::size_t(in.width) * std::size_t(in.height);
+    const Frame& fr = in.frame;
+    const std::size_t npix = fr.pixel_count();
     const std::size_t padded = padded_pixels(npix);
     Packed pk = plan(in, scene, o);
     const Features& ft = pk.features;
     const SceneRecords& rec = pk.records;
     const cls_frame& f = rec.frame;
     const int tile_w = ft.tile_w(), tile_h = Features::tile_h;
-    const cls_uint tiles_y = cls_uint((in.height + tile_h - 1) / tile_h);
+    const cls_uint tiles_y = cls_uint((fr.height + tile_h - 1) / tile_h);
 
     const ProgramChoice look = choose_program(cache_, ft, tiers_);
     note_choice(look, st);
@@ -297,26 +234,27 @@ std::size_t Dispatcher::run(const FrameInputs& in, const Scene& scene, const Sha
     }
 
     const cl_mem_flags ro = CL_MEM_READ_ONLY;
-    auto wrap = [&](int slot, const void* p, std::size_t bytes) -> const cl::Buffer& {
-        return inputs_[std::size_t(slot)].wrap(context_, ro, p, bytes);
+    // Each host plane wrapped in its slot (HostBuffer: re-created only when it moves).
+    auto wrap = [&](Role r) -> const cl::Buffer& {
+        return inputs_[std::size_t(r)].wrap(context_, ro, fr[r].data, fr.plane_bytes(r));
     };
     Planes wrapped;
     if (in.device_planes == nullptr)
         for (std::size_t c = 0; c < 6; ++c) {
-            const bool shared = in.gb_format == CLS_GB_OCT16 && c > 3; // oct16: one packed normal plane
-            wrapped[c] = shared ? wrapped[3] : wrap(int(c), in.planes[c], in.plane_bytes);
+            const bool shared = fr[Role(c)].format == SampleFormat::Oct16 && c > 3; // oct16: one packed normal plane
+            wrapped[c] = shared ? wrapped[3] : wrap(Role(c));
         }
     const Planes& planes = in.device_planes != nullptr ? *in.device_planes : wrapped;
     static const std::uint32_t kMaterialZero[1] = {0u};
-    const cl::Buffer& mat = in.material == nullptr ? upload(dummy_material_, kMaterialZero, 1)
-                                                   : wrap(6, in.material, padded * 4);
-    const cl::Buffer& cov = in.coverage != nullptr ? wrap(7, in.coverage, padded * sizeof(float)) : planes[0];
+    const cl::Buffer& mat = fr.has(kMaterial) ? wrap(kMaterial) : upload(dummy_material_, kMaterialZero, 1);
     // Absent planes are bound to a plane the kernel has (it compiles no read of them).
-    const cl::Buffer& alpha = in.alpha != nullptr ? wrap(8, in.alpha, padded * sizeof(float)) : planes[0];
+    const cl::Buffer& cov = fr.has(kMask) ? wrap(kMask) : planes[0];
+    const cl::Buffer& alpha = fr.has(kAlpha) ? wrap(kAlpha) : planes[0];
     std::array<const cl::Buffer*, 6> colour;
-    for (int c = 0; c < 6; ++c)
-        colour[std::size_t(c)] =
-            in.colour[c] != nullptr ? &wrap(9 + c, in.colour[c], padded * sizeof(float)) : &planes[0];
+    for (int c = 0; c < 6; ++c) {
+        const Role r = Role(kKdR + c);
+        colour[std::size_t(c)] = fr.has(r) ? &wrap(r) : &planes[0];
+    }
     const cl::Buffer& dirs_b = upload(dirs_, rec.dirs.data(), rec.dirs.size());
     const cl::Buffer& points_b = upload(points_, rec.points.data(), rec.points.size());
     const cl::Buffer& spots_b = upload(spots_, rec.spots.data(), rec.spots.size());

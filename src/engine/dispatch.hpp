@@ -10,6 +10,7 @@
 
 #include "engine/buffers.hpp"
 #include "engine/device.hpp"
+#include "engine/frame.hpp"
 #include "engine/gbuffer_encoding.hpp"
 #include "engine/kernel_args.hpp"
 #include "engine/program_cache.hpp"
@@ -44,26 +45,22 @@ void unpack_grouped_layer(const void* buffer, bool half, std::size_t stride, std
 /// has it (and `allow_f16c`), bit by bit otherwise (engine.cpp).
 void halves_to_floats(const std::uint16_t* src, float* dst, std::size_t n, bool allow_f16c = true);
 
-/// What one deferred dispatch reads, in the kernel's storage format: host memory that
-/// a CPU device uses in place, or planes already on the device.
+/// What one deferred dispatch reads: a view of a frame (frame.hpp) in the kernel's
+/// storage formats, host memory that a CPU device uses in place, or P and N planes
+/// already on the device.
 struct FrameInputs {
-    int width = 0, height = 0;
-    int gb_format = CLS_GB_FLOAT;
-    const void* planes[6] = {};        ///< px py pz nx ny nz (oct16: nx is the packed plane)
-    const Planes* device_planes = nullptr; ///< instead of `planes` (float, facets)
-    std::size_t plane_bytes = 0;       ///< bytes of each plane, padded
-    const std::uint32_t* material = nullptr; ///< null: every pixel has material 0
-    bool uniform_material = true;
-    std::uint32_t first_material = 0;
-    const float* coverage = nullptr;   ///< null: none
-    const float* alpha = nullptr;      ///< null: none (docs/model.md section 9)
-    const float* colour[6] = {};       ///< kd r g b, ks r g b; null: the material's
-    glm::dvec3 origin{0.0};            ///< positions are relative to it (half)
-    std::size_t host_invalid = 0;      ///< lit pixels the encoding made background (oct16)
-    bool allow_cull = true;            ///< a 2-D image (not vertices or facets)
-    cl::Event device_event;            ///< the kernel that wrote device_planes (timed with the frame)
-    ShadowPoints shadow_points;        ///< the points' world positions, where the scene has shadows
+    Frame frame;                           ///< the planes (P and N absent with device_planes), windows, origin
+    const FrameSummary* summary = nullptr; ///< the frame's material range (null: no material plane)
+    const Planes* device_planes = nullptr; ///< instead of the frame's P and N planes (float, facets)
+    std::size_t host_invalid = 0;          ///< lit pixels the encoding made background (oct16)
+    bool allow_cull = true;                ///< a 2-D image (not vertices or facets)
+    cl::Event device_event;                ///< the kernel that wrote device_planes (timed with the frame)
+    ShadowPoints shadow_points;            ///< the points' world positions, where the scene has shadows
 };
+
+/// What the frame of `in` contributes to the program (features.hpp), the one place it
+/// is derived: the planes present and the material range (`n_materials`: the scene's).
+SurfaceTraits surface_traits(const FrameInputs& in, std::size_t n_materials);
 
 class Dispatcher {
 public:
@@ -113,7 +110,7 @@ private:
     cl::CommandQueue queue_;
     ProgramCache cache_;
     TierPolicy tiers_; ///< EngineOptions::tiered, general_first
-    std::array<HostBuffer, 15> inputs_; ///< 6 planes, material, coverage, alpha, 6 colour planes
+    std::array<HostBuffer, kRoles> inputs_; ///< the host planes, one a role
     HostBuffer output_, output_alpha_, aov_output_;
     GrowBuffer dirs_, points_, spots_, areas_, materials_, masks_, dummy_material_;
     GrowBuffer invalid_counter_;
@@ -133,8 +130,9 @@ private:
     // Shadows: the visibility input (built on the host, read by shadow.cl).
     ShadowBuilder shadows_;
     HostBuffer vis_input_;
-    std::vector<std::uint8_t> lit_plane_;               ///< ShadowPoints::lit of a GBuffer
-    std::uint64_t lit_frame_ = 0;                       ///< the frame id lit_plane_ was made for (0: none)
+    FrameSummary summary_;                              ///< of the last GBuffer (its lit mask: ShadowPoints::lit)
+    std::uint64_t lit_frame_ = 0;                       ///< the frame id summary_.lit was made for (0: none)
+    FrameSummary facet_summary_;                        ///< of the last facets
     std::array<std::vector<float>, 3> facet_centroids_; ///< facets' positions for their shadow rays
     std::array<std::vector<float>, 3> facet_normals_;   ///< their normals (where a light adds nothing: no ray)
 };

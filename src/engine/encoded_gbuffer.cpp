@@ -10,60 +10,75 @@
 
 namespace clshade {
 
+namespace {
+
+using detail::Frame;
+using detail::SampleFormat;
+
+/// Copies `g`'s planes into d's storage in d's precision mode's formats and points
+/// d.frame (and d.world) at them.
+void encode_planes(const GBuffer& g, const dvec3& origin, EncodedGBuffer::Data& d) {
+    const Frame in = detail::frame_of(g);
+    Frame& f = d.frame;
+    f = in; // windows and sizes; every plane is re-pointed below
+    f.planes = {};
+    f.gb_format = detail::gb_code(d.precision);
+    f.origin = f.gb_format == CLS_GB_HALF ? origin : dvec3(0.0);
+    const std::size_t padded = padded_pixels(g.pixel_count());
+    auto copy = [padded](const auto& v, auto& dst) { dst.assign(v.begin(), v.begin() + std::ptrdiff_t(padded)); };
+    auto plane = [&](detail::Role r, const auto& src, auto& dst, SampleFormat fmt) {
+        if (src.empty()) return;
+        copy(src, dst);
+        f[r] = {dst.data(), fmt};
+    };
+    plane(detail::kMaterial, g.material, d.material, SampleFormat::Index);
+    plane(detail::kMask, g.coverage, d.coverage, SampleFormat::Float);
+    plane(detail::kAlpha, g.alpha, d.alpha, SampleFormat::Float);
+    const AlignedVector<float>* colour[6] = {&g.kd_r, &g.kd_g, &g.kd_b, &g.ks_r, &g.ks_g, &g.ks_b};
+    for (int c = 0; c < 6; ++c)
+        plane(detail::Role(detail::kKdR + c), *colour[c], d.colour[std::size_t(c)], SampleFormat::Float);
+    const AlignedVector<float>* src[6] = {&g.px, &g.py, &g.pz, &g.nx, &g.ny, &g.nz};
+    d.world = f;
+    if (f.gb_format == CLS_GB_HALF) {
+        detail::encode_half(g, f.origin, padded, d.half_planes);
+        for (int c = 0; c < 6; ++c) f.planes[std::size_t(c)] = {d.half_planes[std::size_t(c)].data(), SampleFormat::Half};
+        for (int c = 0; c < 3; ++c) {
+            copy(*src[c], d.shadow_positions[std::size_t(c)]);
+            d.world.planes[std::size_t(c)] = {d.shadow_positions[std::size_t(c)].data(), SampleFormat::Float};
+        }
+        return;
+    }
+    const int n = f.gb_format == CLS_GB_OCT16 ? 3 : 6; // oct16: positions only, normals packed
+    for (int c = 0; c < n; ++c) {
+        copy(*src[c], d.float_planes[std::size_t(c)]);
+        f.planes[std::size_t(c)] = d.world.planes[std::size_t(c)] = {d.float_planes[std::size_t(c)].data(), SampleFormat::Float};
+    }
+    if (f.gb_format == CLS_GB_OCT16) {
+        d.host_invalid = detail::encode_oct(g, padded, d.oct_plane, d.coverage);
+        for (const detail::Role r : {detail::kNx, detail::kNy, detail::kNz}) f[r] = {d.oct_plane.data(), SampleFormat::Oct16};
+        f[detail::kMask] = {d.coverage.data(), SampleFormat::Float};
+    }
+}
+
+} // namespace
+
 EncodedGBuffer::EncodedGBuffer(const GBuffer& g, Precision precision, const dvec3& origin) {
     detail::check_gbuffer(g);
     if (!(std::isfinite(origin.x) && std::isfinite(origin.y) && std::isfinite(origin.z)))
         throw ValidationError("origin", "must be finite");
     auto d = std::make_shared<Data>();
-    d->width = g.width;
-    d->height = g.height;
     d->precision = precision;
-    const int gbf = detail::gb_code(precision);
-    d->origin = gbf == CLS_GB_HALF ? origin : dvec3(0.0);
-    const std::size_t npix = g.pixel_count(), padded = padded_pixels(npix);
-    auto copy = [padded](const auto& v, auto& dst) { dst.assign(v.begin(), v.begin() + std::ptrdiff_t(padded)); };
-    if (!g.material.empty() && npix > 0) {
-        copy(g.material, d->material);
-        d->first_material = g.material[0];
-        for (std::size_t i = 0; i < npix; ++i) {
-            const std::uint32_t m = g.material[i];
-            d->uniform_material &= m == d->first_material;
-            if (g.is_background(i)) continue;
-            if (!d->has_lit_material || m > d->max_lit_material) {
-                d->max_lit_material = m;
-                d->max_lit_material_pixel = i;
-            }
-            d->has_lit_material = true;
-        }
-    }
-    if (!g.coverage.empty()) copy(g.coverage, d->coverage);
-    if (g.has_alpha()) copy(g.alpha, d->alpha);
-    const AlignedVector<float>* colour[6] = {&g.kd_r, &g.kd_g, &g.kd_b, &g.ks_r, &g.ks_g, &g.ks_b};
-    for (int c = 0; c < 6; ++c)
-        if (!colour[c]->empty()) copy(*colour[c], d->colour[std::size_t(c)]);
-    d->origin_x = g.origin_x;
-    d->origin_y = g.origin_y;
-    d->display = g.display;
-    d->invalid_pixels = detail::find_invalid(g, d->invalid_field, d->invalid_message, false);
-    const AlignedVector<float>* src[6] = {&g.px, &g.py, &g.pz, &g.nx, &g.ny, &g.nz};
-    if (gbf == CLS_GB_HALF) {
-        detail::encode_half(g, d->origin, padded, d->half_planes);
-        for (int c = 0; c < 3; ++c) copy(*src[c], d->shadow_positions[std::size_t(c)]);
-    } else {
-        const int n = gbf == CLS_GB_OCT16 ? 3 : 6; // oct16: positions only, normals packed
-        for (int c = 0; c < n; ++c) copy(*src[c], d->float_planes[std::size_t(c)]);
-        if (gbf == CLS_GB_OCT16) d->host_invalid = detail::encode_oct(g, padded, d->oct_plane, d->coverage);
-    }
-    d->lit.resize(npix);
-    for (std::size_t i = 0; i < npix; ++i) d->lit[i] = g.is_background(i) ? 0 : 1;
+    detail::summarize(detail::frame_of(g), detail::SummaryParts{true, true, detail::SummaryParts::Invalid::All},
+                      d->summary);
+    encode_planes(g, origin, *d);
     d->shadow_id = detail::new_shadow_points_id();
     d_ = std::move(d);
 }
 
-int EncodedGBuffer::width() const { return d_->width; }
-int EncodedGBuffer::height() const { return d_->height; }
+int EncodedGBuffer::width() const { return d_->frame.width; }
+int EncodedGBuffer::height() const { return d_->frame.height; }
 Precision EncodedGBuffer::precision() const { return d_->precision; }
-const dvec3& EncodedGBuffer::origin() const { return d_->origin; }
-std::size_t EncodedGBuffer::invalid_pixels() const { return d_->invalid_pixels; }
+const dvec3& EncodedGBuffer::origin() const { return d_->frame.origin; }
+std::size_t EncodedGBuffer::invalid_pixels() const { return d_->summary.invalid; }
 
 } // namespace clshade

@@ -15,6 +15,7 @@
 
 #include "engine/dispatch.hpp"
 #include "engine/features.hpp"
+#include "engine/frame.hpp"
 
 namespace clshade {
 
@@ -179,7 +180,7 @@ ShadeStats Engine::prepare(const EncodedGBuffer& gbuffer, const Scene& scene, co
     validate(scene);
     const EncodedGBuffer::Data& e = *gbuffer.d_;
     return im.locked("preparing", options.precision, [&](ShadeStats& st) {
-        if (e.width == 0 || e.height == 0) return;
+        if (e.frame.pixel_count() == 0) return;
         im.dispatcher.prepare(im.dispatcher.inputs_of(e, scene, options), scene, options, st);
     });
 }
@@ -377,11 +378,7 @@ ShadeStats Engine::shade(const GBuffer& gbuffer, const Scene& scene, Image& out,
                               layers ? im.aov_storage.data() : nullptr, im.aov_storage.size() * sizeof(float),
                               &im.aov_grouped);
         im.fill_layers(scene, options, out, aovs);
-        if (invalid > 0 && !options.mask_invalid) {
-            std::string field, message;
-            detail::find_invalid(gbuffer, field, message, true);
-            throw ValidationError(field, message);
-        }
+        if (invalid > 0 && !options.mask_invalid) throw detail::first_invalid_error(detail::frame_of(gbuffer));
     });
 }
 
@@ -404,11 +401,12 @@ ShadeStats Engine::shade(const EncodedGBuffer& gbuffer, const Scene& scene, Imag
     validate(scene);
     validate(options.aovs, scene);
     return im.locked("shading", options.precision, [&](ShadeStats& st) {
-        const std::size_t npix = std::size_t(e.width) * std::size_t(e.height);
-        if (out.width != e.width || out.height != e.height || out.rgb.size() < 3 * padded_pixels(npix))
-            out = Image(e.width, e.height);
-        float* alpha = prepare_alpha(out, !e.alpha.empty(), options, e.origin_x, e.origin_y, e.display);
-        im.prepare_layers(scene, options, e.width, e.height);
+        const detail::Frame& f = e.frame;
+        const std::size_t npix = f.pixel_count();
+        if (out.width != f.width || out.height != f.height || out.rgb.size() < 3 * padded_pixels(npix))
+            out = Image(f.width, f.height);
+        float* alpha = prepare_alpha(out, f.has(detail::kAlpha), options, f.origin_x, f.origin_y, f.display);
+        im.prepare_layers(scene, options, f.width, f.height);
         if (npix == 0) return im.fill_layers(scene, options, out, aovs);
         const detail::FrameInputs in = im.dispatcher.inputs_of(e, scene, options);
         const bool layers = options.aovs.any();
@@ -418,7 +416,7 @@ ShadeStats Engine::shade(const EncodedGBuffer& gbuffer, const Scene& scene, Imag
                               &im.aov_grouped);
         im.fill_layers(scene, options, out, aovs);
         if (invalid > 0 && !options.mask_invalid)
-            throw ValidationError(e.invalid_field, e.invalid_message);
+            throw ValidationError(e.summary.invalid_field, e.summary.invalid_message);
     });
 }
 
@@ -454,11 +452,8 @@ std::vector<float> Engine::shade_vertices(const Mesh& mesh, const Scene& scene, 
         out.resize(3 * padded_pixels(n));
         detail::FrameInputs in = im.dispatcher.inputs_of(g, scene, o.precision);
         in.allow_cull = false;
-        if (im.dispatcher.run(in, scene, o, out.data(), out.size(), s) > 0 && !o.mask_invalid) {
-            std::string field, message;
-            detail::find_invalid(g, field, message, true);
-            throw ValidationError(field, message);
-        }
+        if (im.dispatcher.run(in, scene, o, out.data(), out.size(), s) > 0 && !o.mask_invalid)
+            throw detail::first_invalid_error(detail::frame_of(g));
         out.resize(3 * n);
     });
     if (stats) *stats = st;
@@ -482,11 +477,8 @@ std::vector<float> Engine::shade_facets(const Mesh& mesh, const Scene& scene, co
         if (nt == 0) return;
         out.resize(3 * padded_pixels(nt));
         const detail::FrameInputs in = im.dispatcher.facet_inputs(mesh, scene, o, s);
-        if (im.dispatcher.run(in, scene, o, out.data(), out.size(), s) > 0 && !o.mask_invalid) {
-            std::string field, message;
-            detail::find_invalid(im.dispatcher.read_facets(in), field, message, true);
-            throw ValidationError(field, message);
-        }
+        if (im.dispatcher.run(in, scene, o, out.data(), out.size(), s) > 0 && !o.mask_invalid)
+            throw detail::first_invalid_error(detail::frame_of(im.dispatcher.read_facets(in)));
         out.resize(3 * nt);
     });
     if (stats) *stats = st;

@@ -56,40 +56,32 @@ void check_gbuffer(const GBuffer& g) {
                                       std::to_string(g.width) + " * " + std::to_string(g.height) +
                                       ") = " + std::to_string(need) + " (construct with GBuffer(w, h))");
     };
-    check("px", g.px.size(), false); check("py", g.py.size(), false); check("pz", g.pz.size(), false);
-    check("nx", g.nx.size(), false); check("ny", g.ny.size(), false); check("nz", g.nz.size(), false);
-    check("material", g.material.size(), true);
-    check("coverage", g.coverage.size(), true);
-    check("alpha", g.alpha.size(), true);
-    auto triple = [&](const char* name, const AlignedVector<float>& r, const AlignedVector<float>& gg,
-                      const AlignedVector<float>& b) {
-        const bool any = !r.empty() || !gg.empty() || !b.empty();
-        if (any && (r.empty() || gg.empty() || b.empty()))
-            throw ValidationError(std::string("gbuffer.") + name,
+    const auto planes = float_planes(g);
+    for (int r = 0; r <= kAlpha; ++r)
+        check(member_name(Role(r)), r == kMaterial ? g.material.size() : planes[std::size_t(r)]->size(), r > kNz);
+    for (const Role first : {kKd, kKs}) { // each triple whole, then its sizes
+        const AlignedVector<float>* t[3] = {planes[first], planes[first + 1], planes[first + 2]};
+        const bool any = !t[0]->empty() || !t[1]->empty() || !t[2]->empty();
+        if (any && (t[0]->empty() || t[1]->empty() || t[2]->empty()))
+            throw ValidationError(std::string("gbuffer.") + (first == kKd ? "kd" : "ks"),
                                   "has only some of its r, g, b planes (all three or none)");
-        const std::string n(name);
-        check((n + "_r").c_str(), r.size(), true);
-        check((n + "_g").c_str(), gg.size(), true);
-        check((n + "_b").c_str(), b.size(), true);
-    };
-    triple("kd", g.kd_r, g.kd_g, g.kd_b);
-    triple("ks", g.ks_r, g.ks_g, g.ks_b);
+        for (int c = 0; c < 3; ++c) check(member_name(Role(first + c)), t[c]->size(), true);
+    }
     // The colour passes are material data: a value below 0, NaN or Inf at a lit pixel is
     // an input error (docs/model.md section 10), the first named by channel and pixel.
-    const AlignedVector<float>* colour[6] = {&g.kd_r, &g.kd_g, &g.kd_b, &g.ks_r, &g.ks_g, &g.ks_b};
-    const char* names[6] = {"kd_r", "kd_g", "kd_b", "ks_r", "ks_g", "ks_b"};
     if (g.kd_r.empty() && g.ks_r.empty()) return;
     const std::size_t n = g.pixel_count();
     for (std::size_t i = 0; i < n; ++i)
         for (int c = 0; c < 6; ++c) {
-            if (colour[c]->empty()) continue;
-            const float v = (*colour[c])[i];
+            const AlignedVector<float>& plane = *planes[std::size_t(kKdR + c)];
+            if (plane.empty()) continue;
+            const float v = plane[i];
             if (v >= 0 && v <= std::numeric_limits<float>::max()) continue;
             if (g.is_background(i)) break;
             std::ostringstream o;
             o << "must be finite and >= 0 at lit pixels, got " << v << " at pixel (" << i % std::size_t(g.width)
               << ", " << i / std::size_t(g.width) << ") (the first in scanline order)";
-            throw ValidationError(std::string("gbuffer.") + names[c], o.str());
+            throw ValidationError(std::string("gbuffer.") + member_name(Role(kKdR + c)), o.str());
         }
 }
 
@@ -236,33 +228,6 @@ std::size_t encode_oct(const GBuffer& g, std::size_t padded, AlignedVector<std::
         bad += local_bad;
     });
     return bad;
-}
-
-std::size_t find_invalid(const GBuffer& g, std::string& field, std::string& message, bool first_only) {
-    const AlignedVector<float>* planes[6] = {&g.px, &g.py, &g.pz, &g.nx, &g.ny, &g.nz};
-    const char* names[6] = {"P.x", "P.y", "P.z", "N.x", "N.y", "N.z"};
-    std::size_t count = 0;
-    for (std::size_t i = 0; i < g.pixel_count(); ++i) {
-        if (g.is_background(i)) continue;
-        for (int c = 0; c < 6; ++c) {
-            const float v = (*planes[c])[i];
-            if (std::isfinite(v)) continue;
-            if (count++ == 0) {
-                std::ostringstream o;
-                o << v << " at pixel (" << i % std::size_t(g.width) << ", " << i / std::size_t(g.width)
-                  << ") (the first in scanline order; ShadeOptions::mask_invalid shades such pixels as background)";
-                field = std::string("gbuffer.") + names[c];
-                message = o.str();
-                if (first_only) return 1;
-            }
-            break;
-        }
-    }
-    if (count == 0) {
-        field = "gbuffer";
-        message = "non-finite values at lit pixels";
-    }
-    return count;
 }
 
 } // namespace clshade::detail

@@ -9,6 +9,8 @@
 #include <clshade/engine.hpp>
 #include <clshade/gbuffer.hpp>
 
+#include "engine/frame.hpp"
+
 namespace clshade::detail {
 
 /// Throws ValidationError naming the field (gbuffer.width, gbuffer.px, ...) unless the
@@ -38,40 +40,37 @@ void encode_half(const GBuffer& g, const glm::dvec3& eye, std::size_t padded,
 /// a NaN/Inf normal (those become background, counted).
 std::size_t encode_oct(const GBuffer& g, std::size_t padded, AlignedVector<std::uint32_t>& oct_plane,
                        AlignedVector<float>& cov_plane);
-/// Lit pixels with a NaN/Inf input; the first (scanline order) as an error's field and
-/// message. With `first_only`, stops there (and returns 1).
-std::size_t find_invalid(const GBuffer& g, std::string& field, std::string& message, bool first_only);
 
 } // namespace clshade::detail
 
 namespace clshade {
 
+/// A G-buffer's frame in a precision mode's formats, with its summary (computed once,
+/// when it is encoded). The frame and `world` point into this object's own planes: it
+/// is neither copied nor moved (EncodedGBuffer shares it).
 struct EncodedGBuffer::Data {
-    int width = 0, height = 0;
+    Data() = default;
+    Data(const Data&) = delete;
+    Data& operator=(const Data&) = delete;
+
     Precision precision = Precision::Precise;
-    dvec3 origin{0.0};
-    std::array<AlignedVector<float>, 6> float_planes;          ///< float formats (oct16: positions)
-    std::array<AlignedVector<std::uint16_t>, 6> half_planes;   ///< half
-    AlignedVector<std::uint32_t> oct_plane;                    ///< oct16 normals
-    AlignedVector<float> coverage;                             ///< oct16: always; else as given
-    AlignedVector<float> alpha;                                ///< as given
-    std::array<AlignedVector<float>, 6> colour;                ///< kd r g b, ks r g b; empty: none
-    int origin_x = 0, origin_y = 0;                            ///< the G-buffer's windows
-    Window display;
-    AlignedVector<std::uint32_t> material;                     ///< empty: all 0
-    bool uniform_material = true;
-    std::uint32_t first_material = 0;
-    bool has_lit_material = false;       ///< some lit pixel has a material index
-    std::uint32_t max_lit_material = 0;  ///< the largest index at a lit pixel
-    std::size_t max_lit_material_pixel = 0;
-    std::size_t host_invalid = 0;        ///< oct16: NaN/Inf normals made background
-    std::size_t invalid_pixels = 0;      ///< lit pixels with NaN/Inf input
-    std::string invalid_field, invalid_message; ///< the first of them, as an error
-    // For shadow rays (src/engine/shadows/): world positions (half: a float copy of the
-    // input's, since the half planes are rounded and eye-relative) and the lit pixels.
-    std::array<AlignedVector<float>, 3> shadow_positions; ///< half only; else float_planes[0..2]
-    std::vector<std::uint8_t> lit;
-    std::uint64_t shadow_id = 0; ///< identifies these points to the shadow cache
+    detail::Frame frame;   ///< the planes the kernel reads
+    /// World positions in float for shadow rays (src/engine/shadows/), and float normals
+    /// where the format keeps them: half's are a float copy of the input's, since its
+    /// planes are rounded and eye-relative.
+    detail::Frame world;
+    detail::FrameSummary summary; ///< lit mask, invalid samples (all counted), material range
+    std::size_t host_invalid = 0; ///< oct16: NaN/Inf normals made background
+    std::uint64_t shadow_id = 0;  ///< identifies these points to the shadow cache
+    // The storage the frames point into.
+    std::array<AlignedVector<float>, 6> float_planes;        ///< float formats (oct16: positions)
+    std::array<AlignedVector<std::uint16_t>, 6> half_planes; ///< half
+    AlignedVector<std::uint32_t> oct_plane;                  ///< oct16 normals
+    AlignedVector<float> coverage;                           ///< oct16: always; else as given
+    AlignedVector<float> alpha;                              ///< as given
+    std::array<AlignedVector<float>, 6> colour;              ///< kd r g b, ks r g b; empty: none
+    AlignedVector<std::uint32_t> material;                   ///< empty: all 0
+    std::array<AlignedVector<float>, 3> shadow_positions;    ///< half only; else float_planes[0..2]
 };
 
 } // namespace clshade

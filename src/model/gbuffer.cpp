@@ -7,6 +7,8 @@
 
 #include <clshade/error.hpp>
 
+#include "model/background.hpp"
+
 namespace clshade {
 
 GBuffer::GBuffer(int w, int h, bool with_material, bool with_coverage) : width(w), height(h) {
@@ -17,9 +19,8 @@ GBuffer::GBuffer(int w, int h, bool with_material, bool with_coverage) : width(w
 }
 
 bool GBuffer::is_background(std::size_t i) const {
-    if (!alpha.empty() && !(alpha[i] > 0.0f)) return true;
-    if (!coverage.empty() && !(coverage[i] > 0.0f)) return true;
-    return nx[i] == 0.0f && ny[i] == 0.0f && nz[i] == 0.0f;
+    return detail::is_background(alpha.empty() ? nullptr : alpha.data(), coverage.empty() ? nullptr : coverage.data(),
+                                 nx.data(), ny.data(), nz.data(), i);
 }
 
 void GBuffer::add_alpha() { alpha.assign(padded_pixels(pixel_count()), 0.0f); }
