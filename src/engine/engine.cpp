@@ -102,6 +102,12 @@ struct Engine::Impl {
     bool aov_grouped = false; ///< the last dispatch stored its layers grouped (dispatch.hpp)
     void prepare_layers(const Scene& scene, const ShadeOptions& o, int width, int height);
     void fill_layers(const Scene& scene, const ShadeOptions& o, const Image& out, std::vector<Layer>& aovs);
+    /// The one body of every Engine::shade of an image: `frame` gives the size, windows
+    /// and alpha; make_inputs() makes its inputs (under the lock); invalid_error() is
+    /// the error for the invalid pixels the kernel counted.
+    template <class MakeInputs, class InvalidError>
+    ShadeStats shade_frame(const detail::Frame& frame, const Scene& scene, Image& out, std::vector<Layer>& aovs,
+                           const ShadeOptions& o, MakeInputs&& make_inputs, InvalidError&& invalid_error);
 
     static detail::Dispatcher open(const EngineOptions& o) {
         detail::SelectedDevice sel = open_device(o);
@@ -194,6 +200,12 @@ Image Engine::shade(const GBuffer& gbuffer, const Scene& scene, const ShadeOptio
 }
 
 namespace {
+
+/// What every shade of an image validates first.
+void validate_shade(const Scene& scene, const ShadeOptions& o) {
+    validate(scene);
+    validate(o.aovs, scene);
+}
 
 void no_layers(const ShadeOptions& o) {
     if (o.aovs.any())
@@ -357,29 +369,36 @@ void Engine::Impl::fill_layers(const Scene& scene, const ShadeOptions& o, const 
     }
 }
 
+template <class MakeInputs, class InvalidError>
+ShadeStats Engine::Impl::shade_frame(const detail::Frame& frame, const Scene& scene, Image& out,
+                                     std::vector<Layer>& aovs, const ShadeOptions& o, MakeInputs&& make_inputs,
+                                     InvalidError&& invalid_error) {
+    return locked("shading", o.precision, [&](ShadeStats& st) {
+        const std::size_t npix = frame.pixel_count();
+        if (out.width != frame.width || out.height != frame.height || out.rgb.size() < 3 * padded_pixels(npix))
+            out = Image(frame.width, frame.height);
+        float* alpha = prepare_alpha(out, frame.has(detail::kAlpha), o, frame.origin_x, frame.origin_y, frame.display);
+        prepare_layers(scene, o, frame.width, frame.height);
+        if (npix == 0) return fill_layers(scene, o, out, aovs);
+        const detail::FrameInputs in = make_inputs();
+        const std::size_t invalid =
+            dispatcher.run(in, scene, o, out.rgb.data(), out.rgb.size(), st, alpha,
+                           o.aovs.any() ? aov_storage.data() : nullptr, aov_storage.size() * sizeof(float), &aov_grouped);
+        fill_layers(scene, o, out, aovs);
+        if (invalid > 0 && !o.mask_invalid) throw invalid_error();
+    });
+}
+
 ShadeStats Engine::shade(const GBuffer& gbuffer, const Scene& scene, Image& out, std::vector<Layer>& aovs,
                          const ShadeOptions& options) {
     Impl& im = impl();
-    validate(scene);
-    validate(options.aovs, scene);
+    validate_shade(scene, options);
     detail::check_gbuffer(gbuffer);
-    return im.locked("shading", options.precision, [&](ShadeStats& st) {
-        if (out.width != gbuffer.width || out.height != gbuffer.height ||
-            out.rgb.size() < 3 * padded_pixels(gbuffer.pixel_count()))
-            out = Image(gbuffer.width, gbuffer.height);
-        float* alpha = prepare_alpha(out, gbuffer.has_alpha(), options, gbuffer.origin_x, gbuffer.origin_y,
-                                     gbuffer.display);
-        im.prepare_layers(scene, options, gbuffer.width, gbuffer.height);
-        if (gbuffer.pixel_count() == 0) return im.fill_layers(scene, options, out, aovs);
-        const detail::FrameInputs in = im.dispatcher.inputs_of(gbuffer, scene, options.precision, options.frame_id);
-        const bool layers = options.aovs.any();
-        const std::size_t invalid =
-            im.dispatcher.run(in, scene, options, out.rgb.data(), out.rgb.size(), st, alpha,
-                              layers ? im.aov_storage.data() : nullptr, im.aov_storage.size() * sizeof(float),
-                              &im.aov_grouped);
-        im.fill_layers(scene, options, out, aovs);
-        if (invalid > 0 && !options.mask_invalid) throw detail::first_invalid_error(detail::frame_of(gbuffer));
-    });
+    const detail::Frame frame = detail::frame_of(gbuffer);
+    return im.shade_frame(
+        frame, scene, out, aovs, options,
+        [&] { return im.dispatcher.inputs_of(gbuffer, scene, options.precision, options.frame_id); },
+        [&] { return detail::first_invalid_error(frame); });
 }
 
 Image Engine::shade(const EncodedGBuffer& gbuffer, const Scene& scene, const ShadeOptions& options,
@@ -398,26 +417,10 @@ ShadeStats Engine::shade(const EncodedGBuffer& gbuffer, const Scene& scene, Imag
         throw ValidationError("options.precision", std::string("is '") + to_string(options.precision) +
                                                        "' but the G-buffer was encoded for '" +
                                                        to_string(e.precision) + "'");
-    validate(scene);
-    validate(options.aovs, scene);
-    return im.locked("shading", options.precision, [&](ShadeStats& st) {
-        const detail::Frame& f = e.frame;
-        const std::size_t npix = f.pixel_count();
-        if (out.width != f.width || out.height != f.height || out.rgb.size() < 3 * padded_pixels(npix))
-            out = Image(f.width, f.height);
-        float* alpha = prepare_alpha(out, f.has(detail::kAlpha), options, f.origin_x, f.origin_y, f.display);
-        im.prepare_layers(scene, options, f.width, f.height);
-        if (npix == 0) return im.fill_layers(scene, options, out, aovs);
-        const detail::FrameInputs in = im.dispatcher.inputs_of(e, scene, options);
-        const bool layers = options.aovs.any();
-        const std::size_t invalid =
-            im.dispatcher.run(in, scene, options, out.rgb.data(), out.rgb.size(), st, alpha,
-                              layers ? im.aov_storage.data() : nullptr, im.aov_storage.size() * sizeof(float),
-                              &im.aov_grouped);
-        im.fill_layers(scene, options, out, aovs);
-        if (invalid > 0 && !options.mask_invalid)
-            throw ValidationError(e.summary.invalid_field, e.summary.invalid_message);
-    });
+    validate_shade(scene, options);
+    return im.shade_frame(
+        e.frame, scene, out, aovs, options, [&] { return im.dispatcher.inputs_of(e, scene, options); },
+        [&] { return ValidationError(e.summary.invalid_field, e.summary.invalid_message); });
 }
 
 std::vector<float> Engine::shade_vertices(const Mesh& mesh, const Scene& scene, const ShadeOptions& options,
