@@ -41,10 +41,6 @@ inline bool aov_grouped(const Features& ft) { return !ft.cull && ft.vw == int(kG
 void unpack_grouped_layer(const void* buffer, bool half, std::size_t stride, std::size_t layers, std::size_t k,
                           float* dst, std::size_t floats);
 
-/// Half-stored layers (AovRequest::half) back to float, exactly: F16C where the CPU
-/// has it (and `allow_f16c`), bit by bit otherwise (engine.cpp).
-void halves_to_floats(const std::uint16_t* src, float* dst, std::size_t n, bool allow_f16c = true);
-
 /// What one deferred dispatch reads: a view of a frame (frame.hpp) in the kernel's
 /// storage formats, host memory that a CPU device uses in place, or P and N planes
 /// already on the device.

@@ -16,6 +16,7 @@
 #include "engine/dispatch.hpp"
 #include "engine/features.hpp"
 #include "engine/frame.hpp"
+#include "engine/half.hpp"
 
 namespace clshade {
 
@@ -237,24 +238,7 @@ void Engine::Impl::prepare_layers(const Scene& scene, const ShadeOptions& o, int
 
 namespace {
 
-/// One half's bits as a float, exactly (IEEE binary16: every half is a float).
-float half_to_float(std::uint16_t h) {
-    const std::uint32_t sign = std::uint32_t(h & 0x8000u) << 16, e = (h >> 10) & 0x1fu, m = h & 0x3ffu;
-    std::uint32_t bits = sign;
-    if (e == 0x1fu) {
-        bits |= 0x7f800000u | (m << 13); // Inf, NaN
-    } else if (e != 0) {
-        bits |= ((e + 112u) << 23) | (m << 13); // rebias 15 -> 127
-    } else if (m != 0) {
-        float f = float(m) * 5.9604644775390625e-8f; // subnormal: m 2^-24, exact
-        std::uint32_t fb;
-        std::memcpy(&fb, &f, sizeof fb);
-        bits |= fb;
-    }
-    float out;
-    std::memcpy(&out, &bits, sizeof out);
-    return out;
-}
+using detail::half_to_float;
 
 /// Half bits to float, exactly. F16C where the CPU has it (every x86-64 since 2012:
 /// the conversion runs at the speed of memory), bit by bit otherwise. (No Imath here:

@@ -10,6 +10,7 @@
 #include <clshade/gbuffer.hpp>
 
 #include "engine/frame.hpp"
+#include "engine/half.hpp"
 
 namespace clshade::detail {
 
@@ -17,15 +18,6 @@ namespace clshade::detail {
 /// size is non-negative and every array holds padded_pixels(width * height) entries
 /// (material and coverage may be empty). Allocates nothing.
 void check_gbuffer(const GBuffer& g);
-
-/// Whether the CPU (and OS) support F16C and AVX (CPUID under clang, whose 14's
-/// __builtin_cpu_supports knows no "f16c").
-bool cpu_has_f16c();
-
-/// Round-to-nearest-even float -> IEEE half, saturating finite values to +-65504.
-std::uint16_t float_to_half(float f);
-/// The same for n values (F16C where the CPU has it); clamps `in` beyond 65504 first.
-void floats_to_halves(float* in, std::uint16_t* out, std::size_t n);
 
 /// Octahedral encoding of a normal (any non-zero finite length) into 2 x 16 bits: u in
 /// the low half, v in the high half, each round((t + 1) / 2 * 65535). A vector without a
