@@ -207,6 +207,83 @@ void Dispatcher::prepare(const FrameInputs& in, const Scene& scene, const ShadeO
     note_choice(choose_program(cache_, pk.features, TierPolicy::Off), st);
 }
 
+void Dispatcher::wrap_frame(const FrameInputs& in, FrameBuffers& fb) {
+    const Frame& fr = in.frame;
+    const cl_mem_flags ro = CL_MEM_READ_ONLY;
+    // Each host plane wrapped in its slot (HostBuffer: re-created only when it moves).
+    auto wrap = [&](Role r) -> const cl::Buffer& {
+        return inputs_[std::size_t(r)].wrap(context_, ro, fr[r].data, fr.plane_bytes(r));
+    };
+    if (in.device_planes != nullptr) fb.planes = *in.device_planes;
+    else
+        for (std::size_t c = 0; c < 6; ++c) {
+            const bool shared = fr[Role(c)].format == SampleFormat::Oct16 && c > 3; // oct16: one packed normal plane
+            fb.planes[c] = shared ? fb.planes[3] : wrap(Role(c));
+        }
+    static const std::uint32_t kMaterialZero[1] = {0u};
+    fb.material = fr.has(kMaterial) ? &wrap(kMaterial) : &upload(dummy_material_, kMaterialZero, 1);
+    // Absent planes are bound to a plane the kernel has (it compiles no read of them).
+    fb.coverage = fr.has(kMask) ? &wrap(kMask) : &fb.planes[0];
+    fb.alpha = fr.has(kAlpha) ? &wrap(kAlpha) : &fb.planes[0];
+    for (int c = 0; c < 6; ++c) {
+        const Role r = Role(kKdR + c);
+        fb.colour[std::size_t(c)] = fr.has(r) ? &wrap(r) : &fb.planes[0];
+    }
+}
+
+void Dispatcher::enqueue_shade(cl::Kernel& k, const Features& ft, const cls_frame& f, cls_uint tiles_y,
+                               std::size_t npix, cl::Event* event) {
+    const std::size_t per_item = std::size_t(ft.vw * ft.pixvec);
+    if (ft.cull) {
+        if (per_item > 1) { // CPU: one work-item per tile, looping over its rows
+            queue_.enqueueNDRangeKernel(k, cl::NullRange, cl::NDRange(f.tiles_x, tiles_y), cl::NDRange(1, 1),
+                                        nullptr, event);
+        } else { // GPU: a work-group per tile, a work-item per pixel
+            const std::size_t lx = std::size_t(ft.tile_w()), ly = std::size_t(Features::tile_h);
+            queue_.enqueueNDRangeKernel(k, cl::NullRange, cl::NDRange(std::size_t(f.tiles_x) * lx, tiles_y * ly),
+                                        cl::NDRange(lx, ly), nullptr, event);
+        }
+    } else {
+        const std::size_t local = per_item == 1 ? 256 : 1;
+        const std::size_t per_work_item = per_item * std::size_t(ft.chunks());
+        std::size_t items = (npix + per_work_item - 1) / per_work_item;
+        items = (items + local - 1) / local * local;
+        if (items > 0)
+            queue_.enqueueNDRangeKernel(k, cl::NullRange, cl::NDRange(items), cl::NDRange(local), nullptr, event);
+    }
+}
+
+std::size_t Dispatcher::finish(const cl::Buffer& out_b, std::size_t out_bytes, const cl::Buffer* out_alpha_b,
+                               std::size_t alpha_bytes, const cl::Buffer* aov_b, std::size_t aov_bytes,
+                               const cl::Buffer& counter, const cl::Event (&events)[3], std::size_t host_invalid,
+                               ShadeStats& st) {
+    // Map/unmap: makes the results visible in the caller's memory (no copy on a CPU).
+    // One blocking call waits for all three (an in-order queue): each blocking call
+    // is a round trip through PoCL's worker threads.
+    void* mapped = queue_.enqueueMapBuffer(out_b, CL_FALSE, CL_MAP_READ, 0, out_bytes);
+    queue_.enqueueUnmapMemObject(out_b, mapped);
+    if (out_alpha_b != nullptr) {
+        void* mapped_alpha = queue_.enqueueMapBuffer(*out_alpha_b, CL_FALSE, CL_MAP_READ, 0, alpha_bytes);
+        queue_.enqueueUnmapMemObject(*out_alpha_b, mapped_alpha);
+    }
+    if (aov_b != nullptr) {
+        void* layers = queue_.enqueueMapBuffer(*aov_b, CL_FALSE, CL_MAP_READ, 0, aov_bytes);
+        queue_.enqueueUnmapMemObject(*aov_b, layers);
+    }
+    cls_uint total = 0;
+    queue_.enqueueReadBuffer(counter, CL_TRUE, 0, 4, &total);
+    const std::size_t invalid = std::size_t(cls_uint(total - invalid_total_)) + host_invalid;
+    invalid_total_ = total;
+    st.invalid_pixels += invalid;
+    for (const cl::Event& e : events) {
+        if (e() == nullptr) continue;
+        const auto t0 = e.getProfilingInfo<CL_PROFILING_COMMAND_START>();
+        const auto t1 = e.getProfilingInfo<CL_PROFILING_COMMAND_END>();
+        st.kernel_ms += double(t1 - t0) * 1e-6;
+    }
+    return invalid;
+}
+
 std::size_t Dispatcher::run(const FrameInputs& in, const Scene& scene, const ShadeOptions& o, float* out,
                             std::size_t out_floats, ShadeStats& st, float* out_alpha, void* aov_out,
                             std::size_t aov_bytes, bool* grouped) {
@@ -217,8 +294,7 @@ std::size_t Dispatcher::run(const FrameInputs& in, const Scene& scene, const Sha
     const Features& ft = pk.features;
     const SceneRecords& rec = pk.records;
     const cls_frame& f = rec.frame;
-    const int tile_w = ft.tile_w(), tile_h = Features::tile_h;
-    const cls_uint tiles_y = cls_uint((fr.height + tile_h - 1) / tile_h);
+    const cls_uint tiles_y = cls_uint((fr.height + Features::tile_h - 1) / Features::tile_h);
 
     const ProgramChoice look = choose_program(cache_, ft, tiers_);
     note_choice(look, st);
@@ -234,27 +310,10 @@ std::size_t Dispatcher::run(const FrameInputs& in, const Scene& scene, const Sha
     }
 
     const cl_mem_flags ro = CL_MEM_READ_ONLY;
-    // Each host plane wrapped in its slot (HostBuffer: re-created only when it moves).
-    auto wrap = [&](Role r) -> const cl::Buffer& {
-        return inputs_[std::size_t(r)].wrap(context_, ro, fr[r].data, fr.plane_bytes(r));
-    };
-    Planes wrapped;
-    if (in.device_planes == nullptr)
-        for (std::size_t c = 0; c < 6; ++c) {
-            const bool shared = fr[Role(c)].format == SampleFormat::Oct16 && c > 3; // oct16: one packed normal plane
-            wrapped[c] = shared ? wrapped[3] : wrap(Role(c));
-        }
-    const Planes& planes = in.device_planes != nullptr ? *in.device_planes : wrapped;
-    static const std::uint32_t kMaterialZero[1] = {0u};
-    const cl::Buffer& mat = fr.has(kMaterial) ? wrap(kMaterial) : upload(dummy_material_, kMaterialZero, 1);
-    // Absent planes are bound to a plane the kernel has (it compiles no read of them).
-    const cl::Buffer& cov = fr.has(kMask) ? wrap(kMask) : planes[0];
-    const cl::Buffer& alpha = fr.has(kAlpha) ? wrap(kAlpha) : planes[0];
-    std::array<const cl::Buffer*, 6> colour;
-    for (int c = 0; c < 6; ++c) {
-        const Role r = Role(kKdR + c);
-        colour[std::size_t(c)] = fr.has(r) ? &wrap(r) : &planes[0];
-    }
+    FrameBuffers fb;
+    wrap_frame(in, fb);
+    const Planes& planes = fb.planes;
+    const cl::Buffer &mat = *fb.material, &cov = *fb.coverage, &alpha = *fb.alpha;
     const cl::Buffer& dirs_b = upload(dirs_, rec.dirs.data(), rec.dirs.size());
     const cl::Buffer& points_b = upload(points_, rec.points.data(), rec.points.size());
     const cl::Buffer& spots_b = upload(spots_, rec.spots.data(), rec.spots.size());
@@ -294,50 +353,13 @@ std::size_t Dispatcher::run(const FrameInputs& in, const Scene& scene, const Sha
                                     per_item > 1 ? cl::NDRange(1, 1) : cl::NullRange, nullptr, &events[1]);
     }
     cl::Kernel& k = look.program->shade;
-    bind(k, ShadeArgs{&planes, &mat, &cov, &alpha, &colour, &out_b, &out_alpha_b, &f, &dirs_b, &points_b, &spots_b,
+    bind(k, ShadeArgs{&planes, &mat, &cov, &alpha, &fb.colour, &out_b, &out_alpha_b, &f, &dirs_b, &points_b, &spots_b,
                       &areas_b, &mats_b, &masks_b, &counter,
                       vis ? &vis_input_.wrap(context_, ro, vis, vis_bytes) : &mat, &aov_b, cls_uint(aov_layer_stride(npix, ft.aov_half))});
-    if (ft.cull) {
-        if (per_item > 1) { // CPU: one work-item per tile, looping over its rows
-            queue_.enqueueNDRangeKernel(k, cl::NullRange, cl::NDRange(f.tiles_x, tiles_y), cl::NDRange(1, 1),
-                                        nullptr, &events[2]);
-        } else { // GPU: a work-group per tile, a work-item per pixel
-            const std::size_t lx = std::size_t(tile_w), ly = std::size_t(tile_h);
-            queue_.enqueueNDRangeKernel(k, cl::NullRange, cl::NDRange(std::size_t(f.tiles_x) * lx, tiles_y * ly),
-                                        cl::NDRange(lx, ly), nullptr, &events[2]);
-        }
-    } else {
-        const std::size_t local = per_item == 1 ? 256 : 1;
-        const std::size_t per_work_item = per_item * std::size_t(ft.chunks());
-        std::size_t items = (npix + per_work_item - 1) / per_work_item;
-        items = (items + local - 1) / local * local;
-        if (items > 0)
-            queue_.enqueueNDRangeKernel(k, cl::NullRange, cl::NDRange(items), cl::NDRange(local), nullptr, &events[2]);
-    }
-    // Map/unmap: makes the results visible in the caller's memory (no copy on a CPU).
-    // One blocking call waits for all three (an in-order queue): each blocking call
-    // is a round trip through PoCL's worker threads.
-    void* mapped = queue_.enqueueMapBuffer(out_b, CL_FALSE, CL_MAP_READ, 0, out_floats * sizeof(float));
-    queue_.enqueueUnmapMemObject(out_b, mapped);
-    if (alpha_out) {
-        void* mapped_alpha = queue_.enqueueMapBuffer(out_alpha_b, CL_FALSE, CL_MAP_READ, 0, padded * sizeof(float));
-        queue_.enqueueUnmapMemObject(out_alpha_b, mapped_alpha);
-    }
-    if (aov_out != nullptr) {
-        void* layers = queue_.enqueueMapBuffer(aov_b, CL_FALSE, CL_MAP_READ, 0, aov_bytes);
-        queue_.enqueueUnmapMemObject(aov_b, layers);
-    }
-    cls_uint total = 0;
-    queue_.enqueueReadBuffer(counter, CL_TRUE, 0, 4, &total);
-    const std::size_t invalid = std::size_t(cls_uint(total - invalid_total_)) + in.host_invalid;
-    invalid_total_ = total;
-    st.invalid_pixels += invalid;
-    for (const cl::Event& e : events) {
-        if (e() == nullptr) continue;
-        const auto t0 = e.getProfilingInfo<CL_PROFILING_COMMAND_START>();
-        const auto t1 = e.getProfilingInfo<CL_PROFILING_COMMAND_END>();
-        st.kernel_ms += double(t1 - t0) * 1e-6;
-    }
+    enqueue_shade(k, ft, f, tiles_y, npix, &events[2]);
+    const std::size_t invalid = finish(out_b, out_floats * sizeof(float), alpha_out ? &out_alpha_b : nullptr,
+                                       padded * sizeof(float), aov_out != nullptr ? &aov_b : nullptr, aov_bytes,
+                                       counter, events, in.host_invalid, st);
     st.lights_per_pixel = double(rec.points.size() + rec.spots.size() + rec.areas.size() + rec.dirs.size());
     if (ft.cull && o.cull_stats) st.lights_per_pixel = cull_lights_per_pixel(pk, tiles, mask_words);
     return invalid;

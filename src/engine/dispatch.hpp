@@ -96,6 +96,23 @@ public:
 
 private:
     Packed plan(const FrameInputs& in, const Scene& scene, const ShadeOptions& o) const;
+    /// The frame's planes as the kernels' buffers: host planes wrapped where they lie,
+    /// absent ones bound to a plane the kernel has (it compiles no read of them).
+    struct FrameBuffers {
+        Planes planes;
+        const cl::Buffer *material = nullptr, *coverage = nullptr, *alpha = nullptr;
+        std::array<const cl::Buffer*, 6> colour{}; ///< kd r g b, ks r g b
+    };
+    void wrap_frame(const FrameInputs& in, FrameBuffers& fb);
+    /// The shade kernel over the frame: a work-item a tile (culling) or runs of pixels.
+    void enqueue_shade(cl::Kernel& k, const Features& ft, const cls_frame& f, cls_uint tiles_y, std::size_t npix,
+                       cl::Event* event);
+    /// Makes the outputs visible to the host and reads the invalid counter (one blocking
+    /// call); returns this frame's invalid pixels; adds the events' times to st.
+    std::size_t finish(const cl::Buffer& out_b, std::size_t out_bytes, const cl::Buffer* out_alpha_b,
+                       std::size_t alpha_bytes, const cl::Buffer* aov_b, std::size_t aov_bytes,
+                       const cl::Buffer& counter, const cl::Event (&events)[3], std::size_t host_invalid,
+                       ShadeStats& st);
     template <class T>
     const cl::Buffer& upload(GrowBuffer& b, const T* data, std::size_t n);
     double cull_lights_per_pixel(const Packed& pk, std::size_t tiles, std::size_t mask_words);
