@@ -31,26 +31,26 @@ void encode_planes(const GBuffer& g, const dvec3& origin, EncodedGBuffer::Data& 
         copy(src, dst);
         f[r] = {dst.data(), fmt};
     };
+    const auto src = detail::float_planes(g);
     plane(detail::kMaterial, g.material, d.material, SampleFormat::Index);
-    plane(detail::kMask, g.coverage, d.coverage, SampleFormat::Float);
-    plane(detail::kAlpha, g.alpha, d.alpha, SampleFormat::Float);
-    const AlignedVector<float>* colour[6] = {&g.kd_r, &g.kd_g, &g.kd_b, &g.ks_r, &g.ks_g, &g.ks_b};
+    plane(detail::kMask, *src[detail::kMask], d.coverage, SampleFormat::Float);
+    plane(detail::kAlpha, *src[detail::kAlpha], d.alpha, SampleFormat::Float);
     for (int c = 0; c < 6; ++c)
-        plane(detail::Role(detail::kKdR + c), *colour[c], d.colour[std::size_t(c)], SampleFormat::Float);
-    const AlignedVector<float>* src[6] = {&g.px, &g.py, &g.pz, &g.nx, &g.ny, &g.nz};
+        plane(detail::Role(detail::kKdR + c), *src[std::size_t(detail::kKdR + c)], d.colour[std::size_t(c)],
+              SampleFormat::Float);
     d.world = f;
     if (f.gb_format == CLS_GB_HALF) {
         detail::encode_half(g, f.origin, padded, d.half_planes);
         for (int c = 0; c < 6; ++c) f.planes[std::size_t(c)] = {d.half_planes[std::size_t(c)].data(), SampleFormat::Half};
         for (int c = 0; c < 3; ++c) {
-            copy(*src[c], d.shadow_positions[std::size_t(c)]);
+            copy(*src[std::size_t(c)], d.shadow_positions[std::size_t(c)]);
             d.world.planes[std::size_t(c)] = {d.shadow_positions[std::size_t(c)].data(), SampleFormat::Float};
         }
         return;
     }
     const int n = f.gb_format == CLS_GB_OCT16 ? 3 : 6; // oct16: positions only, normals packed
     for (int c = 0; c < n; ++c) {
-        copy(*src[c], d.float_planes[std::size_t(c)]);
+        copy(*src[std::size_t(c)], d.float_planes[std::size_t(c)]);
         f.planes[std::size_t(c)] = d.world.planes[std::size_t(c)] = {d.float_planes[std::size_t(c)].data(), SampleFormat::Float};
     }
     if (f.gb_format == CLS_GB_OCT16) {
