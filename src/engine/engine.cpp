@@ -1,5 +1,6 @@
-// The engine facade: validation, one lock per engine, statistics; the work is in
-// device, program_cache, records, features, gbuffer_encoding, kernel_args and dispatch.
+// The engine facade: validation, one lock per engine, statistics, the one shade body of
+// an image; the work is in device, program_cache, records, features, frame,
+// gbuffer_encoding, kernel_args and dispatch (vertices and facets: engine_meshes.cpp).
 #include <clshade/engine.hpp>
 #include <clshade/error.hpp>
 
@@ -13,7 +14,7 @@
 #include <immintrin.h>
 #endif
 
-#include "engine/dispatch.hpp"
+#include "engine/engine_impl.hpp"
 #include "engine/features.hpp"
 #include "engine/frame.hpp"
 #include "engine/half.hpp"
@@ -60,11 +61,6 @@ Precision point_precision(Precision p) noexcept {
 
 namespace {
 
-using Clock = std::chrono::steady_clock;
-double ms_since(Clock::time_point t0) {
-    return std::chrono::duration<double, std::milli>(Clock::now() - t0).count();
-}
-
 detail::SelectedDevice open_device(const EngineOptions& o) {
     if (o.vector_width != 0 && o.vector_width != 1 && o.vector_width != 16)
         throw ValidationError("vector_width", "must be 0 (auto), 1 or 16, got " + std::to_string(o.vector_width));
@@ -88,56 +84,18 @@ float* prepare_alpha(Image& out, bool has_alpha, const ShadeOptions& o, int orig
     return out.alpha.data();
 }
 
-/// A one-row G-buffer of n points (vertices), with a material plane.
-GBuffer points_gbuffer(std::size_t n) { return GBuffer(int(n), n > 0 ? 1 : 0, true, false); }
-
 } // namespace
 
-struct Engine::Impl {
-    std::mutex mutex; ///< one call at a time: kernels, buffers and the queue are shared
-    detail::Dispatcher dispatcher;
-    ShadeStats last;
-    /// Split outputs land here (one buffer: one kernel argument), then are copied
-    /// into the caller's layers.
-    AlignedVector<float> aov_storage;
-    bool aov_grouped = false; ///< the last dispatch stored its layers grouped (dispatch.hpp)
-    void prepare_layers(const Scene& scene, const ShadeOptions& o, int width, int height);
-    void fill_layers(const Scene& scene, const ShadeOptions& o, const Image& out, std::vector<Layer>& aovs);
-    /// The one body of every Engine::shade of an image: `frame` gives the size, windows
-    /// and alpha; make_inputs() makes its inputs (under the lock); invalid_error() is
-    /// the error for the invalid pixels the kernel counted.
-    template <class MakeInputs, class InvalidError>
-    ShadeStats shade_frame(const detail::Frame& frame, const Scene& scene, Image& out, std::vector<Layer>& aovs,
-                           const ShadeOptions& o, MakeInputs&& make_inputs, InvalidError&& invalid_error);
 
-    static detail::Dispatcher open(const EngineOptions& o) {
-        detail::SelectedDevice sel = open_device(o);
-        const std::string name = sel.info.name;
-        try {
-            return detail::Dispatcher(std::move(sel), o);
-        } catch (const cl::Error& e) {
-            throw DeviceError("cannot open OpenCL device '" + name + "': " + detail::describe(e));
-        }
+detail::Dispatcher Engine::Impl::open(const EngineOptions& o) {
+    detail::SelectedDevice sel = open_device(o);
+    const std::string name = sel.info.name;
+    try {
+        return detail::Dispatcher(std::move(sel), o);
+    } catch (const cl::Error& e) {
+        throw DeviceError("cannot open OpenCL device '" + name + "': " + detail::describe(e));
     }
-    explicit Impl(const EngineOptions& o) : dispatcher(open(o)) {}
-
-    /// Runs `f` under the lock, translating OpenCL errors; records the statistics.
-    template <class F>
-    ShadeStats locked(const char* what, Precision precision, F&& f) {
-        const auto t0 = Clock::now();
-        std::lock_guard<std::mutex> lock(mutex);
-        ShadeStats st;
-        st.precision = precision;
-        try {
-            f(st);
-        } catch (const cl::Error& e) {
-            throw DeviceError(std::string(what) + " on '" + dispatcher.info().name + "': " + detail::describe(e));
-        }
-        st.total_ms = ms_since(t0);
-        last = st; // a copy into the same capacity each frame: no allocation
-        return st;
-    }
-};
+}
 
 Engine::Engine(EngineOptions options) : impl_(std::make_unique<Impl>(options)) {}
 Engine::~Engine() = default;
@@ -405,71 +363,6 @@ ShadeStats Engine::shade(const EncodedGBuffer& gbuffer, const Scene& scene, Imag
     return im.shade_frame(
         e.frame, scene, out, aovs, options, [&] { return im.dispatcher.inputs_of(e, scene, options); },
         [&] { return ValidationError(e.summary.invalid_field, e.summary.invalid_message); });
-}
-
-std::vector<float> Engine::shade_vertices(const Mesh& mesh, const Scene& scene, const ShadeOptions& options,
-                                          ShadeStats* stats) {
-    Impl& im = impl();
-    validate(scene);
-    const std::size_t n = mesh.positions.size();
-    if (mesh.normals.size() != n)
-        throw ValidationError("mesh.normals", std::to_string(mesh.normals.size()) + " normals for " +
-                                                  std::to_string(n) + " positions");
-    GBuffer g = points_gbuffer(n);
-    for (std::size_t i = 0; i < n; ++i) {
-        g.px[i] = mesh.positions[i].x; g.py[i] = mesh.positions[i].y; g.pz[i] = mesh.positions[i].z;
-        g.nx[i] = mesh.normals[i].x; g.ny[i] = mesh.normals[i].y; g.nz[i] = mesh.normals[i].z;
-        g.material[i] = mesh.material;
-    }
-    // With per-triangle materials, a vertex takes the material of its first triangle.
-    if (!mesh.triangle_material.empty()) {
-        std::vector<bool> set(n, false);
-        for (std::size_t t = 0; t < mesh.triangle_count(); ++t)
-            for (int c = 0; c < 3; ++c) {
-                const std::uint32_t v = mesh.indices[3 * t + std::size_t(c)];
-                if (v < n && !set[v]) { g.material[v] = mesh.triangle_material[t]; set[v] = true; }
-            }
-    }
-    ShadeOptions o = options;
-    o.precision = point_precision(options.precision);
-    o.aovs = {};
-    std::vector<float> out;
-    const ShadeStats st = im.locked("vertex shading", o.precision, [&](ShadeStats& s) {
-        if (n == 0) return;
-        out.resize(3 * padded_pixels(n));
-        detail::FrameInputs in = im.dispatcher.inputs_of(g, scene, o.precision);
-        in.allow_cull = false;
-        if (im.dispatcher.run(in, scene, o, out.data(), out.size(), s) > 0 && !o.mask_invalid)
-            throw detail::first_invalid_error(detail::frame_of(g));
-        out.resize(3 * n);
-    });
-    if (stats) *stats = st;
-    return out;
-}
-
-std::vector<float> Engine::shade_facets(const Mesh& mesh, const Scene& scene, const ShadeOptions& options,
-                                        ShadeStats* stats) {
-    Impl& im = impl();
-    validate(scene);
-    const std::size_t nv = mesh.positions.size(), nt = mesh.triangle_count();
-    for (std::uint32_t i : mesh.indices)
-        if (i >= nv)
-            throw ValidationError("mesh.indices", "vertex index " + std::to_string(i) + " out of range (" +
-                                                      std::to_string(nv) + " vertices)");
-    ShadeOptions o = options;
-    o.precision = point_precision(options.precision);
-    o.aovs = {};
-    std::vector<float> out;
-    const ShadeStats st = im.locked("facet shading", o.precision, [&](ShadeStats& s) {
-        if (nt == 0) return;
-        out.resize(3 * padded_pixels(nt));
-        const detail::FrameInputs in = im.dispatcher.facet_inputs(mesh, scene, o, s);
-        if (im.dispatcher.run(in, scene, o, out.data(), out.size(), s) > 0 && !o.mask_invalid)
-            throw detail::first_invalid_error(detail::frame_of(im.dispatcher.read_facets(in)));
-        out.resize(3 * nt);
-    });
-    if (stats) *stats = st;
-    return out;
 }
 
 } // namespace clshade
