@@ -1,4 +1,4 @@
-// Half split-output layers (SampleFormat::Half): handed from the kernel's buffer to the
+// Half split-output layers (LayerFormat::Half): handed from the kernel's buffer to the
 // writer as halves, written to a half EXR bit for bit and to a float EXR as their
 // exact floats; the grouped layout unpacked without conversion.
 #include <catch2/catch.hpp>
@@ -30,7 +30,7 @@ Layer half_layer(const std::string& name, int w, int h) {
                                           0x7bff, 0xfbff, 0x7c00, 0xfc00, 0x7e01, 0x4248, 0x1234};
     Layer l;
     l.name = name;
-    l.format = SampleFormat::Half;
+    l.format = LayerFormat::Half;
     l.image.width = w;
     l.image.height = h;
     l.half_rgb.assign(3 * padded_pixels(std::size_t(w) * std::size_t(h)), 0);

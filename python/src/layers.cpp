@@ -34,7 +34,7 @@ Layer half_layer_from(const py::array& arr, const char* field) {
         throw ValidationError(field, "side above 2^20 pixels");
     const py::array c = py::module_::import("numpy").attr("ascontiguousarray")(arr, py::arg("dtype") = "float16");
     Layer l;
-    l.format = SampleFormat::Half;
+    l.format = LayerFormat::Half;
     l.image.width = int(arr.shape(1));
     l.image.height = int(arr.shape(0));
     image_attributes(arr, field, l.image);

@@ -9,7 +9,7 @@
 #endif
 
 #include "engine/dispatch.hpp"
-#include "engine/features.hpp"
+#include "engine/half.hpp"
 
 namespace clshade {
 
@@ -25,24 +25,7 @@ void detail::prepare_layers(AlignedVector<float>& aov_storage, const Scene& scen
 
 namespace {
 
-/// One half's bits as a float, exactly (IEEE binary16: every half is a float).
-float half_to_float(std::uint16_t h) {
-    const std::uint32_t sign = std::uint32_t(h & 0x8000u) << 16, e = (h >> 10) & 0x1fu, m = h & 0x3ffu;
-    std::uint32_t bits = sign;
-    if (e == 0x1fu) {
-        bits |= 0x7f800000u | (m << 13); // Inf, NaN
-    } else if (e != 0) {
-        bits |= ((e + 112u) << 23) | (m << 13); // rebias 15 -> 127
-    } else if (m != 0) {
-        float f = float(m) * 5.9604644775390625e-8f; // subnormal: m 2^-24, exact
-        std::uint32_t fb;
-        std::memcpy(&fb, &f, sizeof fb);
-        bits |= fb;
-    }
-    float out;
-    std::memcpy(&out, &bits, sizeof out);
-    return out;
-}
+using detail::half_to_float;
 
 /// Half bits to float, exactly. F16C where the CPU has it (every x86-64 since 2012:
 /// the conversion runs at the speed of memory), bit by bit otherwise. (No Imath here:
@@ -106,10 +89,10 @@ void grouped_place(bool half, std::size_t stride, std::size_t layers, std::size_
 
 /// A layer's size, windows (`out`'s) and storage in format `f` (`samples` values),
 /// reusing what it holds.
-void shape_layer(Layer& l, const Image& out, SampleFormat f, std::size_t samples) {
+void shape_layer(Layer& l, const Image& out, LayerFormat f, std::size_t samples) {
     Image& im = l.image;
     l.format = f;
-    if (f == SampleFormat::Float) {
+    if (f == LayerFormat::Float) {
         if (im.width != out.width || im.height != out.height || im.rgb.size() < samples)
             im = Image(out.width, out.height);
         l.half_rgb = AlignedVector<std::uint16_t>();
@@ -165,7 +148,7 @@ void detail::fill_layers(const AlignedVector<float>& aov_storage, bool aov_group
     for (std::size_t k = 0; k < names.size(); ++k) {
         Layer& l = aovs[k];
         l.name = names[k];
-        shape_layer(l, out, half ? SampleFormat::Half : SampleFormat::Float, samples);
+        shape_layer(l, out, half ? LayerFormat::Half : LayerFormat::Float, samples);
         if (aov_storage.empty()) continue;
         // As the kernel stored them: halves stay halves.
         if (half && aov_grouped)
@@ -179,7 +162,7 @@ void detail::fill_layers(const AlignedVector<float>& aov_storage, bool aov_group
     }
 }
 
-const char* to_string(SampleFormat f) noexcept { return f == SampleFormat::Half ? "half" : "float"; }
+const char* to_string(LayerFormat f) noexcept { return f == LayerFormat::Half ? "half" : "float"; }
 
 float Layer::value(std::size_t i, int c) const {
     const std::size_t at = 3 * i + std::size_t(c);

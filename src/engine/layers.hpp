@@ -19,10 +19,6 @@ void unpack_grouped_layer(const float* buffer, std::size_t stride, std::size_t l
 void unpack_grouped_halves(const std::uint16_t* buffer, std::size_t stride, std::size_t layers, std::size_t k,
                            std::uint16_t* dst, std::size_t halves);
 
-/// Halves to float, exactly (Layer::float_image): F16C where the CPU has it (and
-/// `allow_f16c`), bit by bit otherwise.
-void halves_to_floats(const std::uint16_t* src, float* dst, std::size_t n, bool allow_f16c = true);
-
 /// Sizes `aov_storage` for o.aovs' layers of a width x height frame (kept across frames).
 void prepare_layers(AlignedVector<float>& aov_storage, const Scene& scene, const ShadeOptions& o, int width,
                     int height);
