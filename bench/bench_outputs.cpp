@@ -23,8 +23,7 @@
 // group; 5, 2 and 1 streams of layers blocked by group) and the floor each gives; kernel
 // time and PoCL's worker threads' CPU time a call.
 //
-//   bench_outputs [--quick] [--out DIR] [--aov-only | --aov-variants]
-// --aov-variants: the split-output kernel's variants side by side (aov_variant_table).
+//   bench_outputs [--quick] [--out DIR] [--aov-only]
 #include <atomic>
 #include <condition_variable>
 #include <cstdio>
@@ -42,7 +41,6 @@
 #include <clshade/scene_io.hpp>
 
 #include "bench_util.hpp"
-#include "engine/aov_tuning.hpp"
 #include "engine/opencl.hpp"
 
 using namespace clshade;
@@ -392,100 +390,12 @@ double worker_cpu_ms() {
     return 1e3 * (double(p.tv_sec - t.tv_sec) + 1e-9 * double(p.tv_nsec - t.tv_nsec));
 }
 
-/// --aov-variants: the split-output kernel's shapes side by side in one run (the
-/// accumulated per-light layers, as before AOV_DIRECT, and the stored-as-computed ones;
-/// PIXVEC 1-3), float and half, beside the beauty and the store probe. Each round runs
-/// every variant once, in an order rotated a step each round; kernel time and the CPU
-/// time of PoCL's worker threads per call (the kernel's, the host's copy of the layers
-/// left out: less swayed by the other load than the kernel's wall time) are both shown.
-void aov_variant_table(Engine& engine, const GBuffer& g, const Scene& scene, const ShadeOptions& split,
-                       const ShadeOptions& split_half, StoreProbe& probe, int n_layers, int rounds,
-                       const std::string& out_dir) {
-    struct Variant {
-        std::string name;
-        int kind; // 0 beauty, 1 float layers, 2 half layers, 3-5 probe: beauty / float / half, 6 untuned float
-        int pixvec, direct;
-        std::vector<double> k, cpu;
-    };
-    std::vector<Variant> vs;
-    vs.push_back({"beauty alone (PIXVEC 3)", 0, 0, -1, {}, {}});
-    vs.push_back({"default AovRequest, no tuning (the engine's choice, float)", 6, 0, -1, {}, {}});
-    for (int kind : {1, 2}) {
-        const std::string t = kind == 1 ? "float" : "half";
-        vs.push_back({t + " layers, accumulated (before), PIXVEC 3", kind, 3, 0, {}, {}});
-        for (int pv : {3, 2, 1})
-            vs.push_back({t + " layers, stored from the light loop, PIXVEC " + std::to_string(pv) +
-                              (pv == 1 ? " (the engine's choice)" : ""),
-                          kind, pv, -1, {}, {}});
-    }
-    vs.push_back({"store probe: the beauty's bytes", 3, 0, -1, {}, {}});
-    vs.push_back({"store probe: + 10 float layers", 4, 0, -1, {}, {}});
-    vs.push_back({"store probe: + 10 half layers", 5, 0, -1, {}, {}});
-    const ShadeOptions beauty;
-    Image img;
-    std::vector<Layer> layers;
-    std::string defines_seen;
-    auto run = [&](Variant& v, bool timed) {
-        detail::aov_tuning() = v.kind == 6 ? detail::AovTuning{} : detail::AovTuning{v.pixvec, v.direct};
-        const double c0 = worker_cpu_ms();
-        double k = 0;
-        if (v.kind == 0) k = engine.shade(g, scene, img, beauty).kernel_ms;
-        else if (v.kind == 6) k = engine.shade(g, scene, img, layers, split).kernel_ms; // tuning cleared below
-        else if (v.kind <= 2) {
-            const ShadeStats st = engine.shade(g, scene, img, layers, v.kind == 1 ? split : split_half);
-            k = st.kernel_ms;
-            if (!timed && v.k.empty() && defines_seen.find(v.name) == std::string::npos &&
-                st.build_options.find("AOV_DIRECT 1") != std::string::npos) defines_seen += v.name + "; ";
-        } else k = probe.run(v.kind == 3 ? 0 : n_layers, v.kind == 5);
-        const double c = worker_cpu_ms() - c0;
-        detail::aov_tuning() = detail::AovTuning{};
-        if (timed) v.k.push_back(k), v.cpu.push_back(c);
-    };
-    for (int r = 0; r < 2; ++r)
-        for (Variant& v : vs) run(v, false); // builds, first touch
-    ForeignLoad load;
-    for (int r = 0; r < rounds; ++r)
-        for (std::size_t i = 0; i < vs.size(); ++i) run(vs[(i + std::size_t(r)) % vs.size()], true);
-    const double foreign = load.fraction();
-    const double base = stats_of(vs[0].k).median, base_cpu = stats_of(vs[0].cpu).median;
-    std::ostringstream md;
-    md << "| 1080p, 8 point lights, diffuse + specular + 8 light layers (" << rounds
-       << " rounds, rotated; other load " << load_pct(foreign)
-       << ") | kernel ms median (min) | ratio to the beauty | PoCL workers' CPU ms a call median (min) | CPU ratio |\n"
-       << "|---|---|---|---|---|\n";
-    json rows = json::array();
-    for (const Variant& v : vs) {
-        const Stats k = stats_of(v.k), c = stats_of(v.cpu);
-        const bool probe_row = v.kind >= 3 && v.kind <= 5;
-        md << "| " << v.name << " | " << bench::fmt(k.median, 3) << " (" << bench::fmt(k.min, 3) << ") | "
-           << (probe_row ? std::string() : bench::fmt(k.median / base, 2)) << " | " << bench::fmt(c.median, 1) << " ("
-           << bench::fmt(c.min, 1) << ") | " << (probe_row ? std::string() : bench::fmt(c.median / base_cpu, 2))
-           << " |\n";
-        rows.push_back(json{{"variant", v.name}, {"kernel_ms", to_json(k)}, {"cpu_ms_per_call", to_json(c)},
-                            {"ratio", k.median / base}, {"foreign_load", foreign}});
-    }
-    const double qb = stats_of(vs[vs.size() - 3].k).median, qf = stats_of(vs[vs.size() - 2].k).median,
-                 qh = stats_of(vs[vs.size() - 1].k).median;
-    const double cb = stats_of(vs[vs.size() - 3].cpu).median, cf = stats_of(vs[vs.size() - 2].cpu).median,
-                 ch = stats_of(vs[vs.size() - 1].cpu).median;
-    md << "\nFloors (the beauty + the probe's extra store time): kernel time float " << bench::fmt((base + qf - qb) / base, 2)
-       << "x, half " << bench::fmt((base + qh - qb) / base, 2) << "x; CPU time float "
-       << bench::fmt((base_cpu + cf - cb) / base_cpu, 2) << "x, half " << bench::fmt((base_cpu + ch - cb) / base_cpu, 2)
-       << "x. AOV_DIRECT compiled for: " << defines_seen << "\n";
-    std::cout << md.str();
-    std::ofstream(out_dir + "/outputs_aov_variants.md") << md.str();
-    std::ofstream(out_dir + "/outputs_aov_variants.json") << json{{"rows", rows}, {"foreign_load", foreign}}.dump(2) << "\n";
-}
-
 } // namespace
 
 int main(int argc, char** argv) {
     early_environment();
     Args args = parse_args(argc, argv);
-    const bool aov_variants =
-        std::find(args.rest.begin(), args.rest.end(), "--aov-variants") != args.rest.end();
-    const bool aov_only =
-        aov_variants || std::find(args.rest.begin(), args.rest.end(), "--aov-only") != args.rest.end();
+    const bool aov_only = std::find(args.rest.begin(), args.rest.end(), "--aov-only") != args.rest.end();
     const int w = 1920, h = 1080, frames = args.quick ? 2 : 4, reps = args.quick ? 2 : 3;
     const std::string dir = make_temp_dir("clshade_bench_outputs");
     ensure_dir(args.out);
@@ -666,12 +576,6 @@ int main(int argc, char** argv) {
         engine.shade(g, scene, img, layers, split_half);
         probe.run(0, false), probe.run(n_layers, false), probe.run(n_layers, true);
         for (int b : {0, 2, 5, 10}) probe.run(n_layers, false, b, true), probe.run(n_layers, true, b, true);
-    }
-    if (aov_variants) {
-        aov_variant_table(engine, g, scene, split, split_half, probe, n_layers, areps, args.out);
-        std::error_code ec;
-        std::filesystem::remove_all(dir, ec);
-        return 0;
     }
     // Every row runs once a round, interleaved; kernel time and the CPU time of PoCL's
     // worker threads a call (the host's copy of the layers left out), which the other

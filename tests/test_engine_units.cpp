@@ -37,7 +37,7 @@ SurfaceTraits image_traits() {
     return t;
 }
 
-Features features_of(const Scene& s, const ShadeOptions& o = {}, const SurfaceTraits& t = image_traits()) {
+ProgramKey features_of(const Scene& s, const ShadeOptions& o = {}, const SurfaceTraits& t = image_traits()) {
     return pack(s, o, t).features;
 }
 
@@ -222,7 +222,7 @@ TEST_CASE("features: light counts and the compiled-count limit", "[units][featur
     Scene s;
     s.lights = {Light::directional({0, 0, -1}, {1, 1, 1}), Light::point({0, 0, 2}, {1, 1, 1}),
                 Light::area({0, 0, 2}, {1, 0, 0}, {0, 1, 0}, {1, 1, 1}, 2)};
-    Features f = features_of(s);
+    ProgramKey f = features_of(s);
     CHECK(f.n_dir == 1);
     CHECK(f.n_point == 1);
     CHECK(f.n_spot == 0);
@@ -248,7 +248,7 @@ TEST_CASE("features: specular, SPEC_INT, blinn, uniform material", "[units][feat
     Scene s;
     s.lights = {Light::point({0, 0, 2}, {1, 1, 1})};
     s.materials = {Material{{0.1, 0.1, 0.1}, {0.7, 0.7, 0.7}, {0.3, 0.3, 0.3}, 16}};
-    Features f = features_of(s);
+    ProgramKey f = features_of(s);
     CHECK(f.has_specular);
     CHECK(f.spec_int == 16);
     CHECK(f.uniform_material);
@@ -262,7 +262,7 @@ TEST_CASE("features: specular, SPEC_INT, blinn, uniform material", "[units][feat
     CHECK_FALSE(f.has_specular);
     CHECK(f.spec_int == 0);
     s.specular = SpecularModel::BlinnPhong;
-    CHECK(features_of(s).spec_blinn);
+    CHECK_FALSE(features_of(s).spec_blinn); // no specular term: the model changes nothing (normalised)
     SurfaceTraits mixed = image_traits();
     mixed.uniform_material = false;
     s.materials[0].ks = {0.3, 0.3, 0.3};
@@ -270,12 +270,13 @@ TEST_CASE("features: specular, SPEC_INT, blinn, uniform material", "[units][feat
     f = features_of(s, {}, mixed);
     CHECK_FALSE(f.uniform_material);
     CHECK(f.spec_int == 0);
+    CHECK(f.spec_blinn);
 }
 
 TEST_CASE("features: attenuation, range, spot shape, fog, coverage, culling", "[units][features][unit]") {
     Scene s;
     s.lights = {Light::point({0, 0, 2}, {1, 1, 1})};
-    Features f = features_of(s);
+    ProgramKey f = features_of(s);
     CHECK_FALSE(f.att_general); // the default 1/d^2
     CHECK_FALSE(f.has_range);
     CHECK_FALSE(f.cull);
@@ -341,8 +342,8 @@ TEST_CASE("features: attenuation, range, spot shape, fog, coverage, culling", "[
 }
 
 TEST_CASE("the define prolog: every feature, in order, with the shared constants", "[units][features][unit]") {
-    Features f;
-    const std::string d = f.defines();
+    ProgramKey f;
+    const std::string d = f.prolog();
     const std::vector<std::string> want = {"VW", "PIXVEC", "TILE_W", "TILE_H", "CHUNKS", "MATH_MODE", "GB_FORMAT",
                                            "N_DIR", "N_POINT", "N_SPOT", "N_AREA", "HAS_SPECULAR", "SPEC_INT",
                                            "SPEC_BLINN", "ATT_GENERAL", "ATT_BOUNDED", "HAS_RANGE", "SPOT_SOFT", "SPOT_EXPONENT",
@@ -364,7 +365,7 @@ TEST_CASE("the define prolog: every feature, in order, with the shared constants
 TEST_CASE("every macro of the define prolog has an #ifndef default in common.cl", "[units][kernel_source][unit]") {
     // Each kernel file compiles on its own (STYLE.md): the host's macros are overrides.
     const std::string& common = embedded_file("common.cl");
-    for (const std::string& name : defined_names(Features{}.defines())) {
+    for (const std::string& name : defined_names(ProgramKey{}.prolog())) {
         INFO(name);
         CHECK(std::regex_search(common, std::regex("#ifndef " + name + "\\b")));
     }

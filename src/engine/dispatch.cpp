@@ -11,15 +11,6 @@ namespace clshade::detail {
 
 namespace {
 
-/// Groups of 16 pixels per work-item on a CPU device (AVX-512): three independent chains
-/// for the out-of-order core through each light's long dependent sequence (|D|^2, 1/sqrt,
-/// its Newton step, the power); two leave the core waiting (docs/performance.md).
-constexpr int kPixvecCpu = 3;
-/// Split outputs stored from the light loop (AOV_DIRECT): one group. Each light then
-/// stores its layer of one group as soon as it is done, with 1/3 of the live state of
-/// PIXVEC 3, whose live layers spill to the stack (`bench_outputs --aov-variants`).
-constexpr int kPixvecAovDirect = 1;
-
 /// Whether some light of the scene is shadowed (its points then need shadow rays).
 bool any_shadowed(const Scene& scene) {
     for (std::size_t i = 0; i < scene.lights.size(); ++i)
@@ -172,9 +163,7 @@ FrameInputs Dispatcher::facet_inputs(const Mesh& mesh, const Scene& scene, const
     const std::size_t nv = mesh.positions.size(), nt = mesh.triangle_count(), padded = padded_pixels(nt);
     // The facet program: compiled as the vertex program would be, without a uniform material.
     Packed pk = pack(scene, o, SurfaceTraits{false, true, false, 0, false});
-    pk.features.vw = vector_width_;
-    pk.features.pixvec = vector_width_ >= 16 ? (pk.features.aov_direct ? kPixvecAovDirect : kPixvecCpu) : 1;
-    apply_aov_tuning(pk.features);
+    set_shape(pk.features, vector_width_);
     const ProgramCache::Lookup look = cache_.get(pk.features);
     st.build_ms += look.build_ms;
 
@@ -255,9 +244,7 @@ Packed Dispatcher::plan(const FrameInputs& in, const Scene& scene, const ShadeOp
     // Half positions are camera-relative (half's range ends at 65504): no culling.
     s.allow_cull = in.allow_cull;
     Packed pk = pack(scene, o, s, in.origin);
-    pk.features.vw = vector_width_;
-    pk.features.pixvec = vector_width_ >= 16 ? (pk.features.aov_direct ? kPixvecAovDirect : kPixvecCpu) : 1;
-    apply_aov_tuning(pk.features);
+    set_shape(pk.features, vector_width_);
     cls_frame& f = pk.records.frame;
     f.width = cls_uint(in.width);
     f.height = cls_uint(in.height);
@@ -277,10 +264,10 @@ std::size_t Dispatcher::run(const FrameInputs& in, const Scene& scene, const Sha
     const std::size_t npix = std::size_t(in.width) * std::size_t(in.height);
     const std::size_t padded = padded_pixels(npix);
     Packed pk = plan(in, scene, o);
-    const Features& ft = pk.features;
+    const ProgramKey& ft = pk.features;
     const SceneRecords& rec = pk.records;
     const cls_frame& f = rec.frame;
-    const int tile_w = ft.tile_w(), tile_h = Features::tile_h;
+    const int tile_w = ft.tile_w(), tile_h = ProgramKey::tile_h;
     const cls_uint tiles_y = cls_uint((in.height + tile_h - 1) / tile_h);
 
     const ProgramChoice look = choose_program(cache_, ft, tiers_);

@@ -33,7 +33,7 @@ inline std::size_t aov_layer_stride(std::size_t pixels, bool half) {
 /// 2i+1's (an odd last layer alone). Only the flat dispatch of 16-wide vectors, whose
 /// groups start at multiples of 16 pixels.
 inline constexpr std::size_t kGroup = 16;
-inline bool aov_grouped(const Features& ft) { return !ft.cull && ft.vw == int(kGroup); }
+inline bool aov_grouped(const ProgramKey& ft) { return !ft.cull && ft.vw == int(kGroup); }
 
 /// Layer k of `layers` grouped ones (aov_grouped(); halves with `half`) to `floats`
 /// interleaved RGB floats (3 x padded pixels), exactly (engine.cpp).

@@ -2,50 +2,24 @@
 
 #include <cfloat>
 #include <cmath>
-#include <sstream>
 #include <vector>
 
 namespace clshade::detail {
 
-std::string Features::defines() const {
-    std::ostringstream o;
-    auto def = [&](const char* name, long v) { o << "#define " << name << ' ' << v << '\n'; };
-    def("VW", vw);
-    def("PIXVEC", pixvec);
-    def("TILE_W", tile_w());
-    def("TILE_H", tile_h);
-    def("CHUNKS", chunks());
-    def("MATH_MODE", math_mode);
-    def("GB_FORMAT", gb_format);
-    def("N_DIR", n_dir);
-    def("N_POINT", n_point);
-    def("N_SPOT", n_spot);
-    def("N_AREA", n_area);
-    def("HAS_SPECULAR", has_specular);
-    def("SPEC_INT", spec_int);
-    def("SPEC_BLINN", spec_blinn);
-    def("ATT_GENERAL", att_general);
-    def("ATT_BOUNDED", att_bounded);
-    def("HAS_RANGE", has_range);
-    def("SPOT_SOFT", spot_soft);
-    def("SPOT_EXPONENT", spot_exponent);
-    def("FOG_MODE", fog_mode);
-    def("UNIFORM_MATERIAL", uniform_material);
-    def("HAS_COVERAGE", has_coverage);
-    def("HAS_ALPHA", has_alpha);
-    def("ALPHA_COMPOSITE", alpha_composite);
-    def("KD_PLANE", kd_plane);
-    def("KS_PLANE", ks_plane);
-    def("CULL", cull);
-    def("HAS_SHADOWS", has_shadows);
-    def("AOV_AMBIENT", aov_ambient);
-    def("AOV_DIFFUSE", aov_diffuse);
-    def("AOV_SPECULAR", aov_specular);
-    def("AOV_LIGHTS", aov_lights);
-    def("AOV_HALF", aov_half);
-    def("AOV_DIRECT", aov_direct);
-    if (color_scale) def("COLOR_SCALE", 1);
-    return o.str();
+namespace {
+/// Groups of 16 pixels per work-item on a CPU device (AVX-512): three independent chains
+/// for the out-of-order core through each light's long dependent sequence (|D|^2, 1/sqrt,
+/// its Newton step, the power); two leave the core waiting (docs/performance.md).
+constexpr int kPixvecCpu = 3;
+/// Split outputs stored from the light loop (AOV_DIRECT): one group. Each light then
+/// stores its layer of one group as soon as it is done, with 1/3 of the live state of
+/// PIXVEC 3, whose live layers spill to the stack.
+constexpr int kPixvecAovDirect = 1;
+} // namespace
+
+void set_shape(ProgramKey& k, int vector_width) {
+    k.vw = vector_width;
+    k.pixvec = vector_width >= 16 ? (k.aov_direct ? kPixvecAovDirect : kPixvecCpu) : 1;
 }
 
 int fog_code(FogMode m) {
@@ -78,9 +52,9 @@ bool uniform_material(const ShadeOptions&, const SurfaceTraits& s) {
     return s.uniform_material;
 }
 
-Features derive_features(const Scene& scene, const SceneRecords& r, const ShadeOptions& o,
+ProgramKey derive_features(const Scene& scene, const SceneRecords& r, const ShadeOptions& o,
                          const SurfaceTraits& s) {
-    Features ft;
+    ProgramKey ft;
     const bool uniform = uniform_material(o, s);
     ft.has_coverage = s.has_coverage;
     // Alpha and colour planes are data too: both kernels compile what the G-buffer has.
@@ -155,11 +129,11 @@ Features derive_features(const Scene& scene, const SceneRecords& r, const ShadeO
             for (const cls_pos_light& l : *v) tally(l.aov_slot);
         ft.aov_direct = std::all_of(records.begin(), records.end(), [](int n) { return n == 1; });
     }
-    return o.kernel == KernelKind::Generic ? general_features(ft) : ft;
+    return o.kernel == KernelKind::Generic ? general_features(ft) : ft.normalised();
 }
 
-Features general_features(const Features& specialised) {
-    Features g = specialised;
+ProgramKey general_features(const ProgramKey& specialised) {
+    ProgramKey g = specialised;
     g.n_dir = g.n_point = g.n_spot = g.n_area = -1;
     g.has_specular = true;
     g.spec_int = -1;
@@ -169,27 +143,14 @@ Features general_features(const Features& specialised) {
     g.spot_soft = g.spot_exponent = true;
     g.fog_mode = CLS_FOG_RUNTIME;
     g.has_shadows = true;
-    return g;
+    return g.normalised();
 }
 
-void stamp_tier_fields(const Features& ft, SceneRecords& r) {
+void stamp_tier_fields(const ProgramKey& ft, SceneRecords& r) {
     const cls_uint tier = (ft.att_general > 0 ? CLS_TIER_ATT_GENERAL : 0u) | (ft.has_range > 0 ? CLS_TIER_HAS_RANGE : 0u);
     for (auto* v : {&r.points, &r.spots, &r.areas})
         for (cls_pos_light& l : *v) l.tier = tier;
     if (ft.uniform_material && !r.materials.empty()) r.materials[0].spec_int = cls_uint(std::max(ft.spec_int, 0));
-}
-
-AovTuning& aov_tuning() {
-    static AovTuning t;
-    return t;
-}
-
-void apply_aov_tuning(Features& ft) {
-    const AovTuning& t = aov_tuning();
-    const bool aovs = ft.aov_ambient || ft.aov_diffuse || ft.aov_specular || ft.aov_lights > 0;
-    if (!aovs) return;
-    if (t.pixvec > 0 && ft.vw >= 16) ft.pixvec = t.pixvec;
-    if (t.direct == 0) ft.aov_direct = false;
 }
 
 Packed pack(const Scene& scene, const ShadeOptions& o, const SurfaceTraits& s, const glm::dvec3& origin) {

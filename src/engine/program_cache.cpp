@@ -15,12 +15,20 @@
 namespace clshade::detail {
 namespace {
 using Clock = std::chrono::steady_clock;
+
+std::string build_options(const std::string& extra) {
+    std::string opts = "-cl-std=CL1.2";
+    if (!extra.empty()) opts += " " + extra;
+    const std::string env_opts = env("CLSHADE_BUILD_OPTIONS");
+    if (!env_opts.empty()) opts += " " + env_opts;
+    return opts;
+}
 } // namespace
 
 ProgramCache::ProgramCache(cl::Context context, cl::Device device, std::string device_name,
                            std::string extra_options, std::string dump_dir, std::size_t capacity)
     : context_(std::move(context)), device_(std::move(device)), device_name_(std::move(device_name)),
-      extra_options_(std::move(extra_options)),
+      options_(build_options(extra_options)),
       dump_dir_(dump_dir.empty() ? env("CLSHADE_DUMP_DIR") : dump_dir),
       capacity_(std::max<std::size_t>(capacity, 1)) {
     stats_.capacity = capacity_;
@@ -35,24 +43,14 @@ ProgramCache::~ProgramCache() {
     {
         std::lock_guard<std::mutex> lock(mutex_);
         stop_ = true;
-        for (const Job& j : queue_) building_.erase(j.key);
+        for (const ProgramKey& k : queue_) building_.erase(k);
         queue_.clear();
     }
     changed_.notify_all();
     if (worker_.joinable()) worker_.join();
 }
 
-ProgramCache::Job ProgramCache::job_of(const Features& ft) const {
-    std::string opts = "-cl-std=CL1.2";
-    if (!extra_options_.empty()) opts += " " + extra_options_;
-    const std::string env_opts = env("CLSHADE_BUILD_OPTIONS");
-    if (!env_opts.empty()) opts += " " + env_opts;
-    std::string prolog = "/* clshade specialised program */\n" + ft.defines();
-    std::string key = prolog + "|" + opts;
-    return {std::move(key), std::move(prolog), std::move(opts), ft};
-}
-
-std::shared_ptr<Program> ProgramCache::lookup_locked(const std::string& key) {
+std::shared_ptr<Program> ProgramCache::lookup_locked(const ProgramKey& key) {
     const auto it = index_.find(key);
     if (it == index_.end()) return nullptr;
     lru_.splice(lru_.begin(), lru_, it->second); // most recently used
@@ -60,7 +58,7 @@ std::shared_ptr<Program> ProgramCache::lookup_locked(const std::string& key) {
     return it->second->second;
 }
 
-void ProgramCache::insert_locked(const std::string& key, std::shared_ptr<Program> prog, double ms) {
+void ProgramCache::insert_locked(const ProgramKey& key, std::shared_ptr<Program> prog, double ms) {
     ++stats_.builds;
     stats_.build_ms_total += ms;
     if (index_.count(key) == 0) {
@@ -75,34 +73,34 @@ void ProgramCache::insert_locked(const std::string& key, std::shared_ptr<Program
     stats_.entries = lru_.size();
 }
 
-ProgramCache::Lookup ProgramCache::get(const Features& ft) {
-    const Job job = job_of(ft);
+ProgramCache::Lookup ProgramCache::get(const ProgramKey& k) {
+    const ProgramKey key = k.normalised();
     {
         std::unique_lock<std::mutex> lock(mutex_);
         // Built by the worker meanwhile, or not at all (a failure, built again here).
-        changed_.wait(lock, [&] { return building_.count(job.key) == 0; });
-        if (auto prog = lookup_locked(job.key)) return {prog, true, 0.0};
+        changed_.wait(lock, [&] { return building_.count(key) == 0; });
+        if (auto prog = lookup_locked(key)) return {prog, true, 0.0};
     }
     const auto t0 = Clock::now();
-    std::shared_ptr<Program> prog = build(job.key, job.prolog, job.opts);
+    std::shared_ptr<Program> prog = build(key);
     const double ms = std::chrono::duration<double, std::milli>(Clock::now() - t0).count();
     std::lock_guard<std::mutex> lock(mutex_);
-    insert_locked(job.key, prog, ms);
+    insert_locked(key, prog, ms);
     return {prog, false, ms};
 }
 
-std::shared_ptr<Program> ProgramCache::find(const Features& ft) {
-    const std::string key = job_of(ft).key;
+std::shared_ptr<Program> ProgramCache::find(const ProgramKey& k) {
+    const ProgramKey key = k.normalised();
     std::lock_guard<std::mutex> lock(mutex_);
     return lookup_locked(key);
 }
 
-void ProgramCache::build_async(const Features& ft) {
-    Job job = job_of(ft);
+void ProgramCache::build_async(const ProgramKey& k) {
+    const ProgramKey key = k.normalised();
     {
         std::lock_guard<std::mutex> lock(mutex_);
-        if (stop_ || index_.count(job.key) != 0 || !building_.insert(job.key).second) return;
-        queue_.push_back(std::move(job));
+        if (stop_ || index_.count(key) != 0 || !building_.insert(key).second) return;
+        queue_.push_back(key);
         ++stats_.background_builds;
         if (!worker_.joinable()) worker_ = std::thread([this] { work(); });
     }
@@ -119,25 +117,25 @@ void ProgramCache::work() {
     for (;;) {
         changed_.wait(lock, [&] { return stop_ || !queue_.empty(); });
         if (queue_.empty()) return; // stopped
-        const Job job = std::move(queue_.front());
+        const ProgramKey key = queue_.front();
         queue_.pop_front();
         lock.unlock();
         std::shared_ptr<Program> prog;
         const auto t0 = Clock::now();
         try {
-            prog = build(job.key, job.prolog, job.opts);
+            prog = build(key);
         } catch (const std::exception&) {
             prog = nullptr; // get() builds it again in the caller's thread and reports the error
         }
         try {
-            if (prog) warm_up(context_, device_, *prog, job.features); // its first launch, here
+            if (prog) warm_up(context_, device_, *prog, key); // its first launch, here
         } catch (const std::exception&) {
             // Not warmed: the first frame that uses it launches it first.
         }
         const double ms = std::chrono::duration<double, std::milli>(Clock::now() - t0).count();
         lock.lock();
-        if (prog) insert_locked(job.key, std::move(prog), ms);
-        building_.erase(job.key);
+        if (prog) insert_locked(key, std::move(prog), ms);
+        building_.erase(key);
         changed_.notify_all();
     }
 }
@@ -147,9 +145,10 @@ ProgramCacheStats ProgramCache::stats() const {
     return stats_;
 }
 
-std::shared_ptr<Program> ProgramCache::build(const std::string& key, const std::string& prolog,
-                                             const std::string& opts) {
+std::shared_ptr<Program> ProgramCache::build(const ProgramKey& key) {
+    const std::string prolog = "/* clshade specialised program */\n" + key.prolog();
     const std::string source = kernel_source(prolog);
+    const std::string& opts = options_;
     auto prog = std::make_shared<Program>();
     prog->options = opts;
     std::string log;
@@ -159,7 +158,7 @@ std::shared_ptr<Program> ProgramCache::build(const std::string& key, const std::
             prog->program.build({device_}, opts.c_str());
         } catch (const cl::Error&) {
             log = prog->program.getBuildInfo<CL_PROGRAM_BUILD_LOG>(device_);
-            dump(key, source, opts, log);
+            dump(prolog, source, log);
             throw BuildError("clshade: kernel program failed to build on '" + device_name_ + "'", log, opts);
         }
         log = prog->program.getBuildInfo<CL_PROGRAM_BUILD_LOG>(device_);
@@ -169,17 +168,16 @@ std::shared_ptr<Program> ProgramCache::build(const std::string& key, const std::
     } catch (const cl::Error& e) {
         throw DeviceError("building the kernel program: " + describe(e));
     }
-    dump(key, source, opts, log);
+    dump(prolog, source, log);
     return prog;
 }
 
-void ProgramCache::dump(const std::string& key, const std::string& source, const std::string& opts,
-                        const std::string& log) const {
+void ProgramCache::dump(const std::string& prolog, const std::string& source, const std::string& log) const {
     if (dump_dir_.empty()) return;
     std::ostringstream name;
-    name << dump_dir_ << "/clshade_" << std::hex << std::hash<std::string>{}(key);
+    name << dump_dir_ << "/clshade_" << std::hex << std::hash<std::string>{}(prolog + "|" + options_);
     std::ofstream(name.str() + ".cl") << source;
-    std::ofstream(name.str() + ".options") << opts << '\n';
+    std::ofstream(name.str() + ".options") << options_ << '\n';
     std::ofstream(name.str() + ".log") << log;
 }
 

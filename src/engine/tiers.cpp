@@ -3,10 +3,9 @@
 namespace clshade::detail {
 
 namespace {
-bool is_general(const Features& ft) { return ft.spec_int < 0; } // general_features' mark
 
 /// `ft`'s program from the cache, built now on a miss.
-ProgramChoice built(ProgramCache& cache, const Features& ft, ProgramTier tier) {
+ProgramChoice built(ProgramCache& cache, const ProgramKey& ft, ProgramTier tier) {
     const ProgramCache::Lookup look = cache.get(ft);
     ProgramChoice c;
     c.program = look.program;
@@ -18,8 +17,8 @@ ProgramChoice built(ProgramCache& cache, const Features& ft, ProgramTier tier) {
 }
 } // namespace
 
-ProgramChoice choose_program(ProgramCache& cache, const Features& ft, TierPolicy policy) {
-    if (is_general(ft)) return built(cache, ft, ProgramTier::General);
+ProgramChoice choose_program(ProgramCache& cache, const ProgramKey& ft, TierPolicy policy) {
+    if (ft.is_general()) return built(cache, ft, ProgramTier::General);
     // The general program serves every configuration: it gives the same bits
     // (tests/test_tiers.cpp), so no feature set waits for its specialised program.
     if (policy == TierPolicy::Off) return built(cache, ft, ProgramTier::Specialised);
@@ -27,7 +26,7 @@ ProgramChoice choose_program(ProgramCache& cache, const Features& ft, TierPolicy
     c.features = ft;
     c.hit = true;
     if ((c.program = cache.find(ft))) return c;
-    const Features general = general_features(ft);
+    const ProgramKey general = general_features(ft);
     if ((c.program = cache.find(general))) {
         cache.build_async(ft);
         c.features = general;
@@ -48,7 +47,7 @@ void note_choice(const ProgramChoice& c, ShadeStats& st) {
     st.build_ms += c.build_ms;
     st.cache_hit = c.hit;
     st.tier = c.tier;
-    st.build_options = c.program->options + "\n" + c.features.defines();
+    st.build_options = c.program->options + "\n" + c.features.normalised().prolog();
 }
 
 } // namespace clshade::detail

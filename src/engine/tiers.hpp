@@ -15,7 +15,7 @@ namespace clshade::detail {
 /// The program that shades one frame and the features it was built for.
 struct ProgramChoice {
     std::shared_ptr<Program> program;
-    Features features;
+    ProgramKey features;
     ProgramTier tier = ProgramTier::Specialised;
     bool hit = false;
     double build_ms = 0; ///< built in this call, waited for
@@ -33,7 +33,7 @@ enum class TierPolicy {
 /// queued for the background and the general program shades if it is built; if it is
 /// not, the specialised program is built now and the general one queued behind it, for
 /// the next change. GeneralFirst: the general program is built now instead.
-ProgramChoice choose_program(ProgramCache& cache, const Features& ft, TierPolicy policy);
+ProgramChoice choose_program(ProgramCache& cache, const ProgramKey& ft, TierPolicy policy);
 
 /// The choice into a call's statistics: build_ms (added), cache_hit, tier, build_options.
 void note_choice(const ProgramChoice& c, ShadeStats& st);

@@ -6,7 +6,7 @@
 
 namespace clshade::detail {
 
-void warm_up(const cl::Context& context, const cl::Device& device, const Program& prog, const Features& ft) {
+void warm_up(const cl::Context& context, const cl::Device& device, const Program& prog, const ProgramKey& ft) {
     // Every argument a zeroed buffer, large enough for what a one-pixel frame reads
     // (padded planes, records up to the compiled counts, layers); outputs apart.
     constexpr std::size_t kBytes = std::size_t(1) << 16;
@@ -31,7 +31,7 @@ void warm_up(const cl::Context& context, const cl::Device& device, const Program
         bind(cull, CullArgs{&planes, &in, &in, &f, &in, &in, &out});
         queue.enqueueNDRangeKernel(cull, cl::NullRange, cl::NDRange(1, 1),
                                    per_item > 1 ? cl::NDRange(1, 1) : cl::NullRange);
-        const cl::NDRange tile = per_item > 1 ? cl::NDRange(1, 1) : cl::NDRange(std::size_t(ft.tile_w()), Features::tile_h);
+        const cl::NDRange tile = per_item > 1 ? cl::NDRange(1, 1) : cl::NDRange(std::size_t(ft.tile_w()), ProgramKey::tile_h);
         queue.enqueueNDRangeKernel(shade, cl::NullRange, tile, tile);
     } else {
         const std::size_t local = per_item == 1 ? 256 : 1;

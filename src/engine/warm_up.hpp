@@ -1,6 +1,6 @@
 // Internal: a program's first launch, ahead of the frames that use it.
 #pragma once
-#include "engine/features.hpp"
+#include "engine/program_key.hpp"
 #include "engine/opencl.hpp"
 #include "engine/program_cache.hpp"
 
@@ -12,6 +12,6 @@ namespace clshade::detail {
 /// (seconds for a program its disk cache does not hold), so a program built in the
 /// background (ProgramCache::build_async) pays for it there, not in the first frame it
 /// shades. Throws cl::Error.
-void warm_up(const cl::Context& context, const cl::Device& device, const Program& prog, const Features& ft);
+void warm_up(const cl::Context& context, const cl::Device& device, const Program& prog, const ProgramKey& ft);
 
 } // namespace clshade::detail
