@@ -16,60 +16,32 @@
  * rounded to nearest even as OpenEXR's float-to-half conversion does, aov_stride
  * halves apart: half the bytes of float layers.
  *
- * AOV_GROUPED, AOV_PAIRED (derived below; the host's aov_grouped() in dispatch.hpp is
- * the same test): in the flat dispatch of VW 16, whose groups start at
- * multiples of 16 pixels, a layer's group of VW pixels is stored planar, its VW reds,
- * VW greens, VW blues (three whole vectors, no interleave: the host interleaves them
- * when it copies the layers out), and half layers two to a region (layers 2i and 2i+1
- * from 2i x aov_stride, group after group: layer 2i's 3 x VW halves, then layer
- * 2i+1's; an odd last layer alone). A group of one half layer is 96 bytes, a line and a
- * half: one region a layer kept a line half written across the shading of the next
- * group, and those partial lines cost as much as the float layers' whole ones
- * (bench_outputs' store probe); paired, a group's two layers fill three whole lines.
- * Float layers stay one region each (a group is 3 whole lines already). */
+ * AOV_GROUPED (the host's, ProgramKey::aov_grouped()): in the flat dispatch of VW 16,
+ * whose groups start at multiples of 16 pixels, a layer's group of VW pixels is stored
+ * planar, its VW reds, VW greens, VW blues (three whole vectors, no interleave: the host
+ * interleaves them when it copies the layers out), one region a layer, float or half. */
 #ifndef CLSHADE_AOV_CL
 #define CLSHADE_AOV_CL
 
 #include "common.cl"
 
-/* COLOR_SCALE (defined by the host only where some light colour channel lies beyond
- * float range, records.cpp): a record's r, g, b are c_hi and its kd_r, kd_g, kd_b the
+/* COLOR_SCALE (some light colour channel lies beyond float range, records.cpp): a record's r, g, b are c_hi and its kd_r, kd_g, kd_b the
  * scales s, the colour c_hi s^2. CLS_CS(x, s) is x's product with s^2, rounded twice:
  * exact below float range, +Inf (saturated at the end) beyond it, as the true value. */
-#ifndef COLOR_SCALE
-#define COLOR_SCALE 0
-#endif
 #if COLOR_SCALE
 #define CLS_CS(x, s) (((x) * (s)) * (s))
 #else
 #define CLS_CS(x, s) (x)
 #endif
 
-/* AOV_AMBIENT, AOV_DIFFUSE, AOV_SPECULAR, AOV_LIGHTS: defaults in common.cl. */
-#define AOV_COUNT (AOV_AMBIENT + AOV_DIFFUSE + AOV_SPECULAR + AOV_LIGHTS)
-/* The layers kept to the end of the pass and stored with the beauty: the per-light
- * layers are stored from the light loop instead with AOV_DIRECT. */
-#if AOV_DIRECT && AOV_LIGHTS > 0
-#define AOV_KEPT (AOV_AMBIENT + AOV_DIFFUSE + AOV_SPECULAR)
-#else
-#define AOV_KEPT AOV_COUNT
-#endif
-
-#define AOV_GROUPED (!CULL && VW == 16)
-#define AOV_PAIRED (AOV_GROUPED && AOV_HALF)
-
+/* AOV_AMBIENT, AOV_DIFFUSE, AOV_SPECULAR, AOV_LIGHTS and the layout the host derives
+ * from them (AOV_COUNT layers, AOV_KEPT of them kept to the end of the pass, AOV_GROUPED):
+ * defaults in common.cl, values from the host (src/engine/program_key.hpp). */
 #if AOV_COUNT > 0
 /* Where layer k's channels of the VW pixels from `first` begin in the layer buffer,
  * in floats (halves with AOV_HALF): pixel first + i's channel c lies 3 i + c further,
  * or c VW + i with AOV_GROUPED. */
-CLS_INLINE size_t cls_aov_at(int k, size_t first, uint stride) {
-#if AOV_PAIRED
-    const int pair = k >> 1, in_pair = (2 * pair + 1 < AOV_COUNT) ? 2 : 1;
-    return (size_t)(2 * pair) * stride + (first / VW) * (size_t)(3 * VW * in_pair) + (size_t)((k & 1) * 3 * VW);
-#else
-    return (size_t)k * stride + 3 * first;
-#endif
-}
+CLS_INLINE size_t cls_aov_at(int k, size_t first, uint stride) { return (size_t)k * stride + 3 * first; }
 
 /* k * x, 0 where k = 0 (a weight may be +Inf: no NaN from 0 * Inf), as cls_scale. */
 CLS_INLINE floatV cls_aov_scale(floatV k, floatV x) { return select(k * x, (floatV)0.0f, MASK(k == 0.0f)); }
@@ -82,8 +54,8 @@ CLS_INLINE void cls_store_rgb(__global float* out, size_t first, cls_rgbV c, int
 CLS_INLINE void cls_aov_store(__global float* aov, uint stride, int k, size_t first, cls_rgbV c, int count);
 #endif
 
-/* One material for every lane, no colour planes: kd I and ks I are scalars of the light. */
-#define CLS_AOV_UNIFORM (UNIFORM_MATERIAL && !KD_PLANE && !KS_PLANE)
+/* AOV_UNIFORM (the host's): one material for every lane, no colour planes: kd I and ks I
+ * are scalars of the light. */
 
 #if AOV_LIGHTS > 0
 /* The per-light layers of VW pixels, and the material they are taken through.
@@ -125,14 +97,14 @@ CLS_INLINE void cls_aov_add_light(cls_aov_lights* a, float slot, floatV dw, floa
     if (j < 0 || j >= AOV_LIGHTS) return;
     const cls_rgbV zero = cls_rgb((floatV)0.0f, (floatV)0.0f, (floatV)0.0f);
     cls_rgbV t;
-#if !(AOV_DIRECT && CLS_AOV_UNIFORM) && !COLOR_SCALE
+#if !(AOV_DIRECT && AOV_UNIFORM) && !COLOR_SCALE
     (void)fold;
 #endif
     (void)w_finite;
 #if COLOR_SCALE
     const float csr = fold[0], csg = fold[1], csb = fold[2]; /* the colour's scales (records.cpp) */
 #endif
-#if AOV_DIRECT && CLS_AOV_UNIFORM && !COLOR_SCALE
+#if AOV_DIRECT && AOV_UNIFORM && !COLOR_SCALE
     /* dw (kd I) + sw (ks I) with the products of the light and the material from its
      * record (`fold`: kd_r .. ks_b, each float product rounded once on the host, as
      * CLS_FOLD_MATERIAL uses them): two vector operations a channel where kd (dw I) +
@@ -287,10 +259,8 @@ CLS_INLINE void cls_store_rgb_half(__global ushort* dst, cls_rgbV c, int count) 
 
 #if AOV_COUNT > 0 && AOV_HALF && AOV_GROUPED && defined(__clang__)
 /* The half bits of 16 floats, rounded to nearest even: one conversion instruction
- * (F16C's vcvtps2ph). With AVX-512 by its intrinsic, whose result is a vector of
- * integers: LLVM 15 (PoCL 3.1) drops the streaming hint of a store of the converted
- * `half` vector (__builtin_convertvector's fptrunc, whatever it is cast to) and stores
- * it the ordinary way, with a read for ownership of every line. */
+ * (F16C's vcvtps2ph); with AVX-512 by its intrinsic, whose result is a vector of
+ * integers. */
 CLS_INLINE ushort16 cls_half_bits16(floatV x) {
 #if defined(__AVX512F__)
     return as_ushort16(__builtin_ia32_vcvtps2ph512_mask(x, 0 /* nearest even */, (short16)0, (ushort)0xffffu));
@@ -305,8 +275,8 @@ CLS_INLINE ushort16 cls_half_bits16(floatV x) {
 /* Layer k of the VW pixels from `first` (cls_aov_at), `count` of them. */
 CLS_INLINE void cls_aov_store(__global float* aov, uint stride, int k, size_t first, cls_rgbV c, int count) {
 #if AOV_GROUPED
-    /* Planar: three whole vectors, streamed (every region starts on a cache line and a
-     * group on a multiple of 96 bytes: 64-byte float and 32-byte half stores aligned). */
+    /* Planar: three whole vectors (every region starts on a cache line and a group on a
+     * multiple of 96 bytes: 64-byte float and 32-byte half stores aligned). */
     floatV_lanes lr, lg, lb;
 #if AOV_HALF
     __global ushort* dst = (__global ushort*)aov + cls_aov_at(k, first, stride);
@@ -317,14 +287,6 @@ CLS_INLINE void cls_aov_store(__global float* aov, uint stride, int k, size_t fi
      * its registers spilled the light loop's). */
     const ushort16 hr = cls_half_bits16(c.r), hg = cls_half_bits16(c.g), hb = cls_half_bits16(c.b);
     if (count == VW) {
-#if NT_STORE
-        if ((((size_t)dst) & 31u) == 0u) {
-            __builtin_nontemporal_store(hr, (__global ushort16*)dst);
-            __builtin_nontemporal_store(hg, (__global ushort16*)(dst + VW));
-            __builtin_nontemporal_store(hb, (__global ushort16*)(dst + 2 * VW));
-            return;
-        }
-#endif
         vstore16(hr, 0, dst); vstore16(hg, 1, dst); vstore16(hb, 2, dst);
         return;
     }
@@ -345,14 +307,6 @@ CLS_INLINE void cls_aov_store(__global float* aov, uint stride, int k, size_t fi
 #else
     __global float* dst = aov + cls_aov_at(k, first, stride);
     if (count == VW) {
-#if NT_STORE
-        if ((((size_t)dst) & 63u) == 0u) {
-            __builtin_nontemporal_store(c.r, (__global floatV*)dst);
-            __builtin_nontemporal_store(c.g, (__global floatV*)(dst + VW));
-            __builtin_nontemporal_store(c.b, (__global floatV*)(dst + 2 * VW));
-            return;
-        }
-#endif
         VSTORE(c.r, 0, dst); VSTORE(c.g, 1, dst); VSTORE(c.b, 2, dst);
         return;
     }

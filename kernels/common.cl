@@ -61,12 +61,6 @@
 #ifndef ATT_GENERAL
 #define ATT_GENERAL 1
 #endif
-/* Every positional record's attenuation denominator kc + kl de + kq de^2 is at least
- * FLT_MIN at de = radius (derive_features), so att <= 2^126: finite (1/d^2 attenuation
- * is on its direct path anyway). */
-#ifndef ATT_BOUNDED
-#define ATT_BOUNDED 0
-#endif
 #ifndef HAS_RANGE
 #define HAS_RANGE 1
 #endif
@@ -128,30 +122,50 @@
 #ifndef AOV_HALF
 #define AOV_HALF 0
 #endif
-/* Streaming (non-temporal) stores in the flat dispatch: NT_STORE for the split-output
- * layers (aov.cl), NT_BEAUTY for the shaded image. The image alone is stored the ordinary
- * way, since it is read back while still in cache; beside split-output layers, which
- * stream anyway, it streams too (docs/performance.md, "Batch and output formats"). */
-#ifndef NT_STORE
-#define NT_STORE 1
+/* Colour records scaled beyond float range (aov.cl, records.cpp). */
+#ifndef COLOR_SCALE
+#define COLOR_SCALE 0
 #endif
-#ifndef NT_BEAUTY
-#define NT_BEAUTY (AOV_AMBIENT + AOV_DIFFUSE + AOV_SPECULAR + AOV_LIGHTS > 0)
-#endif
+
+/* The layout, decided by the host from the options above (src/engine/program_key.hpp,
+ * ProgramKey::prolog); the defaults are those of the defaults above. The kernels derive
+ * no option macros of their own. */
 /* Culling tiles of TILE_W x TILE_H pixels, one work-group each: a work-group is
- * TILE_W / (VW * PIXVEC) x TILE_H work-items. */
+ * TILE_W / (VW * PIXVEC) x TILE_H work-items; TILE_W = max(CLS_TILE_W_MIN, VW * PIXVEC). */
 #ifndef TILE_H
 #define TILE_H CLS_TILE_H
 #endif
 #ifndef TILE_W
-#define TILE_W (VW * PIXVEC > CLS_TILE_W_MIN ? VW * PIXVEC : CLS_TILE_W_MIN)
+#define TILE_W 32
 #endif
 /* Work per work-item without culling (deferred.cl). On a CPU (VW > 1) a work-group is
  * one work-item that loops over CHUNKS runs of PIXVEC x VW pixels: PoCL then has no
  * work-item loop to split into regions, which would spill the vector state to
- * per-item context arrays. On a GPU (VW = 1) every work-item shades one pixel. */
+ * per-item context arrays. On a GPU (VW = 1) every work-item shades one pixel (CHUNKS 1). */
 #ifndef CHUNKS
-#define CHUNKS (VW > 1 ? CLS_CHUNKS_CPU : 1)
+#define CHUNKS CLS_CHUNKS_CPU
+#endif
+/* Split-output layers (aov.cl): AOV_COUNT in all, AOV_KEPT of them kept to the end of the
+ * pass (without the per-light layers that AOV_DIRECT stores from the light loop). */
+#ifndef AOV_COUNT
+#define AOV_COUNT 0
+#endif
+#ifndef AOV_KEPT
+#define AOV_KEPT 0
+#endif
+/* The flat dispatch of 16-wide groups (no CULL, VW 16): groups start at multiples of 16
+ * pixels, so layers are stored group by group (aov.cl). */
+#ifndef AOV_GROUPED
+#define AOV_GROUPED 1
+#endif
+/* One material for every lane and no colour planes (aov.cl). */
+#ifndef AOV_UNIFORM
+#define AOV_UNIFORM 0
+#endif
+/* That material folded into each light's colour, with no layers and no colour scale
+ * (illumination.cl). */
+#ifndef FOLD_MATERIAL
+#define FOLD_MATERIAL 0
 #endif
 
 #define CAT_(a, b) a##b

@@ -10,9 +10,9 @@
 #include "gbuffer.cl"
 #include "illumination.cl"
 
-/* `stream` (a constant): streaming stores where the flat dispatch allows them (NT_STORE
- * for the split-output layers, NT_BEAUTY for the image). */
-CLS_INLINE void cls_store_rgb_to(__global float* out, size_t first, cls_rgbV c, int count, const int stream) {
+/* The interleaved RGB store of `count` pixels from `first`: the shaded image, and the
+ * split-output layers outside the flat dispatch (aov.cl). */
+CLS_INLINE void cls_store_rgb(__global float* out, size_t first, cls_rgbV c, int count) {
     floatV r = c.r, g = c.g, b = c.b;
 #if VW == 1
     if (count > 0) vstore3((float3)(r, g, b), first, out);
@@ -38,17 +38,6 @@ CLS_INLINE void cls_store_rgb_to(__global float* out, size_t first, cls_rgbV c, 
         floatV o0 = VLOAD(0, tmp), o1 = VLOAD(1, tmp), o2 = VLOAD(2, tmp);
 #endif
         __global float* dst = out + 3 * first;
-#if !CULL && VW == 16
-        /* Flat dispatch: 3 * first is a multiple of 96 floats, so the stores are 64-byte
-         * aligned when the image is (the engine's are; a caller's vector may not be).
-         * Streaming stores skip the read-for-ownership of the output lines. */
-        if (stream && (((size_t)out) & 63u) == 0u) {
-            __builtin_nontemporal_store(o0, (__global floatV*)dst);
-            __builtin_nontemporal_store(o1, (__global floatV*)(dst + VW));
-            __builtin_nontemporal_store(o2, (__global floatV*)(dst + 2 * VW));
-            return;
-        }
-#endif
         VSTORE(o0, 0, dst); VSTORE(o1, 1, dst); VSTORE(o2, 2, dst);
     } else {
         for (int k = 0; k < count; ++k) {
@@ -58,10 +47,6 @@ CLS_INLINE void cls_store_rgb_to(__global float* out, size_t first, cls_rgbV c, 
         }
     }
 #endif
-    (void)stream;
-}
-CLS_INLINE void cls_store_rgb(__global float* out, size_t first, cls_rgbV c, int count) {
-    cls_store_rgb_to(out, first, c, count, NT_STORE);
 }
 
 /* Shades PIXVEC loaded groups and stores them. */
@@ -211,7 +196,7 @@ CLS_INLINE void cls_shade_groups(cls_group* q, const cls_frame* fp, __global con
     }
     #pragma unroll
     for (int h = 0; h < PIXVEC; ++h) {
-        cls_store_rgb_to(out, q[h].first, c[h], q[h].count, NT_BEAUTY);
+        cls_store_rgb(out, q[h].first, c[h], q[h].count);
 #if HAS_ALPHA && !ALPHA_COMPOSITE
         cls_store_plane(out_alpha, q[h].first, select((floatV)0.0f, q[h].c, q[h].lit), q[h].count);
 #endif

@@ -32,18 +32,18 @@
  *   sum_j w_j (kd I_j max(n.L_j, 0) + ks I_j spec_j)
  * instead of two. The same six FMAs per light, but three sums fewer per group of
  * pixels to keep in registers (with PIXVEC groups of two sums each, they would not all
- * fit, and the loop would store and reload them at every light). */
-#define CLS_FOLD_MATERIAL (UNIFORM_MATERIAL && !KD_PLANE && !KS_PLANE && AOV_COUNT == 0 && !COLOR_SCALE)
+ * fit, and the loop would store and reload them at every light). FOLD_MATERIAL is the
+ * host's decision (ProgramKey::fold_material()). */
 
 typedef struct {
-    cls_rgbV diffuse;  /* sum of w I max(n.L, 0); CLS_FOLD_MATERIAL: the whole sum, kd and ks folded in */
-    cls_rgbV specular; /* sum of w I spec (not with CLS_FOLD_MATERIAL) */
+    cls_rgbV diffuse;  /* sum of w I max(n.L, 0); FOLD_MATERIAL: the whole sum, kd and ks folded in */
+    cls_rgbV specular; /* sum of w I spec (not with FOLD_MATERIAL) */
 #if AOV_LIGHTS > 0
     cls_aov_lights split; /* aov.cl: the per-light layers asked for */
 #endif
 } cls_sums;
 
-#if CLS_FOLD_MATERIAL
+#if FOLD_MATERIAL
 /* acc + x * kc for one channel, kc = k * c the material coefficient times the light's
  * colour (the record's kd_*, ks_*: src/engine/records.cpp). `finite` (a constant): x is
  * known finite; otherwise x may be +Inf (a light at 1e-20) and kc = 0 must add nothing,
@@ -123,7 +123,7 @@ CLS_INLINE void cls_prepare_surfaces(cls_surface* s) {
 }
 
 /* One light's terms (docs/model.md section 2): adds w I max(n.L, 0) and w I spec to the sums
- * (CLS_FOLD_MATERIAL: w (kd I) max(n.L, 0) + w (ks I) spec to the one sum, kd I and ks I
+ * (FOLD_MATERIAL: w (kd I) max(n.L, 0) + w (ks I) spec to the one sum, kd I and ks I
  * from `fold`, the record's kd_r .. ks_b), for the direction L = D * inv_d to the light
  * (D any length, inv_d = 1/|D|; a unit D with inv_d = 1 for directional lights and the
  * rare path), weight w = att * spot and colour I = (r, g, b); with split outputs, also to
@@ -137,7 +137,7 @@ CLS_INLINE void cls_add_light(const cls_surface* s, cls_vec3V D, floatV inv_d, f
     /* w may be +Inf (a light at 1e-20): multiply only where the factor is positive. */
     intV front = MASK(nd > 0.0f);
     floatV a = select((floatV)0.0f, w * ndl, front);
-#if CLS_FOLD_MATERIAL
+#if FOLD_MATERIAL
     acc->diffuse = cls_rgb(cls_fold_fma(a, fold[0], acc->diffuse.r, w_finite),
                            cls_fold_fma(a, fold[1], acc->diffuse.g, w_finite),
                            cls_fold_fma(a, fold[2], acc->diffuse.b, w_finite));
@@ -190,7 +190,7 @@ CLS_INLINE void cls_add_light(const cls_surface* s, cls_vec3V D, floatV inv_d, f
 #endif
     intV spec_on = w_finite ? front : front & MASK(sp > 0.0f);
     floatV bw = select((floatV)0.0f, w * sp, spec_on); /* back-facing: nothing */
-#if CLS_FOLD_MATERIAL
+#if FOLD_MATERIAL
     acc->diffuse = cls_rgb(cls_fold_fma(bw, fold[3], acc->diffuse.r, w_finite),
                            cls_fold_fma(bw, fold[4], acc->diffuse.g, w_finite),
                            cls_fold_fma(bw, fold[5], acc->diffuse.b, w_finite));
@@ -251,7 +251,7 @@ CLS_INLINE void cls_add_positional(const cls_surface* s, __global const cls_pos_
         for (int h = 0; h < PIXVEC; ++h) {
             floatV inv_d = cls_rsqrt_light(d2[h]);
             floatV w = cls_attenuation(l, d2[h] * inv_d, d2[h], inv_d, 0);
-            cls_add_positional_terms(s + h, l, kind, D[h], inv_d, w, acc + h, !ATT_GENERAL || ATT_BOUNDED);
+            cls_add_positional_terms(s + h, l, kind, D[h], inv_d, w, acc + h, !ATT_GENERAL);
         }
     } else {
         #pragma unroll
@@ -377,7 +377,7 @@ CLS_INLINE floatV cls_blend(floatV fo, floatV go, floatV i, float far) {
  * far_colour), saturated: a sum beyond float range (+Inf) stays saturated under fog. */
 CLS_INLINE cls_rgbV cls_compose(const cls_sums* acc, const cls_surface* s, const cls_frame* f,
                                 const cls_materialV* m) {
-#if CLS_FOLD_MATERIAL
+#if FOLD_MATERIAL
     cls_rgbV I = cls_rgb_add(m->ka, acc->diffuse); /* kd and ks are in the sum */
 #else
     cls_rgbV I = cls_add_scaled(m->ka, m->kd, acc->diffuse);

@@ -54,7 +54,7 @@ typedef struct {
     cls_uint vis_plane; /* its plane of the visibility input (shadow.cl); CLS_NO_SHADOW: unshadowed */
     float aov_slot;     /* its split-output layer among the lights asked for (aov.cl); -1: none */
     float kd_r, kd_g, kd_b; /* colour times the uniform material's kd, ks (illumination.cl */
-    float ks_r, ks_g, ks_b; /* CLS_FOLD_MATERIAL; 0 without one uniform material) */
+    float ks_r, ks_g, ks_b; /* FOLD_MATERIAL; 0 without one uniform material) */
     float pad2, pad3;
 } cls_dir_light;
 
@@ -77,7 +77,7 @@ typedef struct {
     cls_uint tier;             /* CLS_TIER_* bits: the scene's features, read by the general program */
     float aov_slot;            /* its split-output layer among the lights asked for (aov.cl); -1: none */
     float kd_r, kd_g, kd_b;    /* colour times the uniform material's kd, ks (illumination.cl */
-    float ks_r, ks_g, ks_b;    /* CLS_FOLD_MATERIAL; 0 without one uniform material) */
+    float ks_r, ks_g, ks_b;    /* FOLD_MATERIAL; 0 without one uniform material) */
     float pad2, pad3;
 } cls_pos_light;
 

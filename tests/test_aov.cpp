@@ -401,13 +401,11 @@ TEST_CASE("split outputs stay finite with an unbounded light weight, one materia
     // 0), the next 16 pixels, at distance 1, see w = 1e30 (the formula without).
     Scene s = near_light_scene({0, 0, 1e-5}, {1, 1, 1});
     s.lights[0].attenuation.kq = 1e-30;
-    check_stiff_layers(two_group_line(), s, {"#define AOV_DIRECT 1", "#define UNIFORM_MATERIAL 1", "#define ATT_BOUNDED 0"},
-                       false);
+    check_stiff_layers(two_group_line(), s, {"#define AOV_DIRECT 1", "#define UNIFORM_MATERIAL 1"}, false);
 }
 
-TEST_CASE("a bounded attenuation compiles the finite-weight formulas and keeps overflow saturated", "[aov]") {
-    // kc = 1.2e-38 (just above FLT_MIN): every weight is at most 1/kc, so the program is
-    // built with ATT_BOUNDED and takes the per-light formulas without zero tests. A light
+TEST_CASE("a bounded attenuation keeps overflow saturated", "[aov]") {
+    // kc = 1.2e-38 (just above FLT_MIN): every weight is at most 1/kc. A light
     // 2e-19 above the first 16 pixels (|D|^2 = 4e-38, still a normal float: the direct
     // path) has w = 1.9e37 there, and its colour 1e3 takes kd I w past float's range: the
     // products overflow to +Inf, which must saturate (never NaN, even where kd is 0). The
@@ -415,6 +413,5 @@ TEST_CASE("a bounded attenuation compiles the finite-weight formulas and keeps o
     Scene s = near_light_scene({0, 0, 2e-19}, {1e3, 1e3, 1e3});
     s.lights[0].attenuation = Attenuation{1.2e-38, 0, 1};
     s.lights[1].attenuation = Attenuation{1, 0.5, 0.25};
-    check_stiff_layers(two_group_line(), s, {"#define AOV_DIRECT 1", "#define UNIFORM_MATERIAL 1", "#define ATT_BOUNDED 1"},
-                       true);
+    check_stiff_layers(two_group_line(), s, {"#define AOV_DIRECT 1", "#define UNIFORM_MATERIAL 1"}, true);
 }

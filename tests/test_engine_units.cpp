@@ -103,7 +103,7 @@ TEST_CASE("packing: one uniform material is folded into each light's colour", "[
     const SceneRecords r = pack_records(s, {}, true, 0, glm::dvec3(0.0));
     REQUIRE(r.materials.size() == 1);
     const cls_material& m = r.materials[0];
-    // The float product of the float kd (ks) and colour (illumination.cl, CLS_FOLD_MATERIAL).
+    // The float product of the float kd (ks) and colour (illumination.cl, FOLD_MATERIAL).
     auto check = [&m](const auto& l) {
         CHECK(l.kd_r == m.kd_r * l.r);
         CHECK(l.kd_g == m.kd_g * l.g);
@@ -282,28 +282,13 @@ TEST_CASE("features: attenuation, range, spot shape, fog, coverage, culling", "[
     CHECK_FALSE(f.cull);
     CHECK(f.fog_mode == CLS_FOG_NONE);
     CHECK_FALSE(f.has_coverage);
-    CHECK_FALSE(f.att_bounded); // kc = 0, r = 0: 1/d^2 unbounded at d = 0
     s.lights[0].attenuation = Attenuation{1, 0, 1};
     f = features_of(s);
     CHECK(f.att_general);
-    CHECK(f.att_bounded); // w <= 1/kc
-    // The denominator's least value, fma(r, fma(r, kq, kl), kc) in float, against FLT_MIN.
-    s.lights[0].attenuation = Attenuation{1.2e-38, 0, 1}; // kc just above FLT_MIN (1.1755e-38)
-    CHECK(features_of(s).att_bounded);
-    s.lights[0].attenuation = Attenuation{1e-39, 0, 1}; // a denormal kc: 1/kc overflows
-    CHECK_FALSE(features_of(s).att_bounded);
-    s.lights.push_back(Light::point({1, 0, 2}, {1, 1, 1}));
-    s.lights[0].attenuation = Attenuation{1, 0, 1};
-    CHECK_FALSE(features_of(s).att_bounded); // the second light's 1/d^2: every record counts
-    s.lights.pop_back();
     s.lights[0].attenuation = Attenuation{};
     s.lights[0].radius = 0.1;
     f = features_of(s);
     CHECK(f.att_general);
-    CHECK(f.att_bounded); // de >= 0.1: w <= 100
-    s.lights[0].radius = 1e-20; // kq r^2 = 1e-40 < FLT_MIN
-    CHECK_FALSE(features_of(s).att_bounded);
-    s.lights[0].radius = 0.1;
     s.lights[0].range = 3.0;
     f = features_of(s);
     CHECK(f.has_range);
@@ -341,16 +326,18 @@ TEST_CASE("features: attenuation, range, spot shape, fog, coverage, culling", "[
     CHECK(f.gb_format == CLS_GB_FLOAT);
 }
 
-TEST_CASE("the define prolog: every feature, in order, with the shared constants", "[units][features][unit]") {
+TEST_CASE("the define prolog: every field, in order, the shared constants and the host's layout", "[units][features][unit]") {
     ProgramKey f;
     const std::string d = f.prolog();
     const std::vector<std::string> want = {"VW", "PIXVEC", "TILE_W", "TILE_H", "CHUNKS", "MATH_MODE", "GB_FORMAT",
                                            "N_DIR", "N_POINT", "N_SPOT", "N_AREA", "HAS_SPECULAR", "SPEC_INT",
-                                           "SPEC_BLINN", "ATT_GENERAL", "ATT_BOUNDED", "HAS_RANGE", "SPOT_SOFT", "SPOT_EXPONENT",
+                                           "SPEC_BLINN", "ATT_GENERAL", "HAS_RANGE", "SPOT_SOFT", "SPOT_EXPONENT",
                                            "FOG_MODE", "UNIFORM_MATERIAL", "HAS_COVERAGE", "HAS_ALPHA",
                                            "ALPHA_COMPOSITE", "KD_PLANE", "KS_PLANE", "CULL", "HAS_SHADOWS",
                                            "AOV_AMBIENT", "AOV_DIFFUSE", "AOV_SPECULAR", "AOV_LIGHTS",
-                                           "AOV_HALF", "AOV_DIRECT"};
+                                           "AOV_HALF", "AOV_DIRECT", "COLOR_SCALE",
+                                           // the layout derived on the host
+                                           "AOV_COUNT", "AOV_KEPT", "AOV_GROUPED", "AOV_UNIFORM", "FOLD_MATERIAL"};
     CHECK(defined_names(d) == want);
     CHECK_THAT(d, Catch::Matchers::Contains("#define TILE_W 32\n"));
     CHECK_THAT(d, Catch::Matchers::Contains("#define TILE_H " + std::to_string(CLS_TILE_H) + "\n"));

@@ -99,11 +99,7 @@ TEST_CASE("program key: culling folds the point and spot counts, attenuation wit
     const ProgramKey d = dir.normalised();
     dir.att_general = 1; // no positional record: attenuation compiles nothing
     dir.has_range = 1;
-    dir.att_bounded = true;
     CHECK(dir.normalised() == d);
-    ProgramKey unbounded = plain();
-    unbounded.att_bounded = true; // 1/d^2 attenuation is on the finite path anyway
-    CHECK(unbounded.normalised() == plain());
 }
 
 TEST_CASE("program key: normalisation keeps what changes the program, and is idempotent", "[key][unit]") {
@@ -131,7 +127,7 @@ TEST_CASE("program key: normalisation keeps what changes the program, and is ide
     k = base;
     k.att_general = 1;
     distinct(k);
-    k.att_bounded = true;
+    k.has_range = 1;
     distinct(k);
     k = base;
     k.n_point = 2;
@@ -183,11 +179,33 @@ TEST_CASE("program key: the prolog is generated from the key", "[key][unit]") {
     CHECK(defined(p, "TILE_W") == "48");
     CHECK(defined(p, "N_POINT") == "1");
     CHECK(defined(p, "FOG_MODE") == std::to_string(CLS_FOG_NONE));
-    CHECK(defined(p, "COLOR_SCALE").empty()); // defined only where set
+    CHECK(defined(p, "COLOR_SCALE") == "0");
+    // The layout the kernel follows, decided here: no layers, flat 16-wide groups, no fold
+    // (no uniform material).
+    CHECK(defined(p, "AOV_COUNT") == "0");
+    CHECK(defined(p, "AOV_GROUPED") == "1");
+    CHECK(defined(p, "FOLD_MATERIAL") == "0");
     k.color_scale = true;
     k.fog_mode = CLS_FOG_EXP2;
     p = k.prolog();
     CHECK(defined(p, "COLOR_SCALE") == "1");
+    k.color_scale = false;
+    k.uniform_material = true;
+    CHECK(defined(k.prolog(), "FOLD_MATERIAL") == "1");
+    k.aov_ambient = true; // a layer needs kd and ks apart
+    k.aov_lights = 2;
+    k.aov_direct = true;
+    k.cull = true;
+    p = k.normalised().prolog();
+    CHECK(defined(p, "FOLD_MATERIAL") == "0");
+    CHECK(defined(p, "AOV_UNIFORM") == "1");
+    CHECK(defined(p, "AOV_COUNT") == "3");
+    CHECK(defined(p, "AOV_KEPT") == "3"); // culled: no direct layers, all kept
+    CHECK(defined(p, "AOV_GROUPED") == "0");
+    k.cull = false;
+    p = k.normalised().prolog();
+    CHECK(defined(p, "AOV_KEPT") == "1"); // the per-light layers stored from the light loop
+    CHECK(defined(p, "AOV_GROUPED") == "1");
     CHECK(defined(p, "FOG_MODE") == std::to_string(CLS_FOG_EXP2));
     // Equal keys, equal prologs; a normalised key's prolog shows the filtered value.
     ProgramKey c = plain();

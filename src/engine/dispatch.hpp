@@ -20,20 +20,18 @@ namespace clshade::detail {
 
 /// The distance between two split-output layers of an image of `pixels` pixels, in
 /// floats (halves with `half`): 3 per padded pixel, rounded up to 64 bytes, so that
-/// every layer starts on a cache line (the kernel's streaming stores write whole lines).
+/// every layer starts on a cache line (the kernel's grouped stores write whole lines).
 inline std::size_t aov_layer_stride(std::size_t pixels, bool half) {
     const std::size_t per_line = half ? 32 : 16;
     return (3 * padded_pixels(pixels) + per_line - 1) / per_line * per_line;
 }
 
-/// Whether a program stores its layers grouped (aov.cl's AOV_GROUPED, the same test):
-/// each group of kGroup pixels of a layer planar (kGroup reds, greens, blues), and half
-/// layers paired (AOV_PAIRED): layers 2i and 2i+1 share the region from 2i x
-/// aov_layer_stride(), group after group, layer 2i's 3 x kGroup halves then layer
-/// 2i+1's (an odd last layer alone). Only the flat dispatch of 16-wide vectors, whose
+/// Whether a program stores its layers grouped (AOV_GROUPED, ProgramKey::aov_grouped()):
+/// each group of kGroup pixels of a layer planar (kGroup reds, greens, blues), a region
+/// of aov_layer_stride() a layer. Only the flat dispatch of 16-wide vectors, whose
 /// groups start at multiples of 16 pixels.
 inline constexpr std::size_t kGroup = 16;
-inline bool aov_grouped(const ProgramKey& ft) { return !ft.cull && ft.vw == int(kGroup); }
+inline bool aov_grouped(const ProgramKey& ft) { return ft.aov_grouped(); }
 
 /// Layer k of `layers` grouped ones (aov_grouped(); halves with `half`) to `floats`
 /// interleaved RGB floats (3 x padded pixels), exactly (engine.cpp).

@@ -302,10 +302,9 @@ __attribute__((target("avx512f"))) void unpack_grouped_avx512(const void* src, b
 void detail::unpack_grouped_layer(const void* buffer, bool half, std::size_t stride, std::size_t layers,
                                   std::size_t k, float* dst, std::size_t floats) {
     constexpr std::size_t g = 3 * kGroup;
-    // Halves: layers paired (k's group after its partner's, or before); floats: a
-    // region a layer. `step` is the distance between a layer's groups, in elements.
-    const std::size_t pair = k / 2, in_pair = half && 2 * pair + 1 < layers ? 2 : 1;
-    const std::size_t first = half ? 2 * pair * stride + (k % 2) * g : k * stride, step = g * in_pair;
+    // A region a layer; `step` is the distance between a layer's groups, in elements.
+    (void)layers;
+    const std::size_t first = k * stride, step = g;
     const std::size_t groups = floats / g; // floats: 3 x padded pixels, whole groups
     const auto* h = static_cast<const std::uint16_t*>(buffer) + first;
     const float* f = static_cast<const float*>(buffer) + first;

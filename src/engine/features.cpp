@@ -1,6 +1,5 @@
 #include "engine/features.hpp"
 
-#include <cfloat>
 #include <cmath>
 #include <vector>
 
@@ -99,14 +98,6 @@ ProgramKey derive_features(const Scene& scene, const SceneRecords& r, const Shad
                 ft.spot_exponent = ft.spot_exponent || l.exponent != 0;
             }
         }
-        // The denominator fma(de, fma(de, kq, kl), kc) of lights.cl grows with de >= radius
-        // (every term >= 0, rounding monotone): its value at the radius, in the kernel's
-        // float operations, bounds it below.
-        ft.att_bounded = true;
-        for (const auto* v : {&r.points, &r.spots, &r.areas})
-            for (const cls_pos_light& l : *v)
-                ft.att_bounded = ft.att_bounded &&
-                                 std::fma(l.radius, std::fma(l.radius, l.kq, l.kl), l.kc) >= FLT_MIN;
         ft.fog_mode = fog_code(scene.fog.mode);
         ft.has_shadows = !r.shadow_targets.empty();
     }
@@ -139,7 +130,6 @@ ProgramKey general_features(const ProgramKey& specialised) {
     g.spec_int = -1;
     g.att_general = -1;
     g.has_range = -1;
-    g.att_bounded = false;
     g.spot_soft = g.spot_exponent = true;
     g.fog_mode = CLS_FOG_RUNTIME;
     g.has_shadows = true;

@@ -26,7 +26,6 @@ void each_field(const ProgramKey& k, F&& f) {
     f("SPEC_INT", k.spec_int);
     f("SPEC_BLINN", k.spec_blinn);
     f("ATT_GENERAL", k.att_general);
-    f("ATT_BOUNDED", k.att_bounded);
     f("HAS_RANGE", k.has_range);
     f("SPOT_SOFT", k.spot_soft);
     f("SPOT_EXPONENT", k.spot_exponent);
@@ -46,6 +45,16 @@ void each_field(const ProgramKey& k, F&& f) {
     f("AOV_HALF", k.aov_half);
     f("AOV_DIRECT", k.aov_direct);
     f("COLOR_SCALE", k.color_scale);
+}
+
+/// The layout macros derived from the fields (program_key.hpp), after them in the prolog.
+template <class F>
+void each_derived(const ProgramKey& k, F&& f) {
+    f("AOV_COUNT", k.aov_count());
+    f("AOV_KEPT", k.aov_kept());
+    f("AOV_GROUPED", k.aov_grouped());
+    f("AOV_UNIFORM", k.aov_uniform());
+    f("FOLD_MATERIAL", k.fold_material());
 }
 
 std::vector<long> values(const ProgramKey& k) {
@@ -74,9 +83,7 @@ ProgramKey ProgramKey::normalised() const {
     if (k.n_spot == 0) k.spot_soft = k.spot_exponent = false;
     if (k.n_point == 0 && k.n_spot == 0 && k.n_area == 0) {
         k.att_general = k.has_range = 0;
-        k.att_bounded = false;
     }
-    if (k.att_general != 1) k.att_bounded = false;
     if (!k.any_aov()) k.aov_half = false;
     if (k.aov_lights <= 0) {
         k.aov_lights = 0;
@@ -87,11 +94,9 @@ ProgramKey ProgramKey::normalised() const {
 
 std::string ProgramKey::prolog() const {
     std::ostringstream o;
-    each_field(*this, [&](const char* name, long v) {
-        // COLOR_SCALE is defined only where set: other programs' text stays as it was.
-        if (v == 0 && std::string(name) == "COLOR_SCALE") return;
-        o << "#define " << name << ' ' << v << '\n';
-    });
+    auto def = [&](const char* name, long v) { o << "#define " << name << ' ' << v << '\n'; };
+    each_field(*this, def);
+    each_derived(*this, def);
     return o.str();
 }
 

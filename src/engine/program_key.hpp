@@ -25,9 +25,7 @@ namespace clshade::detail {
 /// - has_specular 0 leaves no specular code: spec_int (unless -1) and spec_blinn are 0.
 /// - ks_plane implies has_specular; alpha_composite implies has_alpha.
 /// - no spot records (n_spot 0): spot_soft and spot_exponent are 0.
-/// - no positional records (n_point, n_spot, n_area all 0): att_general, has_range and
-///   att_bounded are 0; att_bounded only with att_general 1 (1/d^2 attenuation is on the
-///   finite path anyway).
+/// - no positional records (n_point, n_spot, n_area all 0): att_general and has_range are 0.
 /// - aov_half, aov_direct only with layers (aov_direct only with per-light layers).
 /// - the general program (spec_int -1) has every count -1, att_general and has_range -1,
 ///   fog_mode CLS_FOG_RUNTIME, has_specular, spot_soft, spot_exponent, has_shadows 1.
@@ -44,15 +42,11 @@ struct ProgramKey {
     /// ATT_GENERAL, HAS_RANGE: 0 (every light 1/d^2, no range), 1 (compiled in), -1 (each
     /// record's tier bits choose, the general program).
     int att_general = 1, has_range = 1;
-    /// ATT_BOUNDED: every positional record's attenuation denominator is >= FLT_MIN at
-    /// de = radius (so everywhere): the weight is finite, a constant of the program.
-    bool att_bounded = false;
     bool spot_soft = true;      ///< SPOT_SOFT: some spot has a soft edge
     bool spot_exponent = true;  ///< SPOT_EXPONENT: some spot has an exponent
     bool has_shadows = true;    ///< HAS_SHADOWS: some light record reads a visibility plane
     bool cull = false;          ///< CULL: tiled culling of point and spot lights (cull.cl)
-    /// COLOR_SCALE: some light colour lies beyond float range (records.cpp); defined
-    /// only when set, so other programs' text is unchanged.
+    /// COLOR_SCALE: some light colour lies beyond float range (records.cpp).
     bool color_scale = false;
     // Materials and specular.
     bool has_specular = true;   ///< HAS_SPECULAR: some material (or the ks plane) has ks > 0
@@ -78,6 +72,23 @@ struct ProgramKey {
 
     bool is_general() const { return spec_int < 0; }
     bool any_aov() const { return aov_ambient || aov_diffuse || aov_specular || aov_lights > 0; }
+
+    // Layout decisions derived from the fields, emitted into the prolog after them (the
+    // kernel derives none of its own).
+    /// AOV_COUNT: the layers.
+    int aov_count() const { return int(aov_ambient) + int(aov_diffuse) + int(aov_specular) + aov_lights; }
+    /// AOV_KEPT: the layers kept to the end of the pass (the per-light layers are stored
+    /// from the light loop instead with aov_direct).
+    int aov_kept() const { return aov_direct && aov_lights > 0 ? aov_count() - aov_lights : aov_count(); }
+    /// AOV_GROUPED: layers stored group by group, each group of 16 pixels planar (the
+    /// flat dispatch of 16-wide vectors, whose groups start at multiples of 16 pixels).
+    bool aov_grouped() const { return !cull && vw == 16; }
+    /// AOV_UNIFORM: one material for every lane, no colour planes (kd I and ks I are
+    /// scalars of the light).
+    bool aov_uniform() const { return uniform_material && !kd_plane && !ks_plane; }
+    /// FOLD_MATERIAL: the one material folded into each light's colour (records.cpp), where
+    /// no layer needs kd and ks apart and no colour is scaled.
+    bool fold_material() const { return aov_uniform() && aov_count() == 0 && !color_scale; }
     int tile_w() const { return std::max(CLS_TILE_W_MIN, vw * pixvec); }
     /// Runs of vw * pixvec pixels per work-item without culling (deferred.cl CHUNKS).
     int chunks() const { return vw > 1 ? CLS_CHUNKS_CPU : 1; }

@@ -269,7 +269,7 @@ SceneRecords pack_records(const Scene& scene, const ShadeOptions& o, bool unifor
     const glm::dvec3 Ia = scene.total_ambient();
     if (uniform_material) {
         pk.materials.push_back(pack_material(scene.materials.at(uniform_index), Ia, per_pixel_kd));
-        // The material folded into each light's colour (illumination.cl, CLS_FOLD_MATERIAL):
+        // The material folded into each light's colour (illumination.cl, FOLD_MATERIAL):
         // the float product of the float kd (ks) and colour, rounded once.
         const cls_material& m = pk.materials.back();
         auto fold = [&m](auto& r) {
