@@ -226,7 +226,8 @@ text = replace(text, "vs_hand", stamp(vs_path) + "\n\n" + vs_src[i:j].rstrip() +
 for name, fname in (("precision", "precision.md"), ("stability", "stability.md"), ("specialise", "specialise.md"),
                     ("shadows", "shadows.md"), ("outputs", "outputs.md"), ("coverage", "coverage.md"),
                     ("python", "python.md"), ("shots", "shots.md"), ("tiers_cold", "tiers_cold.md"),
-                    ("tiers_warm", "tiers_warm.md"), ("penumbra", "penumbra.md")):
+                    ("tiers_warm", "tiers_warm.md"), ("penumbra", "penumbra.md"),
+                    ("before_after", "before_after.md")):
     path = results / fname
     if not path.exists():
         text = replace(text, name, "*Not measured yet: %s is missing.*\n" % fname)
