@@ -10,6 +10,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <map>
 #include <random>
 
 #include "fixtures.hpp"
@@ -102,25 +103,32 @@ TEST_CASE("fractional coverage and per-pixel colours match the reference in ever
     for (int variant = 0; variant < 3; ++variant) {
         const bool kd = variant != 1, ks = variant != 2;
         const GBuffer g = covered_gbuffer(11 + std::uint32_t(variant), 53, 19, kd, ks);
+        // Half and oct16: the mode's own error on the same surface without alpha (half's
+        // 11-bit positions near a light), which alpha may not add to; without alpha the
+        // alpha mode changes nothing, so it is measured once a precision. Precise and
+        // native are held to their own tolerance.
+        const GBuffer u = unpremultiplied(g);
+        const Image want_u = reference::shade_image<double>(u, s);
+        std::map<Precision, double> own;
+        for (Precision p : all_precisions()) {
+            if (variant != 0 && p != Precision::Precise) continue;
+            ShadeOptions o;
+            o.precision = p;
+            const bool stored = p == Precision::Half || p == Precision::Oct16;
+            own[p] = stored ? compare(engine().shade(u, s, o), want_u).max_rel : 0.0;
+        }
         for (AlphaOutput mode : {AlphaOutput::Premultiplied, AlphaOutput::Composite}) {
             const Image want = reference::shade_image<double>(g, s, mode);
-            const GBuffer u = unpremultiplied(g);
-            const Image want_u = reference::shade_image<double>(u, s);
             for (Precision p : all_precisions()) {
                 if (variant != 0 && p != Precision::Precise) continue;
                 ShadeOptions o;
                 o.precision = p;
                 o.alpha = mode;
-                // Half and oct16: the mode's own error on the same surface without alpha
-                // (half's 11-bit positions near a light), which alpha may not add to.
-                // Precise and native are held to their own tolerance.
-                const bool stored = p == Precision::Half || p == Precision::Oct16;
-                const double own = stored ? compare(engine().shade(u, s, o), want_u).max_rel : 0.0;
-                const double tol = std::max(tolerance(p), 1.5 * own);
+                const double tol = std::max(tolerance(p), 1.5 * own[p]);
                 const Image got = engine().shade(g, s, o);
                 const ErrorMetrics e = compare(got, want);
                 INFO("kd " << kd << " ks " << ks << " " << to_string(mode) << " " << to_string(p) << ": "
-                           << e.describe() << "; without alpha " << own);
+                           << e.describe() << "; without alpha " << own[p]);
                 CHECK(e.nonfinite == 0);
                 CHECK(e.negative == 0);
                 CHECK(e.max_rel <= tol);

@@ -45,7 +45,10 @@ SCENE = {
 
 @pytest.fixture(scope="session")
 def engine():
-    return clshade.Engine()
+    # Without build tiers, as the C++ tests' engine (tests/fixtures.hpp): a tiered engine
+    # builds each configuration's general program behind its first frame, programs these
+    # tests never shade with (the tiers are test_stats.py's and tests/test_tiers.cpp's).
+    return clshade.Engine(tiered=False)
 
 
 @pytest.fixture(scope="session")

@@ -77,7 +77,7 @@ def test_occluders_reach_the_workers(frame, tmp_path):
     scene = dict(SCENE, occluders=[{"shape": "sphere", "radius": 0.5, "transform": {"translate": [1.2, 1.2, 1.5]}}])
     path = tmp_path / "scene.json"
     path.write_text(json.dumps(scene))
-    direct = np.asarray(clshade.Engine().shade(clshade.read_gbuffer(frame), clshade.Scene(scene)))
+    direct = np.asarray(clshade.Engine(tiered=False).shade(clshade.read_gbuffer(frame), clshade.Scene(scene)))
     for given in (scene, str(path)):
         [r] = cd.shade_frames(InlineClient(), [frame], str(tmp_path / "o" / "%04d.exr"), given, warm=False)
         assert r["ok"], r["error"]

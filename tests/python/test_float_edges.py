@@ -55,7 +55,7 @@ def assert_matches_reference(engine, s, P=None, N=None, tol=1e-4):
 
 @pytest.fixture(scope="module")
 def engine():
-    return clshade.Engine()
+    return clshade.Engine(tiered=False)  # no general programs behind the frames (conftest.py)
 
 
 def test_a_radius_beyond_float_range_is_the_radius_of_every_point(engine):
