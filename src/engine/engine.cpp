@@ -1,5 +1,6 @@
-// The engine facade: validation, one lock per engine, statistics; the work is in
-// device, program_cache, records, features, gbuffer_encoding, kernel_args and dispatch.
+// The engine facade: validation, one lock per engine, statistics, the one shade body of
+// an image; the work is in device, program_cache, records, features, frame,
+// gbuffer_encoding, kernel_args and dispatch (vertices and facets: engine_meshes.cpp).
 #include <clshade/engine.hpp>
 #include <clshade/error.hpp>
 
@@ -13,8 +14,10 @@
 #include <immintrin.h>
 #endif
 
-#include "engine/dispatch.hpp"
+#include "engine/engine_impl.hpp"
 #include "engine/features.hpp"
+#include "engine/frame.hpp"
+#include "engine/half.hpp"
 
 namespace clshade {
 
@@ -58,11 +61,6 @@ Precision point_precision(Precision p) noexcept {
 
 namespace {
 
-using Clock = std::chrono::steady_clock;
-double ms_since(Clock::time_point t0) {
-    return std::chrono::duration<double, std::milli>(Clock::now() - t0).count();
-}
-
 detail::SelectedDevice open_device(const EngineOptions& o) {
     if (o.vector_width != 0 && o.vector_width != 1 && o.vector_width != 16)
         throw ValidationError("vector_width", "must be 0 (auto), 1 or 16, got " + std::to_string(o.vector_width));
@@ -86,50 +84,18 @@ float* prepare_alpha(Image& out, bool has_alpha, const ShadeOptions& o, int orig
     return out.alpha.data();
 }
 
-/// A one-row G-buffer of n points (vertices), with a material plane.
-GBuffer points_gbuffer(std::size_t n) { return GBuffer(int(n), n > 0 ? 1 : 0, true, false); }
-
 } // namespace
 
-struct Engine::Impl {
-    std::mutex mutex; ///< one call at a time: kernels, buffers and the queue are shared
-    detail::Dispatcher dispatcher;
-    ShadeStats last;
-    /// Split outputs land here (one buffer: one kernel argument), then are copied
-    /// into the caller's layers.
-    AlignedVector<float> aov_storage;
-    bool aov_grouped = false; ///< the last dispatch stored its layers grouped (dispatch.hpp)
-    void prepare_layers(const Scene& scene, const ShadeOptions& o, int width, int height);
-    void fill_layers(const Scene& scene, const ShadeOptions& o, const Image& out, std::vector<Layer>& aovs);
 
-    static detail::Dispatcher open(const EngineOptions& o) {
-        detail::SelectedDevice sel = open_device(o);
-        const std::string name = sel.info.name;
-        try {
-            return detail::Dispatcher(std::move(sel), o);
-        } catch (const cl::Error& e) {
-            throw DeviceError("cannot open OpenCL device '" + name + "': " + detail::describe(e));
-        }
+detail::Dispatcher Engine::Impl::open(const EngineOptions& o) {
+    detail::SelectedDevice sel = open_device(o);
+    const std::string name = sel.info.name;
+    try {
+        return detail::Dispatcher(std::move(sel), o);
+    } catch (const cl::Error& e) {
+        throw DeviceError("cannot open OpenCL device '" + name + "': " + detail::describe(e));
     }
-    explicit Impl(const EngineOptions& o) : dispatcher(open(o)) {}
-
-    /// Runs `f` under the lock, translating OpenCL errors; records the statistics.
-    template <class F>
-    ShadeStats locked(const char* what, Precision precision, F&& f) {
-        const auto t0 = Clock::now();
-        std::lock_guard<std::mutex> lock(mutex);
-        ShadeStats st;
-        st.precision = precision;
-        try {
-            f(st);
-        } catch (const cl::Error& e) {
-            throw DeviceError(std::string(what) + " on '" + dispatcher.info().name + "': " + detail::describe(e));
-        }
-        st.total_ms = ms_since(t0);
-        last = st; // a copy into the same capacity each frame: no allocation
-        return st;
-    }
-};
+}
 
 Engine::Engine(EngineOptions options) : impl_(std::make_unique<Impl>(options)) {}
 Engine::~Engine() = default;
@@ -179,7 +145,7 @@ ShadeStats Engine::prepare(const EncodedGBuffer& gbuffer, const Scene& scene, co
     validate(scene);
     const EncodedGBuffer::Data& e = *gbuffer.d_;
     return im.locked("preparing", options.precision, [&](ShadeStats& st) {
-        if (e.width == 0 || e.height == 0) return;
+        if (e.frame.pixel_count() == 0) return;
         im.dispatcher.prepare(im.dispatcher.inputs_of(e, scene, options), scene, options, st);
     });
 }
@@ -193,6 +159,12 @@ Image Engine::shade(const GBuffer& gbuffer, const Scene& scene, const ShadeOptio
 }
 
 namespace {
+
+/// What every shade of an image validates first.
+void validate_shade(const Scene& scene, const ShadeOptions& o) {
+    validate(scene);
+    validate(o.aovs, scene);
+}
 
 void no_layers(const ShadeOptions& o) {
     if (o.aovs.any())
@@ -224,24 +196,7 @@ void Engine::Impl::prepare_layers(const Scene& scene, const ShadeOptions& o, int
 
 namespace {
 
-/// One half's bits as a float, exactly (IEEE binary16: every half is a float).
-float half_to_float(std::uint16_t h) {
-    const std::uint32_t sign = std::uint32_t(h & 0x8000u) << 16, e = (h >> 10) & 0x1fu, m = h & 0x3ffu;
-    std::uint32_t bits = sign;
-    if (e == 0x1fu) {
-        bits |= 0x7f800000u | (m << 13); // Inf, NaN
-    } else if (e != 0) {
-        bits |= ((e + 112u) << 23) | (m << 13); // rebias 15 -> 127
-    } else if (m != 0) {
-        float f = float(m) * 5.9604644775390625e-8f; // subnormal: m 2^-24, exact
-        std::uint32_t fb;
-        std::memcpy(&fb, &f, sizeof fb);
-        bits |= fb;
-    }
-    float out;
-    std::memcpy(&out, &bits, sizeof out);
-    return out;
-}
+using detail::half_to_float;
 
 /// Half bits to float, exactly. F16C where the CPU has it (every x86-64 since 2012:
 /// the conversion runs at the speed of memory), bit by bit otherwise. (No Imath here:
@@ -356,33 +311,36 @@ void Engine::Impl::fill_layers(const Scene& scene, const ShadeOptions& o, const 
     }
 }
 
+template <class MakeInputs, class InvalidError>
+ShadeStats Engine::Impl::shade_frame(const detail::Frame& frame, const Scene& scene, Image& out,
+                                     std::vector<Layer>& aovs, const ShadeOptions& o, MakeInputs&& make_inputs,
+                                     InvalidError&& invalid_error) {
+    return locked("shading", o.precision, [&](ShadeStats& st) {
+        const std::size_t npix = frame.pixel_count();
+        if (out.width != frame.width || out.height != frame.height || out.rgb.size() < 3 * padded_pixels(npix))
+            out = Image(frame.width, frame.height);
+        float* alpha = prepare_alpha(out, frame.has(detail::kAlpha), o, frame.origin_x, frame.origin_y, frame.display);
+        prepare_layers(scene, o, frame.width, frame.height);
+        if (npix == 0) return fill_layers(scene, o, out, aovs);
+        const detail::FrameInputs in = make_inputs();
+        const std::size_t invalid =
+            dispatcher.run(in, scene, o, out.rgb.data(), out.rgb.size(), st, alpha,
+                           o.aovs.any() ? aov_storage.data() : nullptr, aov_storage.size() * sizeof(float), &aov_grouped);
+        fill_layers(scene, o, out, aovs);
+        if (invalid > 0 && !o.mask_invalid) throw invalid_error();
+    });
+}
+
 ShadeStats Engine::shade(const GBuffer& gbuffer, const Scene& scene, Image& out, std::vector<Layer>& aovs,
                          const ShadeOptions& options) {
     Impl& im = impl();
-    validate(scene);
-    validate(options.aovs, scene);
+    validate_shade(scene, options);
     detail::check_gbuffer(gbuffer);
-    return im.locked("shading", options.precision, [&](ShadeStats& st) {
-        if (out.width != gbuffer.width || out.height != gbuffer.height ||
-            out.rgb.size() < 3 * padded_pixels(gbuffer.pixel_count()))
-            out = Image(gbuffer.width, gbuffer.height);
-        float* alpha = prepare_alpha(out, gbuffer.has_alpha(), options, gbuffer.origin_x, gbuffer.origin_y,
-                                     gbuffer.display);
-        im.prepare_layers(scene, options, gbuffer.width, gbuffer.height);
-        if (gbuffer.pixel_count() == 0) return im.fill_layers(scene, options, out, aovs);
-        const detail::FrameInputs in = im.dispatcher.inputs_of(gbuffer, scene, options.precision, options.frame_id);
-        const bool layers = options.aovs.any();
-        const std::size_t invalid =
-            im.dispatcher.run(in, scene, options, out.rgb.data(), out.rgb.size(), st, alpha,
-                              layers ? im.aov_storage.data() : nullptr, im.aov_storage.size() * sizeof(float),
-                              &im.aov_grouped);
-        im.fill_layers(scene, options, out, aovs);
-        if (invalid > 0 && !options.mask_invalid) {
-            std::string field, message;
-            detail::find_invalid(gbuffer, field, message, true);
-            throw ValidationError(field, message);
-        }
-    });
+    const detail::Frame frame = detail::frame_of(gbuffer);
+    return im.shade_frame(
+        frame, scene, out, aovs, options,
+        [&] { return im.dispatcher.inputs_of(gbuffer, scene, options.precision, options.frame_id); },
+        [&] { return detail::first_invalid_error(frame); });
 }
 
 Image Engine::shade(const EncodedGBuffer& gbuffer, const Scene& scene, const ShadeOptions& options,
@@ -401,96 +359,10 @@ ShadeStats Engine::shade(const EncodedGBuffer& gbuffer, const Scene& scene, Imag
         throw ValidationError("options.precision", std::string("is '") + to_string(options.precision) +
                                                        "' but the G-buffer was encoded for '" +
                                                        to_string(e.precision) + "'");
-    validate(scene);
-    validate(options.aovs, scene);
-    return im.locked("shading", options.precision, [&](ShadeStats& st) {
-        const std::size_t npix = std::size_t(e.width) * std::size_t(e.height);
-        if (out.width != e.width || out.height != e.height || out.rgb.size() < 3 * padded_pixels(npix))
-            out = Image(e.width, e.height);
-        float* alpha = prepare_alpha(out, !e.alpha.empty(), options, e.origin_x, e.origin_y, e.display);
-        im.prepare_layers(scene, options, e.width, e.height);
-        if (npix == 0) return im.fill_layers(scene, options, out, aovs);
-        const detail::FrameInputs in = im.dispatcher.inputs_of(e, scene, options);
-        const bool layers = options.aovs.any();
-        const std::size_t invalid =
-            im.dispatcher.run(in, scene, options, out.rgb.data(), out.rgb.size(), st, alpha,
-                              layers ? im.aov_storage.data() : nullptr, im.aov_storage.size() * sizeof(float),
-                              &im.aov_grouped);
-        im.fill_layers(scene, options, out, aovs);
-        if (invalid > 0 && !options.mask_invalid)
-            throw ValidationError(e.invalid_field, e.invalid_message);
-    });
-}
-
-std::vector<float> Engine::shade_vertices(const Mesh& mesh, const Scene& scene, const ShadeOptions& options,
-                                          ShadeStats* stats) {
-    Impl& im = impl();
-    validate(scene);
-    const std::size_t n = mesh.positions.size();
-    if (mesh.normals.size() != n)
-        throw ValidationError("mesh.normals", std::to_string(mesh.normals.size()) + " normals for " +
-                                                  std::to_string(n) + " positions");
-    GBuffer g = points_gbuffer(n);
-    for (std::size_t i = 0; i < n; ++i) {
-        g.px[i] = mesh.positions[i].x; g.py[i] = mesh.positions[i].y; g.pz[i] = mesh.positions[i].z;
-        g.nx[i] = mesh.normals[i].x; g.ny[i] = mesh.normals[i].y; g.nz[i] = mesh.normals[i].z;
-        g.material[i] = mesh.material;
-    }
-    // With per-triangle materials, a vertex takes the material of its first triangle.
-    if (!mesh.triangle_material.empty()) {
-        std::vector<bool> set(n, false);
-        for (std::size_t t = 0; t < mesh.triangle_count(); ++t)
-            for (int c = 0; c < 3; ++c) {
-                const std::uint32_t v = mesh.indices[3 * t + std::size_t(c)];
-                if (v < n && !set[v]) { g.material[v] = mesh.triangle_material[t]; set[v] = true; }
-            }
-    }
-    ShadeOptions o = options;
-    o.precision = point_precision(options.precision);
-    o.aovs = {};
-    std::vector<float> out;
-    const ShadeStats st = im.locked("vertex shading", o.precision, [&](ShadeStats& s) {
-        if (n == 0) return;
-        out.resize(3 * padded_pixels(n));
-        detail::FrameInputs in = im.dispatcher.inputs_of(g, scene, o.precision);
-        in.allow_cull = false;
-        if (im.dispatcher.run(in, scene, o, out.data(), out.size(), s) > 0 && !o.mask_invalid) {
-            std::string field, message;
-            detail::find_invalid(g, field, message, true);
-            throw ValidationError(field, message);
-        }
-        out.resize(3 * n);
-    });
-    if (stats) *stats = st;
-    return out;
-}
-
-std::vector<float> Engine::shade_facets(const Mesh& mesh, const Scene& scene, const ShadeOptions& options,
-                                        ShadeStats* stats) {
-    Impl& im = impl();
-    validate(scene);
-    const std::size_t nv = mesh.positions.size(), nt = mesh.triangle_count();
-    for (std::uint32_t i : mesh.indices)
-        if (i >= nv)
-            throw ValidationError("mesh.indices", "vertex index " + std::to_string(i) + " out of range (" +
-                                                      std::to_string(nv) + " vertices)");
-    ShadeOptions o = options;
-    o.precision = point_precision(options.precision);
-    o.aovs = {};
-    std::vector<float> out;
-    const ShadeStats st = im.locked("facet shading", o.precision, [&](ShadeStats& s) {
-        if (nt == 0) return;
-        out.resize(3 * padded_pixels(nt));
-        const detail::FrameInputs in = im.dispatcher.facet_inputs(mesh, scene, o, s);
-        if (im.dispatcher.run(in, scene, o, out.data(), out.size(), s) > 0 && !o.mask_invalid) {
-            std::string field, message;
-            detail::find_invalid(im.dispatcher.read_facets(in), field, message, true);
-            throw ValidationError(field, message);
-        }
-        out.resize(3 * nt);
-    });
-    if (stats) *stats = st;
-    return out;
+    validate_shade(scene, options);
+    return im.shade_frame(
+        e.frame, scene, out, aovs, options, [&] { return im.dispatcher.inputs_of(e, scene, options); },
+        [&] { return ValidationError(e.summary.invalid_field, e.summary.invalid_message); });
 }
 
 } // namespace clshade
