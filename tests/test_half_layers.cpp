@@ -101,22 +101,19 @@ TEST_CASE("a half layer is written to a half EXR bit for bit, to a float EXR as 
 }
 
 TEST_CASE("grouped half layers unpack to interleaved halves, bits unchanged", "[units][aov][half][unit]") {
-    // 3 layers of 40 pixels (3 groups of 16, padded): layers 0 and 1 paired group by
-    // group from 0, layer 2 alone from 2 x stride (dispatch.hpp's layout).
+    // 3 layers of 40 pixels (3 groups of 16, padded), a region of `stride` each, group
+    // after group (dispatch.hpp's layout).
     constexpr std::size_t g = detail::kGroup, layers = 3;
     const std::size_t pixels = 40, padded = padded_pixels(pixels), samples = 3 * padded;
     const std::size_t stride = detail::aov_layer_stride(pixels, true);
-    std::vector<std::uint16_t> buffer(layers * stride + 3 * g, 0);
+    std::vector<std::uint16_t> buffer(layers * stride, 0);
     auto bits = [](std::size_t k, std::size_t p, std::size_t c) { return std::uint16_t(k * 4096 + p * 3 + c); };
     for (std::size_t k = 0; k < layers; ++k)
         for (std::size_t p = 0; p < padded; ++p)
-            for (std::size_t c = 0; c < 3; ++c) {
-                const std::size_t pair = k / 2, in_pair = 2 * pair + 1 < layers ? 2 : 1;
-                buffer[2 * pair * stride + (p / g) * 3 * g * in_pair + (k % 2) * 3 * g + c * g + p % g] = bits(k, p, c);
-            }
+            for (std::size_t c = 0; c < 3; ++c) buffer[k * stride + (p / g) * 3 * g + c * g + p % g] = bits(k, p, c);
     for (std::size_t k = 0; k < layers; ++k) {
         std::vector<std::uint16_t> out(samples, 0xffff);
-        detail::unpack_grouped_halves(buffer.data(), stride, layers, k, out.data(), samples);
+        detail::unpack_grouped_halves(buffer.data(), stride, k, out.data(), samples);
         std::size_t bad = 0;
         for (std::size_t p = 0; p < padded; ++p)
             for (std::size_t c = 0; c < 3; ++c) bad += out[3 * p + c] != bits(k, p, c);

@@ -13,15 +13,6 @@ namespace clshade::detail {
 
 namespace {
 
-/// Groups of 16 pixels per work-item on a CPU device (AVX-512): three independent chains
-/// for the out-of-order core through each light's long dependent sequence (|D|^2, 1/sqrt,
-/// its Newton step, the power); two leave the core waiting (docs/performance.md).
-constexpr int kPixvecCpu = 3;
-/// Split outputs stored from the light loop (AOV_DIRECT): one group. Each light then
-/// stores its layer of one group as soon as it is done, with 1/3 of the live state of
-/// PIXVEC 3, whose live layers spill to the stack (`bench_outputs --aov-variants`).
-constexpr int kPixvecAovDirect = 1;
-
 /// Whether some light of the scene is shadowed (its points then need shadow rays).
 bool any_shadowed(const Scene& scene) {
     for (std::size_t i = 0; i < scene.lights.size(); ++i)
@@ -99,9 +90,7 @@ FrameInputs Dispatcher::facet_inputs(const Mesh& mesh, const Scene& scene, const
     const std::size_t nv = mesh.positions.size(), nt = mesh.triangle_count(), padded = padded_pixels(nt);
     // The facet program: compiled as the vertex program would be, without a uniform material.
     Packed pk = pack(scene, o, SurfaceTraits{false, true, false, 0, false});
-    pk.features.vw = vector_width_;
-    pk.features.pixvec = vector_width_ >= 16 ? (pk.features.aov_direct ? kPixvecAovDirect : kPixvecCpu) : 1;
-    apply_aov_tuning(pk.features);
+    set_shape(pk.features, vector_width_);
     const ProgramCache::Lookup look = cache_.get(pk.features);
     st.build_ms += look.build_ms;
 
@@ -191,9 +180,7 @@ GBuffer Dispatcher::read_facets(const FrameInputs& in) {
 Packed Dispatcher::plan(const FrameInputs& in, const Scene& scene, const ShadeOptions& o) const {
     const SurfaceTraits s = surface_traits(in, scene.materials.size());
     Packed pk = pack(scene, o, s, in.frame.origin);
-    pk.features.vw = vector_width_;
-    pk.features.pixvec = vector_width_ >= 16 ? (pk.features.aov_direct ? kPixvecAovDirect : kPixvecCpu) : 1;
-    apply_aov_tuning(pk.features);
+    set_shape(pk.features, vector_width_);
     cls_frame& f = pk.records.frame;
     f.width = cls_uint(in.frame.width);
     f.height = cls_uint(in.frame.height);
@@ -231,7 +218,7 @@ void Dispatcher::wrap_frame(const FrameInputs& in, FrameBuffers& fb) {
     }
 }
 
-void Dispatcher::enqueue_shade(cl::Kernel& k, const Features& ft, const cls_frame& f, cls_uint tiles_y,
+void Dispatcher::enqueue_shade(cl::Kernel& k, const ProgramKey& ft, const cls_frame& f, cls_uint tiles_y,
                                std::size_t npix, cl::Event* event) {
     const std::size_t per_item = std::size_t(ft.vw * ft.pixvec);
     if (ft.cull) {
@@ -239,7 +226,7 @@ void Dispatcher::enqueue_shade(cl::Kernel& k, const Features& ft, const cls_fram
             queue_.enqueueNDRangeKernel(k, cl::NullRange, cl::NDRange(f.tiles_x, tiles_y), cl::NDRange(1, 1),
                                         nullptr, event);
         } else { // GPU: a work-group per tile, a work-item per pixel
-            const std::size_t lx = std::size_t(ft.tile_w()), ly = std::size_t(Features::tile_h);
+            const std::size_t lx = std::size_t(ft.tile_w()), ly = std::size_t(ProgramKey::tile_h);
             queue_.enqueueNDRangeKernel(k, cl::NullRange, cl::NDRange(std::size_t(f.tiles_x) * lx, tiles_y * ly),
                                         cl::NDRange(lx, ly), nullptr, event);
         }
@@ -291,10 +278,10 @@ std::size_t Dispatcher::run(const FrameInputs& in, const Scene& scene, const Sha
     const std::size_t npix = fr.pixel_count();
     const std::size_t padded = padded_pixels(npix);
     Packed pk = plan(in, scene, o);
-    const Features& ft = pk.features;
+    const ProgramKey& ft = pk.features;
     const SceneRecords& rec = pk.records;
     const cls_frame& f = rec.frame;
-    const cls_uint tiles_y = cls_uint((fr.height + Features::tile_h - 1) / Features::tile_h);
+    const cls_uint tiles_y = cls_uint((fr.height + ProgramKey::tile_h - 1) / ProgramKey::tile_h);
 
     const ProgramChoice look = choose_program(cache_, ft, tiers_);
     note_choice(look, st);

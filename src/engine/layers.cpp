@@ -76,15 +76,11 @@ void interleave_groups(const T* src, std::size_t step, T* dst, std::size_t sampl
     }
 }
 
-/// Where layer k's first group lies in a grouped buffer of `layers` layers, and the
-/// distance between its groups, in elements. Halves: layers paired (k's group after
-/// its partner's, or before); floats: a region a layer.
-void grouped_place(bool half, std::size_t stride, std::size_t layers, std::size_t k, std::size_t& first,
-                   std::size_t& step) {
-    constexpr std::size_t g = 3 * detail::kGroup;
-    const std::size_t pair = k / 2, in_pair = half && 2 * pair + 1 < layers ? 2 : 1;
-    first = half ? 2 * pair * stride + (k % 2) * g : k * stride;
-    step = g * in_pair;
+/// Where layer k's first group lies in a grouped buffer, and the distance between its
+/// groups, in elements: a region of `stride` a layer, float or half alike.
+void grouped_place(std::size_t stride, std::size_t k, std::size_t& first, std::size_t& step) {
+    first = k * stride;
+    step = 3 * detail::kGroup;
 }
 
 /// A layer's size, windows (`out`'s) and storage in format `f` (`samples` values),
@@ -110,10 +106,10 @@ void shape_layer(Layer& l, const Image& out, LayerFormat f, std::size_t samples)
 
 } // namespace
 
-void detail::unpack_grouped_layer(const float* buffer, std::size_t stride, std::size_t layers, std::size_t k,
-                                  float* dst, std::size_t floats) {
+void detail::unpack_grouped_layer(const float* buffer, std::size_t stride, std::size_t k, float* dst,
+                                  std::size_t floats) {
     std::size_t first = 0, step = 0;
-    grouped_place(false, stride, layers, k, first, step);
+    grouped_place(stride, k, first, step);
 #if defined(__x86_64__) && (defined(__GNUC__) || defined(__clang__))
     static const bool avx512 = __builtin_cpu_supports("avx512f");
     if (avx512) return unpack_grouped_avx512(buffer + first, step, dst, floats / (3 * kGroup));
@@ -121,10 +117,10 @@ void detail::unpack_grouped_layer(const float* buffer, std::size_t stride, std::
     interleave_groups(buffer + first, step, dst, floats);
 }
 
-void detail::unpack_grouped_halves(const std::uint16_t* buffer, std::size_t stride, std::size_t layers,
-                                   std::size_t k, std::uint16_t* dst, std::size_t halves) {
+void detail::unpack_grouped_halves(const std::uint16_t* buffer, std::size_t stride, std::size_t k,
+                                   std::uint16_t* dst, std::size_t halves) {
     std::size_t first = 0, step = 0;
-    grouped_place(true, stride, layers, k, first, step);
+    grouped_place(stride, k, first, step);
     interleave_groups(buffer + first, step, dst, halves);
 }
 
@@ -152,11 +148,11 @@ void detail::fill_layers(const AlignedVector<float>& aov_storage, bool aov_group
         if (aov_storage.empty()) continue;
         // As the kernel stored them: halves stay halves.
         if (half && aov_grouped)
-            detail::unpack_grouped_halves(halves, stride, names.size(), k, l.half_rgb.data(), samples);
+            detail::unpack_grouped_halves(halves, stride, k, l.half_rgb.data(), samples);
         else if (half)
             std::copy_n(halves + k * stride, samples, l.half_rgb.data());
         else if (aov_grouped)
-            detail::unpack_grouped_layer(aov_storage.data(), stride, names.size(), k, l.image.rgb.data(), samples);
+            detail::unpack_grouped_layer(aov_storage.data(), stride, k, l.image.rgb.data(), samples);
         else
             std::copy_n(aov_storage.data() + k * stride, samples, l.image.rgb.data());
     }

@@ -10,14 +10,12 @@
 
 namespace clshade::detail {
 
-/// Layer k of `layers` grouped float ones (aov_grouped()) to `floats` interleaved RGB
-/// floats (3 x padded pixels).
-void unpack_grouped_layer(const float* buffer, std::size_t stride, std::size_t layers, std::size_t k, float* dst,
-                          std::size_t floats);
-/// The same for half layers (paired, dispatch.hpp): to `halves` interleaved RGB
-/// halves, bits unchanged.
-void unpack_grouped_halves(const std::uint16_t* buffer, std::size_t stride, std::size_t layers, std::size_t k,
-                           std::uint16_t* dst, std::size_t halves);
+/// Layer k of grouped float layers (aov_grouped(), `stride` apart) to `floats`
+/// interleaved RGB floats (3 x padded pixels).
+void unpack_grouped_layer(const float* buffer, std::size_t stride, std::size_t k, float* dst, std::size_t floats);
+/// The same for half layers: to `halves` interleaved RGB halves, bits unchanged.
+void unpack_grouped_halves(const std::uint16_t* buffer, std::size_t stride, std::size_t k, std::uint16_t* dst,
+                           std::size_t halves);
 
 /// Sizes `aov_storage` for o.aovs' layers of a width x height frame (kept across frames).
 void prepare_layers(AlignedVector<float>& aov_storage, const Scene& scene, const ShadeOptions& o, int width,

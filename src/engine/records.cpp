@@ -271,7 +271,7 @@ void pack_materials(const Scene& scene, bool uniform_material, std::uint32_t uni
     const glm::dvec3 Ia = scene.total_ambient();
     if (uniform_material) {
         pk.materials.push_back(pack_material(scene.materials.at(uniform_index), Ia, per_pixel_kd));
-        // The material folded into each light's colour (illumination.cl, CLS_FOLD_MATERIAL):
+        // The material folded into each light's colour (illumination.cl, FOLD_MATERIAL):
         // the float product of the float kd (ks) and colour, rounded once.
         const cls_material& m = pk.materials.back();
         auto fold = [&m](auto& r) {
