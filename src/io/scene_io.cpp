@@ -3,6 +3,12 @@
 // Parsing is in two passes: the form (keys, types, required fields; every message
 // names the JSON path and the value) while building the Scene, then clshade::validate
 // for the value ranges, its messages prefixed with the file name.
+//
+// This file holds the entry points. The parts: scene_json_text.cpp (the JSON text),
+// scene_object.cpp (typed access to one object), scene_lighting_io.cpp (lights,
+// materials, fog), render_scene_io.cpp (camera, size, meshes, the document),
+// shot_io.cpp (frame patterns, shared meshes, shots), all sharing the private
+// scene_io_detail.hpp; and scene_writer.cpp (the way back).
 #include <clshade/error.hpp>
 #include <clshade/io.hpp>
 #include <clshade/scene_io.hpp>
