@@ -38,25 +38,24 @@ def throughput(d):
     return m
 
 
+def json_rows(d, name):
+    """The rows of a benchmark's results file, none where it was not run."""
+    f = d / name
+    return json.loads(f.read_text())["rows"] if f.exists() else []
+
+
 def shadows(d):
-    f = d / "shadows.json"
-    if not f.exists():
-        return {}
     m = {}
-    for r in json.loads(f.read_text())["rows"]:
-        if r["mode"] == "unshadowed":
-            continue
-        name = "exact" if r["mode"] == "exact" else "fast, stride %d" % r["stride"]
-        m["shadow build ms, %s" % name] = r["build_ms"]["median"]
+    for r in json_rows(d, "shadows.json"):
+        if r["mode"] != "unshadowed":
+            name = "exact" if r["mode"] == "exact" else "fast, stride %d" % r["stride"]
+            m["shadow build ms, %s" % name] = r["build_ms"]["median"]
     return m
 
 
 def outputs(d):
-    f = d / "outputs.json"
-    if not f.exists():
-        return {}
     m = {}
-    for r in json.loads(f.read_text())["rows"]:
+    for r in json_rows(d, "outputs.json"):
         if "batch_fps" in r:
             m["batch / I/O floor, %s" % r["output"]] = r["ratio"]
             m["batch frames/s, %s" % r["output"]] = r["batch_fps"]["median"]
@@ -76,8 +75,18 @@ for s in sides.values():
     for m in s:
         names += [k for k in m if k not in names]
 higher_better = lambda k: k.startswith("batch")  # noqa: E731
+# run.txt (before_after.sh): "base=PATH (commit)", "current=PATH (commit)",
+# "reps=N start=DATE load=L" and "end=DATE load=L", a line each.
 run = (work / "run.txt").read_text() if (work / "run.txt").exists() else ""
-info = dict(l.split("=", 1) for l in run.split() if "=" in l)
+info = {}
+for line in run.splitlines():
+    key, _, value = line.partition("=")
+    if key in ("base", "current"):
+        info[key] = value
+    else:
+        words = dict(w.split("=", 1) for w in line.split() if "=" in w)
+        prefix = "end_" if "end" in words else ""
+        info.update({(prefix + k if k == "load" else k): v for k, v in words.items()})
 cpu = next((l.split(":", 1)[1].strip() for l in open("/proc/cpuinfo") if l.startswith("model name")),
            platform.processor())
 rows = []
@@ -120,7 +129,7 @@ md = ["# Before / after, in one run", "",
       "other load falls on both alike; each cell: the median over the reps of each rep's median "
       "(spread: min - max over the reps). Run %s to %s; load average at the start %s, at the end %s."
       % (j["base"], j["current"], j["reps"], j["start"][:16].replace("T", " "),
-         j["end"][:16].replace("T", " "), info.get("load", "?"), run.split("load=")[-1].strip() if run else "?"),
+         j["end"][:16].replace("T", " "), info.get("load", "?"), info.get("end_load", "?")),
       "",
       "| measure | base median (spread) | current median (spread) | current / base |",
       "|---|---|---|---|"]
