@@ -115,9 +115,14 @@ stamps_path = out / "stamps.json"
 stamps = json.loads(stamps_path.read_text()) if stamps_path.exists() else {}
 pocl = device.split("-")[0:-1] if "-" in device else []
 stamps["before_after.md"] = {
-    "date": j["start"], "how": "run", "load": info.get("load", "?"),
+    "date": j["start"], "how": "run", "load": info.get("end_load", "?"),
     "machine": j["cpu"] + (", PoCL device `%s`" % "-".join(pocl) if pocl else "")}
 stamps_path.write_text(json.dumps(stamps, indent=1, sort_keys=True) + "\n")
+
+
+def commit_of(side):
+    """'PATH (commit)' as run.txt gives it: the commit, else the path."""
+    return side.rsplit("(", 1)[-1].rstrip(")") if "(" in side else side
 
 
 def f(v):
@@ -125,10 +130,10 @@ def f(v):
 
 
 md = ["# Before / after, in one run", "",
-      "Base: `%s`; current: `%s`. %d reps, alternated (base, current, current, base, ...) so that "
+      "Base: %s; current: %s. %d reps, alternated (base, current, current, base, ...) so that "
       "other load falls on both alike; each cell: the median over the reps of each rep's median "
       "(spread: min - max over the reps). Run %s to %s; load average at the start %s, at the end %s."
-      % (j["base"], j["current"], j["reps"], j["start"][:16].replace("T", " "),
+      % (commit_of(j["base"]), commit_of(j["current"]), j["reps"], j["start"][:16].replace("T", " "),
          j["end"][:16].replace("T", " "), info.get("load", "?"), info.get("end_load", "?")),
       "",
       "| measure | base median (spread) | current median (spread) | current / base |",
@@ -136,8 +141,9 @@ md = ["# Before / after, in one run", "",
 for r in rows:
     b, c = r["base"], r["current"]
     better = "higher is better" if r["higher_is_better"] else "lower is better"
-    md.append("| %s (%s) | %s (%s - %s) | %s (%s - %s) | %.3f |"
-              % (r["measure"], better, f(b["median"]), f(b["min"]), f(b["max"]), f(c["median"]),
+    reps_note = "" if b["n"] == j["reps"] else ", %d reps" % b["n"]
+    md.append("| %s (%s%s) | %s (%s - %s) | %s (%s - %s) | %.3f |"
+              % (r["measure"], better, reps_note, f(b["median"]), f(b["min"]), f(b["max"]), f(c["median"]),
                  f(c["min"]), f(c["max"]), r["current_over_base"] or 0))
 (out / "before_after.md").write_text("\n".join(md) + "\n")
 print("\n".join(md))
